@@ -1,0 +1,50 @@
+# ibl: the two commands users need on a fresh Debian 12 machine.
+#   make demo   installs missing packages, builds, converts the forest probe
+#               into every layout and writes a contact sheet
+#   make test   installs missing packages, builds, runs every test (Release),
+#               then the unit tests once under ASan + UBSan
+#   make bench  the benchmarks (not part of the tests)
+JOBS   ?= 2
+BUILD  ?= build
+ASAN   ?= build-asan
+DEMO   ?= demo-out
+CMAKE_FLAGS ?=
+
+.PHONY: all setup build demo test test-release test-asan bench install clean
+
+all: build
+
+setup:
+	@bash scripts/setup.sh
+
+$(BUILD)/CMakeCache.txt: | setup
+	@cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS) >/dev/null
+
+build: setup $(BUILD)/CMakeCache.txt
+	@cmake --build $(BUILD) -j $(JOBS)
+
+demo: build
+	@bash scripts/demo.sh $(BUILD)/tools/ibl $(DEMO)
+
+test: test-release test-asan
+
+test-release: build
+	@cd $(BUILD) && ctest -j $(JOBS) --output-on-failure --timeout 600
+
+# The unit tests once more with AddressSanitizer + UndefinedBehaviorSanitizer
+# (Debug-free optimised build so it fits the time budget; slow sweeps excluded).
+test-asan: setup
+	@cmake -S . -B $(ASAN) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DIBL_SANITIZE=ON -DIBL_BUILD_BENCH=OFF $(CMAKE_FLAGS) >/dev/null
+	@cmake --build $(ASAN) -j $(JOBS) --target ibl_tests ibl_cli
+	@cd $(ASAN) && ASAN_OPTIONS=detect_leaks=1 LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp \
+	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 IBL_TEST_FAST=1 \
+	  ./tests/ibl_tests --gtest_brief=1
+
+bench: build
+	@$(BUILD)/bench/ibl_bench
+
+install: build
+	@cmake --install $(BUILD)
+
+clean:
+	rm -rf $(BUILD) $(ASAN) $(DEMO)

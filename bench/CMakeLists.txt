@@ -1,0 +1,7 @@
+file(GLOB IBL_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+if(IBL_BENCH_SOURCES)
+  add_executable(ibl_bench ${IBL_BENCH_SOURCES})
+  target_compile_options(ibl_bench PRIVATE ${IBL_WARNINGS})
+  target_include_directories(ibl_bench PRIVATE ${PROJECT_SOURCE_DIR}/libibl/src)
+  target_link_libraries(ibl_bench PRIVATE ibl::ibl benchmark::benchmark TBB::tbb)
+endif()

@@ -1,0 +1,50 @@
+// Conversion between layouts.
+//
+// An output texel is the average of L over its solid angle (CONVENTIONS.md,
+// "Filtering and resampling"). Design:
+//   * Source reconstruction: bilinear, seamless (latlong wraps in longitude
+//     and crosses the poles, cube taps cross face edges, disc layouts weight
+//     only texels inside the disc, octahedral folds across its edges).
+//   * Each output texel is split into nu x nv sub-texels, chosen from its
+//     footprint measured against the local source texel size so that the
+//     sub-texel spacing is at most 1 / kOversample source texels along
+//     each axis (capped at kMaxSubsamples per axis). Each sub-sample is
+//     weighted by the output layout's exact Jacobian, and the texel value
+//     is sum(L w_s) / sum(w_s): constants convert exactly, and by the
+//     partition of unity of bilinear reconstruction sampled at sub-texel
+//     spacing, energy is conserved and downsampling does not alias.
+//   * When the footprint is under one source texel (upsampling) the texel
+//     is one bilinear tap at its centre.
+#pragma once
+#include "ibl/error.h"
+#include "ibl/exec.h"
+#include "ibl/image.h"
+#include "ibl/layout.h"
+#include "ibl/orient.h"
+
+namespace ibl {
+
+struct ConvertOptions {
+    dmat3 worldFromFile{1.0};  // see orient.h; applied to the source
+    double oversample = 2.0;   // sub-samples per source texel, per axis
+    int maxSubsamples = 256;   // cap per axis per output texel
+    ExecOptions exec;
+};
+
+// Size parameter (cube face edge, or width) that keeps the source's angular
+// resolution at its reference point (equator, face centre, disc centre):
+// a latlong of width W gives a cube face of W / 4 and a latlong of W.
+long long defaultSizeParameter(Layout from, int width, int height, Layout to);
+
+// Converts src (layout `from`) into dst, which must already have the size of
+// layout `to` (3 channels, or 4 when `to` has empty texels: alpha = 1 where
+// the texel holds data, 0 elsewhere).
+Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const ConvertOptions& opt = {});
+// By value: size parameter n (0 = defaultSizeParameter).
+Result<Image> convert(const Image& src, Layout from, Layout to, long long n = 0, const ConvertOptions& opt = {});
+
+// Bilinear sample of the source probe at direction w (in file directions),
+// seamless as above: the reconstruction conversion uses. rgb must hold 3.
+void sampleBilinear(const Image& src, Layout from, const dvec3& w, float* rgb);
+
+}  // namespace ibl

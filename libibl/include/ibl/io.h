@@ -1,0 +1,68 @@
+// Probe image I/O through OpenImageIO, colour through OpenColorIO.
+//
+// Reading: everything OpenImageIO reads. Float and half data are taken as
+// linear; 8/16-bit integer data are linearised from `colorspace` (default
+// "sRGB") through OpenColorIO ($OCIO when set, else a small config built in
+// code). RGB is taken by channel name (R, G, B), a single channel is
+// replicated, alpha is kept when present.
+// Writing: EXR (float or half), Radiance HDR, PNG (display-encoded through
+// OpenColorIO, with exposure). Outputs go to a temporary name in the target
+// folder and are renamed into place: a failed write leaves nothing behind and
+// never clobbers an existing file.
+#pragma once
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "ibl/error.h"
+#include "ibl/image.h"
+#include "ibl/layout.h"
+
+namespace ibl {
+
+inline constexpr const char* kConventionsVersion = "ibl-conventions-v1";
+
+struct ReadOptions {
+    std::string colorspace = "sRGB";  // for 8/16-bit integer files
+};
+
+struct LoadedImage {
+    Image image;
+    Metadata metadata;                   // string attributes of the file
+    std::optional<Layout> envmapLayout;  // from the EXR envmap attribute (latlong / vstrip)
+    std::optional<Layout> iblLayout;     // from our own "ibl:layout" attribute
+    std::string format;                  // "openexr", "hdr", "png", ...
+    int bitsPerChannel = 32;
+    bool linearised = false;             // integer data went through OpenColorIO
+};
+
+// Reads one image. Errors name the file: "in.exr: not an image file (...)".
+Result<LoadedImage> readImage(const std::string& path, const ReadOptions& opt = {});
+// Reads a probe whose layout may be `faces`: then `path` is a pattern with
+// "%s" replaced by px nx py ny pz nz, and the six faces are stacked into a
+// vstrip image.
+Result<LoadedImage> readProbe(const std::string& path, std::optional<Layout> layoutHint, const ReadOptions& opt = {});
+
+enum class FileFormat { automatic, exr, exrHalf, hdr, png };
+std::optional<FileFormat> parseFileFormat(std::string_view name);
+
+struct WriteOptions {
+    FileFormat format = FileFormat::automatic;  // automatic: from the extension (.exr = float)
+    double exposure = 0.0;                      // stops, for PNG only
+    std::string displayColorspace = "sRGB";     // PNG encoding
+    Metadata metadata;                          // written as string attributes
+    std::optional<Layout> layout;               // sets ibl:layout, envmap, face size
+};
+
+struct WriteReport {
+    std::uint64_t halfOverflow = 0;     // values above 65504 clamped (half EXR)
+    double clippedEnergyFraction = 0.0; // share of the sum of |values| removed by clamping
+    std::uint64_t ldrClipped = 0;       // PNG values outside [0, 1] after encoding
+};
+
+Result<WriteReport> writeImage(const std::string& path, const Image& img, const WriteOptions& opt = {});
+// Writes a probe; for `faces`, `path` is a pattern with "%s" and img is a vstrip.
+Result<WriteReport> writeProbe(const std::string& path, const Image& img, Layout layout, const WriteOptions& opt = {});
+
+}  // namespace ibl

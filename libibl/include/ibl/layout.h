@@ -1,0 +1,117 @@
+// Layouts: the maps between image coordinates and directions, exactly as
+// CONVENTIONS.md defines them, with their inverses and exact texel solid
+// angles.
+//
+// Every layout is three pure functions of normalised image coordinates
+// (u, v) in [0, 1]^2 (u to the right, v down, over the whole image):
+//   toDirection(u, v) -> unit w        (false where the image holds no data)
+//   toUv(w)           -> (u, v)        (the inverse; total on the sphere)
+//   jacobian(u, v)    -> dOmega / (du dv), steradians per unit (u, v) area
+// plus texelSolidAngle(i, j), the exact solid angle of texel (i, j) in
+// steradians (0 for texels with no data), which sums to 4*pi over an image.
+#pragma once
+#include <array>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include <glm/vec2.hpp>
+#include <glm/vec3.hpp>
+
+#include "ibl/error.h"
+
+namespace ibl {
+
+using dvec2 = glm::dvec2;
+using dvec3 = glm::dvec3;
+
+enum class Layout : int {
+    latlong = 0,
+    faces,      // six files; in memory held exactly as vstrip
+    vstrip,     // N x 6N, faces top to bottom in face order (OpenEXR envmap=cube)
+    hstrip,     // 6N x N
+    hcross,     // 4N x 3N
+    vcross,     // 3N x 4N
+    sphere,     // mirror ball, square
+    angular,    // Debevec angular map, square
+    octahedral, // equal-area octahedral (Clarberg), square
+    paraboloid, // dual paraboloid, 2N x N
+};
+inline constexpr int kLayoutCount = 10;
+inline constexpr std::array<Layout, kLayoutCount> kAllLayouts = {
+    Layout::latlong, Layout::faces,  Layout::vstrip,     Layout::hstrip,     Layout::hcross,
+    Layout::vcross,  Layout::sphere, Layout::angular,    Layout::octahedral, Layout::paraboloid};
+
+const char* layoutName(Layout layout);
+std::optional<Layout> parseLayout(std::string_view name);
+std::string layoutNameList();  // "latlong, faces, ..." for messages
+bool isCubeLayout(Layout layout);
+// Layouts with texels that hold no data (cross empty cells, outside discs).
+bool hasEmptyTexels(Layout layout);
+
+// Cube faces, in the order used everywhere: 0 +X, 1 -X, 2 +Y, 3 -Y, 4 +Z, 5 -Z.
+inline constexpr int kCubeFaceCount = 6;
+const char* cubeFaceName(int face);  // "px", "nx", "py", "ny", "pz", "nz"
+// Unit direction of face-plane point (a, b) in [-1, 1]^2 (a right, b down).
+dvec3 cubeFaceToDirection(int face, double a, double b);
+// Face and face-plane coordinates of a direction (|a|, |b| <= 1).
+int cubeDirectionToFace(const dvec3& w, double& a, double& b);
+
+// Placement of a face inside a cube layout image: grid cell (col, row) and
+// whether the cell shows the face rotated by 180 degrees (the crosses' +Y,
+// -Y and vcross -Z cells).
+struct CubeCell {
+    int col = 0;
+    int row = 0;
+    bool rotated180 = false;
+};
+struct CubeGrid {
+    int cols = 1;
+    int rows = 6;
+    std::array<CubeCell, kCubeFaceCount> cells{};
+};
+const CubeGrid& cubeGrid(Layout cubeLayout);
+
+struct ImageSize {
+    int width = 0;
+    int height = 0;
+};
+// Image size of a layout for size parameter n: the cube face edge for cube
+// layouts, the image width for every other layout (latlong height = n / 2,
+// paraboloid height = n / 2). Rejects n <= 0, odd widths where the layout
+// needs them even, and images over 2^31 texels.
+Result<ImageSize> layoutImageSize(Layout layout, long long n);
+// Checks that W x H can hold the layout. For cube layouts also gives the face size.
+Status checkLayoutSize(Layout layout, int width, int height);
+int cubeFaceSize(Layout cubeLayout, int width, int height);
+// The size parameter n of an existing image of that layout (inverse of layoutImageSize).
+long long layoutSizeParameter(Layout layout, int width, int height);
+
+// The map of one layout at one image size.
+class LayoutMap {
+public:
+    LayoutMap(Layout layout, int width, int height);
+
+    Layout layout() const { return layout_; }
+    int width() const { return width_; }
+    int height() const { return height_; }
+
+    bool toDirection(double u, double v, dvec3& w) const;
+    dvec2 toUv(const dvec3& w) const;
+    double jacobian(double u, double v) const;
+
+    // Direction through the centre of texel (i, j); false for empty texels.
+    bool texelDirection(int i, int j, dvec3& w) const;
+    // Exact solid angle of the part of texel (i, j) that holds data, in sr.
+    double texelSolidAngle(int i, int j) const;
+    bool texelValid(int i, int j) const { return texelSolidAngle(i, j) > 0.0; }
+
+private:
+    Layout layout_;
+    int width_, height_;
+};
+
+// Pixel-centre convention as a named helper: centre of texel i of n, in [0, 1].
+inline double texelCentre(int i, int n) { return (i + 0.5) / n; }
+
+}  // namespace ibl

@@ -1,0 +1,52 @@
+// Orientation: how a probe file's directions map into ours.
+//
+// A file read with our layout formulas gives, for each texel, a "file
+// direction" d. Its radiance arrives from our-world direction
+//     w = worldFromFile * d
+// where worldFromFile = R * S * C: C is the convention preset (the file's
+// tool's layout and world axes mapped into ours), then S the mirror, then R
+// the rotation, both applied to the environment. Cube presets whose faces
+// are stored in another order also carry a face permutation, applied to
+// cube-layout images when they are read (see applyCubeFaceOrder).
+#pragma once
+#include <array>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <glm/mat3x3.hpp>
+
+#include "ibl/error.h"
+#include "ibl/image.h"
+#include "ibl/layout.h"
+
+namespace ibl {
+
+using dmat3 = glm::dmat3;
+
+// Rotation of the environment by yaw (about +Y), then pitch (about +X), then
+// roll (about +Z), degrees, right-handed: R = Ry(yaw) * Rx(pitch) * Rz(roll).
+// A positive yaw of 90 moves the content at +Z (latlong centre) to +X
+// (latlong u = 0.25): the latlong image shifts left by yaw / 360 of its width.
+dmat3 rotationYawPitchRollDeg(double yawDeg, double pitchDeg, double rollDeg);
+// Mirror of the environment across the plane normal to an axis ('x', 'y', 'z').
+Result<dmat3> mirrorMatrix(std::string_view axis);
+Result<dmat3> parseRotation(std::string_view yawPitchRoll);  // "yaw,pitch,roll"
+
+struct Convention {
+    std::string name;
+    std::string description;  // one line: the tool, its axes and the mapping
+    dmat3 worldFromFile{1.0};
+    // For cube layouts: slot k of a file in this convention holds our face
+    // faceInSlot[k] (identity for most presets).
+    std::array<int, 6> faceInSlot{0, 1, 2, 3, 4, 5};
+    bool cubeOnly = false;  // meaningful only for cube-layout files
+};
+const std::vector<Convention>& conventions();
+Result<Convention> findConvention(std::string_view name);
+
+// Reorders the faces of a cube-layout image held in a file of convention c
+// into our face order (in place; a no-op for the identity order).
+void applyCubeFaceOrder(Image& cubeImage, Layout layout, const Convention& c);
+
+}  // namespace ibl

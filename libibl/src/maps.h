@@ -1,0 +1,264 @@
+// Private inline layout maps for hot loops (no virtual calls, no switch per
+// sample when instantiated per layout). The public LayoutMap in layout.h
+// dispatches to these. Formulas: CONVENTIONS.md, "Layouts".
+#pragma once
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "ibl/layout.h"
+
+namespace ibl::detail {
+
+inline constexpr double kPi = std::numbers::pi;
+inline constexpr double kTwoPi = 2.0 * std::numbers::pi;
+
+inline double safeSqrt(double x) { return std::sqrt(std::max(0.0, x)); }
+inline double safeAsin(double x) { return std::asin(std::clamp(x, -1.0, 1.0)); }
+inline double safeAcos(double x) { return std::acos(std::clamp(x, -1.0, 1.0)); }
+inline dvec3 normalizeSafe(const dvec3& w) {
+    double l2 = w.x * w.x + w.y * w.y + w.z * w.z;
+    return l2 > 0 ? w * (1.0 / std::sqrt(l2)) : dvec3(0, 0, 1);
+}
+
+// ---- cube face table (OpenEXR orientation) --------------------------------
+struct FaceBasis {
+    dvec3 axis, right, down;
+};
+inline constexpr FaceBasis kFaceBasis[6] = {
+    {{+1, 0, 0}, {0, 0, +1}, {0, -1, 0}},  // +X
+    {{-1, 0, 0}, {0, 0, -1}, {0, -1, 0}},  // -X
+    {{0, +1, 0}, {+1, 0, 0}, {0, 0, -1}},  // +Y
+    {{0, -1, 0}, {+1, 0, 0}, {0, 0, +1}},  // -Y
+    {{0, 0, +1}, {-1, 0, 0}, {0, -1, 0}},  // +Z
+    {{0, 0, -1}, {+1, 0, 0}, {0, -1, 0}},  // -Z
+};
+
+inline dvec3 faceToDir(int f, double a, double b) {
+    const FaceBasis& fb = kFaceBasis[f];
+    return normalizeSafe(fb.axis + a * fb.right + b * fb.down);
+}
+
+// Face and face-plane (a, b) of a direction. Ties go to the lower face index
+// in x, y, z order; either face gives the same point.
+inline int dirToFace(const dvec3& w, double& a, double& b) {
+    double ax = std::fabs(w.x), ay = std::fabs(w.y), az = std::fabs(w.z);
+    int f;
+    double m;
+    if (ax >= ay && ax >= az) {
+        f = w.x >= 0 ? 0 : 1;
+        m = ax;
+    } else if (ay >= az) {
+        f = w.y >= 0 ? 2 : 3;
+        m = ay;
+    } else {
+        f = w.z >= 0 ? 4 : 5;
+        m = az;
+    }
+    const FaceBasis& fb = kFaceBasis[f];
+    double inv = m > 0 ? 1.0 / m : 0.0;
+    a = std::clamp((w.x * fb.right.x + w.y * fb.right.y + w.z * fb.right.z) * inv, -1.0, 1.0);
+    b = std::clamp((w.x * fb.down.x + w.y * fb.down.y + w.z * fb.down.z) * inv, -1.0, 1.0);
+    return f;
+}
+
+// dOmega / (da db) on a face plane.
+inline double faceJacobian(double a, double b) {
+    double q = 1.0 + a * a + b * b;
+    return 1.0 / (q * std::sqrt(q));
+}
+
+// Exact solid angle of [x0,x1] x [y0,y1] on a face plane.
+inline double faceAreaElement(double x, double y) { return std::atan2(x * y, std::sqrt(x * x + y * y + 1.0)); }
+inline double faceRectSolidAngle(double x0, double y0, double x1, double y1) {
+    return faceAreaElement(x0, y0) - faceAreaElement(x0, y1) - faceAreaElement(x1, y0) +
+           faceAreaElement(x1, y1);
+}
+
+// ---- latlong ---------------------------------------------------------------
+inline dvec3 latlongToDir(double u, double v) {
+    double lambda = kTwoPi * (0.5 - u);
+    double beta = kPi * (0.5 - v);
+    double cb = std::cos(beta);
+    return {std::sin(lambda) * cb, std::sin(beta), std::cos(lambda) * cb};
+}
+inline dvec2 dirToLatlong(const dvec3& w) {
+    double lambda = std::atan2(w.x, w.z);
+    double beta = safeAsin(w.y);
+    return {0.5 - lambda / kTwoPi, 0.5 - beta / kPi};
+}
+inline double latlongJacobian(double /*u*/, double v) {
+    return 2.0 * kPi * kPi * std::cos(kPi * (0.5 - v));
+}
+// Exact solid angle of one texel of row j of a W x H latlong, computed
+// without cancellation: cos(a) - cos(b) = 2 sin((a+b)/2) sin((b-a)/2).
+inline double latlongRowSolidAngle(int j, int W, int H) {
+    double mid = kPi * (j + 0.5) / H;
+    double half = kPi * 0.5 / H;
+    return (kTwoPi / W) * 2.0 * std::sin(mid) * std::sin(half);
+}
+
+// ---- mirror ball -----------------------------------------------------------
+inline bool sphereToDir(double x, double y, dvec3& w) {
+    double r2 = x * x + y * y;
+    if (r2 > 1.0) return false;
+    double s = std::sqrt(1.0 - r2);
+    w = {-2.0 * x * s, 2.0 * y * s, 2.0 * r2 - 1.0};
+    return true;
+}
+inline dvec2 dirToSphere(const dvec3& w) {
+    dvec3 n(w.x, w.y, w.z - 1.0);
+    double l = std::sqrt(n.x * n.x + n.y * n.y + n.z * n.z);
+    if (l < 1e-300) return {1.0, 0.0};  // w = +Z: the singular rim
+    return {-n.x / l, n.y / l};
+}
+
+// ---- angular ---------------------------------------------------------------
+inline bool angularToDir(double x, double y, dvec3& w) {
+    double r2 = x * x + y * y;
+    if (r2 > 1.0) return false;
+    double r = std::sqrt(r2);
+    double theta = kPi * r;
+    double sr = r > 1e-12 ? std::sin(theta) / r : kPi;
+    w = {-sr * x, sr * y, std::cos(theta)};
+    return true;
+}
+inline dvec2 dirToAngular(const dvec3& w) {
+    double theta = safeAcos(w.z);
+    double r = theta / kPi;
+    double s = std::sqrt(w.x * w.x + w.y * w.y);
+    if (s < 1e-300) return {r, 0.0};  // centre, or the rim point -Z
+    return {-w.x / s * r, w.y / s * r};
+}
+// dOmega / (dx dy) = pi sin(pi r) / r
+inline double angularDensity(double r) { return r > 1e-12 ? kPi * std::sin(kPi * r) / r : kPi * kPi; }
+
+// ---- paraboloid (one hemisphere per half) -----------------------------------
+inline bool paraboloidToDir(double x, double y, bool back, dvec3& w) {
+    double r2 = x * x + y * y;
+    if (r2 > 1.0) return false;
+    double inv = 1.0 / (1.0 + r2);
+    w = back ? dvec3(2 * x * inv, 2 * y * inv, -(1 - r2) * inv)
+             : dvec3(-2 * x * inv, 2 * y * inv, (1 - r2) * inv);
+    return true;
+}
+// Returns the half (false = front, z >= 0) and disc coordinates.
+inline bool dirToParaboloid(const dvec3& w, double& x, double& y) {
+    if (w.z >= 0) {
+        double d = 1.0 + w.z;
+        x = -w.x / d;
+        y = w.y / d;
+        return false;
+    }
+    double d = 1.0 - w.z;
+    x = w.x / d;
+    y = w.y / d;
+    return true;
+}
+inline double paraboloidDensity(double r2) {
+    double q = 1.0 + r2;
+    return 4.0 / (q * q);
+}
+
+// ---- octahedral (equal-area, Clarberg 2008 / pbrt-v4) ------------------------
+// p in [-1,1]^2 (a = 2u - 1, b = 2v - 1) -> pbrt sphere point, then w = (px, pz, -py).
+inline dvec3 octaToDir(double a, double b) {
+    double ua = std::fabs(a), va = std::fabs(b);
+    double sd = 1.0 - (ua + va);
+    double d = std::fabs(sd);
+    double r = 1.0 - d;
+    double phi = (r == 0 ? 1.0 : (va - ua) / r + 1.0) * (kPi / 4);
+    double z = std::copysign(1.0 - r * r, sd);
+    double cp = std::copysign(std::cos(phi), a);
+    double sp = std::copysign(std::sin(phi), b);
+    double k = r * safeSqrt(2.0 - r * r);
+    dvec3 p(cp * k, sp * k, z);
+    return normalizeSafe(dvec3(p.x, p.z, -p.y));
+}
+inline dvec2 dirToOcta(const dvec3& w) {
+    // back to pbrt's frame: p = (w.x, -w.z, w.y)
+    double px = w.x, py = -w.z, pz = w.y;
+    double x = std::fabs(px), y = std::fabs(py), z = std::fabs(pz);
+    double r = safeSqrt(1.0 - z);
+    double amax = std::max(x, y), amin = std::min(x, y);
+    double q = amax == 0 ? 0.0 : amin / amax;
+    double phi = std::atan(q) * (2.0 / kPi);
+    if (x < y) phi = 1.0 - phi;
+    double v = phi * r;
+    double u = r - v;
+    if (pz < 0) {
+        std::swap(u, v);
+        u = 1.0 - u;
+        v = 1.0 - v;
+    }
+    u = std::copysign(u, px);
+    v = std::copysign(v, py);
+    return {0.5 * (u + 1.0), 0.5 * (v + 1.0)};
+}
+
+// ---- Green's-theorem solid angle of a texel of a disc layout ----------------
+// For a radially symmetric density g(r) on the unit disc, with
+// H(r) = integral_0^r g(s) s ds (and H(r) = H(1) for r > 1, where g = 0),
+// the integral of g over a region R is the boundary integral of H(r) dphi.
+// Along a straight edge P(t) = P0 + t D, dphi = (P0 x D) / r^2 dt, so
+// the texel solid angle is a sum of smooth 1-D integrals of
+// (H(r)/r^2) (P0 x D), split where the edge crosses r = 1 (the kink), each
+// done with 10-point Gauss-Legendre (error ~1e-15 for texel-sized edges).
+// HOverR2(r2) must be H(r)/r^2 (smooth in r^2), and H1 = H(1).
+template <class HOverR2>
+double discRectSolidAngle(double x0, double y0, double x1, double y1, HOverR2 hOverR2, double H1) {
+    static constexpr double gx[5] = {0.1488743389816312, 0.4333953941292472, 0.6794095682990244,
+                                     0.8650633666889845, 0.9739065285171717};
+    static constexpr double gw[5] = {0.2955242247147529, 0.2692667193099963, 0.2190863625159820,
+                                     0.1494513318051484, 0.0666713443086881};
+    auto edge = [&](double ax, double ay, double bx, double by) {
+        double dx = bx - ax, dy = by - ay;
+        double cross = ax * dy - ay * dx;
+        if (cross == 0.0) return 0.0;
+        // split points where |P(t)| = 1: |D|^2 t^2 + 2 (P0.D) t + |P0|^2 - 1 = 0
+        double ts[4] = {0.0, 0.0, 0.0, 1.0};
+        int nt = 1;
+        double A = dx * dx + dy * dy, B = ax * dx + ay * dy, C = ax * ax + ay * ay - 1.0;
+        double disc = B * B - A * C;
+        if (disc > 0) {
+            double sq = std::sqrt(disc);
+            double t1 = (-B - sq) / A, t2 = (-B + sq) / A;
+            if (t1 > 0 && t1 < 1) ts[nt++] = t1;
+            if (t2 > 0 && t2 < 1) ts[nt++] = t2;
+        }
+        ts[nt++] = 1.0;
+        double sum = 0.0;
+        for (int s = 0; s + 1 < nt; ++s) {
+            double ta = ts[s], tb = ts[s + 1];
+            double hm = 0.5 * (tb - ta), cm = 0.5 * (tb + ta);
+            double part = 0.0;
+            for (int k = 0; k < 5; ++k) {
+                for (int sg = -1; sg <= 1; sg += 2) {
+                    double t = cm + sg * hm * gx[k];
+                    double px = ax + t * dx, py = ay + t * dy;
+                    double r2 = px * px + py * py;
+                    double f = r2 >= 1.0 ? H1 / r2 : hOverR2(r2);
+                    part += gw[k] * f;
+                }
+            }
+            sum += part * hm;
+        }
+        return sum * cross;
+    };
+    double s = edge(x0, y0, x1, y0) + edge(x1, y0, x1, y1) + edge(x1, y1, x0, y1) + edge(x0, y1, x0, y0);
+    return std::fabs(s);
+}
+
+// H(r)/r^2 for each disc layout (dOmega = g(r) dx dy):
+// sphere: g = 4, H = 2 r^2; angular: g = pi sin(pi r)/r, H = 1 - cos(pi r);
+// paraboloid: g = 4/(1+r^2)^2, H = 2 r^2 / (1 + r^2).
+inline double sphereHOverR2(double) { return 2.0; }
+inline double angularHOverR2(double r2) {
+    if (r2 < 1e-8) return kPi * kPi * 0.5 * (1.0 - kPi * kPi * r2 / 12.0);
+    double r = std::sqrt(r2);
+    double s = std::sin(0.5 * kPi * r);
+    return 2.0 * s * s / r2;  // 1 - cos(x) = 2 sin^2(x/2), no cancellation
+}
+inline double paraboloidHOverR2(double r2) { return 2.0 / (1.0 + r2); }
+
+}  // namespace ibl::detail

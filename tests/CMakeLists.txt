@@ -1,0 +1,21 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+file(GLOB IBL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+add_executable(ibl_tests ${IBL_TEST_SOURCES})
+target_compile_options(ibl_tests PRIVATE ${IBL_WARNINGS})
+target_include_directories(ibl_tests PRIVATE ${PROJECT_SOURCE_DIR}/libibl/src)
+target_link_libraries(ibl_tests PRIVATE ibl::ibl GTest::gtest_main TBB::tbb nlohmann_json::nlohmann_json)
+target_compile_definitions(ibl_tests PRIVATE
+  IBL_CLI="$<TARGET_FILE:ibl_cli>"
+  IBL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  IBL_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
+add_dependencies(ibl_tests ibl_cli)
+gtest_discover_tests(ibl_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# CLI tests are shell scripts: tests/cli/*.sh, each run with the ibl binary path.
+file(GLOB IBL_CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.sh)
+foreach(t ${IBL_CLI_TESTS})
+  get_filename_component(name ${t} NAME_WE)
+  add_test(NAME cli.${name} COMMAND bash ${t} $<TARGET_FILE:ibl_cli> ${CMAKE_CURRENT_BINARY_DIR}/cli-tmp/${name})
+  set_tests_properties(cli.${name} PROPERTIES TIMEOUT 300)
+endforeach()

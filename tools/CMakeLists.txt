@@ -1,0 +1,6 @@
+file(GLOB IBL_TOOL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(ibl_cli ${IBL_TOOL_SOURCES})
+set_target_properties(ibl_cli PROPERTIES OUTPUT_NAME ibl)
+target_compile_options(ibl_cli PRIVATE ${IBL_WARNINGS})
+target_link_libraries(ibl_cli PRIVATE ibl::ibl CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb)
+install(TARGETS ibl_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
