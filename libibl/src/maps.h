@@ -205,12 +205,37 @@ inline dvec2 dirToOcta(const dvec3& w) {
 // (H(r)/r^2) (P0 x D), split where the edge crosses r = 1 (the kink), each
 // done with 10-point Gauss-Legendre (error ~1e-15 for texel-sized edges).
 // HOverR2(r2) must be H(r)/r^2 (smooth in r^2), and H1 = H(1).
+// Gauss-Legendre nodes and weights on [-1, 1] (positive half; the rule is
+// symmetric), computed once by Newton's method on P_n.
+template <int n>
+struct GaussLegendre {
+    double x[(n + 1) / 2], w[(n + 1) / 2];
+    GaussLegendre() {
+        for (int k = 0; k < (n + 1) / 2; ++k) {
+            double z = std::cos(kPi * (k + 0.75) / (n + 0.5)), dp = 1.0;
+            for (int it = 0; it < 100; ++it) {
+                double p0 = 1.0, p1 = z;
+                for (int l = 2; l <= n; ++l) {
+                    double p2 = ((2.0 * l - 1) * z * p1 - (l - 1.0) * p0) / l;
+                    p0 = p1;
+                    p1 = p2;
+                }
+                dp = n * (z * p1 - p0) / (z * z - 1.0);
+                double dz = p1 / dp;
+                z -= dz;
+                if (std::fabs(dz) < 1e-16) break;
+            }
+            x[k] = z;
+            w[k] = 2.0 / ((1.0 - z * z) * dp * dp);
+        }
+    }
+};
+
 template <class HOverR2>
 double discRectSolidAngle(double x0, double y0, double x1, double y1, HOverR2 hOverR2, double H1) {
-    static constexpr double gx[5] = {0.1488743389816312, 0.4333953941292472, 0.6794095682990244,
-                                     0.8650633666889845, 0.9739065285171717};
-    static constexpr double gw[5] = {0.2955242247147529, 0.2692667193099963, 0.2190863625159820,
-                                     0.1494513318051484, 0.0666713443086881};
+    static const GaussLegendre<10> gl;
+    const double* gx = gl.x;
+    const double* gw = gl.w;
     auto edge = [&](double ax, double ay, double bx, double by) {
         double dx = bx - ax, dy = by - ay;
         double cross = ax * dy - ay * dx;
@@ -231,19 +256,24 @@ double discRectSolidAngle(double x0, double y0, double x1, double y1, HOverR2 hO
         for (int s = 0; s + 1 < nt; ++s) {
             double ta = ts[s], tb = ts[s + 1];
             double hm = 0.5 * (tb - ta), cm = 0.5 * (tb + ta);
+            double mx = ax + cm * dx, my = ay + cm * dy;
+            if (mx * mx + my * my >= 1.0) {
+                // outside the disc H = H(1): exactly H(1) times the swept angle
+                double px = ax + ta * dx, py = ay + ta * dy, qx = ax + tb * dx, qy = ay + tb * dy;
+                sum += H1 * std::atan2(px * qy - py * qx, px * qx + py * qy);
+                continue;
+            }
             double part = 0.0;
             for (int k = 0; k < 5; ++k) {
                 for (int sg = -1; sg <= 1; sg += 2) {
                     double t = cm + sg * hm * gx[k];
                     double px = ax + t * dx, py = ay + t * dy;
-                    double r2 = px * px + py * py;
-                    double f = r2 >= 1.0 ? H1 / r2 : hOverR2(r2);
-                    part += gw[k] * f;
+                    part += gw[k] * hOverR2(std::min(1.0, px * px + py * py));
                 }
             }
-            sum += part * hm;
+            sum += part * hm * cross;
         }
-        return sum * cross;
+        return sum;
     };
     double s = edge(x0, y0, x1, y0) + edge(x1, y0, x1, y1) + edge(x1, y1, x0, y1) + edge(x0, y1, x0, y0);
     return std::fabs(s);

@@ -1,0 +1,195 @@
+// Private: seamless bilinear reconstruction of a source probe, one struct per
+// layout family, so conversion and filtering loops are instantiated per
+// source layout (no virtual call or layout switch per tap).
+//
+// Each sampler offers
+//   void sample(const dvec3& w, float rgb[3], double& texelSr) const
+// giving the bilinear reconstruction of L at w and the solid angle of one
+// source texel there (the local resolution, used to size footprints).
+// Seams: latlong wraps in longitude and continues across the poles (row -1 is
+// row 0 half a turn away); cube taps beyond a face edge are fetched from the
+// neighbouring face through their direction; disc layouts (sphere, angular,
+// paraboloid) give zero weight to texels that do not touch the disc and
+// renormalise; octahedral folds across its edges (the point (-1-e, b) is
+// (-1+e, -b)).
+#pragma once
+#include <cmath>
+
+#include "ibl/image.h"
+#include "ibl/layout.h"
+#include "maps.h"
+
+namespace ibl::detail {
+
+inline void blend4(const float* p[4], const double w[4], float* out) {
+    for (int c = 0; c < 3; ++c)
+        out[c] = static_cast<float>(w[0] * p[0][c] + w[1] * p[1][c] + w[2] * p[2][c] + w[3] * p[3][c]);
+}
+
+inline int floorToInt(double x) { return static_cast<int>(std::floor(x)); }
+
+struct LatlongSampler {
+    const Image* img;
+    int W, H;
+    explicit LatlongSampler(const Image& im) : img(&im), W(im.width), H(im.height) {}
+    const float* fetch(int i, int j) const {
+        if (j < 0) {
+            j = -1 - j;
+            i += W / 2;
+        } else if (j >= H) {
+            j = 2 * H - 1 - j;
+            i += W / 2;
+        }
+        i %= W;
+        if (i < 0) i += W;
+        return img->at(i, j);
+    }
+    void sample(const dvec3& w, float* out, double& texelSr) const {
+        dvec2 uv = dirToLatlong(w);
+        double x = uv.x * W - 0.5, y = uv.y * H - 0.5;
+        int i0 = floorToInt(x), j0 = floorToInt(y);
+        double fx = x - i0, fy = y - j0;
+        const float* p[4] = {fetch(i0, j0), fetch(i0 + 1, j0), fetch(i0, j0 + 1), fetch(i0 + 1, j0 + 1)};
+        double wt[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
+        blend4(p, wt, out);
+        double cb = std::max(std::sqrt(std::max(0.0, 1.0 - w.y * w.y)), 0.5 * kPi / H);
+        texelSr = (kTwoPi / W) * (kPi / H) * cb;
+    }
+};
+
+struct CubeSampler {
+    const Image* img;
+    const CubeGrid* grid;
+    int N;
+    CubeSampler(const Image& im, Layout l) : img(&im), grid(&cubeGrid(l)), N(cubeFaceSize(l, im.width, im.height)) {}
+    const float* texel(int f, int i, int j) const {
+        const CubeCell& c = grid->cells[f];
+        if (c.rotated180) {
+            i = N - 1 - i;
+            j = N - 1 - j;
+        }
+        return img->at(c.col * N + i, c.row * N + j);
+    }
+    // A tap possibly beyond the face edge: fetch the texel of the neighbouring
+    // face that holds the direction of the virtual texel centre.
+    const float* fetch(int f, int i, int j) const {
+        if (i >= 0 && i < N && j >= 0 && j < N) return texel(f, i, j);
+        dvec3 d = faceToDir(f, 2.0 * (i + 0.5) / N - 1.0, 2.0 * (j + 0.5) / N - 1.0);
+        double a, b;
+        int g = dirToFace(d, a, b);
+        int ii = std::clamp(floorToInt((a + 1) * 0.5 * N), 0, N - 1);
+        int jj = std::clamp(floorToInt((b + 1) * 0.5 * N), 0, N - 1);
+        return texel(g, ii, jj);
+    }
+    void sample(const dvec3& w, float* out, double& texelSr) const {
+        double a, b;
+        int f = dirToFace(w, a, b);
+        double x = (a + 1) * 0.5 * N - 0.5, y = (b + 1) * 0.5 * N - 0.5;
+        int i0 = floorToInt(x), j0 = floorToInt(y);
+        double fx = x - i0, fy = y - j0;
+        const float* p[4] = {fetch(f, i0, j0), fetch(f, i0 + 1, j0), fetch(f, i0, j0 + 1), fetch(f, i0 + 1, j0 + 1)};
+        double wt[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
+        blend4(p, wt, out);
+        texelSr = (4.0 / (double(N) * N)) * faceJacobian(a, b);
+    }
+};
+
+// Sphere, angular and paraboloid: one or two discs, each D x D texels.
+// kind: 0 sphere, 1 angular, 2 paraboloid.
+template <int kind>
+struct DiscSampler {
+    const Image* img;
+    int W, H, D;
+    explicit DiscSampler(const Image& im) : img(&im), W(im.width), H(im.height), D(im.height) {}
+    // Does texel (i, j) of a disc touch the unit disc? (closest point test)
+    bool touches(int i, int j) const {
+        double x0 = 2.0 * i / D - 1, x1 = 2.0 * (i + 1) / D - 1;
+        double y0 = 2.0 * j / D - 1, y1 = 2.0 * (j + 1) / D - 1;
+        double cx = std::clamp(0.0, x0, x1), cy = std::clamp(0.0, y0, y1);
+        return cx * cx + cy * cy < 1.0;
+    }
+    void sample(const dvec3& w, float* out, double& texelSr) const {
+        double x, y;
+        int offset = 0;
+        double density;
+        if constexpr (kind == 0) {
+            dvec2 p = dirToSphere(w);
+            x = p.x;
+            y = p.y;
+            density = 4.0;
+        } else if constexpr (kind == 1) {
+            dvec2 p = dirToAngular(w);
+            x = p.x;
+            y = p.y;
+            density = angularDensity(std::sqrt(x * x + y * y));
+        } else {
+            bool back = dirToParaboloid(w, x, y);
+            offset = back ? D : 0;
+            density = paraboloidDensity(x * x + y * y);
+        }
+        // disc coordinates -> texel coordinates within the disc's D x D square
+        double tx = (x + 1) * 0.5 * D - 0.5, ty = (1 - y) * 0.5 * D - 0.5;
+        int i0 = floorToInt(tx), j0 = floorToInt(ty);
+        double fx = tx - i0, fy = ty - j0;
+        double wt[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
+        const float* p[4];
+        double sum = 0.0;
+        for (int k = 0; k < 4; ++k) {
+            int i = std::clamp(i0 + (k & 1), 0, D - 1), j = std::clamp(j0 + (k >> 1), 0, D - 1);
+            if (!touches(i, j)) wt[k] = 0.0;
+            p[k] = img->at(i + offset, j);
+            sum += wt[k];
+        }
+        if (sum > 0) {
+            for (double& v : wt) v /= sum;
+            blend4(p, wt, out);
+        } else {  // just outside every data texel: nearest texel
+            int i = std::clamp(floorToInt(tx + 0.5), 0, D - 1), j = std::clamp(floorToInt(ty + 0.5), 0, D - 1);
+            const float* q = img->at(i + offset, j);
+            out[0] = q[0];
+            out[1] = q[1];
+            out[2] = q[2];
+        }
+        // 4 / D^2 is the (x, y) area of one texel.
+        texelSr = std::max(density, 1e-3) * 4.0 / (double(D) * D);
+    }
+};
+
+struct OctaSampler {
+    const Image* img;
+    int N;
+    explicit OctaSampler(const Image& im) : img(&im), N(im.width) {}
+    const float* fetch(int i, int j) const {
+        // fold across edges: (i = -1, j) is (0, N-1-j), and likewise for each edge
+        if (i < 0) { i = -1 - i; j = N - 1 - j; }
+        else if (i >= N) { i = 2 * N - 1 - i; j = N - 1 - j; }
+        if (j < 0) { j = -1 - j; i = N - 1 - i; }
+        else if (j >= N) { j = 2 * N - 1 - j; i = N - 1 - i; }
+        return img->at(std::clamp(i, 0, N - 1), std::clamp(j, 0, N - 1));
+    }
+    void sample(const dvec3& w, float* out, double& texelSr) const {
+        dvec2 uv = dirToOcta(w);
+        double x = uv.x * N - 0.5, y = uv.y * N - 0.5;
+        int i0 = floorToInt(x), j0 = floorToInt(y);
+        double fx = x - i0, fy = y - j0;
+        const float* p[4] = {fetch(i0, j0), fetch(i0 + 1, j0), fetch(i0, j0 + 1), fetch(i0 + 1, j0 + 1)};
+        double wt[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
+        blend4(p, wt, out);
+        texelSr = 4.0 * kPi / (double(N) * N);
+    }
+};
+
+// Calls fn(sampler) with the sampler for the source layout.
+template <class Fn>
+auto withSampler(const Image& src, Layout from, Fn&& fn) {
+    switch (from) {
+        case Layout::latlong: return fn(LatlongSampler(src));
+        case Layout::sphere: return fn(DiscSampler<0>(src));
+        case Layout::angular: return fn(DiscSampler<1>(src));
+        case Layout::paraboloid: return fn(DiscSampler<2>(src));
+        case Layout::octahedral: return fn(OctaSampler(src));
+        default: return fn(CubeSampler(src, from));
+    }
+}
+
+}  // namespace ibl::detail
