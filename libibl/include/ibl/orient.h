@@ -24,6 +24,19 @@ namespace ibl {
 
 using dmat3 = glm::dmat3;
 
+// How the face image stored in a file slot is turned to become our face
+// image (docs/conventions.md). With face-plane coordinates (a right, b down,
+// each in [-1, 1], CONVENTIONS.md "cube"), the slot's point (a, b) lands at
+// our face's point:
+//   identity (a, b)     rotate90cw (-b, a)    rotate180 (-a, -b)
+//   rotate90ccw (b, -a) flipH (-a, b)         flipV (a, -b)
+//   transpose (b, a)    antitranspose (-b, -a)
+// ("cw": the image as displayed, top row first, turns clockwise.)
+enum class FaceOrient : unsigned char {
+    identity, rotate90cw, rotate180, rotate90ccw, flipH, flipV, transpose, antitranspose
+};
+dvec2 orientFacePoint(FaceOrient o, dvec2 slotAb);
+
 // Rotation of the environment by yaw (about +Y), then pitch (about +X), then
 // roll (about +Z), degrees, right-handed: R = Ry(yaw) * Rx(pitch) * Rz(roll).
 // A positive yaw of 90 moves the content at +Z (latlong centre) to +X
@@ -40,6 +53,8 @@ struct Convention {
     // For cube layouts: slot k of a file in this convention holds our face
     // faceInSlot[k] (identity for most presets).
     std::array<int, 6> faceInSlot{0, 1, 2, 3, 4, 5};
+    // ... turned by faceOrientInSlot[k] (identity for most presets).
+    std::array<FaceOrient, 6> faceOrientInSlot{};
     bool cubeOnly = false;  // meaningful only for cube-layout files
 };
 const std::vector<Convention>& conventions();
@@ -47,6 +62,11 @@ Result<Convention> findConvention(std::string_view name);
 
 // Reorders the faces of a cube-layout image held in a file of convention c
 // into our face order (in place; a no-op for the identity order).
+// Slot k is the region cubeGrid(layout) gives face index k, read in table
+// orientation (un-turning the cross cells marked rotated180). Faces are
+// moved and turned texel for texel (exact). Non-cube layouts, sizes that do
+// not fit the layout and a faceInSlot that is not a permutation are left
+// unchanged (the last is asserted in debug builds).
 void applyCubeFaceOrder(Image& cubeImage, Layout layout, const Convention& c);
 
 }  // namespace ibl
