@@ -355,7 +355,6 @@ TEST(Orient, CubePresetsMatchToolFaceTables) {
             Image img = makeCube(layout, n, tool.slotDirOurs);
             Image before = img;
             applyCubeFaceOrder(img, layout, c);
-            const CubeGrid& g = cubeGrid(layout);
             LayoutMap map(layout, img.width, img.height);
             for (int y = 0; y < img.height; ++y)
                 for (int x = 0; x < img.width; ++x) {
@@ -369,7 +368,6 @@ TEST(Orient, CubePresetsMatchToolFaceTables) {
                     ASSERT_LT(dist(c.worldFromFile * d, stored), 1e-6)
                         << tool.preset << " " << layoutName(layout) << " texel " << x << "," << y;
                 }
-            (void)g;
         }
     }
 }
@@ -389,7 +387,7 @@ TEST(Orient, CubeLandmarks) {
     // -X face centre is cubeFaceToDirection(1, 0, 0).
     EXPECT_LT(dist(leftYUpToOurs(glFaceDir(0, 0, 0)), cubeFaceToDirection(1, 0, 0)), 1e-15);
     // GL +X face, top-left texel corner (a, b) = (-1, -1): g = (1, 1, 1) -> ours (-1, 1, 1),
-    // our -X face at (a, b) = (-1, -1) is -X - (-Z) - (-Y)... = (-1, 1, 1) as well.
+    // our -X face at (a, b) = (-1, -1): -X + (-1)(-Z) + (-1)(-Y) = (-1, 1, 1) as well.
     EXPECT_LT(dist(leftYUpToOurs(glFaceDir(0, -1, -1)), cubeFaceToDirection(1, -1, -1) * std::sqrt(3.0)), 1e-12);
     // Unreal: the D3D +Z face is UE up (+Z) = our +Y.
     EXPECT_LT(dist(unrealToOurs(glFaceDir(4, 0, 0)), {0, 1, 0}), 1e-15);
@@ -434,7 +432,7 @@ TEST(Orient, ApplyCubeFaceOrderMovesDistinctFaces) {
     EXPECT_EQ(at(2, 0, 0)[0], 2.0f);
     EXPECT_EQ(at(2, 0, 0)[1], 1.0f);
     EXPECT_EQ(at(2, 0, 1)[1], 0.0f);
-    for (float v : {0.5f}) EXPECT_EQ(at(3, 1, 1)[2], v);  // other channels travel along
+    EXPECT_EQ(at(3, 1, 1)[2], 0.5f);  // the other channels travel along
 }
 
 TEST(Orient, OrientFacePointTable) {
