@@ -52,6 +52,19 @@ inline double energy(const Image& img, Layout l, int c = 0) {
 // layout's Jacobian (independent of the converter's own sampling).
 inline double texelAverage(const LayoutMap& m, int i, int j, int n, const std::function<double(const dvec3&)>& f) {
     double num = 0, den = 0;
+    // texels across a disc rim: a much finer grid (directions change fast there)
+    for (int k = 0; k < 4; ++k) {
+        dvec3 w;
+        if (!m.toDirection((i + (k & 1) * 0.999999) / m.width(), (j + (k >> 1) * 0.999999) / m.height(), w) &&
+            m.texelSolidAngle(i, j) > 0) {
+            // ~1000 reference points on the in-disc part
+            double full = m.jacobian(texelCentre(i, m.width()), texelCentre(j, m.height()));
+            full = full > 0 ? full / (double(m.width()) * m.height()) : m.texelSolidAngle(i, j);
+            double frac = std::clamp(m.texelSolidAngle(i, j) / full, 1e-6, 1.0);
+            n = std::max(n, std::min(256, int(32 / std::sqrt(frac))));
+            break;
+        }
+    }
     for (int b = 0; b < n; ++b)
         for (int a = 0; a < n; ++a) {
             double u = (i + (a + 0.5) / n) / m.width(), v = (j + (b + 0.5) / n) / m.height();

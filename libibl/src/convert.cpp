@@ -32,6 +32,9 @@ namespace {
 
 constexpr double kHotRatio = 8.0;
 constexpr int kRefine = 4;
+// A texel at most this many source texels wide (along both axes) takes one
+// bilinear tap: the tent kernel already spans two source texels.
+constexpr double kSingleTap = 2.0;
 
 bool isDiscLayout(Layout l) { return l == Layout::sphere || l == Layout::angular || l == Layout::paraboloid; }
 
@@ -45,6 +48,47 @@ bool straddlesRim(Layout to, int W, int H, int i, int j) {
     double fx = std::max(std::fabs(x0), std::fabs(x1)), fy = std::max(std::fabs(y0), std::fabs(y1));
     (void)W;
     return nx * nx + ny * ny < 1.0 && fx * fx + fy * fy > 1.0;
+}
+
+// Direction of the point of texel (i, j) nearest the centre of its disc,
+// pulled just inside the rim.
+bool nearestDiscDirection(const LayoutMap& m, Layout to, int i, int j, dvec3& w) {
+    const int D = m.height();
+    const bool back = to == Layout::paraboloid && i >= D;
+    const int ii = back ? i - D : i;
+    double x0 = 2.0 * ii / D - 1, x1 = 2.0 * (ii + 1) / D - 1;
+    double y0 = 2.0 * j / D - 1, y1 = 2.0 * (j + 1) / D - 1;  // y down here
+    double x = std::clamp(0.0, x0, x1), y = std::clamp(0.0, y0, y1);
+    double r = std::sqrt(x * x + y * y);
+    if (r >= 1.0) return false;
+    // move slightly into the texel from its nearest point, staying in the disc
+    double cx = 0.5 * (x0 + x1), cy = 0.5 * (y0 + y1);
+    double t = 0.01, px = x, py = y;
+    for (int it = 0; it < 40; ++it, t *= 0.5) {
+        px = x + t * (cx - x);
+        py = y + t * (cy - y);
+        if (px * px + py * py < 1.0) break;
+    }
+    if (px * px + py * py >= 1.0) return false;
+    x = px;
+    y = py;
+    double u = (to == Layout::paraboloid) ? ((x + 1) * 0.25 + (back ? 0.5 : 0.0)) : 0.5 * (x + 1);
+    double v = 0.5 * (y + 1);
+    return m.toDirection(u, v, w);
+}
+
+// Solid angle the texel would have if its disc extended past the rim (the
+// density continued outward), to measure a rim texel's in-disc fraction.
+double fullTexelSolidAngle(Layout to, int W, int H, int i, int j) {
+    const int D = H;
+    const int ii = (to == Layout::paraboloid && i >= D) ? i - D : i;
+    double x = 2.0 * (ii + 0.5) / D - 1, y = 2.0 * (j + 0.5) / D - 1;
+    double r2 = std::min(x * x + y * y, 1.0);
+    double density = to == Layout::sphere ? 4.0
+                     : to == Layout::angular ? angularDensity(std::sqrt(r2))
+                                             : paraboloidDensity(r2);
+    (void)W;
+    return std::max(density, 1e-3) * 4.0 / (double(D) * D);
 }
 
 struct TexelJob {
@@ -87,16 +131,82 @@ double averageTexel(const Sampler& s, const TexelJob& job, int i, int j, int nu,
     return wsum;
 }
 
-// Angular extent (radians) of the texel along u and v, from its edge midpoints.
-void texelExtents(const LayoutMap& m, int i, int j, const dvec3& wc, double& lenU, double& lenV) {
-    const double W = m.width(), H = m.height();
-    double uc = texelCentre(i, m.width()), vc = texelCentre(j, m.height());
-    dvec3 a, b;
-    bool okU = m.toDirection(uc - 0.5 / W, vc, a) && m.toDirection(uc + 0.5 / W, vc, b);
-    lenU = okU ? glm::length(b - a) : -1;
-    bool okV = m.toDirection(uc, vc - 0.5 / H, a) && m.toDirection(uc, vc + 0.5 / H, b);
-    lenV = okV ? glm::length(b - a) : -1;
-    (void)wc;
+// Angular extent (radians) of texel (i, j) along u and v, from the
+// directions of its four corners (pulled 1e-6 of a texel inside, and for
+// texels across a disc rim, towards the texel's innermost point until they
+// hold data). Negative when no corner holds data.
+void texelExtents(const LayoutMap& m, Layout to, int i, int j, double& lenU, double& lenV) {
+    const double W = m.width(), H = m.height(), e = 1e-6;
+    dvec3 inner;
+    bool haveInner = isDiscLayout(to) && nearestDiscDirection(m, to, i, j, inner);
+    dvec2 innerUv = haveInner ? m.toUv(inner) : dvec2(texelCentre(i, m.width()), texelCentre(j, m.height()));
+    dvec3 c[4];
+    for (int k = 0; k < 4; ++k) {
+        dvec2 uv((i + ((k & 1) ? 1 - e : e)) / W, (j + ((k >> 1) ? 1 - e : e)) / H);
+        bool ok = m.toDirection(uv.x, uv.y, c[k]);
+        for (int it = 0; !ok && haveInner && it < 30; ++it) {  // bisect towards the inner point
+            uv = 0.5 * (uv + innerUv);
+            ok = m.toDirection(uv.x, uv.y, c[k]);
+        }
+        if (!ok) {
+            lenU = lenV = -1;
+            return;
+        }
+    }
+    lenU = std::max(glm::length(c[1] - c[0]), glm::length(c[3] - c[2]));
+    lenV = std::max(glm::length(c[2] - c[0]), glm::length(c[3] - c[1]));
+}
+
+// Angular extent (radians) of a texel with data at its centre wc, along u
+// and v, from each layout's metric (|dw/du| / W, |dw/dv| / H), taken at the
+// texel's worst point where it matters (latlong rows: the edge nearer the
+// equator; discs: the outer edge).
+void texelExtentsAnalytic(Layout to, int W, int H, int j, const dvec3& wc, double& lenU, double& lenV) {
+    switch (to) {
+        case Layout::latlong: {
+            double b0 = kPi * (0.5 - double(j) / H), b1 = kPi * (0.5 - double(j + 1) / H);
+            double cosMax = (b0 > 0 && b1 < 0) ? 1.0 : std::max(std::cos(b0), std::cos(b1));
+            lenU = kTwoPi / W * cosMax;
+            lenV = kPi / H;
+            return;
+        }
+        case Layout::sphere:
+        case Layout::angular: {
+            // radial and tangential scales of the map, projected on the image axes
+            dvec2 p = to == Layout::sphere ? dirToSphere(wc) : dirToAngular(wc);
+            double r = std::sqrt(p.x * p.x + p.y * p.y);
+            double radial, tangential;
+            if (to == Layout::sphere) {
+                double ro = std::min(r + 1.5 / W, 1.0 - 1e-9);  // outer edge: d theta / dr grows to the rim
+                radial = 2.0 / std::sqrt(1.0 - ro * ro);
+                tangential = 2.0 * std::sqrt(std::max(0.0, 1.0 - r * r));
+            } else {
+                radial = kPi;
+                tangential = r > 1e-9 ? std::sin(kPi * r) / r : kPi;
+            }
+            double cx = r > 1e-12 ? p.x / r : 1.0, cy = r > 1e-12 ? p.y / r : 0.0;
+            lenU = (2.0 / W) * std::hypot(radial * cx, tangential * cy);
+            lenV = (2.0 / W) * std::hypot(radial * cy, tangential * cx);
+            return;
+        }
+        case Layout::octahedral: lenU = lenV = -1; return;  // no closed form: measured from the corners
+        case Layout::paraboloid: {
+            double x, y;
+            dirToParaboloid(wc, x, y);
+            double r2 = x * x + y * y;
+            lenU = lenV = (2.0 / H) * 2.0 / (1.0 + r2 * 0.8);  // conformal scale 2 / (1 + r^2), slack for the texel
+            return;
+        }
+        default: {
+            double a, b;
+            dirToFace(wc, a, b);
+            int N = cubeFaceSize(to, W, H);
+            double q = 1.0 + a * a + b * b;
+            lenU = (2.0 / N) * std::sqrt(1.0 + b * b) / q;
+            lenV = (2.0 / N) * std::sqrt(1.0 + a * a) / q;
+            return;
+        }
+    }
 }
 
 template <class Sampler>
@@ -116,13 +226,19 @@ void convertTexel(const Sampler& s, const TexelJob& job, Layout to, int i, int j
     double lenU = -1, lenV = -1;
     if (centre) {
         s.sample(toFile(job, wc), rgb, srcSr);
-        double dstSr = dm.jacobian(uc, vc) / (double(W) * H);
-        if (!rim && dstSr <= srcSr) {  // upsampling: one bilinear tap
+        texelExtentsAnalytic(to, W, H, j, wc, lenU, lenV);
+        if (lenU < 0) texelExtents(dm, to, i, j, lenU, lenV);
+        if (!rim && std::max(lenU, lenV) <= kSingleTap * std::sqrt(srcSr)) {  // upsampling: one bilinear tap
             out[0] = rgb[0], out[1] = rgb[1], out[2] = rgb[2];
             if (outC == 4) out[3] = 1.0f;
             return;
         }
-        texelExtents(dm, i, j, wc, lenU, lenV);
+    } else {
+        texelExtents(dm, to, i, j, lenU, lenV);
+    }
+    if (!(srcSr > 0) && lenU > 0) {  // rim texel without a centre: source resolution at a corner
+        dvec3 w;
+        if (nearestDiscDirection(dm, to, i, j, w)) s.sample(toFile(job, w), rgb, srcSr);
     }
     double srcLen = std::sqrt(std::max(srcSr, 1e-300));
     double isoLen = centre ? std::sqrt(dm.jacobian(uc, vc) / (double(W) * H)) : 0.0;
@@ -134,7 +250,14 @@ void convertTexel(const Sampler& s, const TexelJob& job, Layout to, int i, int j
         return static_cast<int>(std::clamp(n, 1.0, double(job.maxSub)));
     };
     int nu = count(lenU), nv = count(lenV);
-    if (rim) nu = std::max(nu, 8), nv = std::max(nv, 8);
+    if (rim) {
+        // a texel across the rim: enough sub-samples that ~256 land on its
+        // in-disc part (directions change fastest there)
+        double fraction = dm.texelSolidAngle(i, j) / fullTexelSolidAngle(to, W, H, i, j);
+        int nr = static_cast<int>(std::ceil(8.0 / std::sqrt(std::clamp(fraction, 1e-6, 1.0))));
+        nu = std::max(nu, std::min(nr, 64));
+        nv = std::max(nv, std::min(nr, 64));
+    }
     double acc[3], maxLum;
     double wsum = averageTexel(s, job, i, j, nu, nv, acc, maxLum);
     if (wsum > 0 && nu * nv > 1) {
@@ -143,6 +266,16 @@ void convertTexel(const Sampler& s, const TexelJob& job, Layout to, int i, int j
         if (maxLum > 0 && maxLum > kHotRatio * meanLum) {
             int ru = std::min(job.maxSub * 2, nu * kRefine), rv = std::min(job.maxSub * 2, nv * kRefine);
             wsum = averageTexel(s, job, i, j, ru, rv, acc, maxLum);
+        }
+    }
+    if (!(wsum > 0) && rim) {
+        // a rim texel whose in-disc sliver no sub-sample hit: sample the
+        // direction of its point nearest the disc centre
+        dvec3 w;
+        if (nearestDiscDirection(dm, to, i, j, w)) {
+            s.sample(toFile(job, w), rgb, srcSr);
+            for (int c = 0; c < 3; ++c) acc[c] = rgb[c];
+            wsum = 1.0;
         }
     }
     if (!(wsum > 0)) {

@@ -21,11 +21,19 @@ const CubeGrid kHstrip{6, 1, {{{0, 0, false}, {1, 0, false}, {2, 0, false}, {3, 
 const CubeGrid kHcross{4, 3, {{{0, 1, false}, {2, 1, false}, {1, 0, true}, {1, 2, true}, {1, 1, false}, {3, 1, false}}}};
 const CubeGrid kVcross{3, 4, {{{0, 1, false}, {2, 1, false}, {1, 0, true}, {1, 2, true}, {1, 1, false}, {1, 3, true}}}};
 
-// Face shown in grid cell (col, row), or -1.
+// Face shown in grid cell (col, row), or -1 (a table built once per grid).
+struct CellTable {
+    int face[6][6];
+    explicit CellTable(const CubeGrid& g) {
+        for (auto& r : face)
+            for (int& f : r) f = -1;
+        for (int f = 0; f < 6; ++f) face[g.cells[f].row][g.cells[f].col] = f;
+    }
+};
 int cellFace(const CubeGrid& g, int col, int row) {
-    for (int f = 0; f < 6; ++f)
-        if (g.cells[f].col == col && g.cells[f].row == row) return f;
-    return -1;
+    static const CellTable tv(kVstrip), th(kHstrip), thc(kHcross), tvc(kVcross);
+    const CellTable& t = &g == &kHstrip ? th : &g == &kHcross ? thc : &g == &kVcross ? tvc : tv;
+    return t.face[row][col];
 }
 }  // namespace
 

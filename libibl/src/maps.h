@@ -233,6 +233,10 @@ struct GaussLegendre {
 
 template <class HOverR2>
 double discRectSolidAngle(double x0, double y0, double x1, double y1, HOverR2 hOverR2, double H1) {
+    // a texel that does not reach into the disc holds no data (exactly 0, not round-off)
+    double nx = std::clamp(0.0, std::min(x0, x1), std::max(x0, x1));
+    double ny = std::clamp(0.0, std::min(y0, y1), std::max(y0, y1));
+    if (nx * nx + ny * ny >= 1.0) return 0.0;
     static const GaussLegendre<10> gl;
     const double* gx = gl.x;
     const double* gw = gl.w;

@@ -40,7 +40,8 @@ struct LatlongSampler {
             j = 2 * H - 1 - j;
             i += W / 2;
         }
-        i %= W;
+        if (i >= W) i -= W;  // taps are at most one texel past an edge
+        if (i >= W) i -= W;
         if (i < 0) i += W;
         return img->at(i, j);
     }
@@ -52,7 +53,10 @@ struct LatlongSampler {
         const float* p[4] = {fetch(i0, j0), fetch(i0 + 1, j0), fetch(i0, j0 + 1), fetch(i0 + 1, j0 + 1)};
         double wt[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
         blend4(p, wt, out);
-        double cb = std::max(std::sqrt(std::max(0.0, 1.0 - w.y * w.y)), 0.5 * kPi / H);
+        // Rows within 7.2 degrees of a pole count as no finer than at 82.8
+        // degrees: their texels are wedges narrower than any output resolves,
+        // and sizing footprints by them would sample the caps without end.
+        double cb = std::max(std::sqrt(std::max(0.0, 1.0 - w.y * w.y)), 0.125);
         texelSr = (kTwoPi / W) * (kPi / H) * cb;
     }
 };
@@ -70,16 +74,19 @@ struct CubeSampler {
         }
         return img->at(c.col * N + i, c.row * N + j);
     }
-    // A tap possibly beyond the face edge: fetch the texel of the neighbouring
-    // face that holds the direction of the virtual texel centre.
-    const float* fetch(int f, int i, int j) const {
-        if (i >= 0 && i < N && j >= 0 && j < N) return texel(f, i, j);
+    // A tap beyond the face edge: the bilinear value of the neighbouring face
+    // at the direction of the virtual texel centre (taps clamped to that face).
+    void fetchAcross(int f, int i, int j, float* out) const {
         dvec3 d = faceToDir(f, 2.0 * (i + 0.5) / N - 1.0, 2.0 * (j + 0.5) / N - 1.0);
         double a, b;
         int g = dirToFace(d, a, b);
-        int ii = std::clamp(floorToInt((a + 1) * 0.5 * N), 0, N - 1);
-        int jj = std::clamp(floorToInt((b + 1) * 0.5 * N), 0, N - 1);
-        return texel(g, ii, jj);
+        double x = std::clamp((a + 1) * 0.5 * N - 0.5, 0.0, N - 1.0), y = std::clamp((b + 1) * 0.5 * N - 0.5, 0.0, N - 1.0);
+        int i0 = std::min(floorToInt(x), N - 2 < 0 ? 0 : N - 2), j0 = std::min(floorToInt(y), N - 2 < 0 ? 0 : N - 2);
+        int i1 = std::min(i0 + 1, N - 1), j1 = std::min(j0 + 1, N - 1);
+        double fx = x - i0, fy = y - j0;
+        const float* p[4] = {texel(g, i0, j0), texel(g, i1, j0), texel(g, i0, j1), texel(g, i1, j1)};
+        double wt[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
+        blend4(p, wt, out);
     }
     void sample(const dvec3& w, float* out, double& texelSr) const {
         double a, b;
@@ -87,9 +94,24 @@ struct CubeSampler {
         double x = (a + 1) * 0.5 * N - 0.5, y = (b + 1) * 0.5 * N - 0.5;
         int i0 = floorToInt(x), j0 = floorToInt(y);
         double fx = x - i0, fy = y - j0;
-        const float* p[4] = {fetch(f, i0, j0), fetch(f, i0 + 1, j0), fetch(f, i0, j0 + 1), fetch(f, i0 + 1, j0 + 1)};
         double wt[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
-        blend4(p, wt, out);
+        if (i0 >= 0 && j0 >= 0 && i0 + 1 < N && j0 + 1 < N) {
+            const float* p[4] = {texel(f, i0, j0), texel(f, i0 + 1, j0), texel(f, i0, j0 + 1), texel(f, i0 + 1, j0 + 1)};
+            blend4(p, wt, out);
+        } else {  // near a face edge: taps beyond it come from the neighbour
+            float tap[4][3];
+            const float* p[4];
+            for (int k = 0; k < 4; ++k) {
+                int i = i0 + (k & 1), j = j0 + (k >> 1);
+                if (i >= 0 && i < N && j >= 0 && j < N) {
+                    p[k] = texel(f, i, j);
+                } else {
+                    fetchAcross(f, i, j, tap[k]);
+                    p[k] = tap[k];
+                }
+            }
+            blend4(p, wt, out);
+        }
         texelSr = (4.0 / (double(N) * N)) * faceJacobian(a, b);
     }
 };
@@ -101,12 +123,12 @@ struct DiscSampler {
     const Image* img;
     int W, H, D;
     explicit DiscSampler(const Image& im) : img(&im), W(im.width), H(im.height), D(im.height) {}
-    // Does texel (i, j) of a disc touch the unit disc? (closest point test)
+    // Is the centre of texel (i, j) inside the disc? Only such texels are
+    // trusted: files from other tools often hold black or junk in rim
+    // texels whose centre is outside.
     bool touches(int i, int j) const {
-        double x0 = 2.0 * i / D - 1, x1 = 2.0 * (i + 1) / D - 1;
-        double y0 = 2.0 * j / D - 1, y1 = 2.0 * (j + 1) / D - 1;
-        double cx = std::clamp(0.0, x0, x1), cy = std::clamp(0.0, y0, y1);
-        return cx * cx + cy * cy < 1.0;
+        double x = 2.0 * (i + 0.5) / D - 1, y = 2.0 * (j + 0.5) / D - 1;
+        return x * x + y * y <= 1.0;
     }
     void sample(const dvec3& w, float* out, double& texelSr) const {
         double x, y;

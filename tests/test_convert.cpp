@@ -1,0 +1,253 @@
+// Conversion: constants exact, energy kept with a real-size sun, no aliasing
+// on a fine checker, smooth probes within 0.2% of the analytic texel
+// average, seamless upsampling, and the orientation applied as documented.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstdio>
+
+#include "ibl/convert.h"
+#include "ibl/orient.h"
+#include "maps.h"
+#include "test_util.h"
+
+using namespace ibl;
+using namespace ibl::test;
+
+namespace {
+
+long long smallSize(Layout l) { return isCubeLayout(l) ? 12 : 40; }
+
+Image make(Layout l, long long n, const RadianceFn& f) {
+    auto s = layoutImageSize(l, n);
+    EXPECT_TRUE(s.ok());
+    return pointSampled(l, s->width, s->height, f);
+}
+
+// 4096 x 2048 latlong: sky of 1 and a 0.27-degree sun of 1e5 at `sunDir`,
+// the sun's texels holding their exact coverage (16 x 16 sub-samples).
+Image sunProbe(int W, const dvec3& sunDir, double halfAngle) {
+    int H = W / 2;
+    Image img(W, H, 3, 1.0f);
+    LayoutMap m(Layout::latlong, W, H);
+    double cosT = std::cos(halfAngle);
+    dvec2 c = m.toUv(sunDir);
+    int ci = int(c.x * W), cj = int(c.y * H);
+    int r = int(std::ceil(halfAngle / (kPi / H))) + 3;
+    for (int j = std::max(0, cj - r); j < std::min(H, cj + r + 1); ++j)
+        for (int i = ci - 4 * r; i <= ci + 4 * r; ++i) {
+            int ii = ((i % W) + W) % W;
+            const int n = 16;
+            int in = 0;
+            for (int b = 0; b < n; ++b)
+                for (int a = 0; a < n; ++a) {
+                    dvec3 w;
+                    m.toDirection((ii + (a + 0.5) / n) / W, (j + (b + 0.5) / n) / H, w);
+                    in += glm::dot(w, sunDir) >= cosT;
+                }
+            float v = float(1.0 + (1e5 - 1.0) * in / double(n * n));
+            float* p = img.at(ii, j);
+            p[0] = p[1] = p[2] = v;
+        }
+    return img;
+}
+
+bool crossesRim(const LayoutMap& m, int i, int j) {
+    for (int k = 0; k < 4; ++k) {
+        dvec3 w;
+        if (!m.toDirection((i + (k & 1) * 0.999999) / m.width(), (j + (k >> 1) * 0.999999) / m.height(), w))
+            return true;
+    }
+    return false;
+}
+
+}  // namespace
+
+TEST(Convert, ConstantIsExactEveryPair) {
+    auto one = [](const dvec3&, double* v) { v[0] = 0.25, v[1] = 1.5, v[2] = 3.0; };
+    for (Layout from : kAllLayouts) {
+        Image src = make(from, smallSize(from), one);
+        for (Layout to : kAllLayouts) {
+            for (long long n : {smallSize(to) / 2 * 2, smallSize(to) * 4}) {  // down and up
+                auto out = convert(src, from, to, n);
+                ASSERT_TRUE(out.ok()) << out.error().message;
+                LayoutMap m(to, out->width, out->height);
+                for (int j = 0; j < out->height; ++j)
+                    for (int i = 0; i < out->width; ++i) {
+                        const float* p = out->at(i, j);
+                        if (m.texelSolidAngle(i, j) == 0) {
+                            ASSERT_EQ(p[0], 0.0f);
+                            ASSERT_EQ(p[3], 0.0f) << "empty texel alpha";
+                            continue;
+                        }
+                        ASSERT_NEAR(p[0], 0.25, 1e-6) << layoutName(from) << "->" << layoutName(to) << " " << i << "," << j;
+                        ASSERT_NEAR(p[1], 1.5, 1e-6);
+                        ASSERT_NEAR(p[2], 3.0, 1e-6);
+                        if (out->channels == 4) {
+                            ASSERT_EQ(p[3], 1.0f);
+                        }
+                    }
+            }
+        }
+    }
+}
+
+// Energy (integral of L over the sphere) within 0.1% for a real-size sun,
+// at several sun positions (face centre, near a cube edge, near the pole).
+TEST(Convert, EnergyKeptWithRealSizeSun) {
+    const int W = fastMode() ? 2048 : 4096;
+    const double half = 0.135 * kPi / 180;
+    struct Target {
+        Layout l;
+        long long n;
+    } targets[] = {{Layout::vstrip, 32}, {Layout::vstrip, 128}, {Layout::latlong, 256}, {Layout::sphere, 512},
+                   {Layout::angular, 512}, {Layout::octahedral, 512}, {Layout::paraboloid, 512}, {Layout::hcross, 64}};
+    for (dvec3 sun : {glm::normalize(dvec3(0.3, 0.5, 0.8)), glm::normalize(dvec3(1, 0.999, 0.2)),
+                      glm::normalize(dvec3(0.05, 1, 0.02))}) {
+        Image src = sunProbe(W, sun, half);
+        double e0 = energy(src, Layout::latlong);
+        for (const Target& t : targets) {
+            auto t0 = std::chrono::steady_clock::now();
+            auto out = convert(src, Layout::latlong, t.l, t.n);
+            double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            ASSERT_TRUE(out.ok());
+            double e1 = energy(*out, t.l);
+            std::printf("  sun (%.2f,%.2f,%.2f) -> %s %lld: energy error %+.5f%% (%.2f s)\n", sun.x, sun.y, sun.z,
+                        layoutName(t.l), t.n, 100 * (e1 / e0 - 1), secs);
+            EXPECT_NEAR(e1 / e0, 1.0, 1e-3) << layoutName(t.l) << " " << t.n;
+        }
+    }
+}
+
+// A 4096 x 2048 checker of 16-pixel cells to a 16 and a 32 cube: every texel
+// within 1% of the contrast of its true average, computed independently by
+// a dense nearest-texel integration of the source over the output texel.
+TEST(Convert, CheckerDoesNotAlias) {
+    const int W = fastMode() ? 1024 : 4096, H = W / 2, cell = fastMode() ? 4 : 16;
+    Image src(W, H, 3);
+    for (int j = 0; j < H; ++j)
+        for (int i = 0; i < W; ++i) {
+            float v = ((i / cell + j / cell) % 2) ? 1.0f : 0.0f;
+            float* p = src.at(i, j);
+            p[0] = p[1] = p[2] = v;
+        }
+    LayoutMap sm(Layout::latlong, W, H);
+    auto lookup = [&](const dvec3& w) {
+        dvec2 uv = sm.toUv(w);
+        int i = std::min(W - 1, int(uv.x * W)), j = std::min(H - 1, int(uv.y * H));
+        return double(src.at(i, j)[0]);
+    };
+    for (long long n : {16LL, 32LL}) {
+        auto out = convert(src, Layout::latlong, Layout::vstrip, n);
+        ASSERT_TRUE(out.ok());
+        LayoutMap m(Layout::vstrip, out->width, out->height);
+        double worst = 0;
+        int ref = n == 16 ? 160 : 96;
+        for (int j = 0; j < out->height; ++j)
+            for (int i = 0; i < out->width; ++i) {
+                double truth = texelAverage(m, i, j, ref, lookup);
+                worst = std::max(worst, std::fabs(out->at(i, j)[0] - truth));
+            }
+        std::printf("  checker -> %lld cube: worst texel error %.4f of the contrast\n", n, worst);
+        EXPECT_LT(worst, 0.01) << "cube " << n;
+    }
+}
+
+// Smooth probes: every texel within 0.2% of the analytic texel average, for
+// every target layout, downsampling and upsampling.
+TEST(Convert, SmoothProbeMatchesAnalyticAverage) {
+    auto L = [](const dvec3& w) { return 1.0 + 0.6 * w.y + 0.3 * w.x * w.z - 0.2 * w.z; };
+    auto f = [&](const dvec3& w, double* v) { v[0] = v[1] = v[2] = L(w); };
+    for (Layout from : {Layout::latlong, Layout::vstrip, Layout::octahedral, Layout::angular}) {
+        // octahedral: bilinear across its creases is first order, so a finer source
+        Image src = make(from, isCubeLayout(from) ? 128 : from == Layout::octahedral ? 1024 : 512, f);
+        for (Layout to : kAllLayouts) {
+            for (long long n : {isCubeLayout(to) ? 24LL : 96LL, isCubeLayout(to) ? 256LL : 1024LL}) {
+                auto out = convert(src, from, to, n);
+                ASSERT_TRUE(out.ok());
+                LayoutMap m(to, out->width, out->height);
+                double worst = 0;
+                int step = n > 200 ? 7 : 1;  // subsample the big outputs
+                for (int j = 0; j < out->height; j += step)
+                    for (int i = 0; i < out->width; i += step) {
+                        if (m.texelSolidAngle(i, j) == 0) continue;
+                        double truth = texelAverage(m, i, j, 12, L);
+                        if (truth == 0) continue;  // a rim sliver the reference grid misses
+                        double e = std::fabs(out->at(i, j)[0] / truth - 1);
+                        // Texels across a disc rim: there the direction is a square-root
+                        // function of the image position (d theta / dr ~ 1 / sqrt(1 - r^2)),
+                        // so any midpoint rule (ours and the reference's) converges only as
+                        // h^1.5; such texels are held to 1% and counted apart.
+                        if (crossesRim(m, i, j)) {
+                            EXPECT_LT(e, 1e-2) << layoutName(from) << " -> " << layoutName(to) << " rim texel " << i << "," << j;
+                            continue;
+                        }
+                        if (e > worst && e > 2e-3 && std::getenv("IBL_DEBUG"))
+                            std::printf("%s->%s %lld texel %d,%d got %g truth %g sr %g\n", layoutName(from), layoutName(to), n, i, j, out->at(i, j)[0], truth, m.texelSolidAngle(i, j));
+                        worst = std::max(worst, e);
+                    }
+                EXPECT_LT(worst, 2e-3) << layoutName(from) << " -> " << layoutName(to) << " " << n;
+            }
+        }
+    }
+}
+
+// Upsampling a small cube is seamless: across face edges the result follows
+// the smooth probe (a seam would show as a jump of a texel's gradient).
+TEST(Convert, UpsamplingIsSeamless) {
+    auto L = [](const dvec3& w) { return 2.0 + w.x + 0.5 * w.y - 0.7 * w.z; };
+    auto f = [&](const dvec3& w, double* v) { v[0] = v[1] = v[2] = L(w); };
+    for (Layout from : {Layout::vstrip, Layout::hcross, Layout::octahedral, Layout::latlong}) {
+        Image src = make(from, isCubeLayout(from) ? 16 : 128, f);
+        auto out = convert(src, from, Layout::latlong, 512);
+        ASSERT_TRUE(out.ok());
+        LayoutMap m(Layout::latlong, 512, 256);
+        double worst = 0;
+        for (int j = 0; j < 256; ++j)
+            for (int i = 0; i < 512; ++i) {
+                dvec3 w;
+                m.texelDirection(i, j, w);
+                worst = std::max(worst, std::fabs(out->at(i, j)[0] - L(w)) / L(w));
+            }
+        // bilinear on a 16-texel face: O(texel^2) = ~0.5% away from seams
+        EXPECT_LT(worst, 0.01) << layoutName(from);
+    }
+}
+
+// worldFromFile: the content at file direction d appears at world M d.
+TEST(Convert, AppliesWorldFromFile) {
+    dvec3 d = glm::normalize(dvec3(0.2, 0.3, 0.9));
+    auto cap = [&](const dvec3& w, double* v) { v[0] = v[1] = v[2] = glm::dot(w, d) > std::cos(0.2) ? 10.0 : 0.0; };
+    Image src = make(Layout::latlong, 256, cap);
+    ConvertOptions opt;
+    // Ry(90) written out (GLM is column-major): +Z -> +X, +X -> -Z
+    opt.worldFromFile = dmat3(dvec3(0, 0, -1), dvec3(0, 1, 0), dvec3(1, 0, 0));
+    auto out = convert(src, Layout::latlong, Layout::vstrip, 32, opt);
+    ASSERT_TRUE(out.ok());
+    LayoutMap m(Layout::vstrip, out->width, out->height);
+    dvec3 centroid(0);
+    for (int j = 0; j < out->height; ++j)
+        for (int i = 0; i < out->width; ++i) {
+            dvec3 w;
+            m.texelDirection(i, j, w);
+            centroid += w * double(out->at(i, j)[0]) * m.texelSolidAngle(i, j);
+        }
+    dvec3 want = opt.worldFromFile * d;
+    EXPECT_GT(glm::dot(glm::normalize(centroid), want), 0.9999);
+    EXPECT_NEAR(want.x, d.z, 1e-12);  // Ry(90) takes +Z to +X
+}
+
+TEST(Convert, DefaultSizes) {
+    EXPECT_EQ(defaultSizeParameter(Layout::latlong, 4096, 2048, Layout::vstrip), 1024);
+    EXPECT_EQ(defaultSizeParameter(Layout::latlong, 4096, 2048, Layout::latlong), 4096);
+    EXPECT_EQ(defaultSizeParameter(Layout::vstrip, 256, 1536, Layout::latlong), 1024);
+    EXPECT_EQ(defaultSizeParameter(Layout::angular, 512, 512, Layout::angular), 512);
+}
+
+TEST(Convert, RejectsBadInputs) {
+    Image src(3, 7, 3);
+    EXPECT_FALSE(convert(src, Layout::latlong, Layout::vstrip, 8).ok());
+    Image ll(16, 8, 3, 1.0f);
+    EXPECT_FALSE(convert(ll, Layout::latlong, Layout::vstrip, -3).ok());
+    EXPECT_FALSE(convert(ll, Layout::latlong, Layout::latlong, 4000000000LL).ok());
+}
