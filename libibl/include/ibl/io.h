@@ -53,12 +53,14 @@ struct WriteOptions {
     std::string displayColorspace = "sRGB";     // PNG encoding
     Metadata metadata;                          // written as string attributes
     std::optional<Layout> layout;               // sets ibl:layout, envmap, face size
+                                                // (faces: the file is one square face of a set)
 };
 
 struct WriteReport {
     std::uint64_t halfOverflow = 0;     // values above 65504 clamped (half EXR)
     double clippedEnergyFraction = 0.0; // share of the sum of |values| removed by clamping
     std::uint64_t ldrClipped = 0;       // PNG values outside [0, 1] after encoding
+    bool alphaDropped = false;          // the format (HDR) cannot store the image's alpha
 };
 
 Result<WriteReport> writeImage(const std::string& path, const Image& img, const WriteOptions& opt = {});

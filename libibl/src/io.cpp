@@ -1,0 +1,729 @@
+// Probe image I/O: OpenImageIO for files, OpenColorIO for integer data and
+// PNG encoding (see io.h for the contract).
+//
+// Reading goes straight from ImageInput into the Image float buffer (one
+// read per contiguous run of wanted channels, with strides), so the peak is
+// the image plus OpenImageIO's conversion chunk. Writing goes through
+// write_scanlines in chunks of rows: a half or 8-bit file needs only a
+// chunk-sized conversion buffer, never a second full-size copy.
+//
+// Every file is written under a temporary name in the target folder and
+// renamed into place (rename() is atomic within one file system), so a
+// failure never leaves a partial file or clobbers an existing one.
+#include "ibl/io.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cassert>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <mutex>
+#include <random>
+#include <thread>
+
+#include <Imath/half.h>
+#include <OpenEXR/ImfEnvmap.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfMultiPartInputFile.h>
+#include <OpenEXR/ImfStandardAttributes.h>
+#include <OpenImageIO/imageio.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_reduce.h>
+
+#include "color.h"
+
+namespace ibl {
+namespace {
+
+namespace fs = std::filesystem;
+
+// ---- common helpers ---------------------------------------------------------
+
+// OpenImageIO's thread pool is process-wide. Use every core for pixel-format
+// conversion and OpenEXR's (de)compression; set once, before the first use.
+void ensureOiioThreads() {
+    static std::once_flag once;
+    std::call_once(once, [] {
+        const int n = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+        OIIO::attribute("threads", n);
+        OIIO::attribute("exr_threads", n);
+    });
+}
+
+// Library messages are one line: OpenImageIO's may hold several.
+std::string oneLine(std::string s) {
+    for (char& c : s)
+        if (c == '\n' || c == '\r') c = ' ';
+    while (!s.empty() && s.back() == ' ') s.pop_back();
+    constexpr std::size_t kMax = 300;
+    if (s.size() > kMax) s = s.substr(0, kMax) + "...";
+    return s.empty() ? std::string("unknown error") : s;
+}
+
+Error fileError(const std::string& path, const std::string& problem) {
+    return makeError(path + ": " + oneLine(problem));
+}
+
+std::string lower(std::string s) {
+    std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
+    return s;
+}
+
+// Replaces every "%s" of a faces pattern by the face name.
+std::string facePath(const std::string& pattern, int face) {
+    std::string out = pattern;
+    for (std::size_t p = out.find("%s"); p != std::string::npos; p = out.find("%s", p))
+        out.replace(p, 2, cubeFaceName(face));
+    return out;
+}
+
+Status checkFacesPattern(const std::string& pattern) {
+    if (pattern.find("%s") == std::string::npos)
+        return fileError(pattern, "the faces layout needs a file name pattern with %s (replaced by px nx py ny pz nz)");
+    return okStatus();
+}
+
+// ---- reading ----------------------------------------------------------------
+
+Status checkReadable(const std::string& path) {
+    std::error_code ec;
+    const fs::file_status st = fs::status(path, ec);
+    if (!fs::exists(st)) return fileError(path, "no such file");
+    if (fs::is_directory(st)) return fileError(path, "is a folder, not an image file");
+    // FIFOs and devices could block forever inside a reader.
+    if (!fs::is_regular_file(st)) return fileError(path, "not a regular file");
+    if (fs::file_size(path, ec) == 0 && !ec) return fileError(path, "empty file (0 bytes)");
+    return okStatus();
+}
+
+// Which file channel goes to which Image channel: rgb[0..2] are the file
+// channels of R, G, B (the same channel three times for luminance), alpha
+// is -1 when there is none.
+struct ChannelPlan {
+    std::array<int, 3> rgb{-1, -1, -1};
+    int alpha = -1;
+    bool luminance() const { return rgb[0] == rgb[1] && rgb[1] == rgb[2]; }
+};
+
+// Index of the channel called `name` (case-insensitive); failing that, of a
+// layer channel "<layer>.name" (first layer wins).
+int findChannel(const OIIO::ImageSpec& spec, const std::string& name) {
+    for (int c = 0; c < spec.nchannels; ++c)
+        if (lower(std::string(spec.channel_name(c))) == name) return c;
+    for (int c = 0; c < spec.nchannels; ++c) {
+        const std::string n = lower(std::string(spec.channel_name(c)));
+        if (n.size() > name.size() && n.ends_with("." + name)) return c;
+    }
+    return -1;
+}
+
+Result<ChannelPlan> planChannels(const std::string& path, const OIIO::ImageSpec& spec) {
+    ChannelPlan plan;
+    const int r = findChannel(spec, "r"), g = findChannel(spec, "g"), b = findChannel(spec, "b");
+    plan.alpha = spec.alpha_channel >= 0 ? spec.alpha_channel : findChannel(spec, "a");
+    if (plan.alpha < 0) plan.alpha = findChannel(spec, "alpha");
+    if (r >= 0 && g >= 0 && b >= 0) {
+        plan.rgb = {r, g, b};
+    } else if (const int y = findChannel(spec, "y"); y >= 0) {
+        plan.rgb = {y, y, y};
+    } else if (spec.nchannels == 1 || spec.nchannels == 2) {
+        // Unnamed grey (+ alpha): the first channel is the value.
+        plan.rgb = {0, 0, 0};
+        if (spec.nchannels == 2 && plan.alpha < 0) plan.alpha = 1;
+    } else {
+        std::string names;
+        for (int c = 0; c < spec.nchannels; ++c) names += (c ? ", " : "") + std::string(spec.channel_name(c));
+        return fileError(path, "no R, G, B or Y channels (channels: " + names + ")");
+    }
+    if (plan.alpha == plan.rgb[0]) plan.alpha = -1;
+    return plan;
+}
+
+// Reads the planned channels straight into img. Channels that are adjacent
+// both in the file and in img are read with one call (normally all of them).
+Status readPixels(const std::string& path, OIIO::ImageInput& in, const ChannelPlan& plan, Image& img) {
+    std::vector<std::pair<int, int>> wanted;  // (file channel, img channel), by file channel
+    const int colourSlots = plan.luminance() ? 1 : 3;
+    for (int s = 0; s < colourSlots; ++s) wanted.emplace_back(plan.rgb[s], s);
+    if (plan.alpha >= 0) wanted.emplace_back(plan.alpha, 3);
+    std::sort(wanted.begin(), wanted.end());
+    const OIIO::stride_t xstride = img.channels * sizeof(float);
+    const OIIO::stride_t ystride = xstride * img.width;
+    for (std::size_t k = 0; k < wanted.size();) {
+        std::size_t end = k + 1;
+        while (end < wanted.size() && wanted[end].first == wanted[end - 1].first + 1 &&
+               wanted[end].second == wanted[end - 1].second + 1)
+            ++end;
+        const int chBegin = wanted[k].first, chEnd = wanted[end - 1].first + 1;
+        float* dst = img.pixels.data() + wanted[k].second;
+        if (!in.read_image(0, 0, chBegin, chEnd, OIIO::TypeFloat, dst, xstride, ystride)) {
+            const std::string why = in.geterror();
+            return fileError(path, "cannot read pixels (" + (why.empty() ? "file damaged or truncated" : why) + ")");
+        }
+        k = end;
+    }
+    if (plan.luminance()) {
+        for (std::size_t p = 0, n = img.pixelCount(); p < n; ++p) {
+            float* px = img.pixels.data() + p * img.channels;
+            px[1] = px[2] = px[0];
+        }
+    }
+    return okStatus();
+}
+
+// The OpenEXR envmap attribute. OpenImageIO 2.4 reports it only through the
+// "textureformat" string, and a file may carry a stale textureformat next to
+// the real envmap (exrenvmap copies the input header: a cube with
+// textureformat "LatLong Environment"), so EXR headers are asked directly.
+std::optional<Layout> envmapLayout(const std::string& path, const OIIO::ImageSpec& spec, const std::string& format) {
+    if (format == "openexr") {
+        try {
+            Imf::MultiPartInputFile file(path.c_str());
+            const Imf::Header& header = file.header(0);
+            if (!Imf::hasEnvmap(header)) return std::nullopt;
+            return Imf::envmap(header) == Imf::ENVMAP_CUBE ? Layout::vstrip : Layout::latlong;
+        } catch (const std::exception&) {
+            // Fall back to what OpenImageIO saw (it already read the header).
+        }
+    }
+    const std::string tf = spec.get_string_attribute("textureformat");
+    if (tf == "LatLong Environment") return Layout::latlong;
+    if (tf == "CubeFace Environment") return Layout::vstrip;
+    return std::nullopt;
+}
+
+void fillDescription(const std::string& path, const OIIO::ImageInput& in, LoadedImage& out) {
+    const OIIO::ImageSpec& spec = in.spec();
+    for (const OIIO::ParamValue& p : spec.extra_attribs)
+        if (p.type() == OIIO::TypeString) out.metadata[p.name().string()] = p.get_string();
+    out.format = in.format_name();
+    out.bitsPerChannel = spec.get_int_attribute("oiio:BitsPerSample", static_cast<int>(spec.format.size() * 8));
+    out.envmapLayout = envmapLayout(path, spec, out.format);
+    out.iblLayout = parseLayout(spec.get_string_attribute("ibl:layout"));
+}
+
+Status checkSpec(const std::string& path, const OIIO::ImageSpec& spec) {
+    if (spec.deep) return fileError(path, "deep images are not supported");
+    if (spec.depth > 1) return fileError(path, "volume images are not supported");
+    if (spec.width <= 0 || spec.height <= 0) return fileError(path, "image has no pixels");
+    // The library's size limit (layout.h): 2^31 texels.
+    if (static_cast<long long>(spec.width) * spec.height > (1LL << 31))
+        return fileError(path, std::to_string(spec.width) + " x " + std::to_string(spec.height) +
+                                   " is larger than 2^31 texels");
+    return okStatus();
+}
+
+Result<LoadedImage> readImageUnguarded(const std::string& path, const ReadOptions& opt) {
+    if (auto s = checkReadable(path); !s) return s.error();
+    // Keep colour and alpha as stored: OpenImageIO would otherwise
+    // premultiply PNG/TIFF colour by alpha (in the encoded space).
+    OIIO::ImageSpec config;
+    config.attribute("oiio:UnassociatedAlpha", 1);
+    auto in = OIIO::ImageInput::open(path, &config);
+    if (!in) return fileError(path, "not a readable image file (" + OIIO::geterror() + ")");
+    const OIIO::ImageSpec& spec = in->spec();
+    if (auto s = checkSpec(path, spec); !s) return s.error();
+    auto plan = planChannels(path, spec);
+    if (!plan) return plan.error();
+
+    LoadedImage out;
+    out.image = Image(spec.width, spec.height, plan->alpha >= 0 ? 4 : 3);
+    if (auto s = readPixels(path, *in, *plan, out.image); !s) return s.error();
+    fillDescription(path, *in, out);
+    const bool integer = !spec.channelformat(plan->rgb[0]).is_floating_point();
+    in->close();
+
+    if (integer) {
+        // Integer data are display-encoded: decode to scene-linear.
+        auto linearise = detail::ColorTransform::create(opt.colorspace, detail::sceneLinearColorspace());
+        if (!linearise) return fileError(path, linearise.error().message);
+        linearise->apply(out.image.pixels.data(), out.image.pixelCount(), out.image.channels);
+        out.linearised = true;
+    }
+    return out;
+}
+
+// ---- writing: formats, folders, temporary files ------------------------------
+
+// A view of rows of an Image (a face of a vstrip is one: its rows are contiguous).
+struct ImageView {
+    int width = 0, height = 0, channels = 3;
+    const float* pixels = nullptr;
+    const float* row(int j) const { return pixels + static_cast<std::size_t>(j) * width * channels; }
+    std::size_t valueCount() const { return static_cast<std::size_t>(width) * height * channels; }
+};
+
+// What a written file says about its layout (all from WriteOptions::layout).
+struct LayoutTags {
+    std::string layout;         // "ibl:layout"; empty = no layout tags
+    int faceSize = 0;           // "ibl:faceSize" for cube layouts
+    std::string face;           // "ibl:face" for one file of a faces set
+    const char* envmap = nullptr;  // OpenImageIO textureformat -> OpenEXR envmap
+};
+
+// Raw sums behind WriteReport, so several files (faces) can be combined.
+struct WriteStats {
+    std::uint64_t halfOverflow = 0;
+    double removedAbs = 0.0, totalAbs = 0.0;
+    std::uint64_t ldrClipped = 0;
+    bool alphaDropped = false;
+    void add(const WriteStats& o) {
+        halfOverflow += o.halfOverflow;
+        removedAbs += o.removedAbs;
+        totalAbs += o.totalAbs;
+        ldrClipped += o.ldrClipped;
+        alphaDropped = alphaDropped || o.alphaDropped;
+    }
+    WriteReport report() const {
+        WriteReport r;
+        r.halfOverflow = halfOverflow;
+        r.clippedEnergyFraction = totalAbs > 0.0 ? removedAbs / totalAbs : 0.0;
+        r.ldrClipped = ldrClipped;
+        r.alphaDropped = alphaDropped;
+        return r;
+    }
+};
+
+Result<FileFormat> resolveFormat(const std::string& path, FileFormat requested) {
+    if (requested != FileFormat::automatic) return requested;
+    const std::string ext = lower(fs::path(path).extension().string());
+    if (ext == ".exr") return FileFormat::exr;
+    if (ext == ".hdr" || ext == ".rgbe" || ext == ".pic") return FileFormat::hdr;
+    if (ext == ".png") return FileFormat::png;
+    return fileError(path, "cannot tell the output format from the extension '" + ext +
+                               "' (use .exr, .hdr, .png or a format: exr, exr-half, hdr, png)");
+}
+
+const char* pluginName(FileFormat f) {
+    switch (f) {
+        case FileFormat::hdr: return "hdr";
+        case FileFormat::png: return "png";
+        default: return "openexr";
+    }
+}
+
+bool isExr(FileFormat f) { return f == FileFormat::exr || f == FileFormat::exrHalf; }
+
+// Output folder must exist and the target must not be a folder.
+Status checkOutputPath(const std::string& path) {
+    const fs::path p(path);
+    const fs::path folder = p.parent_path().empty() ? fs::path(".") : p.parent_path();
+    std::error_code ec;
+    if (!fs::is_directory(folder, ec))
+        return fileError(path, "output folder '" + folder.string() + "' does not exist");
+    if (fs::is_directory(p, ec)) return fileError(path, "is a folder; cannot write an image over it");
+    return okStatus();
+}
+
+// A uniquely named file ".<name>.tmp.XXXXXX" next to the target, removed on
+// destruction unless it was renamed onto the target.
+class TempFile {
+public:
+    static Result<TempFile> create(const std::string& target);
+    TempFile(TempFile&& o) noexcept : path_(std::exchange(o.path_, {})) {}
+    TempFile& operator=(TempFile&&) = delete;
+    ~TempFile() { discard(); }
+    const std::string& path() const { return path_; }
+    void discard() {
+        if (path_.empty()) return;
+        std::error_code ec;
+        fs::remove(path_, ec);
+        path_.clear();
+    }
+    Status renameTo(const std::string& target) {
+        std::error_code ec;
+        fs::rename(path_, target, ec);
+        if (ec) return fileError(target, "cannot rename the finished file into place (" + ec.message() + ")");
+        path_.clear();
+        return okStatus();
+    }
+
+private:
+    explicit TempFile(std::string p) : path_(std::move(p)) {}
+    std::string path_;
+};
+
+Result<TempFile> TempFile::create(const std::string& target) {
+    const fs::path p(target);
+    static std::atomic<unsigned> counter{0};
+    std::mt19937_64 rng(std::random_device{}() ^ (static_cast<std::uint64_t>(::getpid()) << 32) ^
+                        counter.fetch_add(1) ^
+                        static_cast<std::uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count()));
+    constexpr char kAlnum[] = "abcdefghijklmnopqrstuvwxyz0123456789";
+    int lastErrno = 0;
+    for (int attempt = 0; attempt < 64; ++attempt) {
+        std::string suffix(6, 'x');
+        for (char& c : suffix) c = kAlnum[rng() % (sizeof(kAlnum) - 1)];
+        // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on "." + str.
+        std::string name(1, '.');
+        name.append(p.filename().string()).append(".tmp.").append(suffix);
+        const fs::path tmp = p.parent_path() / name;
+        // O_EXCL: never reuse another writer's file. Mode 0666 & ~umask, like
+        // any new file (mkstemp would force 0600 on the final output).
+        const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+        if (fd >= 0) {
+            ::close(fd);
+            return TempFile(tmp.string());
+        }
+        lastErrno = errno;
+        if (lastErrno != EEXIST) break;
+    }
+    return fileError(target, std::string("cannot create a file in its folder (") + std::strerror(lastErrno) + ")");
+}
+
+// ---- writing: pixels ---------------------------------------------------------
+
+// Rows per write_scanlines call: about 4 MB of output, a multiple of 32
+// (the largest lossless OpenEXR block, PIZ) so OpenEXR gets whole blocks
+// to compress in parallel.
+int chunkRows(int width, int bytesPerRow) {
+    const int rows = std::max(32, (4 << 20) / std::max(1, bytesPerRow)) / 32 * 32;
+    (void)width;
+    return rows;
+}
+
+// Float EXR and HDR: the Image rows are passed as they are (no copy).
+// xstride lets HDR skip an alpha channel it cannot store.
+Status writeFloatRows(OIIO::ImageOutput& out, const ImageView& v, int fileChannels) {
+    const OIIO::stride_t xstride = v.channels * sizeof(float);
+    const int rows = chunkRows(v.width, v.width * fileChannels * 4);
+    for (int y = 0; y < v.height; y += rows) {
+        const int y1 = std::min(v.height, y + rows);
+        if (!out.write_scanlines(y, y1, 0, OIIO::TypeFloat, v.row(y), xstride)) return makeError(out.geterror());
+    }
+    (void)fileChannels;
+    return okStatus();
+}
+
+// Half conversion of one chunk. Values beyond the largest half (65504) are
+// clamped to +-65504 instead of becoming inf, and counted with the |value|
+// they lose. NaN never reaches the file (inputs are validated upstream;
+// release builds write 0). Sums are double and the reduction deterministic.
+WriteStats toHalfClamped(const float* src, std::size_t count, Imath::half* dst) {
+    constexpr float kHalfMax = 65504.0f;
+    return tbb::parallel_deterministic_reduce(
+        tbb::blocked_range<std::size_t>(0, count, 1 << 16), WriteStats{},
+        [&](const tbb::blocked_range<std::size_t>& r, WriteStats s) {
+            for (std::size_t k = r.begin(); k != r.end(); ++k) {
+                float x = src[k];
+                assert(!std::isnan(x) && "NaN reached the half EXR writer");
+                if (std::isnan(x)) x = 0.0f;
+                const double ax = std::fabs(static_cast<double>(x));
+                s.totalAbs += ax;
+                if (ax > kHalfMax) {
+                    ++s.halfOverflow;
+                    s.removedAbs += ax - kHalfMax;
+                    x = std::copysign(kHalfMax, x);
+                }
+                dst[k] = Imath::half(x);
+            }
+            return s;
+        },
+        [](WriteStats a, const WriteStats& b) {
+            a.add(b);
+            return a;
+        });
+}
+
+Status writeHalfRows(OIIO::ImageOutput& out, const ImageView& v, WriteStats& stats) {
+    const int rows = chunkRows(v.width, v.width * v.channels * 2);
+    const std::size_t rowValues = static_cast<std::size_t>(v.width) * v.channels;
+    std::vector<Imath::half> buffer(rowValues * std::min(rows, v.height));
+    for (int y = 0; y < v.height; y += rows) {
+        const int y1 = std::min(v.height, y + rows);
+        stats.add(toHalfClamped(v.row(y), rowValues * (y1 - y), buffer.data()));
+        if (!out.write_scanlines(y, y1, 0, OIIO::TypeHalf, buffer.data())) return makeError(out.geterror());
+    }
+    return okStatus();
+}
+
+// PNG: scale by 2^exposure, encode scene-linear -> display through
+// OpenColorIO, count colour values outside [0, 1] (NaN counts), quantise.
+Status writePngRows(OIIO::ImageOutput& out, const ImageView& v, const detail::ColorTransform& encode,
+                    double exposure, WriteStats& stats) {
+    const int rows = chunkRows(v.width, v.width * v.channels);
+    const std::size_t rowValues = static_cast<std::size_t>(v.width) * v.channels;
+    const float scale = static_cast<float>(std::exp2(exposure));
+    std::vector<float> work(rowValues * std::min(rows, v.height));
+    std::vector<std::uint8_t> bytes(work.size());
+    for (int y = 0; y < v.height; y += rows) {
+        const int y1 = std::min(v.height, y + rows);
+        const std::size_t n = rowValues * (y1 - y);
+        std::copy_n(v.row(y), n, work.data());
+        if (scale != 1.0f)
+            for (std::size_t k = 0; k < n; ++k)
+                if (v.channels == 3 || k % 4 != 3) work[k] *= scale;
+        encode.apply(work.data(), n / v.channels, v.channels);
+        for (std::size_t k = 0; k < n; ++k) {
+            float x = work[k];
+            const bool alpha = v.channels == 4 && k % 4 == 3;
+            if (!(x >= 0.0f && x <= 1.0f)) {
+                if (!alpha) ++stats.ldrClipped;
+                x = x > 1.0f ? 1.0f : (x >= 0.0f ? x : 0.0f);  // NaN -> 0
+            }
+            bytes[k] = static_cast<std::uint8_t>(std::lround(x * 255.0f));
+        }
+        if (!out.write_scanlines(y, y1, 0, OIIO::TypeUInt8, bytes.data())) return makeError(out.geterror());
+    }
+    return okStatus();
+}
+
+// Attributes that describe a source file's encoding or our own layout tags:
+// read metadata carries them, but writing them back would override this
+// writer's choices (compression, envmap) or tag a converted probe with its
+// source layout.
+bool isReservedAttribute(const std::string& name) {
+    static const char* const kExact[] = {"compression", "textureformat", "planarconfig", "wrapmodes",
+                                         "ibl:layout",  "ibl:faceSize",  "ibl:face",     "ibl:conventions"};
+    static const char* const kPrefix[] = {"oiio:", "openexr:", "png:", "tiff:", "jpeg:", "hdr:"};
+    for (const char* e : kExact)
+        if (name == e) return true;
+    for (const char* p : kPrefix)
+        if (name.starts_with(p)) return true;
+    return false;
+}
+
+// Default EXR compressions, measured on the project machine (2 cores):
+// see the numbers in the commit that set them.
+constexpr const char* kFloatCompression = "zip";
+constexpr const char* kHalfCompression = "zip";
+
+OIIO::ImageSpec makeSpec(const ImageView& v, int fileChannels, FileFormat fmt, const WriteOptions& opt,
+                         const LayoutTags& tags) {
+    const OIIO::TypeDesc type = fmt == FileFormat::exrHalf ? OIIO::TypeHalf
+                                : fmt == FileFormat::png   ? OIIO::TypeUInt8
+                                                           : OIIO::TypeFloat;
+    OIIO::ImageSpec spec(v.width, v.height, fileChannels, type);
+    for (const auto& [key, value] : opt.metadata)
+        if (!isReservedAttribute(key)) spec.attribute(key, value);
+    if (!tags.layout.empty()) {
+        spec.attribute("ibl:layout", tags.layout);
+        spec.attribute("ibl:conventions", kConventionsVersion);
+        if (tags.faceSize > 0) spec.attribute("ibl:faceSize", std::to_string(tags.faceSize));
+        if (!tags.face.empty()) spec.attribute("ibl:face", tags.face);
+    }
+    if (isExr(fmt)) {
+        spec.attribute("compression", fmt == FileFormat::exrHalf ? kHalfCompression : kFloatCompression);
+        // OpenImageIO turns textureformat into OpenEXR's envmap attribute.
+        if (tags.envmap) spec.attribute("textureformat", tags.envmap);
+    }
+    if (fmt == FileFormat::png) {
+        spec.attribute("oiio:ColorSpace", opt.displayColorspace);
+        if (fileChannels == 4) spec.attribute("oiio:UnassociatedAlpha", 1);  // store alpha as is
+    }
+    return spec;
+}
+
+// Writes v into the file `tmp` (already created). Errors have no file name.
+Status writePixels(const std::string& tmp, const ImageView& v, FileFormat fmt, const WriteOptions& opt,
+                   const LayoutTags& tags, const detail::ColorTransform* encode, WriteStats& stats) {
+    // Radiance HDR has no alpha: the colour is written, the loss reported.
+    const int fileChannels = fmt == FileFormat::hdr ? 3 : v.channels;
+    stats.alphaDropped = fileChannels < v.channels;
+    auto out = OIIO::ImageOutput::create(pluginName(fmt));
+    if (!out) return makeError("no OpenImageIO writer for " + std::string(pluginName(fmt)));
+    if (!out->open(tmp, makeSpec(v, fileChannels, fmt, opt, tags))) return makeError(out->geterror());
+    Status s = fmt == FileFormat::exrHalf ? writeHalfRows(*out, v, stats)
+               : fmt == FileFormat::png   ? writePngRows(*out, v, *encode, opt.exposure, stats)
+                                          : writeFloatRows(*out, v, fileChannels);
+    if (!s) return s;
+    if (!out->close()) return makeError(out->geterror());
+    // OpenImageIO 2.4's EXR writer finishes environment-map files only when
+    // the ImageOutput is destroyed, so destroy it before checking the result.
+    out.reset();
+    std::error_code ec;
+    if (fs::file_size(tmp, ec) == 0 || ec) return makeError("the writer produced an empty file");
+    return okStatus();
+}
+
+Status checkView(const std::string& path, const ImageView& v, std::size_t available) {
+    if (v.width <= 0 || v.height <= 0) return fileError(path, "cannot write an empty image");
+    if (v.channels != 3 && v.channels != 4)
+        return fileError(path, "images have 3 or 4 channels, not " + std::to_string(v.channels));
+    if (available < v.valueCount()) return fileError(path, "image buffer is smaller than its size says");
+    return okStatus();
+}
+
+// Validates everything, then writes v to a temporary file next to `path`.
+// Nothing is created when validation fails.
+Result<TempFile> writeTemp(const std::string& path, const ImageView& v, std::size_t available,
+                           const WriteOptions& opt, const LayoutTags& tags, WriteStats& stats) {
+    if (auto s = checkView(path, v, available); !s) return s.error();
+    auto fmt = resolveFormat(path, opt.format);
+    if (!fmt) return fmt.error();
+    if (opt.exposure != 0.0 && *fmt != FileFormat::png)
+        return fileError(path, "exposure applies to PNG output only (HDR formats keep radiance as is)");
+    std::optional<detail::ColorTransform> encode;
+    if (*fmt == FileFormat::png) {
+        auto t = detail::ColorTransform::create(detail::sceneLinearColorspace(), opt.displayColorspace);
+        if (!t) return fileError(path, t.error().message);
+        encode = *t;
+    }
+    if (auto s = checkOutputPath(path); !s) return s.error();
+    auto tmp = TempFile::create(path);
+    if (!tmp) return tmp.error();
+    LayoutTags fileTags = tags;
+    if (!isExr(*fmt)) fileTags.envmap = nullptr;
+    if (auto s = writePixels(tmp->path(), v, *fmt, opt, fileTags, encode ? &*encode : nullptr, stats); !s)
+        return fileError(path, s.error().message);  // tmp removed by its destructor
+    return std::move(*tmp);
+}
+
+Result<LayoutTags> layoutTags(const std::string& path, const Image& img, std::optional<Layout> layout) {
+    LayoutTags tags;
+    if (!layout) return tags;
+    tags.layout = layoutName(*layout);
+    if (*layout == Layout::faces) {
+        // One file of a faces set (writeProbe writes the six).
+        if (img.width != img.height) return fileError(path, "a faces file holds one square face");
+        tags.faceSize = img.width;
+        return tags;
+    }
+    if (auto s = checkLayoutSize(*layout, img.width, img.height); !s) return fileError(path, s.error().message);
+    if (isCubeLayout(*layout)) tags.faceSize = cubeFaceSize(*layout, img.width, img.height);
+    if (*layout == Layout::latlong) tags.envmap = "LatLong Environment";
+    if (*layout == Layout::vstrip) tags.envmap = "CubeFace Environment";
+    return tags;
+}
+
+ImageView viewOf(const Image& img) { return {img.width, img.height, img.channels, img.pixels.data()}; }
+
+Result<WriteReport> writeFacesUnguarded(const std::string& pattern, const Image& img, const WriteOptions& opt) {
+    if (auto s = checkFacesPattern(pattern); !s) return s.error();
+    if (auto s = checkLayoutSize(Layout::vstrip, img.width, img.height); !s)
+        return fileError(pattern, "faces are written from a vstrip image: " + s.error().message);
+    if (auto s = checkView(pattern, viewOf(img), img.pixels.size()); !s) return s.error();
+    const int n = img.width;
+    WriteOptions faceOpt = opt;
+    faceOpt.layout = Layout::faces;
+    WriteStats stats;
+    std::vector<TempFile> written;  // all six, removed together on any failure
+    for (int f = 0; f < kCubeFaceCount; ++f) {
+        const std::string path = facePath(pattern, f);
+        const ImageView face{n, n, img.channels, img.row(f * n)};
+        LayoutTags tags{layoutName(Layout::faces), n, cubeFaceName(f), nullptr};
+        auto tmp = writeTemp(path, face, face.valueCount(), faceOpt, tags, stats);
+        if (!tmp) return tmp.error();
+        written.push_back(std::move(*tmp));
+    }
+    // Renames are the only step left; rename() fails for a folder in the
+    // way, so check that first to keep the set all-or-nothing.
+    for (int f = 0; f < kCubeFaceCount; ++f)
+        if (auto s = checkOutputPath(facePath(pattern, f)); !s) return s.error();
+    for (int f = 0; f < kCubeFaceCount; ++f) {
+        if (auto s = written[f].renameTo(facePath(pattern, f)); !s) {
+            if (f == 0) return s.error();
+            return makeError(s.error().message + "; " + std::to_string(f) + " of 6 faces were already replaced");
+        }
+    }
+    return stats.report();
+}
+
+}  // namespace
+
+// ---- public API -------------------------------------------------------------
+
+Result<LoadedImage> readImage(const std::string& path, const ReadOptions& opt) {
+    ensureOiioThreads();
+    try {
+        return readImageUnguarded(path, opt);
+    } catch (const std::bad_alloc&) {
+        return fileError(path, "out of memory reading the image");
+    } catch (const std::exception& e) {
+        return fileError(path, std::string("cannot read (") + e.what() + ")");
+    }
+}
+
+Result<LoadedImage> readProbe(const std::string& path, std::optional<Layout> layoutHint, const ReadOptions& opt) {
+    if (!layoutHint || *layoutHint != Layout::faces) return readImage(path, opt);
+    if (auto s = checkFacesPattern(path); !s) return s.error();
+    LoadedImage strip;
+    int n = 0;
+    for (int f = 0; f < kCubeFaceCount; ++f) {
+        const std::string name = facePath(path, f);
+        auto face = readImage(name, opt);
+        if (!face) return face.error();
+        const Image& img = face->image;
+        if (img.width != img.height)
+            return fileError(name, "cube face is not square (" + std::to_string(img.width) + " x " +
+                                       std::to_string(img.height) + ")");
+        if (f == 0) {
+            n = img.width;
+            // The set is described by its first face (metadata, format, bits).
+            strip.metadata = face->metadata;
+            strip.iblLayout = face->iblLayout;
+            strip.format = face->format;
+            strip.bitsPerChannel = face->bitsPerChannel;
+            strip.linearised = face->linearised;
+            strip.image = Image(n, kCubeFaceCount * n, img.channels);
+        } else if (img.width != n) {
+            return fileError(name, "cube face is " + std::to_string(img.width) + " x " + std::to_string(img.width) +
+                                       ", the " + cubeFaceName(0) + " face is " + std::to_string(n) + " x " +
+                                       std::to_string(n));
+        }
+        // Faces with and without alpha mix: widen to RGBA, opaque where absent.
+        if (img.channels == 4 && strip.image.channels == 3) {
+            Image wide(n, kCubeFaceCount * n, 4, 1.0f);
+            for (std::size_t p = 0; p < wide.pixelCount(); ++p)
+                std::copy_n(strip.image.pixels.data() + 3 * p, 3, wide.pixels.data() + 4 * p);
+            strip.image = std::move(wide);
+        }
+        float* dst = strip.image.row(f * n);
+        const int ch = strip.image.channels;
+        for (std::size_t p = 0; p < img.pixelCount(); ++p) {
+            std::copy_n(img.pixels.data() + p * img.channels, 3, dst + p * ch);
+            if (ch == 4) dst[p * ch + 3] = img.channels == 4 ? img.pixels[p * 4 + 3] : 1.0f;
+        }
+    }
+    return strip;
+}
+
+std::optional<FileFormat> parseFileFormat(std::string_view name) {
+    const std::string n = lower(std::string(name));
+    if (n == "exr") return FileFormat::exr;
+    if (n == "exr-half") return FileFormat::exrHalf;
+    if (n == "hdr") return FileFormat::hdr;
+    if (n == "png") return FileFormat::png;
+    if (n == "auto" || n == "automatic") return FileFormat::automatic;
+    return std::nullopt;
+}
+
+Result<WriteReport> writeImage(const std::string& path, const Image& img, const WriteOptions& opt) {
+    ensureOiioThreads();
+    try {
+        auto tags = layoutTags(path, img, opt.layout);
+        if (!tags) return tags.error();
+        WriteStats stats;
+        auto tmp = writeTemp(path, viewOf(img), img.pixels.size(), opt, *tags, stats);
+        if (!tmp) return tmp.error();
+        if (auto s = tmp->renameTo(path); !s) return s.error();
+        return stats.report();
+    } catch (const std::bad_alloc&) {
+        return fileError(path, "out of memory writing the image");
+    } catch (const std::exception& e) {
+        return fileError(path, std::string("cannot write (") + e.what() + ")");
+    }
+}
+
+Result<WriteReport> writeProbe(const std::string& path, const Image& img, Layout layout, const WriteOptions& opt) {
+    if (layout != Layout::faces) {
+        WriteOptions o = opt;
+        o.layout = layout;
+        return writeImage(path, img, o);
+    }
+    ensureOiioThreads();
+    try {
+        return writeFacesUnguarded(path, img, opt);
+    } catch (const std::exception& e) {
+        return fileError(path, std::string("cannot write (") + e.what() + ")");
+    }
+}
+
+}  // namespace ibl
