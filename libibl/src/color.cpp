@@ -79,6 +79,9 @@ OCIO::ConstConfigRcPtr makeBuiltinConfig() {
     ap0->appendTransform(builtin("UTILITY - ACES-AP1_to_LINEAR-REC709_BFD")->createEditableCopy());
     addSpace(config, "ACES2065-1", "ACES AP0 primaries, scene-linear", ap0, {"lin_ap0", "aces"});
     addSpace(config, "raw", "data, never converted", nullptr, {"none"}, true);
+    // OpenColorIO requires a display; one sRGB monitor, for PNG previews.
+    config->addDisplayView("sRGB", "Standard", "sRGB", nullptr);
+    config->addDisplayView("sRGB", "Raw", "raw", nullptr);
     config->setRole(OCIO::ROLE_SCENE_LINEAR, kLinearRec709);
     config->setRole(OCIO::ROLE_DEFAULT, kLinearRec709);
     config->setRole(OCIO::ROLE_REFERENCE, kLinearRec709);
