@@ -13,6 +13,7 @@
 #include "ibl/io.h"
 
 #include <fcntl.h>
+#include <sys/mman.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -146,24 +147,87 @@ Result<ChannelPlan> planChannels(const std::string& path, const OIIO::ImageSpec&
     return plan;
 }
 
-// Reads the planned channels straight into img. Channels that are adjacent
-// both in the file and in img are read with one call (normally all of them).
+// Allocates the pixels of a w x h x c image, asking for transparent huge
+// pages first. On the project VMs a 4 KB page fault costs ~20 us: the first
+// touch of a 100 MB image took 0.5 s with 4 KB pages and 0.03 s with huge
+// pages (THP is "madvise" on Debian 12, so it must be asked for).
+Image allocateImage(int w, int h, int c) {
+    Image img;
+    img.width = w;
+    img.height = h;
+    img.channels = c;
+    const std::size_t n = static_cast<std::size_t>(w) * h * c;
+    img.pixels.reserve(n);  // large: a fresh, untouched mmap
+    constexpr std::uintptr_t kHuge = std::uintptr_t(2) << 20;
+    const auto begin = (reinterpret_cast<std::uintptr_t>(img.pixels.data()) + kHuge - 1) & ~(kHuge - 1);
+    const auto end = reinterpret_cast<std::uintptr_t>(img.pixels.data() + n) & ~(kHuge - 1);
+    if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);  // a hint only
+    img.pixels.resize(n);
+    return img;
+}
+
+// One read of file channels [chBegin, chEnd) into img channels from `slot`.
+struct ChannelRun {
+    int chBegin = 0, chEnd = 0, slot = 0;
+};
+
+// Rows per native read: about 4 MB of native data, at least 256 rows (the
+// largest OpenEXR block, DWAB) so blocks are decoded once and in parallel.
+int readChunkRows(std::size_t nativeRowBytes) {
+    const std::size_t rows = (std::size_t(4) << 20) / std::max<std::size_t>(1, nativeRowBytes);
+    return static_cast<int>(std::clamp<std::size_t>(rows, 256, 1 << 20));
+}
+
+// Scanline files with one data format: read_native_scanlines straight into
+// img when the run is the whole float pixel, else chunk by chunk through a
+// small buffer converted with strides. (OpenImageIO 2.4's read_image and
+// read_scanlines decode into a temporary of up to 64 MB per call and copy:
+// twice the page faults and ~0.4 s more for a 4096 x 2048 float EXR.)
+bool readRunNative(OIIO::ImageInput& in, const ChannelRun& run, Image& img) {
+    const OIIO::ImageSpec& spec = in.spec();
+    const int nch = run.chEnd - run.chBegin;
+    const int y0 = spec.y, z0 = spec.z;
+    if (spec.format == OIIO::TypeFloat && run.slot == 0 && nch == img.channels)
+        return in.read_native_scanlines(0, 0, y0, y0 + img.height, z0, run.chBegin, run.chEnd, img.pixels.data());
+    const std::size_t pixelBytes = spec.format.size() * nch;
+    const std::size_t rowBytes = pixelBytes * img.width;
+    const int rows = std::min(img.height, readChunkRows(rowBytes));
+    std::vector<std::byte> buffer(rowBytes * rows);
+    const OIIO::stride_t xstride = img.channels * sizeof(float);
+    for (int y = 0; y < img.height; y += rows) {
+        const int y1 = std::min(img.height, y + rows);
+        if (!in.read_native_scanlines(0, 0, y0 + y, y0 + y1, z0, run.chBegin, run.chEnd, buffer.data()))
+            return false;
+        if (!OIIO::convert_image(nch, img.width, y1 - y, 1, buffer.data(), spec.format, pixelBytes, rowBytes,
+                                 OIIO::AutoStride, img.row(y) + run.slot, OIIO::TypeFloat, xstride,
+                                 xstride * img.width, OIIO::AutoStride))
+            return false;
+    }
+    return true;
+}
+
+// Reads the planned channels into img. Channels adjacent both in the file and
+// in img are read together (normally all of them in one run).
 Status readPixels(const std::string& path, OIIO::ImageInput& in, const ChannelPlan& plan, Image& img) {
     std::vector<std::pair<int, int>> wanted;  // (file channel, img channel), by file channel
     const int colourSlots = plan.luminance() ? 1 : 3;
     for (int s = 0; s < colourSlots; ++s) wanted.emplace_back(plan.rgb[s], s);
     if (plan.alpha >= 0) wanted.emplace_back(plan.alpha, 3);
     std::sort(wanted.begin(), wanted.end());
+    const OIIO::ImageSpec& spec = in.spec();
+    // Tiled files and per-channel formats take OpenImageIO's general path.
+    const bool native = spec.tile_width == 0 && spec.channelformats.empty();
     const OIIO::stride_t xstride = img.channels * sizeof(float);
-    const OIIO::stride_t ystride = xstride * img.width;
     for (std::size_t k = 0; k < wanted.size();) {
         std::size_t end = k + 1;
         while (end < wanted.size() && wanted[end].first == wanted[end - 1].first + 1 &&
                wanted[end].second == wanted[end - 1].second + 1)
             ++end;
-        const int chBegin = wanted[k].first, chEnd = wanted[end - 1].first + 1;
-        float* dst = img.pixels.data() + wanted[k].second;
-        if (!in.read_image(0, 0, chBegin, chEnd, OIIO::TypeFloat, dst, xstride, ystride)) {
+        const ChannelRun run{wanted[k].first, wanted[end - 1].first + 1, wanted[k].second};
+        const bool ok = native ? readRunNative(in, run, img)
+                               : in.read_image(0, 0, run.chBegin, run.chEnd, OIIO::TypeFloat,
+                                               img.pixels.data() + run.slot, xstride, xstride * img.width);
+        if (!ok) {
             const std::string why = in.geterror();
             return fileError(path, "cannot read pixels (" + (why.empty() ? "file damaged or truncated" : why) + ")");
         }
@@ -234,7 +298,7 @@ Result<LoadedImage> readImageUnguarded(const std::string& path, const ReadOption
     if (!plan) return plan.error();
 
     LoadedImage out;
-    out.image = Image(spec.width, spec.height, plan->alpha >= 0 ? 4 : 3);
+    out.image = allocateImage(spec.width, spec.height, plan->alpha >= 0 ? 4 : 3);
     if (auto s = readPixels(path, *in, *plan, out.image); !s) return s.error();
     fillDescription(path, *in, out);
     const bool integer = !spec.channelformat(plan->rgb[0]).is_floating_point();
