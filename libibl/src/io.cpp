@@ -23,6 +23,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <mutex>
@@ -47,14 +48,35 @@ namespace fs = std::filesystem;
 
 // ---- common helpers ---------------------------------------------------------
 
+// glibc serves allocations above its mmap threshold (128 KB at start) with
+// a fresh mmap each time, until the first such block is freed: then the
+// threshold rises to that block's size (up to 32 MB) and freed memory is
+// kept for reuse. OpenEXR's PIZ and ZIP coders allocate and free ~0.5-4 MB
+// buffers per block, so before that first free every block pays fresh page
+// faults; on the project VMs a fault costs ~20 us, and a process whose first
+// EXR operation is a PIZ write took 1.8 s instead of 0.65 s (57,000 faults
+// instead of 1,900; ZIPS: 9.3 s instead of 0.65 s). Allocating and freeing
+// one 16 MB block puts glibc in the state it reaches by itself after its
+// first large free; nothing is tuned permanently (no mallopt).
+void warmUpAllocator() {
+#ifdef __GLIBC__
+    void* block = std::malloc(std::size_t(16) << 20);
+    if (block) {
+        static_cast<volatile char*>(block)[0] = 0;  // keep the pair from being elided
+        std::free(block);
+    }
+#endif
+}
+
 // OpenImageIO's thread pool is process-wide. Use every core for pixel-format
 // conversion and OpenEXR's (de)compression; set once, before the first use.
-void ensureOiioThreads() {
+void ensureIoSetup() {
     static std::once_flag once;
     std::call_once(once, [] {
         const int n = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
         OIIO::attribute("threads", n);
         OIIO::attribute("exr_threads", n);
+        warmUpAllocator();
     });
 }
 
@@ -444,25 +466,21 @@ Result<TempFile> TempFile::create(const std::string& target) {
 
 // ---- writing: pixels ---------------------------------------------------------
 
-// Rows per write_scanlines call: about 4 MB of output, a multiple of 32
-// (the largest lossless OpenEXR block, PIZ) so OpenEXR gets whole blocks
-// to compress in parallel.
-int chunkRows(int width, int bytesPerRow) {
-    const int rows = std::max(32, (4 << 20) / std::max(1, bytesPerRow)) / 32 * 32;
-    (void)width;
-    return rows;
-}
+// Rows per write_scanlines call: about 2 MB of output, a multiple of 32
+// (the largest lossless OpenEXR block, PIZ) so OpenEXR gets several whole
+// blocks to compress in parallel. Measured: 32 to 320 rows write at the same
+// speed; a whole-image call is slower (a full-size conversion buffer).
+int chunkRows(int bytesPerRow) { return std::max(32, (2 << 20) / std::max(1, bytesPerRow)) / 32 * 32; }
 
 // Float EXR and HDR: the Image rows are passed as they are (no copy).
 // xstride lets HDR skip an alpha channel it cannot store.
 Status writeFloatRows(OIIO::ImageOutput& out, const ImageView& v, int fileChannels) {
     const OIIO::stride_t xstride = v.channels * sizeof(float);
-    const int rows = chunkRows(v.width, v.width * fileChannels * 4);
+    const int rows = chunkRows(v.width * fileChannels * 4);
     for (int y = 0; y < v.height; y += rows) {
         const int y1 = std::min(v.height, y + rows);
         if (!out.write_scanlines(y, y1, 0, OIIO::TypeFloat, v.row(y), xstride)) return makeError(out.geterror());
     }
-    (void)fileChannels;
     return okStatus();
 }
 
@@ -497,7 +515,7 @@ WriteStats toHalfClamped(const float* src, std::size_t count, Imath::half* dst) 
 }
 
 Status writeHalfRows(OIIO::ImageOutput& out, const ImageView& v, WriteStats& stats) {
-    const int rows = chunkRows(v.width, v.width * v.channels * 2);
+    const int rows = chunkRows(v.width * v.channels * 2);
     const std::size_t rowValues = static_cast<std::size_t>(v.width) * v.channels;
     std::vector<Imath::half> buffer(rowValues * std::min(rows, v.height));
     for (int y = 0; y < v.height; y += rows) {
@@ -512,7 +530,7 @@ Status writeHalfRows(OIIO::ImageOutput& out, const ImageView& v, WriteStats& sta
 // OpenColorIO, count colour values outside [0, 1] (NaN counts), quantise.
 Status writePngRows(OIIO::ImageOutput& out, const ImageView& v, const detail::ColorTransform& encode,
                     double exposure, WriteStats& stats) {
-    const int rows = chunkRows(v.width, v.width * v.channels);
+    const int rows = chunkRows(v.width * v.channels);
     const std::size_t rowValues = static_cast<std::size_t>(v.width) * v.channels;
     const float scale = static_cast<float>(std::exp2(exposure));
     std::vector<float> work(rowValues * std::min(rows, v.height));
@@ -554,10 +572,22 @@ bool isReservedAttribute(const std::string& name) {
     return false;
 }
 
-// Default EXR compressions, measured on the project machine (2 cores):
-// see the numbers in the commit that set them.
+// Default EXR compressions (all lossless), measured on the project VM
+// (2 vCPUs, shared) writing a 1024 x 6144 RGB cube, wall s / MB:
+//            half: noisy        smooth     | float: noisy     smooth
+//   none     0.19 / 37.8   0.17 / 37.8     | 0.20 / 75.6   0.17 / 75.6
+//   rle      0.17 / 25.5   0.19 / 25.5     | 0.65 / 75.6   0.26 / 75.6
+//   zips     0.58 / 19.9   0.64 / 19.7     | 1.24 / 74.1   1.37 / 38.0
+//   zip      1.17 / 18.8   0.57 / 16.2     | 2.08 / 69.0   1.42 / 26.4
+//   piz      0.43 / 17.7   0.24 / 11.4     | 3.13 / 62.5   0.47 / 23.5
+//   (dwaa is lossy: 0.4-1.1 s, 2-7 MB; never a default)
+// ("noisy": 1% multiplicative noise, like a captured HDRI; "smooth": an
+// upsampled probe.) Half: PIZ is both the fastest real compressor and the
+// smallest file. Float: ZIP, the OpenEXR default every reader handles, and
+// its worst case (noisy mantissas, which no lossless coder shrinks much)
+// is 1.5x faster than PIZ's.
 constexpr const char* kFloatCompression = "zip";
-constexpr const char* kHalfCompression = "zip";
+constexpr const char* kHalfCompression = "piz";
 
 OIIO::ImageSpec makeSpec(const ImageView& v, int fileChannels, FileFormat fmt, const WriteOptions& opt,
                          const LayoutTags& tags) {
@@ -695,7 +725,7 @@ Result<WriteReport> writeFacesUnguarded(const std::string& pattern, const Image&
 // ---- public API -------------------------------------------------------------
 
 Result<LoadedImage> readImage(const std::string& path, const ReadOptions& opt) {
-    ensureOiioThreads();
+    ensureIoSetup();
     try {
         return readImageUnguarded(path, opt);
     } catch (const std::bad_alloc&) {
@@ -760,7 +790,7 @@ std::optional<FileFormat> parseFileFormat(std::string_view name) {
 }
 
 Result<WriteReport> writeImage(const std::string& path, const Image& img, const WriteOptions& opt) {
-    ensureOiioThreads();
+    ensureIoSetup();
     try {
         auto tags = layoutTags(path, img, opt.layout);
         if (!tags) return tags.error();
@@ -782,7 +812,7 @@ Result<WriteReport> writeProbe(const std::string& path, const Image& img, Layout
         o.layout = layout;
         return writeImage(path, img, o);
     }
-    ensureOiioThreads();
+    ensureIoSetup();
     try {
         return writeFacesUnguarded(path, img, opt);
     } catch (const std::exception& e) {
