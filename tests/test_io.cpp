@@ -472,15 +472,26 @@ TEST_F(Io, ReadErrorsNameTheFile) {
     expectReadError(path("folder.exr"), "folder");
 }
 
-TEST_F(Io, TruncatedExrIsAnError) {
-    for (auto fmt : {FileFormat::exr, FileFormat::exrHalf}) {
+TEST_F(Io, TruncatedFilesAreErrors) {
+    // Half of a valid file must give an error, never a partly filled image.
+    const Image img = randomImage(256, 128, 3, 0.0f, 1.0f);
+    std::vector<std::string> names;
+    for (auto [name, fmt] : {std::pair{"f.exr", FileFormat::exr}, {"h.exr", FileFormat::exrHalf},
+                             {"a.png", FileFormat::png}, {"a.hdr", FileFormat::hdr}}) {
         WriteOptions o;
         o.format = fmt;
-        ASSERT_TRUE(writeImage(path("full.exr"), randomImage(256, 128, 3, 0.0f, 10.0f), o));
-        const std::string bytes = readBytes(path("full.exr"));
-        ASSERT_GT(bytes.size(), 1000u);
-        writeBytes(path("cut.exr"), bytes.substr(0, bytes.size() / 2));
-        expectReadError(path("cut.exr"), "truncated");
+        ASSERT_TRUE(writeImage(path(name), img, o)) << name;
+        names.push_back(name);
+    }
+    // JPEG and TIFF readers report truncation only as a message.
+    writeRaw(path("a.jpg"), img.width, img.height, {"R", "G", "B"}, OIIO::TypeUInt8, img.pixels);
+    names.push_back("a.jpg");
+    for (const std::string& name : names) {
+        const std::string bytes = readBytes(path(name));
+        ASSERT_GT(bytes.size(), 1000u) << name;
+        const std::string cut = path("cut_" + name);
+        writeBytes(cut, bytes.substr(0, bytes.size() / 2));
+        expectReadError(cut, name.c_str());
     }
 }
 
