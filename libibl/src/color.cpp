@@ -55,8 +55,11 @@ OCIO::ConstTransformRcPtr builtin(const char* style, OCIO::TransformDirection di
 // The built-in configuration. Reference space: scene-linear Rec.709
 // primaries, D65 (the library's pixel convention). Curves use OpenColorIO's
 // exact analytic transforms rather than LUTs: ExponentWithLinearTransform
-// with gamma 2.4, offset 0.055 is the IEC 61966-2-1 sRGB curve, and gamma
-// 1/0.45, offset 0.099 the BT.709 camera curve. ACES primaries use the
+// with gamma 2.4, offset 0.055 is the IEC 61966-2-1 sRGB power segment, and
+// gamma 1/0.45, offset 0.099 the BT.709 camera curve. (OpenColorIO derives
+// the linear toe from continuity: slope 12.9232 below 0.03929 instead of the
+// standard's 12.92 below 0.04045; the curves differ by at most 7.6e-7
+// linear, 0.003 of an 8-bit code. Tests bound this.) ACES primaries use the
 // Bradford-adapted built-in matrices.
 OCIO::ConstConfigRcPtr makeBuiltinConfig() {
     OCIO::ConfigRcPtr config = OCIO::Config::Create();

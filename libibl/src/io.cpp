@@ -2,8 +2,9 @@
 // PNG encoding (see io.h for the contract).
 //
 // Reading goes straight from ImageInput into the Image float buffer (one
-// read per contiguous run of wanted channels, with strides), so the peak is
-// the image plus OpenImageIO's conversion chunk. Writing goes through
+// read per contiguous run of wanted channels; float scanline files with no
+// copy at all, other types through a ~4 MB chunk), so the peak is the image
+// plus one chunk (measured: +1.05x the image). Writing goes through
 // write_scanlines in chunks of rows: a half or 8-bit file needs only a
 // chunk-sized conversion buffer, never a second full-size copy.
 //
