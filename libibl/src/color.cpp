@@ -107,7 +107,9 @@ const ActiveConfig& activeConfig() {
             const char* env = std::getenv("OCIO");
             a.config = (env && *env) ? OCIO::Config::CreateFromEnv() : makeBuiltinConfig();
         } catch (const std::exception& e) {
-            a.error = std::string("OpenColorIO config: ") + e.what();
+            const char* env = std::getenv("OCIO");
+            a.error = std::string("OpenColorIO config") + (env && *env ? " ($OCIO=" + std::string(env) + ")" : "") +
+                      ": " + e.what();
         }
         return a;
     }();

@@ -241,7 +241,7 @@ Status readPixels(const std::string& path, OIIO::ImageInput& in, const ChannelPl
     // Tiled files and per-channel formats take OpenImageIO's general path.
     const bool native = spec.tile_width == 0 && spec.channelformats.empty();
     const OIIO::stride_t xstride = img.channels * sizeof(float);
-    (void)in.geterror();  // start clean: messages below are about the pixels
+    if (in.has_error()) (void)in.geterror();  // start clean: messages below are about the pixels
     for (std::size_t k = 0; k < wanted.size();) {
         std::size_t end = k + 1;
         while (end < wanted.size() && wanted[end].first == wanted[end - 1].first + 1 &&
@@ -259,8 +259,7 @@ Status readPixels(const std::string& path, OIIO::ImageInput& in, const ChannelPl
     }
     // The JPEG and TIFF readers report a truncated file as success (libjpeg
     // pads with grey, libtiff leaves rows unread) and only leave a message.
-    if (const std::string late = in.geterror(); !late.empty())
-        return fileError(path, "damaged or truncated (" + late + ")");
+    if (in.has_error()) return fileError(path, "damaged or truncated (" + in.geterror() + ")");
     if (plan.luminance()) {
         for (std::size_t p = 0, n = img.pixelCount(); p < n; ++p) {
             float* px = img.pixels.data() + p * img.channels;
