@@ -19,6 +19,8 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <type_traits>
+#include <vector>
 
 #include "ibl/convert.h"
 #include "maps.h"
@@ -35,6 +37,9 @@ constexpr int kRefine = 4;
 // A texel at most this many source texels wide (along both axes) takes one
 // bilinear tap: the tent kernel already spans two source texels.
 constexpr double kSingleTap = 2.0;
+// Downsampling reads the pyramid level whose texels are about 1/kLevelRatio
+// of the output texel (then sub-samples at 1/oversample of those).
+constexpr double kLevelRatio = 16.0;
 
 bool isDiscLayout(Layout l) { return l == Layout::sphere || l == Layout::angular || l == Layout::paraboloid; }
 
@@ -177,8 +182,11 @@ void texelExtentsAnalytic(Layout to, int W, int H, int j, const dvec3& wc, doubl
             double r = std::sqrt(p.x * p.x + p.y * p.y);
             double radial, tangential;
             if (to == Layout::sphere) {
-                double ro = std::min(r + 1.5 / W, 1.0 - 1e-9);  // outer edge: d theta / dr grows to the rim
-                radial = 2.0 / std::sqrt(1.0 - ro * ro);
+                // radial: the exact angle spanned between the texel's inner and
+                // outer radius (theta = 2 asin r is steep at the rim), per texel width
+                double hw = std::sqrt(2.0) / W;
+                double ri = std::max(0.0, r - hw), ro = std::min(1.0, r + hw);
+                radial = 2.0 * (std::asin(ro) - std::asin(ri)) / (2.0 * hw);
                 tangential = 2.0 * std::sqrt(std::max(0.0, 1.0 - r * r));
             } else {
                 radial = kPi;
@@ -209,8 +217,37 @@ void texelExtentsAnalytic(Layout to, int W, int H, int j, const dvec3& wc, doubl
     }
 }
 
+int wantedLevel(double texelLen, double srcLen) {
+    double k = std::floor(std::log2(texelLen / (kLevelRatio * srcLen)));
+    return static_cast<int>(std::clamp(k, 0.0, 30.0));
+}
+
+// The deepest pyramid level any output texel wants, estimated on every 4th
+// texel of every 4th row (a texel that wants more later uses the deepest
+// built level with more sub-samples: slower, never wrong).
 template <class Sampler>
-void convertTexel(const Sampler& s, const TexelJob& job, Layout to, int i, int j, float* out, int outC) {
+int estimateMaxLevel(const Sampler& s, const TexelJob& job, Layout to) {
+    const LayoutMap& dm = *job.dst;
+    const int W = dm.width(), H = dm.height();
+    int best = 0;
+    float rgb[3];
+    for (int j = 0; j < H; j += (H > 8 ? 4 : 1))
+        for (int i = 0; i < W; i += (W > 8 ? 4 : 1)) {
+            dvec3 wc;
+            if (!dm.toDirection(texelCentre(i, W), texelCentre(j, H), wc)) continue;
+            double srcSr, lenU, lenV;
+            s.sample(toFile(job, wc), rgb, srcSr);
+            texelExtentsAnalytic(to, W, H, j, wc, lenU, lenV);
+            if (lenU < 0) texelExtents(dm, to, i, j, lenU, lenV);
+            if (srcSr > 0) best = std::max(best, wantedLevel(std::max(lenU, lenV), std::sqrt(srcSr)));
+        }
+    return best;
+}
+
+template <class Sampler>
+void convertTexel(const std::vector<Sampler>& levels, const TexelJob& job, Layout to, int i, int j, float* out,
+                  int outC) {
+    const Sampler& s = levels[0];
     const LayoutMap& dm = *job.dst;
     const int W = dm.width(), H = dm.height();
     const double uc = texelCentre(i, W), vc = texelCentre(j, H);
@@ -244,14 +281,23 @@ void convertTexel(const Sampler& s, const TexelJob& job, Layout to, int i, int j
     double isoLen = centre ? std::sqrt(dm.jacobian(uc, vc) / (double(W) * H)) : 0.0;
     if (lenU <= 0) lenU = isoLen;
     if (lenV <= 0) lenV = isoLen;
-    auto count = [&](double len) {
-        if (!(srcSr > 0)) return 4;
-        double n = std::ceil(job.oversample * len / srcLen);
+    // Source level: texels about 1/kLevelRatio of the output texel, so the
+    // sub-sample count stays bounded however strong the downsampling.
+    int level = 0;
+    if (levels.size() > 1 && srcSr > 0 && !rim) {  // rim texels: level 0 (no blur across the rim)
+        level = std::min(wantedLevel(std::max(lenU, lenV), srcLen), static_cast<int>(levels.size()) - 1);
+        srcLen *= double(1 << level);
+    }
+    const Sampler& sl = levels[level];
+    const double srcLen0 = srcLen / double(1 << level);
+    auto countAt = [&](double len, double unit) {
+        double n = std::ceil(job.oversample * len / unit);
         return static_cast<int>(std::clamp(n, 1.0, double(job.maxSub)));
     };
+    auto count = [&](double len) { return srcSr > 0 ? countAt(len, srcLen) : 4; };
     int nu = count(lenU), nv = count(lenV);
     if (rim) {
-        // a texel across the rim: enough sub-samples that ~256 land on its
+        // a texel across the rim: enough sub-samples that ~64 land on its
         // in-disc part (directions change fastest there)
         double fraction = dm.texelSolidAngle(i, j) / fullTexelSolidAngle(to, W, H, i, j);
         int nr = static_cast<int>(std::ceil(8.0 / std::sqrt(std::clamp(fraction, 1e-6, 1.0))));
@@ -259,13 +305,16 @@ void convertTexel(const Sampler& s, const TexelJob& job, Layout to, int i, int j
         nv = std::max(nv, std::min(nr, 64));
     }
     double acc[3], maxLum;
-    double wsum = averageTexel(s, job, i, j, nu, nv, acc, maxLum);
+    double wsum = averageTexel(sl, job, i, j, nu, nv, acc, maxLum);
     if (wsum > 0 && nu * nv > 1) {
-        // hot texel (a sun): the largest tap dominates the texel mean
+        // Hot texel (a sun): the largest tap dominates the texel mean. Redo
+        // it from level 0, kRefine times finer than level 0 needs, so the
+        // tent's side lobes and any level blur stay out of its energy.
         double meanLum = (0.2126 * acc[0] + 0.7152 * acc[1] + 0.0722 * acc[2]) / wsum;
         if (maxLum > 0 && maxLum > kHotRatio * meanLum) {
-            int ru = std::min(job.maxSub * 2, nu * kRefine), rv = std::min(job.maxSub * 2, nv * kRefine);
-            wsum = averageTexel(s, job, i, j, ru, rv, acc, maxLum);
+            int ru = std::min(2 * job.maxSub, kRefine * countAt(lenU, srcLen0));
+            int rv = std::min(2 * job.maxSub, kRefine * countAt(lenV, srcLen0));
+            wsum = averageTexel(levels[0], job, i, j, std::max(ru, nu), std::max(rv, nv), acc, maxLum);
         }
     }
     if (!(wsum > 0) && rim) {
@@ -330,13 +379,19 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
     TexelJob job{&dm, glm::transpose(opt.worldFromFile), opt.worldFromFile != dmat3(1.0), opt.oversample,
                  opt.maxSubsamples};
     const int outC = dst.channels;
-    // rough cost per row: one tap per texel, more when downsampling
-    double ratio = std::max(1.0, double(src.pixelCount()) / double(dst.pixelCount()));
-    withSampler(src, from, [&](const auto& s) {
-        parallelRows(dst.height, dst.width * ratio * 2.0, opt.exec, [&](int j0, int j1) {
+    double linearRatio = std::sqrt(double(src.pixelCount()) / double(dst.pixelCount()));
+    withSampler(src, from, [&](const auto& s0) {
+        using S = std::decay_t<decltype(s0)>;
+        // Pyramid levels only as deep as some output texel needs (none for
+        // upsampling or mild downsampling: no extra memory then).
+        Pyramid pyr = buildPyramid(src, from, estimateMaxLevel(s0, job, to), opt.exec);
+        std::vector<S> levels;
+        for (int k = 0; k < pyr.levels(); ++k) levels.emplace_back(pyr.level(k), from);
+        double cost = std::min(double(kLevelRatio * kLevelRatio * 4), linearRatio * linearRatio * 4) + 1;
+        parallelRows(dst.height, dst.width * cost, opt.exec, [&](int j0, int j1) {
             for (int j = j0; j < j1; ++j) {
                 float* row = dst.row(j);
-                for (int i = 0; i < dst.width; ++i) convertTexel(s, job, to, i, j, row + i * outC, outC);
+                for (int i = 0; i < dst.width; ++i) convertTexel(levels, job, to, i, j, row + i * outC, outC);
             }
         });
     });

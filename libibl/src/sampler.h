@@ -14,6 +14,9 @@
 // (-1+e, -b)).
 #pragma once
 #include <cmath>
+#include <vector>
+
+#include "ibl/exec.h"
 
 #include "ibl/image.h"
 #include "ibl/layout.h"
@@ -28,10 +31,18 @@ inline void blend4(const float* p[4], const double w[4], float* out) {
 
 inline int floorToInt(double x) { return static_cast<int>(std::floor(x)); }
 
+// Texel (i, j) of a D x D disc holds trusted data when its centre is inside
+// the disc (files from other tools often hold black or junk in rim texels
+// whose centre is outside). Samplers and pyramids use this one rule.
+inline bool discTexelHasData(int i, int j, int D) {
+    double x = 2.0 * (i + 0.5) / D - 1, y = 2.0 * (j + 0.5) / D - 1;
+    return x * x + y * y <= 1.0;
+}
+
 struct LatlongSampler {
     const Image* img;
     int W, H;
-    explicit LatlongSampler(const Image& im) : img(&im), W(im.width), H(im.height) {}
+    LatlongSampler(const Image& im, Layout) : img(&im), W(im.width), H(im.height) {}
     const float* fetch(int i, int j) const {
         if (j < 0) {
             j = -1 - j;
@@ -122,14 +133,11 @@ template <int kind>
 struct DiscSampler {
     const Image* img;
     int W, H, D;
-    explicit DiscSampler(const Image& im) : img(&im), W(im.width), H(im.height), D(im.height) {}
+    DiscSampler(const Image& im, Layout) : img(&im), W(im.width), H(im.height), D(im.height) {}
     // Is the centre of texel (i, j) inside the disc? Only such texels are
     // trusted: files from other tools often hold black or junk in rim
     // texels whose centre is outside.
-    bool touches(int i, int j) const {
-        double x = 2.0 * (i + 0.5) / D - 1, y = 2.0 * (j + 0.5) / D - 1;
-        return x * x + y * y <= 1.0;
-    }
+    bool touches(int i, int j) const { return discTexelHasData(i, j, D); }
     void sample(const dvec3& w, float* out, double& texelSr) const {
         double x, y;
         int offset = 0;
@@ -180,7 +188,7 @@ struct DiscSampler {
 struct OctaSampler {
     const Image* img;
     int N;
-    explicit OctaSampler(const Image& im) : img(&im), N(im.width) {}
+    OctaSampler(const Image& im, Layout) : img(&im), N(im.width) {}
     const float* fetch(int i, int j) const {
         // fold across edges: (i = -1, j) is (0, N-1-j), and likewise for each edge
         if (i < 0) { i = -1 - i; j = N - 1 - j; }
@@ -205,13 +213,27 @@ struct OctaSampler {
 template <class Fn>
 auto withSampler(const Image& src, Layout from, Fn&& fn) {
     switch (from) {
-        case Layout::latlong: return fn(LatlongSampler(src));
-        case Layout::sphere: return fn(DiscSampler<0>(src));
-        case Layout::angular: return fn(DiscSampler<1>(src));
-        case Layout::paraboloid: return fn(DiscSampler<2>(src));
-        case Layout::octahedral: return fn(OctaSampler(src));
+        case Layout::latlong: return fn(LatlongSampler(src, from));
+        case Layout::sphere: return fn(DiscSampler<0>(src, from));
+        case Layout::angular: return fn(DiscSampler<1>(src, from));
+        case Layout::paraboloid: return fn(DiscSampler<2>(src, from));
+        case Layout::octahedral: return fn(OctaSampler(src, from));
         default: return fn(CubeSampler(src, from));
     }
 }
+
+// A source mip pyramid: level k + 1 is the exact solid-angle-weighted box
+// average of 2 x 2 texels of level k, in the same layout (the texels of
+// every layout nest under halving), so each level holds exactly the energy
+// of level 0. Level 0 is the source itself (not copied).
+struct Pyramid {
+    Layout layout;
+    const Image* base;
+    std::vector<Image> upper;  // levels 1, 2, ...
+    int levels() const { return 1 + static_cast<int>(upper.size()); }
+    const Image& level(int k) const { return k == 0 ? *base : upper[k - 1]; }
+};
+// Builds levels while the image halves exactly, up to maxLevel.
+Pyramid buildPyramid(const Image& src, Layout layout, int maxLevel, const ExecOptions& exec);
 
 }  // namespace ibl::detail
