@@ -2,6 +2,28 @@
 // "Analytic probes"). Every texel holds the average of the analytic L over
 // the texel (adaptive supersampling where L is discontinuous), not a point
 // sample, so integrals of a synthesized image match the closed forms.
+//
+// The kinds (d = normalize(direction), t = halfAngleDeg in radians):
+//   constant  L = value
+//   linear    L_c = value_c + gradient_c (d.w)        (needs value_c >= |gradient_c|)
+//   cap       L = radiance inside the cone angle(w, d) <= t, sky outside
+//   sunsky    L = sky(w) + (angle(w, d) <= t ? radiance : 0), with
+//             sky(w) = sky * (0.5 + 0.5 max(0, w.y) + 0.25 (1 - |w.y|)^8):
+//             `sky` at the zenith, 0.75 sky at the horizon, 0.5 sky below.
+//             Integral over the sphere: sky (2 pi + pi/2 + pi/9)
+//             + radiance 2 pi (1 - cos t).
+//   checker   cells of the latlong parameterisation (u, v) = toUv(w):
+//             checkerCells cells in u, checkerCells / 2 in v, cell (a, b)
+//             is value when a + b is even, checkerDark when odd.
+//   sh        L = sum_k sh[k] Y_k(w) (ibl/sh.h), order from the count.
+//   axes      orientation probe on the background `sky`: caps of 25 degrees
+//             around +X red (1,0,0), -X cyan (0,1,1), +Y green (0,1,0),
+//             -Y magenta (1,0,1), +Z blue (0,0,1), -Z yellow (1,1,0), and a
+//             white (1,1,1) marker cap of 6 degrees around normalize(1,2,3).
+//             Any rotation or mirror moves a colour.
+// Images have 3 channels, or 4 when the layout has empty texels (alpha 1 on
+// texels with data, 0 and black RGB elsewhere); Layout::faces gives the
+// vstrip image.
 #pragma once
 #include <array>
 #include <optional>
@@ -35,9 +57,17 @@ struct SynthParams {
     int supersample = 0;         // 0 = automatic
 };
 
-// The analytic radiance at direction w (no texel averaging).
+// Parameters with the defaults of a kind: sunsky gets a 0.27-degree sun
+// (halfAngleDeg 0.135) of radiance 1e5 at 30 degrees elevation over a sky of
+// (0.4, 0.6, 1.0); the other kinds the SynthParams defaults.
+SynthParams synthDefaults(SynthKind kind);
+
+// The analytic radiance at direction w (no texel averaging). sh uses the
+// largest complete order of the coefficients given.
 Rgb synthRadiance(SynthKind kind, const SynthParams& p, const dvec3& w);
-// The probe image, n = size parameter as for convert.
+// The probe image, n = size parameter as for convert. Fails (one line) on
+// a size the layout cannot take or parameters out of range. supersample > 0
+// replaces the adaptive integration by a plain n x n average in every texel.
 Result<Image> synthesize(SynthKind kind, const SynthParams& p, Layout layout, long long n, const ExecOptions& exec = {});
 
 }  // namespace ibl
