@@ -68,7 +68,7 @@ constexpr double kGauss[2] = {0.5 - 0.5 * std::numbers::inv_sqrt3, 0.5 + 0.5 * s
 constexpr double kInset = 1e-7;
 constexpr double kCorner[2] = {kInset, 1.0 - kInset};
 constexpr double kConeSafety = 1.25;
-constexpr int kMinCapSamples = 8, kMaxSamples = 2048, kCheckerSamples = 16, kRimSamples = 16;
+constexpr int kMinCapSamples = 8, kMaxSamples = 2048, kCheckerSamples = 16, kRimSamples = 16, kMaxRimSamples = 512;
 constexpr int kMaxUserSupersample = 1024;
 
 const char* const kKindNames[] = {"constant", "linear", "cap", "sunsky", "checker", "sh", "axes"};
@@ -312,6 +312,10 @@ constexpr double kOffsets[kOffsetCount] = {kCorner[0], kCorner[1], kGauss[0], kG
 struct Trig5 {
     double s[kOffsetCount], c[kOffsetCount];
 };
+struct Grid {
+    int nu, nv;  // sub-samples along u and v
+};
+
 // Per-row data: latitude sines and, for latlong, the bounding-cone radius,
 // which is the same for every texel of a row (they are rotations of each
 // other about +Y).
@@ -363,13 +367,13 @@ public:
 private:
     dvec3 texel(int i, int j, const RowContext& rc) const {
         if (probe_.kind() == SynthKind::constant) return probe_.smooth({0, 0, 1});
-        if (fixed_ > 0) return supersample(i, j, fixed_, false, nullptr);
+        if (fixed_ > 0) return supersample(i, j, Grid{fixed_, fixed_}, false, nullptr);
         TexelSamples ts;
         if (latlong_) latlongSamples(i, rc, ts);
         else genericSamples(i, j, ts);
         if (!ts.regular) return rimTexel(i, j, ts);
 
-        if (probe_.kind() == SynthKind::checker && !checkerUniform(i, j)) return supersample(i, j, kCheckerSamples, false, nullptr);
+        if (probe_.kind() == SynthKind::checker && !checkerUniform(i, j)) return supersample(i, j, Grid{kCheckerSamples, kCheckerSamples}, false, nullptr);
         dvec3 sum(0.0);
         double wsum = 0.0;
         for (int g = 0; g < 4; ++g) {
@@ -384,8 +388,14 @@ private:
 
     // Caps that miss or cover the texel whole are applied to the smooth
     // average; one that straddles it sends the texel to the sub-sampler.
+    // The sub-grid follows the texel's extent along u and along v (its mean
+    // edge chords), so strongly anisotropic texels (mirror ball near the rim,
+    // latlong near the poles) are not over-sampled in their short direction.
     dvec3 applyCaps(int i, int j, const TexelSamples& ts, const Cone& cone, dvec3 L) const {
-        int n = 0;
+        const dvec3* c = ts.corner;
+        double extentU = 0.5 * (length3(c[1] - c[0]) + length3(c[3] - c[2]));
+        double extentV = 0.5 * (length3(c[2] - c[0]) + length3(c[3] - c[1]));
+        Grid grid{0, 0};
         for (const Cap& cap : probe_.caps()) {
             double theta = angleBetween(cone.centre, cap.centre);
             if (theta - cone.radius > cap.halfAngle) continue;
@@ -393,9 +403,10 @@ private:
                 L = cap.additive ? L + cap.colour : cap.colour;
                 continue;
             }
-            n = std::max(n, capSamples(cone.radius, cap.halfAngle));
+            grid.nu = std::max(grid.nu, capSamples(extentU, cap.halfAngle, kMaxSamples));
+            grid.nv = std::max(grid.nv, capSamples(extentV, cap.halfAngle, kMaxSamples));
         }
-        return n > 0 ? supersample(i, j, n, true, &ts) : L;
+        return grid.nu > 0 ? supersample(i, j, grid, true, &ts) : L;
     }
 
     // Rim texels of the disc layouts (some fixed samples off the disc): always
@@ -404,20 +415,22 @@ private:
     // generous texel angle before it is tested against the caps.
     dvec3 rimTexel(int i, int j, const TexelSamples& ts) const {
         Cone cone = boundingCone(ts);
-        if (cone.radius < 0.0) return supersample(i, j, kRimSamples, true, nullptr);
+        if (cone.radius < 0.0) return supersample(i, j, Grid{kRimSamples, kRimSamples}, true, nullptr);
         double radius = std::max(2.0 * cone.radius, kTwoPi / std::min(W_, H_));
         int n = kRimSamples;
         for (const Cap& cap : probe_.caps()) {
             double theta = angleBetween(cone.centre, cap.centre);
             if (theta - radius > cap.halfAngle || theta + radius < cap.halfAngle) continue;
-            n = std::max(n, capSamples(radius, cap.halfAngle));
+            n = std::max(n, capSamples(radius, cap.halfAngle, kMaxRimSamples));
         }
-        return supersample(i, j, n, true, nullptr);
+        return supersample(i, j, Grid{n, n}, true, nullptr);
     }
 
-    static int capSamples(double rho, double halfAngle) {
-        double n = std::ceil(8.0 * rho / halfAngle);
-        return int(std::clamp(n, double(kMinCapSamples), double(kMaxSamples)));
+    // Sub-samples along an extent so that a cap of that half-angle is at
+    // least ~8 sub-cells across.
+    static int capSamples(double extent, double halfAngle, int most) {
+        double n = std::ceil(8.0 * extent / halfAngle);
+        return int(std::clamp(n, double(kMinCapSamples), double(most)));
     }
 
     void latlongSamples(int i, const RowContext& rc, TexelSamples& ts) const {
@@ -463,27 +476,27 @@ private:
         return true;
     }
 
-    // n x n midpoint rule in the texel, J-weighted; soft = anti-aliased
+    // nu x nv midpoint rule in the texel, J-weighted; soft = anti-aliased
     // caps. With the texel's corners (ts), the sub-cell edge vectors are the
-    // bilinear interpolation of the texel's edge chords divided by n;
+    // bilinear interpolation of the texel's edge chords divided by nu, nv;
     // without, the footprint is isotropic, sqrt(J du dv).
-    dvec3 supersample(int i, int j, int n, bool soft, const TexelSamples* ts) const {
-        const double du = 1.0 / (double(n) * W_), dv = 1.0 / (double(n) * H_);
+    dvec3 supersample(int i, int j, Grid g, bool soft, const TexelSamples* ts) const {
+        const double du = 1.0 / (double(g.nu) * W_), dv = 1.0 / (double(g.nv) * H_);
         dvec3 sum(0.0);
         double wsum = 0.0;
         Footprint fp;
-        for (int b = 0; b < n; ++b) {
-            double v = (j + (b + 0.5) / n) / H_, r = (b + 0.5) / n;
-            for (int a = 0; a < n; ++a) {
-                double u = (i + (a + 0.5) / n) / W_, s = (a + 0.5) / n;
+        for (int b = 0; b < g.nv; ++b) {
+            double v = (j + (b + 0.5) / g.nv) / H_, r = (b + 0.5) / g.nv;
+            for (int a = 0; a < g.nu; ++a) {
+                double u = (i + (a + 0.5) / g.nu) / W_, s = (a + 0.5) / g.nu;
                 dvec3 w;
                 if (!map_.toDirection(u, v, w)) continue;
                 double J = map_.jacobian(u, v);
                 if (!(J > 0.0)) continue;
                 if (soft && ts) {
                     const dvec3* c = ts->corner;  // (0,0), (1,0), (0,1), (1,1)
-                    fp.du = ((1 - r) * (c[1] - c[0]) + r * (c[3] - c[2])) / double(n);
-                    fp.dv = ((1 - s) * (c[2] - c[0]) + s * (c[3] - c[1])) / double(n);
+                    fp.du = ((1 - r) * (c[1] - c[0]) + r * (c[3] - c[2])) / double(g.nu);
+                    fp.dv = ((1 - s) * (c[2] - c[0]) + s * (c[3] - c[1])) / double(g.nv);
                 } else if (soft) {
                     fp.iso = std::sqrt(J * du * dv);
                 }
