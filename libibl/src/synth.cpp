@@ -12,24 +12,26 @@
 // O(h^4) in the texel size h (about 1e-8 relative on a 64-texel cube face).
 //
 // Hard edges (cap, sun, axes caps). Each texel gets a bounding cone: centre
-// c = normalised mean of its Gauss points, radius rho = 1.25 * the largest
-// angle from c to its corners and Gauss points (the farthest point of a
-// small texel is a corner; the factor covers the curved edges of the
-// distorted maps). A cap of half-angle t around d with theta = angle(c, d)
+// c (latlong: the texel centre; else the normalised mean of its samples),
+// radius rho = 1.25 * the largest angle from c to its four corners and
+// Gauss points (the farthest point of a small texel is a corner; the factor
+// covers the curved edges of the distorted maps; in latlong rho is the same
+// along a row). A cap of half-angle t around d with theta = angle(c, d)
 //   - misses the texel when theta - rho > t, covers it when theta + rho < t:
 //     the smooth rule plus the cap's constant is then exact;
-//   - otherwise straddles it: the texel is resampled on an n x n midpoint
-//     grid, n = clamp(8 rho / t, 8, 2048), so the cap is at least ~8
-//     sub-samples across even when it is much smaller than the texel (the
-//     0.27-degree sun in a 2.8-degree texel of a 32 cube gets n ~ 150).
-// Each sub-sample anti-aliases the cap edge over its own footprint
-// delta = sqrt(J du dv) (the angular size of the sub-cell): the coverage is
-//     clamp(0.5 + (t' - angle(w, d)) / delta, 0, 1),  t'^2 = t^2 - delta^2 / 12,
-// a linear ramp across the edge. For a locally straight edge the ramp is
-// the exact mean coverage of a cell whose centre is at that distance,
-// averaged over edge orientations; t' removes the ramp's second-order area
-// excess (a ramp of width delta around a circle of radius t' encloses
-// pi (t'^2 + delta^2 / 12)), so the cap's energy is kept to O(delta^3 / t^3).
+//   - otherwise straddles it: the texel is resampled on an nu x nv midpoint
+//     grid with n = clamp(8 extent / t, 8, 2048) along each of u and v
+//     (extent = the texel's mean edge chord that way), so the cap is at
+//     least ~8 sub-cells across even when it is much smaller than the texel
+//     (the 0.27-degree sun in a 2.8-degree texel of a 32 cube gets ~170 x 170).
+// Each sub-sample takes the cap's exact coverage of its sub-cell for a
+// locally straight edge (capCoverage: the sub-cell's edge vectors from the
+// bilinear interpolation of the texel's corner chords; a trapezoid CDF),
+// with the edge moved to t' so that the curvature bias cancels; measured
+// cap energies are within ~1e-4 for caps of 0.135 to 10 degrees.
+// Texels cut by a disc rim (some fixed samples off the disc) are always
+// resampled (16 x 16, more near a cap, at most 512 x 512) with an isotropic
+// footprint; a rim sliver no sub-sample hits takes L at the nearest disc point.
 //
 // Checker cells are tested at nine points of the texel; a texel whose
 // points fall in different cells is averaged on a 16 x 16 grid.

@@ -38,11 +38,12 @@ enum class BadPixelPolicy {
     box3,   // every bad value (NaN/Inf/negative) becomes the mean of the good values of its 3x3 neighbourhood
 };
 std::optional<BadPixelPolicy> parseBadPixelPolicy(std::string_view name);
-// box3 reads the neighbourhood from the unrepaired image, clamps at the image
-// border (no wrap, the layout is not known) and writes 0 when none of the
-// eight neighbours is good. Denormals are kept by every policy.
-// scan must be scanPixels(img). Applies the policy. For `error`, fails with "N NaN and M Inf values, first at
-// pixel (i, j)" when the image holds any; the caller prefixes the file name.
+// Applies the policy; scan must be scanPixels(img). For `error`, fails with
+// "N NaN and M Inf values, first at pixel (i, j)" when the image holds any;
+// the caller prefixes the file name. box3 reads the neighbourhood from the
+// unrepaired image, clamps at the image border (no wrap: the layout is not
+// known) and writes 0 when none of the eight neighbours is good. Denormals
+// are kept by every policy.
 Status repairPixels(Image& img, BadPixelPolicy policy, const PixelScan& scan);
 Status repairPixels(Image& img, BadPixelPolicy policy, const PixelScan& scan, const ExecOptions& exec);
 
