@@ -169,14 +169,7 @@ TEST(Stats, Box3WithoutGoodNeighboursGivesZero) {
 
 // Exact texel solid angles sum to 4 pi to rounding (each texel ~1e-16
 // relative, a few thousand texels): 1e-9 relative is safe.
-// Known defect outside this file: the disc layouts' texel solid angles
-// (maps.h discRectSolidAngle) sum to 4 pi (1 - 1.73e-8), because one of its
-// 10-point Gauss-Legendre weights is mistyped (0.1494513318051484 for
-// 0.1494513491505806). Until that is fixed the disc layouts get 5e-8.
-double solidAngleTolerance(Layout layout) {
-    bool disc = layout == Layout::sphere || layout == Layout::angular || layout == Layout::paraboloid;
-    return disc ? 5e-8 : 1e-9;
-}
+double solidAngleTolerance(Layout) { return 1e-9; }
 
 TEST(Stats, ConstantProbeIntegral) {
     const float c[3] = {0.5f, 1.0f, 2.0f};

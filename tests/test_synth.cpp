@@ -24,12 +24,8 @@ constexpr double kDeg = kPi / 180.0;
 
 long long smallSize(Layout layout) { return isCubeLayout(layout) ? 8 : 32; }
 
-// See test_stats.cpp: the disc layouts' texel solid angles currently sum to
-// 4 pi (1 - 1.73e-8) (a mistyped Gauss-Legendre weight in maps.h).
-double solidAngleTolerance(Layout layout) {
-    bool disc = layout == Layout::sphere || layout == Layout::angular || layout == Layout::paraboloid;
-    return disc ? 5e-8 : 1e-9;
-}
+// Exact texel solid angles: sums are 4 pi to rounding.
+double solidAngleTolerance(Layout) { return 1e-9; }
 
 Image synth(SynthKind kind, const SynthParams& p, Layout layout, long long n, const ExecOptions& exec = {}) {
     Result<Image> img = synthesize(kind, p, layout, n, exec);

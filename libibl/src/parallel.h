@@ -41,4 +41,34 @@ void parallelRows(int rows, double costPerRow, const ExecOptions& exec, Body&& b
     }
 }
 
+// Runs body(j) for every row j in [0, rows): serially for threads == 1 or
+// tiny inputs, else tbb::parallel_for inside an arena of exec.threads
+// (0 = all). Progress is reported about 64 times, from whichever thread
+// finishes a row.
+template <class Body>
+void parallelEachRow(int rows, const ExecOptions& exec, Body&& body) {
+    std::atomic<int> done{0};
+    const int step = std::max(1, rows / 64);
+    auto row = [&](int j) {
+        body(j);
+        int d = done.fetch_add(1, std::memory_order_relaxed) + 1;
+        if (exec.progress && (d % step == 0 || d == rows)) exec.progress(double(d) / rows);
+    };
+    if (exec.threads == 1 || rows < 4) {
+        for (int j = 0; j < rows; ++j) row(j);
+        return;
+    }
+    auto run = [&] {
+        tbb::parallel_for(tbb::blocked_range<int>(0, rows), [&](const tbb::blocked_range<int>& r) {
+            for (int j = r.begin(); j < r.end(); ++j) row(j);
+        });
+    };
+    if (exec.threads > 1) {
+        tbb::task_arena arena(exec.threads);
+        arena.execute(run);
+    } else {
+        run();
+    }
+}
+
 }  // namespace ibl::detail

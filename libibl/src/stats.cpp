@@ -14,6 +14,7 @@
 #include <vector>
 
 #include <tbb/blocked_range.h>
+#include "parallel.h"
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -24,34 +25,6 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // Rec.709 / sRGB primaries, D65: relative luminance.
 constexpr double kLumR = 0.2126, kLumG = 0.7152, kLumB = 0.0722;
 
-// Runs body(j) for j in [0, rows): serially for threads == 1 or tiny inputs,
-// otherwise tbb::parallel_for inside an arena of exec.threads (0 = all).
-// Progress is reported about 64 times, from whichever thread finishes a row.
-template <class Body>
-void parallelRows(int rows, const ExecOptions& exec, Body&& body) {
-    std::atomic<int> done{0};
-    const int step = std::max(1, rows / 64);
-    auto row = [&](int j) {
-        body(j);
-        int d = done.fetch_add(1, std::memory_order_relaxed) + 1;
-        if (exec.progress && (d % step == 0 || d == rows)) exec.progress(double(d) / rows);
-    };
-    if (exec.threads == 1 || rows < 4) {
-        for (int j = 0; j < rows; ++j) row(j);
-        return;
-    }
-    auto run = [&] {
-        tbb::parallel_for(tbb::blocked_range<int>(0, rows), [&](const tbb::blocked_range<int>& r) {
-            for (int j = r.begin(); j < r.end(); ++j) row(j);
-        });
-    };
-    if (exec.threads > 1) {
-        tbb::task_arena arena(exec.threads);
-        arena.execute(run);
-    } else {
-        run();
-    }
-}
 
 bool isBad(float x) { return !std::isfinite(x) || x < 0.0f; }
 double luminance(const float* p) { return kLumR * p[0] + kLumG * p[1] + kLumB * p[2]; }
@@ -106,7 +79,7 @@ void mergeScan(PixelScan& a, const PixelScan& b) {
 // Largest finite |x| over the RGB values (0 if there is none).
 double largestFiniteMagnitude(const Image& img, const ExecOptions& exec) {
     std::vector<double> rowMax(img.height, 0.0);
-    parallelRows(img.height, exec, [&](int j) {
+    detail::parallelEachRow(img.height, exec, [&](int j) {
         const float* p = img.row(j);
         double m = 0.0;
         for (int i = 0; i < img.width; ++i, p += img.channels)
@@ -137,7 +110,7 @@ void repairValues(Image& img, BadPixelPolicy policy, const ExecOptions& exec) {
     const float largest = policy == BadPixelPolicy::abs ? float(largestFiniteMagnitude(img, exec)) : 0.0f;
     Image src;
     if (policy == BadPixelPolicy::box3) src = img;  // neighbours are read before any repair
-    parallelRows(img.height, exec, [&](int j) {
+    detail::parallelEachRow(img.height, exec, [&](int j) {
         float* p = img.row(j);
         for (int i = 0; i < img.width; ++i, p += img.channels)
             for (int c = 0; c < 3; ++c) {
@@ -230,7 +203,7 @@ RowBright brightRow(const Image& img, const LayoutMap& map, int j, double thresh
 PixelScan scanPixels(const Image& img) { return scanPixels(img, ExecOptions{}); }
 PixelScan scanPixels(const Image& img, const ExecOptions& exec) {
     std::vector<PixelScan> rows(std::max(0, img.height));
-    parallelRows(img.height, exec, [&](int j) { rows[j] = scanRow(img, j); });
+    detail::parallelEachRow(img.height, exec, [&](int j) { rows[j] = scanRow(img, j); });
     PixelScan all;
     for (const PixelScan& r : rows) mergeScan(all, r);
     return all;
@@ -266,7 +239,7 @@ std::array<double, 3> sphereIntegral(const Image& img, Layout layout, const Exec
     if (img.channels < 3 || !checkLayoutSize(layout, img.width, img.height).ok()) return {kNaN, kNaN, kNaN};
     LayoutMap map(layout, img.width, img.height);
     std::vector<std::array<double, 3>> rows(img.height);
-    parallelRows(img.height, exec, [&](int j) {
+    detail::parallelEachRow(img.height, exec, [&](int j) {
         std::array<double, 3> s{};
         for (int i = 0; i < img.width; ++i) {
             double sr = map.texelSolidAngle(i, j);
@@ -295,7 +268,7 @@ ProbeInfo analyzeProbe(const Image& img, Layout layout, const ExecOptions& exec)
     }
     LayoutMap map(layout, img.width, img.height);
     std::vector<RowStats> rows(img.height);
-    parallelRows(img.height, exec, [&](int j) { rows[j] = statsRow(img, map, j); });
+    detail::parallelEachRow(img.height, exec, [&](int j) { rows[j] = statsRow(img, map, j); });
     RowStats all = rows[0];
     for (int j = 1; j < img.height; ++j) mergeStats(all, rows[j]);
     if (!all.any) return info;
@@ -311,7 +284,7 @@ ProbeInfo analyzeProbe(const Image& img, Layout layout, const ExecOptions& exec)
 
     std::vector<RowBright> bright(img.height);
     const double threshold = 0.5 * all.peakLum;
-    parallelRows(img.height, quiet, [&](int j) { bright[j] = brightRow(img, map, j, threshold); });
+    detail::parallelEachRow(img.height, quiet, [&](int j) { bright[j] = brightRow(img, map, j, threshold); });
     RowBright b;
     for (const RowBright& r : bright) {
         b.direction += r.direction;

@@ -50,6 +50,7 @@
 #include <vector>
 
 #include <tbb/blocked_range.h>
+#include "parallel.h"
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -86,33 +87,6 @@ dvec3 cross3(const dvec3& a, const dvec3& b) {
 double chordAngle(double chord) { return 2.0 * std::asin(std::min(1.0, 0.5 * chord)); }
 double angleBetween(const dvec3& a, const dvec3& b) { return chordAngle(length3(a - b)); }
 
-// Runs body(j) for every row, in parallel within an arena of exec.threads
-// (0 = all), reporting progress about 64 times.
-template <class Body>
-void parallelRows(int rows, const ExecOptions& exec, Body&& body) {
-    std::atomic<int> done{0};
-    const int step = std::max(1, rows / 64);
-    auto row = [&](int j) {
-        body(j);
-        int d = done.fetch_add(1, std::memory_order_relaxed) + 1;
-        if (exec.progress && (d % step == 0 || d == rows)) exec.progress(double(d) / rows);
-    };
-    if (exec.threads == 1 || rows < 4) {
-        for (int j = 0; j < rows; ++j) row(j);
-        return;
-    }
-    auto run = [&] {
-        tbb::parallel_for(tbb::blocked_range<int>(0, rows), [&](const tbb::blocked_range<int>& r) {
-            for (int j = r.begin(); j < r.end(); ++j) row(j);
-        });
-    };
-    if (exec.threads > 1) {
-        tbb::task_arena arena(exec.threads);
-        arena.execute(run);
-    } else {
-        run();
-    }
-}
 
 // ---- the radiance functions -------------------------------------------------
 
@@ -650,7 +624,7 @@ Result<Image> synthesize(SynthKind kind, const SynthParams& p, Layout layout, lo
     LayoutMap map(layout, img.width, img.height);
     Probe probe(kind, p);
     TexelIntegrator integrator(probe, map, p.supersample);
-    parallelRows(img.height, exec, [&](int j) { integrator.row(j, img.row(j), img.channels); });
+    detail::parallelEachRow(img.height, exec, [&](int j) { integrator.row(j, img.row(j), img.channels); });
     return img;
 }
 
