@@ -57,17 +57,25 @@ struct LatlongSampler {
         return img->at(i, j);
     }
     void sample(const dvec3& w, float* out, double& texelSr) const {
-        dvec2 uv = dirToLatlong(w);
-        double x = uv.x * W - 0.5, y = uv.y * H - 0.5;
+        // Single-precision inverse: atan2f / asinf are within ~1e-7 rad, so
+        // the tap position is within 0.002 texels even on a 16K latlong, at
+        // half the cost of the double functions (the public map stays double).
+        float lambda = std::atan2(float(w.x), float(w.z));
+        float beta = std::asin(std::clamp(float(w.y), -1.0f, 1.0f));
+        double x = (0.5 - double(lambda) * (1.0 / kTwoPi)) * W - 0.5;
+        double y = (0.5 - double(beta) * (1.0 / kPi)) * H - 0.5;
         int i0 = floorToInt(x), j0 = floorToInt(y);
         double fx = x - i0, fy = y - j0;
         const float* p[4] = {fetch(i0, j0), fetch(i0 + 1, j0), fetch(i0, j0 + 1), fetch(i0 + 1, j0 + 1)};
         double wt[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
         blend4(p, wt, out);
-        // Rows within 7.2 degrees of a pole count as no finer than at 82.8
-        // degrees: their texels are wedges narrower than any output resolves,
-        // and sizing footprints by them would sample the caps without end.
-        double cb = std::max(std::sqrt(std::max(0.0, 1.0 - w.y * w.y)), 0.125);
+        // Texel size for footprints. Towards the poles latlong texels become
+        // wedges, oversampled in longitude by 1 / cos(latitude) by
+        // construction; rows within 30 degrees of a pole count as no finer
+        // than at 60 degrees. (Sizing footprints by the wedges would cost
+        // ~35 taps per output texel there, for longitudinal detail that a
+        // captured probe does not hold.)
+        double cb = std::max(std::sqrt(std::max(0.0, 1.0 - w.y * w.y)), 0.5);
         texelSr = (kTwoPi / W) * (kPi / H) * cb;
     }
 };
