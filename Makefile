@@ -42,6 +42,7 @@ test-asan: setup
 
 bench: build
 	@$(BUILD)/bench/ibl_bench
+	@bash bench/compare_exrenvmap.sh $(BUILD)/tools/ibl $(BUILD)/bench-tmp
 
 install: build
 	@cmake --install $(BUILD)

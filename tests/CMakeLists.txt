@@ -19,3 +19,8 @@ foreach(t ${IBL_CLI_TESTS})
   add_test(NAME cli.${name} COMMAND bash ${t} $<TARGET_FILE:ibl_cli> ${CMAKE_CURRENT_BINARY_DIR}/cli-tmp/${name})
   set_tests_properties(cli.${name} PROPERTIES TIMEOUT 300)
 endforeach()
+
+# The installed package works for a consumer: find_package(ibl CONFIG).
+add_test(NAME install.examples COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_examples.sh
+  ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install-tmp)
+set_tests_properties(install.examples PROPERTIES TIMEOUT 600)
