@@ -95,7 +95,7 @@ TEST(Convert, ConstantIsExactEveryPair) {
 // Energy (integral of L over the sphere) within 0.1% for a real-size sun,
 // at several sun positions (face centre, near a cube edge, near the pole).
 TEST(Convert, EnergyKeptWithRealSizeSun) {
-    const int W = fastMode() ? 2048 : 4096;
+    const int W = 4096;
     const double half = 0.135 * kPi / 180;
     struct Target {
         Layout l;
@@ -123,7 +123,7 @@ TEST(Convert, EnergyKeptWithRealSizeSun) {
 // within 1% of the contrast of its true average, computed independently by
 // a dense nearest-texel integration of the source over the output texel.
 TEST(Convert, CheckerDoesNotAlias) {
-    const int W = fastMode() ? 1024 : 4096, H = W / 2, cell = fastMode() ? 4 : 16;
+    const int W = 4096, H = W / 2, cell = 16;
     Image src(W, H, 3);
     for (int j = 0; j < H; ++j)
         for (int i = 0; i < W; ++i) {

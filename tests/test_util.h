@@ -13,9 +13,6 @@ namespace ibl::test {
 
 inline constexpr double kPi = std::numbers::pi;
 
-// True under the sanitizer run: heavy fixtures shrink there.
-inline bool fastMode() { return std::getenv("IBL_TEST_FAST") != nullptr; }
-
 using RadianceFn = std::function<void(const dvec3&, double*)>;
 
 // Point-sampled image of an analytic radiance (texel centres), alpha 1 where
