@@ -1,0 +1,219 @@
+// Shared helpers of the `ibl` subcommands (see cli_common.h).
+#include "cli_common.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <system_error>
+
+namespace ibl::cli {
+namespace fs = std::filesystem;
+
+namespace {
+std::string gCommandName = "ibl";
+std::string gCommandLine;
+
+std::string_view trim(std::string_view s) {
+    while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
+    while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
+    return s;
+}
+
+std::optional<double> toDouble(std::string_view s) {
+    s = trim(s);
+    if (!s.empty() && s.front() == '+') s.remove_prefix(1);
+    if (s.empty()) return std::nullopt;
+    double x = 0;
+    auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), x);
+    if (ec != std::errc() || end != s.data() + s.size()) return std::nullopt;
+    return x;
+}
+
+std::string shellQuote(const std::string& arg) {
+    static const std::string_view safe =
+        "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_./:=,+-%@";
+    if (!arg.empty() && arg.find_first_not_of(safe) == std::string::npos) return arg;
+    std::string q = "'";
+    for (char c : arg) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    return q + "'";
+}
+
+std::string extensionOf(const std::string& path) {
+    std::string ext = fs::path(path).extension().string();
+    for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return ext;
+}
+}  // namespace
+
+void usageError(const std::string& message) { throw CliError(kExitUsage, message); }
+void inputError(const std::string& message) { throw CliError(kExitFailure, message); }
+
+void check(const Status& s, int exitCode, const std::string& prefix) {
+    if (!s) throw CliError(exitCode, prefix.empty() ? s.error().message : prefix + ": " + s.error().message);
+}
+
+void warn(const std::string& message) {
+    std::fprintf(stderr, "%s: warning: %s\n", gCommandName.c_str(), message.c_str());
+}
+void setCommandName(std::string name) { gCommandName = std::move(name); }
+const std::string& commandName() { return gCommandName; }
+
+void setCommandLine(int argc, char** argv) {
+    gCommandLine.clear();
+    for (int k = 0; k < argc; ++k) {
+        if (k) gCommandLine += ' ';
+        gCommandLine += k == 0 ? std::string("ibl") : shellQuote(argv[k]);
+    }
+}
+const std::string& commandLine() { return gCommandLine; }
+
+// ---- option values ----
+
+Layout parseLayoutOption(const std::string& option, const std::string& text) {
+    if (auto l = parseLayout(text)) return *l;
+    usageError(option + ": unknown layout '" + text + "' (expected one of: " + layoutNameList() + ")");
+}
+
+FileFormat parseFormatOption(const std::string& text) {
+    auto f = parseFileFormat(text);
+    if (!f || *f == FileFormat::automatic) usageError("--format: unknown format '" + text + "' (expected exr, exr-half, hdr or png)");
+    return *f;
+}
+
+FileFormat outputFormat(const std::string& path, const std::string& formatOption) {
+    if (!formatOption.empty()) return parseFormatOption(formatOption);
+    std::string ext = extensionOf(path);
+    if (ext == ".exr") return FileFormat::exr;
+    if (ext == ".hdr") return FileFormat::hdr;
+    if (ext == ".png") return FileFormat::png;
+    usageError(path + ": cannot tell the output format from the extension '" + ext +
+               "' (use .exr, .hdr or .png, or give --format exr|exr-half|hdr|png)");
+}
+
+bool isHalfFormat(FileFormat f) { return f == FileFormat::exrHalf; }
+
+long long parseSizeOption(const std::string& option, const std::string& text) {
+    std::string_view s = trim(text);
+    long long n = 0;
+    auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), n);
+    if (ec == std::errc() && end == s.data() + s.size() && !s.empty()) return n;
+    // Integral values in scientific notation ("4e9"); 9.2e18 keeps the cast defined.
+    if (auto x = toDouble(s); x && std::isfinite(*x) && std::trunc(*x) == *x && std::fabs(*x) < 9.2e18)
+        return static_cast<long long>(*x);
+    usageError(option + ": '" + text + "' is not a whole number");
+}
+
+double parseNumberOption(const std::string& option, const std::string& text) {
+    auto x = toDouble(text);
+    if (!x || !std::isfinite(*x)) usageError(option + ": '" + text + "' is not a finite number");
+    return *x;
+}
+
+std::vector<double> parseNumberList(const std::string& option, const std::string& text) {
+    std::vector<double> values;
+    std::string_view rest = text;
+    while (true) {
+        std::size_t comma = rest.find(',');
+        std::string_view item = rest.substr(0, comma);
+        auto x = toDouble(item);
+        if (!x || !std::isfinite(*x))
+            usageError(option + ": '" + std::string(trim(item)) + "' in '" + text + "' is not a finite number");
+        values.push_back(*x);
+        if (comma == std::string_view::npos) break;
+        rest.remove_prefix(comma + 1);
+    }
+    return values;
+}
+
+Rgb parseRgbOption(const std::string& option, const std::string& text) {
+    std::vector<double> v = parseNumberList(option, text);
+    if (v.size() == 1) return {v[0], v[0], v[0]};
+    if (v.size() == 3) return {v[0], v[1], v[2]};
+    usageError(option + ": expected r,g,b or one number, got '" + text + "'");
+}
+
+dvec3 parseVec3Option(const std::string& option, const std::string& text) {
+    std::vector<double> v = parseNumberList(option, text);
+    if (v.size() != 3) usageError(option + ": expected x,y,z, got '" + text + "'");
+    dvec3 d{v[0], v[1], v[2]};
+    if (d.x == 0 && d.y == 0 && d.z == 0) usageError(option + ": the direction must not be zero");
+    return d;
+}
+
+// ---- files ----
+
+bool hasFacePattern(const std::string& path) { return path.find("%s") != std::string::npos; }
+
+std::vector<std::string> probeFiles(const std::string& path, Layout layout) {
+    if (layout != Layout::faces) return {path};
+    std::vector<std::string> files;
+    std::size_t at = path.find("%s");
+    if (at == std::string::npos) return {path};
+    for (int f = 0; f < kCubeFaceCount; ++f)
+        files.push_back(path.substr(0, at) + cubeFaceName(f) + path.substr(at + 2));
+    return files;
+}
+
+void checkNotSameFile(const std::string& in, Layout inLayout, const std::string& out, Layout outLayout) {
+    for (const std::string& i : probeFiles(in, inLayout))
+        for (const std::string& o : probeFiles(out, outLayout)) {
+            std::error_code ec;
+            if (fs::equivalent(i, o, ec) && !ec)
+                usageError(o + ": is the input file; refusing to overwrite it");
+        }
+}
+
+void checkOutputFolder(const std::string& out, Layout outLayout) {
+    if (outLayout == Layout::faces && !hasFacePattern(out))
+        usageError(out + ": a faces output needs a name pattern with %s (replaced by px nx py ny pz nz)");
+    for (const std::string& o : probeFiles(out, outLayout)) {
+        fs::path parent = fs::path(o).parent_path();
+        if (parent.empty()) parent = ".";
+        std::error_code ec;
+        if (!fs::is_directory(parent, ec)) inputError(o + ": the folder '" + parent.string() + "' does not exist");
+        if (::access(parent.c_str(), W_OK) != 0)
+            inputError(o + ": the folder '" + parent.string() + "' is not writable");
+        if (fs::is_directory(o, ec)) inputError(o + ": is a folder");
+    }
+}
+
+// ---- progress ----
+
+Progress::Progress(std::string label, bool quiet)
+    : label_(std::move(label)), enabled_(!quiet && ::isatty(2) == 1), start_(Clock::now()), last_(start_) {}
+
+Progress::~Progress() { finish(); }
+
+std::function<void(double)> Progress::callback() {
+    if (!enabled_) return {};
+    return [this](double f) { update(f); };
+}
+
+void Progress::update(double fraction) {
+    if (!enabled_) return;
+    std::unique_lock lock(mutex_, std::try_to_lock);
+    if (!lock.owns_lock()) return;  // another thread is printing; skip this update
+    Clock::time_point now = Clock::now();
+    if (now - start_ < std::chrono::seconds(1)) return;
+    if (shown_ && now - last_ < std::chrono::milliseconds(100)) return;
+    last_ = now;
+    shown_ = true;
+    int percent = static_cast<int>(std::clamp(fraction, 0.0, 1.0) * 100.0);
+    std::fprintf(stderr, "\r%s %3d%%", label_.c_str(), percent);
+    std::fflush(stderr);
+}
+
+void Progress::finish() {
+    std::lock_guard lock(mutex_);
+    if (!shown_) return;
+    std::fprintf(stderr, "\r%*s\r", static_cast<int>(label_.size()) + 5, "");
+    std::fflush(stderr);
+    shown_ = false;
+}
+
+}  // namespace ibl::cli

@@ -1,0 +1,126 @@
+// Shared helpers of the `ibl` subcommands: errors and exit codes, option
+// parsing, progress, and the subcommand table.
+//
+// Error mechanism of the CLI layer: a subcommand throws CliError (exit code
+// and one-line message); main() catches it and prints
+// "ibl <subcommand>: <message>" on stderr. Library errors (Result<T>) are
+// turned into CliError by unwrap().
+#pragma once
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <mutex>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "ibl/error.h"
+#include "ibl/exec.h"
+#include "ibl/io.h"
+#include "ibl/layout.h"
+#include "ibl/synth.h"
+
+namespace ibl::cli {
+
+// Exit codes.
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailure = 1;  // bad input, I/O failure, refused data
+inline constexpr int kExitUsage = 2;    // bad command line
+
+class CliError : public std::runtime_error {
+public:
+    CliError(int exitCode, const std::string& message) : std::runtime_error(message), exitCode_(exitCode) {}
+    int exitCode() const { return exitCode_; }
+
+private:
+    int exitCode_;
+};
+
+[[noreturn]] void usageError(const std::string& message);
+[[noreturn]] void inputError(const std::string& message);
+
+// The value of r, or a CliError with its message (prefixed with `prefix` when
+// not empty, e.g. the file name) and the exit code.
+template <class T>
+T unwrap(Result<T> r, int exitCode = kExitFailure, const std::string& prefix = {}) {
+    if (!r) throw CliError(exitCode, prefix.empty() ? r.error().message : prefix + ": " + r.error().message);
+    return std::move(r).value();
+}
+void check(const Status& s, int exitCode = kExitFailure, const std::string& prefix = {});
+
+// A warning on stderr: "ibl <subcommand>: warning: <message>".
+void warn(const std::string& message);
+// The name of the running subcommand, for messages ("convert").
+void setCommandName(std::string name);
+const std::string& commandName();
+
+// The whole command line, shell-quoted, for the output's metadata.
+void setCommandLine(int argc, char** argv);
+const std::string& commandLine();
+
+// ---- option values (all failures are usage errors naming the option) ----
+Layout parseLayoutOption(const std::string& option, const std::string& text);
+ibl::FileFormat parseFormatOption(const std::string& text);
+// The format of an output: --format when given, else from the extension.
+ibl::FileFormat outputFormat(const std::string& path, const std::string& formatOption);
+bool isHalfFormat(ibl::FileFormat f);
+// A 64-bit size; accepts "512", "4000000000" and integral "4e9"; range is
+// left to layoutImageSize.
+long long parseSizeOption(const std::string& option, const std::string& text);
+// "r,g,b" or a single number (grey).
+ibl::Rgb parseRgbOption(const std::string& option, const std::string& text);
+ibl::dvec3 parseVec3Option(const std::string& option, const std::string& text);
+double parseNumberOption(const std::string& option, const std::string& text);
+std::vector<double> parseNumberList(const std::string& option, const std::string& text);
+
+// ---- files ----
+// The six face file names of a `faces` pattern, or {path} for other layouts.
+std::vector<std::string> probeFiles(const std::string& path, Layout layout);
+bool hasFacePattern(const std::string& path);
+// Usage error when an output file would be (or be reached through) an input.
+void checkNotSameFile(const std::string& in, Layout inLayout, const std::string& out, Layout outLayout);
+// Fails early (before heavy work) when the output's folder is missing or not writable.
+void checkOutputFolder(const std::string& out, Layout outLayout);
+
+// ---- progress ----
+// A "\r label  42%" line on stderr for work that lasts over ~1 s, throttled to
+// ~10 updates a second; off when stderr is not a terminal or when quiet.
+// Thread-safe: the ExecOptions callback may be called from workers.
+class Progress {
+public:
+    Progress(std::string label, bool quiet);
+    ~Progress();
+    Progress(const Progress&) = delete;
+    Progress& operator=(const Progress&) = delete;
+
+    std::function<void(double)> callback();
+    void update(double fraction);
+    void finish();  // clears the line if one was printed
+
+private:
+    using Clock = std::chrono::steady_clock;
+    std::string label_;
+    bool enabled_;
+    bool shown_ = false;
+    Clock::time_point start_, last_;
+    std::mutex mutex_;
+};
+
+// ---- subcommand table ----
+// Each subcommand file provides a setup function that declares its options on
+// `sub` and returns the action main() runs after a successful parse.
+using Action = std::function<int()>;
+struct Subcommand {
+    const char* name;
+    const char* summary;  // one line for `ibl --help`
+    Action (*setup)(CLI::App& sub);
+};
+Action setupConvert(CLI::App& sub);
+Action setupInfo(CLI::App& sub);
+Action setupSynth(CLI::App& sub);
+
+}  // namespace ibl::cli

@@ -1,0 +1,116 @@
+// Reading and writing probes for the subcommands (see cli_probe.h).
+#include "cli_probe.h"
+
+#include <cstdio>
+
+#include "cli_common.h"
+
+namespace ibl::cli {
+
+namespace {
+std::string sizeText(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
+
+// The layout a file attribute names, checked against the image size.
+Layout attributeLayout(const std::string& path, const Image& img, Layout l, const char* attribute) {
+    Status fits = checkLayoutSize(l, img.width, img.height);
+    if (!fits)
+        inputError(path + ": the " + attribute + " says " + layoutName(l) + ", but " + fits.error().message +
+                   "; give --from LAYOUT");
+    return l;
+}
+
+// The layout implied by the aspect ratio; square and other ratios are errors.
+Layout aspectLayout(const std::string& path, int w, int h, std::string& how) {
+    struct Ratio {
+        int w, h;
+        Layout layout;
+    };
+    static const Ratio kRatios[] = {{2, 1, Layout::latlong}, {1, 6, Layout::vstrip}, {6, 1, Layout::hstrip},
+                                    {4, 3, Layout::hcross},  {3, 4, Layout::vcross}};
+    for (const Ratio& r : kRatios)
+        if (static_cast<long long>(w) * r.h == static_cast<long long>(h) * r.w) {
+            how = "aspect ratio " + std::to_string(r.w) + ":" + std::to_string(r.h);
+            return r.layout;
+        }
+    if (w == h)
+        inputError(path + ": a square " + sizeText(w, h) +
+                   " image may be sphere, angular or octahedral (nothing in the file says which); "
+                   "give --from LAYOUT");
+    inputError(path + ": cannot tell the layout of a " + sizeText(w, h) + " image; give --from LAYOUT");
+}
+
+std::string countText(std::uint64_t n, const char* what) { return std::to_string(n) + " " + what; }
+}  // namespace
+
+Layout detectLayout(const std::string& path, const LoadedImage& img, std::optional<Layout> from,
+                    std::string& how) {
+    const Image& im = img.image;
+    if (from) {
+        check(checkLayoutSize(*from, im.width, im.height), kExitFailure, path);
+        how = "given with --from";
+        return *from;
+    }
+    if (img.iblLayout) {
+        how = "ibl:layout attribute";
+        return attributeLayout(path, im, *img.iblLayout, "ibl:layout attribute");
+    }
+    if (img.envmapLayout) {
+        how = "EXR envmap attribute";
+        return attributeLayout(path, im, *img.envmapLayout, "EXR envmap attribute");
+    }
+    return aspectLayout(path, im.width, im.height, how);
+}
+
+InputProbe readInputProbe(const std::string& path, std::optional<Layout> from, const ReadOptions& opt) {
+    if (from == Layout::faces && !hasFacePattern(path))
+        usageError(path + ": a faces input needs a name pattern with %s (replaced by px nx py ny pz nz)");
+    bool fromPattern = !from && hasFacePattern(path);
+    if (fromPattern) from = Layout::faces;
+    InputProbe in;
+    in.path = path;
+    in.loaded = unwrap(readProbe(path, from, opt));
+    if (in.loaded.image.empty()) inputError(path + ": the image is empty");
+    in.layout = detectLayout(path, in.loaded, from, in.layoutSource);
+    if (fromPattern) in.layoutSource = "file name pattern with %s";
+    return in;
+}
+
+void applyBadPixelPolicy(InputProbe& in, BadPixelPolicy policy) {
+    PixelScan scan = scanPixels(in.loaded.image);
+    if (policy == BadPixelPolicy::error) {
+        check(repairPixels(in.loaded.image, policy, scan), kExitFailure, in.path);
+        if (!scan.clean())  // a library that did not refuse: refuse here
+            inputError(in.path + ": " + countText(scan.nan, "NaN") + " and " + countText(scan.inf, "Inf") +
+                       " values; use --bad-pixels black|abs|box3");
+        if (scan.negative > 0)
+            warn(in.path + ": " + countText(scan.negative, "negative values") + " (down to " +
+                 std::to_string(scan.mostNegative) + ") kept; --bad-pixels black|abs|box3 replaces them");
+        return;
+    }
+    if (scan.clean() && scan.negative == 0) return;
+    check(repairPixels(in.loaded.image, policy, scan), kExitFailure, in.path);
+    warn(in.path + ": replaced " + countText(scan.nan, "NaN") + ", " + countText(scan.inf, "Inf") + " and " +
+         countText(scan.negative, "negative values") + " (--bad-pixels policy)");
+}
+
+void writeOutputProbe(const Image& img, const OutputProbe& out) {
+    WriteOptions w;
+    w.format = out.format;
+    w.exposure = out.exposure;
+    w.displayColorspace = out.colorspace;
+    w.metadata = out.metadata;
+    w.layout = out.layout;
+    WriteReport report = unwrap(writeProbe(out.path, img, out.layout, w));
+    if (report.halfOverflow > 0) {
+        char share[64];
+        std::snprintf(share, sizeof share, "%.3g%%", 100.0 * report.clippedEnergyFraction);
+        warn(out.path + ": " + countText(report.halfOverflow, "values") +
+             " above the half maximum 65504 were clamped, removing " + share +
+             " of the energy; use --format exr for float");
+    }
+    if (report.ldrClipped > 0 && !out.quiet)
+        warn(out.path + ": " + countText(report.ldrClipped, "values") +
+             " outside [0, 1] after display encoding were clipped (use --exposure, or EXR/HDR to keep them)");
+}
+
+}  // namespace ibl::cli

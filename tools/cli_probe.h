@@ -1,0 +1,47 @@
+// Reading and writing probes for the subcommands: layout detection, the
+// bad-pixel policy and the warnings of a write, all with file names.
+#pragma once
+#include <optional>
+#include <string>
+
+#include "ibl/image.h"
+#include "ibl/io.h"
+#include "ibl/layout.h"
+#include "ibl/stats.h"
+
+namespace ibl::cli {
+
+struct InputProbe {
+    std::string path;
+    LoadedImage loaded;
+    Layout layout = Layout::latlong;
+    std::string layoutSource;  // how the layout was decided, e.g. "aspect ratio 2:1"
+};
+
+// Decides the layout of a loaded image: --from, then the file's ibl:layout or
+// EXR envmap attribute, then the aspect ratio. Errors name the file.
+Layout detectLayout(const std::string& path, const LoadedImage& img, std::optional<Layout> from,
+                    std::string& how);
+
+// Reads IN (a %s pattern for `faces`) and decides its layout.
+InputProbe readInputProbe(const std::string& path, std::optional<Layout> from, const ReadOptions& opt);
+
+// Applies the bad-pixel policy: refuses NaN/Inf for `error` with a message
+// naming the file, and warns with counts about what was kept or replaced.
+void applyBadPixelPolicy(InputProbe& in, BadPixelPolicy policy);
+
+struct OutputProbe {
+    std::string path;
+    Layout layout = Layout::latlong;
+    FileFormat format = FileFormat::exr;
+    double exposure = 0.0;
+    std::string colorspace = "sRGB";
+    Metadata metadata;
+    bool quiet = false;
+};
+
+// Writes through writeProbe (temp + rename) and warns about half overflow
+// and LDR clipping with numbers.
+void writeOutputProbe(const Image& img, const OutputProbe& out);
+
+}  // namespace ibl::cli

@@ -1,0 +1,156 @@
+// `ibl convert IN OUT --to LAYOUT ...`: one probe into another layout,
+// orientation, size and file format.
+#include <cstdio>
+#include <memory>
+
+#include "cli_common.h"
+#include "cli_probe.h"
+#include "ibl/convert.h"
+#include "ibl/orient.h"
+#include "ibl/stats.h"
+
+namespace ibl::cli {
+namespace {
+
+struct ConvertArgs {
+    std::string in, out, to, from, size, rotate, mirror, convention, format;
+    std::string badPixels = "error";
+    std::string colorspace = "sRGB";
+    std::string exposure;
+    bool quiet = false;
+};
+
+// Everything the command line says, validated before any file is read, so a
+// usage error never costs a read or a conversion.
+struct ConvertPlan {
+    Layout to = Layout::latlong;
+    std::optional<Layout> from;
+    std::optional<long long> size;
+    FileFormat format = FileFormat::exr;
+    double exposure = 0.0;
+    BadPixelPolicy badPixels = BadPixelPolicy::error;
+    std::optional<Convention> convention;
+    dmat3 rotation{1.0}, mirror{1.0};
+};
+
+ConvertPlan planConvert(const ConvertArgs& a) {
+    ConvertPlan p;
+    p.to = parseLayoutOption("--to", a.to);
+    if (!a.from.empty()) p.from = parseLayoutOption("--from", a.from);
+    p.format = outputFormat(a.out, a.format);
+    if (!a.exposure.empty()) {
+        if (p.format != FileFormat::png) usageError("--exposure applies only to PNG output");
+        p.exposure = parseNumberOption("--exposure", a.exposure);
+    }
+    auto policy = parseBadPixelPolicy(a.badPixels);
+    if (!policy) usageError("--bad-pixels: unknown policy '" + a.badPixels + "' (expected error, black, abs or box3)");
+    p.badPixels = *policy;
+    if (!a.convention.empty()) p.convention = unwrap(findConvention(a.convention), kExitUsage, "--convention");
+    if (!a.rotate.empty()) p.rotation = unwrap(parseRotation(a.rotate), kExitUsage, "--rotate");
+    if (!a.mirror.empty()) p.mirror = unwrap(mirrorMatrix(a.mirror), kExitUsage, "--mirror");
+    if (!a.size.empty()) {
+        p.size = parseSizeOption("--size", a.size);
+        (void)unwrap(layoutImageSize(p.to, *p.size), kExitUsage, "--size");
+    }
+    return p;
+}
+
+// C of worldFromFile = R * S * C, with the face order of cube inputs applied.
+dmat3 conventionMatrix(const ConvertPlan& p, InputProbe& in) {
+    if (!p.convention) return dmat3(1.0);
+    const Convention& c = *p.convention;
+    if (isCubeLayout(in.layout)) {
+        applyCubeFaceOrder(in.loaded.image, in.layout, c);
+    } else if (c.cubeOnly) {
+        usageError("--convention " + c.name + " applies to cube layouts only, but " + in.path + " is " +
+                   layoutName(in.layout));
+    }
+    return c.worldFromFile;
+}
+
+std::string matrixText(const dmat3& m) {
+    std::string s;
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) {
+            char buf[32];
+            std::snprintf(buf, sizeof buf, "%s%.9g", s.empty() ? "" : " ", m[c][r]);  // glm: m[col][row]
+            s += buf;
+        }
+    return s;
+}
+
+Metadata outputMetadata(const ConvertArgs& a, const InputProbe& in, const dmat3& worldFromFile) {
+    Metadata md;
+    md["ibl:source"] = a.in;
+    md["ibl:sourceLayout"] = layoutName(in.layout);
+    md["ibl:commandLine"] = commandLine();
+    md["ibl:worldFromFile"] = matrixText(worldFromFile);
+    if (!a.convention.empty()) md["ibl:convention"] = a.convention;
+    if (!a.rotate.empty()) md["ibl:rotate"] = a.rotate;
+    if (!a.mirror.empty()) md["ibl:mirror"] = a.mirror;
+    if (a.badPixels != "error") md["ibl:badPixels"] = a.badPixels;
+    return md;
+}
+
+int runConvert(const ConvertArgs& a) {
+    ConvertPlan p = planConvert(a);
+    Layout inGuess = p.from.value_or(hasFacePattern(a.in) ? Layout::faces : Layout::latlong);
+    checkOutputFolder(a.out, p.to);
+    checkNotSameFile(a.in, inGuess, a.out, p.to);
+
+    ReadOptions ro;
+    ro.colorspace = a.colorspace;
+    InputProbe in = readInputProbe(a.in, p.from, ro);
+    applyBadPixelPolicy(in, p.badPixels);
+    dmat3 worldFromFile = p.rotation * p.mirror * conventionMatrix(p, in);
+
+    const Image& src = in.loaded.image;
+    long long n = p.size.value_or(defaultSizeParameter(in.layout, src.width, src.height, p.to));
+    ConvertOptions opt;
+    opt.worldFromFile = worldFromFile;
+    Progress progress("ibl convert: " + a.out, a.quiet);
+    opt.exec.progress = progress.callback();
+    Image dst = unwrap(convert(src, in.layout, p.to, n, opt), kExitFailure, a.in);
+    progress.finish();
+
+    OutputProbe out;
+    out.path = a.out;
+    out.layout = p.to;
+    out.format = p.format;
+    out.exposure = p.exposure;
+    out.colorspace = a.colorspace;
+    out.metadata = outputMetadata(a, in, worldFromFile);
+    out.quiet = a.quiet;
+    writeOutputProbe(dst, out);
+    return kExitOk;
+}
+
+}  // namespace
+
+Action setupConvert(CLI::App& sub) {
+    auto a = std::make_shared<ConvertArgs>();
+    sub.add_option("IN", a->in, "input probe (a pattern with %s for --from faces)")->required();
+    sub.add_option("OUT", a->out, "output probe (a pattern with %s for --to faces)")->required();
+    sub.add_option("--to", a->to, "output layout: " + layoutNameList())->required()->type_name("LAYOUT");
+    sub.add_option("--from", a->from, "input layout (default: from the file's attributes, else its aspect ratio)")
+        ->type_name("LAYOUT");
+    sub.add_option("--size", a->size,
+                   "cube face edge for cube layouts, image width otherwise (default: keeps the source resolution)")
+        ->type_name("N");
+    sub.add_option("--rotate", a->rotate, "rotate the environment: yaw,pitch,roll in degrees")->type_name("Y,P,R");
+    sub.add_option("--mirror", a->mirror, "mirror the environment across the plane normal to AXIS (x, y or z)")
+        ->type_name("AXIS");
+    sub.add_option("--convention", a->convention, "the input's tool convention (a preset name)")->type_name("NAME");
+    sub.add_option("--format", a->format, "output format: exr, exr-half, hdr or png (default: from the extension)")
+        ->type_name("FORMAT");
+    sub.add_option("--bad-pixels", a->badPixels, "NaN/Inf/negative pixels: error (default), black, abs or box3")
+        ->type_name("POLICY");
+    sub.add_option("--colorspace", a->colorspace,
+                   "colour space of 8/16-bit integer files: linearises such inputs, encodes PNG output (default sRGB)")
+        ->type_name("NAME");
+    sub.add_option("--exposure", a->exposure, "exposure in stops for PNG output")->type_name("EV");
+    sub.add_flag("--quiet,-q", a->quiet, "no progress line and no notes");
+    return [a] { return runConvert(*a); };
+}
+
+}  // namespace ibl::cli

@@ -1,0 +1,193 @@
+// `ibl synth KIND OUT ...`: analytic probes with closed forms (synth.h).
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+
+#include <nlohmann/json.hpp>
+
+#include "cli_common.h"
+#include "cli_probe.h"
+#include "ibl/synth.h"
+
+namespace ibl::cli {
+namespace {
+
+using nlohmann::json;
+
+struct SynthArgs {
+    std::string kind, out, to = "latlong", size = "512", format;
+    std::string value, gradient, direction, halfAngle, radiance, sky, cells, sh;
+    bool quiet = false;
+};
+
+// Which kinds read which option: an option a kind ignores is a usage error
+// rather than a silently ignored parameter.
+struct KindOption {
+    const char* name;
+    std::string SynthArgs::*field;
+    std::vector<SynthKind> kinds;
+};
+const std::vector<KindOption>& kindOptions() {
+    using K = SynthKind;
+    static const std::vector<KindOption> table = {
+        {"--value", &SynthArgs::value, {K::constant, K::linear, K::checker}},
+        {"--gradient", &SynthArgs::gradient, {K::linear}},
+        {"--direction", &SynthArgs::direction, {K::linear, K::cap, K::sunsky}},
+        {"--half-angle", &SynthArgs::halfAngle, {K::cap, K::sunsky}},
+        {"--radiance", &SynthArgs::radiance, {K::cap, K::sunsky}},
+        {"--sky", &SynthArgs::sky, {K::cap, K::sunsky}},
+        {"--cells", &SynthArgs::cells, {K::checker}},
+        {"--sh", &SynthArgs::sh, {K::sh}},
+    };
+    return table;
+}
+
+void checkOptionsApply(const SynthArgs& a, SynthKind kind) {
+    for (const KindOption& o : kindOptions()) {
+        if ((a.*o.field).empty()) continue;
+        bool applies = false;
+        for (SynthKind k : o.kinds) applies = applies || k == kind;
+        if (!applies) usageError(std::string(o.name) + " does not apply to kind " + synthKindName(kind));
+    }
+}
+
+bool isSquare(std::size_t n) {
+    auto r = static_cast<std::size_t>(std::llround(std::sqrt(static_cast<double>(n))));
+    return r * r == n;
+}
+
+std::vector<Rgb> shFromList(const std::string& text) {
+    std::vector<double> v = parseNumberList("--sh", text);
+    std::vector<Rgb> c;
+    if (isSquare(v.size())) {  // one grey value per coefficient
+        for (double x : v) c.push_back({x, x, x});
+    } else if (v.size() % 3 == 0 && isSquare(v.size() / 3)) {  // r,g,b per coefficient
+        for (std::size_t k = 0; k < v.size(); k += 3) c.push_back({v[k], v[k + 1], v[k + 2]});
+    } else {
+        usageError("--sh: " + std::to_string(v.size()) +
+                   " numbers are neither (L+1)^2 grey coefficients nor 3 (L+1)^2 r,g,b values");
+    }
+    return c;
+}
+
+Rgb shCoefficient(const std::string& path, const json& e) {
+    if (e.is_number()) return {e.get<double>(), e.get<double>(), e.get<double>()};
+    if (e.is_array() && e.size() == 3 && e[0].is_number() && e[1].is_number() && e[2].is_number())
+        return {e[0].get<double>(), e[1].get<double>(), e[2].get<double>()};
+    inputError(path + ": each SH coefficient must be a number or [r, g, b]");
+}
+
+// The JSON of CONVENTIONS.md: {"order": L, "basis": "real-orthonormal-yup-v1",
+// "coefficients": [[r,g,b], ...]}, or just the coefficient array.
+std::vector<Rgb> shFromFile(const std::string& path) {
+    std::ifstream f(path);
+    if (!f) inputError(path + ": cannot open the SH file");
+    json j = json::parse(f, nullptr, false);
+    if (j.is_discarded()) inputError(path + ": not a valid JSON file");
+    if (j.is_object()) {
+        if (j.contains("basis") && j["basis"] != "real-orthonormal-yup-v1")
+            inputError(path + ": SH basis " + j["basis"].dump() + " is not real-orthonormal-yup-v1");
+        j = j.value("coefficients", json());
+    }
+    if (!j.is_array() || j.empty() || !isSquare(j.size()))
+        inputError(path + ": expected a list of (L+1)^2 SH coefficients");
+    std::vector<Rgb> c;
+    for (const json& e : j) c.push_back(shCoefficient(path, e));
+    return c;
+}
+
+std::vector<Rgb> parseShOption(const std::string& text) {
+    std::error_code ec;
+    bool looksLikeFile = text.size() > 5 && text.substr(text.size() - 5) == ".json";
+    if (looksLikeFile || std::filesystem::is_regular_file(text, ec)) return shFromFile(text);
+    return shFromList(text);
+}
+
+SynthParams synthParams(const SynthArgs& a, SynthKind kind) {
+    SynthParams p;
+    if (!a.value.empty()) p.value = parseRgbOption("--value", a.value);
+    if (!a.gradient.empty()) p.gradient = parseRgbOption("--gradient", a.gradient);
+    if (!a.direction.empty()) p.direction = parseVec3Option("--direction", a.direction);
+    if (kind == SynthKind::sunsky) p.halfAngleDeg = 0.135;
+    if (!a.halfAngle.empty()) {
+        p.halfAngleDeg = parseNumberOption("--half-angle", a.halfAngle);
+        if (p.halfAngleDeg <= 0 || p.halfAngleDeg > 180) usageError("--half-angle must be in (0, 180] degrees");
+    }
+    if (!a.radiance.empty()) p.radiance = parseRgbOption("--radiance", a.radiance);
+    if (!a.sky.empty()) p.sky = parseRgbOption("--sky", a.sky);
+    if (!a.cells.empty()) {
+        long long cells = parseSizeOption("--cells", a.cells);
+        if (cells < 1 || cells > (1 << 20)) usageError("--cells must be between 1 and 1048576");
+        p.checkerCells = static_cast<int>(cells);
+    }
+    if (kind == SynthKind::sh) {
+        if (a.sh.empty()) usageError("kind sh needs --sh FILE.json or a comma list of coefficients");
+        p.sh = parseShOption(a.sh);
+    }
+    return p;
+}
+
+Metadata synthMetadata(const SynthArgs& a, SynthKind kind) {
+    Metadata md;
+    md["ibl:commandLine"] = commandLine();
+    md["ibl:synth"] = synthKindName(kind);
+    for (const KindOption& o : kindOptions())
+        if (!(a.*o.field).empty()) md[std::string("ibl:synth") + (o.name + 1)] = a.*o.field;  // "ibl:synth-value"
+    return md;
+}
+
+int runSynth(const SynthArgs& a) {
+    auto kind = parseSynthKind(a.kind);
+    if (!kind) usageError("unknown kind '" + a.kind + "' (expected constant, linear, cap, sunsky, checker, sh or axes)");
+    Layout to = parseLayoutOption("--to", a.to);
+    long long n = parseSizeOption("--size", a.size);
+    (void)unwrap(layoutImageSize(to, n), kExitUsage, "--size");
+    FileFormat format = outputFormat(a.out, a.format);
+    checkOptionsApply(a, *kind);
+    SynthParams params = synthParams(a, *kind);
+    checkOutputFolder(a.out, to);
+
+    Progress progress("ibl synth: " + a.out, a.quiet);
+    ExecOptions exec;
+    exec.progress = progress.callback();
+    Image img = unwrap(synthesize(*kind, params, to, n, exec), kExitUsage);
+    progress.finish();
+
+    OutputProbe out;
+    out.path = a.out;
+    out.layout = to;
+    out.format = format;
+    out.metadata = synthMetadata(a, *kind);
+    out.quiet = a.quiet;
+    writeOutputProbe(img, out);
+    return kExitOk;
+}
+
+}  // namespace
+
+Action setupSynth(CLI::App& sub) {
+    auto a = std::make_shared<SynthArgs>();
+    sub.add_option("KIND", a->kind, "constant, linear, cap, sunsky, checker, sh or axes")->required();
+    sub.add_option("OUT", a->out, "output probe (a pattern with %s for --to faces)")->required();
+    sub.add_option("--to", a->to, "layout (default latlong): " + layoutNameList())->type_name("LAYOUT");
+    sub.add_option("--size", a->size, "cube face edge for cube layouts, image width otherwise (default 512)")
+        ->type_name("N");
+    sub.add_option("--value", a->value, "constant: L; linear: a in L = a + b.w; checker: bright cells")
+        ->type_name("R,G,B");
+    sub.add_option("--gradient", a->gradient, "linear: b = gradient * direction, per channel")->type_name("R,G,B");
+    sub.add_option("--direction", a->direction, "linear axis, cap or sun centre (default 0,1,0)")->type_name("X,Y,Z");
+    sub.add_option("--half-angle", a->halfAngle, "cap or sun half-angle in degrees (default 10; sun 0.135)")
+        ->type_name("DEG");
+    sub.add_option("--radiance", a->radiance, "cap or sun radiance")->type_name("R,G,B");
+    sub.add_option("--sky", a->sky, "cap: value outside; sunsky: zenith sky radiance")->type_name("R,G,B");
+    sub.add_option("--cells", a->cells, "checker: cells around the equator (default 256)")->type_name("N");
+    sub.add_option("--sh", a->sh, "sh: coefficients, a JSON file or a comma list (grey or r,g,b each)")
+        ->type_name("FILE|LIST");
+    sub.add_option("--format", a->format, "output format: exr, exr-half, hdr or png (default: from the extension)")
+        ->type_name("FORMAT");
+    sub.add_flag("--quiet,-q", a->quiet, "no progress line and no notes");
+    return [a] { return runSynth(*a); };
+}
+
+}  // namespace ibl::cli
