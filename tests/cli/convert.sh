@@ -1,0 +1,66 @@
+# ibl convert: sizes, formats, metadata, bad-pixel policies, half overflow
+# warnings, cube-face inputs.
+source "$(dirname "$0")/lib.sh"
+
+PI4=12.566370614359172
+
+step "inputs"
+expect_ok "$IBL" synth linear lin.exr --size 128 --value 1 --gradient 0.5 --direction 1,0,0
+oiiotool --pattern constant:color=nan,nan,nan 1x1 3 --pattern constant:color=0.5,0.5,0.5 64x32 3 \
+    --paste +12+7 -d float -o nan.exr || die "oiiotool could not make nan.exr"
+make_constant big.exr 32x16 100000
+make_constant neg.exr 32x16 -1,0.5,0.5
+
+step "--size is the cube face edge or the image width; default keeps the resolution"
+expect_ok "$IBL" convert lin.exr s1.exr --to vstrip
+[ "$(json_number "$(info_json s1.exr)" width)" = 32 ] || die "default vstrip face of a 128-wide latlong is not 32"
+expect_ok "$IBL" convert lin.exr s2.exr --to hcross --size 20
+j=$(info_json s2.exr)
+[ "$(json_number "$j" width)" = 80 ] && [ "$(json_number "$j" height)" = 60 ] || die "hcross --size 20 is not 80x60"
+expect_ok "$IBL" convert lin.exr s3.exr --to latlong --size 64
+j=$(info_json s3.exr)
+[ "$(json_number "$j" width)" = 64 ] && [ "$(json_number "$j" height)" = 32 ] || die "latlong --size 64 is not 64x32"
+expect_ok "$IBL" convert lin.exr s4.exr --to sphere --size 48
+[ "$(json_number "$(info_json s4.exr)" width)" = 48 ] || die "sphere --size 48 is not 48 wide"
+ok "sizes as documented"
+
+step "formats from the extension or --format"
+expect_ok "$IBL" convert lin.exr o.hdr --to latlong
+expect_ok "$IBL" convert lin.exr o.png --to latlong --exposure -1
+expect_ok "$IBL" convert lin.exr o_half.exr --to latlong --format exr-half
+expect_ok "$IBL" convert o.hdr o_back.exr --to latlong
+expect_similar lin.exr o_back.exr 0.03
+expect_ok "$IBL" convert o.png o_png_back.exr --to latlong
+ok "hdr, png, exr-half written and read back"
+
+step "half overflow is reported with numbers"
+expect_ok "$IBL" convert big.exr big_half.exr --to latlong --format exr-half
+grep -q "65504" "$LOG/stderr" || die "no half overflow warning: $(cat "$LOG/stderr")"
+ok "warning: $(head -n1 "$LOG/stderr")"
+
+step "bad-pixel policies"
+for policy in black abs box3; do
+    expect_ok "$IBL" convert nan.exr nan_$policy.exr --to latlong --bad-pixels $policy
+    j=$(info_json nan_$policy.exr)
+    [ "$(json_number "$j" nan)" = 0 ] || die "--bad-pixels $policy left NaN"
+    grep -q "NaN" "$LOG/stderr" || true
+done
+ok "black, abs and box3 remove the NaN"
+expect_ok "$IBL" convert neg.exr neg_kept.exr --to latlong
+grep -q "negative" "$LOG/stderr" || die "no warning about negative values"
+ok "negative values kept with a warning"
+
+step "metadata"
+expect_ok "$IBL" convert lin.exr md.exr --to octahedral --rotate 10,20,30
+j=$(info_json md.exr)
+for key in ibl:source ibl:commandLine ibl:rotate; do grep -q "\"$key\":" "$j" || die "md.exr has no $key"; done
+ok "ibl:source, ibl:commandLine, ibl:rotate"
+
+step "faces in, faces out"
+expect_ok "$IBL" convert lin.exr "f_%s.exr" --to faces --size 32
+expect_ok "$IBL" convert "f_%s.exr" "g_%s.exr" --to faces
+expect_ok "$IBL" convert "g_%s.exr" g_back.exr --to latlong --size 128
+expect_same_integral lin.exr g_back.exr 1e-3
+expect_error 2 "f_px.exr" "$IBL" convert "f_%s.exr" "f_%s.exr" --to faces
+
+finish

@@ -1,0 +1,61 @@
+# ibl info: human-readable and JSON reports, layout detection and how it was
+# decided, statistics of known probes, and files with NaN still reported.
+source "$(dirname "$0")/lib.sh"
+
+PI4=12.566370614359172
+
+step "inputs (oiiotool)"
+make_constant grey.exr 64x32 0.5
+oiiotool --pattern constant:color=nan,nan,nan 1x1 3 --pattern constant:color=0.5,0.5,0.5 64x32 3 \
+    --paste +12+7 -d float -o nan.exr || die "oiiotool could not make nan.exr"
+make_constant square.exr 32x32 1
+ok "inputs made"
+
+step "human-readable report"
+expect_ok "$IBL" info grey.exr
+for word in layout latlong "aspect ratio 2:1" 64x32 integral NaN "dynamic range" brightest azimuth elevation "solid angle"; do
+    grep -qi -- "$word" "$LOG/stdout" || die "ibl info does not report '$word'"
+done
+ok "reports layout, size, statistics, bad values, brightest region"
+
+step "JSON report"
+j=$(info_json grey.exr)
+[ "$(wc -l <"$j")" -eq 1 ] || die "--json is not one line"
+for key in file format layout layoutSource width height channels min max mean integral luminanceIntegral \
+    solidAngleSum nan inf negative denormal dynamicRange brightest direction latlongUv azimuthDeg elevationDeg \
+    solidAngleSr; do
+    grep -q "\"$key\":" "$j" || die "--json has no key $key"
+done
+ok "has every key"
+if command -v jq >/dev/null; then jq -e . "$j" >/dev/null || die "--json is not valid JSON"; ok "valid JSON (jq)"; fi
+[ "$(json_number "$j" width)" = 64 ] || die "width is not 64"
+near "$(json_number "$j" solidAngleSum)" $PI4 1e-6 || die "solid angles do not sum to 4 pi"
+ok "solid angles sum to 4 pi"
+expect_integral grey.exr "$(awk -v p=$PI4 'BEGIN { print 0.5 * p, 0.5 * p, 0.5 * p }')" 1e-6
+
+step "a file with NaN is reported, not refused"
+j=$(info_json nan.exr)
+[ "$(json_number "$j" nan)" = 3 ] || die "nan.exr: expected 3 NaN values, got $(json_number "$j" nan)"
+grep -q '"firstNonFinite":\[12,7\]' "$j" || die "nan.exr: first NaN not at (12, 7)"
+ok "3 NaN at (12, 7)"
+expect_ok "$IBL" info nan.exr
+grep -q "3 NaN" "$LOG/stdout" || die "human report does not say 3 NaN"
+ok "human report says 3 NaN"
+
+step "--from overrides detection; a square image needs it"
+j=$(info_json square.exr --from octahedral)
+grep -q '"layout":"octahedral"' "$j" || die "--from octahedral not used"
+grep -q '"layoutSource":"given with --from"' "$j" || die "layoutSource does not say --from"
+ok "square.exr read as octahedral with --from"
+expect_integral square.exr "$PI4 $PI4 $PI4" 1e-6 --from octahedral
+expect_integral square.exr "$PI4 $PI4 $PI4" 1e-6 --from sphere
+
+step "the layout written by convert is read back (ibl:layout attribute)"
+expect_ok "$IBL" convert grey.exr grey_angular.exr --to angular
+j=$(info_json grey_angular.exr)
+grep -q '"layout":"angular"' "$j" || die "grey_angular.exr not detected as angular"
+grep -q '"ibl:source":"grey.exr"' "$j" || die "ibl:source metadata missing"
+grep -q '"ibl:commandLine":"ibl convert grey.exr grey_angular.exr --to angular"' "$j" || die "ibl:commandLine missing or wrong"
+ok "detected as angular from its attributes; ibl:source and ibl:commandLine present"
+
+finish
