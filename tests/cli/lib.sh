@@ -88,8 +88,10 @@ info_json() {
 # near A B RELTOL [ABSTOL]: |a - b| <= reltol * max(|a|, |b|) + abstol.
 near() {
     awk -v a="$1" -v b="$2" -v r="$3" -v t="${4:-0}" 'BEGIN {
+        num = "^[-+]?([0-9]+[.]?[0-9]*|[.][0-9]+)([eE][-+]?[0-9]+)?$";
+        if (a !~ num || b !~ num) exit 1;
         d = a - b; if (d < 0) d = -d; m = a < 0 ? -a : a; n = b < 0 ? -b : b; if (n > m) m = n;
-        exit !(a == a && b == b && d <= r * m + t) }'
+        exit !(d <= r * m + t) }'
 }
 
 # expect_integral FILE "r g b" RELTOL [INFO ARGS...]: the per-channel sphere
