@@ -78,7 +78,8 @@ InputProbe readInputProbe(const std::string& path, std::optional<Layout> from, c
 void applyBadPixelPolicy(InputProbe& in, BadPixelPolicy policy) {
     PixelScan scan = scanPixels(in.loaded.image);
     if (policy == BadPixelPolicy::error) {
-        check(repairPixels(in.loaded.image, policy, scan), kExitFailure, in.path);
+        Status refused = repairPixels(in.loaded.image, policy, scan);
+        if (!refused) inputError(in.path + ": " + refused.error().message + "; use --bad-pixels black|abs|box3");
         if (!scan.clean())  // a library that did not refuse: refuse here
             inputError(in.path + ": " + countText(scan.nan, "NaN") + " and " + countText(scan.inf, "Inf") +
                        " values; use --bad-pixels black|abs|box3");

@@ -5,6 +5,7 @@
 #include <exception>
 #include <new>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "cli_common.h"
@@ -45,7 +46,19 @@ void nameFromParsed(const CLI::App& root) {
     for (const CLI::App* sub : root.get_subcommands()) setCommandName("ibl " + sub->get_name());
 }
 
+// CLI11 reports an unknown first word only as "a subcommand is required".
+void checkSubcommandName(int argc, char** argv) {
+    if (argc < 2 || argv[1][0] == '-') return;
+    std::string names;
+    for (const Subcommand& s : kSubcommands) {
+        if (argv[1] == std::string_view(s.name)) return;
+        names += names.empty() ? s.name : std::string(", ") + s.name;
+    }
+    usageError("unknown subcommand '" + std::string(argv[1]) + "' (expected one of: " + names + ")");
+}
+
 int parseAndRun(int argc, char** argv) {
+    checkSubcommandName(argc, argv);
     CLI::App root{"ibl: image-based lighting toolkit (light probes)", "ibl"};
     root.set_version_flag("--version", std::string("ibl ") + IBL_VERSION + " (" + kConventionsVersion + ")");
     root.require_subcommand(1);
@@ -53,6 +66,7 @@ int parseAndRun(int argc, char** argv) {
     std::vector<Entry> entries;
     for (const Subcommand& s : kSubcommands) {
         CLI::App* sub = root.add_subcommand(s.name, s.summary);
+        sub->footer("");
         entries.push_back({sub, s.setup(*sub)});
     }
     try {
