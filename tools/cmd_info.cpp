@@ -122,8 +122,12 @@ void printHuman(const InputProbe& in, const ProbeInfo& info) {
                 d.elevationDeg);
     std::printf("               solid angle %.6g sr, %.2f%% of the luminance integral\n", info.brightestSolidAngle,
                 100.0 * info.brightestEnergyFraction);
-    for (const auto& [key, value] : in.loaded.metadata)
-        if (key.rfind("ibl:", 0) == 0) std::printf("%-14s %s\n", (key + ":").c_str(), value.c_str());
+    bool header = false;
+    for (const auto& [key, value] : in.loaded.metadata) {
+        if (key.rfind("ibl:", 0) != 0) continue;
+        std::printf("%s%s = %s\n", header ? "               " : "metadata:      ", key.c_str(), value.c_str());
+        header = true;
+    }
 }
 
 int runInfo(const InfoArgs& a) {
