@@ -4,17 +4,20 @@
 source "$(dirname "$0")/lib.sh"
 
 PI4=12.566370614359172
-LAYOUTS="vstrip hstrip hcross vcross faces sphere angular octahedral paraboloid"
+LAYOUTS=${IBL_TEST_LAYOUTS:-"vstrip hstrip hcross vcross faces sphere angular octahedral paraboloid"}
 
-# Max per-pixel error of a smooth probe (values 0.3..1.7) after the chain.
-# Cube layouts sample at the same rate as the latlong equator; the disc
-# layouts (sphere, angular, paraboloid) compress their rim, where bilinear
-# reconstruction of the round trip blurs over a few degrees.
-max_error() {
+# Per-pixel tolerance of the smooth probe (values 0.3..1.7) after the chain,
+# as expect_similar arguments. Cube layouts sample at the latlong equator's
+# rate; octahedral is equal-area. The mirror ball squeezes the hemisphere
+# around +Z into its outer rim (one rim texel spans ~30 degrees), and the
+# paraboloid's two discs meet at the z = 0 circle, so a few texels there
+# may differ more (a budget of 1% resp. 0.5% of the pixels, and a hard limit).
+tolerance() {
     case $1 in
-        sphere | angular) echo 0.05 ;;
-        paraboloid | octahedral) echo 0.02 ;;
-        *) echo 0.01 ;;
+        sphere) echo 0.01 1 0.15 ;;
+        paraboloid) echo 0.01 0.5 0.05 ;;
+        angular | octahedral) echo 0.01 ;;
+        *) echo 0.003 ;;
     esac
 }
 
@@ -44,7 +47,7 @@ for L in $LAYOUTS; do
     expect_same_integral lin.exr "$f" 1e-3
     expect_ok "$IBL" convert "$f" l_"$L"_back.exr --to latlong --size 256
     expect_same_integral lin.exr l_"$L"_back.exr 1e-3
-    expect_similar lin.exr l_"$L"_back.exr "$(max_error "$L")"
+    expect_similar lin.exr l_"$L"_back.exr $(tolerance "$L")
 done
 
 step "layout is detected from the file's attributes (square octahedral, 2:1 paraboloid)"

@@ -120,12 +120,16 @@ expect_same_integral() {
     expect_integral "$b" "$ia" "$tol" "$@"
 }
 
-# expect_similar A B FAILTHRESH: oiiotool --diff, every pixel within FAILTHRESH.
+# expect_similar A B FAIL [PERCENT HARDFAIL]: oiiotool --diff; every pixel
+# within FAIL, or (with PERCENT) all but PERCENT % of the pixels within FAIL
+# and every pixel within HARDFAIL.
 expect_similar() {
     [ -s "$1" ] && [ -s "$2" ] || die "missing image to compare: $1 $2"
-    timeout "$TIMEOUT" oiiotool "$1" "$2" --fail "$3" --diff >"$LOG/stdout" 2>"$LOG/stderr" ||
-        die "$1 and $2 differ by more than $3: $(grep -E 'Mean error|Max error' "$LOG/stdout" | tr '\n' ' ')"
-    ok "$(basename "$1") ~ $(basename "$2") ($(grep -E 'Max error' "$LOG/stdout" | sed 's/^ *//'))"
+    local extra=()
+    [ $# -ge 4 ] && extra=(--failpercent "$4" --hardfail "$5")
+    timeout "$TIMEOUT" oiiotool "$1" "$2" --fail "$3" "${extra[@]}" --diff >"$LOG/stdout" 2>"$LOG/stderr" ||
+        die "$1 and $2 differ by more than $3 ${4:+($4% allowed, hard limit $5)}: $(grep -E 'Mean error|Max error|over' "$LOG/stdout" | tr '\n' ' ')"
+    ok "$(basename "$1") ~ $(basename "$2") ($(grep -E 'Max error' "$LOG/stdout" | sed 's/^ *//; s/values are.*//'))"
 }
 
 # Small inputs made with oiiotool only (independent of ibl synth).
