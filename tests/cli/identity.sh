@@ -27,7 +27,7 @@ out_name() { [ "$1" = faces ] && echo "$2_%s.exr" || echo "$2.exr"; }
 step "test probes (ibl synth)"
 expect_ok "$IBL" synth constant const.exr --size 128 --value 0.25,0.5,2
 expect_ok "$IBL" synth linear lin.exr --size 256 --value 1 --gradient 0.5,0.3,0.7 --direction 1,0.5,0.3
-expect_integral const.exr "$(awk -v p=$PI4 'BEGIN { print 0.25 * p, 0.5 * p, 2 * p }')" 1e-5
+expect_integral const.exr "$(awk -v p=$PI4 -v OFMT=%.15g 'BEGIN { print 0.25 * p, 0.5 * p, 2 * p }')" 1e-5
 
 step "constant: latlong -> LAYOUT -> latlong is exact"
 for L in $LAYOUTS; do

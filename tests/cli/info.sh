@@ -31,7 +31,7 @@ if command -v jq >/dev/null; then jq -e . "$j" >/dev/null || die "--json is not 
 [ "$(json_number "$j" width)" = 64 ] || die "width is not 64"
 near "$(json_number "$j" solidAngleSum)" $PI4 1e-6 || die "solid angles do not sum to 4 pi"
 ok "solid angles sum to 4 pi"
-expect_integral grey.exr "$(awk -v p=$PI4 'BEGIN { print 0.5 * p, 0.5 * p, 0.5 * p }')" 1e-6
+expect_integral grey.exr "$(awk -v p=$PI4 -v OFMT=%.15g 'BEGIN { print 0.5 * p, 0.5 * p, 0.5 * p }')" 1e-6
 
 step "a file with NaN is reported, not refused"
 j=$(info_json nan.exr)
@@ -57,5 +57,26 @@ grep -q '"layout":"angular"' "$j" || die "grey_angular.exr not detected as angul
 grep -q '"ibl:source":"grey.exr"' "$j" || die "ibl:source metadata missing"
 grep -q '"ibl:commandLine":"ibl convert grey.exr grey_angular.exr --to angular"' "$j" || die "ibl:commandLine missing or wrong"
 ok "detected as angular from its attributes; ibl:source and ibl:commandLine present"
+
+step "brightest region of a cap: direction, latlong (u, v), azimuth/elevation, solid angle"
+expect_ok "$IBL" synth cap cap.exr --direction 1,0,0 --half-angle 20 --radiance 10 --size 256
+j=$(info_json cap.exr)
+read -r dx dy dz <<<"$(json_array "$j" direction)"
+near "$dx" 1 1e-3 && near "$dy" 0 0 1e-3 && near "$dz" 0 0 1e-3 || die "cap at +X: brightest direction ($dx, $dy, $dz)"
+read -r u v <<<"$(json_array "$j" latlongUv)"
+near "$u" 0.25 0 1e-3 && near "$v" 0.5 0 1e-3 || die "cap at +X: latlong (u, v) = ($u, $v), expected (0.25, 0.5)"
+near "$(json_number "$j" azimuthDeg)" 90 0 0.1 && near "$(json_number "$j" elevationDeg)" 0 0 0.1 ||
+    die "cap at +X: azimuth $(json_number "$j" azimuthDeg), elevation $(json_number "$j" elevationDeg)"
+near "$(json_number "$j" solidAngleSr)" "$(awk -v OFMT=%.15g 'BEGIN { print 2 * 3.141592653589793 * (1 - cos(20 * 3.141592653589793 / 180)) }')" 0.05 ||
+    die "cap of 20 degrees: solid angle $(json_number "$j" solidAngleSr) sr"
+ok "(1, 0, 0) = latlong (0.25, 0.5) = azimuth 90, elevation 0; 0.379 sr"
+expect_ok "$IBL" convert cap.exr cap_yaw90.exr --to latlong --rotate 90,0,0
+read -r dx dy dz <<<"$(json_array "$(info_json cap_yaw90.exr)" direction)"
+near "$dx" 0 0 1e-3 && near "$dz" -1 1e-3 || die "yaw 90 should move +X to -Z, got ($dx, $dy, $dz)"
+ok "yaw 90 moves the cap from +X to -Z"
+expect_ok "$IBL" convert cap.exr cap_up.exr --to hcross --rotate 0,0,90
+read -r dx dy dz <<<"$(json_array "$(info_json cap_up.exr)" direction)"
+near "$dy" 1 1e-3 || die "roll 90 should move +X to +Y, got ($dx, $dy, $dz)"
+ok "roll 90 moves the cap from +X to +Y (read back from an hcross)"
 
 finish

@@ -20,18 +20,18 @@ done
 ok "all 512x256"
 
 step "closed-form integrals"
-expect_integral k_constant.exr "$(awk -v p=$PI4 'BEGIN { print 2 * p, 2 * p, 2 * p }')" 1e-5
+expect_integral k_constant.exr "$(awk -v p=$PI4 -v OFMT=%.15g 'BEGIN { print 2 * p, 2 * p, 2 * p }')" 1e-5
 # L = a + b.w: the b.w term integrates to 0.
 expect_integral k_linear.exr "$PI4 $PI4 $PI4" 1e-5
 # A cap of half-angle t: 2 pi (1 - cos t) c.
-expect_integral k_cap.exr "$(awk -v p=$PI 'BEGIN { v = 4 * 2 * p * (1 - cos(p / 6)); print v, v, v }')" 1e-3
+expect_integral k_cap.exr "$(awk -v p=$PI -v OFMT=%.15g 'BEGIN { v = 4 * 2 * p * (1 - cos(p / 6)); print v, v, v }')" 1e-3
 # SH: only L00 integrates to non-zero: integral = L00 * sqrt(4 pi).
-expect_integral k_sh.exr "$(awk -v p=$PI4 'BEGIN { v = sqrt(p); print v, v, v }')" 1e-4
+expect_integral k_sh.exr "$(awk -v p=$PI4 -v OFMT=%.15g 'BEGIN { v = sqrt(p); print v, v, v }')" 1e-4
 
 step "every layout"
 for L in latlong vstrip hstrip hcross vcross sphere angular octahedral paraboloid; do
     expect_ok "$IBL" synth constant c_$L.exr --to $L --size 64 --value 0.5,1,2
-    expect_integral c_$L.exr "$(awk -v p=$PI4 'BEGIN { print 0.5 * p, p, 2 * p }')" 1e-5
+    expect_integral c_$L.exr "$(awk -v p=$PI4 -v OFMT=%.15g 'BEGIN { print 0.5 * p, p, 2 * p }')" 1e-5
 done
 expect_ok "$IBL" synth constant "c_faces_%s.exr" --to faces --size 32
 for face in px nx py ny pz nz; do expect_file c_faces_$face.exr; done
@@ -42,7 +42,7 @@ cat >sh.json <<'JSON'
 {"order": 1, "basis": "real-orthonormal-yup-v1", "coefficients": [[1, 2, 3], [0, 0, 0], [0.1, 0.2, 0.3], [0, 0, 0]]}
 JSON
 expect_ok "$IBL" synth sh sh_json.exr --sh sh.json --size 128
-expect_integral sh_json.exr "$(awk -v p=$PI4 'BEGIN { s = sqrt(p); print s, 2 * s, 3 * s }')" 1e-4
+expect_integral sh_json.exr "$(awk -v p=$PI4 -v OFMT=%.15g 'BEGIN { s = sqrt(p); print s, 2 * s, 3 * s }')" 1e-4
 echo '{"basis": "other", "coefficients": [1]}' >other.json
 expect_error 1 other.json "$IBL" synth sh bad.exr --sh other.json
 expect_error 2 "--sh" "$IBL" synth sh bad.exr --sh 1,2
