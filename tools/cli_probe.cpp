@@ -50,6 +50,8 @@ Layout detectLayout(const std::string& path, const LoadedImage& img, std::option
         how = "given with --from";
         return *from;
     }
+    if (img.iblLayout == Layout::faces && im.width == im.height)
+        inputError(path + ": is one face of a faces probe; give the name pattern with %s (px nx py ny pz nz)");
     if (img.iblLayout) {
         how = "ibl:layout attribute";
         return attributeLayout(path, im, *img.iblLayout, "ibl:layout attribute");
