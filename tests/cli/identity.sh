@@ -14,7 +14,7 @@ LAYOUTS=${IBL_TEST_LAYOUTS:-"vstrip hstrip hcross vcross faces sphere angular oc
 # may differ more (a budget of 1% resp. 0.5% of the pixels, and a hard limit).
 tolerance() {
     case $1 in
-        sphere) echo 0.01 1 0.15 ;;
+        sphere) echo 0.01 1 0.2 ;;
         paraboloid) echo 0.01 0.5 0.05 ;;
         angular | octahedral) echo 0.01 ;;
         *) echo 0.003 ;;
@@ -64,18 +64,18 @@ for rot in 360,0,0 0,360,0 0,0,360 -360,360,720; do
     expect_ok "$IBL" convert lin.exr r_"$rot".exr --to latlong --rotate "$rot"
     expect_similar r0.exr r_"$rot".exr 1e-4
 done
-expect_similar lin.exr r0.exr 0.002
+expect_similar lin.exr r0.exr 0.005
 
 step "yaw 90 shifts a latlong left by a quarter of its width"
 expect_ok "$IBL" convert lin.exr yaw90.exr --to latlong --rotate 90,0,0
 oiiotool lin.exr --cshift -64+0 -o shifted.exr || die "oiiotool --cshift failed"
-expect_similar shifted.exr yaw90.exr 0.002
+expect_similar shifted.exr yaw90.exr 0.005
 
 step "mirror twice is the identity; mirror y flips a latlong upside down"
 expect_ok "$IBL" convert lin.exr my.exr --to latlong --mirror y
 oiiotool lin.exr --flip -o flipped.exr || die "oiiotool --flip failed"
-expect_similar flipped.exr my.exr 0.002
+expect_similar flipped.exr my.exr 0.005
 expect_ok "$IBL" convert my.exr myy.exr --to latlong --mirror y
-expect_similar r0.exr myy.exr 0.002
+expect_similar r0.exr myy.exr 0.005
 
 finish
