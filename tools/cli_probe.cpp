@@ -77,7 +77,7 @@ InputProbe readInputProbe(const std::string& path, std::optional<Layout> from, c
     return in;
 }
 
-void applyBadPixelPolicy(InputProbe& in, BadPixelPolicy policy) {
+void applyBadPixelPolicy(InputProbe& in, BadPixelPolicy policy, bool quiet) {
     PixelScan scan = scanPixels(in.loaded.image);
     if (policy == BadPixelPolicy::error) {
         Status refused = repairPixels(in.loaded.image, policy, scan);
@@ -85,7 +85,7 @@ void applyBadPixelPolicy(InputProbe& in, BadPixelPolicy policy) {
         if (!scan.clean())  // a library that did not refuse: refuse here
             inputError(in.path + ": " + countText(scan.nan, "NaN") + " and " + countText(scan.inf, "Inf") +
                        " values; use --bad-pixels black|abs|box3");
-        if (scan.negative > 0)
+        if (scan.negative > 0 && !quiet)
             warn(in.path + ": " + countText(scan.negative, "negative values") + " (down to " +
                  std::to_string(scan.mostNegative) + ") kept; --bad-pixels black|abs|box3 replaces them");
         return;

@@ -27,8 +27,9 @@ Layout detectLayout(const std::string& path, const LoadedImage& img, std::option
 InputProbe readInputProbe(const std::string& path, std::optional<Layout> from, const ReadOptions& opt);
 
 // Applies the bad-pixel policy: refuses NaN/Inf for `error` with a message
-// naming the file, and warns with counts about what was kept or replaced.
-void applyBadPixelPolicy(InputProbe& in, BadPixelPolicy policy);
+// naming the file, and warns with counts about what was replaced (and, unless
+// quiet, about negative values kept).
+void applyBadPixelPolicy(InputProbe& in, BadPixelPolicy policy, bool quiet);
 
 struct OutputProbe {
     std::string path;

@@ -101,7 +101,7 @@ int runConvert(const ConvertArgs& a) {
     ReadOptions ro;
     ro.colorspace = a.colorspace;
     InputProbe in = readInputProbe(a.in, p.from, ro);
-    applyBadPixelPolicy(in, p.badPixels);
+    applyBadPixelPolicy(in, p.badPixels, a.quiet);
     dmat3 worldFromFile = p.rotation * p.mirror * conventionMatrix(p, in);
 
     const Image& src = in.loaded.image;
@@ -149,7 +149,7 @@ Action setupConvert(CLI::App& sub) {
                    "colour space of 8/16-bit integer files: linearises such inputs, encodes PNG output (default sRGB)")
         ->type_name("NAME");
     sub.add_option("--exposure", a->exposure, "exposure in stops for PNG output")->type_name("EV");
-    sub.add_flag("--quiet,-q", a->quiet, "no progress line and no notes");
+    sub.add_flag("--quiet,-q", a->quiet, "no progress line and no notes (warnings about lost data stay)");
     return [a] { return runConvert(*a); };
 }
 
