@@ -6,7 +6,7 @@ pkgs=(cmake g++ make pkg-config
       libopenimageio-dev openimageio-tools libopenexr-dev openexr libimath-dev
       libopencolorio-dev libglm-dev libosmesa6-dev libgtest-dev libbenchmark-dev
       libtbb-dev libcli11-dev nlohmann-json3-dev
-      blender-data gnuplot-nox)
+      blender-data gnuplot-nox fonts-dejavu-core)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -1,5 +1,8 @@
 // `ibl convert IN OUT --to LAYOUT ...`: one probe into another layout,
 // orientation, size and file format.
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <cstdio>
 #include <memory>
 
@@ -92,7 +95,19 @@ Metadata outputMetadata(const ConvertArgs& a, const InputProbe& in, const dmat3&
     return md;
 }
 
+// IBL_TIMING=1 prints the time of each phase on stderr (for benchmarks).
+struct PhaseTimes {
+    bool on = std::getenv("IBL_TIMING") != nullptr;
+    std::chrono::steady_clock::time_point last = std::chrono::steady_clock::now();
+    void mark(const char* phase) {
+        auto now = std::chrono::steady_clock::now();
+        if (on) std::fprintf(stderr, "ibl convert: %-8s %.3f s\n", phase, std::chrono::duration<double>(now - last).count());
+        last = now;
+    }
+};
+
 int runConvert(const ConvertArgs& a) {
+    PhaseTimes times;
     ConvertPlan p = planConvert(a);
     Layout inGuess = p.from.value_or(hasFacePattern(a.in) ? Layout::faces : Layout::latlong);
     checkOutputFolder(a.out, p.to);
@@ -101,7 +116,9 @@ int runConvert(const ConvertArgs& a) {
     ReadOptions ro;
     ro.colorspace = a.colorspace;
     InputProbe in = readInputProbe(a.in, p.from, ro);
+    times.mark("read");
     applyBadPixelPolicy(in, p.badPixels, a.quiet);
+    times.mark("validate");
     dmat3 worldFromFile = p.rotation * p.mirror * conventionMatrix(p, in);
 
     const Image& src = in.loaded.image;
@@ -112,6 +129,7 @@ int runConvert(const ConvertArgs& a) {
     opt.exec.progress = progress.callback();
     Image dst = unwrap(convert(src, in.layout, p.to, n, opt), kExitFailure, a.in);
     progress.finish();
+    times.mark("convert");
 
     OutputProbe out;
     out.path = a.out;
@@ -122,6 +140,7 @@ int runConvert(const ConvertArgs& a) {
     out.metadata = outputMetadata(a, in, worldFromFile);
     out.quiet = a.quiet;
     writeOutputProbe(dst, out);
+    times.mark("write");
     return kExitOk;
 }
 

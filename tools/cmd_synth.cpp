@@ -105,11 +105,10 @@ std::vector<Rgb> parseShOption(const std::string& text) {
 }
 
 SynthParams synthParams(const SynthArgs& a, SynthKind kind) {
-    SynthParams p;
+    SynthParams p = synthDefaults(kind);  // per-kind defaults (sunsky: 0.27-degree sun of 1e5)
     if (!a.value.empty()) p.value = parseRgbOption("--value", a.value);
     if (!a.gradient.empty()) p.gradient = parseRgbOption("--gradient", a.gradient);
     if (!a.direction.empty()) p.direction = parseVec3Option("--direction", a.direction);
-    if (kind == SynthKind::sunsky) p.halfAngleDeg = 0.135;
     if (!a.halfAngle.empty()) {
         p.halfAngleDeg = parseNumberOption("--half-angle", a.halfAngle);
         if (p.halfAngleDeg <= 0 || p.halfAngleDeg > 180) usageError("--half-angle must be in (0, 180] degrees");

@@ -170,24 +170,8 @@ Result<ChannelPlan> planChannels(const std::string& path, const OIIO::ImageSpec&
     return plan;
 }
 
-// Allocates the pixels of a w x h x c image, asking for transparent huge
-// pages first. On the project VMs a 4 KB page fault costs ~20 us: the first
-// touch of a 100 MB image took 0.5 s with 4 KB pages and 0.03 s with huge
-// pages (THP is "madvise" on Debian 12, so it must be asked for).
-Image allocateImage(int w, int h, int c) {
-    Image img;
-    img.width = w;
-    img.height = h;
-    img.channels = c;
-    const std::size_t n = static_cast<std::size_t>(w) * h * c;
-    img.pixels.reserve(n);  // large: a fresh, untouched mmap
-    constexpr std::uintptr_t kHuge = std::uintptr_t(2) << 20;
-    const auto begin = (reinterpret_cast<std::uintptr_t>(img.pixels.data()) + kHuge - 1) & ~(kHuge - 1);
-    const auto end = reinterpret_cast<std::uintptr_t>(img.pixels.data() + n) & ~(kHuge - 1);
-    if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);  // a hint only
-    img.pixels.resize(n);
-    return img;
-}
+// Allocates the pixels of a w x h x c image (huge pages: see Image::allocate).
+Image allocateImage(int w, int h, int c) { return Image(w, h, c); }
 
 // One read of file channels [chBegin, chEnd) into img channels from `slot`.
 struct ChannelRun {
