@@ -122,5 +122,6 @@ struct Subcommand {
 Action setupConvert(CLI::App& sub);
 Action setupInfo(CLI::App& sub);
 Action setupSynth(CLI::App& sub);
+Action setupSh(CLI::App& sub);
 
 }  // namespace ibl::cli

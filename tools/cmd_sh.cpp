@@ -10,7 +10,6 @@
 // Output goes to stdout: the coefficients as JSON (--json) or as a table;
 // the window choice and warnings go to stderr, so `--json > probe.json` is
 // pure JSON.
-#if __has_include("cli_common.h")  // the CLI framework (wt-cli); absent only before it is merged
 #include <array>
 #include <cstdio>
 #include <memory>
@@ -145,4 +144,4 @@ Action setupSh(CLI::App& sub) {
 }
 
 }  // namespace ibl::cli
-#endif
+

@@ -22,6 +22,7 @@ const Subcommand kSubcommands[] = {
     {"convert", "convert a probe to another layout, orientation, size or file format", setupConvert},
     {"info", "describe a probe: layout, statistics, bad pixels, brightest region", setupInfo},
     {"synth", "synthesize an analytic probe (constant, linear, cap, sunsky, checker, sh, axes)", setupSynth},
+    {"sh", "spherical harmonics of a probe (JSON, three.js, shader forms)", setupSh},
 };
 
 // One line: newlines in library or parser messages become "; ".

@@ -1,0 +1,39 @@
+# ibl sh: white furnace and a linear probe through the command line, the
+# export forms, and usage errors.
+source "$(dirname "$0")/lib.sh"
+
+step "white furnace: a constant 0.5 latlong gives L00 = sqrt(4 pi) 0.5, other bands ~0"
+# Y00 is constant, so L00 is exact; the other bands are the midpoint rule of
+# Y_lm over each 256x128 texel: O(h^2) ~ 1e-4 of L00.
+expect_ok "$IBL" synth constant c.exr --value 0.5 --size 256 --quiet
+expect_ok "$IBL" sh c.exr --order 2 --json
+l00=$(grep -o '"coefficients":\[\[[-+0-9.eE]*' "$LOG/stdout" | sed 's/.*\[\[//')
+near "$l00" "$(awk 'BEGIN{printf "%.17g", sqrt(4*atan2(0,-1))*0.5}')" 1e-12 || die "L00 = $l00"
+ok "L00 = $l00"
+others=$(grep -o '\],\[[-+0-9.eE]*' "$LOG/stdout" | sed 's/.*\[//' | awk '{ if ($1 < 0) $1 = -$1; if ($1 > m) m = $1 } END { print m + 0 }')
+near "$others" 0 0 2e-4 || die "largest other coefficient $others"
+ok "largest other coefficient $others"
+
+step "irradiance of a linear probe: E(+Y) = pi a + (2 pi / 3) b at order 1"
+expect_ok "$IBL" synth linear lin.exr --value 1 --gradient 0.5 --direction 0,1,0 --size 512 --quiet
+expect_ok "$IBL" sh lin.exr --order 1 --irradiance --json
+# E(n) = sum_k c_k Y_k(n); at n = +Y only Y00 and Y1-1 are non-zero
+read -r c0 c1 < <(grep -o '\[[-+0-9.eE]*,' "$LOG/stdout" | head -2 | tr -d '[,' | tr '\n' ' ')
+e=$(awk -v a="$c0" -v b="$c1" 'BEGIN { printf "%.12g", a * 0.282094791773878 + b * 0.48860251190292 }')
+want=$(awk 'BEGIN { pi = atan2(0, -1); printf "%.12g", pi * 1 + 2 * pi / 3 * 0.5 }')
+near "$e" "$want" 1e-4 || die "E(+Y) = $e, want $want"
+ok "E(+Y) = $e (closed form $want)"
+
+step "export forms"
+expect_ok "$IBL" sh c.exr --format threejs --json
+grep -q '"sh"' "$LOG/stdout" || die "three.js export has no sh array"
+ok "three.js LightProbe JSON"
+expect_ok "$IBL" sh c.exr --format shader --json
+ok "shader form"
+expect_ok "$IBL" sh --help
+
+step "usage errors"
+expect_error 2 "window" "$IBL" sh c.exr --window bogus
+expect_error 2 "order" "$IBL" sh c.exr --order 99
+expect_error 1 "missing.exr" "$IBL" sh missing.exr
+finish
