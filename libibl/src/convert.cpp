@@ -388,10 +388,22 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
         std::vector<S> levels;
         for (int k = 0; k < pyr.levels(); ++k) levels.emplace_back(pyr.level(k), from);
         double cost = std::min(double(kLevelRatio * kLevelRatio * 4), linearRatio * linearRatio * 4) + 1;
-        parallelRows(dst.height, dst.width * cost, opt.exec, [&](int j0, int j1) {
-            for (int j = j0; j < j1; ++j) {
-                float* row = dst.row(j);
-                for (int i = 0; i < dst.width; ++i) convertTexel(levels, job, to, i, j, row + i * outC, outC);
+        // Work in tiles of kTile x kTile output texels (bands of kTile rows
+        // across threads): a tile's source footprint is compact, so taps hit
+        // the cache even where output rows sweep across source rows (cube
+        // faces over a latlong's poles).
+        constexpr int kTile = 16;
+        const int bands = (dst.height + kTile - 1) / kTile;
+        parallelRows(bands, double(kTile) * dst.width * cost, opt.exec, [&](int b0, int b1) {
+            for (int b = b0; b < b1; ++b) {
+                const int j0 = b * kTile, j1 = std::min(dst.height, j0 + kTile);
+                for (int i0 = 0; i0 < dst.width; i0 += kTile) {
+                    const int i1 = std::min(dst.width, i0 + kTile);
+                    for (int j = j0; j < j1; ++j) {
+                        float* row = dst.row(j);
+                        for (int i = i0; i < i1; ++i) convertTexel(levels, job, to, i, j, row + i * outC, outC);
+                    }
+                }
             }
         });
     });
