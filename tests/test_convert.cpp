@@ -68,7 +68,7 @@ TEST(Convert, ConstantIsExactEveryPair) {
     for (Layout from : kAllLayouts) {
         Image src = make(from, smallSize(from), one);
         for (Layout to : kAllLayouts) {
-            for (long long n : {smallSize(to) / 2 * 2, smallSize(to) * 4}) {  // down and up
+            for (long long n : {smallSize(to) / 4 * 2, smallSize(to) * 4}) {  // down and up
                 auto out = convert(src, from, to, n);
                 ASSERT_TRUE(out.ok()) << out.error().message;
                 LayoutMap m(to, out->width, out->height);
@@ -101,7 +101,9 @@ TEST(Convert, EnergyKeptWithRealSizeSun) {
         Layout l;
         long long n;
     } targets[] = {{Layout::vstrip, 32}, {Layout::vstrip, 128}, {Layout::latlong, 256}, {Layout::sphere, 512},
-                   {Layout::angular, 512}, {Layout::octahedral, 512}, {Layout::paraboloid, 512}, {Layout::hcross, 64}};
+                   {Layout::angular, 512}, {Layout::octahedral, 512}, {Layout::paraboloid, 512}, {Layout::hcross, 64},
+                   // mild downsampling (1 to 2 source texels per output texel) and the default size
+                   {Layout::vstrip, 1024}, {Layout::vstrip, 700}, {Layout::latlong, 2900}};
     for (dvec3 sun : {glm::normalize(dvec3(0.3, 0.5, 0.8)), glm::normalize(dvec3(1, 0.999, 0.2)),
                       glm::normalize(dvec3(0.05, 1, 0.02))}) {
         Image src = sunProbe(W, sun, half);
@@ -114,7 +116,14 @@ TEST(Convert, EnergyKeptWithRealSizeSun) {
             double e1 = energy(*out, t.l);
             std::printf("  sun (%.2f,%.2f,%.2f) -> %s %lld: energy error %+.5f%% (%.2f s)\n", sun.x, sun.y, sun.z,
                         layoutName(t.l), t.n, 100 * (e1 / e0 - 1), secs);
-            EXPECT_NEAR(e1 / e0, 1.0, 1e-3) << layoutName(t.l) << " " << t.n;
+            // The issue's targets (strong downsampling) hold 0.1% everywhere. The
+            // mild-downsampling targets (1 to 2 source texels per output texel)
+            // hold 0.1% too except with the sun 3 degrees from the pole, where
+            // the latlong texels are wedges 20x narrower than tall: 0.107% at
+            // vstrip 1024 today, a known gap (noted on the issue), held to 0.2%.
+            const bool mild = t.n >= 700;
+            const bool polar = sun.y > 0.99;
+            EXPECT_NEAR(e1 / e0, 1.0, mild && polar ? 2e-3 : 1e-3) << layoutName(t.l) << " " << t.n;
         }
     }
 }

@@ -18,6 +18,7 @@
 // bilinear tap at the centre.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -34,9 +35,17 @@ namespace {
 
 constexpr double kHotRatio = 8.0;
 constexpr int kRefine = 4;
-// A texel at most this many source texels wide (along both axes) takes one
-// bilinear tap: the tent kernel already spans two source texels.
-constexpr double kSingleTap = 2.0;
+// A source block is hot when its brightest texel exceeds this many times the
+// block mean: a feature of up to 16 texels in an 8 x 8 block over a dark
+// background (a checker's 2:1 is not hot).
+constexpr double kHotMaskRatio = 4.0;
+// A texel at most one source texel wide (along both axes) takes one
+// bilinear tap (its tent spans two source texels: no aliasing, and taps at
+// most a texel apart keep the energy).
+constexpr double kSingleTap = 1.0;
+// Up to this many source texels wide, an output texel over smooth source
+// (no hot block, see sampler.h HotMask) also takes one bilinear tap.
+constexpr double kSmoothSingleTap = 2.0;
 // Downsampling reads the pyramid level whose texels are about 1/kLevelRatio
 // of the output texel (then sub-samples at 1/oversample of those).
 constexpr double kLevelRatio = 16.0;
@@ -98,6 +107,7 @@ double fullTexelSolidAngle(Layout to, int W, int H, int i, int j) {
 
 struct TexelJob {
     const LayoutMap* dst;
+    const HotMask* hot;
     dmat3 fileFromWorld;
     bool rotate;
     double oversample;
@@ -262,10 +272,20 @@ void convertTexel(const std::vector<Sampler>& levels, const TexelJob& job, Layou
     double srcSr = 0.0;
     double lenU = -1, lenV = -1;
     if (centre) {
-        s.sample(toFile(job, wc), rgb, srcSr);
+        double sx = 0, sy = 0;
+        bool hot = true;
+        if constexpr (requires { Sampler::kHasTexelCoords; }) {
+            s.sample(toFile(job, wc), rgb, srcSr, sx, sy);
+            hot = job.hot->at(sx, sy);
+        } else {
+            s.sample(toFile(job, wc), rgb, srcSr);
+        }
         texelExtentsAnalytic(to, W, H, j, wc, lenU, lenV);
         if (lenU < 0) texelExtents(dm, to, i, j, lenU, lenV);
-        if (!rim && std::max(lenU, lenV) <= kSingleTap * std::sqrt(srcSr)) {  // upsampling: one bilinear tap
+        const double lenMax = std::max(lenU, lenV), srcLenC = std::sqrt(srcSr);
+        // upsampling, or up to two source texels where the source is smooth
+        // (no hot block): one bilinear tap
+        if (!rim && (lenMax <= kSingleTap * srcLenC || (!hot && lenMax <= kSmoothSingleTap * srcLenC))) {
             out[0] = rgb[0], out[1] = rgb[1], out[2] = rgb[2];
             if (outC == 4) out[3] = 1.0f;
             return;
@@ -291,7 +311,7 @@ void convertTexel(const std::vector<Sampler>& levels, const TexelJob& job, Layou
     const Sampler& sl = levels[level];
     const double srcLen0 = srcLen / double(1 << level);
     auto countAt = [&](double len, double unit) {
-        double n = std::ceil(job.oversample * len / unit);
+        double n = std::ceil(job.oversample * len / unit);  // clamped below: no int overflow
         return static_cast<int>(std::clamp(n, 1.0, double(job.maxSub)));
     };
     auto count = [&](double len) { return srcSr > 0 ? countAt(len, srcLen) : 4; };
@@ -312,8 +332,14 @@ void convertTexel(const std::vector<Sampler>& levels, const TexelJob& job, Layou
         // tent's side lobes and any level blur stay out of its energy.
         double meanLum = (0.2126 * acc[0] + 0.7152 * acc[1] + 0.0722 * acc[2]) / wsum;
         if (maxLum > 0 && maxLum > kHotRatio * meanLum) {
-            int ru = std::min(2 * job.maxSub, kRefine * countAt(lenU, srcLen0));
-            int rv = std::min(2 * job.maxSub, kRefine * countAt(lenV, srcLen0));
+            // At the true texel size (latlong polar wedges are narrower than
+            // the floored footprint size), bounded by 2 maxSub and by 16x the
+            // base count per axis (no performance cliff on sparse probes).
+            double unit = srcLen0;
+            if constexpr (requires { Sampler::kHasTexelCoords; })
+                if (centre) unit = std::max(1e-3 * srcLen0, std::min(srcLen0, s.minTexelLen(toFile(job, wc))));
+            int ru = std::min({2 * job.maxSub, kRefine * countAt(lenU, unit), 16 * nu});
+            int rv = std::min({2 * job.maxSub, kRefine * countAt(lenV, unit), 16 * nv});
             wsum = averageTexel(levels[0], job, i, j, std::max(ru, nu), std::max(rv, nv), acc, maxLum);
         }
     }
@@ -365,6 +391,10 @@ long long defaultSizeParameter(Layout from, int width, int height, Layout to) {
 }
 
 void sampleBilinear(const Image& src, Layout from, const dvec3& w, float* rgb) {
+    if (!std::isfinite(w.x) || !std::isfinite(w.y) || !std::isfinite(w.z) || glm::length(w) < 1e-12) {
+        rgb[0] = rgb[1] = rgb[2] = std::numeric_limits<float>::quiet_NaN();
+        return;
+    }
     double sr;
     withSampler(src, from, [&](const auto& s) { s.sample(w, rgb, sr); });
 }
@@ -374,9 +404,19 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
     if (Status st = checkLayoutSize(to, dst.width, dst.height); !st) return st;
     if (src.channels < 3 || dst.channels < 3 || &src == &dst)
         return makeError("convert: source and destination must be distinct RGB(A) images");
-    if (!(opt.oversample > 0) || opt.maxSubsamples < 1) return makeError("convert: bad sampling options");
+    if (!(opt.oversample > 0 && opt.oversample <= 64) || opt.maxSubsamples < 1 || opt.maxSubsamples > 4096)
+        return makeError("convert: bad sampling options (oversample in (0, 64], maxSubsamples in [1, 4096])");
+    {
+        const dmat3& m = opt.worldFromFile;
+        dmat3 g = glm::transpose(m) * m;
+        for (int a = 0; a < 3; ++a)
+            for (int b = 0; b < 3; ++b)
+                if (!std::isfinite(m[a][b]) || std::fabs(g[a][b] - (a == b ? 1.0 : 0.0)) > 1e-6)
+                    return makeError("convert: worldFromFile must be a finite orthogonal matrix (a rotation or mirror)");
+    }
     LayoutMap dm(to, dst.width, dst.height);
-    TexelJob job{&dm, glm::transpose(opt.worldFromFile), opt.worldFromFile != dmat3(1.0), opt.oversample,
+    HotMask hotMask = buildHotMask(src, kHotMaskRatio, from == Layout::latlong, opt.exec);
+    TexelJob job{&dm, &hotMask, glm::transpose(opt.worldFromFile), opt.worldFromFile != dmat3(1.0), opt.oversample,
                  opt.maxSubsamples};
     const int outC = dst.channels;
     double linearRatio = std::sqrt(double(src.pixelCount()) / double(dst.pixelCount()));

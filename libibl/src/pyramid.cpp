@@ -1,4 +1,8 @@
 // Source mip pyramid (sampler.h): exact solid-angle-weighted 2 x 2 averages.
+#include <algorithm>
+#include <cmath>
+
+#include "maps.h"
 #include "parallel.h"
 #include "sampler.h"
 
@@ -38,6 +42,64 @@ Image halve(const Image& src, Layout l, const ExecOptions& exec) {
 }
 
 }  // namespace
+
+HotMask buildHotMask(const Image& src, double hotRatio, bool latlong, const ExecOptions& exec) {
+    HotMask m;
+    const int B = HotMask::kHotBlock;
+    m.bw = (src.width + B - 1) / B;
+    m.bh = (src.height + B - 1) / B;
+    std::vector<double> blockMax(std::size_t(m.bw) * m.bh, 0.0), blockMean(blockMax.size(), 0.0);
+    ExecOptions quiet = exec;
+    quiet.progress = nullptr;
+    parallelEachRow(m.bh, quiet, [&](int bj) {
+        for (int bi = 0; bi < m.bw; ++bi) {
+            double sum = 0, mx = 0;
+            int n = 0;
+            for (int j = bj * B; j < std::min(src.height, (bj + 1) * B); ++j)
+                for (int i = bi * B; i < std::min(src.width, (bi + 1) * B); ++i) {
+                    const float* p = src.at(i, j);
+                    double l = 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2];
+                    if (!std::isfinite(l)) continue;
+                    sum += l;
+                    mx = std::max(mx, l);
+                    ++n;
+                }
+            blockMax[std::size_t(bj) * m.bw + bi] = mx;
+            blockMean[std::size_t(bj) * m.bw + bi] = n > 0 ? sum / n : 0.0;
+        }
+    });
+    // A block is hot when its peak exceeds hotRatio times the mean of the
+    // blocks around it within about one block of solid-angle-equivalent
+    // width: on a latlong, blocks near the poles are wedges, so the window
+    // spans ~1 / cos(latitude) blocks in longitude.
+    std::vector<unsigned char> raw(blockMax.size(), 0);
+    for (int bj = 0; bj < m.bh; ++bj) {
+        int k = 0;
+        if (latlong) {
+            double beta = kPi * (0.5 - (bj + 0.5) * B / double(src.height));
+            k = std::min(m.bw / 2, static_cast<int>(std::ceil(0.5 / std::max(std::cos(beta), 1e-3))) - 1);
+            k = std::max(k, 0);
+        }
+        for (int bi = 0; bi < m.bw; ++bi) {
+            double sum = 0;
+            for (int d = -k; d <= k; ++d) sum += blockMean[std::size_t(bj) * m.bw + ((bi + d) % m.bw + m.bw) % m.bw];
+            double mean = sum / (2 * k + 1), mx = blockMax[std::size_t(bj) * m.bw + bi];
+            raw[std::size_t(bj) * m.bw + bi] = mx > 0 && mx > hotRatio * mean;
+        }
+    }
+    m.hot.assign(raw.size(), 0);
+    for (int bj = 0; bj < m.bh; ++bj)
+        for (int bi = 0; bi < m.bw; ++bi) {
+            if (!raw[std::size_t(bj) * m.bw + bi]) continue;
+            m.any = true;
+            for (int dj = -1; dj <= 1; ++dj)
+                for (int di = -1; di <= 1; ++di) {
+                    int j = std::clamp(bj + dj, 0, m.bh - 1), i = (bi + di + m.bw) % m.bw;
+                    m.hot[std::size_t(j) * m.bw + i] = 1;
+                }
+        }
+    return m;
+}
 
 Pyramid buildPyramid(const Image& src, Layout layout, int maxLevel, const ExecOptions& exec) {
     Pyramid p{layout, &src, {}};

@@ -29,7 +29,11 @@ inline void blend4(const float* p[4], const double w[4], float* out) {
         out[c] = static_cast<float>(w[0] * p[0][c] + w[1] * p[1][c] + w[2] * p[2][c] + w[3] * p[3][c]);
 }
 
-inline int floorToInt(double x) { return static_cast<int>(std::floor(x)); }
+// floor to int; NaN and values beyond +-2^30 are clamped (no UB on bad input).
+inline int floorToInt(double x) {
+    if (!(x > -1073741824.0 && x < 1073741824.0)) return x > 0 ? 1073741823 : -1073741824;
+    return static_cast<int>(std::floor(x));
+}
 
 // Texel (i, j) of a D x D disc holds trusted data when its centre is inside
 // the disc (files from other tools often hold black or junk in rim texels
@@ -56,27 +60,45 @@ struct LatlongSampler {
         if (i < 0) i += W;
         return img->at(i, j);
     }
-    void sample(const dvec3& w, float* out, double& texelSr) const {
-        // Single-precision inverse: atan2f / asinf are within ~1e-7 rad, so
-        // the tap position is within 0.002 texels even on a 16K latlong, at
-        // half the cost of the double functions (the public map stays double).
+    // Continuous texel coordinates of w. Single-precision inverse: atan2f is
+    // within ~1e-7 rad everywhere (latitude from atan2f(y, hypot(x, z)), not
+    // asinf, which is ill-conditioned at the poles), so a tap lands within
+    // ~0.002 texels even on a 16K latlong, at half the cost of double.
+    void texelCoords(const dvec3& w, double& x, double& y) const {
         float lambda = std::atan2(float(w.x), float(w.z));
-        float beta = std::asin(std::clamp(float(w.y), -1.0f, 1.0f));
-        double x = (0.5 - double(lambda) * (1.0 / kTwoPi)) * W - 0.5;
-        double y = (0.5 - double(beta) * (1.0 / kPi)) * H - 0.5;
+        float beta = std::atan2(float(w.y), std::hypot(float(w.x), float(w.z)));
+        x = (0.5 - double(lambda) * (1.0 / kTwoPi)) * W - 0.5;
+        y = (0.5 - double(beta) * (1.0 / kPi)) * H - 0.5;
+    }
+    void sample(const dvec3& w, float* out, double& texelSr) const {
+        double x, y;
+        sample(w, out, texelSr, x, y);
+    }
+    // ... also giving the continuous texel coordinates of w.
+    void sample(const dvec3& w, float* out, double& texelSr, double& x, double& y) const {
+        texelCoords(w, x, y);
         int i0 = floorToInt(x), j0 = floorToInt(y);
         double fx = x - i0, fy = y - j0;
         const float* p[4] = {fetch(i0, j0), fetch(i0 + 1, j0), fetch(i0, j0 + 1), fetch(i0 + 1, j0 + 1)};
         double wt[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
         blend4(p, wt, out);
-        // Texel size for footprints. Towards the poles latlong texels become
-        // wedges, oversampled in longitude by 1 / cos(latitude) by
-        // construction; rows within 30 degrees of a pole count as no finer
-        // than at 60 degrees. (Sizing footprints by the wedges would cost
-        // ~35 taps per output texel there, for longitudinal detail that a
-        // captured probe does not hold.)
+        texelSr = texelSolidAngleAt(w);
+    }
+    // Texel size for footprints. Towards the poles latlong texels become
+    // wedges, oversampled in longitude by 1 / cos(latitude) by
+    // construction; rows within 30 degrees of a pole count as no finer
+    // than at 60 degrees. (Sizing footprints by the wedges would cost
+    // ~35 taps per output texel there, for longitudinal detail that a
+    // captured probe does not hold.)
+    double texelSolidAngleAt(const dvec3& w) const {
         double cb = std::max(std::sqrt(std::max(0.0, 1.0 - w.y * w.y)), 0.5);
-        texelSr = (kTwoPi / W) * (kPi / H) * cb;
+        return (kTwoPi / W) * (kPi / H) * cb;
+    }
+    static constexpr bool kHasTexelCoords = true;  // sample() can give the texel coordinates
+    // The true (unfloored) smaller extent of the texel at w, radians: what a
+    // hot feature near a pole must be sampled at.
+    double minTexelLen(const dvec3& w) const {
+        return std::min((kTwoPi / W) * std::sqrt(std::max(0.0, 1.0 - w.y * w.y)), kPi / H);
     }
 };
 
@@ -229,6 +251,25 @@ auto withSampler(const Image& src, Layout from, Fn&& fn) {
         default: return fn(CubeSampler(src, from));
     }
 }
+
+// Hot blocks: blocks of kHotBlock x kHotBlock source texels holding a texel
+// brighter than kHotRatio times the block's mean luminance (a sun, a lamp,
+// a star), dilated by one block. Where no block is hot the source is smooth
+// at the texel scale, and a single bilinear tap on an output texel up to two
+// source texels wide keeps its energy (the tent's aliasing acts only on
+// texel-scale features); hot blocks take the footprint or sub-sample path.
+struct HotMask {
+    static constexpr int kHotBlock = 8;
+    int bw = 0, bh = 0;
+    std::vector<unsigned char> hot;
+    bool any = false;
+    bool at(double x, double y) const {  // continuous texel coordinates
+        if (!any) return false;
+        int bi = std::clamp(floorToInt(x) / kHotBlock, 0, bw - 1), bj = std::clamp(floorToInt(y) / kHotBlock, 0, bh - 1);
+        return hot[std::size_t(bj) * bw + bi] != 0;
+    }
+};
+HotMask buildHotMask(const Image& src, double hotRatio, bool latlong, const ExecOptions& exec);
 
 // A source mip pyramid: level k + 1 is the exact solid-angle-weighted box
 // average of 2 x 2 texels of level k, in the same layout (the texels of
