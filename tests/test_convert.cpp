@@ -246,6 +246,21 @@ TEST(Convert, AppliesWorldFromFile) {
     EXPECT_NEAR(want.x, d.z, 1e-12);  // Ry(90) takes +Z to +X
 }
 
+// Tiny outputs keep the energy of a probe with a hot texel: a 1x1
+// octahedral, a 1-texel cube face, a 2x1 latlong.
+TEST(Convert, TinyOutputsKeepEnergy) {
+    dvec3 d = glm::normalize(dvec3(0.3, 0.4, -0.8));
+    auto f = [&](const dvec3& w, double* v) { v[0] = v[1] = v[2] = 1.0 + (glm::dot(w, d) > std::cos(0.05) ? 500.0 : 0.0); };
+    Image src = make(Layout::latlong, 512, f);
+    double e0 = energy(src, Layout::latlong);
+    for (auto [l, n] : {std::pair{Layout::octahedral, 1LL}, {Layout::octahedral, 2LL}, {Layout::vstrip, 1LL},
+                        {Layout::vstrip, 2LL}, {Layout::latlong, 2LL}, {Layout::latlong, 4LL}}) {
+        auto out = convert(src, Layout::latlong, l, n);
+        ASSERT_TRUE(out.ok());
+        EXPECT_NEAR(energy(*out, l) / e0, 1.0, 5e-3) << layoutName(l) << " " << n;
+    }
+}
+
 TEST(Convert, DefaultSizes) {
     EXPECT_EQ(defaultSizeParameter(Layout::latlong, 4096, 2048, Layout::vstrip), 1024);
     EXPECT_EQ(defaultSizeParameter(Layout::latlong, 4096, 2048, Layout::latlong), 4096);

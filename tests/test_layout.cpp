@@ -230,6 +230,7 @@ TEST(Layout, SizesAndErrors) {
     EXPECT_FALSE(layoutImageSize(Layout::latlong, 4000000000LL).ok());
     EXPECT_FALSE(layoutImageSize(Layout::latlong, 33).ok());
     EXPECT_FALSE(layoutImageSize(Layout::vstrip, 100000).ok());
+    EXPECT_FALSE(layoutImageSize(Layout::hcross, (1LL << 62) + 1).ok());  // no overflow into a small image
     EXPECT_NE(layoutImageSize(Layout::latlong, 0).error().message.find("size 0"), std::string::npos);
     EXPECT_TRUE(checkLayoutSize(Layout::latlong, 64, 32).ok());
     EXPECT_FALSE(checkLayoutSize(Layout::latlong, 3, 7).ok());

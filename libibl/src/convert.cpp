@@ -281,7 +281,12 @@ void convertTexel(const std::vector<Sampler>& levels, const TexelJob& job, Layou
             s.sample(toFile(job, wc), rgb, srcSr);
         }
         texelExtentsAnalytic(to, W, H, j, wc, lenU, lenV);
-        if (lenU < 0) texelExtents(dm, to, i, j, lenU, lenV);
+        if (lenU < 0) {  // octahedral: measured from the corners, floored by the mean texel size
+            texelExtents(dm, to, i, j, lenU, lenV);
+            const double mean = std::sqrt(4.0 * kPi) / W;
+            lenU = std::max(lenU, mean);
+            lenV = std::max(lenV, mean);
+        }
         const double lenMax = std::max(lenU, lenV), srcLenC = std::sqrt(srcSr);
         // upsampling, or up to two source texels where the source is smooth
         // (no hot block): one bilinear tap

@@ -83,6 +83,8 @@ const CubeGrid& cubeGrid(Layout l) {
 Result<ImageSize> layoutImageSize(Layout layout, long long n) {
     std::string what = isCubeLayout(layout) ? "cube face size" : "width";
     if (n <= 0) return makeError("size " + std::to_string(n) + " is not a positive " + what);
+    if (n > INT_MAX)
+        return makeError("size " + std::to_string(n) + " is over the limit of 2^30 texels for a " + layoutName(layout));
     long long w = n, h = n;
     if (isCubeLayout(layout)) {
         const CubeGrid& g = cubeGrid(layout);
