@@ -206,8 +206,12 @@ TEST(Convert, SmoothProbeMatchesAnalyticAverage) {
 TEST(Convert, UpsamplingIsSeamless) {
     auto L = [](const dvec3& w) { return 2.0 + w.x + 0.5 * w.y - 0.7 * w.z; };
     auto f = [&](const dvec3& w, double* v) { v[0] = v[1] = v[2] = L(w); };
-    for (Layout from : {Layout::vstrip, Layout::hcross, Layout::octahedral, Layout::latlong}) {
-        Image src = make(from, isCubeLayout(from) ? 16 : 128, f);
+    for (Layout from : {Layout::vstrip, Layout::hcross, Layout::octahedral, Layout::latlong, Layout::paraboloid}) {
+        // Paraboloid: at its seam the bilinear taps of both halves are one-sided
+        // (texels past each rim hold no data), an O(h) term: 1.3% at 64 texels
+        // per half, 0.48% at 128; dropping the other half's taps (a real seam)
+        // shows ~7%. Hence 256 wide for it.
+        Image src = make(from, isCubeLayout(from) ? 16 : from == Layout::paraboloid ? 256 : 128, f);
         auto out = convert(src, from, Layout::latlong, 512);
         ASSERT_TRUE(out.ok());
         LayoutMap m(Layout::latlong, 512, 256);

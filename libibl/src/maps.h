@@ -196,15 +196,6 @@ inline dvec2 dirToOcta(const dvec3& w) {
     return {0.5 * (u + 1.0), 0.5 * (v + 1.0)};
 }
 
-// ---- Green's-theorem solid angle of a texel of a disc layout ----------------
-// For a radially symmetric density g(r) on the unit disc, with
-// H(r) = integral_0^r g(s) s ds (and H(r) = H(1) for r > 1, where g = 0),
-// the integral of g over a region R is the boundary integral of H(r) dphi.
-// Along a straight edge P(t) = P0 + t D, dphi = (P0 x D) / r^2 dt, so
-// the texel solid angle is a sum of smooth 1-D integrals of
-// (H(r)/r^2) (P0 x D), split where the edge crosses r = 1 (the kink), each
-// done with 10-point Gauss-Legendre (error ~1e-15 for texel-sized edges).
-// HOverR2(r2) must be H(r)/r^2 (smooth in r^2), and H1 = H(1).
 // Gauss-Legendre nodes and weights on [-1, 1] (positive half; the rule is
 // symmetric), computed once by Newton's method on P_n.
 template <int n>
@@ -231,6 +222,15 @@ struct GaussLegendre {
     }
 };
 
+// ---- Green's-theorem solid angle of a texel of a disc layout ----------------
+// For a radially symmetric density g(r) on the unit disc, with
+// H(r) = integral_0^r g(s) s ds (and H(r) = H(1) for r > 1, where g = 0),
+// the integral of g over a region R is the boundary integral of H(r) dphi.
+// Along a straight edge P(t) = P0 + t D, dphi = (P0 x D) / r^2 dt, so
+// the texel solid angle is a sum of smooth 1-D integrals of
+// (H(r)/r^2) (P0 x D), split where the edge crosses r = 1 (the kink), each
+// done with 10-point Gauss-Legendre (error ~1e-15 for texel-sized edges).
+// HOverR2(r2) must be H(r)/r^2 (smooth in r^2), and H1 = H(1).
 template <class HOverR2>
 double discRectSolidAngle(double x0, double y0, double x1, double y1, HOverR2 hOverR2, double H1) {
     // a texel that does not reach into the disc holds no data (exactly 0, not round-off)

@@ -168,6 +168,33 @@ struct DiscSampler {
     // trusted: files from other tools often hold black or junk in rim
     // texels whose centre is outside.
     bool touches(int i, int j) const { return discTexelHasData(i, j, D); }
+    // Paraboloid: the bilinear value, in the other half, at the direction of
+    // the virtual texel (ti, tj) beyond this half's rim (taps with data only).
+    void acrossRim(int ti, int tj, bool back, float* out) const {
+        double x = 2.0 * (ti + 0.5) / D - 1, y = 1 - 2.0 * (tj + 0.5) / D;
+        double r2 = x * x + y * y, inv = 1.0 / (1.0 + r2);
+        dvec3 w = back ? dvec3(2 * x * inv, 2 * y * inv, -(1 - r2) * inv) : dvec3(-2 * x * inv, 2 * y * inv, (1 - r2) * inv);
+        double px, py;
+        const int off = dirToParaboloid(w, px, py) ? D : 0;
+        double tx = (px + 1) * 0.5 * D - 0.5, ty = (1 - py) * 0.5 * D - 0.5;
+        int i0 = floorToInt(tx), j0 = floorToInt(ty);
+        double fx = tx - i0, fy = ty - j0;
+        double wt[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy}, sum = 0;
+        const float* p[4];
+        for (int k = 0; k < 4; ++k) {
+            int i = std::clamp(i0 + (k & 1), 0, D - 1), j = std::clamp(j0 + (k >> 1), 0, D - 1);
+            if (!touches(i, j)) wt[k] = 0.0;
+            p[k] = img->at(i + off, j);
+            sum += wt[k];
+        }
+        if (sum > 0) {
+            for (double& v : wt) v /= sum;
+            blend4(p, wt, out);
+            return;
+        }
+        const float* q = img->at(std::clamp(floorToInt(tx + 0.5), 0, D - 1) + off, std::clamp(floorToInt(ty + 0.5), 0, D - 1));
+        out[0] = q[0], out[1] = q[1], out[2] = q[2];
+    }
     void sample(const dvec3& w, float* out, double& texelSr) const {
         double x, y;
         int offset = 0;
@@ -193,9 +220,22 @@ struct DiscSampler {
         double fx = tx - i0, fy = ty - j0;
         double wt[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
         const float* p[4];
+        float across[4][3];
         double sum = 0.0;
         for (int k = 0; k < 4; ++k) {
-            int i = std::clamp(i0 + (k & 1), 0, D - 1), j = std::clamp(j0 + (k >> 1), 0, D - 1);
+            int ti = i0 + (k & 1), tj = j0 + (k >> 1);
+            int i = std::clamp(ti, 0, D - 1), j = std::clamp(tj, 0, D - 1);
+            if constexpr (kind == 2) {
+                // Paraboloid: a tap past the rim continues into the other
+                // hemisphere (the map extends smoothly beyond r = 1), so
+                // fetch that direction's texel from the other half: seamless.
+                if (!discTexelHasData(ti, tj, D)) {
+                    acrossRim(ti, tj, offset != 0, across[k]);
+                    p[k] = across[k];
+                    sum += wt[k];
+                    continue;
+                }
+            }
             if (!touches(i, j)) wt[k] = 0.0;
             p[k] = img->at(i + offset, j);
             sum += wt[k];
