@@ -123,5 +123,6 @@ Action setupConvert(CLI::App& sub);
 Action setupInfo(CLI::App& sub);
 Action setupSynth(CLI::App& sub);
 Action setupSh(CLI::App& sub);
+Action setupFilter(CLI::App& sub);
 
 }  // namespace ibl::cli

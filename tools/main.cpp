@@ -23,6 +23,7 @@ const Subcommand kSubcommands[] = {
     {"info", "describe a probe: layout, statistics, bad pixels, brightest region", setupInfo},
     {"synth", "synthesize an analytic probe (constant, linear, cap, sunsky, checker, sh, axes)", setupSynth},
     {"sh", "spherical harmonics of a probe (JSON, three.js, shader forms)", setupSh},
+    {"filter", "prefilter a probe: Phong, spherical Gaussian, GGX or irradiance", setupFilter},
 };
 
 // One line: newlines in library or parser messages become "; ".

@@ -1,0 +1,263 @@
+// Prefiltering (ibl/filter.h) against closed forms (CONVENTIONS.md,
+// "Analytic probes"), fast against reference on a captured probe, and stiff
+// inputs.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "ibl/convert.h"
+#include "ibl/filter.h"
+#include "ibl/io.h"
+#include "ibl/synth.h"
+#include "test_util.h"
+
+namespace ibl {
+namespace {
+
+using test::kPi;
+
+FilterOptions kernelOptions(FilterKernel k, double param, FilterMethod m) {
+    FilterOptions o;
+    o.kernel = k;
+    o.method = m;
+    if (k == FilterKernel::phong) o.exponent = param;
+    if (k == FilterKernel::gauss) o.sharpness = param;
+    if (k == FilterKernel::ggx) o.roughness = param;
+    return o;
+}
+
+Image mustFilter(const Image& src, Layout from, Layout to, long long n, const FilterOptions& o) {
+    auto r = filterProbe(src, from, to, n, o);
+    EXPECT_TRUE(r.ok()) << (r.ok() ? "" : r.error().message);
+    return r.ok() ? std::move(r).value() : Image();
+}
+
+// Every texel of a cube output with its direction.
+template <class Fn>
+void eachTexel(const Image& img, Layout l, Fn&& fn) {
+    LayoutMap m(l, img.width, img.height);
+    for (int j = 0; j < img.height; ++j)
+        for (int i = 0; i < img.width; ++i) {
+            dvec3 w;
+            if (m.texelValid(i, j) && m.texelDirection(i, j, w)) fn(glm::normalize(w), img.at(i, j));
+        }
+}
+
+// Constant c: the quadrature is a ratio of the same weights, so every
+// normalised kernel returns c to float rounding; irradiance pi c.
+TEST(FilterConstant, EveryKernelBothMethods) {
+    SynthParams p;
+    p.value = {0.7, 0.7, 0.7};
+    Image src = synthesize(SynthKind::constant, p, Layout::latlong, 64).value();
+    const std::pair<FilterKernel, double> cases[] = {{FilterKernel::phong, 8},   {FilterKernel::phong, 1e4},
+                                                     {FilterKernel::gauss, 20},  {FilterKernel::ggx, 0.5},
+                                                     {FilterKernel::ggx, 0.05},  {FilterKernel::irradiance, 0}};
+    for (auto [k, param] : cases)
+        for (FilterMethod m : {FilterMethod::fast, FilterMethod::reference}) {
+            Image out = mustFilter(src, Layout::latlong, Layout::vstrip, 8, kernelOptions(k, param, m));
+            const double want = k == FilterKernel::irradiance ? kPi * 0.7 : 0.7;
+            double worst = 0;
+            eachTexel(out, Layout::vstrip, [&](const dvec3&, const float* v) {
+                for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(v[c] - want) / want);
+            });
+            EXPECT_LT(worst, 1e-6) << filterKernelName(k) << " " << param << " " << filterMethodName(m);
+        }
+}
+
+// Linear L = a + b.w. Irradiance: E(n) = pi a + (2 pi / 3) b.n.
+// Phong: by symmetry about m, the b.w term integrates as (b.m)(m.w), so
+//   P_e(m) = a + (b.m) (e+1)/(2 pi) integral max(0, c)^(e+1) dw
+//          = a + (b.m) (e+1)/(2 pi) * 2 pi / (e+2) = a + (b.m) (e+1)/(e+2).
+// Tolerance 2e-3 of a: the source texels hold texel averages of the linear
+// function (|mean w| = 1 - O(h^2), h ~ 0.05 rad: ~3e-4) and the midpoint
+// rule of the lobe over 128 x 64 texels errs by O(h^2 / s^2) ~ 1e-3 for e = 8.
+TEST(FilterLinear, IrradianceAndPhongClosedForms) {
+    SynthParams p;
+    p.value = {1, 1, 1};
+    p.gradient = {0.5, 0.3, 0.8};
+    p.direction = glm::normalize(dvec3(0.3, 0.8, 0.5));
+    Image src = synthesize(SynthKind::linear, p, Layout::latlong, 128).value();
+    for (FilterMethod m : {FilterMethod::fast, FilterMethod::reference}) {
+        Image irr = mustFilter(src, Layout::latlong, Layout::vstrip, 12,
+                               kernelOptions(FilterKernel::irradiance, 0, m));
+        double worst = 0;
+        eachTexel(irr, Layout::vstrip, [&](const dvec3& n, const float* v) {
+            for (int c = 0; c < 3; ++c) {
+                double want = kPi * p.value[c] + 2 * kPi / 3 * p.gradient[c] * glm::dot(p.direction, n);
+                worst = std::max(worst, std::abs(v[c] - want) / (kPi * p.value[c]));
+            }
+        });
+        EXPECT_LT(worst, 2e-3) << "irradiance " << filterMethodName(m);
+        const double e = 8;
+        Image ph = mustFilter(src, Layout::latlong, Layout::vstrip, 12, kernelOptions(FilterKernel::phong, e, m));
+        worst = 0;
+        eachTexel(ph, Layout::vstrip, [&](const dvec3& n, const float* v) {
+            for (int c = 0; c < 3; ++c) {
+                double want = p.value[c] + p.gradient[c] * glm::dot(p.direction, n) * (e + 1) / (e + 2);
+                worst = std::max(worst, std::abs(v[c] - want) / p.value[c]);
+            }
+        });
+        EXPECT_LT(worst, 2e-3) << "phong " << filterMethodName(m);
+    }
+}
+
+// Cap of half-angle t around d, radiance c: E(n) = pi c sin^2 t (n.d) where
+// the cap is above the horizon (angle(n, d) < 90 deg - t; we test < 60 deg
+// for t = 20 deg). Tolerance 1% of the peak: the cap's rim is a
+// discontinuity resolved only to the source texel (~0.05 rad, on a rim
+// ~0.35 rad from the centre).
+TEST(FilterCap, IrradianceClosedForm) {
+    SynthParams p;
+    p.direction = dvec3(0, 1, 0);
+    p.halfAngleDeg = 20;
+    p.radiance = {2, 2, 2};
+    p.sky = {0, 0, 0};
+    Image src = synthesize(SynthKind::cap, p, Layout::latlong, 128).value();
+    const double t = p.halfAngleDeg * kPi / 180, peak = kPi * 2 * std::sin(t) * std::sin(t);
+    for (FilterMethod m : {FilterMethod::fast, FilterMethod::reference}) {
+        Image irr = mustFilter(src, Layout::latlong, Layout::vstrip, 12,
+                               kernelOptions(FilterKernel::irradiance, 0, m));
+        double worst = 0;
+        int checked = 0;
+        eachTexel(irr, Layout::vstrip, [&](const dvec3& n, const float* v) {
+            double nd = glm::dot(n, p.direction);
+            if (nd < std::cos(60 * kPi / 180)) return;
+            ++checked;
+            worst = std::max(worst, std::abs(v[0] - peak * nd) / peak);
+        });
+        EXPECT_GT(checked, 100);
+        EXPECT_LT(worst, 1e-2) << filterMethodName(m);
+    }
+}
+
+double relRms(const Image& a, const Image& b, Layout l) {
+    double d2 = 0, r2 = 0;
+    eachTexel(a, l, [&](const dvec3&, const float*) {});
+    for (std::size_t t = 0; t < a.pixelCount(); ++t)
+        for (int c = 0; c < 3; ++c) {
+            double x = a.pixels[t * a.channels + c], y = b.pixels[t * b.channels + c];
+            d2 += (x - y) * (x - y);
+            r2 += y * y;
+        }
+    return std::sqrt(d2 / r2);
+}
+
+const char* kForest = "/usr/share/blender/datafiles/studiolights/world/forest.exr";
+
+Image forestSource() {
+    EXPECT_TRUE(std::filesystem::exists(kForest)) << kForest;
+    auto loaded = readImage(kForest);
+    EXPECT_TRUE(loaded.ok()) << (loaded.ok() ? "" : loaded.error().message);
+    if (!loaded.ok()) return Image();
+    auto small = convert(loaded->image, Layout::latlong, Layout::latlong, 256);
+    EXPECT_TRUE(small.ok());
+    return small.ok() ? std::move(small).value() : Image();
+}
+
+// Fast against reference on a captured probe (256 x 128 latlong, 16^2 cube
+// output): relative RMS over all texels <= 1% (irradiance 0.5%), and the
+// mean radiance of a normalised blur is the probe's (band 0 of a zonal
+// kernel is 1) within 0.5%.
+TEST(FilterForest, FastMatchesReference) {
+    Image src = forestSource();
+    ASSERT_FALSE(src.empty());
+    const double srcMean = test::energy(src, Layout::latlong) / (4 * kPi);
+    const std::pair<FilterKernel, double> cases[] = {
+        {FilterKernel::phong, 64}, {FilterKernel::gauss, 100}, {FilterKernel::ggx, 0.3}, {FilterKernel::irradiance, 0}};
+    std::printf("kernel      fast_s   ref_s    rel_rms\n");
+    for (auto [k, param] : cases) {
+        auto t0 = std::chrono::steady_clock::now();
+        Image fast = mustFilter(src, Layout::latlong, Layout::vstrip, 16, kernelOptions(k, param, FilterMethod::fast));
+        auto t1 = std::chrono::steady_clock::now();
+        Image ref =
+            mustFilter(src, Layout::latlong, Layout::vstrip, 16, kernelOptions(k, param, FilterMethod::reference));
+        auto t2 = std::chrono::steady_clock::now();
+        const double rms = relRms(fast, ref, Layout::vstrip);
+        std::printf("%-10s %7.3f %7.3f   %.3g\n", filterKernelName(k), std::chrono::duration<double>(t1 - t0).count(),
+                    std::chrono::duration<double>(t2 - t1).count(), rms);
+        EXPECT_LE(rms, k == FilterKernel::irradiance ? 5e-3 : 1e-2) << filterKernelName(k);
+        if (k == FilterKernel::phong || k == FilterKernel::gauss) {
+            const double mean = test::energy(fast, Layout::vstrip) / (4 * kPi);
+            EXPECT_NEAR(mean / srcMean, 1.0, 5e-3) << filterKernelName(k);
+        }
+    }
+}
+
+// The report's RMS against an independent measurement: the irradiance of
+// every output texel computed here from the CONVENTIONS formula
+// (sum L max(0, n.w) Omega over all source texels, no normalisation).
+// Both are estimates of the same error from different texel sets, hence
+// the factor 2 (plus 1e-6 for float rounding when the error is tiny).
+TEST(FilterReport, RmsAgreesWithIndependentMeasurement) {
+    Image src = forestSource();
+    ASSERT_FALSE(src.empty());
+    FilterOptions o = kernelOptions(FilterKernel::irradiance, 0, FilterMethod::fast);
+    auto r = filterProbeMeasured(src, Layout::latlong, Layout::vstrip, 16, o, true, 32);
+    ASSERT_TRUE(r.ok());
+    ASSERT_TRUE(r->report.has_value());
+    const FilterReport& rep = *r->report;
+    EXPECT_EQ(rep.directions, 32);
+    EXPECT_GT(rep.level, 0);  // irradiance uses a coarse level
+    LayoutMap sm(Layout::latlong, src.width, src.height);
+    double sum2 = 0;
+    int count = 0;
+    eachTexel(r->image, Layout::vstrip, [&](const dvec3& n, const float* v) {
+        double e[3] = {0, 0, 0};
+        for (int j = 0; j < src.height; ++j)
+            for (int i = 0; i < src.width; ++i) {
+                dvec3 w;
+                sm.texelDirection(i, j, w);
+                double c = glm::dot(n, w);
+                if (c <= 0) continue;
+                double wt = c * sm.texelSolidAngle(i, j);
+                for (int ch = 0; ch < 3; ++ch) e[ch] += wt * src.at(i, j)[ch];
+            }
+        double d2 = 0, r2 = 0;
+        for (int ch = 0; ch < 3; ++ch) d2 += (v[ch] - e[ch]) * (v[ch] - e[ch]), r2 += e[ch] * e[ch];
+        sum2 += d2 / r2;
+        ++count;
+    });
+    const double indep = std::sqrt(sum2 / count);
+    std::printf("%s\nindependent rms %.4g over %d texels\n", rep.toJson().c_str(), indep, count);
+    EXPECT_LE(rep.rmsRelError, 2 * indep + 1e-6);
+    EXPECT_GE(rep.rmsRelError, indep / 2 - 1e-6);
+    EXPECT_NE(rep.toJson().find("\"rms_rel_error\""), std::string::npos);
+}
+
+// A 0.27-degree sun of 1e5 over a sky of 0.5: every output finite and
+// non-negative, for lobes far narrower than a source texel and for wide ones.
+TEST(FilterStiff, SunOverSkyFiniteNonNegative) {
+    SynthParams p = synthDefaults(SynthKind::sunsky);
+    p.radiance = {1e5, 1e5, 1e5};
+    p.sky = {0.5, 0.5, 0.5};
+    Image src = synthesize(SynthKind::sunsky, p, Layout::latlong, 128).value();
+    const std::pair<FilterKernel, double> cases[] = {
+        {FilterKernel::phong, 1e5}, {FilterKernel::phong, 1}, {FilterKernel::ggx, 0.02}, {FilterKernel::ggx, 1}};
+    for (auto [k, param] : cases)
+        for (FilterMethod m : {FilterMethod::fast, FilterMethod::reference}) {
+            Image out = mustFilter(src, Layout::latlong, Layout::vstrip, 16, kernelOptions(k, param, m));
+            int bad = 0;
+            eachTexel(out, Layout::vstrip, [&](const dvec3&, const float* v) {
+                for (int c = 0; c < 3; ++c) bad += !(std::isfinite(v[c]) && v[c] >= 0);
+            });
+            EXPECT_EQ(bad, 0) << filterKernelName(k) << " " << param << " " << filterMethodName(m);
+        }
+}
+
+TEST(FilterErrors, BadParameters) {
+    Image src = synthesize(SynthKind::constant, SynthParams{}, Layout::latlong, 16).value();
+    FilterOptions o;
+    o.exponent = -1;
+    EXPECT_FALSE(filterProbe(src, Layout::latlong, Layout::vstrip, 4, o).ok());
+    o = FilterOptions{};
+    o.kernel = FilterKernel::ggx;
+    o.roughness = 1.5;
+    EXPECT_FALSE(filterProbe(src, Layout::latlong, Layout::vstrip, 4, o).ok());
+    EXPECT_FALSE(filterProbe(src, Layout::latlong, Layout::vstrip, -3, FilterOptions{}).ok());
+}
+
+}  // namespace
+}  // namespace ibl
