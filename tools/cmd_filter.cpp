@@ -75,7 +75,7 @@ int runFilter(const FilterArgs& a) {
     out.metadata["ibl:sourceLayout"] = layoutName(in.layout);
     out.metadata["ibl:commandLine"] = commandLine();
     out.metadata["ibl:filterKernel"] = filterKernelName(o.kernel);
-    out.metadata["ibl:filterParameter"] = filterParameterText(o);
+    out.metadata["ibl:filterParameter"] = o.kernel == FilterKernel::irradiance ? "none" : filterParameterText(o);
     out.metadata["ibl:filterMethod"] = filterMethodName(o.method);
     writeOutputProbe(r.image, out);
     if (r.report) std::printf("%s\n", r.report->toJson().c_str());
