@@ -261,3 +261,33 @@ TEST(FilterErrors, BadParameters) {
 
 }  // namespace
 }  // namespace ibl
+
+namespace ibl {
+namespace {
+
+// Other source layouts through the fast path's pyramid levels (irradiance
+// picks a coarse level): a constant stays exact, so every level's valid
+// texels and solid angles agree with its values (disc rims included).
+TEST(FilterConstant, OtherSourceLayoutsThroughPyramid) {
+    SynthParams p;
+    p.value = {0.25, 0.5, 2.0};
+    for (Layout from : {Layout::vstrip, Layout::hcross, Layout::sphere, Layout::octahedral, Layout::paraboloid}) {
+        Image src = synthesize(SynthKind::constant, p, from, from == Layout::vstrip || from == Layout::hcross ? 32 : 128).value();
+        for (Layout to : {Layout::latlong, Layout::angular}) {
+            FilterOptions o;
+            o.kernel = FilterKernel::irradiance;
+            auto r = filterProbeMeasured(src, from, to, 32, o, true, 8);
+            ASSERT_TRUE(r.ok()) << r.error().message;
+            EXPECT_GT(r->report->level, 0) << layoutName(from);
+            double worst = 0;
+            eachTexel(r->image, to, [&](const dvec3&, const float* v) {
+                for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(v[c] / (test::kPi * p.value[c]) - 1));
+            });
+            EXPECT_LT(worst, 1e-6) << layoutName(from) << " -> " << layoutName(to);
+            EXPECT_LT(r->report->maxRelError, 1e-6) << layoutName(from);
+        }
+    }
+}
+
+}  // namespace
+}  // namespace ibl

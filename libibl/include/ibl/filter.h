@@ -4,9 +4,17 @@
 // Common principles
 //   * Directions are file directions of the source (no reorientation).
 //   * Output texel (i, j) holds the filtered function at its centre
-//     direction m. A kernel narrower than an output texel (see
-//     filterKernelWidthRad) is replaced by plain conversion (convert.h): the
-//     texel's area average, the zero-width limit CONVENTIONS asks for.
+//     direction m. fast only: a kernel narrower than an output texel
+//     (filterKernelWidthRad below the mean output texel size
+//     sqrt(4 pi / valid texels)) is replaced by plain conversion
+//     (convert.h): the texel's area average, the zero-width limit
+//     CONVENTIONS asks for. reference always does the quadrature.
+//   * fast: the quadrature over the coarsest source-pyramid level whose
+//     largest texel is <= levelFraction (1/8) of the kernel width, over the
+//     texels whose weight is >= supportCutoff (1e-6) of the peak (see
+//     filter.cpp for the error argument). Measured on forest.exr (512 x 256
+//     -> 32^2 cube): relative RMS against reference ~2e-6 for phong 64,
+//     gauss 100, ggx 0.3 (level 0), 2e-3 for irradiance (level 3).
 //   * Quadrature: sum over source texels s of L_s W(m, w_s) Omega_s with exact
 //     texel solid angles Omega_s, accumulated in double, divided by
 //     sum W(m, w_s) Omega_s (a constant probe is returned exactly). Irradiance
