@@ -13,8 +13,15 @@
 //     is sum(L w_s) / sum(w_s): constants convert exactly, and by the
 //     partition of unity of bilinear reconstruction sampled at sub-texel
 //     spacing, energy is conserved and downsampling does not alias.
-//   * When the footprint is under one source texel (upsampling) the texel
-//     is one bilinear tap at its centre.
+//   * A texel at most one source texel wide (upsampling) is one bilinear
+//     tap at its centre; so is a texel up to two source texels wide over
+//     smooth source (no "hot" 8 x 8 source block, i.e. none whose peak
+//     exceeds 4x the surrounding mean; polar latlong blocks are compared
+//     with a window ~1/cos(latitude) blocks wide). Texels over hot blocks
+//     take the sub-sample path, and those whose largest tap exceeds 8x their
+//     mean are redone at the true source texel size (bounded budget).
+//   * Strong downsampling reads a source pyramid level (exact solid-angle
+//     2 x 2 averages) whose texels are ~1/16 of the output texel.
 #pragma once
 #include "ibl/error.h"
 #include "ibl/exec.h"
