@@ -116,14 +116,7 @@ TEST(Convert, EnergyKeptWithRealSizeSun) {
             double e1 = energy(*out, t.l);
             std::printf("  sun (%.2f,%.2f,%.2f) -> %s %lld: energy error %+.5f%% (%.2f s)\n", sun.x, sun.y, sun.z,
                         layoutName(t.l), t.n, 100 * (e1 / e0 - 1), secs);
-            // The issue's targets (strong downsampling) hold 0.1% everywhere. The
-            // mild-downsampling targets (1 to 2 source texels per output texel)
-            // hold 0.1% too except with the sun 3 degrees from the pole, where
-            // the latlong texels are wedges 20x narrower than tall: 0.107% at
-            // vstrip 1024 today, a known gap (noted on the issue), held to 0.2%.
-            const bool mild = t.n >= 700;
-            const bool polar = sun.y > 0.99;
-            EXPECT_NEAR(e1 / e0, 1.0, mild && polar ? 2e-3 : 1e-3) << layoutName(t.l) << " " << t.n;
+            EXPECT_NEAR(e1 / e0, 1.0, 1e-3) << layoutName(t.l) << " " << t.n;
         }
     }
 }
@@ -191,8 +184,6 @@ TEST(Convert, SmoothProbeMatchesAnalyticAverage) {
                             EXPECT_LT(e, 1e-2) << layoutName(from) << " -> " << layoutName(to) << " rim texel " << i << "," << j;
                             continue;
                         }
-                        if (e > worst && e > 2e-3 && std::getenv("IBL_DEBUG"))
-                            std::printf("%s->%s %lld texel %d,%d got %g truth %g sr %g\n", layoutName(from), layoutName(to), n, i, j, out->at(i, j)[0], truth, m.texelSolidAngle(i, j));
                         worst = std::max(worst, e);
                     }
                 EXPECT_LT(worst, 2e-3) << layoutName(from) << " -> " << layoutName(to) << " " << n;

@@ -35,6 +35,7 @@ namespace {
 
 constexpr double kHotRatio = 8.0;
 constexpr int kRefine = 4;
+constexpr double kRefineBudget = 65536.0;  // taps for one hot texel at most
 // A source block is hot when its brightest texel exceeds this many times the
 // block mean: a feature of up to 16 texels in an 8 x 8 block over a dark
 // background (a checker's 2:1 is not hot).
@@ -53,14 +54,13 @@ constexpr double kLevelRatio = 16.0;
 bool isDiscLayout(Layout l) { return l == Layout::sphere || l == Layout::angular || l == Layout::paraboloid; }
 
 // Does texel (i, j) of a disc layout straddle a disc rim?
-bool straddlesRim(Layout to, int W, int H, int i, int j) {
+bool straddlesRim(Layout to, int H, int i, int j) {
     int D = H;
     int ii = (to == Layout::paraboloid && i >= D) ? i - D : i;
     double x0 = 2.0 * ii / D - 1, x1 = 2.0 * (ii + 1) / D - 1;
     double y0 = 2.0 * j / D - 1, y1 = 2.0 * (j + 1) / D - 1;
     double nx = std::clamp(0.0, x0, x1), ny = std::clamp(0.0, y0, y1);
     double fx = std::max(std::fabs(x0), std::fabs(x1)), fy = std::max(std::fabs(y0), std::fabs(y1));
-    (void)W;
     return nx * nx + ny * ny < 1.0 && fx * fx + fy * fy > 1.0;
 }
 
@@ -93,7 +93,7 @@ bool nearestDiscDirection(const LayoutMap& m, Layout to, int i, int j, dvec3& w)
 
 // Solid angle the texel would have if its disc extended past the rim (the
 // density continued outward), to measure a rim texel's in-disc fraction.
-double fullTexelSolidAngle(Layout to, int W, int H, int i, int j) {
+double fullTexelSolidAngle(Layout to, int H, int i, int j) {
     const int D = H;
     const int ii = (to == Layout::paraboloid && i >= D) ? i - D : i;
     double x = 2.0 * (ii + 0.5) / D - 1, y = 2.0 * (j + 0.5) / D - 1;
@@ -101,7 +101,6 @@ double fullTexelSolidAngle(Layout to, int W, int H, int i, int j) {
     double density = to == Layout::sphere ? 4.0
                      : to == Layout::angular ? angularDensity(std::sqrt(r2))
                                              : paraboloidDensity(r2);
-    (void)W;
     return std::max(density, 1e-3) * 4.0 / (double(D) * D);
 }
 
@@ -263,7 +262,7 @@ void convertTexel(const std::vector<Sampler>& levels, const TexelJob& job, Layou
     const double uc = texelCentre(i, W), vc = texelCentre(j, H);
     dvec3 wc;
     bool centre = dm.toDirection(uc, vc, wc);
-    bool rim = isDiscLayout(to) && straddlesRim(to, W, H, i, j);
+    bool rim = isDiscLayout(to) && straddlesRim(to, H, i, j);
     if (!centre && !rim) {  // no data here (cross cell, outside the disc)
         for (int c = 0; c < outC; ++c) out[c] = 0.0f;
         return;
@@ -271,9 +270,9 @@ void convertTexel(const std::vector<Sampler>& levels, const TexelJob& job, Layou
     float rgb[3] = {0, 0, 0};
     double srcSr = 0.0;
     double lenU = -1, lenV = -1;
+    bool hot = true;  // over a hot source block (or a source without a mask)
     if (centre) {
         double sx = 0, sy = 0;
-        bool hot = true;
         if constexpr (requires { Sampler::kHasTexelCoords; }) {
             s.sample(toFile(job, wc), rgb, srcSr, sx, sy);
             hot = job.hot->at(sx, sy);
@@ -319,12 +318,18 @@ void convertTexel(const std::vector<Sampler>& levels, const TexelJob& job, Layou
         double n = std::ceil(job.oversample * len / unit);  // clamped below: no int overflow
         return static_cast<int>(std::clamp(n, 1.0, double(job.maxSub)));
     };
-    auto count = [&](double len) { return srcSr > 0 ? countAt(len, srcLen) : 4; };
+    // Over a hot block of a latlong at level 0, sub-samples are sized by the
+    // true texel (polar wedges), not the floored footprint size.
+    double countUnit = srcLen;
+    if constexpr (requires { Sampler::kHasTexelCoords; })
+        if (centre && hot && level == 0)
+            countUnit = std::max(1e-3 * srcLen, std::min(srcLen, s.minTexelLen(toFile(job, wc))));
+    auto count = [&](double len) { return srcSr > 0 ? countAt(len, countUnit) : 4; };
     int nu = count(lenU), nv = count(lenV);
     if (rim) {
         // a texel across the rim: enough sub-samples that ~64 land on its
         // in-disc part (directions change fastest there)
-        double fraction = dm.texelSolidAngle(i, j) / fullTexelSolidAngle(to, W, H, i, j);
+        double fraction = dm.texelSolidAngle(i, j) / fullTexelSolidAngle(to, H, i, j);
         int nr = static_cast<int>(std::ceil(8.0 / std::sqrt(std::clamp(fraction, 1e-6, 1.0))));
         nu = std::max(nu, std::min(nr, 64));
         nv = std::max(nv, std::min(nr, 64));
@@ -338,13 +343,20 @@ void convertTexel(const std::vector<Sampler>& levels, const TexelJob& job, Layou
         double meanLum = (0.2126 * acc[0] + 0.7152 * acc[1] + 0.0722 * acc[2]) / wsum;
         if (maxLum > 0 && maxLum > kHotRatio * meanLum) {
             // At the true texel size (latlong polar wedges are narrower than
-            // the floored footprint size), bounded by 2 maxSub and by 16x the
-            // base count per axis (no performance cliff on sparse probes).
+            // the floored footprint size), kRefine times finer than that
+            // needs, bounded by 2 maxSub per axis and kRefineBudget taps in
+            // all (no performance cliff on sparse probes: away from the
+            // poles this is ~16x the base count).
             double unit = srcLen0;
             if constexpr (requires { Sampler::kHasTexelCoords; })
                 if (centre) unit = std::max(1e-3 * srcLen0, std::min(srcLen0, s.minTexelLen(toFile(job, wc))));
-            int ru = std::min({2 * job.maxSub, kRefine * countAt(lenU, unit), 16 * nu});
-            int rv = std::min({2 * job.maxSub, kRefine * countAt(lenV, unit), 16 * nv});
+            int ru = std::min(2 * job.maxSub, kRefine * countAt(lenU, unit));
+            int rv = std::min(2 * job.maxSub, kRefine * countAt(lenV, unit));
+            if (double(ru) * rv > kRefineBudget) {
+                double k = std::sqrt(kRefineBudget / (double(ru) * rv));
+                ru = std::max(1, int(ru * k));
+                rv = std::max(1, int(rv * k));
+            }
             wsum = averageTexel(levels[0], job, i, j, std::max(ru, nu), std::max(rv, nv), acc, maxLum);
         }
     }
@@ -420,7 +432,9 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
                     return makeError("convert: worldFromFile must be a finite orthogonal matrix (a rotation or mirror)");
     }
     LayoutMap dm(to, dst.width, dst.height);
-    HotMask hotMask = buildHotMask(src, kHotMaskRatio, from == Layout::latlong, opt.exec);
+    // Only the latlong sampler reports texel coordinates, so only it reads the
+    // mask; other sources treat every texel as hot (the careful path).
+    HotMask hotMask = from == Layout::latlong ? buildHotMask(src, kHotMaskRatio, true, opt.exec) : HotMask{};
     TexelJob job{&dm, &hotMask, glm::transpose(opt.worldFromFile), opt.worldFromFile != dmat3(1.0), opt.oversample,
                  opt.maxSubsamples};
     const int outC = dst.channels;

@@ -170,8 +170,6 @@ Result<ChannelPlan> planChannels(const std::string& path, const OIIO::ImageSpec&
     return plan;
 }
 
-// Allocates the pixels of a w x h x c image (huge pages: see Image::allocate).
-Image allocateImage(int w, int h, int c) { return Image(w, h, c); }
 
 // One read of file channels [chBegin, chEnd) into img channels from `slot`.
 struct ChannelRun {
@@ -309,7 +307,7 @@ Result<LoadedImage> readImageUnguarded(const std::string& path, const ReadOption
     if (!plan) return plan.error();
 
     LoadedImage out;
-    out.image = allocateImage(spec.width, spec.height, plan->alpha >= 0 ? 4 : 3);
+    out.image = Image(spec.width, spec.height, plan->alpha >= 0 ? 4 : 3);  // huge pages: Image::allocate
     if (auto s = readPixels(path, *in, *plan, out.image); !s) return s.error();
     fillDescription(path, *in, out);
     const bool integer = !spec.channelformat(plan->rgb[0]).is_floating_point();
