@@ -1,0 +1,209 @@
+// Outgoing radiance straight from the probe (CONVENTIONS.md "Integrals"):
+//   Lo(n, v) = integral over the sphere of L(w) f(w, v) max(0, n.w) dw
+// with no occlusion and no recursion: the probe is the incident radiance.
+//
+// Common to this header
+//   * Directions are world (= file) directions of the probe, unit vectors;
+//     n is the surface normal, v points towards the viewer; n.v must be > 0.
+//   * L(w) is the probe as a piecewise-constant function: the value of the
+//     texel that contains w (LayoutMap::toUv, then floor). Every Monte Carlo
+//     method estimates the integral of that function, and `reference` is its
+//     midpoint quadrature: sum over texels s of L_s f(w_s, v) max(0, n.w_s)
+//     Omega_s with exact texel solid angles, in double. Texels with no data or
+//     a non-finite value count as 0 everywhere.
+//   * BRDFs (f, per unit solid angle):
+//       lambert  rho / pi                                      (rho = albedo)
+//       phong    rho (e + 2) / (2 pi) max(0, r.l)^e, r = 2 (n.v) n - v
+//                (modified Phong, Lewis 1994: energy-normalised with the
+//                cosine, so rho = 1, r = n reflects at most all the light)
+//       ggx      D G2 F / (4 (n.l)(n.v)): D of CONVENTIONS with
+//                alpha = roughness^2, Smith height-correlated G2, Schlick
+//                F = F0 + (1 - F0) (1 - v.h)^5
+//   * Methods
+//       reference    exhaustive quadrature above (threaded over texel blocks,
+//                    vectorised); the oracle of every other method.
+//       uniform      uniform hemisphere sampling around n.
+//       cosine       cosine-weighted hemisphere sampling around n.
+//       brdf         BRDF importance sampling: lambert cosine, phong the
+//                    lobe around r, ggx visible normals (Heitz 2018).
+//       env          environment importance sampling (EnvDistribution).
+//       mis          samples/2 brdf + samples/2 env, multi-sample MIS with
+//                    the balance or power (beta = 2) heuristic (Veach 1997).
+//       sh           order-`shOrder` SH of the probe: lambert is the exact
+//                    Lambert convolution of the truncated expansion;
+//                    phong and ggx are zonal approximations around r (the
+//                    lobe as a Phong lobe, ggx exponent 2/alpha^2 - 2, times
+//                    the DFG term of `prefiltered`).
+//       prefiltered  split-sum: a GGX-prefiltered cube (filter.h, S_p) read
+//                    bilinearly at r, times F0 A + B from a DFG table
+//                    (dfgLookup below); phong: the Phong-filtered cube at r;
+//                    lambert: the irradiance cube at n.
+//   * Samplers: random (independent) or sobol (Owen-scrambled, sampling.h).
+//     Standard error: random, the sample standard deviation over sqrt(N)
+//     (for mis, the two techniques' variances added); sobol, the spread of
+//     R = min(8, N) independently scrambled replicates of N/R points each
+//     (the only honest error estimate for randomised QMC).
+//   * Sun handling (SunMode): detected hot regions become cap lights
+//     (SunCap): the texels are removed from the probe the MC part sees and
+//     the cap is integrated without noise: lambert in closed form, with the
+//     cap clipped by the horizon of n (Snyder 1996); phong and ggx by a
+//     product Gauss quadrature over the cap. auto = on for env and mis.
+//   * Errors: Result with a one-line message: view below the horizon (names
+//     the query index), bad parameters, empty probe.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "ibl/error.h"
+#include "ibl/exec.h"
+#include "ibl/image.h"
+#include "ibl/layout.h"
+#include "ibl/sampling.h"
+
+namespace ibl {
+
+using Rgb = std::array<double, 3>;  // the same type as sh.h / synth.h
+
+// ------------------------------------------------------------------ BRDFs
+enum class BrdfKind { lambert, phong, ggx };
+std::optional<BrdfKind> parseBrdfKind(std::string_view name);
+const char* brdfKindName(BrdfKind kind);
+
+struct Brdf {
+    BrdfKind kind = BrdfKind::lambert;
+    Rgb albedo{1, 1, 1};          // lambert, phong: rho in [0, 1]
+    double exponent = 64.0;       // phong: e >= 0
+    double roughness = 0.3;       // ggx: perceptual p in [0, 1], alpha = p^2
+    Rgb f0{0.04, 0.04, 0.04};     // ggx: Schlick F0 in [0, 1]
+    double alpha() const;         // max(kMinGgxAlpha, p^2)
+};
+Status validateBrdf(const Brdf& brdf);
+// "lambert albedo=1,1,1", "ggx p=0.3 f0=0.04,...": for reports.
+std::string brdfDescription(const Brdf& brdf);
+// f(l, v) max(0, n.l) per channel (world directions; 0 when n.l <= 0 or n.v <= 0).
+Rgb brdfEvalCos(const Brdf& brdf, const dvec3& n, const dvec3& v, const dvec3& l);
+
+// Split-sum DFG terms (Karis 2013) for height-correlated Smith GGX:
+//   A = integral f/F (1 - (1 - v.h)^5) (n.l) dl,  B = integral f/F (1 - v.h)^5 (n.l) dl
+// (so integral f (n.l) dl = F0 A + B for Schlick F), tabulated over
+// (n.v, roughness) on a 64 x 64 grid by deterministic quadrature and read
+// bilinearly. Exact at the grid points to ~1e-5.
+struct Dfg {
+    double a = 0.0, b = 0.0;
+};
+Dfg dfgLookup(double nDotV, double roughness);
+// The same integral computed directly (no table) with `samples` VNDF points
+// of an Owen-scrambled Sobol set: the oracle of the table.
+Dfg dfgIntegrate(double nDotV, double roughness, int samples);
+
+// ------------------------------------------------------------------ options
+enum class IntegrateMethod { reference, uniform, cosine, brdf, env, mis, sh, prefiltered };
+inline constexpr std::array<IntegrateMethod, 8> kAllIntegrateMethods = {
+    IntegrateMethod::reference, IntegrateMethod::uniform, IntegrateMethod::cosine, IntegrateMethod::brdf,
+    IntegrateMethod::env,       IntegrateMethod::mis,     IntegrateMethod::sh,     IntegrateMethod::prefiltered};
+std::optional<IntegrateMethod> parseIntegrateMethod(std::string_view name);
+const char* integrateMethodName(IntegrateMethod m);
+bool isMonteCarlo(IntegrateMethod m);  // uniform, cosine, brdf, env, mis
+
+enum class MisHeuristic { balance, power };
+std::optional<MisHeuristic> parseMisHeuristic(std::string_view name);
+const char* misHeuristicName(MisHeuristic h);
+
+enum class SunMode { automatic, on, off };  // "auto", "on", "off"
+std::optional<SunMode> parseSunMode(std::string_view name);
+const char* sunModeName(SunMode m);
+
+struct SunOptions {
+    // A texel is hot when its luminance exceeds `threshold` times the
+    // probe's solid-angle-weighted mean luminance.
+    double threshold = 100.0;
+    // 8-connected clusters of hot texels whose directions all lie within
+    // this angle of the cluster's centre become caps; wider clusters stay in
+    // the probe (they are not a sun).
+    double maxHalfAngleDeg = 3.0;
+    int maxCaps = 8;  // the brightest clusters first
+};
+
+struct IntegrateOptions {
+    IntegrateMethod method = IntegrateMethod::mis;
+    int samples = 256;                 // MC: samples per query (>= 1)
+    std::uint64_t seed = 1;
+    SamplerKind sampler = SamplerKind::random;
+    MisHeuristic heuristic = MisHeuristic::power;
+    SunMode sun = SunMode::automatic;
+    int shOrder = 8;                   // sh: 0 .. kShMaxOrder
+    int prefilteredSize = 0;           // prefiltered: cube face; 0 = chosen from the lobe width
+    ExecOptions exec;
+};
+bool sunEnabled(const IntegrateOptions& opt);  // resolves automatic
+
+// ------------------------------------------------------------------ probe
+// A detected sun (or any small, very bright region) as a cap light: the
+// cluster's texels, their energy kept exactly: solidAngle = sum of the
+// texels' Omega, radiance = sum L Omega / solidAngle per channel, direction
+// = the normalised luminance-weighted mean direction.
+struct SunCap {
+    dvec3 direction{0, 1, 0};
+    double halfAngle = 0.0;      // radians: 1 - cos(halfAngle) = solidAngle / (2 pi)
+    double solidAngle = 0.0;     // sr
+    Rgb radiance{0, 0, 0};
+    int texels = 0;
+    double energyFraction = 0.0; // of the probe's total luminance * solid angle
+};
+
+// Lambertian irradiance from a cap of unit radiance, half-angle t, whose
+// centre makes angle theta with n (cosTheta = n.d), the part below the
+// horizon clipped: pi sin^2 t cos(theta) when the cap is wholly above,
+// 0 when wholly below, Snyder's closed form in between.
+double capIrradiance(double cosTheta, double halfAngle);
+
+// A probe prepared for integration. It holds a copy of the image; the
+// tables each method needs (texel table, environment distribution, sun
+// caps, SH, prefiltered maps) are built on first use, once, thread-safely,
+// so a run computes only what its methods need. Copies share the tables.
+class PreparedProbe {
+public:
+    static Result<PreparedProbe> create(const Image& img, Layout layout, const SunOptions& sun = {});
+    Layout layout() const;
+    int width() const;
+    int height() const;
+    const Image& image() const;
+    // Detected caps (builds them on first call).
+    const std::vector<SunCap>& suns() const;
+
+    struct Impl;
+    const std::shared_ptr<Impl>& impl() const { return impl_; }
+
+private:
+    std::shared_ptr<Impl> impl_;
+};
+
+// ------------------------------------------------------------------ queries
+struct Query {
+    dvec3 n{0, 1, 0};
+    dvec3 v{0, 1, 0};
+};
+struct QueryResult {
+    Rgb value{0, 0, 0};
+    Rgb stderror{0, 0, 0};  // standard error estimate; 0 for deterministic methods
+};
+struct IntegrateRun {
+    std::vector<QueryResult> results;  // one per query, in order
+    double setupSeconds = 0.0;         // tables built for this run (0 when already built)
+    double querySeconds = 0.0;         // the queries themselves (wall clock)
+    std::vector<SunCap> suns;          // the caps used (empty when sun handling is off)
+    std::string detail;                // e.g. "mis power, 128 brdf + 128 env, sobol x8 replicates"
+};
+
+// Integrates every query (threads over queries, and for reference over
+// texel blocks of one query). Queries are normalised; a query with
+// n.v <= 0 fails with "query K: view below the horizon (n.v = x)".
+Result<IntegrateRun> integrate(const PreparedProbe& probe, const Brdf& brdf, const IntegrateOptions& opt,
+                               const std::vector<Query>& queries);
+
+}  // namespace ibl
