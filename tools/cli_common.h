@@ -124,5 +124,6 @@ Action setupInfo(CLI::App& sub);
 Action setupSynth(CLI::App& sub);
 Action setupSh(CLI::App& sub);
 Action setupFilter(CLI::App& sub);
+Action setupIntegrate(CLI::App& sub);
 
 }  // namespace ibl::cli

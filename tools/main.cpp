@@ -24,6 +24,7 @@ const Subcommand kSubcommands[] = {
     {"synth", "synthesize an analytic probe (constant, linear, cap, sunsky, checker, sh, axes)", setupSynth},
     {"sh", "spherical harmonics of a probe (JSON, three.js, shader forms)", setupSh},
     {"filter", "prefilter a probe: Phong, spherical Gaussian, GGX or irradiance", setupFilter},
+    {"integrate", "outgoing radiance Lo(n, v) from the probe: reference, Monte Carlo, SH, split-sum", setupIntegrate},
 };
 
 // One line: newlines in library or parser messages become "; ".

@@ -1,0 +1,870 @@
+// The integrators of integrate.h: the prepared probe (texel table, sun caps,
+// environment distributions, SH, prefiltered maps, each built on first use),
+// the exhaustive reference, the Monte Carlo estimators and the two
+// precomputed approximations (sh, prefiltered).
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <mutex>
+#include <numeric>
+#include <vector>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include "ibl/filter.h"
+#include "ibl/integrate.h"
+#include "ibl/sh.h"
+#include "maps.h"
+#include "parallel.h"
+#include "sampler.h"
+
+namespace ibl {
+
+using detail::kPi;
+using detail::kTwoPi;
+
+// ------------------------------------------------------------------ names
+std::optional<IntegrateMethod> parseIntegrateMethod(std::string_view name) {
+    for (IntegrateMethod m : kAllIntegrateMethods)
+        if (name == integrateMethodName(m)) return m;
+    return std::nullopt;
+}
+
+const char* integrateMethodName(IntegrateMethod m) {
+    switch (m) {
+        case IntegrateMethod::reference: return "reference";
+        case IntegrateMethod::uniform: return "uniform";
+        case IntegrateMethod::cosine: return "cosine";
+        case IntegrateMethod::brdf: return "brdf";
+        case IntegrateMethod::env: return "env";
+        case IntegrateMethod::mis: return "mis";
+        case IntegrateMethod::sh: return "sh";
+        case IntegrateMethod::prefiltered: return "prefiltered";
+    }
+    return "?";
+}
+
+bool isMonteCarlo(IntegrateMethod m) {
+    return m == IntegrateMethod::uniform || m == IntegrateMethod::cosine || m == IntegrateMethod::brdf ||
+           m == IntegrateMethod::env || m == IntegrateMethod::mis;
+}
+
+std::optional<MisHeuristic> parseMisHeuristic(std::string_view name) {
+    if (name == "balance") return MisHeuristic::balance;
+    if (name == "power") return MisHeuristic::power;
+    return std::nullopt;
+}
+const char* misHeuristicName(MisHeuristic h) { return h == MisHeuristic::balance ? "balance" : "power"; }
+
+std::optional<SunMode> parseSunMode(std::string_view name) {
+    if (name == "auto") return SunMode::automatic;
+    if (name == "on") return SunMode::on;
+    if (name == "off") return SunMode::off;
+    return std::nullopt;
+}
+const char* sunModeName(SunMode m) {
+    switch (m) {
+        case SunMode::automatic: return "auto";
+        case SunMode::on: return "on";
+        case SunMode::off: return "off";
+    }
+    return "?";
+}
+
+bool sunEnabled(const IntegrateOptions& opt) {
+    if (opt.method == IntegrateMethod::reference) return false;
+    if (opt.sun == SunMode::automatic) return opt.method == IntegrateMethod::env || opt.method == IntegrateMethod::mis;
+    return opt.sun == SunMode::on;
+}
+
+namespace {
+
+double luminance(const float* p) { return 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]; }
+
+using Clock = std::chrono::steady_clock;
+double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// Every valid texel with a non-zero value: centre direction and L * Omega, SoA.
+struct TexelTable {
+    std::vector<double> x, y, z, r, g, b;
+    std::size_t size() const { return x.size(); }
+};
+
+std::uint64_t mix64(std::uint64_t z) {
+    z += 0x9e3779b97f4a7c15ULL;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+}
+
+}  // namespace
+
+// ------------------------------------------------------------------ prepared probe
+struct PreparedProbe::Impl {
+    Impl(Layout l, int w, int h) : layout(l), width(w), height(h), map(l, w, h) {}
+    Layout layout;
+    int width, height;
+    LayoutMap map;
+    SunOptions sunOptions;
+    Image original;  // as given (image())
+    Image clean;     // RGB; non-finite values and texels without data are 0
+
+    std::once_flag tableOnce;
+    TexelTable table;
+
+    std::once_flag sunOnce;
+    std::vector<SunCap> suns;
+    Image remainder;  // clean with the cap texels set to 0
+
+    std::once_flag envOnce[2];
+    std::optional<EnvDistribution> env[2];
+
+    std::mutex cacheMutex;
+    std::map<std::pair<int, bool>, std::shared_ptr<const ShRgb>> sh;       // (order, sun)
+    std::map<std::string, std::shared_ptr<const Image>> prefiltered;      // key -> vstrip cube
+
+    const Image& lookupImage(bool sun) {
+        if (!sun) return clean;
+        ensureSuns();
+        return remainder;
+    }
+    void ensureTable();
+    void ensureSuns();
+    const EnvDistribution& envDistribution(bool sun);
+    std::shared_ptr<const ShRgb> shCoefficients(int order, bool sun, const ExecOptions& exec);
+    std::shared_ptr<const Image> prefilteredCube(const FilterOptions& f, int face, bool sun);
+};
+
+Result<PreparedProbe> PreparedProbe::create(const Image& img, Layout layout, const SunOptions& sun) {
+    if (img.empty()) return makeError("empty probe");
+    if (img.channels < 3) return makeError("probe needs 3 or 4 channels, has " + std::to_string(img.channels));
+    if (layout == Layout::faces) layout = Layout::vstrip;
+    if (Status s = checkLayoutSize(layout, img.width, img.height); !s) return s.error();
+    if (!(sun.threshold > 1.0) || !(sun.maxHalfAngleDeg > 0.0) || sun.maxHalfAngleDeg > 45.0 || sun.maxCaps < 0)
+        return makeError("sun options out of range (threshold > 1, max half-angle in (0, 45] degrees)");
+    PreparedProbe p;
+    p.impl_ = std::make_shared<Impl>(layout, img.width, img.height);
+    Impl& m = *p.impl_;
+    m.sunOptions = sun;
+    m.original = img;
+    m.clean.allocate(img.width, img.height, 3);
+    detail::parallelRows(img.height, img.width, {}, [&](int b, int e) {
+        for (int j = b; j < e; ++j)
+            for (int i = 0; i < img.width; ++i) {
+                const float* s = img.at(i, j);
+                float* d = m.clean.at(i, j);
+                const bool ok = std::isfinite(s[0]) && std::isfinite(s[1]) && std::isfinite(s[2]) &&
+                                (!hasEmptyTexels(layout) || m.map.texelValid(i, j));
+                for (int c = 0; c < 3; ++c) d[c] = ok ? s[c] : 0.0f;
+            }
+    });
+    return p;
+}
+
+Layout PreparedProbe::layout() const { return impl_->layout; }
+int PreparedProbe::width() const { return impl_->width; }
+int PreparedProbe::height() const { return impl_->height; }
+const Image& PreparedProbe::image() const { return impl_->original; }
+const std::vector<SunCap>& PreparedProbe::suns() const {
+    impl_->ensureSuns();
+    return impl_->suns;
+}
+
+void PreparedProbe::Impl::ensureTable() {
+    std::call_once(tableOnce, [this] {
+        std::vector<TexelTable> rows(height);
+        detail::parallelRows(height, width, {}, [&](int b, int e) {
+            for (int j = b; j < e; ++j) {
+                TexelTable& t = rows[j];
+                for (int i = 0; i < width; ++i) {
+                    const float* p = clean.at(i, j);
+                    if (p[0] == 0.0f && p[1] == 0.0f && p[2] == 0.0f) continue;
+                    const double sr = map.texelSolidAngle(i, j);
+                    dvec3 w;
+                    if (sr <= 0.0 || !map.texelDirection(i, j, w)) continue;
+                    t.x.push_back(w.x), t.y.push_back(w.y), t.z.push_back(w.z);
+                    t.r.push_back(p[0] * sr), t.g.push_back(p[1] * sr), t.b.push_back(p[2] * sr);
+                }
+            }
+        });
+        for (auto* v : {&table.x, &table.y, &table.z, &table.r, &table.g, &table.b}) v->clear();
+        for (const TexelTable& t : rows) {
+            table.x.insert(table.x.end(), t.x.begin(), t.x.end());
+            table.y.insert(table.y.end(), t.y.begin(), t.y.end());
+            table.z.insert(table.z.end(), t.z.begin(), t.z.end());
+            table.r.insert(table.r.end(), t.r.begin(), t.r.end());
+            table.g.insert(table.g.end(), t.g.begin(), t.g.end());
+            table.b.insert(table.b.end(), t.b.begin(), t.b.end());
+        }
+    });
+}
+
+// Sun detection (integrate.h SunOptions): hot texels, brightest first; each
+// unassigned hot texel seeds a cluster of the unassigned hot texels within
+// maxHalfAngle of it; the cluster is a cap unless hot texels it did not take
+// lie within twice that angle of its centre (a wide bright region, not a
+// sun: it stays in the probe).
+void PreparedProbe::Impl::ensureSuns() {
+    std::call_once(sunOnce, [this] {
+        remainder = clean;
+        struct Hot {
+            int i, j;
+            double lum, sr;
+            dvec3 w;
+        };
+        double sumLum = 0.0, sumSr = 0.0;
+        for (int j = 0; j < height; ++j)
+            for (int i = 0; i < width; ++i) {
+                const double sr = map.texelSolidAngle(i, j);
+                if (sr <= 0.0) continue;
+                sumLum += luminance(clean.at(i, j)) * sr;
+                sumSr += sr;
+            }
+        if (sumLum <= 0.0 || sumSr <= 0.0 || sunOptions.maxCaps == 0) return;
+        const double cut = sunOptions.threshold * sumLum / sumSr;
+        std::vector<Hot> hot;
+        for (int j = 0; j < height; ++j)
+            for (int i = 0; i < width; ++i) {
+                const double lum = luminance(clean.at(i, j));
+                if (lum <= cut) continue;
+                const double sr = map.texelSolidAngle(i, j);
+                dvec3 w;
+                if (sr <= 0.0 || !map.texelDirection(i, j, w)) continue;
+                hot.push_back({i, j, lum, sr, w});
+            }
+        std::sort(hot.begin(), hot.end(), [](const Hot& a, const Hot& b) { return a.lum > b.lum; });
+        const double cosMax = std::cos(sunOptions.maxHalfAngleDeg * kPi / 180.0);
+        const double cosIso = std::cos(2.0 * sunOptions.maxHalfAngleDeg * kPi / 180.0);
+        std::vector<char> taken(hot.size(), 0);  // 0 free, 1 in a cap, 2 rejected, 3 being judged
+        int tried = 0;
+        for (std::size_t s = 0; s < hot.size() && int(suns.size()) < sunOptions.maxCaps && tried < 4 * sunOptions.maxCaps;
+             ++s) {
+            if (taken[s]) continue;
+            ++tried;
+            std::vector<std::size_t> members;
+            for (std::size_t k = s; k < hot.size(); ++k)
+                if (!taken[k] && glm::dot(hot[k].w, hot[s].w) >= cosMax) members.push_back(k);
+            dvec3 c(0.0);
+            double sr = 0.0, lumSr = 0.0;
+            Rgb energy{0, 0, 0};
+            for (std::size_t k : members) {
+                const Hot& h = hot[k];
+                c += h.lum * h.sr * h.w;
+                sr += h.sr;
+                lumSr += h.lum * h.sr;
+                const float* p = clean.at(h.i, h.j);
+                for (int ch = 0; ch < 3; ++ch) energy[ch] += p[ch] * h.sr;
+            }
+            c = glm::normalize(c);
+            for (std::size_t k : members) taken[k] = 3;  // in the cluster being judged
+            bool isolated = true;
+            for (std::size_t k = 0; k < hot.size() && isolated; ++k) {
+                if (taken[k] == 1 || taken[k] == 3) continue;
+                if (glm::dot(hot[k].w, c) >= cosIso) isolated = false;
+            }
+            for (std::size_t k : members) taken[k] = isolated ? 1 : 2;
+            if (!isolated) continue;
+            SunCap cap;
+            cap.direction = c;
+            cap.solidAngle = sr;
+            cap.halfAngle = 2.0 * std::asin(std::min(1.0, std::sqrt(sr / (4.0 * kPi))));
+            for (int ch = 0; ch < 3; ++ch) cap.radiance[ch] = energy[ch] / sr;
+            cap.texels = static_cast<int>(members.size());
+            cap.energyFraction = lumSr / sumLum;
+            suns.push_back(cap);
+            for (std::size_t k : members) {
+                float* p = remainder.at(hot[k].i, hot[k].j);
+                p[0] = p[1] = p[2] = 0.0f;
+            }
+        }
+    });
+}
+
+const EnvDistribution& PreparedProbe::Impl::envDistribution(bool sun) {
+    const int k = sun ? 1 : 0;
+    std::call_once(envOnce[k], [&] {
+        Result<EnvDistribution> d = EnvDistribution::build(lookupImage(sun), layout);
+        env[k].emplace(std::move(d).value());  // the image is valid: checked by create()
+    });
+    return *env[k];
+}
+
+std::shared_ptr<const ShRgb> PreparedProbe::Impl::shCoefficients(int order, bool sun, const ExecOptions& exec) {
+    {
+        std::lock_guard<std::mutex> lock(cacheMutex);
+        auto it = sh.find({order, sun});
+        if (it != sh.end()) return it->second;
+    }
+    Result<ShProjection> p = shProject(lookupImage(sun), layout, order, exec);
+    auto c = std::make_shared<const ShRgb>(std::move(p.value().coefficients));
+    std::lock_guard<std::mutex> lock(cacheMutex);
+    return sh.emplace(std::make_pair(order, sun), c).first->second;
+}
+
+std::shared_ptr<const Image> PreparedProbe::Impl::prefilteredCube(const FilterOptions& f, int face, bool sun) {
+    const std::string key = std::string(filterKernelName(f.kernel)) + " " + filterParameterText(f) + " " +
+                            std::to_string(face) + (sun ? " sun" : "");
+    {
+        std::lock_guard<std::mutex> lock(cacheMutex);
+        auto it = prefiltered.find(key);
+        if (it != prefiltered.end()) return it->second;
+    }
+    Result<Image> img = filterProbe(lookupImage(sun), layout, Layout::vstrip, face, f);
+    auto c = std::make_shared<const Image>(std::move(img).value());
+    std::lock_guard<std::mutex> lock(cacheMutex);
+    return prefiltered.emplace(key, c).first->second;
+}
+
+// ------------------------------------------------------------------ per-query context
+namespace {
+
+struct QueryCtx {
+    dvec3 n, v, r;
+    double nv = 1.0;
+    Frame frame;   // around n
+    Frame rFrame;  // around r (phong)
+    dvec3 vLocal;  // v in frame
+};
+
+QueryCtx makeCtx(const Query& q) {
+    QueryCtx c;
+    c.n = glm::normalize(q.n);
+    c.v = glm::normalize(q.v);
+    c.nv = glm::dot(c.n, c.v);
+    c.r = glm::normalize(reflectDir(c.v, c.n));
+    c.frame = Frame::fromNormal(c.n);
+    c.rFrame = Frame::fromNormal(c.r);
+    c.vLocal = c.frame.toLocal(c.v);
+    return c;
+}
+
+// ------------------------------------------------------------------ reference
+constexpr std::size_t kRefBlock = 4096;
+
+// Sums over texels [b, e) of L Omega times the BRDF-dependent weight.
+// Lambert and phong accumulate one weight; ggx two (the F0 and the Schlick
+// parts), combined per channel by the caller.
+struct RefSums {
+    double s[2][3] = {{0, 0, 0}, {0, 0, 0}};
+};
+
+RefSums referenceBlock(const TexelTable& t, std::size_t b, std::size_t e, const Brdf& brdf, const QueryCtx& q) {
+    RefSums out;
+    const double nx = q.n.x, ny = q.n.y, nz = q.n.z;
+    const double* X = t.x.data();
+    const double* Y = t.y.data();
+    const double* Z = t.z.data();
+    const double* R = t.r.data();
+    const double* G = t.g.data();
+    const double* B = t.b.data();
+    double ar = 0, ag = 0, ab = 0;
+    if (brdf.kind == BrdfKind::lambert) {
+        for (std::size_t k = b; k < e; ++k) {
+            const double w = std::max(0.0, nx * X[k] + ny * Y[k] + nz * Z[k]);
+            ar += w * R[k], ag += w * G[k], ab += w * B[k];
+        }
+    } else if (brdf.kind == BrdfKind::phong) {
+        const double rx = q.r.x, ry = q.r.y, rz = q.r.z, ex = brdf.exponent;
+        for (std::size_t k = b; k < e; ++k) {
+            const double nl = nx * X[k] + ny * Y[k] + nz * Z[k];
+            const double rl = rx * X[k] + ry * Y[k] + rz * Z[k];
+            if (nl <= 0.0 || rl <= 0.0) continue;
+            const double w = std::pow(rl, ex) * nl;
+            ar += w * R[k], ag += w * G[k], ab += w * B[k];
+        }
+    } else {
+        // ggx: f cos = D G2 F / (4 n.v) for n.l > 0, with unnormalised
+        // h = v + l: D = a^2 |h|^4 / (pi (|n x h|^2 + a^2 (n.h)^2)^2),
+        // v.h = (v.h) / |h|, Lambda(l) from tan^2 = (1 - nl^2) / nl^2.
+        const double a = brdf.alpha(), a2 = a * a;
+        const double vx = q.v.x, vy = q.v.y, vz = q.v.z, nv = q.nv;
+        const double lamV = ggxLambda(q.vLocal, a);
+        const double k0 = a2 / (kPi * 4.0 * nv);
+        double fr = 0, fg = 0, fb = 0;
+        for (std::size_t k = b; k < e; ++k) {
+            const double lx = X[k], ly = Y[k], lz = Z[k];
+            const double nl = nx * lx + ny * ly + nz * lz;
+            if (nl <= 0.0) continue;
+            const double hx = vx + lx, hy = vy + ly, hz = vz + lz;
+            const double nh = nx * hx + ny * hy + nz * hz;
+            if (nh <= 0.0) continue;
+            const double cx = ny * hz - nz * hy, cy = nz * hx - nx * hz, cz = nx * hy - ny * hx;
+            const double s2 = cx * cx + cy * cy + cz * cz;
+            const double h2 = hx * hx + hy * hy + hz * hz;
+            const double den = s2 + a2 * nh * nh;
+            const double d = k0 * h2 * h2 / (den * den);  // D / (4 n.v)
+            const double tan2 = std::max(0.0, 1.0 - nl * nl) / (nl * nl);
+            const double lamL = 0.5 * (std::sqrt(1.0 + a2 * tan2) - 1.0);
+            const double w = d / (1.0 + lamV + lamL);
+            const double vh = std::clamp((vx * hx + vy * hy + vz * hz) / std::sqrt(h2), 0.0, 1.0);
+            const double m = 1.0 - vh, m2 = m * m;
+            const double fc = w * m2 * m2 * m;
+            ar += w * R[k], ag += w * G[k], ab += w * B[k];
+            fr += fc * R[k], fg += fc * G[k], fb += fc * B[k];
+        }
+        out.s[1][0] = fr, out.s[1][1] = fg, out.s[1][2] = fb;
+    }
+    out.s[0][0] = ar, out.s[0][1] = ag, out.s[0][2] = ab;
+    return out;
+}
+
+Rgb referenceQuery(const TexelTable& t, const Brdf& brdf, const QueryCtx& q) {
+    const std::size_t blocks = (t.size() + kRefBlock - 1) / kRefBlock;
+    std::vector<RefSums> sums(blocks);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks, 1), [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t k = r.begin(); k < r.end(); ++k)
+            sums[k] = referenceBlock(t, k * kRefBlock, std::min(t.size(), (k + 1) * kRefBlock), brdf, q);
+    });
+    RefSums tot;
+    for (const RefSums& s : sums)
+        for (int a = 0; a < 2; ++a)
+            for (int c = 0; c < 3; ++c) tot.s[a][c] += s.s[a][c];
+    Rgb out;
+    for (int c = 0; c < 3; ++c) {
+        switch (brdf.kind) {
+            case BrdfKind::lambert: out[c] = brdf.albedo[c] / kPi * tot.s[0][c]; break;
+            case BrdfKind::phong: out[c] = brdf.albedo[c] * (brdf.exponent + 2.0) / kTwoPi * tot.s[0][c]; break;
+            case BrdfKind::ggx: out[c] = brdf.f0[c] * tot.s[0][c] + (1.0 - brdf.f0[c]) * tot.s[1][c]; break;
+        }
+    }
+    return out;
+}
+
+// ------------------------------------------------------------------ caps
+// Phong and ggx over a cap: rings of equal solid angle (midpoint in
+// s = (1 - cos) / (1 - cos t)) times uniform azimuths; the count follows the
+// ratio of the cap to the lobe width so near-mirror lobes are resolved.
+Rgb capGlossy(const Brdf& brdf, const SunCap& cap, const QueryCtx& q) {
+    double lobe = 1.0;
+    if (brdf.kind == BrdfKind::phong) lobe = 1.0 / std::sqrt(brdf.exponent + 1.0);
+    if (brdf.kind == BrdfKind::ggx) lobe = std::max(1e-5, 2.0 * brdf.alpha());
+    const int rings = std::clamp(static_cast<int>(std::ceil(4.0 * cap.halfAngle / lobe)), 3, 32);
+    const int az = 2 * rings + 2;
+    const Frame f = Frame::fromNormal(cap.direction);
+    const double oneMinusCosT = 2.0 * std::pow(std::sin(0.5 * cap.halfAngle), 2.0);
+    const double dOmega = cap.solidAngle / (double(rings) * az);
+    Rgb sum{0, 0, 0};
+    for (int a = 0; a < rings; ++a) {
+        const double omc = (a + 0.5) / rings * oneMinusCosT;  // 1 - cos(theta')
+        const double ct = 1.0 - omc, st = std::sqrt(std::max(0.0, omc * (2.0 - omc)));
+        for (int b = 0; b < az; ++b) {
+            const double phi = kTwoPi * (b + 0.5 * (a & 1) + 0.25) / az;
+            const dvec3 l = f.toWorld({st * std::cos(phi), st * std::sin(phi), ct});
+            const Rgb fc = brdfEvalCos(brdf, q.n, q.v, l);
+            for (int c = 0; c < 3; ++c) sum[c] += fc[c];
+        }
+    }
+    for (int c = 0; c < 3; ++c) sum[c] *= dOmega * cap.radiance[c];
+    return sum;
+}
+
+Rgb capsContribution(const std::vector<SunCap>& caps, const Brdf& brdf, const QueryCtx& q) {
+    Rgb out{0, 0, 0};
+    for (const SunCap& cap : caps) {
+        if (brdf.kind == BrdfKind::lambert) {
+            const double e = capIrradiance(glm::dot(q.n, cap.direction), cap.halfAngle) / kPi;
+            for (int c = 0; c < 3; ++c) out[c] += brdf.albedo[c] * e * cap.radiance[c];
+        } else {
+            const Rgb g = capGlossy(brdf, cap, q);
+            for (int c = 0; c < 3; ++c) out[c] += g[c];
+        }
+    }
+    return out;
+}
+
+// ------------------------------------------------------------------ Monte Carlo
+enum class Technique { uniform, cosine, brdf, env };
+
+struct McSetup {
+    const Image* img = nullptr;
+    const LayoutMap* map = nullptr;
+    const EnvDistribution* env = nullptr;
+    const Brdf* brdf = nullptr;
+    const IntegrateOptions* opt = nullptr;
+};
+
+inline Rgb lookup(const McSetup& s, const dvec3& w) {
+    const dvec2 uv = s.map->toUv(w);
+    const int W = s.img->width, H = s.img->height;
+    const int i = std::clamp(static_cast<int>(uv.x * W), 0, W - 1);
+    const int j = std::clamp(static_cast<int>(uv.y * H), 0, H - 1);
+    const float* p = s.img->at(i, j);
+    return {p[0], p[1], p[2]};
+}
+
+double techniquePdf(Technique t, const McSetup& s, const QueryCtx& q, const dvec3& l) {
+    switch (t) {
+        case Technique::uniform: return uniformHemispherePdf(q.frame.toLocal(l));
+        case Technique::cosine: return cosineHemispherePdf(q.frame.toLocal(l));
+        case Technique::env: return s.env->pdf(l);
+        case Technique::brdf:
+            switch (s.brdf->kind) {
+                case BrdfKind::lambert: return cosineHemispherePdf(q.frame.toLocal(l));
+                case BrdfKind::phong: return phongLobePdf(q.rFrame.toLocal(l), s.brdf->exponent);
+                case BrdfKind::ggx: return ggxVndfPdf(q.vLocal, q.frame.toLocal(l), s.brdf->alpha());
+            }
+    }
+    return 0.0;
+}
+
+// Draws a direction; pdf 0 means a wasted (zero) sample.
+dvec3 techniqueSample(Technique t, const McSetup& s, const QueryCtx& q, const dvec2& u, double& pdf) {
+    switch (t) {
+        case Technique::uniform: {
+            const dvec3 l = sampleUniformHemisphere(u);
+            pdf = uniformHemispherePdf(l);
+            return q.frame.toWorld(l);
+        }
+        case Technique::cosine: {
+            const dvec3 l = sampleCosineHemisphere(u);
+            pdf = cosineHemispherePdf(l);
+            return q.frame.toWorld(l);
+        }
+        case Technique::env: {
+            const EnvDistribution::Sample e = s.env->sample(u);
+            pdf = e.pdf;
+            return e.w;
+        }
+        case Technique::brdf:
+            switch (s.brdf->kind) {
+                case BrdfKind::lambert: return techniqueSample(Technique::cosine, s, q, u, pdf);
+                case BrdfKind::phong: {
+                    const dvec3 l = samplePhongLobe(u, s.brdf->exponent);
+                    pdf = phongLobePdf(l, s.brdf->exponent);
+                    return q.rFrame.toWorld(l);
+                }
+                case BrdfKind::ggx: {
+                    const double a = s.brdf->alpha();
+                    const dvec3 h = sampleGgxVndf(q.vLocal, u, a);
+                    const dvec3 l = 2.0 * glm::dot(q.vLocal, h) * h - q.vLocal;
+                    pdf = ggxVndfPdf(q.vLocal, l, a);
+                    return q.frame.toWorld(l);
+                }
+            }
+    }
+    pdf = 0.0;
+    return q.n;
+}
+
+// Mean and variance of the mean of one technique's samples, each weighted by
+// the MIS weight against `other` (count nOther; 0 = no MIS).
+struct Moments {
+    double sum[3] = {0, 0, 0}, sq[3] = {0, 0, 0};
+    int n = 0;
+    double mean(int c) const { return n > 0 ? sum[c] / n : 0.0; }
+    double varOfMean(int c) const {
+        if (n < 2) return 0.0;
+        const double m = sum[c] / n;
+        return std::max(0.0, (sq[c] - n * m * m) / (double(n) * (n - 1)));
+    }
+};
+
+Moments runTechnique(Technique t, const McSetup& s, const QueryCtx& q, const dvec2* pts, int n, Technique other,
+                     int nOther) {
+    Moments m;
+    m.n = n;
+    const bool power = s.opt->heuristic == MisHeuristic::power;
+    for (int k = 0; k < n; ++k) {
+        double pdf = 0.0;
+        const dvec3 l = techniqueSample(t, s, q, pts[k], pdf);
+        if (!(pdf > 0.0) || !std::isfinite(pdf)) continue;
+        const Rgb f = brdfEvalCos(*s.brdf, q.n, q.v, l);
+        if (f[0] == 0.0 && f[1] == 0.0 && f[2] == 0.0) continue;
+        const Rgb L = lookup(s, l);
+        double w = 1.0 / pdf;
+        if (nOther > 0) {
+            const double a = n * pdf, b = nOther * techniquePdf(other, s, q, l);
+            w = power ? (a * a / (a * a + b * b)) / pdf : (a / (a + b)) / pdf;
+        }
+        for (int c = 0; c < 3; ++c) {
+            const double y = L[c] * f[c] * w;
+            m.sum[c] += y;
+            m.sq[c] += y * y;
+        }
+    }
+    return m;
+}
+
+struct McEstimate {
+    Rgb value{0, 0, 0};
+    Rgb varOfMean{0, 0, 0};
+};
+
+// One estimate with `samples` points (one replicate).
+McEstimate mcOnce(const McSetup& s, const QueryCtx& q, int samples, std::uint64_t streamBase,
+                  std::vector<dvec2>& buf) {
+    const IntegrateOptions& opt = *s.opt;
+    McEstimate e;
+    auto points = [&](std::uint32_t tech, int n) {
+        buf.resize(static_cast<std::size_t>(std::max(n, 1)));
+        generatePoints2D(opt.sampler, opt.seed, static_cast<std::uint32_t>(mix64(streamBase * 4 + tech)), n,
+                         buf.data());
+        return buf.data();
+    };
+    auto add = [&](const Moments& m) {
+        for (int c = 0; c < 3; ++c) {
+            e.value[c] += m.mean(c);
+            e.varOfMean[c] += m.varOfMean(c);
+        }
+    };
+    Technique single = Technique::uniform;
+    switch (opt.method) {
+        case IntegrateMethod::uniform: single = Technique::uniform; break;
+        case IntegrateMethod::cosine: single = Technique::cosine; break;
+        case IntegrateMethod::brdf: single = Technique::brdf; break;
+        case IntegrateMethod::env: single = Technique::env; break;
+        case IntegrateMethod::mis: {
+            const int nb = samples / 2, ne = samples - nb;
+            if (nb > 0) add(runTechnique(Technique::brdf, s, q, points(0, nb), nb, Technique::env, ne));
+            if (ne > 0) add(runTechnique(Technique::env, s, q, points(1, ne), ne, Technique::brdf, nb));
+            return e;
+        }
+        default: return e;
+    }
+    add(runTechnique(single, s, q, points(0, samples), samples, single, 0));
+    return e;
+}
+
+QueryResult mcQuery(const McSetup& s, const QueryCtx& q, std::size_t queryIndex) {
+    const IntegrateOptions& opt = *s.opt;
+    thread_local std::vector<dvec2> buf;
+    QueryResult r;
+    const std::uint64_t base = mix64(queryIndex) * 64;
+    if (opt.sampler == SamplerKind::random) {
+        const McEstimate e = mcOnce(s, q, opt.samples, base, buf);
+        for (int c = 0; c < 3; ++c) {
+            r.value[c] = e.value[c];
+            r.stderror[c] = std::sqrt(e.varOfMean[c]);
+        }
+        return r;
+    }
+    // Randomised QMC: R independently scrambled replicates.
+    const int R = std::min(8, opt.samples);
+    double sum[3] = {0, 0, 0}, sq[3] = {0, 0, 0};
+    for (int k = 0; k < R; ++k) {
+        const int n = opt.samples / R + (k < opt.samples % R ? 1 : 0);
+        const McEstimate e = mcOnce(s, q, n, base + 1 + k, buf);
+        for (int c = 0; c < 3; ++c) {
+            sum[c] += e.value[c];
+            sq[c] += e.value[c] * e.value[c];
+        }
+    }
+    for (int c = 0; c < 3; ++c) {
+        const double m = sum[c] / R;
+        r.value[c] = m;
+        r.stderror[c] = R > 1 ? std::sqrt(std::max(0.0, (sq[c] - R * m * m) / (double(R) * (R - 1)))) : 0.0;
+    }
+    return r;
+}
+
+// ------------------------------------------------------------------ sh and prefiltered
+double phongScale(const Brdf& b, const QueryCtx& q) {  // (e + 2) / (e + 1) max(0, n.r)
+    return (b.exponent + 2.0) / (b.exponent + 1.0) * std::max(0.0, glm::dot(q.n, q.r));
+}
+double ggxPhongExponent(const Brdf& b) { return std::max(0.0, 2.0 / (b.alpha() * b.alpha()) - 2.0); }
+
+// The lobe angular width (radians) that sizes the prefiltered cube.
+int prefilteredFace(const Brdf& b, const IntegrateOptions& opt) {
+    if (opt.prefilteredSize > 0) return opt.prefilteredSize;
+    if (b.kind == BrdfKind::lambert) return 32;
+    FilterOptions f;
+    f.kernel = b.kind == BrdfKind::phong ? FilterKernel::phong : FilterKernel::ggx;
+    f.exponent = std::max(b.exponent, 1e-3);
+    f.roughness = std::max(b.roughness, 1e-3);
+    const double width = filterKernelWidthRad(f);
+    // Cube texels about a third of the lobe width: (pi / 2) / N <= width / 3.
+    return std::clamp(static_cast<int>(std::ceil(1.5 * kPi / width)), 16, 128);
+}
+
+FilterOptions prefilterOptions(const Brdf& b, const IntegrateOptions& opt) {
+    FilterOptions f;
+    f.exec = opt.exec;
+    switch (b.kind) {
+        case BrdfKind::lambert: f.kernel = FilterKernel::irradiance; break;
+        case BrdfKind::phong:
+            f.kernel = FilterKernel::phong;
+            f.exponent = std::max(b.exponent, 1e-6);
+            break;
+        case BrdfKind::ggx:
+            f.kernel = FilterKernel::ggx;
+            f.roughness = std::max(b.roughness, 1e-3);
+            break;
+    }
+    return f;
+}
+
+}  // namespace
+
+// ------------------------------------------------------------------ integrate
+Result<IntegrateRun> integrate(const PreparedProbe& probe, const Brdf& brdf, const IntegrateOptions& opt,
+                               const std::vector<Query>& queries) {
+    if (!probe.impl()) return makeError("probe not prepared");
+    if (Status s = validateBrdf(brdf); !s) return s.error();
+    if (isMonteCarlo(opt.method) && (opt.samples < 1 || opt.samples > (1 << 26)))
+        return makeError("samples must be in [1, 2^26]");
+    if (opt.method == IntegrateMethod::sh && (opt.shOrder < 0 || opt.shOrder > kShMaxOrder))
+        return makeError("sh order must be in [0, " + std::to_string(kShMaxOrder) + "]");
+    if (opt.prefilteredSize < 0 || opt.prefilteredSize > 4096) return makeError("prefiltered size must be in [0, 4096]");
+    std::vector<QueryCtx> ctx(queries.size());
+    for (std::size_t k = 0; k < queries.size(); ++k) {
+        const Query& q = queries[k];
+        const double ln = glm::length(q.n), lv = glm::length(q.v);
+        if (!(ln > 0.0) || !(lv > 0.0) || !std::isfinite(ln) || !std::isfinite(lv))
+            return makeError("query " + std::to_string(k) + ": zero or non-finite direction");
+        ctx[k] = makeCtx(q);
+        if (!(ctx[k].nv > 0.0)) {
+            char buf[64];
+            std::snprintf(buf, sizeof buf, "%.6g", ctx[k].nv);
+            return makeError("query " + std::to_string(k) + ": view below the horizon (n.v = " + buf + ")");
+        }
+    }
+
+    PreparedProbe::Impl& P = *probe.impl();
+    IntegrateRun run;
+    run.results.resize(queries.size());
+    const bool sun = sunEnabled(opt);
+    auto body = [&] {
+        // Setup: the tables this method needs.
+        const auto t0 = Clock::now();
+        const std::vector<SunCap>* caps = nullptr;
+        if (sun) {
+            P.ensureSuns();
+            caps = &P.suns;
+            run.suns = P.suns;
+        }
+        McSetup mc;
+        mc.img = &P.lookupImage(sun);
+        mc.map = &P.map;
+        mc.brdf = &brdf;
+        mc.opt = &opt;
+        std::shared_ptr<const ShRgb> shc;
+        std::shared_ptr<const Image> cube;
+        char buf[160];
+        switch (opt.method) {
+            case IntegrateMethod::reference:
+                P.ensureTable();
+                std::snprintf(buf, sizeof buf, "reference, %zu texels", P.table.size());
+                run.detail = buf;
+                break;
+            case IntegrateMethod::env:
+            case IntegrateMethod::mis:
+                mc.env = &P.envDistribution(sun);
+                [[fallthrough]];
+            case IntegrateMethod::uniform:
+            case IntegrateMethod::cosine:
+            case IntegrateMethod::brdf: {
+                std::string d = integrateMethodName(opt.method);
+                if (opt.method == IntegrateMethod::mis) {
+                    std::snprintf(buf, sizeof buf, " %s, %d brdf + %d env", misHeuristicName(opt.heuristic),
+                                  opt.samples / 2, opt.samples - opt.samples / 2);
+                    d += buf;
+                } else {
+                    d += ", " + std::to_string(opt.samples) + " samples";
+                }
+                d += opt.sampler == SamplerKind::random
+                         ? ", random"
+                         : ", sobol x" + std::to_string(std::min(8, opt.samples)) + " replicates";
+                run.detail = d;
+                break;
+            }
+            case IntegrateMethod::sh: {
+                shc = P.shCoefficients(opt.shOrder, sun, opt.exec);
+                ShRgb c = *shc;
+                if (brdf.kind != BrdfKind::lambert) {
+                    const double e = brdf.kind == BrdfKind::phong ? brdf.exponent : ggxPhongExponent(brdf);
+                    c = shConvolveZonal(c, opt.shOrder, shPhongZonal(e, opt.shOrder));
+                }
+                shc = std::make_shared<const ShRgb>(std::move(c));
+                run.detail = "sh order " + std::to_string(opt.shOrder);
+                break;
+            }
+            case IntegrateMethod::prefiltered: {
+                const int face = prefilteredFace(brdf, opt);
+                const FilterOptions f = prefilterOptions(brdf, opt);
+                cube = P.prefilteredCube(f, face, sun);
+                std::snprintf(buf, sizeof buf, "prefiltered %s %s cube %d", filterKernelName(f.kernel),
+                              filterParameterText(f).c_str(), face);
+                run.detail = buf;
+                break;
+            }
+        }
+        if (sun) {
+            std::snprintf(buf, sizeof buf, "; sun: %zu cap%s", P.suns.size(), P.suns.size() == 1 ? "" : "s");
+            run.detail += buf;
+        }
+        run.setupSeconds = secondsSince(t0);
+
+        const auto t1 = Clock::now();
+        std::optional<detail::CubeSampler> cubeSampler;
+        if (cube) cubeSampler.emplace(*cube, Layout::vstrip);
+        auto one = [&](std::size_t k) {
+            const QueryCtx& q = ctx[k];
+            QueryResult r;
+            switch (opt.method) {
+                case IntegrateMethod::reference: r.value = referenceQuery(P.table, brdf, q); break;
+                case IntegrateMethod::sh: {
+                    if (brdf.kind == BrdfKind::lambert) {
+                        const Rgb e = shEvaluateIrradiance(*shc, opt.shOrder, q.n);
+                        for (int c = 0; c < 3; ++c) r.value[c] = brdf.albedo[c] / kPi * e[c];
+                    } else {
+                        const Rgb p = shEvaluateRadiance(*shc, opt.shOrder, q.r);
+                        if (brdf.kind == BrdfKind::phong) {
+                            const double s = phongScale(brdf, q);
+                            for (int c = 0; c < 3; ++c) r.value[c] = brdf.albedo[c] * s * p[c];
+                        } else {
+                            const Dfg d = dfgLookup(q.nv, brdf.roughness);
+                            for (int c = 0; c < 3; ++c) r.value[c] = p[c] * (brdf.f0[c] * d.a + d.b);
+                        }
+                    }
+                    break;
+                }
+                case IntegrateMethod::prefiltered: {
+                    float px[3];
+                    double sr;
+                    cubeSampler->sample(brdf.kind == BrdfKind::lambert ? q.n : q.r, px, sr);
+                    for (int c = 0; c < 3; ++c) {
+                        double s = px[c];
+                        if (brdf.kind == BrdfKind::lambert) s *= brdf.albedo[c] / kPi;
+                        if (brdf.kind == BrdfKind::phong) s *= brdf.albedo[c] * phongScale(brdf, q);
+                        if (brdf.kind == BrdfKind::ggx) {
+                            const Dfg d = dfgLookup(q.nv, brdf.roughness);
+                            s *= brdf.f0[c] * d.a + d.b;
+                        }
+                        r.value[c] = s;
+                    }
+                    break;
+                }
+                default: r = mcQuery(mc, q, k); break;
+            }
+            if (caps) {
+                const Rgb cv = capsContribution(*caps, brdf, q);
+                for (int c = 0; c < 3; ++c) r.value[c] += cv[c];
+            }
+            run.results[k] = r;
+        };
+        std::atomic<std::size_t> done{0};
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, queries.size(), 1),
+                          [&](const tbb::blocked_range<std::size_t>& rg) {
+                              for (std::size_t k = rg.begin(); k < rg.end(); ++k) {
+                                  one(k);
+                                  const std::size_t d = done.fetch_add(1) + 1;
+                                  if (opt.exec.progress) opt.exec.progress(double(d) / queries.size());
+                              }
+                          });
+        run.querySeconds = secondsSince(t1);
+    };
+    if (opt.exec.threads > 0) {
+        tbb::task_arena arena(opt.exec.threads);
+        arena.execute(body);
+    } else {
+        body();
+    }
+    return run;
+}
+
+}  // namespace ibl
