@@ -84,8 +84,9 @@ double phongLobePdf(const dvec3& local, double exponent);
 // ------------------------------------------------------------------ GGX
 inline constexpr double kMinGgxAlpha = 1e-7;
 // D(h) = alpha^2 / (pi ((h.z)^2 (alpha^2 - 1) + 1)^2) for h.z > 0, else 0,
-// evaluated as alpha^2 / (pi (h.x^2 + h.y^2 + alpha^2 h.z^2)^2) / |h|^4 so
-// that near-mirror lobes keep full precision (h need not be normalised).
+// evaluated as alpha^2 |h|^4 / (pi (h.x^2 + h.y^2 + alpha^2 h.z^2)^2) so
+// that near-mirror lobes keep full precision (h need not be normalised: the
+// value is D of h / |h|).
 double ggxD(const dvec3& hLocal, double alpha);
 // Smith Lambda of direction w (local): (-1 + sqrt(1 + alpha^2 tan^2)) / 2.
 double ggxLambda(const dvec3& wLocal, double alpha);
@@ -115,7 +116,10 @@ double ggxVndfPdf(const dvec3& vLocal, const dvec3& lLocal, double alpha);
 // a NaN/Inf value weigh 0. Inside the chosen texel the point is uniform in
 // image (u, v), so the density per solid angle of a direction w is
 //   pdf(w) = P(texel) * W * H / jacobian(u, v)
-// with (u, v) = toUv(w) (layout.h). A probe of zero total weight gets the
+// with (u, v) = toUv(w) (layout.h). A texel that straddles the rim of a disc
+// layout (sphere, angular, paraboloid) holds data on part of its area only:
+// the point is uniform over that part and the density is divided by its
+// fraction of the texel's (u, v) area. A probe of zero total weight gets the
 // uniform-in-(u,v) distribution over texels with data.
 class EnvDistribution {
 public:
