@@ -396,11 +396,8 @@ int closedFormSamples(IntegrateMethod m, const Brdf& b) {
     return followsLobe ? 256 : 16384;
 }
 
-// FAILS (8633b83 + working tree): sh and prefiltered phong (e = 50, v = n)
-// return rho c (e+2)/(e+1) = 1.0196 rho c (sh 1.019-1.023 rho c) instead of
-// rho c: the lobe is integrated without the cosine max(0, n.l) of Lo (so
-// rho = 1 reflects 2% more than all the light, against the BRDF's
-// normalisation in integrate.h). Every other method and BRDF passes.
+// (Caught by this test at 8633b83: sh and prefiltered phong returned
+// rho c (e+2)/(e+1); fixed by scaling P_e(r) by n.r alone.)
 TEST(Integrate, ClosedFormsConstantProbe) {
     SynthParams p;
     p.value = {0.75, 0.75, 0.75};
@@ -852,11 +849,8 @@ bool allFinite(const Rgb& v) { return std::isfinite(v[0]) && std::isfinite(v[1])
 // (the same result as the probe with them set to 0: 1e-9 relative, the
 // two runs see the same numbers); views at or below the horizon fail with
 // the query's index.
-// FAILS (8633b83 + working tree): sh phong (e = 50, 1e4) and sh ggx
-// (p = 0, 1e-3) return negative radiance on the non-negative sunsky probes
-// (down to -2.76 on the 2x1 latlong, -0.72 at p = 1e-3, n.v = 1e-3 on
-// 64x32): the truncated order-8 expansion rings below 0 under a near-mirror
-// zonal lobe and is not clamped. Everything else passes.
+// (Caught by this test at 8633b83: sh rang below 0 under near-mirror zonal
+// lobes, down to -2.76; sh now clamps its reconstruction at 0.)
 TEST(Integrate, ExtremeInputsStayFinite) {
     SynthParams sp = synthDefaults(SynthKind::sunsky);
     struct P {
@@ -951,11 +945,8 @@ TEST(Integrate, ExtremeInputsStayFinite) {
 // 1e-3 absolute. What a table of that size allows, measured: a 64 x 64
 // bilinear table of ownDfg itself (nodes at i/63 or at (i + 0.5)/64) errs by
 // <= 6.6e-4 at these points (n.v = 0.052), <= 3.3e-4 from n.v = 0.1 on.
-// FAILS (8633b83 + working tree): dfgLookup is off by up to 4.0e-3 (A at
-// n.v 0.052, p 0.263), 3.3e-3 (B at n.v 0.052, p 0.071), 1.9e-3 / 1.3e-3 (A at
-// n.v 0.052, p 0.983 / 0.809), 1.4e-3 / 1.2e-3 (A / B at n.v 0.113, p 0.071),
-// 1.05e-3 (A at n.v 0.113, p 0.263), while dfgIntegrate agrees with ownDfg
-// to 3e-5: the table, not the integral. dfgIntegrate against ownDfg: 2e-4 (Owen-scrambled Sobol on
+// (Caught by this test at 8633b83: the 32x32 table was off by up to 4e-3;
+// the 64x64 table meets 1e-3.) dfgIntegrate against ownDfg: 2e-4 (Owen-scrambled Sobol on
 // a bounded 2-D integrand with kinks at 2^16 points: ~N^-1, plus the own
 // quadrature's 4e-5). Energy: with F0 = 1 the albedo is A + B <= 1 (every VNDF
 // sample weighs G2 / G1 <= 1). Roughness 0 at n.v = 1 is a mirror: A + B = 1, B = 0.

@@ -119,6 +119,7 @@ struct PreparedProbe::Impl {
 
     std::once_flag sunOnce;
     std::vector<SunCap> suns;
+    std::vector<TexelTable> sunTexels;  // the texels of each cap (glossy BRDFs sum them)
     Image remainder;  // clean with the cap texels set to 0
 
     std::once_flag envOnce[2];
@@ -277,10 +278,15 @@ void PreparedProbe::Impl::ensureSuns() {
             cap.texels = static_cast<int>(members.size());
             cap.energyFraction = lumSr / sumLum;
             suns.push_back(cap);
+            TexelTable t;
             for (std::size_t k : members) {
-                float* p = remainder.at(hot[k].i, hot[k].j);
+                const Hot& h = hot[k];
+                float* p = remainder.at(h.i, h.j);
+                t.x.push_back(h.w.x), t.y.push_back(h.w.y), t.z.push_back(h.w.z);
+                t.r.push_back(p[0] * h.sr), t.g.push_back(p[1] * h.sr), t.b.push_back(p[2] * h.sr);
                 p[0] = p[1] = p[2] = 0.0f;
             }
+            sunTexels.push_back(std::move(t));
         }
     });
 }
@@ -413,17 +419,7 @@ RefSums referenceBlock(const TexelTable& t, std::size_t b, std::size_t e, const 
     return out;
 }
 
-Rgb referenceQuery(const TexelTable& t, const Brdf& brdf, const QueryCtx& q) {
-    const std::size_t blocks = (t.size() + kRefBlock - 1) / kRefBlock;
-    std::vector<RefSums> sums(blocks);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks, 1), [&](const tbb::blocked_range<std::size_t>& r) {
-        for (std::size_t k = r.begin(); k < r.end(); ++k)
-            sums[k] = referenceBlock(t, k * kRefBlock, std::min(t.size(), (k + 1) * kRefBlock), brdf, q);
-    });
-    RefSums tot;
-    for (const RefSums& s : sums)
-        for (int a = 0; a < 2; ++a)
-            for (int c = 0; c < 3; ++c) tot.s[a][c] += s.s[a][c];
+Rgb combineSums(const RefSums& tot, const Brdf& brdf) {
     Rgb out;
     for (int c = 0; c < 3; ++c) {
         switch (brdf.kind) {
@@ -435,42 +431,43 @@ Rgb referenceQuery(const TexelTable& t, const Brdf& brdf, const QueryCtx& q) {
     return out;
 }
 
-// ------------------------------------------------------------------ caps
-// Phong and ggx over a cap: rings of equal solid angle (midpoint in
-// s = (1 - cos) / (1 - cos t)) times uniform azimuths; the count follows the
-// ratio of the cap to the lobe width so near-mirror lobes are resolved.
-Rgb capGlossy(const Brdf& brdf, const SunCap& cap, const QueryCtx& q) {
-    double lobe = 1.0;
-    if (brdf.kind == BrdfKind::phong) lobe = 1.0 / std::sqrt(brdf.exponent + 1.0);
-    if (brdf.kind == BrdfKind::ggx) lobe = std::max(1e-5, 2.0 * brdf.alpha());
-    const int rings = std::clamp(static_cast<int>(std::ceil(4.0 * cap.halfAngle / lobe)), 3, 32);
-    const int az = 2 * rings + 2;
-    const Frame f = Frame::fromNormal(cap.direction);
-    const double oneMinusCosT = 2.0 * std::pow(std::sin(0.5 * cap.halfAngle), 2.0);
-    const double dOmega = cap.solidAngle / (double(rings) * az);
-    Rgb sum{0, 0, 0};
-    for (int a = 0; a < rings; ++a) {
-        const double omc = (a + 0.5) / rings * oneMinusCosT;  // 1 - cos(theta')
-        const double ct = 1.0 - omc, st = std::sqrt(std::max(0.0, omc * (2.0 - omc)));
-        for (int b = 0; b < az; ++b) {
-            const double phi = kTwoPi * (b + 0.5 * (a & 1) + 0.25) / az;
-            const dvec3 l = f.toWorld({st * std::cos(phi), st * std::sin(phi), ct});
-            const Rgb fc = brdfEvalCos(brdf, q.n, q.v, l);
-            for (int c = 0; c < 3; ++c) sum[c] += fc[c];
-        }
-    }
-    for (int c = 0; c < 3; ++c) sum[c] *= dOmega * cap.radiance[c];
-    return sum;
+// Serial sum over a small table (the texels of a cap).
+Rgb referenceSum(const TexelTable& t, const Brdf& brdf, const QueryCtx& q) {
+    return combineSums(referenceBlock(t, 0, t.size(), brdf, q), brdf);
 }
 
-Rgb capsContribution(const std::vector<SunCap>& caps, const Brdf& brdf, const QueryCtx& q) {
+// The whole table: fixed blocks of kRefBlock texels summed in parallel, then
+// added in block order (the result does not depend on the thread count).
+Rgb referenceQuery(const TexelTable& t, const Brdf& brdf, const QueryCtx& q) {
+    const std::size_t blocks = (t.size() + kRefBlock - 1) / kRefBlock;
+    std::vector<RefSums> sums(blocks);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks, 1), [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t k = r.begin(); k < r.end(); ++k)
+            sums[k] = referenceBlock(t, k * kRefBlock, std::min(t.size(), (k + 1) * kRefBlock), brdf, q);
+    });
+    RefSums tot;
+    for (const RefSums& s : sums)
+        for (int a = 0; a < 2; ++a)
+            for (int c = 0; c < 3; ++c) tot.s[a][c] += s.s[a][c];
+    return combineSums(tot, brdf);
+}
+
+// ------------------------------------------------------------------ caps
+// Lambert: the cap in closed form, clipped by the horizon (capIrradiance).
+// Phong and ggx: the cap's own texels, summed as the reference sums them
+// (their lobes can be narrower than the cap, where a uniform cap would
+// misplace the light; the texel sum has no noise and matches the reference
+// exactly on those texels).
+Rgb capsContribution(const std::vector<SunCap>& caps, const std::vector<TexelTable>& texels, const Brdf& brdf,
+                     const QueryCtx& q) {
     Rgb out{0, 0, 0};
-    for (const SunCap& cap : caps) {
+    for (std::size_t k = 0; k < caps.size(); ++k) {
+        const SunCap& cap = caps[k];
         if (brdf.kind == BrdfKind::lambert) {
             const double e = capIrradiance(glm::dot(q.n, cap.direction), cap.halfAngle) / kPi;
             for (int c = 0; c < 3; ++c) out[c] += brdf.albedo[c] * e * cap.radiance[c];
         } else {
-            const Rgb g = capGlossy(brdf, cap, q);
+            const Rgb g = referenceSum(texels[k], brdf, q);
             for (int c = 0; c < 3; ++c) out[c] += g[c];
         }
     }
@@ -663,9 +660,11 @@ QueryResult mcQuery(const McSetup& s, const QueryCtx& q, std::size_t queryIndex)
 }
 
 // ------------------------------------------------------------------ sh and prefiltered
-double phongScale(const Brdf& b, const QueryCtx& q) {  // (e + 2) / (e + 1) max(0, n.r)
-    return (b.exponent + 2.0) / (b.exponent + 1.0) * std::max(0.0, glm::dot(q.n, q.r));
-}
+// Phong through a Phong-filtered value P_e(r): with l = (r.l) r + l_perp, the
+// lobe's mean of n.l is (n.r) E[r.l] = (n.r) (e + 1) / (e + 2) when the
+// horizon does not clip it, so integral (e+2)/(2pi) (r.l)^e (n.l) L dl
+// ~ (n.r) P_e(r): exact for a constant probe, unclipped.
+double phongScale(const QueryCtx& q) { return std::max(0.0, glm::dot(q.n, q.r)); }
 double ggxPhongExponent(const Brdf& b) { return std::max(0.0, 2.0 / (b.alpha() * b.alpha()) - 2.0); }
 
 // The lobe angular width (radians) that sizes the prefiltered cube.
@@ -677,8 +676,11 @@ int prefilteredFace(const Brdf& b, const IntegrateOptions& opt) {
     f.exponent = std::max(b.exponent, 1e-3);
     f.roughness = std::max(b.roughness, 1e-3);
     const double width = filterKernelWidthRad(f);
-    // Cube texels about a third of the lobe width: (pi / 2) / N <= width / 3.
-    return std::clamp(static_cast<int>(std::ceil(1.5 * kPi / width)), 16, 128);
+    // The mean cube texel, sqrt(4 pi / (6 N^2)) = 1.447 / N, at most half the
+    // lobe width, so the filter integrates the lobe (a lobe narrower than a
+    // texel is stored as the texel's area average: filter.h) and bilinear
+    // lookups between texel centres stay within the lobe's curvature.
+    return std::clamp(static_cast<int>(std::ceil(2.0 * 1.447 / width)), 16, 128);
 }
 
 FilterOptions prefilterOptions(const Brdf& b, const IntegrateOptions& opt) {
@@ -810,11 +812,12 @@ Result<IntegrateRun> integrate(const PreparedProbe& probe, const Brdf& brdf, con
                 case IntegrateMethod::sh: {
                     if (brdf.kind == BrdfKind::lambert) {
                         const Rgb e = shEvaluateIrradiance(*shc, opt.shOrder, q.n);
-                        for (int c = 0; c < 3; ++c) r.value[c] = brdf.albedo[c] / kPi * e[c];
+                        for (int c = 0; c < 3; ++c) r.value[c] = brdf.albedo[c] / kPi * std::max(0.0, e[c]);
                     } else {
-                        const Rgb p = shEvaluateRadiance(*shc, opt.shOrder, q.r);
+                        Rgb p = shEvaluateRadiance(*shc, opt.shOrder, q.r);
+                        for (double& x : p) x = std::max(0.0, x);  // truncation rings below 0
                         if (brdf.kind == BrdfKind::phong) {
-                            const double s = phongScale(brdf, q);
+                            const double s = phongScale(q);
                             for (int c = 0; c < 3; ++c) r.value[c] = brdf.albedo[c] * s * p[c];
                         } else {
                             const Dfg d = dfgLookup(q.nv, brdf.roughness);
@@ -830,7 +833,7 @@ Result<IntegrateRun> integrate(const PreparedProbe& probe, const Brdf& brdf, con
                     for (int c = 0; c < 3; ++c) {
                         double s = px[c];
                         if (brdf.kind == BrdfKind::lambert) s *= brdf.albedo[c] / kPi;
-                        if (brdf.kind == BrdfKind::phong) s *= brdf.albedo[c] * phongScale(brdf, q);
+                        if (brdf.kind == BrdfKind::phong) s *= brdf.albedo[c] * phongScale(q);
                         if (brdf.kind == BrdfKind::ggx) {
                             const Dfg d = dfgLookup(q.nv, brdf.roughness);
                             s *= brdf.f0[c] * d.a + d.b;
@@ -842,7 +845,7 @@ Result<IntegrateRun> integrate(const PreparedProbe& probe, const Brdf& brdf, con
                 default: r = mcQuery(mc, q, k); break;
             }
             if (caps) {
-                const Rgb cv = capsContribution(*caps, brdf, q);
+                const Rgb cv = capsContribution(*caps, P.sunTexels, brdf, q);
                 for (int c = 0; c < 3; ++c) r.value[c] += cv[c];
             }
             run.results[k] = r;

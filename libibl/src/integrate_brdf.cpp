@@ -131,8 +131,8 @@ Dfg dfgIntegrate(double nDotV, double roughness, int samples) {
 
 namespace {
 
-constexpr int kDfgSize = 32;
-constexpr int kDfgSamples = 4096;
+constexpr int kDfgSize = 64;
+constexpr int kDfgSamples = 1024;
 
 // Grid point k of the n.v axis: n.v = k / (size - 1), the first clamped to
 // 1e-3 (grazing; below that the table is extrapolated flat).

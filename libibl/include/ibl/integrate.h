@@ -33,7 +33,9 @@
 //                    Lambert convolution of the truncated expansion;
 //                    phong and ggx are zonal approximations around r (the
 //                    lobe as a Phong lobe, ggx exponent 2/alpha^2 - 2, times
-//                    the DFG term of `prefiltered`).
+//                    the DFG term of `prefiltered`); the truncated
+//                    expansion rings below 0 near sharp light, so sh
+//                    clamps its reconstruction at 0.
 //       prefiltered  split-sum: a GGX-prefiltered cube (filter.h, S_p) read
 //                    bilinearly at r, times F0 A + B from a DFG table
 //                    (dfgLookup below); phong: the Phong-filtered cube at r;
@@ -45,9 +47,11 @@
 //     (the only honest error estimate for randomised QMC).
 //   * Sun handling (SunMode): detected hot regions become cap lights
 //     (SunCap): the texels are removed from the probe the MC part sees and
-//     the cap is integrated without noise: lambert in closed form, with the
-//     cap clipped by the horizon of n (Snyder 1996); phong and ggx by a
-//     product Gauss quadrature over the cap. auto = on for env and mis.
+//     cap is integrated without noise: lambert in closed form, with the
+//     cap clipped by the horizon of n (Snyder 1996); phong and ggx by the
+//     reference sum over the cap's own texels (a glossy lobe can be narrower
+//     than the cap, where a uniform cap would misplace the light). auto =
+//     on for env and mis; on = every method but reference.
 //   * Errors: Result with a one-line message: view below the horizon (names
 //     the query index), bad parameters, empty probe.
 #pragma once
@@ -91,8 +95,9 @@ Rgb brdfEvalCos(const Brdf& brdf, const dvec3& n, const dvec3& v, const dvec3& l
 // Split-sum DFG terms (Karis 2013) for height-correlated Smith GGX:
 //   A = integral f/F (1 - (1 - v.h)^5) (n.l) dl,  B = integral f/F (1 - v.h)^5 (n.l) dl
 // (so integral f (n.l) dl = F0 A + B for Schlick F), tabulated over
-// (n.v, roughness) on a 64 x 64 grid by deterministic quadrature and read
-// bilinearly. Exact at the grid points to ~1e-5.
+// (n.v, roughness) on a 64 x 64 grid (n.v = k/63, the first at 1e-3) by
+// dfgIntegrate with 1024 points per node, built once on first use (~0.1 s),
+// read bilinearly: within ~1e-3 of the integral between nodes.
 struct Dfg {
     double a = 0.0, b = 0.0;
 };
