@@ -1021,5 +1021,71 @@ TEST(Integrate, DeterministicAndThreadIndependent) {
             }
 }
 
+// Eval/pdf consistency: for each BRDF sampler the weight f cos / pdf of a
+// drawn direction equals its closed form: cosine sampling of Lambert gives
+// rho; the Phong lobe around r gives rho (e+2)/(e+1) max(0, n.l); GGX visible
+// normals give F G2(v, l) / G1(v) (Heitz 2018, eq. 19). brdfEvalCos and the
+// sampling densities are written independently, so any mismatch in a D, G or
+// Jacobian factor shows here (1e-9 relative: the same double arithmetic).
+TEST(Integrate, SampleWeightsEqualClosedForms) {
+    const dvec3 n = glm::normalize(dvec3(0.2, 1.0, -0.3));
+    const Frame fr = Frame::fromNormal(n);
+    const std::vector<dvec2> pts = generatePoints2D(SamplerKind::random, 7, 0, 512);
+    for (double tilt : {0.0, 0.7, 1.45, 1.5698}) {
+        const dvec3 v = fr.toWorld({std::sin(tilt), 0.0, std::cos(tilt)});
+        const dvec3 vl = fr.toLocal(v);
+        Brdf lam;
+        lam.albedo = {0.5, 0.7, 0.9};
+        Brdf ph;
+        ph.kind = BrdfKind::phong;
+        ph.exponent = 37.0;
+        ph.albedo = {0.8, 0.8, 0.8};
+        const dvec3 r = glm::normalize(2.0 * glm::dot(n, v) * n - v);
+        const Frame rf = Frame::fromNormal(r);
+        for (const dvec2& u : pts) {
+            const dvec3 lc = fr.toWorld(sampleCosineHemisphere(u));
+            const double pc = cosineHemispherePdf(fr.toLocal(lc));
+            if (pc > 1e-12) {
+                const Rgb f = brdfEvalCos(lam, n, v, lc);
+                for (int c = 0; c < 3; ++c) EXPECT_NEAR(f[c] / pc, lam.albedo[c], 1e-9 * lam.albedo[c]);
+            }
+            const dvec3 lp = rf.toWorld(samplePhongLobe(u, ph.exponent));
+            const double pp = phongLobePdf(rf.toLocal(lp), ph.exponent);
+            if (pp > 1e-12) {
+                const double want = 0.8 * (ph.exponent + 2.0) / (ph.exponent + 1.0) * std::max(0.0, glm::dot(n, lp));
+                EXPECT_NEAR(brdfEvalCos(ph, n, v, lp)[0] / pp, want, 1e-9 * std::max(want, 1e-12));
+            }
+        }
+        for (double p : {1e-3, 0.1, 0.3, 0.7, 1.0}) {
+            Brdf g;
+            g.kind = BrdfKind::ggx;
+            g.roughness = p;
+            g.f0 = {0.04, 0.5, 1.0};
+            const double a = g.alpha();
+            for (const dvec2& u : pts) {
+                const dvec3 h = sampleGgxVndf(vl, u, a);
+                const double vh = glm::dot(vl, h);
+                const dvec3 ll = 2.0 * vh * h - vl;
+                if (ll.z <= 1e-9 || vh <= 0.0) continue;
+                const double pdf = ggxVndfPdf(vl, ll, a);
+                ASSERT_GT(pdf, 0.0);
+                const Rgb f = brdfEvalCos(g, n, v, fr.toWorld(ll));
+                const double w = ggxG2(vl, ll, a) / ggxG1(vl, a);
+                // brdfEvalCos rebuilds h from v + l, two unit vectors that
+                // nearly cancel at grazing (|v + l| = 2 v.h ~ 2 n.v): h's
+                // components carry ~eps / n.v absolute error, i.e. eps /
+                // (n.v alpha) relative to the lobe width, and D (fourth power
+                // of the angle scale) 4x that. Measured 2e-7 at n.v = 1e-3,
+                // alpha = 1e-6 (bound 4.4e-7); elsewhere ~1e-12.
+                const double tol = 1e-9 + 4.0 * 2.3e-16 / (vl.z * a);
+                for (int c = 0; c < 3; ++c) {
+                    const double F = g.f0[c] + (1.0 - g.f0[c]) * std::pow(1.0 - std::min(1.0, vh), 5.0);
+                    EXPECT_NEAR(f[c] / pdf, F * w, tol * F * w + 1e-12) << "p " << p << " tilt " << tilt;
+                }
+            }
+        }
+    }
+}
+
 }  // namespace
 }  // namespace ibl
