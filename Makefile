@@ -48,6 +48,7 @@ ASAN_SKIP = Convert.EnergyKeptWithRealSizeSun:Convert.CheckerDoesNotAlias
 bench: build
 	@$(BUILD)/bench/ibl_bench
 	@bash bench/compare_exrenvmap.sh $(BUILD)/tools/ibl $(BUILD)/bench-tmp
+	@$(BUILD)/tools/ibl bench integrate --quick --out $(BUILD)/bench-integrate
 
 install: build
 	@cmake --install $(BUILD)

@@ -125,5 +125,6 @@ Action setupSynth(CLI::App& sub);
 Action setupSh(CLI::App& sub);
 Action setupFilter(CLI::App& sub);
 Action setupIntegrate(CLI::App& sub);
+Action setupBench(CLI::App& sub);
 
 }  // namespace ibl::cli

@@ -25,6 +25,7 @@ const Subcommand kSubcommands[] = {
     {"sh", "spherical harmonics of a probe (JSON, three.js, shader forms)", setupSh},
     {"filter", "prefilter a probe: Phong, spherical Gaussian, GGX or irradiance", setupFilter},
     {"integrate", "outgoing radiance Lo(n, v) from the probe: reference, Monte Carlo, SH, split-sum", setupIntegrate},
+    {"bench", "benchmarks: integrate (error versus time of the integrators)", setupBench},
 };
 
 // One line: newlines in library or parser messages become "; ".
