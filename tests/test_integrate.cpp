@@ -114,6 +114,57 @@ Rgb ownQuadrature(const Image& img, Layout layout, const Brdf& b, dvec3 n, dvec3
     return sum;
 }
 
+// The reference exactly as integrate.h specifies it ("reference" and the
+// kReference* constants), written from the header's text: the midpoint sum,
+// then, for phong and ggx lobes narrow against the texels, every texel whose
+// midpoint weight (f cos with F = 1) is >= kReferenceCandidate of the largest
+// gets s x s sub-texel samples, s = ceil(16 sqrt(Omega) / width) in [1, 32],
+// width 1/sqrt(e+1) (phong) or 2.6 alpha n.v (ggx).
+Rgb ownReference(const Image& img, Layout layout, const Brdf& b, dvec3 n, dvec3 v) {
+    n = glm::normalize(n);
+    v = glm::normalize(v);
+    Rgb sum = ownQuadrature(img, layout, b, n, v);
+    if (b.kind == BrdfKind::lambert) return sum;
+    const double alpha = std::max(1e-7, b.roughness * b.roughness);
+    const double width = b.kind == BrdfKind::phong ? 1.0 / std::sqrt(b.exponent + 1.0) : 2.6 * alpha * glm::dot(n, v);
+    Brdf unitF = b;
+    unitF.f0 = {1, 1, 1};
+    unitF.albedo = {1, 1, 1};
+    const LayoutMap map(layout, img.width, img.height);
+    double maxW = 0.0, maxLen = 0.0;
+    forEachFiniteTexel(img, map, [&](int i, int j, double sr, const float* px) {
+        dvec3 w;
+        if ((px[0] == 0.0f && px[1] == 0.0f && px[2] == 0.0f) || !map.texelDirection(i, j, w)) return;
+        maxW = std::max(maxW, ownBrdfCos(unitF, n, v, glm::normalize(w))[0]);
+        maxLen = std::max(maxLen, std::sqrt(sr));
+    });
+    auto subs = [&](double len) { return std::clamp(static_cast<int>(std::ceil(16.0 * len / width)), 1, 32); };
+    if (maxW <= 0.0 || subs(maxLen) <= 1) return sum;
+    forEachFiniteTexel(img, map, [&](int i, int j, double sr, const float* px) {
+        dvec3 w;
+        if ((px[0] == 0.0f && px[1] == 0.0f && px[2] == 0.0f) || !map.texelDirection(i, j, w)) return;
+        w = glm::normalize(w);
+        const int k = subs(std::sqrt(sr));
+        if (k <= 1 || ownBrdfCos(unitF, n, v, w)[0] < 1e-5 * maxW) return;
+        const Rgb mid = ownBrdfCos(b, n, v, w);
+        Rgb acc{0, 0, 0};
+        double jsum = 0.0;
+        for (int bb = 0; bb < k; ++bb)
+            for (int a = 0; a < k; ++a) {
+                const double u = (i + (a + 0.5) / k) / img.width, vv = (j + (bb + 0.5) / k) / img.height;
+                dvec3 d;
+                if (!map.toDirection(u, vv, d)) continue;
+                const double jw = map.jacobian(u, vv);
+                const Rgb f = ownBrdfCos(b, n, v, glm::normalize(d));
+                for (int c = 0; c < 3; ++c) acc[c] += f[c] * jw;
+                jsum += jw;
+            }
+        if (jsum <= 0.0) return;
+        for (int c = 0; c < 3; ++c) sum[c] += double(px[c]) * sr * (acc[c] / jsum - mid[c]);
+    });
+    return sum;
+}
+
 // The integral of the piecewise-constant probe itself (what every MC method
 // estimates): each texel's value times the integral of f cos over the texel,
 // by a k x k midpoint rule in (u, v) weighted by the layout's Jacobian (the
@@ -347,7 +398,7 @@ TEST(Integrate, ReferenceEqualsOwnQuadrature) {
             o.sun = SunMode::off;
             const IntegrateRun run = mustIntegrate(probe, b, o, queries);
             for (size_t q = 0; q < queries.size() && q < run.results.size(); ++q) {
-                const Rgb want = ownQuadrature(*img, layout, b, queries[q].n, queries[q].v);
+                const Rgb want = ownReference(*img, layout, b, queries[q].n, queries[q].v);
                 for (int c = 0; c < 3; ++c) {
                     ASSERT_GT(want[c], 0.0) << "the oracle must see light: " << describe(IntegrateMethod::reference, b, layout, queries[q]);
                     EXPECT_NEAR(run.results[q].value[c], want[c], 1e-6 * want[c])
@@ -357,6 +408,42 @@ TEST(Integrate, ReferenceEqualsOwnQuadrature) {
             }
         }
     }
+}
+
+// Why the reference refines narrow lobes: on a 128 x 64 sunsky latlong
+// (texels 2.8 degrees) a ggx 0.1 lobe (~0.9 degrees) falls between texel
+// centres, and the plain midpoint rule misses the integral of the
+// piecewise-constant probe (the quantity every MC method estimates) by
+// percents, while the refined reference matches a dense 32 x 32 sub-texel
+// integral of every texel. Tolerance 2e-3: the refinement resolves the lobe
+// with >= 16 sub-samples per width (midpoint error ~ (1/16)^2 / 24 = 1.6e-4
+// for a Gaussian lobe, GGX's heavier tails a few times that), the dense
+// oracle at 32 per texel side likewise.
+TEST(Integrate, ReferenceResolvesNarrowLobes) {
+    const Image img = mustSynth(SynthKind::sunsky, synthDefaults(SynthKind::sunsky), Layout::latlong, 128);
+    const PreparedProbe probe = mustPrepare(img, Layout::latlong);
+    const dvec3 sunDir = glm::normalize(synthDefaults(SynthKind::sunsky).direction);
+    // views that put the sky's horizon gradient and the sun into the lobe
+    std::vector<Query> queries;
+    for (double tilt : {0.3, 0.9}) {
+        const dvec3 n = glm::normalize(dvec3(0.1, 1.0, 0.2));
+        queries.push_back({n, viewAt(n, std::cos(tilt), 1.1)});
+    }
+    const Brdf b = ggx(0.1, {0.04, 0.5, 0.95});
+    IntegrateOptions o = methodOptions(IntegrateMethod::reference);
+    const IntegrateRun run = mustIntegrate(probe, b, o, queries);
+    double worstMid = 0.0;
+    for (size_t q = 0; q < queries.size(); ++q) {
+        const Rgb dense = ownPiecewiseIntegral(img, Layout::latlong, b, queries[q].n, queries[q].v, 32);
+        const Rgb mid = ownQuadrature(img, Layout::latlong, b, queries[q].n, queries[q].v);
+        for (int c = 0; c < 3; ++c) {
+            EXPECT_NEAR(run.results[q].value[c], dense[c], 2e-3 * dense[c]) << "query " << q << " channel " << c;
+            worstMid = std::max(worstMid, std::abs(mid[c] - dense[c]) / dense[c]);
+        }
+    }
+    (void)sunDir;
+    std::cout << "ggx 0.1 on 128x64: plain midpoint off by " << worstMid * 100 << "% of the piecewise integral\n";
+    EXPECT_GT(worstMid, 1e-2) << "the midpoint rule resolves this lobe: the test no longer shows the refinement's need";
 }
 
 // ================================================================ 2. closed forms

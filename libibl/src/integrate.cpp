@@ -82,6 +82,15 @@ bool sunEnabled(const IntegrateOptions& opt) {
     return opt.sun == SunMode::on;
 }
 
+double referenceLobeWidth(const Brdf& brdf, double nDotV) {
+    switch (brdf.kind) {
+        case BrdfKind::lambert: return 0.0;
+        case BrdfKind::phong: return 1.0 / std::sqrt(brdf.exponent + 1.0);
+        case BrdfKind::ggx: return 2.6 * brdf.alpha() * std::clamp(nDotV, 0.0, 1.0);
+    }
+    return 0.0;
+}
+
 namespace {
 
 double luminance(const float* p) { return 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]; }
@@ -91,7 +100,10 @@ double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>
 
 // Every valid texel with a non-zero value: centre direction and L * Omega, SoA.
 struct TexelTable {
-    std::vector<double> x, y, z, r, g, b;
+    std::vector<double> x, y, z, r, g, b;  // centre direction, L * Omega
+    std::vector<double> sr;                // Omega
+    std::vector<int> i, j;                 // the texel
+    double maxTexelLen = 0.0;              // largest sqrt(Omega)
     std::size_t size() const { return x.size(); }
 };
 
@@ -190,10 +202,11 @@ void PreparedProbe::Impl::ensureTable() {
                     if (sr <= 0.0 || !map.texelDirection(i, j, w)) continue;
                     t.x.push_back(w.x), t.y.push_back(w.y), t.z.push_back(w.z);
                     t.r.push_back(p[0] * sr), t.g.push_back(p[1] * sr), t.b.push_back(p[2] * sr);
+                    t.sr.push_back(sr), t.i.push_back(i), t.j.push_back(j);
+                    t.maxTexelLen = std::max(t.maxTexelLen, std::sqrt(sr));
                 }
             }
         });
-        for (auto* v : {&table.x, &table.y, &table.z, &table.r, &table.g, &table.b}) v->clear();
         for (const TexelTable& t : rows) {
             table.x.insert(table.x.end(), t.x.begin(), t.x.end());
             table.y.insert(table.y.end(), t.y.begin(), t.y.end());
@@ -201,6 +214,10 @@ void PreparedProbe::Impl::ensureTable() {
             table.r.insert(table.r.end(), t.r.begin(), t.r.end());
             table.g.insert(table.g.end(), t.g.begin(), t.g.end());
             table.b.insert(table.b.end(), t.b.begin(), t.b.end());
+            table.sr.insert(table.sr.end(), t.sr.begin(), t.sr.end());
+            table.i.insert(table.i.end(), t.i.begin(), t.i.end());
+            table.j.insert(table.j.end(), t.j.begin(), t.j.end());
+            table.maxTexelLen = std::max(table.maxTexelLen, t.maxTexelLen);
         }
     });
 }
@@ -352,70 +369,79 @@ QueryCtx makeCtx(const Query& q) {
 // ------------------------------------------------------------------ reference
 constexpr std::size_t kRefBlock = 4096;
 
-// Sums over texels [b, e) of L Omega times the BRDF-dependent weight.
-// Lambert and phong accumulate one weight; ggx two (the F0 and the Schlick
-// parts), combined per channel by the caller.
-struct RefSums {
-    double s[2][3] = {{0, 0, 0}, {0, 0, 0}};
+// The quadrature weight of one direction l without L: w0, and for ggx also
+// w1 = w0 (1 - v.h)^5 (the Schlick part); combineSums applies rho, F0 and
+// the constant factors. lambert max(0, n.l); phong (r.l)^e (n.l);
+// ggx D G2 / (4 n.v) for n.l > 0 with unnormalised h = v + l:
+// D = a^2 |h|^4 / (pi (|n x h|^2 + a^2 (n.h)^2)^2), Lambda(l) from
+// tan^2 = (1 - nl^2) / nl^2.
+struct LobeWeight {
+    BrdfKind kind;
+    double nx, ny, nz, rx, ry, rz, vx, vy, vz, e = 0, a2 = 0, k0 = 0, lamV = 0;
+    LobeWeight(const Brdf& brdf, const QueryCtx& q)
+        : kind(brdf.kind), nx(q.n.x), ny(q.n.y), nz(q.n.z), rx(q.r.x), ry(q.r.y), rz(q.r.z), vx(q.v.x), vy(q.v.y),
+          vz(q.v.z) {
+        e = brdf.exponent;
+        const double a = brdf.alpha();
+        a2 = a * a;
+        k0 = a2 / (kPi * 4.0 * q.nv);
+        if (kind == BrdfKind::ggx) lamV = ggxLambda(q.vLocal, a);
+    }
+    void operator()(double lx, double ly, double lz, double& w0, double& w1) const {
+        w0 = w1 = 0.0;
+        const double nl = nx * lx + ny * ly + nz * lz;
+        if (nl <= 0.0) return;
+        if (kind == BrdfKind::lambert) {
+            w0 = nl;
+            return;
+        }
+        if (kind == BrdfKind::phong) {
+            const double rl = rx * lx + ry * ly + rz * lz;
+            if (rl > 0.0) w0 = std::pow(rl, e) * nl;
+            return;
+        }
+        const double hx = vx + lx, hy = vy + ly, hz = vz + lz;
+        const double nh = nx * hx + ny * hy + nz * hz;
+        if (nh <= 0.0) return;
+        const double cx = ny * hz - nz * hy, cy = nz * hx - nx * hz, cz = nx * hy - ny * hx;
+        const double s2 = cx * cx + cy * cy + cz * cz;
+        const double h2 = hx * hx + hy * hy + hz * hz;
+        const double den = s2 + a2 * nh * nh;
+        const double d = k0 * h2 * h2 / (den * den);  // D / (4 n.v)
+        const double tan2 = std::max(0.0, 1.0 - nl * nl) / (nl * nl);
+        const double lamL = 0.5 * (std::sqrt(1.0 + a2 * tan2) - 1.0);
+        w0 = d / (1.0 + lamV + lamL);
+        const double vh = std::clamp((vx * hx + vy * hy + vz * hz) / std::sqrt(h2), 0.0, 1.0);
+        const double m = 1.0 - vh, m2 = m * m;
+        w1 = w0 * m2 * m2 * m;
+    }
 };
 
-RefSums referenceBlock(const TexelTable& t, std::size_t b, std::size_t e, const Brdf& brdf, const QueryCtx& q) {
+// Sums over texels [b, e) of L Omega times the weights, and the largest w0.
+struct RefSums {
+    double s[2][3] = {{0, 0, 0}, {0, 0, 0}};
+    double maxWeight = 0.0;
+};
+
+RefSums referenceBlock(const TexelTable& t, std::size_t b, std::size_t e, const LobeWeight& lw) {
     RefSums out;
-    const double nx = q.n.x, ny = q.n.y, nz = q.n.z;
     const double* X = t.x.data();
     const double* Y = t.y.data();
     const double* Z = t.z.data();
     const double* R = t.r.data();
     const double* G = t.g.data();
     const double* B = t.b.data();
-    double ar = 0, ag = 0, ab = 0;
-    if (brdf.kind == BrdfKind::lambert) {
-        for (std::size_t k = b; k < e; ++k) {
-            const double w = std::max(0.0, nx * X[k] + ny * Y[k] + nz * Z[k]);
-            ar += w * R[k], ag += w * G[k], ab += w * B[k];
-        }
-    } else if (brdf.kind == BrdfKind::phong) {
-        const double rx = q.r.x, ry = q.r.y, rz = q.r.z, ex = brdf.exponent;
-        for (std::size_t k = b; k < e; ++k) {
-            const double nl = nx * X[k] + ny * Y[k] + nz * Z[k];
-            const double rl = rx * X[k] + ry * Y[k] + rz * Z[k];
-            if (nl <= 0.0 || rl <= 0.0) continue;
-            const double w = std::pow(rl, ex) * nl;
-            ar += w * R[k], ag += w * G[k], ab += w * B[k];
-        }
-    } else {
-        // ggx: f cos = D G2 F / (4 n.v) for n.l > 0, with unnormalised
-        // h = v + l: D = a^2 |h|^4 / (pi (|n x h|^2 + a^2 (n.h)^2)^2),
-        // v.h = (v.h) / |h|, Lambda(l) from tan^2 = (1 - nl^2) / nl^2.
-        const double a = brdf.alpha(), a2 = a * a;
-        const double vx = q.v.x, vy = q.v.y, vz = q.v.z, nv = q.nv;
-        const double lamV = ggxLambda(q.vLocal, a);
-        const double k0 = a2 / (kPi * 4.0 * nv);
-        double fr = 0, fg = 0, fb = 0;
-        for (std::size_t k = b; k < e; ++k) {
-            const double lx = X[k], ly = Y[k], lz = Z[k];
-            const double nl = nx * lx + ny * ly + nz * lz;
-            if (nl <= 0.0) continue;
-            const double hx = vx + lx, hy = vy + ly, hz = vz + lz;
-            const double nh = nx * hx + ny * hy + nz * hz;
-            if (nh <= 0.0) continue;
-            const double cx = ny * hz - nz * hy, cy = nz * hx - nx * hz, cz = nx * hy - ny * hx;
-            const double s2 = cx * cx + cy * cy + cz * cz;
-            const double h2 = hx * hx + hy * hy + hz * hz;
-            const double den = s2 + a2 * nh * nh;
-            const double d = k0 * h2 * h2 / (den * den);  // D / (4 n.v)
-            const double tan2 = std::max(0.0, 1.0 - nl * nl) / (nl * nl);
-            const double lamL = 0.5 * (std::sqrt(1.0 + a2 * tan2) - 1.0);
-            const double w = d / (1.0 + lamV + lamL);
-            const double vh = std::clamp((vx * hx + vy * hy + vz * hz) / std::sqrt(h2), 0.0, 1.0);
-            const double m = 1.0 - vh, m2 = m * m;
-            const double fc = w * m2 * m2 * m;
-            ar += w * R[k], ag += w * G[k], ab += w * B[k];
-            fr += fc * R[k], fg += fc * G[k], fb += fc * B[k];
-        }
-        out.s[1][0] = fr, out.s[1][1] = fg, out.s[1][2] = fb;
+    double a0 = 0, a1 = 0, a2 = 0, f0 = 0, f1 = 0, f2 = 0, mx = 0;
+    for (std::size_t k = b; k < e; ++k) {
+        double w0, w1;
+        lw(X[k], Y[k], Z[k], w0, w1);
+        a0 += w0 * R[k], a1 += w0 * G[k], a2 += w0 * B[k];
+        f0 += w1 * R[k], f1 += w1 * G[k], f2 += w1 * B[k];
+        mx = std::max(mx, w0);
     }
-    out.s[0][0] = ar, out.s[0][1] = ag, out.s[0][2] = ab;
+    out.s[0][0] = a0, out.s[0][1] = a1, out.s[0][2] = a2;
+    out.s[1][0] = f0, out.s[1][1] = f1, out.s[1][2] = f2;
+    out.maxWeight = mx;
     return out;
 }
 
@@ -433,22 +459,86 @@ Rgb combineSums(const RefSums& tot, const Brdf& brdf) {
 
 // Serial sum over a small table (the texels of a cap).
 Rgb referenceSum(const TexelTable& t, const Brdf& brdf, const QueryCtx& q) {
-    return combineSums(referenceBlock(t, 0, t.size(), brdf, q), brdf);
+    return combineSums(referenceBlock(t, 0, t.size(), LobeWeight(brdf, q)), brdf);
+}
+
+// Sub-samples per texel side for a lobe of angular width `width` (integrate.h).
+int refineCount(double texelLen, double width) {
+    if (!(width > 0.0)) return 1;
+    return std::clamp(static_cast<int>(std::ceil(kReferenceSubPerWidth * texelLen / width)), 1, kReferenceMaxSub);
 }
 
 // The whole table: fixed blocks of kRefBlock texels summed in parallel, then
 // added in block order (the result does not depend on the thread count).
-Rgb referenceQuery(const TexelTable& t, const Brdf& brdf, const QueryCtx& q) {
+// Narrow lobes then replace the midpoint term of every texel whose weight is
+// >= kReferenceCandidate of the largest by the s x s sub-sampled integral of the
+// weight over the texel (integrate.h, "reference").
+Rgb referenceQuery(const TexelTable& t, const LayoutMap& map, const Brdf& brdf, const QueryCtx& q) {
+    const LobeWeight lw(brdf, q);
     const std::size_t blocks = (t.size() + kRefBlock - 1) / kRefBlock;
     std::vector<RefSums> sums(blocks);
+    auto blockRange = [&](std::size_t k) { return std::make_pair(k * kRefBlock, std::min(t.size(), (k + 1) * kRefBlock)); };
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks, 1), [&](const tbb::blocked_range<std::size_t>& r) {
-        for (std::size_t k = r.begin(); k < r.end(); ++k)
-            sums[k] = referenceBlock(t, k * kRefBlock, std::min(t.size(), (k + 1) * kRefBlock), brdf, q);
+        for (std::size_t k = r.begin(); k < r.end(); ++k) {
+            auto [b, e] = blockRange(k);
+            sums[k] = referenceBlock(t, b, e, lw);
+        }
     });
     RefSums tot;
-    for (const RefSums& s : sums)
+    for (const RefSums& s : sums) {
         for (int a = 0; a < 2; ++a)
             for (int c = 0; c < 3; ++c) tot.s[a][c] += s.s[a][c];
+        tot.maxWeight = std::max(tot.maxWeight, s.maxWeight);
+    }
+    const double width = referenceLobeWidth(brdf, q.nv);
+    if (brdf.kind != BrdfKind::lambert && refineCount(t.maxTexelLen, width) > 1 && tot.maxWeight > 0.0) {
+        const double cut = kReferenceCandidate * tot.maxWeight;
+        std::vector<std::vector<std::size_t>> cand(blocks);
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks, 1), [&](const tbb::blocked_range<std::size_t>& r) {
+            for (std::size_t k = r.begin(); k < r.end(); ++k) {
+                if (sums[k].maxWeight < cut) continue;
+                auto [b, e] = blockRange(k);
+                for (std::size_t m = b; m < e; ++m) {
+                    double w0, w1;
+                    lw(t.x[m], t.y[m], t.z[m], w0, w1);
+                    if (w0 >= cut && refineCount(std::sqrt(t.sr[m]), width) > 1) cand[k].push_back(m);
+                }
+            }
+        });
+        std::vector<std::size_t> all;
+        for (const auto& c : cand) all.insert(all.end(), c.begin(), c.end());
+        std::vector<RefSums> delta(all.size());
+        const double W = map.width(), H = map.height();
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, all.size(), 1), [&](const tbb::blocked_range<std::size_t>& r) {
+            for (std::size_t k = r.begin(); k < r.end(); ++k) {
+                const std::size_t m = all[k];
+                const int n = refineCount(std::sqrt(t.sr[m]), width);
+                double sw0 = 0.0, sw1 = 0.0, sj = 0.0;
+                for (int b = 0; b < n; ++b)
+                    for (int a = 0; a < n; ++a) {
+                        const double u = (t.i[m] + (a + 0.5) / n) / W, v = (t.j[m] + (b + 0.5) / n) / H;
+                        dvec3 w;
+                        if (!map.toDirection(u, v, w)) continue;
+                        const double jac = map.jacobian(u, v);
+                        double w0, w1;
+                        lw(w.x, w.y, w.z, w0, w1);
+                        sw0 += jac * w0, sw1 += jac * w1, sj += jac;
+                    }
+                if (!(sj > 0.0)) continue;
+                double c0, c1;
+                lw(t.x[m], t.y[m], t.z[m], c0, c1);
+                const double d0 = sw0 / sj - c0, d1 = sw1 / sj - c1;  // refined minus midpoint weight
+                const double L[3] = {t.r[m], t.g[m], t.b[m]};
+                for (int c = 0; c < 3; ++c) {
+                    delta[k].s[0][c] = d0 * L[c];
+                    delta[k].s[1][c] = d1 * L[c];
+                }
+            }
+        });
+        for (const RefSums& d : delta)
+            for (int a = 0; a < 2; ++a)
+                for (int c = 0; c < 3; ++c) tot.s[a][c] += d.s[a][c];
+    }
     return combineSums(tot, brdf);
 }
 
@@ -808,7 +898,7 @@ Result<IntegrateRun> integrate(const PreparedProbe& probe, const Brdf& brdf, con
             const QueryCtx& q = ctx[k];
             QueryResult r;
             switch (opt.method) {
-                case IntegrateMethod::reference: r.value = referenceQuery(P.table, brdf, q); break;
+                case IntegrateMethod::reference: r.value = referenceQuery(P.table, P.map, brdf, q); break;
                 case IntegrateMethod::sh: {
                     if (brdf.kind == BrdfKind::lambert) {
                         const Rgb e = shEvaluateIrradiance(*shc, opt.shOrder, q.n);

@@ -20,8 +20,19 @@
 //                alpha = roughness^2, Smith height-correlated G2, Schlick
 //                F = F0 + (1 - F0) (1 - v.h)^5
 //   * Methods
-//       reference    exhaustive quadrature above (threaded over texel blocks,
-//                    vectorised); the oracle of every other method.
+//       reference    exhaustive quadrature over every texel (threaded over
+//                    texel blocks); the oracle of every other method. A
+//                    lobe narrower than the texels would make the midpoint
+//                    rule miss the integral of f cos over a texel (1.8% at
+//                    ggx 0.1 on a 1024 x 512 latlong), so for phong and ggx
+//                    with s = ceil(kReferenceSubPerWidth * sqrt(Omega_s) /
+//                    referenceLobeWidth) > 1 (at most kReferenceMaxSub),
+//                    every texel whose midpoint weight f cos (F = 1) is >=
+//                    kReferenceCandidate times the largest has its term
+//                    replaced by L_s Omega_s sum_ab J_ab (f cos)(w_ab) /
+//                    sum_ab J_ab over s x s sub-texel centres (u, v) with
+//                    data (J = jacobian(u, v)): the integral of the
+//                    piecewise-constant probe the MC methods estimate.
 //       uniform      uniform hemisphere sampling around n.
 //       cosine       cosine-weighted hemisphere sampling around n.
 //       brdf         BRDF importance sampling: lambert cosine, phong the
@@ -146,6 +157,16 @@ struct IntegrateOptions {
     ExecOptions exec;
 };
 bool sunEnabled(const IntegrateOptions& opt);  // resolves automatic
+
+// The reference's refinement of narrow lobes (see "reference" above): the
+// lobe width in radians is 0 for lambert (never refined), 1 / sqrt(e + 1)
+// for phong, 2.6 alpha (n.v) for ggx (the half width at half maximum of D
+// in the reflected direction is ~2.6 alpha, squeezed by n.v out of the plane
+// of incidence at grazing views).
+inline constexpr double kReferenceSubPerWidth = 16.0;
+inline constexpr int kReferenceMaxSub = 32;
+inline constexpr double kReferenceCandidate = 1e-5;
+double referenceLobeWidth(const Brdf& brdf, double nDotV);
 
 // ------------------------------------------------------------------ probe
 // A detected sun (or any small, very bright region) as a cap light: the
