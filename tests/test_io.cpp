@@ -20,6 +20,7 @@
 
 #include "color.h"
 #include "ibl/io.h"
+#include "test_scratch.h"
 
 namespace fs = std::filesystem;
 using namespace ibl;
@@ -30,27 +31,14 @@ namespace {
 double srgbDecode(double v) { return v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4); }
 double srgbEncode(double l) { return l <= 0.0031308 ? 12.92 * l : 1.055 * std::pow(l, 1.0 / 2.4) - 0.055; }
 
-class Io : public ::testing::Test {
+class Io : public test::ScratchDirTest {
 protected:
-    void SetUp() override {
-        const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-        dir_ = fs::path(IBL_TEST_TMP) / "io" / (std::string(info->test_suite_name()) + "." + info->name());
-        fs::remove_all(dir_);
-        fs::create_directories(dir_);
-    }
-    void TearDown() override {
-        // No temporary ".name.tmp.XXXXXX" file may survive any test.
-        for (const auto& e : fs::recursive_directory_iterator(dir_))
-            EXPECT_EQ(e.path().filename().string().find(".tmp."), std::string::npos) << e.path();
-        if (!HasFailure()) fs::remove_all(dir_);
-    }
-    std::string path(const std::string& name) const { return (dir_ / name).string(); }
+    Io() : ScratchDirTest("io") {}
     std::set<std::string> listing() const {
         std::set<std::string> names;
         for (const auto& e : fs::directory_iterator(dir_)) names.insert(e.path().filename().string());
         return names;
     }
-    fs::path dir_;
 };
 
 // Deterministic values spread over many magnitudes and both signs.

@@ -1,13 +1,25 @@
 // `ibl filter IN OUT --kernel phong|gauss|ggx|irradiance [--exponent E]
 //  [--sharpness K] [--roughness R] [--to LAYOUT] [--size N]
+//  [--mips M [--mip-mapping linear|filament]]
 //  [--method fast|reference] [--report] [--format F] [--quiet]`:
 // a prefiltered probe (library: ibl/filter.h). --report prints one JSON line
 // on stdout measuring the result against the reference quadrature at 32
-// random output texels. --mips is not implemented yet (usage error).
+// random output texels.
+// --mips M: a chain of M levels, level k of size N >> k, its roughness from
+// --mip-mapping (default linear; filter.h has the mappings and the phong /
+// gauss parameter of a level); --roughness, --exponent and --sharpness are
+// then refused (the chain sets them), and so are irradiance and chrome. OUT
+// with %d: one file per level; else one multi-part EXR, a part per level
+// (io.h says why not a tiled MIP-mapped EXR). Each level's metadata: the
+// ibl:* keys of a single map plus ibl:mipLevel, ibl:mipLevels, ibl:roughness,
+// ibl:mipMapping. --report prints one JSON line per level (level 0 first),
+// each with "mip_level", "roughness" and "parameter".
 #include <cstdio>
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
+#include <algorithm>
 
 #include "cli_common.h"
 #include "cli_probe.h"
@@ -19,13 +31,96 @@ namespace ibl::cli {
 namespace {
 
 struct FilterArgs {
-    std::string in, out, kernel, to = "vstrip", from, size, method = "fast", format, mips;
+    std::string in, out, kernel, to = "vstrip", from, size, method = "fast", format, mips, mipMapping;
     std::string exponent, sharpness, roughness;
     bool report = false, quiet = false;
 };
 
+// --mips and --mip-mapping, checked before any work (the level count against
+// the size once the size is known).
+struct MipArgs {
+    int levels = 0;  // 0: no chain
+    MipMapping mapping = MipMapping::linear;
+};
+MipArgs parseMipArgs(const FilterArgs& a, FilterKernel kernel, Layout to, FileFormat format) {
+    MipArgs m;
+    if (a.mips.empty()) {
+        if (!a.mipMapping.empty()) usageError("--mip-mapping applies only with --mips");
+        return m;
+    }
+    const long long levels = parseSizeOption("--mips", a.mips);
+    if (levels < 1) usageError("--mips must be at least 1, not " + a.mips);
+    m.levels = static_cast<int>(std::min<long long>(levels, 64));
+    if (!a.mipMapping.empty()) {
+        auto mapping = parseMipMapping(a.mipMapping);
+        if (!mapping) usageError("--mip-mapping: unknown mapping '" + a.mipMapping + "' (expected linear or filament)");
+        m.mapping = *mapping;
+    }
+    if (kernel != FilterKernel::ggx && kernel != FilterKernel::phong && kernel != FilterKernel::gauss)
+        usageError(std::string("--mips: kernel ") + filterKernelName(kernel) + " has no mip chain (ggx, phong or gauss)");
+    const std::pair<const char*, const std::string*> levelSet[] = {
+        {"--roughness", &a.roughness}, {"--exponent", &a.exponent}, {"--sharpness", &a.sharpness}};
+    for (const auto& [name, text] : levelSet)
+        if (!text->empty())
+            usageError(std::string(name) + " does not apply with --mips (--mip-mapping sets each level's parameter)");
+    const bool perLevel = a.out.find("%d") != std::string::npos;
+    if (!perLevel && to == Layout::faces)
+        usageError("--mips with --to faces needs OUT with %d (one set of six faces per level)");
+    if (!perLevel && format != FileFormat::exr && format != FileFormat::exrHalf)
+        usageError("--mips: one file holds a mip chain only as EXR; use OUT with %d for one file per level");
+    return m;
+}
+
+int runFilterChain(const FilterArgs& a, const FilterOptions& o, const MipArgs& mips, Layout to, FileFormat format,
+                   const std::optional<Layout>& from, const std::optional<long long>& size) {
+    InputProbe in = readInputProbe(a.in, from, ReadOptions{});
+    const Image& src = in.loaded.image;
+    const long long n = size.value_or(defaultSizeParameter(in.layout, src.width, src.height, to));
+    const int most = maxMipLevels(to, n);
+    if (mips.levels > most)
+        usageError("--mips " + std::to_string(mips.levels) + ": " + layoutName(to) + " of size " + std::to_string(n) +
+                   " has at most " + std::to_string(most) + " levels (log2(" + std::to_string(n) + ") + 1)");
+    for (int k = 0; k < mips.levels; ++k) checkNotSameFile(a.in, in.layout, mipLevelPath(a.out, k), to);
+    Progress progress("ibl filter: " + a.out, a.quiet);
+    FilterOptions opt = o;
+    opt.exec.progress = progress.callback();
+    std::vector<FilterResult> chain =
+        unwrap(filterMipChainMeasured(src, in.layout, to, n, mips.levels, mips.mapping, opt, a.report), kExitFailure,
+               a.in);
+    progress.finish();
+
+    WriteOptions w;
+    w.format = format;
+    w.metadata["ibl:source"] = a.in;
+    w.metadata["ibl:sourceLayout"] = layoutName(in.layout);
+    w.metadata["ibl:commandLine"] = commandLine();
+    w.metadata["ibl:filterKernel"] = filterKernelName(o.kernel);
+    w.metadata["ibl:filterMethod"] = filterMethodName(o.method);
+    w.metadata["ibl:mipMapping"] = mipMappingName(mips.mapping);
+    w.metadata["ibl:mipLevels"] = std::to_string(mips.levels);
+    std::vector<Image> images;
+    std::vector<Metadata> levelMetadata;
+    for (int k = 0; k < mips.levels; ++k) {
+        const double p = mipRoughness(k, mips.levels, mips.mapping);
+        char text[32];
+        std::snprintf(text, sizeof text, "%.9g", p);
+        Metadata md;
+        md["ibl:mipLevel"] = std::to_string(k);
+        md["ibl:roughness"] = text;
+        md["ibl:filterParameter"] = p > 0 ? filterParameterText(mipLevelOptions(o, p)) : "none (conversion)";
+        levelMetadata.push_back(md);
+        images.push_back(std::move(chain[k].image));
+    }
+    WriteReport report = unwrap(writeProbeMips(a.out, images, to, w, levelMetadata));
+    if (report.halfOverflow > 0)
+        warn(a.out + ": " + std::to_string(report.halfOverflow) +
+             " values above the half maximum 65504 were clamped; use --format exr for float");
+    if (a.report)
+        for (const FilterResult& r : chain) std::printf("%s\n", r.report->toJson().c_str());
+    return kExitOk;
+}
+
 int runFilter(const FilterArgs& a) {
-    if (!a.mips.empty()) usageError("--mips: mip chains are not implemented yet");
     auto kernel = parseFilterKernel(a.kernel);
     if (!kernel) usageError("--kernel: unknown kernel '" + a.kernel + "' (expected phong, gauss, ggx or irradiance)");
     auto method = parseFilterMethod(a.method);
@@ -54,6 +149,11 @@ int runFilter(const FilterArgs& a) {
         (void)unwrap(layoutImageSize(to, *size), kExitUsage, "--size");
     }
     const FileFormat format = outputFormat(a.out, a.format);
+    const MipArgs mips = parseMipArgs(a, o.kernel, to, format);
+    if (mips.levels > 0) {
+        checkOutputFolder(a.out, to);
+        return runFilterChain(a, o, mips, to, format, from, size);
+    }
     Layout inGuess = from.value_or(hasFacePattern(a.in) ? Layout::faces : Layout::latlong);
     checkOutputFolder(a.out, to);
     checkNotSameFile(a.in, inGuess, a.out, to);
@@ -101,7 +201,13 @@ Action setupFilter(CLI::App& sub) {
     sub.add_flag("--report", a->report, "print a JSON line: error against the reference at 32 texels, time");
     sub.add_option("--format", a->format, "output format: exr, exr-half, hdr or png (default: from the extension)")
         ->type_name("FORMAT");
-    sub.add_option("--mips", a->mips, "mip chain (not implemented yet)")->type_name("M");
+    sub.add_option("--mips", a->mips,
+                   "mip chain of M levels, level k of size N >> k (OUT with %d: a file per level; else a "
+                   "multi-part EXR); --report prints a line per level")
+        ->type_name("M");
+    sub.add_option("--mip-mapping", a->mipMapping,
+                   "roughness per level: linear (k / (M-1), default) or filament (cmgen: k / (M-1) = p (2 - p))")
+        ->type_name("MAPPING");
     sub.add_flag("--quiet,-q", a->quiet, "no progress line and no notes");
     return [a] { return runFilter(*a); };
 }

@@ -12,9 +12,22 @@
 // probes and at most ~1% next to a feature as sharp as a texel (a sun).
 // Support: texels whose weight is under supportCutoff (1e-6) of the peak are
 // skipped; they hold under 1e-6 * (4 pi / lobe solid angle) of the weight.
-// The texels of the level are stored once, sorted into latitude bands of
-// their centre direction, and an output direction visits only the bands its
-// support cone crosses.
+//
+// Rings. Lobe tails are wide (GGX: D ~ theta^-4, its 1e-6 support at p =
+// 0.25 reaches ~120 degrees), but far from m the weight varies on the scale
+// of the angle theta itself, not of s: the midpoint rule over a texel h errs
+// by ~(h / theta)^2 there. So the quadrature is split into rings around m:
+// [0, 4 s] over the level above, then rings of doubling radius
+// (theta, 2 theta], each over the coarsest level whose largest texel is <=
+// theta / 8, up to the support angle. A texel belongs to the ring of its
+// centre, so the rings partition every level's sphere and a constant is
+// still exact. Each ring costs ~ pi (2^2 - 1) 8^2 ~ 600 texels, against
+// (support / h0)^2 for one level (p = 0.25 from a 1024 x 512 latlong to a
+// 32^2 cube: 19 s -> 1.6 s, relative RMS on forest.exr 9e-4 -> 7e-4).
+// Measured on forest.exr (32^2 cube): rms 7e-4 (ggx 0.25), 2e-3 (ggx 0.5,
+// 1), 2.5e-4 (phong 64), 3.7e-4 (gauss 100). Each level is stored once,
+// sorted into cells (a grid on each face of the cube around the centre) with
+// their bounding cones; a ring visits only the cells its annulus meets.
 //
 // Stability: phong and gauss weights are computed relative to the texel
 // nearest to m (log-domain difference), so e = 1e5 or k = 1e6 do not
@@ -38,28 +51,51 @@ namespace {
 
 constexpr double kPiD = 3.14159265358979323846;
 
+// The valid texels of one image (one pyramid level), sorted into cells: a
+// G x G grid on each of the six faces of the cube around the origin (by the
+// dominant axis of the texel's centre direction), each cell with the cone
+// (centre, radius) that holds its texel centres. A query visits only the
+// cells whose cone meets its ring.
 struct Level {
+    struct Cell {
+        std::size_t begin = 0, end = 0;
+        dvec3 centre{0, 0, 1};
+        double radius = kPiD;  // rad
+        double cosRadius = -1.0, sinRadius = 0.0;
+    };
     std::vector<double> x, y, z, sr;
     std::vector<float> rgb;  // 3 per texel
-    std::vector<int> bandStart;  // bands + 1 offsets into the arrays
-    int bands = 1;
+    std::vector<Cell> cells;
     double maxTexelRad = 0.0;
     std::size_t size() const { return sr.size(); }
 };
 
-int bandOf(double y, int bands) {
-    double b = (std::asin(std::clamp(y, -1.0, 1.0)) + kPiD / 2) / kPiD * bands;
-    return std::clamp(static_cast<int>(b), 0, bands - 1);
+int cellOf(const dvec3& w, int grid) {
+    const double ax = std::fabs(w.x), ay = std::fabs(w.y), az = std::fabs(w.z);
+    int face;
+    double a, b, d;
+    if (ax >= ay && ax >= az) face = w.x > 0 ? 0 : 1, a = w.y, b = w.z, d = ax;
+    else if (ay >= az) face = w.y > 0 ? 2 : 3, a = w.x, b = w.z, d = ay;
+    else face = w.z > 0 ? 4 : 5, a = w.x, b = w.y, d = az;
+    auto index = [&](double t) { return std::clamp(static_cast<int>((t / d + 1.0) * 0.5 * grid), 0, grid - 1); };
+    return (face * grid + index(b)) * grid + index(a);
 }
 
-// Directions, solid angles and values of every valid texel of img, sorted by band.
-Level buildLevel(const Image& img, Layout layout, int bands) {
+double maxTexelRad(const Image& img, Layout layout) {
     LayoutMap map(layout, img.width, img.height);
-    struct T { int band; dvec3 w; double sr; const float* p; };
+    double maxSr = 0.0;
+    for (int j = 0; j < img.height; ++j)
+        for (int i = 0; i < img.width; ++i) maxSr = std::max(maxSr, map.texelSolidAngle(i, j));
+    return std::sqrt(maxSr);
+}
+
+// Directions, solid angles and values of every valid texel of img, sorted by
+// cell; cells = false puts every texel in one cell (the reference).
+Level buildLevel(const Image& img, Layout layout, bool cells) {
+    LayoutMap map(layout, img.width, img.height);
+    struct T { int cell; dvec3 w; double sr; const float* p; };
     std::vector<T> ts;
     ts.reserve(img.pixelCount());
-    Level lv;
-    lv.bands = bands;
     double maxSr = 0.0;
     for (int j = 0; j < img.height; ++j)
         for (int i = 0; i < img.width; ++i) {
@@ -69,18 +105,33 @@ Level buildLevel(const Image& img, Layout layout, int bands) {
             const float* p = img.at(i, j);
             if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2])) continue;
             maxSr = std::max(maxSr, sr);
-            ts.push_back({bandOf(w.y, bands), w, sr, p});
+            ts.push_back({0, glm::normalize(w), sr, p});
         }
-    std::stable_sort(ts.begin(), ts.end(), [](const T& a, const T& b) { return a.band < b.band; });
+    // ~128 texels a cell, at most 32 x 32 cells a face
+    const int grid = cells ? std::clamp(static_cast<int>(std::sqrt(ts.size() / (6.0 * 128.0))), 1, 32) : 0;
+    if (grid > 0)
+        for (T& t : ts) t.cell = cellOf(t.w, grid);
+    std::stable_sort(ts.begin(), ts.end(), [](const T& a, const T& b) { return a.cell < b.cell; });
+    Level lv;
     lv.x.resize(ts.size()), lv.y.resize(ts.size()), lv.z.resize(ts.size()), lv.sr.resize(ts.size());
     lv.rgb.resize(ts.size() * 3);
-    lv.bandStart.assign(bands + 1, 0);
     for (std::size_t t = 0; t < ts.size(); ++t) {
         lv.x[t] = ts[t].w.x, lv.y[t] = ts[t].w.y, lv.z[t] = ts[t].w.z, lv.sr[t] = ts[t].sr;
         for (int c = 0; c < 3; ++c) lv.rgb[3 * t + c] = ts[t].p[c];
-        lv.bandStart[ts[t].band + 1]++;
+        if (grid == 0) continue;
+        if (lv.cells.empty() || ts[t - 1].cell != ts[t].cell) lv.cells.push_back({t, t, dvec3(0.0), 0.0});
+        lv.cells.back().end = t + 1;
+        lv.cells.back().centre += ts[t].w;
     }
-    for (int b = 0; b < bands; ++b) lv.bandStart[b + 1] += lv.bandStart[b];
+    if (grid == 0) lv.cells.push_back({0, ts.size(), dvec3(0, 0, 1), kPiD});
+    for (Level::Cell& c : lv.cells) {
+        if (grid == 0) break;
+        c.centre = glm::length(c.centre) > 0 ? glm::normalize(c.centre) : ts[c.begin].w;
+        double minCos = 1.0;
+        for (std::size_t t = c.begin; t < c.end; ++t) minCos = std::min(minCos, glm::dot(c.centre, ts[t].w));
+        c.radius = std::acos(std::clamp(minCos, -1.0, 1.0)) + 1e-9;
+        c.cosRadius = std::cos(c.radius), c.sinRadius = std::sin(c.radius);
+    }
     lv.maxTexelRad = std::sqrt(maxSr);
     return lv;
 }
@@ -136,38 +187,64 @@ double supportCos(const FilterOptions& o) {
     return lo;
 }
 
-// One output direction over a level: sum L W sr / sum W sr (irradiance times pi).
-void quadrature(const Level& lv, const dvec3& m, Kernel kern, double cosMin, bool restrict, double* out) {
-    int b0 = 0, b1 = lv.bands - 1;
-    if (restrict && cosMin > -1.0) {
-        const double psi = std::acos(std::clamp(cosMin, -1.0, 1.0));
-        const double beta = std::asin(std::clamp(m.y, -1.0, 1.0));
-        b0 = bandOf(std::sin(std::max(beta - psi, -kPiD / 2)), lv.bands);
-        b1 = bandOf(std::sin(std::min(beta + psi, kPiD / 2)), lv.bands);
-    }
-    const std::size_t t0 = lv.bandStart[b0], t1 = lv.bandStart[b1 + 1];
+// One ring of the quadrature: the texels of `level` whose centre is at an
+// angle in (inner, outer] from m (the first ring: [0, outer]).
+struct Ring {
+    const Level* level;
+    double inner, outer;  // rad
+};
+
+// Calls fn(t, c) for every texel t of the ring around m, c = m.w_t.
+template <class Fn>
+void eachRingTexel(const Ring& r, const dvec3& m, Fn&& fn) {
+    const Level& lv = *r.level;
+    const double cosOuter = r.outer >= kPiD ? -2.0 : std::cos(r.outer), sinOuter = std::sin(r.outer);
+    const double cosInner = r.inner > 0 ? std::cos(r.inner) : 2.0, sinInner = std::sin(r.inner);
     const double* X = lv.x.data();
     const double* Y = lv.y.data();
     const double* Z = lv.z.data();
+    const bool cull = lv.cells.size() > 1;
+    for (const Level::Cell& cell : lv.cells) {
+        if (cull) {
+            // with d = angle(m, centre), rho = cell radius: skip when
+            // d > outer + rho (cell beyond the ring) or d <= inner - rho (inside it)
+            const double cd = glm::dot(m, cell.centre);
+            if (r.outer + cell.radius < kPiD && cd < cosOuter * cell.cosRadius - sinOuter * cell.sinRadius) continue;
+            if (r.inner > cell.radius && cd >= cosInner * cell.cosRadius + sinInner * cell.sinRadius) continue;
+        }
+        for (std::size_t t = cell.begin; t < cell.end; ++t) {
+            const double c = m.x * X[t] + m.y * Y[t] + m.z * Z[t];
+            if (c >= cosOuter && c < cosInner) fn(t, c);
+        }
+    }
+}
+
+// One output direction: sum over the rings of L W sr / sum W sr
+// (irradiance times pi). phong and gauss weights are taken relative to the
+// texel of the first ring nearest to m.
+void quadrature(const std::vector<Ring>& rings, const dvec3& m, Kernel kern, double* out) {
     if (kern.needsRef()) {
         double best = -2.0;
-        for (std::size_t t = t0; t < t1; ++t) best = std::max(best, m.x * X[t] + m.y * Y[t] + m.z * Z[t]);
+        eachRingTexel(rings.front(), m, [&](std::size_t, double c) { best = std::max(best, c); });
         kern.setRef(best);
     }
     double num[3] = {0, 0, 0}, den = 0;
-    const double lim = restrict ? cosMin : -2.0;
-    for (std::size_t t = t0; t < t1; ++t) {
-        const double c = m.x * X[t] + m.y * Y[t] + m.z * Z[t];
-        if (c < lim) continue;
-        const double w = kern(c) * lv.sr[t];
-        if (!(w > 0)) continue;
-        const float* p = &lv.rgb[3 * t];
-        num[0] += w * p[0], num[1] += w * p[1], num[2] += w * p[2];
-        den += w;
+    for (const Ring& r : rings) {
+        const Level& lv = *r.level;
+        eachRingTexel(r, m, [&](std::size_t t, double c) {
+            const double w = kern(c) * lv.sr[t];
+            if (!(w > 0)) return;
+            const float* p = &lv.rgb[3 * t];
+            num[0] += w * p[0], num[1] += w * p[1], num[2] += w * p[2];
+            den += w;
+        });
     }
     const double scale = kern.kind == FilterKernel::irradiance ? kPiD : 1.0;
     for (int c = 0; c < 3; ++c) out[c] = den > 0 ? scale * num[c] / den : 0.0;
 }
+
+// The reference: every texel of the source, one ring.
+std::vector<Ring> referenceRings(const Level& all) { return {Ring{&all, 0.0, kPiD}}; }
 
 Status validate(const Image& src, Layout from, const FilterOptions& o) {
     if (src.empty() || src.channels < 3) return makeError("filter: empty source image");
@@ -200,7 +277,50 @@ double seconds(std::chrono::steady_clock::time_point t0) {
 struct Plan {
     std::string path = "quadrature";
     int level = 0;
+    int rings = 1;
 };
+
+// The rings of the fast path (see the top of this file): the first, up to
+// kFirstRingWidths kernel widths, over the coarsest pyramid level whose
+// largest texel is <= levelFraction of the width; then rings of doubling
+// radius, each over the coarsest level whose largest texel is <=
+// kRingTexelFraction of the ring's inner radius, up to the support angle.
+// Consecutive rings over the same level are merged. levels receives the
+// pyramid levels (the rings point into it).
+constexpr double kFirstRingWidths = 4.0;
+constexpr double kRingTexelFraction = 1.0 / 8.0;
+
+std::vector<Ring> fastRings(const Image& src, Layout from, double width, double support, const FilterOptions& o,
+                            std::vector<Level>& levels) {
+    const double firstTexel = o.levelFraction * width;
+    const double coarsest = std::max(firstTexel, kRingTexelFraction * support);
+    detail::Pyramid pyr = detail::buildPyramid(src, from, 30, o.exec);
+    // largest texel of each pyramid level, then the levels the rings use
+    std::vector<double> texelRad;
+    for (int k = 0; k < pyr.levels(); ++k) {
+        texelRad.push_back(maxTexelRad(pyr.level(k), from));
+        if (texelRad.back() > coarsest) break;
+    }
+    levels.assign(texelRad.size(), Level{});
+    // the coarsest level whose texels are at most `texel` (level 0 if none)
+    auto pick = [&](double texel) {
+        std::size_t k = 0;
+        while (k + 1 < texelRad.size() && texelRad[k + 1] <= texel) ++k;
+        if (levels[k].size() == 0) levels[k] = buildLevel(pyr.level(static_cast<int>(k)), from, true);
+        return &levels[k];
+    };
+    std::vector<Ring> rings;
+    double inner = 0.0, outer = std::min(support, kFirstRingWidths * width);
+    rings.push_back({pick(firstTexel), 0.0, outer});
+    while (outer < support) {
+        inner = outer;
+        outer = std::min(support, 2.0 * inner);
+        const Level* lv = pick(std::max(firstTexel, kRingTexelFraction * inner));
+        if (lv == rings.back().level) rings.back().outer = outer;
+        else rings.push_back({lv, inner, outer});
+    }
+    return rings;
+}
 
 Result<Image> filterImpl(const Image& src, Layout from, Layout to, long long n, const FilterOptions& o, Plan& plan) {
     if (auto s = validate(src, from, o); !s) return s.error();
@@ -223,26 +343,18 @@ Result<Image> filterImpl(const Image& src, Layout from, Layout to, long long n, 
             return convert(src, from, to, n, co);
         }
     }
-    const int bands = 256;
-    Level lv;
-    if (o.method == FilterMethod::fast) {
-        const Level base = buildLevel(src, from, bands);
-        // level k texels are ~2^k times larger
-        int want = 0;
-        while (base.maxTexelRad * std::ldexp(1.0, want + 1) <= o.levelFraction * width && want < 30) ++want;
-        if (want == 0) {
-            lv = base;
-        } else {
-            detail::Pyramid pyr = detail::buildPyramid(src, from, want, o.exec);
-            plan.level = pyr.levels() - 1;
-            lv = buildLevel(pyr.level(plan.level), from, bands);
-        }
-    } else {
-        lv = buildLevel(src, from, 1);
-    }
+    std::vector<Level> levels;
+    std::vector<Ring> rings;
     const Kernel kern = makeKernel(o);
-    const double cosMin = supportCos(o);
-    const bool restrict = o.method == FilterMethod::fast;
+    if (o.method == FilterMethod::fast) {
+        const double support = std::acos(std::clamp(supportCos(o), -1.0, 1.0));
+        rings = fastRings(src, from, width, support, o, levels);
+        plan.level = static_cast<int>(rings.front().level - levels.data());
+        plan.rings = static_cast<int>(rings.size());
+    } else {
+        levels.push_back(buildLevel(src, from, false));
+        rings = referenceRings(levels.front());
+    }
     Image dst(size->width, size->height, hasEmptyTexels(to) ? 4 : 3);
     detail::parallelEachRow(size->height, o.exec, [&](int j) {
         for (int i = 0; i < size->width; ++i) {
@@ -250,12 +362,75 @@ Result<Image> filterImpl(const Image& src, Layout from, Layout to, long long n, 
             float* p = dst.at(i, j);
             if (!outMap.texelValid(i, j) || !outMap.texelDirection(i, j, m)) continue;
             double v[3];
-            quadrature(lv, glm::normalize(m), kern, cosMin, restrict, v);
+            quadrature(rings, glm::normalize(m), kern, v);
             for (int c = 0; c < 3; ++c) p[c] = static_cast<float>(v[c]);
             if (dst.channels == 4) p[3] = 1.0f;
         }
     });
     return dst;
+}
+
+FilterReport startReport(const FilterOptions& opt, const Plan& plan, double filterSeconds) {
+    FilterReport rep;
+    rep.kernel = opt.kernel;
+    rep.method = opt.method;
+    rep.path = plan.path;
+    rep.level = plan.level;
+    rep.rings = plan.rings;
+    rep.seconds = filterSeconds;
+    return rep;
+}
+
+// Relative RGB errors of img at `directions` random valid texels (fixed
+// seed) against ref(i, j, m, rgb); fills the error fields of rep.
+template <class RefFn>
+void measure(const Image& img, Layout to, int directions, FilterReport& rep, RefFn&& ref) {
+    const auto t1 = std::chrono::steady_clock::now();
+    LayoutMap outMap(to, img.width, img.height);
+    std::mt19937_64 rng(0x1b1f17e5ULL);
+    std::uniform_int_distribution<int> ui(0, img.width - 1), uj(0, img.height - 1);
+    double sum2 = 0;
+    int got = 0;
+    for (int tries = 0; got < directions && tries < directions * 1000; ++tries) {
+        int i = ui(rng), j = uj(rng);
+        dvec3 m;
+        if (!outMap.texelValid(i, j) || !outMap.texelDirection(i, j, m)) continue;
+        double want[3];
+        ref(i, j, glm::normalize(m), want);
+        const float* p = img.at(i, j);
+        double dn = 0, rn = 0;
+        for (int c = 0; c < 3; ++c) {
+            dn += (p[c] - want[c]) * (p[c] - want[c]);
+            rn += want[c] * want[c];
+        }
+        const double rel = rn > 0 ? std::sqrt(dn / rn) : (dn > 0 ? 1.0 : 0.0);
+        sum2 += rel * rel;
+        rep.maxRelError = std::max(rep.maxRelError, rel);
+        ++got;
+    }
+    rep.directions = got;
+    rep.rmsRelError = got > 0 ? std::sqrt(sum2 / got) : 0.0;
+    rep.referenceSeconds = seconds(t1);
+}
+
+// The area average of the bilinear source over output texel (i, j): a
+// 16 x 16 midpoint rule weighted by the output layout's Jacobian.
+void bilinearTexelAverage(const Image& src, Layout from, const LayoutMap& out, int i, int j, double* rgb) {
+    constexpr int kGrid = 16;
+    double num[3] = {0, 0, 0}, den = 0;
+    for (int b = 0; b < kGrid; ++b)
+        for (int a = 0; a < kGrid; ++a) {
+            const double u = (i + (a + 0.5) / kGrid) / out.width(), v = (j + (b + 0.5) / kGrid) / out.height();
+            dvec3 w;
+            if (!out.toDirection(u, v, w)) continue;
+            const double jw = out.jacobian(u, v);
+            if (!(jw > 0)) continue;
+            float L[3];
+            sampleBilinear(src, from, glm::normalize(w), L);
+            for (int c = 0; c < 3; ++c) num[c] += jw * L[c];
+            den += jw;
+        }
+    for (int c = 0; c < 3; ++c) rgb[c] = den > 0 ? num[c] / den : 0.0;
 }
 
 }  // namespace
@@ -309,16 +484,22 @@ std::string FilterReport::toJson() const {
     std::snprintf(buf, sizeof buf,
                   "{\"kernel\": \"%s\", \"rms_rel_error\": %.6g, \"max_rel_error\": %.6g, \"directions\": %d, "
                   "\"seconds\": %.6g, \"method\": \"%s\", \"path\": \"%s\", \"level\": %d, "
-                  "\"reference_seconds\": %.6g}",
+                  "\"reference_seconds\": %.6g, \"rings\": %d",
                   filterKernelName(kernel), rmsRelError, maxRelError, directions, seconds, filterMethodName(method),
-                  path.c_str(), level, referenceSeconds);
-    return buf;
+                  path.c_str(), level, referenceSeconds, rings);
+    std::string json = buf;
+    if (mipLevel >= 0) {
+        std::snprintf(buf, sizeof buf, ", \"mip_level\": %d, \"roughness\": %.9g, \"parameter\": \"%s\"", mipLevel,
+                      roughness, parameter.c_str());
+        json += buf;
+    }
+    return json + "}";
 }
 
 Status filterReferenceAt(const Image& src, Layout from, const dvec3& m, const FilterOptions& opt, double* rgb) {
     if (auto s = validate(src, from, opt); !s) return s;
-    const Level lv = buildLevel(src, from, 1);
-    quadrature(lv, glm::normalize(m), makeKernel(opt), -2.0, false, rgb);
+    const Level all = buildLevel(src, from, false);
+    quadrature(referenceRings(all), glm::normalize(m), makeKernel(opt), rgb);
     return okStatus();
 }
 
@@ -335,42 +516,108 @@ Result<FilterResult> filterProbeMeasured(const Image& src, Layout from, Layout t
     if (!img) return img.error();
     FilterResult r{std::move(img).value(), std::nullopt};
     if (!report) return r;
-    FilterReport rep;
-    rep.kernel = opt.kernel;
-    rep.method = opt.method;
-    rep.path = plan.path;
-    rep.level = plan.level;
-    rep.seconds = seconds(t0);
-    const auto t1 = std::chrono::steady_clock::now();
-    LayoutMap outMap(to, r.image.width, r.image.height);
-    const Level lv = buildLevel(src, from, 1);
+    FilterReport rep = startReport(opt, plan, seconds(t0));
+    const Level all = buildLevel(src, from, false);
+    const std::vector<Ring> reference = referenceRings(all);
     const Kernel kern = makeKernel(opt);
-    std::mt19937_64 rng(0x1b1f17e5ULL);
-    std::uniform_int_distribution<int> ui(0, r.image.width - 1), uj(0, r.image.height - 1);
-    double sum2 = 0;
-    int got = 0;
-    for (int tries = 0; got < directions && tries < directions * 1000; ++tries) {
-        int i = ui(rng), j = uj(rng);
-        dvec3 m;
-        if (!outMap.texelValid(i, j) || !outMap.texelDirection(i, j, m)) continue;
-        double ref[3];
-        quadrature(lv, glm::normalize(m), kern, -2.0, false, ref);
-        const float* p = r.image.at(i, j);
-        double dn = 0, rn = 0;
-        for (int c = 0; c < 3; ++c) {
-            dn += (p[c] - ref[c]) * (p[c] - ref[c]);
-            rn += ref[c] * ref[c];
-        }
-        const double rel = rn > 0 ? std::sqrt(dn / rn) : (dn > 0 ? 1.0 : 0.0);
-        sum2 += rel * rel;
-        rep.maxRelError = std::max(rep.maxRelError, rel);
-        ++got;
-    }
-    rep.directions = got;
-    rep.rmsRelError = got > 0 ? std::sqrt(sum2 / got) : 0.0;
-    rep.referenceSeconds = seconds(t1);
+    measure(r.image, to, directions, rep, [&](int, int, const dvec3& m, double* ref) {
+        quadrature(reference, m, kern, ref);
+    });
     r.report = rep;
     return r;
+}
+
+// ---- mip chains -------------------------------------------------------------
+
+std::optional<MipMapping> parseMipMapping(std::string_view s) {
+    if (s == "linear") return MipMapping::linear;
+    if (s == "filament") return MipMapping::filament;
+    return std::nullopt;
+}
+const char* mipMappingName(MipMapping m) { return m == MipMapping::linear ? "linear" : "filament"; }
+
+double mipRoughness(int level, int levels, MipMapping mapping) {
+    if (levels <= 1 || level <= 0) return 0.0;
+    const double t = std::min(1.0, static_cast<double>(level) / (levels - 1));
+    return mapping == MipMapping::linear ? t : 1.0 - std::sqrt(1.0 - t);
+}
+
+int maxMipLevels(Layout to, long long n) {
+    int levels = 0;
+    while (levels < 63 && (n >> levels) >= 1 && layoutImageSize(to, n >> levels).ok()) ++levels;
+    return levels;
+}
+
+FilterOptions mipLevelOptions(const FilterOptions& opt, double roughness) {
+    FilterOptions o = opt;
+    FilterOptions ggx = opt;
+    ggx.kernel = FilterKernel::ggx;
+    ggx.roughness = roughness;
+    const double w = filterKernelWidthRad(ggx);
+    if (o.kernel == FilterKernel::ggx) o.roughness = roughness;
+    if (o.kernel == FilterKernel::phong) o.exponent = 1.0 / (w * w);
+    if (o.kernel == FilterKernel::gauss) o.sharpness = 1.0 / (w * w);
+    return o;
+}
+
+Result<std::vector<FilterResult>> filterMipChainMeasured(const Image& src, Layout from, Layout to, long long n,
+                                                         int levels, MipMapping mapping, const FilterOptions& opt,
+                                                         bool report, int directions) {
+    if (opt.kernel != FilterKernel::ggx && opt.kernel != FilterKernel::phong && opt.kernel != FilterKernel::gauss)
+        return makeError(std::string("filter: a mip chain needs kernel ggx, phong or gauss, not ") +
+                         filterKernelName(opt.kernel));
+    if (src.empty() || src.channels < 3) return makeError("filter: empty source image");
+    if (n == 0) n = defaultSizeParameter(from, src.width, src.height, to);
+    const int most = maxMipLevels(to, n);
+    if (most == 0) return layoutImageSize(to, n).error();
+    if (levels < 1 || levels > most)
+        return makeError("filter: " + std::to_string(levels) + " mip levels for " + layoutName(to) + " size " +
+                         std::to_string(n) + " (expected 1 to " + std::to_string(most) + ")");
+    std::vector<FilterResult> chain;
+    for (int k = 0; k < levels; ++k) {
+        const double p = mipRoughness(k, levels, mapping);
+        const long long nk = n >> k;
+        if (p > 0) {
+            const FilterOptions o = mipLevelOptions(opt, p);
+            auto r = filterProbeMeasured(src, from, to, nk, o, report, directions);
+            if (!r) return r.error();
+            chain.push_back(std::move(r).value());
+            if (chain.back().report) chain.back().report->parameter = filterParameterText(o);
+        } else {
+            // p = 0: the zero-width limit, plain conversion
+            const auto t0 = std::chrono::steady_clock::now();
+            ConvertOptions co;
+            co.exec = opt.exec;
+            auto img = convert(src, from, to, nk, co);
+            if (!img) return img.error();
+            FilterResult r{std::move(img).value(), std::nullopt};
+            if (report) {
+                Plan plan;
+                plan.path = "convert";
+                FilterReport rep = startReport(opt, plan, seconds(t0));
+                measure(r.image, to, directions, rep, [&](int i, int j, const dvec3&, double* ref) {
+                    bilinearTexelAverage(src, from, LayoutMap(to, r.image.width, r.image.height), i, j, ref);
+                });
+                r.report = rep;
+            }
+            if (r.report) r.report->parameter = "none (conversion)";
+            chain.push_back(std::move(r));
+        }
+        if (chain.back().report) {
+            chain.back().report->mipLevel = k;
+            chain.back().report->roughness = p;
+        }
+    }
+    return chain;
+}
+
+Result<std::vector<Image>> filterMipChain(const Image& src, Layout from, Layout to, long long n, int levels,
+                                          MipMapping mapping, const FilterOptions& opt) {
+    auto chain = filterMipChainMeasured(src, from, to, n, levels, mapping, opt, false);
+    if (!chain) return chain.error();
+    std::vector<Image> images;
+    for (FilterResult& r : *chain) images.push_back(std::move(r.image));
+    return images;
 }
 
 }  // namespace ibl

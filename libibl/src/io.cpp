@@ -602,19 +602,44 @@ OIIO::ImageSpec makeSpec(const ImageView& v, int fileChannels, FileFormat fmt, c
     return spec;
 }
 
-// Writes v into the file `tmp` (already created). Errors have no file name.
-Status writePixels(const std::string& tmp, const ImageView& v, FileFormat fmt, const WriteOptions& opt,
-                   const LayoutTags& tags, const detail::ColorTransform* encode, WriteStats& stats) {
+// One image of a file: a whole file, or one part of a multi-part EXR.
+struct Part {
+    ImageView view;
+    std::size_t available = 0;  // values behind view.pixels
+    WriteOptions opt;
+    LayoutTags tags;
+    std::string name;  // part name (multi-part EXR)
+};
+
+// Writes the parts into the file `tmp` (already created); several parts make
+// a multi-part EXR (OpenEXR needs unique part names and one display window,
+// the first part's). Errors have no file name.
+Status writePixels(const std::string& tmp, const std::vector<Part>& parts, FileFormat fmt,
+                   const detail::ColorTransform* encode, WriteStats& stats) {
     // Radiance HDR has no alpha: the colour is written, the loss reported.
-    const int fileChannels = fmt == FileFormat::hdr ? 3 : v.channels;
-    stats.alphaDropped = fileChannels < v.channels;
+    auto fileChannels = [&](const Part& p) { return fmt == FileFormat::hdr ? 3 : p.view.channels; };
     auto out = OIIO::ImageOutput::create(pluginName(fmt));
     if (!out) return makeError("no OpenImageIO writer for " + std::string(pluginName(fmt)));
-    if (!out->open(tmp, makeSpec(v, fileChannels, fmt, opt, tags))) return makeError(out->geterror());
-    Status s = fmt == FileFormat::exrHalf ? writeHalfRows(*out, v, stats)
-               : fmt == FileFormat::png   ? writePngRows(*out, v, *encode, opt.exposure, stats)
-                                          : writeFloatRows(*out, v, fileChannels);
-    if (!s) return s;
+    std::vector<OIIO::ImageSpec> specs;
+    for (const Part& p : parts) {
+        stats.alphaDropped = stats.alphaDropped || fileChannels(p) < p.view.channels;
+        specs.push_back(makeSpec(p.view, fileChannels(p), fmt, p.opt, p.tags));
+        if (parts.size() == 1) continue;
+        specs.back().attribute("oiio:subimagename", p.name);
+        specs.back().full_width = parts.front().view.width;
+        specs.back().full_height = parts.front().view.height;
+    }
+    const bool opened = parts.size() == 1 ? out->open(tmp, specs.front())
+                                          : out->open(tmp, static_cast<int>(specs.size()), specs.data());
+    if (!opened) return makeError(out->geterror());
+    for (std::size_t k = 0; k < parts.size(); ++k) {
+        if (k > 0 && !out->open(tmp, specs[k], OIIO::ImageOutput::AppendSubimage)) return makeError(out->geterror());
+        const Part& p = parts[k];
+        Status s = fmt == FileFormat::exrHalf ? writeHalfRows(*out, p.view, stats)
+                   : fmt == FileFormat::png   ? writePngRows(*out, p.view, *encode, p.opt.exposure, stats)
+                                              : writeFloatRows(*out, p.view, fileChannels(p));
+        if (!s) return s;
+    }
     if (!out->close()) return makeError(out->geterror());
     // OpenImageIO 2.4's EXR writer finishes environment-map files only when
     // the ImageOutput is destroyed, so destroy it before checking the result.
@@ -632,15 +657,19 @@ Status checkView(const std::string& path, const ImageView& v, std::size_t availa
     return okStatus();
 }
 
-// Validates everything, then writes v to a temporary file next to `path`.
-// Nothing is created when validation fails.
-Result<TempFile> writeTemp(const std::string& path, const ImageView& v, std::size_t available,
-                           const WriteOptions& opt, const LayoutTags& tags, WriteStats& stats) {
-    if (auto s = checkView(path, v, available); !s) return s.error();
+// Validates everything, then writes the parts to a temporary file next to
+// `path` (format and exposure from the first part). Nothing is created when
+// validation fails.
+Result<TempFile> writeTemp(const std::string& path, std::vector<Part> parts, WriteStats& stats) {
+    for (const Part& p : parts)
+        if (auto s = checkView(path, p.view, p.available); !s) return s.error();
+    const WriteOptions& opt = parts.front().opt;
     auto fmt = resolveFormat(path, opt.format);
     if (!fmt) return fmt.error();
     if (opt.exposure != 0.0 && *fmt != FileFormat::png)
         return fileError(path, "exposure applies to PNG output only (HDR formats keep radiance as is)");
+    if (parts.size() > 1 && !isExr(*fmt))
+        return fileError(path, "only EXR holds several images (parts) in one file");
     std::optional<detail::ColorTransform> encode;
     if (*fmt == FileFormat::png) {
         auto t = detail::ColorTransform::create(detail::sceneLinearColorspace(), opt.displayColorspace);
@@ -650,9 +679,9 @@ Result<TempFile> writeTemp(const std::string& path, const ImageView& v, std::siz
     if (auto s = checkOutputPath(path); !s) return s.error();
     auto tmp = TempFile::create(path);
     if (!tmp) return tmp.error();
-    LayoutTags fileTags = tags;
-    if (!isExr(*fmt)) fileTags.envmap = nullptr;
-    if (auto s = writePixels(tmp->path(), v, *fmt, opt, fileTags, encode ? &*encode : nullptr, stats); !s)
+    for (Part& p : parts)
+        if (!isExr(*fmt)) p.tags.envmap = nullptr;
+    if (auto s = writePixels(tmp->path(), parts, *fmt, encode ? &*encode : nullptr, stats); !s)
         return fileError(path, s.error().message);  // tmp removed by its destructor
     return std::move(*tmp);
 }
@@ -676,35 +705,63 @@ Result<LayoutTags> layoutTags(const std::string& path, const Image& img, std::op
 
 ImageView viewOf(const Image& img) { return {img.width, img.height, img.channels, img.pixels.data()}; }
 
-Result<WriteReport> writeFacesUnguarded(const std::string& pattern, const Image& img, const WriteOptions& opt) {
-    if (auto s = checkFacesPattern(pattern); !s) return s.error();
-    if (auto s = checkLayoutSize(Layout::vstrip, img.width, img.height); !s)
-        return fileError(pattern, "faces are written from a vstrip image: " + s.error().message);
-    if (auto s = checkView(pattern, viewOf(img), img.pixels.size()); !s) return s.error();
-    const int n = img.width;
-    WriteOptions faceOpt = opt;
-    faceOpt.layout = Layout::faces;
+// A file to write: its path and its parts.
+struct FileJob {
+    std::string path;
+    std::vector<Part> parts;
+};
+
+// Writes every file to a temporary name, then renames them all into place:
+// all or nothing up to the renames.
+Result<WriteReport> writeAll(const std::vector<FileJob>& jobs) {
     WriteStats stats;
-    std::vector<TempFile> written;  // all six, removed together on any failure
-    for (int f = 0; f < kCubeFaceCount; ++f) {
-        const std::string path = facePath(pattern, f);
-        const ImageView face{n, n, img.channels, img.row(f * n)};
-        LayoutTags tags{layoutName(Layout::faces), n, cubeFaceName(f), nullptr};
-        auto tmp = writeTemp(path, face, face.valueCount(), faceOpt, tags, stats);
+    std::vector<TempFile> written;  // removed together on any failure
+    for (const FileJob& job : jobs) {
+        auto tmp = writeTemp(job.path, job.parts, stats);
         if (!tmp) return tmp.error();
         written.push_back(std::move(*tmp));
     }
     // Renames are the only step left; rename() fails for a folder in the
     // way, so check that first to keep the set all-or-nothing.
-    for (int f = 0; f < kCubeFaceCount; ++f)
-        if (auto s = checkOutputPath(facePath(pattern, f)); !s) return s.error();
-    for (int f = 0; f < kCubeFaceCount; ++f) {
-        if (auto s = written[f].renameTo(facePath(pattern, f)); !s) {
-            if (f == 0) return s.error();
-            return makeError(s.error().message + "; " + std::to_string(f) + " of 6 faces were already replaced");
+    for (const FileJob& job : jobs)
+        if (auto s = checkOutputPath(job.path); !s) return s.error();
+    for (std::size_t k = 0; k < jobs.size(); ++k) {
+        if (auto s = written[k].renameTo(jobs[k].path); !s) {
+            if (k == 0) return s.error();
+            return makeError(s.error().message + "; " + std::to_string(k) + " of " + std::to_string(jobs.size()) +
+                             " files were already replaced");
         }
     }
     return stats.report();
+}
+
+// The six face files of a vstrip image (pattern with %s).
+Status addFaceJobs(const std::string& pattern, const Image& img, const WriteOptions& opt, std::vector<FileJob>& jobs) {
+    if (auto s = checkFacesPattern(pattern); !s) return s;
+    if (auto s = checkLayoutSize(Layout::vstrip, img.width, img.height); !s)
+        return fileError(pattern, "faces are written from a vstrip image: " + s.error().message);
+    if (auto s = checkView(pattern, viewOf(img), img.pixels.size()); !s) return s;
+    const int n = img.width;
+    WriteOptions faceOpt = opt;
+    faceOpt.layout = Layout::faces;
+    for (int f = 0; f < kCubeFaceCount; ++f) {
+        const ImageView face{n, n, img.channels, img.row(f * n)};
+        LayoutTags tags{layoutName(Layout::faces), n, cubeFaceName(f), nullptr};
+        jobs.push_back({facePath(pattern, f), {Part{face, face.valueCount(), faceOpt, tags, {}}}});
+    }
+    return okStatus();
+}
+
+// One file (or six faces) of a probe.
+Status addProbeJobs(const std::string& path, const Image& img, Layout layout, const WriteOptions& opt,
+                    std::vector<FileJob>& jobs) {
+    if (layout == Layout::faces) return addFaceJobs(path, img, opt, jobs);
+    WriteOptions o = opt;
+    o.layout = layout;
+    auto tags = layoutTags(path, img, layout);
+    if (!tags) return tags.error();
+    jobs.push_back({path, {Part{viewOf(img), img.pixels.size(), o, *tags, {}}}});
+    return okStatus();
 }
 
 }  // namespace
@@ -781,11 +838,7 @@ Result<WriteReport> writeImage(const std::string& path, const Image& img, const 
     try {
         auto tags = layoutTags(path, img, opt.layout);
         if (!tags) return tags.error();
-        WriteStats stats;
-        auto tmp = writeTemp(path, viewOf(img), img.pixels.size(), opt, *tags, stats);
-        if (!tmp) return tmp.error();
-        if (auto s = tmp->renameTo(path); !s) return s.error();
-        return stats.report();
+        return writeAll({FileJob{path, {Part{viewOf(img), img.pixels.size(), opt, *tags, {}}}}});
     } catch (const std::bad_alloc&) {
         return fileError(path, "out of memory writing the image");
     } catch (const std::exception& e) {
@@ -801,7 +854,60 @@ Result<WriteReport> writeProbe(const std::string& path, const Image& img, Layout
     }
     ensureIoSetup();
     try {
-        return writeFacesUnguarded(path, img, opt);
+        std::vector<FileJob> jobs;
+        if (auto s = addFaceJobs(path, img, opt, jobs); !s) return s.error();
+        return writeAll(jobs);
+    } catch (const std::exception& e) {
+        return fileError(path, std::string("cannot write (") + e.what() + ")");
+    }
+}
+
+std::string mipLevelPath(const std::string& pattern, int level) {
+    std::string out = pattern;
+    const std::string number = std::to_string(level);
+    for (std::size_t p = out.find("%d"); p != std::string::npos; p = out.find("%d", p + number.size()))
+        out.replace(p, 2, number);
+    return out;
+}
+
+Result<WriteReport> writeProbeMips(const std::string& path, const std::vector<Image>& levels, Layout layout,
+                                   const WriteOptions& opt, const std::vector<Metadata>& levelMetadata) {
+    ensureIoSetup();
+    try {
+        if (levels.empty()) return fileError(path, "no mip levels to write");
+        if (!levelMetadata.empty() && levelMetadata.size() != levels.size())
+            return fileError(path, std::to_string(levelMetadata.size()) + " metadata sets for " +
+                                       std::to_string(levels.size()) + " mip levels");
+        auto optOf = [&](std::size_t k) {
+            WriteOptions o = opt;
+            o.layout = layout;
+            if (!levelMetadata.empty())
+                for (const auto& [key, value] : levelMetadata[k]) o.metadata[key] = value;
+            return o;
+        };
+        std::vector<FileJob> jobs;
+        if (path.find("%d") != std::string::npos) {
+            for (std::size_t k = 0; k < levels.size(); ++k)
+                if (auto s = addProbeJobs(mipLevelPath(path, static_cast<int>(k)), levels[k], layout, optOf(k), jobs); !s)
+                    return s.error();
+            return writeAll(jobs);
+        }
+        if (layout == Layout::faces)
+            return fileError(path, "a faces mip chain needs a name with %d (one set of six faces per level)");
+        auto fmt = resolveFormat(path, opt.format);
+        if (!fmt) return fmt.error();
+        if (!isExr(*fmt))
+            return fileError(path, "one file holds a mip chain only as EXR (one part per level); use a name with %d "
+                                   "for one file per level");
+        FileJob job{path, {}};
+        for (std::size_t k = 0; k < levels.size(); ++k) {
+            auto tags = layoutTags(path, levels[k], layout);
+            if (!tags) return tags.error();
+            job.parts.push_back({viewOf(levels[k]), levels[k].pixels.size(), optOf(k), *tags, "level" + std::to_string(k)});
+        }
+        return writeAll({job});
+    } catch (const std::bad_alloc&) {
+        return fileError(path, "out of memory writing the mip chain");
     } catch (const std::exception& e) {
         return fileError(path, std::string("cannot write (") + e.what() + ")");
     }

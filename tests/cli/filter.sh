@@ -30,8 +30,35 @@ grep -q '"directions": 32' "$LOG/stdout" || die "directions"
 grep -q '"kernel": "phong"' "$LOG/stdout" || die "kernel"
 ok "report rms $rms"
 
+step "--mips: one multi-part EXR, a part per level, sizes N >> k"
+expect_ok "$IBL" filter c.exr chain.exr --kernel ggx --mips 4 --size 16 --report --quiet
+[ "$(wc -l <"$LOG/stdout")" -eq 4 ] || die "--report with --mips 4 is not 4 lines"
+for k in 0 1 2 3; do grep -q "\"mip_level\": $k," "$LOG/stdout" || die "no report line for level $k"; done
+ok "one report line per level"
+timeout "$TIMEOUT" oiiotool --info -v chain.exr >"$LOG/stdout" 2>&1 || die "oiiotool cannot read chain.exr"
+grep -q '4 subimages: 16x96 \[f,f,f\], 8x48 \[f,f,f\], 4x24 \[f,f,f\], 2x12 \[f,f,f\]' "$LOG/stdout" ||
+    die "chain.exr is not 4 parts of 16, 8, 4, 2"
+grep -q 'ibl:mipLevels: "4"' "$LOG/stdout" && grep -q 'ibl:mipMapping: "linear"' "$LOG/stdout" || die "chain metadata"
+ok "4 parts 16x96 .. 2x12, ibl:mipLevels, ibl:mipMapping"
+
+step "--mips with %d: one file per level, each a constant 0.5 (integral 2 pi), level metadata"
+expect_ok "$IBL" filter c.exr "lv_%d.exr" --kernel phong --mips 3 --size 8 --mip-mapping filament --quiet
+for k in 0 1 2; do expect_integral lv_$k.exr "$(awk 'BEGIN { v = 2 * atan2(0, -1); printf "%.12g %.12g %.12g", v, v, v }')" 1e-5; done
+[ ! -e lv_3.exr ] || die "a fourth level was written"
+expect_ok "$IBL" info lv_2.exr
+grep -q 'ibl:mipLevel = 2' "$LOG/stdout" || die "no ibl:mipLevel in lv_2.exr"
+grep -q 'ibl:roughness = 1$' "$LOG/stdout" || die "level 2 of 3 is not roughness 1"
+grep -q 'ibl:mipMapping = filament' "$LOG/stdout" || die "no ibl:mipMapping"
+ok "lv_0..2, level 2 roughness 1, mapping filament"
+
 step "usage errors"
-expect_error 2 "not implemented" "$IBL" filter c.exr m.exr --kernel ggx --mips 6
+expect_error 2 "--mips" "$IBL" filter c.exr m.exr --kernel ggx --mips 0 --size 16
+expect_error 2 "at most 5 levels" "$IBL" filter c.exr m.exr --kernel ggx --mips 6 --size 16
+expect_error 2 "--mip-mapping" "$IBL" filter c.exr m.exr --kernel ggx --mips 3 --mip-mapping cubic
+expect_error 2 "--mip-mapping" "$IBL" filter c.exr m.exr --kernel ggx --mip-mapping linear
+expect_error 2 "irradiance" "$IBL" filter c.exr m.exr --kernel irradiance --mips 3
+expect_error 2 "--roughness" "$IBL" filter c.exr m.exr --kernel ggx --mips 3 --roughness 0.5
+expect_error 2 "%d" "$IBL" filter c.exr m.png --kernel ggx --mips 3
 expect_error 2 "kernel" "$IBL" filter c.exr m.exr --kernel blur
 expect_error 2 "--roughness" "$IBL" filter c.exr m.exr --kernel phong --roughness 0.3
 expect_error 2 "--roughness" "$IBL" filter c.exr m.exr --kernel ggx --roughness 2

@@ -10,11 +10,13 @@
 //     (convert.h): the texel's area average, the zero-width limit
 //     CONVENTIONS asks for. reference always does the quadrature.
 //   * fast: the quadrature over the coarsest source-pyramid level whose
-//     largest texel is <= levelFraction (1/8) of the kernel width, over the
-//     texels whose weight is >= supportCutoff (1e-6) of the peak (see
-//     filter.cpp for the error argument). Measured on forest.exr (512 x 256
-//     -> 32^2 cube): relative RMS against reference ~2e-6 for phong 64,
-//     gauss 100, ggx 0.3 (level 0), 2e-3 for irradiance (level 3).
+//     largest texel is <= levelFraction (1/8) of the kernel width out to 4
+//     widths, then over rings of doubling radius theta on levels of texels
+//     <= theta / 8, over the texels whose weight is >= supportCutoff (1e-6)
+//     of the peak (see filter.cpp for the error argument). Measured on
+//     forest.exr (1024 x 512 -> 32^2 cube): relative RMS against reference
+//     7e-4 (ggx 0.25), 2e-3 (ggx 0.5 and 1), 2.5e-4 (phong 64), 3.7e-4
+//     (gauss 100), 2e-3 (irradiance, level 4).
 //   * Quadrature: sum over source texels s of L_s W(m, w_s) Omega_s with exact
 //     texel solid angles Omega_s, accumulated in double, divided by
 //     sum W(m, w_s) Omega_s (a constant probe is returned exactly). Irradiance
@@ -34,6 +36,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "ibl/error.h"
 #include "ibl/exec.h"
@@ -84,7 +87,14 @@ struct FilterReport {
     int directions = 0;        // output texels measured
     double seconds = 0.0;      // time of the filtering (not of the measurement)
     double referenceSeconds = 0.0;  // time of the reference at the measured texels
-    // {"kernel": ..., "rms_rel_error": x, "max_rel_error": y, "directions": k, "seconds": t, "method": ..., ...}
+    int rings = 1;             // fast quadrature: rings of growing texel size (see filter.cpp)
+    // Mip chains only (mipLevel >= 0): the level, its perceptual roughness
+    // and the kernel parameter it gave (filterParameterText, "" at level 0).
+    int mipLevel = -1;
+    double roughness = 0.0;
+    std::string parameter;
+    // {"kernel": ..., "rms_rel_error": x, "max_rel_error": y, "directions": k, "seconds": t, "method": ...,
+    //  ..., and for a mip level "mip_level": k, "roughness": p, "parameter": "..."}
     std::string toJson() const;
 };
 
@@ -101,6 +111,48 @@ Result<Image> filterProbe(const Image& src, Layout from, Layout to, long long n,
 // quadrature at `directions` random output texels (fixed seed).
 Result<FilterResult> filterProbeMeasured(const Image& src, Layout from, Layout to, long long n,
                                          const FilterOptions& opt, bool report, int directions = 32);
+
+// ---- mip chains (CONVENTIONS.md, "Mip levels of a prefiltered specular cube")
+//
+// Level k of M has size parameter n >> k (cube layouts: face size) and
+// perceptual roughness p_k = mipRoughness(k, M, mapping), t = k / (M - 1):
+//   linear    p = t, as glTF (KHR_materials / the sample viewer's
+//             roughness * (mips - 1) lookup).
+//   filament  p = 1 - sqrt(1 - t): the level-to-roughness map of Filament's
+//             cmgen (tools/cmgen/src/cmgen.cpp, iblRoughnessPrefilter:
+//             lod = level / (numLevels - 1), perceptualRoughness =
+//             lodToPerceptualRoughness(lod) = (sqrt(a^2 + 4 b lod) - a) / (2 b)
+//             with a = 2, b = -1), the inverse of the renderer's
+//             perceptualRoughnessToLod: lod / (M - 1) = p (2 - p). (Older
+//             cmgen versions used p = t, i.e. linear.)
+// Level 0 has p = 0 and is plain conversion (the zero-width limit), with
+// either method. The kernel parameter of level k > 0 (mipLevelOptions):
+//   ggx    roughness p_k;
+//   phong  exponent e = 1 / w^2 and gauss sharpness k = 1 / w^2, with w =
+//          filterKernelWidthRad of GGX at p_k: the lobe of the same angular
+//          width as the GGX lobe of the level (p = 1: e = k = 0.60);
+//   irradiance (and chrome) have no chain: an error.
+enum class MipMapping { linear, filament };
+std::optional<MipMapping> parseMipMapping(std::string_view name);
+const char* mipMappingName(MipMapping m);
+double mipRoughness(int level, int levels, MipMapping mapping);
+// The largest number of levels of layout `to` at size parameter n:
+// 1 + floor(log2 n), less any trailing level whose size the layout refuses
+// (latlong stops at 2 x 1). 0 when n itself is refused.
+int maxMipLevels(Layout to, long long n);
+// The options of a level of perceptual roughness p > 0 (see above).
+FilterOptions mipLevelOptions(const FilterOptions& opt, double roughness);
+
+// The chain, levels from 0 (largest). n = 0: defaultSizeParameter.
+Result<std::vector<Image>> filterMipChain(const Image& src, Layout from, Layout to, long long n, int levels,
+                                          MipMapping mapping, const FilterOptions& opt);
+// ... and with report = true one FilterReport per level (mipLevel set):
+// levels > 0 against the reference quadrature as filterProbeMeasured;
+// level 0 (conversion) against a 16 x 16 Jacobian-weighted average of the
+// bilinear source over each measured texel (the area average it stands for).
+Result<std::vector<FilterResult>> filterMipChainMeasured(const Image& src, Layout from, Layout to, long long n,
+                                                         int levels, MipMapping mapping, const FilterOptions& opt,
+                                                         bool report, int directions = 32);
 
 // The reference quadrature at one direction m (file directions), every source
 // texel, double precision: for tests and the report. rgb receives 3 values.

@@ -14,6 +14,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "ibl/error.h"
 #include "ibl/image.h"
@@ -66,5 +67,21 @@ struct WriteReport {
 Result<WriteReport> writeImage(const std::string& path, const Image& img, const WriteOptions& opt = {});
 // Writes a probe; for `faces`, `path` is a pattern with "%s" and img is a vstrip.
 Result<WriteReport> writeProbe(const std::string& path, const Image& img, Layout layout, const WriteOptions& opt = {});
+// Writes a mip chain, levels[k] = level k, each an image of `layout`; level k
+// gets opt.metadata with levelMetadata[k] (when given) added over it.
+//   * `path` with "%d": one file per level, every "%d" replaced by the level
+//     number (and "%s" by the face names for `faces`).
+//   * otherwise one multi-part EXR, part k = level k (named "level<k>", its
+//     own header, so per-level metadata; display window = level 0's). Not a
+//     tiled MIP-mapped EXR: OpenEXR's MIP levels share one header and always
+//     run down to 1 x 1 (a chain stopping at N >> (M-1) is an incomplete
+//     file whose smaller tiles are missing), so they can carry neither the
+//     per-level roughness nor a chain of M levels. readImage reads part 0.
+// Everything is written to temporary names first and renamed at the end, as
+// writeProbe: a failure leaves no file behind.
+// The file name of level k of a "%d" pattern (every "%d" replaced by k).
+std::string mipLevelPath(const std::string& pattern, int level);
+Result<WriteReport> writeProbeMips(const std::string& path, const std::vector<Image>& levels, Layout layout,
+                                   const WriteOptions& opt = {}, const std::vector<Metadata>& levelMetadata = {});
 
 }  // namespace ibl
