@@ -1,10 +1,14 @@
-// `ibl filter IN OUT --kernel phong|gauss|ggx|irradiance [--exponent E]
-//  [--sharpness K] [--roughness R] [--to LAYOUT] [--size N]
+// `ibl filter IN OUT --kernel phong|gauss|ggx|irradiance|chrome [--exponent E]
+//  [--sharpness K] [--roughness R] [--threshold T --sky RGB --ground RGB
+//  --horizon-width DEG] [--to LAYOUT] [--size N]
 //  [--mips M [--mip-mapping linear|filament]]
 //  [--method fast|reference] [--report] [--format F] [--quiet]`:
 // a prefiltered probe (library: ibl/filter.h). --report prints one JSON line
 // on stdout measuring the result against the reference quadrature at 32
 // random output texels.
+// chrome (filter.h): the lights (luminance >= T x mean), blurred by the vMF
+// lobe of sharpness K (default 8: ~20 degrees), plus the horizon gradient
+// from --ground to --sky over +-DEG around the horizon.
 // --mips M: a chain of M levels, level k of size N >> k, its roughness from
 // --mip-mapping (default linear; filter.h has the mappings and the phong /
 // gauss parameter of a level); --roughness, --exponent and --sharpness are
@@ -32,7 +36,7 @@ namespace {
 
 struct FilterArgs {
     std::string in, out, kernel, to = "vstrip", from, size, method = "fast", format, mips, mipMapping;
-    std::string exponent, sharpness, roughness;
+    std::string exponent, sharpness, roughness, threshold, sky, ground, horizonWidth;
     bool report = false, quiet = false;
 };
 
@@ -122,22 +126,43 @@ int runFilterChain(const FilterArgs& a, const FilterOptions& o, const MipArgs& m
 
 int runFilter(const FilterArgs& a) {
     auto kernel = parseFilterKernel(a.kernel);
-    if (!kernel) usageError("--kernel: unknown kernel '" + a.kernel + "' (expected phong, gauss, ggx or irradiance)");
+    if (!kernel)
+        usageError("--kernel: unknown kernel '" + a.kernel + "' (expected phong, gauss, ggx, irradiance or chrome)");
     auto method = parseFilterMethod(a.method);
     if (!method) usageError("--method: unknown method '" + a.method + "' (expected fast or reference)");
     FilterOptions o;
     o.kernel = *kernel;
     o.method = *method;
-    auto param = [&](const char* name, const std::string& text, FilterKernel owner, double& field) {
-        if (text.empty()) return;
-        if (*kernel != owner) usageError(std::string(name) + " applies only to --kernel " + filterKernelName(owner));
-        field = parseNumberOption(name, text);
+    // an option of one kernel (or two) given to another is a usage error
+    auto applies = [&](const char* name, const std::string& text, FilterKernel owner, FilterKernel also) {
+        if (text.empty()) return false;
+        if (*kernel != owner && *kernel != also)
+            usageError(std::string(name) + " applies only to --kernel " + filterKernelName(owner) +
+                       (also != owner ? std::string(" or ") + filterKernelName(also) : std::string()));
+        return true;
     };
-    param("--exponent", a.exponent, FilterKernel::phong, o.exponent);
-    param("--sharpness", a.sharpness, FilterKernel::gauss, o.sharpness);
-    param("--roughness", a.roughness, FilterKernel::ggx, o.roughness);
+    auto param = [&](const char* name, const std::string& text, FilterKernel owner, FilterKernel also,
+                     double& field) {
+        if (applies(name, text, owner, also)) field = parseNumberOption(name, text);
+    };
+    using K = FilterKernel;
+    if (o.kernel == K::chrome) o.sharpness = kChromeSharpness;
+    param("--exponent", a.exponent, K::phong, K::phong, o.exponent);
+    param("--sharpness", a.sharpness, K::gauss, K::chrome, o.sharpness);
+    param("--roughness", a.roughness, K::ggx, K::ggx, o.roughness);
+    param("--threshold", a.threshold, K::chrome, K::chrome, o.chrome.lightThreshold);
+    param("--horizon-width", a.horizonWidth, K::chrome, K::chrome, o.chrome.horizon.widthDeg);
+    if (applies("--sky", a.sky, K::chrome, K::chrome)) o.chrome.horizon.sky = parseRgbOption("--sky", a.sky);
+    if (applies("--ground", a.ground, K::chrome, K::chrome))
+        o.chrome.horizon.ground = parseRgbOption("--ground", a.ground);
     if (o.kernel == FilterKernel::phong && !(o.exponent > 0)) usageError("--exponent must be > 0");
-    if (o.kernel == FilterKernel::gauss && !(o.sharpness > 0)) usageError("--sharpness must be > 0");
+    if ((o.kernel == K::gauss || o.kernel == K::chrome) && !(o.sharpness > 0)) usageError("--sharpness must be > 0");
+    if (o.kernel == K::chrome && !(o.chrome.lightThreshold > 0)) usageError("--threshold must be > 0");
+    if (o.kernel == K::chrome && !(o.chrome.horizon.widthDeg > 0 && o.chrome.horizon.widthDeg <= 90))
+        usageError("--horizon-width must be in (0, 90] degrees");
+    for (const auto& c : {o.chrome.horizon.sky, o.chrome.horizon.ground})
+        for (double v : c)
+            if (!(v >= 0)) usageError("--sky and --ground must be non-negative");
     if (o.kernel == FilterKernel::ggx && !(o.roughness > 0 && o.roughness <= 1))
         usageError("--roughness must be in (0, 1]");
     const Layout to = parseLayoutOption("--to", a.to);
@@ -188,9 +213,19 @@ Action setupFilter(CLI::App& sub) {
     auto a = std::make_shared<FilterArgs>();
     sub.add_option("IN", a->in, "input probe (a pattern with %s for --from faces)")->required();
     sub.add_option("OUT", a->out, "output probe")->required();
-    sub.add_option("--kernel", a->kernel, "phong, gauss, ggx or irradiance")->required()->type_name("KERNEL");
+    sub.add_option("--kernel", a->kernel, "phong, gauss, ggx, irradiance or chrome")->required()->type_name("KERNEL");
     sub.add_option("--exponent", a->exponent, "phong exponent e > 0 (default 64)")->type_name("E");
-    sub.add_option("--sharpness", a->sharpness, "gauss (vMF) sharpness k > 0 (default 100)")->type_name("K");
+    sub.add_option("--sharpness", a->sharpness, "gauss (vMF) sharpness k > 0 (default 100; chrome: the blotch blur, "
+                   "default 8)")->type_name("K");
+    sub.add_option("--threshold", a->threshold,
+                   "chrome: a texel is a light when its luminance is >= T times the mean (default 8)")
+        ->type_name("T");
+    sub.add_option("--sky", a->sky, "chrome: horizon gradient colour above (default 0: no gradient)")
+        ->type_name("R,G,B");
+    sub.add_option("--ground", a->ground, "chrome: horizon gradient colour below (default 0)")->type_name("R,G,B");
+    sub.add_option("--horizon-width", a->horizonWidth,
+                   "chrome: half-width of the gradient band around the horizon, degrees (default 15)")
+        ->type_name("DEG");
     sub.add_option("--roughness", a->roughness, "ggx perceptual roughness in (0, 1] (default 0.3)")->type_name("R");
     sub.add_option("--to", a->to, "output layout (default vstrip): " + layoutNameList())->type_name("LAYOUT");
     sub.add_option("--from", a->from, "input layout (default: from the file's attributes, else its aspect ratio)")

@@ -18,6 +18,7 @@ using nlohmann::json;
 struct SynthArgs {
     std::string kind, out, to = "latlong", size = "512", format;
     std::string value, gradient, direction, halfAngle, radiance, sky, cells, sh;
+    std::string seed, count, sharpness, ground, horizonWidth;
     bool quiet = false;
 };
 
@@ -35,10 +36,15 @@ const std::vector<KindOption>& kindOptions() {
         {"--gradient", &SynthArgs::gradient, {K::linear}},
         {"--direction", &SynthArgs::direction, {K::linear, K::cap, K::sunsky}},
         {"--half-angle", &SynthArgs::halfAngle, {K::cap, K::sunsky}},
-        {"--radiance", &SynthArgs::radiance, {K::cap, K::sunsky}},
-        {"--sky", &SynthArgs::sky, {K::cap, K::sunsky}},
+        {"--radiance", &SynthArgs::radiance, {K::cap, K::sunsky, K::chrome}},
+        {"--sky", &SynthArgs::sky, {K::cap, K::sunsky, K::chrome}},
         {"--cells", &SynthArgs::cells, {K::checker}},
         {"--sh", &SynthArgs::sh, {K::sh}},
+        {"--seed", &SynthArgs::seed, {K::chrome}},
+        {"--count", &SynthArgs::count, {K::chrome}},
+        {"--sharpness", &SynthArgs::sharpness, {K::chrome}},
+        {"--ground", &SynthArgs::ground, {K::chrome}},
+        {"--horizon-width", &SynthArgs::horizonWidth, {K::chrome}},
     };
     return table;
 }
@@ -120,6 +126,21 @@ SynthParams synthParams(const SynthArgs& a, SynthKind kind) {
         if (cells < 1 || cells > (1 << 20)) usageError("--cells must be between 1 and 1048576");
         p.checkerCells = static_cast<int>(cells);
     }
+    if (!a.seed.empty()) p.seed = static_cast<unsigned long long>(parseSizeOption("--seed", a.seed));
+    if (!a.count.empty()) {
+        long long count = parseSizeOption("--count", a.count);
+        if (count < 0 || count > 1000) usageError("--count must be between 0 and 1000");
+        p.blotchCount = static_cast<int>(count);
+    }
+    if (!a.sharpness.empty()) {
+        p.blotchSharpness = parseNumberOption("--sharpness", a.sharpness);
+        if (!(p.blotchSharpness > 0)) usageError("--sharpness must be > 0");
+    }
+    if (!a.ground.empty()) p.ground = parseRgbOption("--ground", a.ground);
+    if (!a.horizonWidth.empty()) {
+        p.horizonWidthDeg = parseNumberOption("--horizon-width", a.horizonWidth);
+        if (!(p.horizonWidthDeg > 0 && p.horizonWidthDeg <= 90)) usageError("--horizon-width must be in (0, 90] degrees");
+    }
     if (kind == SynthKind::sh) {
         if (a.sh.empty()) usageError("kind sh needs --sh FILE.json or a comma list of coefficients");
         p.sh = parseShOption(a.sh);
@@ -138,7 +159,8 @@ Metadata synthMetadata(const SynthArgs& a, SynthKind kind) {
 
 int runSynth(const SynthArgs& a) {
     auto kind = parseSynthKind(a.kind);
-    if (!kind) usageError("unknown kind '" + a.kind + "' (expected constant, linear, cap, sunsky, checker, sh or axes)");
+    if (!kind)
+        usageError("unknown kind '" + a.kind + "' (expected constant, linear, cap, sunsky, checker, sh, axes or chrome)");
     Layout to = parseLayoutOption("--to", a.to);
     long long n = parseSizeOption("--size", a.size);
     (void)unwrap(layoutImageSize(to, n), kExitUsage, "--size");
@@ -167,7 +189,7 @@ int runSynth(const SynthArgs& a) {
 
 Action setupSynth(CLI::App& sub) {
     auto a = std::make_shared<SynthArgs>();
-    sub.add_option("KIND", a->kind, "constant, linear, cap, sunsky, checker, sh or axes")->required();
+    sub.add_option("KIND", a->kind, "constant, linear, cap, sunsky, checker, sh, axes or chrome")->required();
     sub.add_option("OUT", a->out, "output probe (a pattern with %s for --to faces)")->required();
     sub.add_option("--to", a->to, "layout (default latlong): " + layoutNameList())->type_name("LAYOUT");
     sub.add_option("--size", a->size, "cube face edge for cube layouts, image width otherwise (default 512)")
@@ -178,8 +200,18 @@ Action setupSynth(CLI::App& sub) {
     sub.add_option("--direction", a->direction, "linear axis, cap or sun centre (default 0,1,0)")->type_name("X,Y,Z");
     sub.add_option("--half-angle", a->halfAngle, "cap or sun half-angle in degrees (default 10; sun 0.135)")
         ->type_name("DEG");
-    sub.add_option("--radiance", a->radiance, "cap or sun radiance")->type_name("R,G,B");
-    sub.add_option("--sky", a->sky, "cap: value outside; sunsky: zenith sky radiance")->type_name("R,G,B");
+    sub.add_option("--radiance", a->radiance, "cap or sun radiance; chrome: blotch energy scale (default 0.5)")
+        ->type_name("R,G,B");
+    sub.add_option("--sky", a->sky, "cap: value outside; sunsky: zenith sky radiance; chrome: gradient above")
+        ->type_name("R,G,B");
+    sub.add_option("--seed", a->seed, "chrome: random seed of the blotches (default 1)")->type_name("S");
+    sub.add_option("--count", a->count, "chrome: number of blotches (default 6)")->type_name("N");
+    sub.add_option("--sharpness", a->sharpness, "chrome: blotch vMF sharpness scale (default 8: ~20 degrees)")
+        ->type_name("K");
+    sub.add_option("--ground", a->ground, "chrome: gradient colour below the horizon (default 0.02)")
+        ->type_name("R,G,B");
+    sub.add_option("--horizon-width", a->horizonWidth, "chrome: gradient band half-width in degrees (default 15)")
+        ->type_name("DEG");
     sub.add_option("--cells", a->cells, "checker: cells around the equator (default 256)")->type_name("N");
     sub.add_option("--sh", a->sh, "sh: coefficients, a JSON file or a comma list (grey or r,g,b each)")
         ->type_name("FILE|LIST");

@@ -149,7 +149,8 @@ struct Kernel {
     double operator()(double c) const {
         switch (kind) {
             case FilterKernel::phong: return c > 0 ? std::exp(e * (std::log(c) - logRef)) : 0.0;
-            case FilterKernel::gauss: return std::exp(k * (c - cRef));
+            case FilterKernel::gauss:
+            case FilterKernel::chrome: return std::exp(k * (c - cRef));
             case FilterKernel::ggx: {
                 if (c <= 0) return 0.0;
                 double nh2 = 0.5 * (1.0 + c), d = nh2 * (a2 - 1.0) + 1.0;
@@ -159,7 +160,7 @@ struct Kernel {
         }
         return 0.0;
     }
-    bool needsRef() const { return kind == FilterKernel::phong || kind == FilterKernel::gauss; }
+    bool needsRef() const { return kind != FilterKernel::ggx && kind != FilterKernel::irradiance; }
 };
 
 Kernel makeKernel(const FilterOptions& o) {
@@ -265,6 +266,18 @@ Status validate(const Image& src, Layout from, const FilterOptions& o) {
             if (!(o.roughness > 0 && o.roughness <= 1)) return bad("roughness (0, 1]", o.roughness);
             break;
         case FilterKernel::irradiance: break;
+        case FilterKernel::chrome: {
+            if (!(o.sharpness > 0 && std::isfinite(o.sharpness))) return bad("chrome blur sharpness (> 0)", o.sharpness);
+            const ChromeOptions& c = o.chrome;
+            if (!(c.lightThreshold > 0 && std::isfinite(c.lightThreshold)))
+                return bad("chrome light threshold (> 0)", c.lightThreshold);
+            if (!(c.horizon.widthDeg > 0 && c.horizon.widthDeg <= 90))
+                return bad("chrome horizon width (0, 90] degrees", c.horizon.widthDeg);
+            for (double v : {c.horizon.sky[0], c.horizon.sky[1], c.horizon.sky[2], c.horizon.ground[0],
+                             c.horizon.ground[1], c.horizon.ground[2]})
+                if (!(v >= 0 && std::isfinite(v))) return bad("chrome horizon colour value (>= 0)", v);
+            break;
+        }
     }
     if (!(o.levelFraction > 0)) return bad("levelFraction", o.levelFraction);
     return okStatus();
@@ -440,6 +453,7 @@ std::optional<FilterKernel> parseFilterKernel(std::string_view s) {
     if (s == "gauss") return FilterKernel::gauss;
     if (s == "ggx") return FilterKernel::ggx;
     if (s == "irradiance") return FilterKernel::irradiance;
+    if (s == "chrome") return FilterKernel::chrome;
     return std::nullopt;
 }
 const char* filterKernelName(FilterKernel k) {
@@ -448,6 +462,7 @@ const char* filterKernelName(FilterKernel k) {
         case FilterKernel::gauss: return "gauss";
         case FilterKernel::ggx: return "ggx";
         case FilterKernel::irradiance: return "irradiance";
+        case FilterKernel::chrome: return "chrome";
     }
     return "?";
 }
@@ -461,7 +476,8 @@ const char* filterMethodName(FilterMethod m) { return m == FilterMethod::fast ? 
 double filterKernelWidthRad(const FilterOptions& o) {
     switch (o.kernel) {
         case FilterKernel::phong: return 1.0 / std::sqrt(o.exponent);
-        case FilterKernel::gauss: return 1.0 / std::sqrt(o.sharpness);
+        case FilterKernel::gauss:
+        case FilterKernel::chrome: return 1.0 / std::sqrt(o.sharpness);
         case FilterKernel::ggx: return 2.0 * o.roughness * o.roughness * std::sqrt(std::sqrt(2.0) - 1.0);
         case FilterKernel::irradiance: return 1.0;
     }
@@ -475,6 +491,18 @@ std::string filterParameterText(const FilterOptions& o) {
         case FilterKernel::gauss: std::snprintf(buf, sizeof buf, "k=%.9g", o.sharpness); break;
         case FilterKernel::ggx: std::snprintf(buf, sizeof buf, "p=%.9g", o.roughness); break;
         case FilterKernel::irradiance: break;
+        case FilterKernel::chrome: {
+            const ChromeHorizon& h = o.chrome.horizon;
+            std::snprintf(buf, sizeof buf, "k=%.9g threshold=%.9g", o.sharpness, o.chrome.lightThreshold);
+            std::string text = buf;
+            if (h.sky != h.ground || h.sky != std::array<double, 3>{0, 0, 0}) {
+                char more[160];
+                std::snprintf(more, sizeof more, " sky=%g,%g,%g ground=%g,%g,%g width=%g", h.sky[0], h.sky[1], h.sky[2],
+                              h.ground[0], h.ground[1], h.ground[2], h.widthDeg);
+                text += more;
+            }
+            return text;
+        }
     }
     return buf;
 }
@@ -503,13 +531,136 @@ Status filterReferenceAt(const Image& src, Layout from, const dvec3& m, const Fi
     return okStatus();
 }
 
+// ---- chrome -----------------------------------------------------------------
+
+std::array<double, 3> chromeHorizonRadiance(const ChromeHorizon& h, const dvec3& w) {
+    const double y = glm::length(w) > 0 ? w.y / glm::length(w) : 0.0;
+    const double t = std::clamp(0.5 + 0.5 * y / std::sin(h.widthDeg * kPiD / 180.0), 0.0, 1.0);
+    const double s = t * t * (3.0 - 2.0 * t);
+    return {h.ground[0] + (h.sky[0] - h.ground[0]) * s, h.ground[1] + (h.sky[1] - h.ground[1]) * s,
+            h.ground[2] + (h.sky[2] - h.ground[2]) * s};
+}
+
+Result<Image> chromeLights(const Image& src, Layout from, double threshold, double* energyFraction) {
+    if (src.empty() || src.channels < 3) return makeError("filter: empty source image");
+    if (auto s = checkLayoutSize(from, src.width, src.height); !s) return s.error();
+    if (!(threshold > 0 && std::isfinite(threshold))) return makeError("filter: chrome light threshold must be > 0");
+    LayoutMap map(from, src.width, src.height);
+    auto luminance = [](const float* p) { return 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]; };
+    auto usable = [](const float* p) { return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]); };
+    double total = 0, area = 0;
+    for (int j = 0; j < src.height; ++j)
+        for (int i = 0; i < src.width; ++i) {
+            const double sr = map.texelSolidAngle(i, j);
+            if (!(sr > 0) || !usable(src.at(i, j))) continue;
+            total += sr * luminance(src.at(i, j));
+            area += sr;
+        }
+    const double cut = threshold * (area > 0 ? total / area : 0.0);
+    Image lights(src.width, src.height, src.channels, 0.0f);
+    double kept = 0;
+    for (int j = 0; j < src.height; ++j)
+        for (int i = 0; i < src.width; ++i) {
+            const float* p = src.at(i, j);
+            const double sr = map.texelSolidAngle(i, j);
+            if (src.channels == 4) lights.at(i, j)[3] = p[3];
+            if (!(sr > 0) || !usable(p) || !(luminance(p) >= cut) || !(cut > 0)) continue;
+            std::copy_n(p, 3, lights.at(i, j));
+            kept += sr * luminance(p);
+        }
+    if (energyFraction) *energyFraction = total > 0 ? kept / total : 0.0;
+    return lights;
+}
+
+namespace {
+
+// The chrome kernel: the lights, blurred by the normalised vMF lobe, plus
+// the horizon gradient at each texel centre (see filter.h). The lights are
+// few (texels >= threshold x mean), so the blur is the exact sum over them
+// at full resolution, with the lobe's analytic normalisation
+//     B(m) = sum_s L_s Omega_s k / (2 pi (1 - exp(-2k))) exp(k (m.w_s - 1)),
+// whose integral over the sphere is exactly the lights' energy sum L_s Omega_s
+// (a pyramid level would move a hot texel by up to half a coarse texel,
+// a relative error of k sin(theta) h / 2 in the lobe's tail). Cost: output
+// texels x light texels.
+Result<FilterResult> filterChrome(const Image& src, Layout from, Layout to, long long n, const FilterOptions& opt,
+                                  bool report, int directions) {
+    if (auto s = validate(src, from, opt); !s) return s.error();
+    const auto t0 = std::chrono::steady_clock::now();
+    auto lights = chromeLights(src, from, opt.chrome.lightThreshold);
+    if (!lights) return lights.error();
+    if (n == 0) n = defaultSizeParameter(from, src.width, src.height, to);
+    auto size = layoutImageSize(to, n);
+    if (!size) return size.error();
+    struct Light {
+        dvec3 w;
+        double rgbSr[3];
+    };
+    std::vector<Light> list;
+    LayoutMap srcMap(from, lights->width, lights->height);
+    for (int j = 0; j < lights->height; ++j)
+        for (int i = 0; i < lights->width; ++i) {
+            const float* p = lights->at(i, j);
+            const double sr = srcMap.texelSolidAngle(i, j);
+            dvec3 w;
+            if (!(p[0] > 0 || p[1] > 0 || p[2] > 0) || !(sr > 0) || !srcMap.texelDirection(i, j, w)) continue;
+            list.push_back({glm::normalize(w), {p[0] * sr, p[1] * sr, p[2] * sr}});
+        }
+    const double k = opt.sharpness, norm = k / (2.0 * kPiD * -std::expm1(-2.0 * k));
+    Image img(size->width, size->height, hasEmptyTexels(to) ? 4 : 3);
+    LayoutMap map(to, img.width, img.height);
+    detail::parallelEachRow(img.height, opt.exec, [&](int j) {
+        for (int i = 0; i < img.width; ++i) {
+            dvec3 m;
+            if (!map.texelValid(i, j) || !map.texelDirection(i, j, m)) continue;
+            m = glm::normalize(m);
+            double sum[3] = {0, 0, 0};
+            for (const Light& l : list) {
+                const double w = std::exp(k * (glm::dot(m, l.w) - 1.0));
+                for (int c = 0; c < 3; ++c) sum[c] += w * l.rgbSr[c];
+            }
+            const std::array<double, 3> g = chromeHorizonRadiance(opt.chrome.horizon, m);
+            float* p = img.at(i, j);
+            for (int c = 0; c < 3; ++c) p[c] = static_cast<float>(norm * sum[c] + g[c]);
+            if (img.channels == 4) p[3] = 1.0f;
+        }
+    });
+    FilterResult r{std::move(img), std::nullopt};
+    if (!report) return r;
+    Plan plan;
+    plan.path = "lights";
+    FilterReport rep = startReport(opt, plan, seconds(t0));
+    // against the reference quadrature of the same blur over every texel of
+    // the lights image (discrete normalisation), plus the same gradient
+    FilterOptions blur = opt;
+    blur.kernel = FilterKernel::gauss;
+    const Level all = buildLevel(*lights, from, false);
+    const std::vector<Ring> reference = referenceRings(all);
+    const Kernel kern = makeKernel(blur);
+    measure(r.image, to, directions, rep, [&](int, int, const dvec3& m, double* ref) {
+        quadrature(reference, m, kern, ref);
+        const std::array<double, 3> g = chromeHorizonRadiance(opt.chrome.horizon, m);
+        for (int c = 0; c < 3; ++c) ref[c] += g[c];
+    });
+    r.report = rep;
+    return r;
+}
+
+}  // namespace
+
 Result<Image> filterProbe(const Image& src, Layout from, Layout to, long long n, const FilterOptions& opt) {
+    if (opt.kernel == FilterKernel::chrome) {
+        auto r = filterProbeMeasured(src, from, to, n, opt, false);
+        if (!r) return r.error();
+        return std::move(r->image);
+    }
     Plan plan;
     return filterImpl(src, from, to, n, opt, plan);
 }
 
 Result<FilterResult> filterProbeMeasured(const Image& src, Layout from, Layout to, long long n,
                                          const FilterOptions& opt, bool report, int directions) {
+    if (opt.kernel == FilterKernel::chrome) return filterChrome(src, from, to, n, opt, report, directions);
     Plan plan;
     const auto t0 = std::chrono::steady_clock::now();
     auto img = filterImpl(src, from, to, n, opt, plan);

@@ -46,6 +46,7 @@
 #include <cmath>
 #include <cstdio>
 #include <iterator>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -54,6 +55,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include "ibl/filter.h"
 #include "ibl/sh.h"
 #include "maps.h"
 
@@ -74,7 +76,7 @@ constexpr double kConeSafety = 1.25;
 constexpr int kMinCapSamples = 8, kMaxSamples = 2048, kCheckerSamples = 16, kRimSamples = 16, kMaxRimSamples = 512;
 constexpr int kMaxUserSupersample = 1024;
 
-const char* const kKindNames[] = {"constant", "linear", "cap", "sunsky", "checker", "sh", "axes"};
+const char* const kKindNames[] = {"constant", "linear", "cap", "sunsky", "checker", "sh", "axes", "chrome"};
 
 dvec3 toVec(const Rgb& c) { return {c[0], c[1], c[2]}; }
 double dot3(const dvec3& a, const dvec3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
@@ -173,6 +175,7 @@ public:
         if (kind == SynthKind::cap || kind == SynthKind::sunsky)
             caps_.push_back({dir_, p.halfAngleDeg * kDeg, toVec(p.radiance), kind == SynthKind::sunsky});
         if (kind == SynthKind::axes) addAxesCaps();
+        if (kind == SynthKind::chrome) addBlotches();
     }
 
     SynthKind kind() const { return kind_; }
@@ -186,6 +189,7 @@ public:
             case SynthKind::sunsky: return skyModel(sky_, w.y);
             case SynthKind::checker: return checker(w);
             case SynthKind::sh: return shSum(w);
+            case SynthKind::chrome: return chrome(w);
             case SynthKind::cap:
             case SynthKind::axes: return sky_;
         }
@@ -216,6 +220,31 @@ private:
         caps_.push_back({detail::normalizeSafe({1, 2, 3}), 6.0 * kDeg, {1, 1, 1}, false});
     }
 
+    // chrome: seeded blotches (synth.h)
+    struct Blotch {
+        dvec3 direction, energy;
+        double sharpness, norm;
+    };
+    void addBlotches() {
+        std::mt19937_64 rng(p_.seed);
+        auto uniform = [&] { return static_cast<double>(rng() >> 11) * 0x1.0p-53; };
+        for (int b = 0; b < p_.blotchCount; ++b) {
+            const double y = uniform(), phi = kTwoPi * uniform(), r = std::sqrt(std::max(0.0, 1.0 - y * y));
+            const double scale = 0.5 + uniform(), k = p_.blotchSharpness * std::exp2(uniform() - 0.5);
+            blotches_.push_back({{r * std::sin(phi), y, r * std::cos(phi)}, scale * toVec(p_.radiance), k,
+                                 k / (kTwoPi * -std::expm1(-2.0 * k))});
+        }
+        horizon_.sky = p_.sky;
+        horizon_.ground = p_.ground;
+        horizon_.widthDeg = p_.horizonWidthDeg;
+    }
+    dvec3 chrome(const dvec3& w) const {
+        const Rgb g = chromeHorizonRadiance(horizon_, w);
+        dvec3 L(g[0], g[1], g[2]);
+        for (const Blotch& b : blotches_) L += b.energy * (b.norm * std::exp(b.sharpness * (dot3(w, b.direction) - 1.0)));
+        return L;
+    }
+
     dvec3 checker(const dvec3& w) const {
         dvec2 uv = detail::dirToLatlong(w);
         int cells = p_.checkerCells;
@@ -239,6 +268,8 @@ private:
     int shOrder_;
     std::vector<dvec3> sh_;
     std::vector<Cap> caps_;
+    std::vector<Blotch> blotches_;
+    ChromeHorizon horizon_;
 };
 
 // ---- texel integration ------------------------------------------------------
@@ -582,6 +613,16 @@ Status checkParams(SynthKind kind, const SynthParams& p) {
             return okStatus();
         }
         case SynthKind::axes: return checkRadiance(name, "background (sky)", p.sky);
+        case SynthKind::chrome:
+            if (p.blotchCount < 0 || p.blotchCount > 1000)
+                return makeError("synth chrome: count " + std::to_string(p.blotchCount) + " is outside [0, 1000]");
+            if (!(p.blotchSharpness > 0 && std::isfinite(p.blotchSharpness)))
+                return makeError("synth chrome: sharpness " + num(p.blotchSharpness) + " must be > 0");
+            if (!(p.horizonWidthDeg > 0 && p.horizonWidthDeg <= 90))
+                return makeError("synth chrome: horizon width " + num(p.horizonWidthDeg) + " degrees is outside (0, 90]");
+            if (Status s = checkRadiance(name, "radiance", p.radiance); !s) return s;
+            if (Status s = checkRadiance(name, "sky", p.sky); !s) return s;
+            return checkRadiance(name, "ground", p.ground);
     }
     return okStatus();
 }
@@ -607,6 +648,11 @@ SynthParams synthDefaults(SynthKind kind) {
         p.halfAngleDeg = 0.135;
         p.radiance = {1e5, 1e5, 1e5};
         p.sky = {0.4, 0.6, 1.0};
+    }
+    if (kind == SynthKind::chrome) {
+        p.radiance = {0.5, 0.5, 0.5};
+        p.sky = {0.2, 0.25, 0.35};
+        p.ground = {0.02, 0.02, 0.02};
     }
     return p;
 }

@@ -51,7 +51,26 @@ grep -q 'ibl:roughness = 1$' "$LOG/stdout" || die "level 2 of 3 is not roughness
 grep -q 'ibl:mipMapping = filament' "$LOG/stdout" || die "no ibl:mipMapping"
 ok "lv_0..2, level 2 roughness 1, mapping filament"
 
+step "chrome of a constant probe: no lights, only the gradient: integral 2 pi (sky + ground)"
+expect_ok "$IBL" filter c.exr chrome.exr --kernel chrome --size 8 --sky 0.3,0.4,0.6 --ground 0.1 --report --quiet
+grep -q '"kernel": "chrome"' "$LOG/stdout" || die "chrome report"
+expect_integral chrome.exr "$(awk 'BEGIN { p = 2 * atan2(0, -1); printf "%.12g %.12g %.12g", p * 0.4, p * 0.5, p * 0.7 }')" 1e-3
+expect_ok "$IBL" info chrome.exr
+grep -q 'ibl:filterParameter = k=8 threshold=8 sky=0.3,0.4,0.6 ground=0.1,0.1,0.1 width=15' "$LOG/stdout" ||
+    die "chrome parameters not in the metadata"
+ok "chrome metadata"
+
+step "chrome of a sun over a sky: the sun's energy (2 pi (1 - cos 2 deg) 1000) in the blotch, the sky gone"
+expect_ok "$IBL" synth cap sun.exr --direction 0.3,1,0.2 --half-angle 2 --radiance 1000 --sky 0.2 --size 256 --quiet
+expect_ok "$IBL" filter sun.exr sunchrome.exr --kernel chrome --size 16 --quiet
+expect_integral sunchrome.exr "$(awk 'BEGIN { p = atan2(0, -1); v = 2 * p * (1 - cos(2 * p / 180)) * 1000; printf "%.12g %.12g %.12g", v, v, v }')" 2e-2
+
 step "usage errors"
+expect_error 2 "--threshold" "$IBL" filter c.exr m.exr --kernel ggx --threshold 4
+expect_error 2 "--threshold" "$IBL" filter c.exr m.exr --kernel chrome --threshold 0
+expect_error 2 "--sky" "$IBL" filter c.exr m.exr --kernel phong --sky 1
+expect_error 2 "--horizon-width" "$IBL" filter c.exr m.exr --kernel chrome --horizon-width 100
+expect_error 2 "chrome" "$IBL" filter c.exr m.exr --kernel chrome --mips 3
 expect_error 2 "--mips" "$IBL" filter c.exr m.exr --kernel ggx --mips 0 --size 16
 expect_error 2 "at most 5 levels" "$IBL" filter c.exr m.exr --kernel ggx --mips 6 --size 16
 expect_error 2 "--mip-mapping" "$IBL" filter c.exr m.exr --kernel ggx --mips 3 --mip-mapping cubic

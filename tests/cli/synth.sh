@@ -55,6 +55,18 @@ expect_error 2 "--value" "$IBL" synth axes bad.exr --value 1
 expect_error 2 "--direction" "$IBL" synth linear bad.exr --direction 0,0,0
 expect_error 2 "--value" "$IBL" synth constant bad.exr --value 1,2
 
+step "chrome: deterministic for a seed, different across seeds, gradient integral 2 pi (sky + ground)"
+expect_ok "$IBL" synth chrome ch1.exr --size 64 --seed 7 --count 4
+expect_ok "$IBL" synth chrome ch1b.exr --size 64 --seed 7 --count 4
+expect_ok "$IBL" synth chrome ch2.exr --size 64 --seed 8 --count 4
+expect_similar ch1.exr ch1b.exr 0
+( expect_similar ch1.exr ch2.exr 1e-3 ) >/dev/null 2>&1 && die "seeds 7 and 8 gave the same chrome map"
+ok "seed 7 != seed 8"
+expect_ok "$IBL" synth chrome ch0.exr --size 64 --count 0 --sky 0.3 --ground 0.1
+expect_integral ch0.exr "$(awk -v p=$PI -v OFMT=%.15g 'BEGIN { v = 2 * p * 0.4; print v, v, v }')" 1e-4
+expect_error 2 "--seed" "$IBL" synth constant bad.exr --seed 3
+expect_error 2 "--count" "$IBL" synth chrome bad.exr --count 5000
+
 step "output formats"
 expect_ok "$IBL" synth constant f.hdr --size 64 --value 0.5
 expect_ok "$IBL" synth constant f.png --size 64 --value 0.5

@@ -33,6 +33,7 @@
 //   * Threads and progress through FilterOptions::exec (rows of the output).
 //   * Errors: a Result with a one-line message (bad parameters, sizes).
 #pragma once
+#include <array>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -45,13 +46,44 @@
 
 namespace ibl {
 
-enum class FilterKernel { phong, gauss, ggx, irradiance };
+enum class FilterKernel { phong, gauss, ggx, irradiance, chrome };
 enum class FilterMethod { fast, reference };
 
 std::optional<FilterKernel> parseFilterKernel(std::string_view name);
 const char* filterKernelName(FilterKernel k);
 std::optional<FilterMethod> parseFilterMethod(std::string_view name);
 const char* filterMethodName(FilterMethod m);
+
+// The soft horizon gradient of chrome maps (the chrome kernel and `ibl synth
+// chrome`): with s = smoothstep(-1, 1, w.y / sin(widthDeg)) (0 below the
+// band, 1 above, 3t^2 - 2t^3 in between),
+//     G(w) = ground + (sky - ground) s.
+// sky = ground = 0 (the default) is no gradient.
+struct ChromeHorizon {
+    std::array<double, 3> sky{0, 0, 0}, ground{0, 0, 0};
+    double widthDeg = 15.0;  // half-width of the band around the horizon, (0, 90]
+};
+std::array<double, 3> chromeHorizonRadiance(const ChromeHorizon& h, const dvec3& w);
+
+// The chrome kernel ("chrome mapping": an environment of very blurred light
+// blotches, unrelated to the scene, that makes a surface read as chrome):
+//   1. lights: the texels whose luminance (Rec.709 Y) is >= lightThreshold
+//      times the probe's mean luminance (exact solid angles); every other
+//      texel is set to 0;
+//   2. blotches: the lights blurred by the gauss (vMF) kernel of sharpness
+//      FilterOptions::sharpness (set it for chrome: the CLI's default is
+//      kChromeSharpness = 8, a lobe of standard deviation 1/sqrt(8) = 20
+//      degrees). The kernel is normalised, so the blotches hold the lights'
+//      energy (to the fast path's error). Over the whole sphere (no
+//      supportCutoff): a blotch map is mostly the tails of a few lobes;
+//   3. plus the horizon gradient G(w) at each texel centre.
+// --report measures step 2 against the reference quadrature of the same
+// blur (step 3 is analytic).
+inline constexpr double kChromeSharpness = 8.0;
+struct ChromeOptions {
+    double lightThreshold = 8.0;  // > 0, times the mean luminance
+    ChromeHorizon horizon;
+};
 
 struct FilterOptions {
     FilterKernel kernel = FilterKernel::phong;
@@ -64,6 +96,7 @@ struct FilterOptions {
     double levelFraction = 1.0 / 8.0;
     // fast: relative weight below which a source texel is outside the kernel's support.
     double supportCutoff = 1e-6;
+    ChromeOptions chrome;  // kernel chrome (its blur sharpness is `sharpness`)
     ExecOptions exec;
 };
 
@@ -71,9 +104,11 @@ struct FilterOptions {
 // texels against): phong 1/sqrt(e), gauss 1/sqrt(k) (the standard deviation
 // of the lobe's small-angle Gaussian), ggx 2 alpha sqrt(sqrt(2) - 1) (the
 // half width at half maximum of D in the reflected direction, ~1.29 alpha),
-// irradiance 1.
+// irradiance 1, chrome as gauss.
 double filterKernelWidthRad(const FilterOptions& opt);
-// "e=64", "k=100", "p=0.3" or "" (irradiance): the kernel's parameter for metadata.
+// "e=64", "k=100", "p=0.3", "" (irradiance) or "k=8 threshold=8" (chrome;
+// with a gradient also "sky=r,g,b ground=r,g,b width=15"): the kernel's
+// parameter for metadata.
 std::string filterParameterText(const FilterOptions& opt);
 
 // What the fast path did and how far it is from the reference.
@@ -142,6 +177,11 @@ double mipRoughness(int level, int levels, MipMapping mapping);
 int maxMipLevels(Layout to, long long n);
 // The options of a level of perceptual roughness p > 0 (see above).
 FilterOptions mipLevelOptions(const FilterOptions& opt, double roughness);
+
+// Lights of the chrome kernel (step 1 above): src with every texel under the
+// threshold set to 0. energyFraction receives their share of the probe's
+// luminance integral (may be null).
+Result<Image> chromeLights(const Image& src, Layout from, double threshold, double* energyFraction = nullptr);
 
 // The chain, levels from 0 (largest). n = 0: defaultSizeParameter.
 Result<std::vector<Image>> filterMipChain(const Image& src, Layout from, Layout to, long long n, int levels,

@@ -21,6 +21,17 @@
 //             -Y magenta (1,0,1), +Z blue (0,0,1), -Z yellow (1,1,0), and a
 //             white (1,1,1) marker cap of 6 degrees around normalize(1,2,3).
 //             Any rotation or mirror moves a colour.
+//   chrome    a chrome map (filter.h, kernel chrome) without a probe:
+//             blotchCount normalised vMF lobes plus the horizon gradient
+//             G(w) from `ground` to `sky` (chromeHorizonRadiance, band
+//             +-horizonWidthDeg):
+//               L(w) = sum_i E_i k_i / (2 pi (1 - exp(-2 k_i))) exp(k_i (d_i.w - 1)) + G(w).
+//             From std::mt19937_64(seed), four uniforms u1..u4 in [0, 1) a
+//             blotch (53-bit doubles from the raw output, the same on every
+//             platform): d_i uniform over the upper hemisphere (y = u1,
+//             azimuth 2 pi u2), E_i = radiance * (0.5 + u3) (its energy,
+//             radiance x sr), k_i = blotchSharpness * 2^(u4 - 0.5).
+//             Integral over the sphere: sum_i E_i + integral of G.
 // Images have 3 channels, or 4 when the layout has empty texels (alpha 1 on
 // texels with data, 0 and black RGB elsewhere); Layout::faces gives the
 // vstrip image.
@@ -40,7 +51,7 @@ namespace ibl {
 
 using Rgb = std::array<double, 3>;
 
-enum class SynthKind { constant, linear, cap, sunsky, checker, sh, axes };
+enum class SynthKind { constant, linear, cap, sunsky, checker, sh, axes, chrome };
 std::optional<SynthKind> parseSynthKind(std::string_view name);
 const char* synthKindName(SynthKind k);
 
@@ -54,12 +65,19 @@ struct SynthParams {
     int checkerCells = 256;      // checker: cells around the equator (latlong cells of W / cells px)
     Rgb checkerDark{0, 0, 0};
     std::vector<Rgb> sh;         // sh: coefficients in index order
+    unsigned long long seed = 1;  // chrome: the blotches' random stream
+    int blotchCount = 6;          // chrome: blotches, 0 .. 1000
+    double blotchSharpness = 8.0; // chrome: vMF sharpness scale (1/sqrt(8) = 20 degrees)
+    Rgb ground{0, 0, 0};          // chrome: gradient colour below the horizon (sky: above)
+    double horizonWidthDeg = 15.0;  // chrome: gradient band half-width, (0, 90]
     int supersample = 0;         // 0 = automatic
 };
 
 // Parameters with the defaults of a kind: sunsky gets a 0.27-degree sun
 // (halfAngleDeg 0.135) of radiance 1e5 at 30 degrees elevation over a sky of
-// (0.4, 0.6, 1.0); the other kinds the SynthParams defaults.
+// (0.4, 0.6, 1.0); chrome blotches of radiance 0.5 over a gradient from
+// ground 0.02 to sky (0.2, 0.25, 0.35); the other kinds the SynthParams
+// defaults.
 SynthParams synthDefaults(SynthKind kind);
 
 // The analytic radiance at direction w (no texel averaging). sh uses the
