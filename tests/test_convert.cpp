@@ -5,10 +5,12 @@
 
 #include <chrono>
 #include <cstdio>
+#include <random>
 
 #include "ibl/convert.h"
 #include "ibl/orient.h"
 #include "maps.h"
+#include "sampler.h"
 #include "test_util.h"
 
 using namespace ibl;
@@ -254,6 +256,37 @@ TEST(Convert, TinyOutputsKeepEnergy) {
         ASSERT_TRUE(out.ok());
         EXPECT_NEAR(energy(*out, l) / e0, 1.0, 5e-3) << layoutName(l) << " " << n;
     }
+}
+
+// The latlong sampler's inverse (fastAtan2) puts a direction where the
+// convention's exact inverse (std::atan2 in double) does, to 1e-4 texels on
+// a 16K latlong, at random directions and near the poles and the seam.
+TEST(Convert, LatlongSamplerLocatesExactly) {
+    // located on a 64-wide latlong; the position error scales with the width
+    const int W = 64, H = W / 2;
+    const double toTexels16k = 16384.0 / W;
+    Image img(W, H, 3);
+    detail::LatlongSampler s(img, Layout::latlong);
+    std::mt19937_64 rng(3);
+    std::normal_distribution<double> g;
+    double worst = 0.0;
+    auto check = [&](dvec3 w) {
+        w = glm::normalize(w);
+        double lambda = std::atan2(w.x, w.z), beta = std::atan2(w.y, std::sqrt(w.x * w.x + w.z * w.z));
+        double x = (0.5 - lambda / (2 * kPi)) * W - 0.5, y = (0.5 - beta / kPi) * H - 0.5;
+        auto p = s.locate(w);
+        double dx = std::fabs(p.x - x);
+        dx = std::min(dx, std::fabs(dx - W));  // the seam: x and x - W are the same column
+        worst = std::max({worst, dx * toTexels16k, std::fabs(p.y - y) * toTexels16k});
+    };
+    for (int k = 0; k < 200000; ++k) check(dvec3(g(rng), g(rng), g(rng)));
+    for (int k = 0; k < 20000; ++k) {
+        check(dvec3(1e-4 * g(rng), 1.0, 1e-4 * g(rng)));   // at the poles
+        check(dvec3(1e-4 * g(rng), -1.0, 1e-4 * g(rng)));
+        check(dvec3(1e-6 * g(rng), g(rng), -1.0));          // at the seam (-Z)
+    }
+    std::printf("  latlong sampler: max position error %.3g texels at 16K\n", worst);
+    EXPECT_LT(worst, 1e-4);
 }
 
 TEST(Convert, DefaultSizes) {

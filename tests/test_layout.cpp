@@ -1,6 +1,8 @@
 // Layout maps: known directions, round trips, seams, exact solid angles.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "ibl/layout.h"
@@ -217,6 +219,37 @@ TEST(Layout, LatlongWrapAndPoles) {
     ASSERT_TRUE(m.toDirection(1e-12, 0.4, a));
     ASSERT_TRUE(m.toDirection(1 - 1e-12, 0.4, b));
     EXPECT_LT(glm::length(a - b), 1e-9);
+}
+
+// fastAtan2 (maps.h, the latlong inverse of the samplers) against
+// std::atan2 over the whole plane: a dense sweep of the circle at several
+// radii, random points, the axes and signed zeros. The documented bound is
+// 2e-8 rad (Abramowitz & Stegun 4.4.49; 1.4e-8 measured).
+TEST(Layout, FastAtan2WithinBound) {
+    double worst = 0.0;
+    auto check = [&](double y, double x) {
+        double e = std::fabs(detail::fastAtan2(y, x) - std::atan2(y, x));
+        if (e > kPi) e = std::fabs(e - 2 * kPi);  // +pi and -pi are the same angle
+        worst = std::max(worst, e);
+    };
+    const int n = 2000000;
+    for (double r : {1e-30, 1e-3, 1.0, 7.0, 1e12})
+        for (int k = 0; k < n; ++k) {
+            double a = 2 * kPi * (k + 0.5) / n;
+            check(r * std::sin(a), r * std::cos(a));
+        }
+    std::mt19937_64 rng(7);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (int k = 0; k < 1000000; ++k) check(u(rng), u(rng));
+    for (double y : {0.0, -0.0, 1.0, -1.0})
+        for (double x : {1.0, -1.0, 0.5, -0.5}) check(y, x);
+    for (double y : {1.0, -1.0}) check(y, 0.0);
+    std::printf("  fastAtan2: max |error| %.3g rad\n", worst);
+    EXPECT_LT(worst, 2e-8);
+    // the signs at the branch cut follow std::atan2
+    EXPECT_EQ(std::signbit(detail::fastAtan2(0.0, -1.0)), false);
+    EXPECT_EQ(std::signbit(detail::fastAtan2(-0.0, -1.0)), true);
+    EXPECT_NEAR(detail::fastAtan2(-0.0, -1.0), -kPi, 1e-15);
 }
 
 TEST(Layout, SizesAndErrors) {

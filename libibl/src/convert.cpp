@@ -226,6 +226,57 @@ void texelExtentsAnalytic(Layout to, int W, int H, int j, const dvec3& wc, doubl
     }
 }
 
+// Centre direction and angular extents (lenU, lenV, radians) of output
+// texel (i, j); false where the texel holds no data (extents left at -1).
+// Any layout: through LayoutMap and texelExtentsAnalytic.
+struct MapCentres {
+    static constexpr bool kMayHaveRim = true;
+    const LayoutMap* map;
+    Layout to;
+    bool at(int i, int j, dvec3& w, double& lenU, double& lenV) const {
+        const int W = map->width(), H = map->height();
+        if (!map->toDirection(texelCentre(i, W), texelCentre(j, H), w)) return false;
+        texelExtentsAnalytic(to, W, H, j, w, lenU, lenV);
+        return true;
+    }
+};
+
+// Cube layouts: texel (li, lj) of every face is at the same face-plane point
+// (a, b), the face only permuting and signing the axes (kFaceBasis), so the
+// direction and the extents come straight from (a, b): no layout switch per
+// texel and no face lookup from the direction. Same formulas as
+// LayoutMap::toDirection and texelExtentsAnalytic (equal up to rounding).
+struct CubeCentres {
+    static constexpr bool kMayHaveRim = false;
+    const CubeGrid* grid;
+    int N;
+    double invN;
+    signed char face[6][6];  // face in grid cell [row][col], -1 for none
+    CubeCentres(Layout to, int W, int H) : grid(&cubeGrid(to)), N(cubeFaceSize(to, W, H)), invN(1.0 / N) {
+        for (auto& r : face)
+            for (signed char& f : r) f = -1;
+        for (int f = 0; f < 6; ++f) face[grid->cells[f].row][grid->cells[f].col] = static_cast<signed char>(f);
+    }
+    bool at(int i, int j, dvec3& w, double& lenU, double& lenV) const {
+        const int col = i / N, row = j / N;
+        const int f = face[row][col];
+        if (f < 0) return false;
+        int li = i - col * N, lj = j - row * N;
+        if (grid->cells[f].rotated180) {
+            li = N - 1 - li;
+            lj = N - 1 - lj;
+        }
+        const double a = (2 * li + 1) * invN - 1.0, b = (2 * lj + 1) * invN - 1.0;
+        const double invLen = 1.0 / std::sqrt(1.0 + a * a + b * b);
+        const FaceBasis& fb = kFaceBasis[f];
+        w = (fb.axis + a * fb.right + b * fb.down) * invLen;
+        const double scale = 2.0 * invN * (invLen * invLen);
+        lenU = scale * std::sqrt(1.0 + b * b);
+        lenV = scale * std::sqrt(1.0 + a * a);
+        return true;
+    }
+};
+
 int wantedLevel(double texelLen, double srcLen) {
     double k = std::floor(std::log2(texelLen / (kLevelRatio * srcLen)));
     return static_cast<int>(std::clamp(k, 0.0, 30.0));
@@ -253,33 +304,63 @@ int estimateMaxLevel(const Sampler& s, const TexelJob& job, Layout to) {
     return best;
 }
 
+// What a first pass over a row of a tile finds for each texel's centre
+// (see convertInto): its direction and extents and, for samplers that
+// locate in a separate step, where the centre falls in the source.
 template <class Sampler>
-void convertTexel(const std::vector<Sampler>& levels, const TexelJob& job, Layout to, int i, int j, float* out,
-                  int outC) {
+struct SourcePoint {
+    struct type {};
+};
+template <class Sampler>
+    requires requires { typename Sampler::Point; }
+struct SourcePoint<Sampler> {
+    using type = typename Sampler::Point;
+};
+template <class Sampler>
+struct TexelCentre {
+    static constexpr bool kLocated = requires { typename Sampler::Point; };
+    bool valid = false;
+    dvec3 w;
+    double lenU = -1, lenV = -1;
+    typename SourcePoint<Sampler>::type src{};
+};
+
+template <class Sampler, class Centres>
+void findCentre(const Sampler& s, const TexelJob& job, const Centres& centres, int i, int j, TexelCentre<Sampler>& c) {
+    c.valid = centres.at(i, j, c.w, c.lenU, c.lenV);
+    if constexpr (TexelCentre<Sampler>::kLocated)
+        if (c.valid) c.src = s.locate(toFile(job, c.w));
+}
+
+template <class Sampler, class Centres>
+void convertTexel(const std::vector<Sampler>& levels, const TexelJob& job, const TexelCentre<Sampler>& tc, Layout to,
+                  int i, int j, float* out, int outC) {
+    // the hot mask is read at the texel coordinates the located centre gives
+    static_assert(TexelCentre<Sampler>::kLocated || !requires { Sampler::kHasTexelCoords; });
     const Sampler& s = levels[0];
     const LayoutMap& dm = *job.dst;
     const int W = dm.width(), H = dm.height();
-    const double uc = texelCentre(i, W), vc = texelCentre(j, H);
-    dvec3 wc;
-    bool centre = dm.toDirection(uc, vc, wc);
-    bool rim = isDiscLayout(to) && straddlesRim(to, H, i, j);
+    const dvec3 wc = tc.w;
+    double lenU = tc.lenU, lenV = tc.lenV;
+    const bool centre = tc.valid;
+    bool rim = Centres::kMayHaveRim && isDiscLayout(to) && straddlesRim(to, H, i, j);
     if (!centre && !rim) {  // no data here (cross cell, outside the disc)
         for (int c = 0; c < outC; ++c) out[c] = 0.0f;
         return;
     }
     float rgb[3] = {0, 0, 0};
     double srcSr = 0.0;
-    double lenU = -1, lenV = -1;
     bool hot = true;  // over a hot source block (or a source without a mask)
     if (centre) {
         double sx = 0, sy = 0;
-        if constexpr (requires { Sampler::kHasTexelCoords; }) {
-            s.sample(toFile(job, wc), rgb, srcSr, sx, sy);
-            hot = job.hot->at(sx, sy);
+        if constexpr (TexelCentre<Sampler>::kLocated) {
+            s.bilinear(tc.src, rgb);
+            srcSr = tc.src.texelSr;
+            sx = tc.src.x;
+            sy = tc.src.y;
         } else {
             s.sample(toFile(job, wc), rgb, srcSr);
         }
-        texelExtentsAnalytic(to, W, H, j, wc, lenU, lenV);
         if (lenU < 0) {  // octahedral: measured from the corners, floored by the mean texel size
             texelExtents(dm, to, i, j, lenU, lenV);
             const double mean = std::sqrt(4.0 * kPi) / W;
@@ -289,7 +370,10 @@ void convertTexel(const std::vector<Sampler>& levels, const TexelJob& job, Layou
         const double lenMax = std::max(lenU, lenV), srcLenC = std::sqrt(srcSr);
         // upsampling, or up to two source texels where the source is smooth
         // (no hot block): one bilinear tap
-        if (!rim && (lenMax <= kSingleTap * srcLenC || (!hot && lenMax <= kSmoothSingleTap * srcLenC))) {
+        const bool upsampling = lenMax <= kSingleTap * srcLenC;
+        if constexpr (requires { Sampler::kHasTexelCoords; })
+            if (!upsampling) hot = job.hot->at(sx, sy);  // only read when it decides
+        if (!rim && (upsampling || (!hot && lenMax <= kSmoothSingleTap * srcLenC))) {
             out[0] = rgb[0], out[1] = rgb[1], out[2] = rgb[2];
             if (outC == 4) out[3] = 1.0f;
             return;
@@ -302,7 +386,7 @@ void convertTexel(const std::vector<Sampler>& levels, const TexelJob& job, Layou
         if (nearestDiscDirection(dm, to, i, j, w)) s.sample(toFile(job, w), rgb, srcSr);
     }
     double srcLen = std::sqrt(std::max(srcSr, 1e-300));
-    double isoLen = centre ? std::sqrt(dm.jacobian(uc, vc) / (double(W) * H)) : 0.0;
+    double isoLen = centre ? std::sqrt(dm.jacobian(texelCentre(i, W), texelCentre(j, H)) / (double(W) * H)) : 0.0;
     if (lenU <= 0) lenU = isoLen;
     if (lenV <= 0) lenV = isoLen;
     // Source level: texels about 1/kLevelRatio of the output texel, so the
@@ -378,6 +462,36 @@ void convertTexel(const std::vector<Sampler>& levels, const TexelJob& job, Layou
     if (outC == 4) out[3] = 1.0f;
 }
 
+// Converts every texel of dst, in tiles of kTile x kTile output texels
+// (bands of kTile rows across threads): a tile's source footprint is
+// compact, so taps hit the cache even where output rows sweep across source
+// rows (cube faces over a latlong's poles). cost: inner iterations per texel.
+template <class Sampler, class Centres>
+void convertTiles(const std::vector<Sampler>& levels, const TexelJob& job, const Centres& centres, Layout to,
+                  double cost, const ExecOptions& exec, Image& dst) {
+    constexpr int kTile = 16;
+    const int outC = dst.channels;
+    const int bands = (dst.height + kTile - 1) / kTile;
+    parallelRows(bands, double(kTile) * dst.width * cost, exec, [&](int b0, int b1) {
+        for (int b = b0; b < b1; ++b) {
+            const int j0 = b * kTile, j1 = std::min(dst.height, j0 + kTile);
+            for (int i0 = 0; i0 < dst.width; i0 += kTile) {
+                const int i1 = std::min(dst.width, i0 + kTile);
+                for (int j = j0; j < j1; ++j) {
+                    // Two passes over the row: all centres first (the inverse
+                    // maps back to back), then the taps (their loads overlap):
+                    // 1.3x faster than texel by texel.
+                    TexelCentre<Sampler> tc[kTile];
+                    for (int i = i0; i < i1; ++i) findCentre(levels[0], job, centres, i, j, tc[i - i0]);
+                    float* row = dst.row(j);
+                    for (int i = i0; i < i1; ++i)
+                        convertTexel<Sampler, Centres>(levels, job, tc[i - i0], to, i, j, row + i * outC, outC);
+                }
+            }
+        }
+    });
+}
+
 double angularResolution(Layout l, int W, int H) {
     switch (l) {
         case Layout::latlong: return kTwoPi / W;
@@ -437,7 +551,6 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
     HotMask hotMask = from == Layout::latlong ? buildHotMask(src, kHotMaskRatio, true, opt.exec) : HotMask{};
     TexelJob job{&dm, &hotMask, glm::transpose(opt.worldFromFile), opt.worldFromFile != dmat3(1.0), opt.oversample,
                  opt.maxSubsamples};
-    const int outC = dst.channels;
     double linearRatio = std::sqrt(double(src.pixelCount()) / double(dst.pixelCount()));
     withSampler(src, from, [&](const auto& s0) {
         using S = std::decay_t<decltype(s0)>;
@@ -447,24 +560,11 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
         std::vector<S> levels;
         for (int k = 0; k < pyr.levels(); ++k) levels.emplace_back(pyr.level(k), from);
         double cost = std::min(double(kLevelRatio * kLevelRatio * 4), linearRatio * linearRatio * 4) + 1;
-        // Work in tiles of kTile x kTile output texels (bands of kTile rows
-        // across threads): a tile's source footprint is compact, so taps hit
-        // the cache even where output rows sweep across source rows (cube
-        // faces over a latlong's poles).
-        constexpr int kTile = 16;
-        const int bands = (dst.height + kTile - 1) / kTile;
-        parallelRows(bands, double(kTile) * dst.width * cost, opt.exec, [&](int b0, int b1) {
-            for (int b = b0; b < b1; ++b) {
-                const int j0 = b * kTile, j1 = std::min(dst.height, j0 + kTile);
-                for (int i0 = 0; i0 < dst.width; i0 += kTile) {
-                    const int i1 = std::min(dst.width, i0 + kTile);
-                    for (int j = j0; j < j1; ++j) {
-                        float* row = dst.row(j);
-                        for (int i = i0; i < i1; ++i) convertTexel(levels, job, to, i, j, row + i * outC, outC);
-                    }
-                }
-            }
-        });
+        // texel centres: cube layouts straight from the face table, others through LayoutMap
+        if (isCubeLayout(to))
+            convertTiles(levels, job, CubeCentres(to, dst.width, dst.height), to, cost, opt.exec, dst);
+        else
+            convertTiles(levels, job, MapCentres{&dm, to}, to, cost, opt.exec, dst);
     });
     return okStatus();
 }

@@ -21,6 +21,31 @@ inline dvec3 normalizeSafe(const dvec3& w) {
     return l2 > 0 ? w * (1.0 / std::sqrt(l2)) : dvec3(0, 0, 1);
 }
 
+// atan2 for the hot inverse maps (the latlong sampler takes two per tap).
+// One division gives t = min(|x|, |y|) / max(|x|, |y|) in [0, 1]; atan(t) is
+// the degree-17 odd polynomial of Abramowitz & Stegun 4.4.49 (Hastings),
+// |error| <= 2e-8 rad on [0, 1] (1.4e-8 measured, in double); the octant
+// reflections (pi/2 - r, pi - r, sign of y) are exact up to one rounding.
+// Whole plane: |fastAtan2(y, x) - std::atan2(y, x)| < 2e-8 rad (tested in
+// test_layout.cpp), 3x tighter than single-precision atan2f. atan2(0, 0)
+// gives 0 (+-0 by the sign of y); with x = -0 it gives +-0, not +-pi (a
+// latlong pole, where the longitude is arbitrary). Inputs must not be NaN.
+inline double fastAtan2(double y, double x) {
+    const double ax = std::fabs(x), ay = std::fabs(y);
+    const double hi = ax > ay ? ax : ay, lo = ax > ay ? ay : ax;
+    const double t = hi > 0.0 ? lo / hi : 0.0;
+    // p(z) = sum c_k z^k, z = t^2, by Estrin's scheme (half the dependency
+    // depth of Horner's: the latency is what a tap waits for)
+    const double z = t * t, z2 = z * z, z4 = z2 * z2;
+    const double p01 = -0.3333314528 + 0.1999355085 * z, p23 = -0.1420889944 + 0.1065626393 * z;
+    const double p45 = -0.0752896400 + 0.0429096138 * z, p67 = -0.0161657367 + 0.0028662257 * z;
+    const double p = (p01 + z2 * p23) + z4 * (p45 + z2 * p67);
+    double r = t + t * z * p;
+    if (ay > ax) r = 0.5 * std::numbers::pi - r;
+    if (x < 0.0) r = std::numbers::pi - r;
+    return std::copysign(r, y);
+}
+
 // ---- cube face table (OpenEXR orientation) --------------------------------
 struct FaceBasis {
     dvec3 axis, right, down;

@@ -32,7 +32,8 @@ inline void blend4(const float* p[4], const double w[4], float* out) {
 // floor to int; NaN and values beyond +-2^30 are clamped (no UB on bad input).
 inline int floorToInt(double x) {
     if (!(x > -1073741824.0 && x < 1073741824.0)) return x > 0 ? 1073741823 : -1073741824;
-    return static_cast<int>(std::floor(x));
+    const int t = static_cast<int>(x);  // towards zero, then down for negative non-integers
+    return t - (x < t);
 }
 
 // Texel (i, j) of a D x D disc holds trusted data when its centre is inside
@@ -60,29 +61,52 @@ struct LatlongSampler {
         if (i < 0) i += W;
         return img->at(i, j);
     }
-    // Continuous texel coordinates of w. Single-precision inverse: atan2f is
-    // within ~1e-7 rad everywhere (latitude from atan2f(y, hypot(x, z)), not
-    // asinf, which is ill-conditioned at the poles), so a tap lands within
-    // ~0.002 texels even on a 16K latlong, at half the cost of double.
-    void texelCoords(const dvec3& w, double& x, double& y) const {
-        float lambda = std::atan2(float(w.x), float(w.z));
-        float beta = std::atan2(float(w.y), std::hypot(float(w.x), float(w.z)));
-        x = (0.5 - double(lambda) * (1.0 / kTwoPi)) * W - 0.5;
-        y = (0.5 - double(beta) * (1.0 / kPi)) * H - 0.5;
+    // Continuous texel coordinates of w. fastAtan2 (maps.h) is within 2e-8
+    // rad everywhere (latitude from atan2(y, |(x, z)|), not asin, which is
+    // ill-conditioned at the poles), so a tap lands within ~1e-4 texels
+    // even on a 16K latlong; cheaper than std::atan2f (10% less CPU for a
+    // whole 4K latlong to 1024 cube conversion).
+    // Also gives cos(latitude) = |(x, z)| (for unit w).
+    void texelCoords(const dvec3& w, double& x, double& y, double& cosBeta) const {
+        cosBeta = std::sqrt(w.x * w.x + w.z * w.z);
+        const double lambda = fastAtan2(w.x, w.z);
+        const double beta = fastAtan2(w.y, cosBeta);
+        x = (0.5 - lambda * (1.0 / kTwoPi)) * W - 0.5;
+        y = (0.5 - beta * (1.0 / kPi)) * H - 0.5;
     }
     void sample(const dvec3& w, float* out, double& texelSr) const {
-        double x, y;
-        sample(w, out, texelSr, x, y);
+        const Point p = locate(w);
+        bilinear(p, out);
+        texelSr = p.texelSr;
     }
-    // ... also giving the continuous texel coordinates of w.
-    void sample(const dvec3& w, float* out, double& texelSr, double& x, double& y) const {
-        texelCoords(w, x, y);
-        int i0 = floorToInt(x), j0 = floorToInt(y);
-        double fx = x - i0, fy = y - j0;
-        const float* p[4] = {fetch(i0, j0), fetch(i0 + 1, j0), fetch(i0, j0 + 1), fetch(i0 + 1, j0 + 1)};
-        double wt[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
-        blend4(p, wt, out);
-        texelSr = texelSolidAngleAt(w);
+    // sample() in two steps, for loops that locate a batch of directions
+    // first, then tap them: the inverse maps run back to back and the
+    // taps' loads overlap instead of each waiting at the end of its own
+    // dependency chain.
+    struct Point {
+        double x, y;     // continuous texel coordinates
+        double texelSr;  // texelSolidAngleAt
+    };
+    Point locate(const dvec3& w) const {
+        Point p;
+        double cosBeta;
+        texelCoords(w, p.x, p.y, cosBeta);
+        p.texelSr = texelSolidAngleFromCos(cosBeta);
+        return p;
+    }
+    void bilinear(const Point& pt, float* out) const {
+        const int i0 = floorToInt(pt.x), j0 = floorToInt(pt.y);
+        const double fx = pt.x - i0, fy = pt.y - j0;
+        const double wt[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
+        if (i0 >= 0 && j0 >= 0 && i0 + 1 < W && j0 + 1 < H) {  // no wrap: one address
+            const float* p0 = img->at(i0, j0);
+            const float* p1 = img->at(i0, j0 + 1);
+            const float* p[4] = {p0, p0 + img->channels, p1, p1 + img->channels};
+            blend4(p, wt, out);
+        } else {
+            const float* p[4] = {fetch(i0, j0), fetch(i0 + 1, j0), fetch(i0, j0 + 1), fetch(i0 + 1, j0 + 1)};
+            blend4(p, wt, out);
+        }
     }
     // Texel size for footprints. Towards the poles latlong texels become
     // wedges, oversampled in longitude by 1 / cos(latitude) by
@@ -91,10 +115,12 @@ struct LatlongSampler {
     // ~35 taps per output texel there, for longitudinal detail that a
     // captured probe does not hold.)
     double texelSolidAngleAt(const dvec3& w) const {
-        double cb = std::max(std::sqrt(std::max(0.0, 1.0 - w.y * w.y)), 0.5);
-        return (kTwoPi / W) * (kPi / H) * cb;
+        return texelSolidAngleFromCos(std::sqrt(std::max(0.0, 1.0 - w.y * w.y)));
     }
-    static constexpr bool kHasTexelCoords = true;  // sample() can give the texel coordinates
+    double texelSolidAngleFromCos(double cosBeta) const {
+        return (kTwoPi / W) * (kPi / H) * std::max(cosBeta, 0.5);
+    }
+    static constexpr bool kHasTexelCoords = true;  // locate() gives the texel coordinates
     // The true (unfloored) smaller extent of the texel at w, radians: what a
     // hot feature near a pole must be sampled at.
     double minTexelLen(const dvec3& w) const {
