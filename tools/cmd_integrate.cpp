@@ -27,7 +27,7 @@ Action setupIntegrate(CLI::App& sub);
 namespace {
 
 struct IntegrateArgs {
-    std::string probe, from, brdf = "lambert", method = "mis", sampler = "random", heuristic = "power", sun = "auto";
+    std::string probe, from, brdf = "lambert", method = "mis", sampler = "sobol", heuristic = "power", sun = "auto";
     std::string albedo = "1", f0 = "0.04", normal, view, queries, badPixels = "error";
     double exponent = 64.0, roughness = 0.3;
     long long samples = 256;
@@ -245,7 +245,7 @@ Action setupIntegrate(CLI::App& sub) {
         ->type_name("M");
     sub.add_option("--samples", a->samples, "Monte Carlo samples per query (default 256)")->type_name("N");
     sub.add_option("--seed", a->seed, "seed of the sample points (default 1)")->type_name("S");
-    sub.add_option("--sampler", a->sampler, "random (default) or sobol (Owen-scrambled, 8 replicates)")
+    sub.add_option("--sampler", a->sampler, "sobol (default: Owen-scrambled, error from 8 replicates) or random")
         ->type_name("S");
     sub.add_option("--heuristic", a->heuristic, "mis weights: power (default) or balance")->type_name("H");
     sub.add_option("--sun", a->sun,

@@ -51,7 +51,8 @@
 //                    bilinearly at r, times F0 A + B from a DFG table
 //                    (dfgLookup below); phong: the Phong-filtered cube at r;
 //                    lambert: the irradiance cube at n.
-//   * Samplers: random (independent) or sobol (Owen-scrambled, sampling.h).
+//   * Samplers: sobol (default: Owen-scrambled, sampling.h) or random
+//     (independent).
 //     Standard error: random, the sample standard deviation over sqrt(N)
 //     (for mis, the two techniques' variances added); sobol, the spread of
 //     R = min(8, N) independently scrambled replicates of N/R points each
@@ -149,7 +150,7 @@ struct IntegrateOptions {
     IntegrateMethod method = IntegrateMethod::mis;
     int samples = 256;                 // MC: samples per query (>= 1)
     std::uint64_t seed = 1;
-    SamplerKind sampler = SamplerKind::random;
+    SamplerKind sampler = SamplerKind::sobol;  // lower error at equal time in every bench case but a few
     MisHeuristic heuristic = MisHeuristic::power;
     SunMode sun = SunMode::automatic;
     int shOrder = 8;                   // sh: 0 .. kShMaxOrder
