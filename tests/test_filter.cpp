@@ -247,6 +247,80 @@ TEST(FilterStiff, SunOverSkyFiniteNonNegative) {
         }
 }
 
+// The stiff and extreme inputs through the fast path: a 0.27-degree
+// sun of 1e5 over a sky of 0.5, an 8x4 latlong, a 1x1-face cube, a single hot
+// texel (1e6 over 0.1); Phong 1e5 and 1, Gaussian 2000, GGX 0.02 and 1.
+// Checks: finite and non-negative; no fireflies (every kernel is a
+// normalised average of the source, so no output texel exceeds the largest
+// source value); and for Phong and Gaussian, the solid-angle-weighted mean of
+// the map equals the probe's within 0.5% (a normalised symmetric lobe moves
+// light, never creates or loses it: integral over m of K(m.w) dm = 1).
+// Known gap, not asserted: a kernel narrower than an output texel is plain
+// conversion (filter.h), and conversion at 1:1 or upsampling reconstructs
+// bilinearly, which does not keep a lone hot texel's energy exactly:
+// measured +2.1% (single hot texel 64x32 -> 16^2), -0.6% (8x4 -> 16^2),
+// -1.4% (1x1 face -> 16^2). The energy check covers the wide kernel on every
+// probe and every kernel where the source is finer than the output.
+TEST(FilterStiff, ExtremeInputsKeepEnergyWithoutFireflies) {
+    struct Probe {
+        const char* name;
+        Image img;
+        Layout layout;
+    };
+    std::vector<Probe> probes;
+    {
+        SynthParams p = synthDefaults(SynthKind::sunsky);
+        p.radiance = {1e5, 1e5, 1e5};
+        p.sky = {0.5, 0.5, 0.5};
+        probes.push_back({"sun 1e5 over 0.5", synthesize(SynthKind::sunsky, p, Layout::latlong, 256).value(), Layout::latlong});
+        probes.push_back({"8x4 sunsky", synthesize(SynthKind::sunsky, p, Layout::latlong, 8).value(), Layout::latlong});
+        probes.push_back({"1x1-face cube", synthesize(SynthKind::sunsky, p, Layout::vstrip, 1).value(), Layout::vstrip});
+    }
+    {
+        Image hot(64, 32, 3, 0.1f);
+        float* t = hot.at(40, 9);
+        t[0] = t[1] = t[2] = 1e6f;
+        probes.push_back({"single hot texel", std::move(hot), Layout::latlong});
+    }
+    auto mean = [](const Image& img, Layout l) {
+        LayoutMap m(l, img.width, img.height);
+        double sum = 0.0, sr = 0.0;
+        for (int j = 0; j < img.height; ++j)
+            for (int i = 0; i < img.width; ++i) {
+                const double o = m.texelSolidAngle(i, j);
+                sum += o * img.at(i, j)[1];
+                sr += o;
+            }
+        return sum / sr;
+    };
+    const std::pair<FilterKernel, double> cases[] = {{FilterKernel::phong, 1e5}, {FilterKernel::phong, 1},
+                                                     {FilterKernel::gauss, 2000}, {FilterKernel::ggx, 0.02},
+                                                     {FilterKernel::ggx, 1}};
+    for (const Probe& pr : probes) {
+        double maxSrc = 0.0;
+        for (float v : pr.img.pixels) maxSrc = std::max(maxSrc, double(v));
+        const double srcMean = mean(pr.img, pr.layout);
+        for (auto [k, param] : cases) {
+            const Image out = mustFilter(pr.img, pr.layout, Layout::vstrip, 16, kernelOptions(k, param, FilterMethod::fast));
+            int bad = 0, fireflies = 0;
+            eachTexel(out, Layout::vstrip, [&](const dvec3&, const float* v) {
+                for (int c = 0; c < 3; ++c) {
+                    bad += !(std::isfinite(v[c]) && v[c] >= 0);
+                    fireflies += v[c] > maxSrc * (1 + 1e-6);
+                }
+            });
+            EXPECT_EQ(bad, 0) << pr.name << " " << filterKernelName(k) << " " << param;
+            EXPECT_EQ(fireflies, 0) << pr.name << " " << filterKernelName(k) << " " << param;
+            const bool narrow = (k == FilterKernel::phong && param > 100) || k == FilterKernel::gauss;
+            const bool finerSource = pr.img.width >= 128;
+            if ((k == FilterKernel::phong || k == FilterKernel::gauss) && (!narrow || finerSource)) {
+                const double m = mean(out, Layout::vstrip);
+                EXPECT_NEAR(m, srcMean, 5e-3 * srcMean) << pr.name << " " << filterKernelName(k) << " " << param;
+            }
+        }
+    }
+}
+
 TEST(FilterErrors, BadParameters) {
     Image src = synthesize(SynthKind::constant, SynthParams{}, Layout::latlong, 16).value();
     FilterOptions o;
