@@ -29,6 +29,21 @@
 // sorted into cells (a grid on each face of the cube around the centre) with
 // their bounding cones; a ring visits only the cells its annulus meets.
 //
+// Split (ggx). The rings still cost ~600 texels an octave at every output
+// texel, though the parts of the lobe beyond a few widths vary with m only on
+// their own scale. So W is split into a core and smooth bands (filter.h):
+// with T_R the C1 continuation of W inside R by its tangent in c,
+//     W = (W - T_R0) + sum_k (T_R(k-1) - T_Rk) + T_Rlast,
+// each part zero beyond its outer split, convex W keeps every part >= 0.
+// A band split at R has a filtered function that varies on the scale R, so
+// it is computed on a cube of texels R/6 and read bilinearly: the error of
+// interpolating a C1 function with a jump in its second derivative is
+// ~ (h/R)^2 / 8 times that jump, measured 3e-3 at forest p = 0.5 (R/4:
+// 7e-3). The core needs the fine source only out to 2 widths. Cost per
+// output texel: the core (~pi (2 s / (s/4))^2 = 200 texels) plus one
+// bilinear read per part; forest chain level 1 (p = 0.25, 128^2 cube):
+// 8.8 s -> 1.2 s CPU. Runs of 8 texels of a row share their candidate cells.
+//
 // Stability: phong and gauss weights are computed relative to the texel
 // nearest to m (log-domain difference), so e = 1e5 or k = 1e6 do not
 // underflow to 0 / 0.
@@ -138,15 +153,33 @@ Level buildLevel(const Image& img, Layout layout, bool cells) {
 
 // Weight as a function of c = m.w, relative to its value at cRef (phong,
 // gauss) so narrow lobes do not underflow; callers pass cRef = the largest c.
+enum class KernelPart { whole, core, band, tail };
+
 struct Kernel {
-    FilterKernel kind;
+    FilterKernel kind = FilterKernel::phong;
     double e = 1, k = 1, a2 = 1;
     double cRef = 1.0, logRef = 0.0;
+    // ggx split at c = cSplit (see splitKernel): tail = W for c <= cSplit and
+    // its tangent in c above; core = W - tail.
+    KernelPart part = KernelPart::whole;
+    struct Tangent {
+        double c = 1.0, w = 0.0, slope = 0.0;
+    } inner, outer;
     void setRef(double c) {
         cRef = c;
         logRef = kind == FilterKernel::phong && c > 0 ? std::log(c) : 0.0;
     }
+    double smooth(const Tangent& t, double c) const { return c <= t.c ? whole(c) : t.w + t.slope * (c - t.c); }
     double operator()(double c) const {
+        switch (part) {
+            case KernelPart::whole: return whole(c);
+            case KernelPart::core: return c <= inner.c ? 0.0 : whole(c) - smooth(inner, c);
+            case KernelPart::band: return c <= outer.c ? 0.0 : smooth(inner, c) - smooth(outer, c);
+            case KernelPart::tail: return smooth(inner, c);
+        }
+        return 0.0;
+    }
+    double whole(double c) const {
         switch (kind) {
             case FilterKernel::phong: return c > 0 ? std::exp(e * (std::log(c) - logRef)) : 0.0;
             case FilterKernel::gauss:
@@ -164,7 +197,8 @@ struct Kernel {
 };
 
 Kernel makeKernel(const FilterOptions& o) {
-    Kernel k{o.kernel};
+    Kernel k;
+    k.kind = o.kernel;
     k.e = o.exponent;
     k.k = o.sharpness;
     double alpha = o.roughness * o.roughness;
@@ -172,9 +206,44 @@ Kernel makeKernel(const FilterOptions& o) {
     return k;
 }
 
+// The ggx weight split at angle R from m into a tail that is C1 and smooth
+// on the scale R (W beyond R, W's tangent in c = m.w inside) and the core
+// W - tail, zero beyond R. dW/dc = W (1/c - (a2 - 1) / d) with
+// d = (1 + c)/2 (a2 - 1) + 1.
+Kernel::Tangent ggxTangent(const Kernel& k, double splitRad) {
+    Kernel::Tangent t;
+    t.c = std::cos(splitRad);
+    t.w = k.whole(t.c);
+    const double d = 0.5 * (1.0 + t.c) * (k.a2 - 1.0) + 1.0;
+    t.slope = t.w * (1.0 / t.c - (k.a2 - 1.0) / d);
+    return t;
+}
+
+// inner split at innerRad (core, band, tail), outer at outerRad (band).
+Kernel splitKernel(const FilterOptions& o, double innerRad, double outerRad, KernelPart part) {
+    Kernel k = makeKernel(o);
+    k.inner = ggxTangent(k, innerRad);
+    k.outer = ggxTangent(k, outerRad);
+    k.part = part;
+    return k;
+}
+
 // Smallest c with W(c) >= cutoff * W(1) (W increases with c for every kernel).
+// ggx: its tail is heavy (D ~ alpha^2 / theta_h^4): beyond the 1e-6 peak
+// cutoff it still holds ~1e-3 of the lobe at every alpha, which put dark
+// texels next to a bright sky 1-2% low at p = 0.05. So its support is set by
+// the lobe's mass instead: the sampling CDF of theta_h leaves
+// 1 - u = alpha^2 / (alpha^2 + tan^2 theta_h) beyond theta_h (the weight
+// D/4 (n.l) has at most that), kGgxTailMass = 1e-4 of it: tan theta_h =
+// alpha sqrt(1/kGgxTailMass - 1), theta = 2 theta_h, at most the hemisphere.
+constexpr double kGgxTailMass = 1e-4;
 double supportCos(const FilterOptions& o) {
     if (o.kernel == FilterKernel::irradiance) return 0.0;
+    if (o.kernel == FilterKernel::ggx) {
+        const double alpha = o.roughness * o.roughness;
+        const double thetaH = std::atan(alpha * std::sqrt(1.0 / kGgxTailMass - 1.0));
+        return std::max(0.0, std::cos(2.0 * thetaH));
+    }
     Kernel k = makeKernel(o);
     k.setRef(1.0);
     const double peak = k(1.0), target = o.supportCutoff * peak;
@@ -195,9 +264,33 @@ struct Ring {
     double inner, outer;  // rad
 };
 
-// Calls fn(t, c) for every texel t of the ring around m, c = m.w_t.
+// Whether cell may hold texel centres at an angle in (inner, outer] from m:
+// with d = angle(m, centre), rho = cell radius, not when d > outer + rho
+// (cell beyond the ring) or d <= inner - rho (inside it).
+bool cellMeetsRing(const Level::Cell& cell, const dvec3& m, double inner, double outer) {
+    const double cd = glm::dot(m, cell.centre);
+    if (outer + cell.radius < kPiD && cd < std::cos(outer) * cell.cosRadius - std::sin(outer) * cell.sinRadius)
+        return false;
+    if (inner > cell.radius && cd >= std::cos(inner) * cell.cosRadius + std::sin(inner) * cell.sinRadius) return false;
+    return true;
+}
+
+// The cells of the ring's level that meet the ring around any direction
+// within `spreadRad` of m (the ring widened by spreadRad): a candidate list
+// shared by a run of neighbouring output texels.
+std::vector<int> ringCells(const Ring& r, const dvec3& m, double spreadRad) {
+    std::vector<int> out;
+    const Level& lv = *r.level;
+    for (std::size_t k = 0; k < lv.cells.size(); ++k)
+        if (lv.cells.size() == 1 || cellMeetsRing(lv.cells[k], m, std::max(0.0, r.inner - spreadRad), r.outer + spreadRad))
+            out.push_back(static_cast<int>(k));
+    return out;
+}
+
+// Calls fn(t, c) for every texel t of the ring around m, c = m.w_t; only
+// the cells in `cells` when given (ringCells of a nearby direction).
 template <class Fn>
-void eachRingTexel(const Ring& r, const dvec3& m, Fn&& fn) {
+void eachRingTexel(const Ring& r, const dvec3& m, Fn&& fn, const std::vector<int>* cells = nullptr) {
     const Level& lv = *r.level;
     const double cosOuter = r.outer >= kPiD ? -2.0 : std::cos(r.outer), sinOuter = std::sin(r.outer);
     const double cosInner = r.inner > 0 ? std::cos(r.inner) : 2.0, sinInner = std::sin(r.inner);
@@ -205,24 +298,80 @@ void eachRingTexel(const Ring& r, const dvec3& m, Fn&& fn) {
     const double* Y = lv.y.data();
     const double* Z = lv.z.data();
     const bool cull = lv.cells.size() > 1;
-    for (const Level::Cell& cell : lv.cells) {
+    auto visit = [&](const Level::Cell& cell) {
         if (cull) {
             // with d = angle(m, centre), rho = cell radius: skip when
             // d > outer + rho (cell beyond the ring) or d <= inner - rho (inside it)
             const double cd = glm::dot(m, cell.centre);
-            if (r.outer + cell.radius < kPiD && cd < cosOuter * cell.cosRadius - sinOuter * cell.sinRadius) continue;
-            if (r.inner > cell.radius && cd >= cosInner * cell.cosRadius + sinInner * cell.sinRadius) continue;
+            if (r.outer + cell.radius < kPiD && cd < cosOuter * cell.cosRadius - sinOuter * cell.sinRadius) return;
+            if (r.inner > cell.radius && cd >= cosInner * cell.cosRadius + sinInner * cell.sinRadius) return;
         }
         for (std::size_t t = cell.begin; t < cell.end; ++t) {
             const double c = m.x * X[t] + m.y * Y[t] + m.z * Z[t];
             if (c >= cosOuter && c < cosInner) fn(t, c);
         }
-    }
+    };
+    if (cells)
+        for (int k : *cells) visit(lv.cells[k]);
+    else
+        for (const Level::Cell& cell : lv.cells) visit(cell);
 }
 
 // One output direction: sum over the rings of L W sr / sum W sr
 // (irradiance times pi). phong and gauss weights are taken relative to the
 // texel of the first ring nearest to m.
+// The unnormalised sums: num[c] = sum L W sr, returns sum W sr.
+// cells: per ring, its ringCells around a nearby direction (or null).
+double quadratureSums(const std::vector<Ring>& rings, const dvec3& m, const Kernel& kern, double* num,
+                      const std::vector<std::vector<int>>* cells = nullptr) {
+    double den = 0;
+    num[0] = num[1] = num[2] = 0;
+    for (std::size_t k = 0; k < rings.size(); ++k) {
+        const Level& lv = *rings[k].level;
+        eachRingTexel(
+            rings[k], m,
+            [&](std::size_t t, double c) {
+                const double w = kern(c) * lv.sr[t];
+                if (w == 0 || !std::isfinite(w)) return;
+                const float* p = &lv.rgb[3 * t];
+                num[0] += w * p[0], num[1] += w * p[1], num[2] += w * p[2];
+                den += w;
+            },
+            cells ? &(*cells)[k] : nullptr);
+    }
+    return den;
+}
+
+// Runs of kRunTexels output texels of a row share their candidate cells.
+constexpr int kRunTexels = 8;
+
+// Calls fn(i, m, cells) for every valid texel (i, j) of row j of `map`
+// (m its unit direction), with the candidate cells of each ring for its run.
+template <class Fn>
+void eachRowTexelWithCells(const LayoutMap& map, int j, const std::vector<Ring>& rings, Fn&& fn) {
+    std::vector<std::vector<int>> cells(rings.size());
+    for (int i0 = 0; i0 < map.width(); i0 += kRunTexels) {
+        const int i1 = std::min(map.width(), i0 + kRunTexels);
+        dvec3 dirs[kRunTexels];
+        bool ok[kRunTexels];
+        dvec3 sum(0.0);
+        for (int i = i0; i < i1; ++i) {
+            ok[i - i0] = map.texelValid(i, j) && map.texelDirection(i, j, dirs[i - i0]);
+            if (ok[i - i0]) dirs[i - i0] = glm::normalize(dirs[i - i0]), sum += dirs[i - i0];
+        }
+        if (!(glm::length(sum) > 0)) continue;
+        const dvec3 centre = glm::normalize(sum);
+        double spread = 0;
+        for (int i = i0; i < i1; ++i)
+            if (ok[i - i0]) spread = std::max(spread, std::acos(std::clamp(glm::dot(centre, dirs[i - i0]), -1.0, 1.0)));
+        // a run that wraps round a face edge may be wide: then no shared list
+        const bool share = spread < 0.5;
+        for (std::size_t k = 0; k < rings.size() && share; ++k) cells[k] = ringCells(rings[k], centre, spread + 1e-9);
+        for (int i = i0; i < i1; ++i)
+            if (ok[i - i0]) fn(i, dirs[i - i0], share ? &cells : nullptr);
+    }
+}
+
 void quadrature(const std::vector<Ring>& rings, const dvec3& m, Kernel kern, double* out) {
     if (kern.needsRef()) {
         double best = -2.0;
@@ -303,36 +452,124 @@ struct Plan {
 constexpr double kFirstRingWidths = 4.0;
 constexpr double kRingTexelFraction = 1.0 / 8.0;
 
-std::vector<Ring> fastRings(const Image& src, Layout from, double width, double support, const FilterOptions& o,
-                            std::vector<Level>& levels) {
-    const double firstTexel = o.levelFraction * width;
-    const double coarsest = std::max(firstTexel, kRingTexelFraction * support);
-    detail::Pyramid pyr = detail::buildPyramid(src, from, 30, o.exec);
-    // largest texel of each pyramid level, then the levels the rings use
-    std::vector<double> texelRad;
-    for (int k = 0; k < pyr.levels(); ++k) {
-        texelRad.push_back(maxTexelRad(pyr.level(k), from));
-        if (texelRad.back() > coarsest) break;
+// The source pyramid and its Levels, built on first use (the rings point into it).
+struct LevelCache {
+    const Image* src;
+    Layout from;
+    detail::Pyramid pyr;
+    std::vector<double> texelRad;  // largest texel of each level
+    std::vector<Level> levels;
+    LevelCache(const Image& s, Layout f, const ExecOptions& exec)
+        : src(&s), from(f), pyr(detail::buildPyramid(s, f, 30, exec)) {
+        for (int k = 0; k < pyr.levels(); ++k) texelRad.push_back(maxTexelRad(pyr.level(k), f));
+        levels.resize(texelRad.size());
     }
-    levels.assign(texelRad.size(), Level{});
     // the coarsest level whose texels are at most `texel` (level 0 if none)
-    auto pick = [&](double texel) {
+    const Level* pick(double texel) {
         std::size_t k = 0;
         while (k + 1 < texelRad.size() && texelRad[k + 1] <= texel) ++k;
         if (levels[k].size() == 0) levels[k] = buildLevel(pyr.level(static_cast<int>(k)), from, true);
         return &levels[k];
-    };
+    }
+};
+
+// Rings: the first, [0, firstOuter], over the level of firstTexel, then
+// doubling radii over levels of kRingTexelFraction of the inner radius.
+std::vector<Ring> fastRingsAt(LevelCache& cache, double firstTexel, double firstOuter, double support) {
     std::vector<Ring> rings;
-    double inner = 0.0, outer = std::min(support, kFirstRingWidths * width);
-    rings.push_back({pick(firstTexel), 0.0, outer});
+    double inner = 0.0, outer = std::min(support, firstOuter);
+    rings.push_back({cache.pick(firstTexel), 0.0, outer});
     while (outer < support) {
         inner = outer;
         outer = std::min(support, 2.0 * inner);
-        const Level* lv = pick(std::max(firstTexel, kRingTexelFraction * inner));
+        const Level* lv = cache.pick(std::max(firstTexel, kRingTexelFraction * inner));
         if (lv == rings.back().level) rings.back().outer = outer;
         else rings.push_back({lv, inner, outer});
     }
     return rings;
+}
+
+std::vector<Ring> fastRings(LevelCache& cache, double width, double support, const FilterOptions& o) {
+    return fastRingsAt(cache, o.levelFraction * width, kFirstRingWidths * width, support);
+}
+
+// The split ggx path (see the top of this file): core radius R0 in kernel
+// widths and its level (largest texel as a fraction of the width), grid
+// spacing of a band split at R as a fraction of R, a band's level as a
+// fraction of R, and the largest split radius.
+constexpr double kCoreWidths = 2.0;
+constexpr double kCoreLevelFraction = 1.0 / 4.0;
+constexpr double kBandGridFraction = 1.0 / 6.0;
+constexpr double kBandLevelFraction = 1.0 / 4.0;
+constexpr double kMaxSplitRad = 1.0;
+
+// One smooth part of the split: its sums on a vstrip cube of face nc.
+struct CoarsePart {
+    Image num, den;  // rgb sums; den in channel 0
+};
+
+CoarsePart coarseSums(const std::vector<Ring>& rings, const Kernel& kern, int nc, const ExecOptions& exec) {
+    CoarsePart part{Image(nc, 6 * nc, 3, 0.0f), Image(nc, 6 * nc, 3, 0.0f)};
+    LayoutMap coarse(Layout::vstrip, nc, 6 * nc);
+    ExecOptions quiet = exec;
+    quiet.progress = nullptr;
+    detail::parallelEachRow(6 * nc, quiet, [&](int j) {
+        eachRowTexelWithCells(coarse, j, rings, [&](int i, const dvec3& m, const std::vector<std::vector<int>>* cells) {
+            double num[3];
+            part.den.at(i, j)[0] = static_cast<float>(quadratureSums(rings, m, kern, num, cells));
+            for (int c = 0; c < 3; ++c) part.num.at(i, j)[c] = static_cast<float>(num[c]);
+        });
+    });
+    return part;
+}
+
+int coarseFace(double spacingRad) { return std::max(2, static_cast<int>(std::ceil(2.0 / spacingRad))); }
+
+Image filterSplit(const Image& src, Layout from, const LayoutMap& outMap, int outChannels, const FilterOptions& o,
+                  double width, Plan& plan) {
+    const double support = std::acos(std::clamp(supportCos(o), -1.0, 1.0));
+    LevelCache cache(src, from, o.exec);
+    double split = kCoreWidths * width;
+    const std::vector<Ring> coreRings = fastRingsAt(cache, kCoreLevelFraction * width, split, std::min(split, support));
+    const Kernel core = splitKernel(o, split, split, KernelPart::core);
+    plan.path = "split";
+    plan.level = static_cast<int>(coreRings.front().level - cache.levels.data());
+    plan.rings = static_cast<int>(coreRings.size());
+    std::vector<CoarsePart> parts;
+    // bands T(R) - T(2R) while 2R <= kMaxSplitRad and the band's grid has
+    // more than 2 texels a face, then the tail T(R)
+    while (2.0 * split <= std::min(kMaxSplitRad, support) && coarseFace(2.0 * split * kBandGridFraction) > 2) {
+        const std::vector<Ring> rings = fastRingsAt(cache, split * kBandLevelFraction, 2.0 * split, 2.0 * split);
+        parts.push_back(coarseSums(rings, splitKernel(o, split, 2.0 * split, KernelPart::band),
+                                   coarseFace(split * kBandGridFraction), o.exec));
+        plan.rings += static_cast<int>(rings.size());
+        split *= 2.0;
+    }
+    const std::vector<Ring> tailRings = fastRingsAt(cache, split * kBandLevelFraction, split, support);
+    parts.push_back(coarseSums(tailRings, splitKernel(o, split, split, KernelPart::tail),
+                               coarseFace(split * kBandGridFraction), o.exec));
+    plan.rings += static_cast<int>(tailRings.size());
+    std::vector<detail::CubeSampler> numAt, denAt;
+    for (const CoarsePart& cp : parts) numAt.emplace_back(cp.num, Layout::vstrip), denAt.emplace_back(cp.den, Layout::vstrip);
+    Image dst(outMap.width(), outMap.height(), outChannels);
+    detail::parallelEachRow(dst.height, o.exec, [&](int j) {
+        eachRowTexelWithCells(outMap, j, coreRings, [&](int i, const dvec3& m, const std::vector<std::vector<int>>* cells) {
+            double num[3];
+            double den = quadratureSums(coreRings, m, core, num, cells);
+            for (std::size_t k = 0; k < parts.size(); ++k) {
+                float tn[3], td[3];
+                double sr;
+                numAt[k].sample(m, tn, sr);
+                denAt[k].sample(m, td, sr);
+                for (int c = 0; c < 3; ++c) num[c] += tn[c];
+                den += td[0];
+            }
+            float* p = dst.at(i, j);
+            for (int c = 0; c < 3; ++c) p[c] = den > 0 ? static_cast<float>(std::max(0.0, num[c] / den)) : 0.0f;
+            if (dst.channels == 4) p[3] = 1.0f;
+        });
+    });
+    return dst;
 }
 
 Result<Image> filterImpl(const Image& src, Layout from, Layout to, long long n, const FilterOptions& o, Plan& plan) {
@@ -342,13 +579,14 @@ Result<Image> filterImpl(const Image& src, Layout from, Layout to, long long n, 
     if (!size) return size.error();
     LayoutMap outMap(to, size->width, size->height);
     const double width = filterKernelWidthRad(o);
+    double outTexelRad = 0.0;
     if (o.method == FilterMethod::fast) {
         // kernel narrower than the output texel (mean angular size): area average
         const double validSr = 4.0 * kPiD;
         long long valid = 0;
         for (int j = 0; j < size->height; ++j)
             for (int i = 0; i < size->width; ++i) valid += outMap.texelValid(i, j) ? 1 : 0;
-        const double outTexelRad = std::sqrt(validSr / std::max<long long>(valid, 1));
+        outTexelRad = std::sqrt(validSr / std::max<long long>(valid, 1));
         if (width < outTexelRad) {
             plan.path = "convert";
             ConvertOptions co;
@@ -356,13 +594,20 @@ Result<Image> filterImpl(const Image& src, Layout from, Layout to, long long n, 
             return convert(src, from, to, n, co);
         }
     }
+    if (o.method == FilterMethod::fast && o.kernel == FilterKernel::ggx) {
+        const double splitRad = kCoreWidths * width, coarseTexel = splitRad * kBandGridFraction;
+        if (splitRad <= kMaxSplitRad && coarseTexel >= 2.0 * outTexelRad)
+            return filterSplit(src, from, outMap, hasEmptyTexels(to) ? 4 : 3, o, width, plan);
+    }
     std::vector<Level> levels;
+    std::optional<LevelCache> cache;
     std::vector<Ring> rings;
     const Kernel kern = makeKernel(o);
     if (o.method == FilterMethod::fast) {
         const double support = std::acos(std::clamp(supportCos(o), -1.0, 1.0));
-        rings = fastRings(src, from, width, support, o, levels);
-        plan.level = static_cast<int>(rings.front().level - levels.data());
+        cache.emplace(src, from, o.exec);
+        rings = fastRings(*cache, width, support, o);
+        plan.level = static_cast<int>(rings.front().level - cache->levels.data());
         plan.rings = static_cast<int>(rings.size());
     } else {
         levels.push_back(buildLevel(src, from, false));

@@ -17,6 +17,31 @@
 //     forest.exr (1024 x 512 -> 32^2 cube): relative RMS against reference
 //     7e-4 (ggx 0.25), 2e-3 (ggx 0.5 and 1), 2.5e-4 (phong 64), 3.7e-4
 //     (gauss 100), 2e-3 (irradiance, level 4).
+//   * fast ggx (the split path), when 2 widths R0 = 2 s (s = kernel width)
+//     is <= 1 rad and R0 / 6 >= 2 output texels: W is split at the angles
+//     R_0 < R_1 = 2 R_0 < ... (R_k <= 1 rad) into parts that sum to W
+//     exactly. With T_R(c) = W(c) for c <= cos R and W's tangent in c above
+//     (C1, smooth on the scale R):
+//       core   W - T_{R0}, zero beyond R0: at every output texel, over the
+//              level of texels <= s/4;
+//       band k T_{R(k-1)} - T_{Rk}, zero beyond R_k, and the tail T_{Rlast}
+//              (out to the support): each on a vstrip cube of texels
+//              <= R/6 (R its inner split) over the level of texels <= R/4
+//              (then the rings), read bilinearly (seamless) at each texel.
+//     S = (core + bands + tail numerators) / (the same denominators), so a
+//     constant stays exact. GGX support: the angle 2 theta_h beyond which
+//     the lobe holds < 1e-4 of its mass (tan theta_h = alpha sqrt(1e4 - 1)),
+//     at most the hemisphere (supportCutoff is for phong and gauss; the
+//     GGX tail beyond a 1e-6 peak cutoff holds 1e-3 of the lobe).
+//     Measured, forest.exr 1024 x 512 -> 5-level chain 256 -> 16 (--report,
+//     32 directions): p = 0.25 rms 2.6e-3 (max 8.3e-3), p = 0.5 3.0e-3
+//     (6.5e-3) split; p = 0.75 1.3e-3, p = 1 1.7e-3 rings. p = 0.05 (rings,
+//     forest 256 x 128 -> 512^2): 1.0e-3.
+//     Tried and dropped: filtered importance sampling (Krivanek-Colbert,
+//     cmgen's scheme: NDF samples with n = v = m, each read at pyramid
+//     level 1/2 log2(Omega_sample / Omega_texel) + b): on the same chain
+//     rms 8-13% at 128 samples, 1-2% at 1024 (b = 0), its footprint blur
+//     cannot reach 1% at a cost below the quadrature's.
 //   * Quadrature: sum over source texels s of L_s W(m, w_s) Omega_s with exact
 //     texel solid angles Omega_s, accumulated in double, divided by
 //     sum W(m, w_s) Omega_s (a constant probe is returned exactly). Irradiance
@@ -94,7 +119,8 @@ struct FilterOptions {
     // fast: largest source-pyramid texel (its angular size, sqrt of its solid
     // angle) as a fraction of the kernel's angular width.
     double levelFraction = 1.0 / 8.0;
-    // fast: relative weight below which a source texel is outside the kernel's support.
+    // fast, phong and gauss: relative weight below which a source texel is
+    // outside the kernel's support (ggx: by its mass, see above).
     double supportCutoff = 1e-6;
     ChromeOptions chrome;  // kernel chrome (its blur sharpness is `sharpness`)
     ExecOptions exec;
