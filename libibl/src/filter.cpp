@@ -57,6 +57,7 @@
 #include <vector>
 
 #include "ibl/convert.h"
+#include "ibl/stats.h"
 #include "parallel.h"
 #include "sampler.h"
 
@@ -104,6 +105,8 @@ double maxTexelRad(const Image& img, Layout layout) {
     return std::sqrt(maxSr);
 }
 
+constexpr double kTexelsPerCell = 128.0;
+
 // Directions, solid angles and values of every valid texel of img, sorted by
 // cell; cells = false puts every texel in one cell (the reference).
 Level buildLevel(const Image& img, Layout layout, bool cells) {
@@ -122,8 +125,8 @@ Level buildLevel(const Image& img, Layout layout, bool cells) {
             maxSr = std::max(maxSr, sr);
             ts.push_back({0, glm::normalize(w), sr, p});
         }
-    // ~128 texels a cell, at most 32 x 32 cells a face
-    const int grid = cells ? std::clamp(static_cast<int>(std::sqrt(ts.size() / (6.0 * 128.0))), 1, 32) : 0;
+    // ~kTexelsPerCell texels a cell, at most 32 x 32 cells a face
+    const int grid = cells ? std::clamp(static_cast<int>(std::sqrt(ts.size() / (6.0 * kTexelsPerCell))), 1, 32) : 0;
     if (grid > 0)
         for (T& t : ts) t.cell = cellOf(t.w, grid);
     std::stable_sort(ts.begin(), ts.end(), [](const T& a, const T& b) { return a.cell < b.cell; });
@@ -322,24 +325,60 @@ void eachRingTexel(const Ring& r, const dvec3& m, Fn&& fn, const std::vector<int
 // texel of the first ring nearest to m.
 // The unnormalised sums: num[c] = sum L W sr, returns sum W sr.
 // cells: per ring, its ringCells around a nearby direction (or null).
-double quadratureSums(const std::vector<Ring>& rings, const dvec3& m, const Kernel& kern, double* num,
-                      const std::vector<std::vector<int>>* cells = nullptr) {
-    double den = 0;
-    num[0] = num[1] = num[2] = 0;
+template <class WeightFn>
+double quadratureSumsWith(const std::vector<Ring>& rings, const dvec3& m, WeightFn&& weight, double* num,
+                          const std::vector<std::vector<int>>* cells) {
+    double den = 0, n0 = 0, n1 = 0, n2 = 0;
     for (std::size_t k = 0; k < rings.size(); ++k) {
         const Level& lv = *rings[k].level;
+        const double* sr = lv.sr.data();
+        const float* rgb = lv.rgb.data();
         eachRingTexel(
             rings[k], m,
             [&](std::size_t t, double c) {
-                const double w = kern(c) * lv.sr[t];
+                const double w = weight(c) * sr[t];
                 if (w == 0 || !std::isfinite(w)) return;
-                const float* p = &lv.rgb[3 * t];
-                num[0] += w * p[0], num[1] += w * p[1], num[2] += w * p[2];
+                const float* p = rgb + 3 * t;
+                n0 += w * p[0], n1 += w * p[1], n2 += w * p[2];
                 den += w;
             },
             cells ? &(*cells)[k] : nullptr);
     }
+    num[0] = n0, num[1] = n1, num[2] = n2;
     return den;
+}
+
+// The ggx parts with their case chosen once per query, not per texel.
+double quadratureSums(const std::vector<Ring>& rings, const dvec3& m, const Kernel& kern, double* num,
+                      const std::vector<std::vector<int>>* cells = nullptr) {
+    if (kern.kind == FilterKernel::ggx) {
+        const double k4 = kern.a2 / (4.0 * kPiD), h = 0.5 * (kern.a2 - 1.0);
+        auto ggx = [=](double c) {
+            const double d = (1.0 + c) * h + 1.0;
+            return c > 0 ? k4 * c / (d * d) : 0.0;
+        };
+        const Kernel::Tangent in = kern.inner, out = kern.outer;
+        switch (kern.part) {
+            case KernelPart::whole: return quadratureSumsWith(rings, m, ggx, num, cells);
+            case KernelPart::core:
+                return quadratureSumsWith(
+                    rings, m, [=](double c) { return c <= in.c ? 0.0 : ggx(c) - (in.w + in.slope * (c - in.c)); },
+                    num, cells);
+            case KernelPart::band:
+                return quadratureSumsWith(
+                    rings, m,
+                    [=](double c) {
+                        if (c <= out.c) return 0.0;
+                        const double ti = c <= in.c ? ggx(c) : in.w + in.slope * (c - in.c);
+                        return ti - (out.w + out.slope * (c - out.c));
+                    },
+                    num, cells);
+            case KernelPart::tail:
+                return quadratureSumsWith(
+                    rings, m, [=](double c) { return c <= in.c ? ggx(c) : in.w + in.slope * (c - in.c); }, num, cells);
+        }
+    }
+    return quadratureSumsWith(rings, m, [&](double c) { return kern(c); }, num, cells);
 }
 
 // Runs of kRunTexels output texels of a row share their candidate cells.
@@ -498,10 +537,18 @@ std::vector<Ring> fastRings(LevelCache& cache, double width, double support, con
 // spacing of a band split at R as a fraction of R, a band's level as a
 // fraction of R, and the largest split radius.
 constexpr double kCoreWidths = 2.0;
-constexpr double kCoreLevelFraction = 1.0 / 4.0;
+constexpr double kCoreLevelFraction = 1.0 / 3.0;
 constexpr double kBandGridFraction = 1.0 / 6.0;
 constexpr double kBandLevelFraction = 1.0 / 4.0;
 constexpr double kMaxSplitRad = 1.0;
+// A compact light (the texels over half the peak luminance, stats.h) holding
+// this share of the probe's luminance or more keeps the rings: the bands'
+// bilinear reads err by ~2.5 (h/R)^2 of the lobe next to a point light
+// (measured on the Blender probes, chain levels 1-2: night 2.6% / 4.9%,
+// interior 0.9% / 2.1%, studio 1.8% / 1.6%, sunrise 1.2% / 1.3%, against
+// 0.2-0.8% on the rings; lights of 16-62%). forest 3%, sunset 1%,
+// courtyard 0.1% keep the split (0.2-0.7%).
+constexpr double kSplitMaxLightShare = 0.1;
 
 // One smooth part of the split: its sums on a vstrip cube of face nc.
 struct CoarsePart {
@@ -596,7 +643,8 @@ Result<Image> filterImpl(const Image& src, Layout from, Layout to, long long n, 
     }
     if (o.method == FilterMethod::fast && o.kernel == FilterKernel::ggx) {
         const double splitRad = kCoreWidths * width, coarseTexel = splitRad * kBandGridFraction;
-        if (splitRad <= kMaxSplitRad && coarseTexel >= 2.0 * outTexelRad)
+        if (splitRad <= kMaxSplitRad && coarseTexel >= 2.0 * outTexelRad &&
+            analyzeProbe(src, from, o.exec).brightestEnergyFraction < kSplitMaxLightShare)
             return filterSplit(src, from, outMap, hasEmptyTexels(to) ? 4 : 3, o, width, plan);
     }
     std::vector<Level> levels;
