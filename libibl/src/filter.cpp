@@ -540,7 +540,7 @@ constexpr double kCoreWidths = 2.0;
 constexpr double kCoreLevelFraction = 1.0 / 3.0;
 constexpr double kBandGridFraction = 1.0 / 6.0;
 constexpr double kBandLevelFraction = 1.0 / 4.0;
-constexpr double kMaxSplitRad = 1.0;
+constexpr double kMaxSplitRad = 0.7;
 // A compact light (the texels over half the peak luminance, stats.h) holding
 // this share of the probe's luminance or more keeps the rings: the bands'
 // bilinear reads err by ~2.5 (h/R)^2 of the lobe next to a point light

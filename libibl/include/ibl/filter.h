@@ -18,12 +18,15 @@
 //     7e-4 (ggx 0.25), 2e-3 (ggx 0.5 and 1), 2.5e-4 (phong 64), 3.7e-4
 //     (gauss 100), 2e-3 (irradiance, level 4).
 //   * fast ggx (the split path), when 2 widths R0 = 2 s (s = kernel width)
-//     is <= 1 rad and R0 / 6 >= 2 output texels: W is split at the angles
-//     R_0 < R_1 = 2 R_0 < ... (R_k <= 1 rad) into parts that sum to W
+//     is <= 0.7 rad, R0 / 6 >= 2 output texels and no compact light holds
+//     >= 10% of the luminance (ProbeInfo::brightestEnergyFraction, stats.h;
+//     next to a point light the bilinear bands below err by several %):
+//     W is split at the angles
+//     R_0 < R_1 = 2 R_0 < ... (R_k <= 0.7 rad) into parts that sum to W
 //     exactly. With T_R(c) = W(c) for c <= cos R and W's tangent in c above
 //     (C1, smooth on the scale R):
 //       core   W - T_{R0}, zero beyond R0: at every output texel, over the
-//              level of texels <= s/4;
+//              level of texels <= s/3;
 //       band k T_{R(k-1)} - T_{Rk}, zero beyond R_k, and the tail T_{Rlast}
 //              (out to the support): each on a vstrip cube of texels
 //              <= R/6 (R its inner split) over the level of texels <= R/4
@@ -34,9 +37,11 @@
 //     at most the hemisphere (supportCutoff is for phong and gauss; the
 //     GGX tail beyond a 1e-6 peak cutoff holds 1e-3 of the lobe).
 //     Measured, forest.exr 1024 x 512 -> 5-level chain 256 -> 16 (--report,
-//     32 directions): p = 0.25 rms 2.6e-3 (max 8.3e-3), p = 0.5 3.0e-3
-//     (6.5e-3) split; p = 0.75 1.3e-3, p = 1 1.7e-3 rings. p = 0.05 (rings,
-//     forest 256 x 128 -> 512^2): 1.0e-3.
+//     32 directions): p = 0.25 rms 3.0e-3 (max 8.1e-3), p = 0.5 3.4e-3
+//     (6.7e-3) split; p = 0.75 1.3e-3, p = 1 1.7e-3 rings; courtyard and
+//     sunset 2.1e-3 to 7.1e-3 at levels 1-2. p = 0.05 (rings, forest 256 x
+//     128 -> 512^2): 1.0e-3. With R0 up to 1 rad, p = 0.6 on a 64^2 cube
+//     was 1.5e-2 (forest) and 1.2e-2 (courtyard): hence 0.7 rad.
 //     Tried and dropped: filtered importance sampling (Krivanek-Colbert,
 //     cmgen's scheme: NDF samples with n = v = m, each read at pyramid
 //     level 1/2 log2(Omega_sample / Omega_texel) + b): on the same chain
