@@ -361,8 +361,9 @@ void expectNear(const QueryResult& r, const Rgb& exact, bool mc, double disc, do
 }
 
 // ================================================================ 1. reference
-// The reference is defined as the texel-centre midpoint quadrature in double,
-// which ownQuadrature computes independently: the two sums have the same
+// The reference is defined (integrate.h) as the texel-centre midpoint
+// quadrature in double with narrow lobes refined inside their texels, which
+// ownReference computes independently from that text: the two sums have the same
 // terms, so they agree to accumulated rounding (~1e-13 relative for 3e4
 // non-negative terms); 1e-6 relative leaves room for a different summation
 // order, a different but equivalent form of D (CONVENTIONS' form vs the
@@ -460,8 +461,11 @@ TEST(Integrate, ReferenceResolvesNarrowLobes) {
 //   reference   the midpoint rule on 128 x 64 latlong / 32^2 cube; the error
 //               of my own identical quadrature, measured on these queries:
 //               lambert 3.2e-4, phong-50 5.2e-3 (latlong; 8.6e-4 cube),
-//               ggx 0.7 1.8e-3 (ggx 0.3 reaches 8e-2: not tested here, the
-//               lobe is ~2 texels wide). Tolerances ~2-3x those.
+//               ggx 0.7 1.8e-3 (ggx 0.3 reached 8e-2: not tested here, the
+//               lobe is ~2 texels wide). Tolerances ~2-3x those. (Measured
+//               with the plain midpoint rule, before the reference refined
+//               narrow lobes inside their texels; the refinement only
+//               replaces midpoint terms by better texel integrals.)
 //   sh          order 8: L00 = c sqrt(4 pi) exactly (the solid angles sum to
 //               4 pi), but the texel-centre projection leaks into bands 1-8:
 //               sum over l >= 1 of |L_lm Y_lm(n)| / c <= 4.4e-3 on the latlong

@@ -139,7 +139,7 @@ double averageTexel(const Sampler& s, const TexelJob& job, int i, int j, int nu,
             acc[1] += jw * rgb[1];
             acc[2] += jw * rgb[2];
             wsum += jw;
-            maxLum = std::max(maxLum, 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2]);
+            maxLum = std::max(maxLum, luminance(rgb));
         }
     }
     return wsum;
@@ -424,7 +424,7 @@ void convertTexel(const std::vector<Sampler>& levels, const TexelJob& job, const
         // Hot texel (a sun): the largest tap dominates the texel mean. Redo
         // it from level 0, kRefine times finer than level 0 needs, so the
         // tent's side lobes and any level blur stay out of its energy.
-        double meanLum = (0.2126 * acc[0] + 0.7152 * acc[1] + 0.0722 * acc[2]) / wsum;
+        double meanLum = luminance(acc) / wsum;
         if (maxLum > 0 && maxLum > kHotRatio * meanLum) {
             // At the true texel size (latlong polar wedges are narrower than
             // the floored footprint size), kRefine times finer than that

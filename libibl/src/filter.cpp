@@ -839,7 +839,7 @@ Result<Image> chromeLights(const Image& src, Layout from, double threshold, doub
     if (auto s = checkLayoutSize(from, src.width, src.height); !s) return s.error();
     if (!(threshold > 0 && std::isfinite(threshold))) return makeError("filter: chrome light threshold must be > 0");
     LayoutMap map(from, src.width, src.height);
-    auto luminance = [](const float* p) { return 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]; };
+    using detail::luminance;
     auto usable = [](const float* p) { return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]); };
     double total = 0, area = 0;
     for (int j = 0; j < src.height; ++j)

@@ -93,7 +93,7 @@ double referenceLobeWidth(const Brdf& brdf, double nDotV) {
 
 namespace {
 
-double luminance(const float* p) { return 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]; }
+using detail::luminance;
 
 using Clock = std::chrono::steady_clock;
 double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
@@ -123,7 +123,6 @@ struct PreparedProbe::Impl {
     int width, height;
     LayoutMap map;
     SunOptions sunOptions;
-    Image original;  // as given (image())
     Image clean;     // RGB; non-finite values and texels without data are 0
 
     std::once_flag tableOnce;
@@ -164,7 +163,6 @@ Result<PreparedProbe> PreparedProbe::create(const Image& img, Layout layout, con
     p.impl_ = std::make_shared<Impl>(layout, img.width, img.height);
     Impl& m = *p.impl_;
     m.sunOptions = sun;
-    m.original = img;
     m.clean.allocate(img.width, img.height, 3);
     detail::parallelRows(img.height, img.width, {}, [&](int b, int e) {
         for (int j = b; j < e; ++j)
@@ -182,7 +180,6 @@ Result<PreparedProbe> PreparedProbe::create(const Image& img, Layout layout, con
 Layout PreparedProbe::layout() const { return impl_->layout; }
 int PreparedProbe::width() const { return impl_->width; }
 int PreparedProbe::height() const { return impl_->height; }
-const Image& PreparedProbe::image() const { return impl_->original; }
 const std::vector<SunCap>& PreparedProbe::suns() const {
     impl_->ensureSuns();
     return impl_->suns;

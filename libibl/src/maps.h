@@ -10,6 +10,14 @@
 
 namespace ibl::detail {
 
+// Rec.709 / sRGB primaries (D65) relative luminance Y: the one definition
+// every luminance weight, threshold and hot-texel test of libibl uses.
+inline constexpr double kLumR = 0.2126, kLumG = 0.7152, kLumB = 0.0722;
+template <class T>
+inline double luminance(const T* rgb) {
+    return kLumR * rgb[0] + kLumG * rgb[1] + kLumB * rgb[2];
+}
+
 inline constexpr double kPi = std::numbers::pi;
 inline constexpr double kTwoPi = 2.0 * std::numbers::pi;
 

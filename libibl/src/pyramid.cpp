@@ -58,7 +58,7 @@ HotMask buildHotMask(const Image& src, double hotRatio, bool latlong, const Exec
             for (int j = bj * B; j < std::min(src.height, (bj + 1) * B); ++j)
                 for (int i = bi * B; i < std::min(src.width, (bi + 1) * B); ++i) {
                     const float* p = src.at(i, j);
-                    double l = 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2];
+                    double l = luminance(p);
                     if (!std::isfinite(l)) continue;
                     sum += l;
                     mx = std::max(mx, l);

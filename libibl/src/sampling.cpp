@@ -303,7 +303,8 @@ void normaliseRow(const double* weight, double sum, int n, double* prob, double*
 inline double luminanceAbs(const float* p) {
     const double r = std::fabs(p[0]), g = std::fabs(p[1]), b = std::fabs(p[2]);
     if (!std::isfinite(r) || !std::isfinite(g) || !std::isfinite(b)) return 0.0;
-    return 0.2126 * r + 0.7152 * g + 0.0722 * b;  // Rec.709 Y
+    const double a[3] = {r, g, b};
+    return detail::luminance(a);
 }
 
 }  // namespace

@@ -18,16 +18,16 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include "maps.h"
+
 namespace ibl {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-// Rec.709 / sRGB primaries, D65: relative luminance.
-constexpr double kLumR = 0.2126, kLumG = 0.7152, kLumB = 0.0722;
 
 
 bool isBad(float x) { return !std::isfinite(x) || x < 0.0f; }
-double luminance(const float* p) { return kLumR * p[0] + kLumG * p[1] + kLumB * p[2]; }
+using detail::luminance;
 bool finiteRgb(const float* p) { return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]); }
 
 // ---- scan -------------------------------------------------------------------

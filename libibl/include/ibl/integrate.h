@@ -189,7 +189,9 @@ struct SunCap {
 // 0 when wholly below, Snyder's closed form in between.
 double capIrradiance(double cosTheta, double halfAngle);
 
-// A probe prepared for integration. It holds a copy of the image; the
+// A probe prepared for integration. It holds one cleaned copy of the image
+// (non-finite values and texels without data set to 0: what every method
+// integrates), not the image given; the
 // tables each method needs (texel table, environment distribution, sun
 // caps, SH, prefiltered maps) are built on first use, once, thread-safely,
 // so a run computes only what its methods need. Copies share the tables.
@@ -199,7 +201,6 @@ public:
     Layout layout() const;
     int width() const;
     int height() const;
-    const Image& image() const;
     // Detected caps (builds them on first call).
     const std::vector<SunCap>& suns() const;
 
