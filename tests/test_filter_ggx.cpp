@@ -15,6 +15,7 @@
 #include "ibl/convert.h"
 #include "ibl/filter.h"
 #include "ibl/io.h"
+#include "test_util.h"
 
 namespace ibl {
 namespace {
@@ -57,6 +58,118 @@ TEST(FilterGgxFast, WithinOnePercentOfReference) {
         for (std::size_t k = 0; k < r->image.pixelCount() * r->image.channels; ++k)
             bad += !(std::isfinite(r->image.pixels[k]) && r->image.pixels[k] >= 0);
         EXPECT_EQ(bad, 0);
+    }
+}
+
+// Compact lights (the case behind the centroid nodes and the exact ring
+// partition of filter.cpp): a dim sky with a gradient, a 3 x 2 texel lamp
+// 1.5e5 times brighter and a lone texel 5e5 brighter, placed off the
+// pyramid's block grid. Every texel of the fast result against an
+// independent exhaustive quadrature written here from filter.h's weights.
+// (With texel centres as nodes and rings tested on each texel's own
+// centre, irradiance was 2.5% rms off here and ggx 0.3 up to 30% at single
+// texels of the Blender studio probe.)
+//   ggx 0.3 / 0.6, phong 16: rms <= 1% (the target; this probe is
+//     harsher than any real one: a light dominating a coarse ring texel
+//     errs by ~ (h / theta)^2 |W'' / W| / 24 <= ~1.3% with h <= theta / 8);
+//   irradiance: rms <= 0.5% over the texels whose horizon passes no closer
+//     than 0.2 rad (2 quadrature texels) to a light. At the others a light
+//     straddles the horizon (the kink of max(0, n.l)) inside one coarse
+//     texel, counted whole or not at all at its node: the error is bounded
+//     by the lights' energy times the coarse texel radius (filter.h, known
+//     gap), which is checked instead.
+double weightOf(FilterKernel k, double c, double param) {
+    if (c <= 0) return 0.0;
+    switch (k) {
+        case FilterKernel::irradiance: return c;
+        case FilterKernel::phong: return std::pow(c, param);
+        case FilterKernel::ggx: {
+            const double a2 = std::pow(param, 4), nh2 = 0.5 * (1 + c), d = nh2 * (a2 - 1) + 1;
+            return a2 / (d * d) * c;
+        }
+        default: return 0.0;
+    }
+}
+
+TEST(FilterCompactLight, FastMatchesIndependentQuadratureEveryTexel) {
+    const int W = 256, H = 128;
+    Image src(W, H, 3);
+    for (int j = 0; j < H; ++j)
+        for (int i = 0; i < W; ++i) {
+            float* p = src.at(i, j);
+            p[0] = 0.02f + 0.01f * j / H, p[1] = 0.02f, p[2] = 0.03f - 0.01f * i / W;
+        }
+    std::vector<std::pair<int, int>> lights;
+    for (int j = 37; j < 39; ++j)
+        for (int i = 101; i < 104; ++i) {
+            src.at(i, j)[0] = src.at(i, j)[1] = src.at(i, j)[2] = 3000.0f;
+            lights.push_back({i, j});
+        }
+    src.at(190, 83)[0] = 1e4f, src.at(190, 83)[1] = 8e3f, src.at(190, 83)[2] = 6e3f;
+    lights.push_back({190, 83});
+    struct C { FilterKernel k; double param; int face; };
+    const C cases[] = {{FilterKernel::irradiance, 0, 8}, {FilterKernel::ggx, 0.3, 16}, {FilterKernel::ggx, 0.6, 16},
+                       {FilterKernel::phong, 16, 16}};
+    LayoutMap sm(Layout::latlong, W, H);
+    std::vector<dvec3> dirs(std::size_t(W) * H);
+    std::vector<double> sr(dirs.size());
+    double lightEnergy = 0;
+    for (int j = 0; j < H; ++j)
+        for (int i = 0; i < W; ++i) {
+            sm.texelDirection(i, j, dirs[std::size_t(j) * W + i]);
+            dirs[std::size_t(j) * W + i] = glm::normalize(dirs[std::size_t(j) * W + i]);
+            sr[std::size_t(j) * W + i] = sm.texelSolidAngle(i, j);
+        }
+    for (auto [i, j] : lights) lightEnergy += src.at(i, j)[0] * sr[std::size_t(j) * W + i];
+    for (const C& c : cases) {
+        FilterOptions o;
+        o.kernel = c.k;
+        o.roughness = c.k == FilterKernel::ggx ? c.param : 0.3;
+        o.exponent = c.k == FilterKernel::phong ? c.param : 64;
+        auto r = filterProbe(src, Layout::latlong, Layout::vstrip, c.face, o);
+        ASSERT_TRUE(r.ok()) << r.error().message;
+        LayoutMap om(Layout::vstrip, r->width, r->height);
+        double sum2 = 0, worst = 0, worstStraddle = 0;
+        int count = 0, straddling = 0;
+        for (int j = 0; j < r->height; ++j)
+            for (int i = 0; i < r->width; ++i) {
+                dvec3 m;
+                ASSERT_TRUE(om.texelDirection(i, j, m));
+                m = glm::normalize(m);
+                double num[3] = {0, 0, 0}, den = 0;
+                for (std::size_t t = 0; t < dirs.size(); ++t) {
+                    const double w = weightOf(c.k, glm::dot(m, dirs[t]), c.param) * sr[t];
+                    if (w == 0) continue;
+                    const float* p = src.pixels.data() + 3 * t;
+                    for (int ch = 0; ch < 3; ++ch) num[ch] += w * p[ch];
+                    den += w;
+                }
+                const double scale = c.k == FilterKernel::irradiance ? test::kPi : 1.0;
+                double d2 = 0, r2 = 0;
+                for (int ch = 0; ch < 3; ++ch) {
+                    const double want = scale * num[ch] / den, got = r->at(i, j)[ch];
+                    ASSERT_TRUE(std::isfinite(got) && got >= 0);
+                    d2 += (got - want) * (got - want), r2 += want * want;
+                }
+                const double rel = std::sqrt(d2 / r2);
+                bool nearHorizon = false;
+                for (auto [li, lj] : lights)
+                    nearHorizon |= std::abs(glm::dot(m, dirs[std::size_t(lj) * W + li])) < std::sin(0.2);
+                if (c.k == FilterKernel::irradiance && nearHorizon) {
+                    // |error| of E <= light energy x coarse texel radius (0.1 rad)
+                    worstStraddle = std::max(worstStraddle, std::sqrt(d2 / 3) / (lightEnergy * 0.1));
+                    ++straddling;
+                    continue;
+                }
+                sum2 += rel * rel, worst = std::max(worst, rel), ++count;
+            }
+        const double rms = std::sqrt(sum2 / count);
+        std::printf("%s %g face %d: rms %.3g max %.3g over %d texels", filterKernelName(c.k), c.param, c.face, rms,
+                    worst, count);
+        if (straddling) std::printf("; %d with a light at the horizon: error / bound %.3g", straddling, worstStraddle);
+        std::printf("\n");
+        EXPECT_LE(rms, c.k == FilterKernel::irradiance ? 5e-3 : 1e-2) << filterKernelName(c.k) << " " << c.param;
+        EXPECT_LE(worstStraddle, 1.0);
     }
 }
 

@@ -17,11 +17,13 @@
 // 0.25 reaches ~120 degrees), but far from m the weight varies on the scale
 // of the angle theta itself, not of s: the midpoint rule over a texel h errs
 // by ~(h / theta)^2 there. So the quadrature is split into rings around m:
-// [0, 4 s] over the level above, then rings of doubling radius
+// [0, 2 s] over the level above, then rings of doubling radius
 // (theta, 2 theta], each over the coarsest level whose largest texel is <=
-// theta / 8, up to the support angle. A texel belongs to the ring of its
-// centre, so the rings partition every level's sphere and a constant is
-// still exact. Each ring costs ~ pi (2^2 - 1) 8^2 ~ 600 texels, against
+// theta / 8, up to the support angle. The rings partition the sphere
+// exactly (Ring: each boundary is tested at the coarser level's nodes) and
+// coarse texels are evaluated at their luminance centroids (LevelCache).
+// (First ring to 4 s: the same error on the Blender probes at 2.2x the
+// time for phong 64, 1.6x for ggx 0.3.) Each ring costs ~ pi (2^2 - 1) 8^2 ~ 600 texels, against
 // (support / h0)^2 for one level (p = 0.25 from a 1024 x 512 latlong to a
 // 32^2 cube: 19 s -> 1.6 s, relative RMS on forest.exr 9e-4 -> 7e-4).
 // Measured on forest.exr (32^2 cube): rms 7e-4 (ggx 0.25), 2e-3 (ggx 0.5,
@@ -53,11 +55,13 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <random>
 #include <vector>
 
 #include "ibl/convert.h"
 #include "ibl/stats.h"
+#include "maps.h"
 #include "parallel.h"
 #include "sampler.h"
 
@@ -81,8 +85,13 @@ struct Level {
     };
     std::vector<double> x, y, z, sr;
     std::vector<float> rgb;  // 3 per texel
+    std::vector<int> index;  // per texel, its image index j * width + i
+    int width = 0;
     std::vector<Cell> cells;
     double maxTexelRad = 0.0;
+    // per coarser pyramid level k: the quadrature node of each texel's
+    // ancestor there, 3 per texel (see Ring); built by LevelCache.
+    std::map<int, std::vector<double>> ancestors;
     std::size_t size() const { return sr.size(); }
 };
 
@@ -109,9 +118,13 @@ constexpr double kTexelsPerCell = 128.0;
 
 // Directions, solid angles and values of every valid texel of img, sorted by
 // cell; cells = false puts every texel in one cell (the reference).
-Level buildLevel(const Image& img, Layout layout, bool cells) {
+// centroids (a coarse pyramid level, optional): per texel (row-major) the
+// sum over its level-0 texels of max(Y, 0) Omega w; a texel whose sum is
+// non-zero takes its direction (the luminance centroid) as its quadrature
+// node instead of its centre, see LevelCache.
+Level buildLevel(const Image& img, Layout layout, bool cells, const std::vector<dvec3>* centroids = nullptr) {
     LayoutMap map(layout, img.width, img.height);
-    struct T { int cell; dvec3 w; double sr; const float* p; };
+    struct T { int cell; dvec3 w; double sr; const float* p; int index; };
     std::vector<T> ts;
     ts.reserve(img.pixelCount());
     double maxSr = 0.0;
@@ -123,7 +136,11 @@ Level buildLevel(const Image& img, Layout layout, bool cells) {
             const float* p = img.at(i, j);
             if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2])) continue;
             maxSr = std::max(maxSr, sr);
-            ts.push_back({0, glm::normalize(w), sr, p});
+            if (centroids) {
+                const dvec3& c = (*centroids)[std::size_t(j) * img.width + i];
+                if (glm::length(c) > 0) w = c;
+            }
+            ts.push_back({0, glm::normalize(w), sr, p, j * img.width + i});
         }
     // ~kTexelsPerCell texels a cell, at most 32 x 32 cells a face
     const int grid = cells ? std::clamp(static_cast<int>(std::sqrt(ts.size() / (6.0 * kTexelsPerCell))), 1, 32) : 0;
@@ -133,8 +150,11 @@ Level buildLevel(const Image& img, Layout layout, bool cells) {
     Level lv;
     lv.x.resize(ts.size()), lv.y.resize(ts.size()), lv.z.resize(ts.size()), lv.sr.resize(ts.size());
     lv.rgb.resize(ts.size() * 3);
+    lv.index.resize(ts.size());
+    lv.width = img.width;
     for (std::size_t t = 0; t < ts.size(); ++t) {
         lv.x[t] = ts[t].w.x, lv.y[t] = ts[t].w.y, lv.z[t] = ts[t].w.z, lv.sr[t] = ts[t].sr;
+        lv.index[t] = ts[t].index;
         for (int c = 0; c < 3; ++c) lv.rgb[3 * t + c] = ts[t].p[c];
         if (grid == 0) continue;
         if (lv.cells.empty() || ts[t - 1].cell != ts[t].cell) lv.cells.push_back({t, t, dvec3(0.0), 0.0});
@@ -260,11 +280,21 @@ double supportCos(const FilterOptions& o) {
     return lo;
 }
 
-// One ring of the quadrature: the texels of `level` whose centre is at an
-// angle in (inner, outer] from m (the first ring: [0, outer]).
+// One ring of the quadrature: the texels of `level` whose node (centre or
+// centroid) is at an angle in (inner, outer] from m (the first ring:
+// [0, outer]). The rings of one quadrature partition the sphere exactly, as
+// a quadtree descent: the outer test of a ring that is not the last is made
+// on each texel's ancestor at the next ring's level (`ancestor`, 3 per
+// texel: that ancestor's node), the very test that level's own texels pass
+// as its inner one. (Testing each texel's own node instead leaves a band
+// ~ half a coarse texel wide along every ring boundary counted twice or
+// not at all: a light on it was up to 30% off.) ancestorMargin: the most
+// an ancestor's node lies from its descendants' (for cell culling).
 struct Ring {
     const Level* level;
     double inner, outer;  // rad
+    const double* ancestor = nullptr;
+    double ancestorMargin = 0.0;
 };
 
 // Whether cell may hold texel centres at an angle in (inner, outer] from m:
@@ -285,7 +315,8 @@ std::vector<int> ringCells(const Ring& r, const dvec3& m, double spreadRad) {
     std::vector<int> out;
     const Level& lv = *r.level;
     for (std::size_t k = 0; k < lv.cells.size(); ++k)
-        if (lv.cells.size() == 1 || cellMeetsRing(lv.cells[k], m, std::max(0.0, r.inner - spreadRad), r.outer + spreadRad))
+        if (lv.cells.size() == 1 ||
+            cellMeetsRing(lv.cells[k], m, std::max(0.0, r.inner - spreadRad), r.outer + spreadRad + r.ancestorMargin))
             out.push_back(static_cast<int>(k));
     return out;
 }
@@ -295,19 +326,29 @@ std::vector<int> ringCells(const Ring& r, const dvec3& m, double spreadRad) {
 template <class Fn>
 void eachRingTexel(const Ring& r, const dvec3& m, Fn&& fn, const std::vector<int>* cells = nullptr) {
     const Level& lv = *r.level;
-    const double cosOuter = r.outer >= kPiD ? -2.0 : std::cos(r.outer), sinOuter = std::sin(r.outer);
+    const double cosOuter = r.outer >= kPiD ? -2.0 : std::cos(r.outer);
+    const double cullOuter = r.outer + r.ancestorMargin;
+    const double cosCull = cullOuter >= kPiD ? -2.0 : std::cos(cullOuter), sinCull = std::sin(cullOuter);
     const double cosInner = r.inner > 0 ? std::cos(r.inner) : 2.0, sinInner = std::sin(r.inner);
     const double* X = lv.x.data();
     const double* Y = lv.y.data();
     const double* Z = lv.z.data();
+    const double* A = r.ancestor;
     const bool cull = lv.cells.size() > 1;
     auto visit = [&](const Level::Cell& cell) {
         if (cull) {
             // with d = angle(m, centre), rho = cell radius: skip when
-            // d > outer + rho (cell beyond the ring) or d <= inner - rho (inside it)
+            // d > outer + margin + rho (cell beyond the ring) or d <= inner - rho (inside it)
             const double cd = glm::dot(m, cell.centre);
-            if (r.outer + cell.radius < kPiD && cd < cosOuter * cell.cosRadius - sinOuter * cell.sinRadius) return;
+            if (cullOuter + cell.radius < kPiD && cd < cosCull * cell.cosRadius - sinCull * cell.sinRadius) return;
             if (r.inner > cell.radius && cd >= cosInner * cell.cosRadius + sinInner * cell.sinRadius) return;
+        }
+        if (A) {
+            for (std::size_t t = cell.begin; t < cell.end; ++t) {
+                const double c = m.x * X[t] + m.y * Y[t] + m.z * Z[t];
+                if (c < cosInner && m.x * A[3 * t] + m.y * A[3 * t + 1] + m.z * A[3 * t + 2] >= cosOuter) fn(t, c);
+            }
+            return;
         }
         for (std::size_t t = cell.begin; t < cell.end; ++t) {
             const double c = m.x * X[t] + m.y * Y[t] + m.z * Z[t];
@@ -479,6 +520,7 @@ struct Plan {
     std::string path = "quadrature";
     int level = 0;
     int rings = 1;
+    int subsamples = 1;  // per axis, per output texel
 };
 
 // The rings of the fast path (see the top of this file): the first, up to
@@ -488,18 +530,33 @@ struct Plan {
 // kRingTexelFraction of the ring's inner radius, up to the support angle.
 // Consecutive rings over the same level are merged. levels receives the
 // pyramid levels (the rings point into it).
-constexpr double kFirstRingWidths = 4.0;
+constexpr double kFirstRingWidths = 2.0;
 constexpr double kRingTexelFraction = 1.0 / 8.0;
 
 // The source pyramid and its Levels, built on first use (the rings point into it).
+//
+// Quadrature nodes of coarse levels: a texel of level k >= 1 stands for its
+// 4^k level-0 texels, but evaluating the weight at its centre puts a light
+// inside it (a sun, a lamp: one hot level-0 texel) at the wrong angle from
+// m, a first-order error of ~ (h / 2) |d log W / d theta| in that light's
+// contribution (irradiance, level 4 of a 1024 x 512 latlong, h = 0.1 rad:
+// ~5% at 45 degrees; measured 2.5% rms on sunrise). So each coarse texel is
+// evaluated at its luminance centroid, the direction of
+// sum max(Y, 0) Omega w over its level-0 texels: exact for a texel whose
+// light is one point, the solid-angle centroid (exact for a linear weight)
+// for a uniform one, and in between the light-weighted node. Sums are
+// built once, level 0 up, by the pyramid's 2 x 2 blocks (pyramid.cpp).
 struct LevelCache {
     const Image* src;
     Layout from;
+    const ExecOptions* exec;
     detail::Pyramid pyr;
     std::vector<double> texelRad;  // largest texel of each level
     std::vector<Level> levels;
-    LevelCache(const Image& s, Layout f, const ExecOptions& exec)
-        : src(&s), from(f), pyr(detail::buildPyramid(s, f, 30, exec)) {
+    std::vector<std::vector<dvec3>> centroids;  // per level >= 1 (index k - 1), built on first use
+    std::vector<std::vector<dvec3>> nodeCache;  // per level, built on first use
+    LevelCache(const Image& s, Layout f, const ExecOptions& e)
+        : src(&s), from(f), exec(&e), pyr(detail::buildPyramid(s, f, 30, e)) {
         for (int k = 0; k < pyr.levels(); ++k) texelRad.push_back(maxTexelRad(pyr.level(k), f));
         levels.resize(texelRad.size());
     }
@@ -507,8 +564,83 @@ struct LevelCache {
     const Level* pick(double texel) {
         std::size_t k = 0;
         while (k + 1 < texelRad.size() && texelRad[k + 1] <= texel) ++k;
-        if (levels[k].size() == 0) levels[k] = buildLevel(pyr.level(static_cast<int>(k)), from, true);
+        if (levels[k].size() == 0)
+            levels[k] = buildLevel(pyr.level(static_cast<int>(k)), from, true, k > 0 ? &centroidsOf(int(k)) : nullptr);
         return &levels[k];
+    }
+    int indexOf(const Level* lv) const { return static_cast<int>(lv - levels.data()); }
+    // the quadrature node of every texel of level k (row-major): the
+    // centroid (k >= 1, when the texel has light) or the centre direction
+    const std::vector<dvec3>& nodes(int k) {
+        if (nodeCache.size() < levels.size()) nodeCache.resize(levels.size());
+        std::vector<dvec3>& out = nodeCache[std::size_t(k)];
+        if (!out.empty()) return out;
+        const Image& img = pyr.level(k);
+        LayoutMap map(from, img.width, img.height);
+        out.assign(std::size_t(img.width) * img.height, dvec3(0, 0, 1));
+        const std::vector<dvec3>* cen = k > 0 ? &centroidsOf(k) : nullptr;
+        for (int j = 0; j < img.height; ++j)
+            for (int i = 0; i < img.width; ++i) {
+                const std::size_t q = std::size_t(j) * img.width + i;
+                dvec3 w;
+                if (cen && glm::length((*cen)[q]) > 0) out[q] = glm::normalize((*cen)[q]);
+                else if (map.texelDirection(i, j, w) && glm::length(w) > 0) out[q] = glm::normalize(w);
+            }
+        return out;
+    }
+    // Links ring r to the next ring's level (see Ring).
+    void linkAncestor(Ring& r, const Level* next) {
+        const int k = indexOf(r.level), kn = indexOf(next);
+        if (kn <= k) return;
+        Level& lv = levels[std::size_t(k)];
+        std::vector<double>& a = lv.ancestors[kn];
+        if (a.empty()) {
+            const std::vector<dvec3>& up = nodes(kn);
+            const int d = kn - k, wn = pyr.level(kn).width;
+            a.resize(3 * lv.size());
+            for (std::size_t t = 0; t < lv.size(); ++t) {
+                const int i = lv.index[t] % lv.width, j = lv.index[t] / lv.width;
+                const dvec3& w = up[std::size_t(j >> d) * wn + (i >> d)];
+                a[3 * t] = w.x, a[3 * t + 1] = w.y, a[3 * t + 2] = w.z;
+            }
+        }
+        r.ancestor = a.data();
+        // a descendant's node and its ancestor's lie within the ancestor texel
+        r.ancestorMargin = 2.0 * texelRad[std::size_t(kn)] + 1e-9;
+    }
+    const std::vector<dvec3>& centroidsOf(int k) {
+        if (centroids.empty()) buildCentroids();
+        return centroids[std::size_t(k) - 1];
+    }
+    void buildCentroids() {
+        const Image& base = *src;
+        LayoutMap map(from, base.width, base.height);
+        std::vector<dvec3> fine(std::size_t(base.width) * base.height, dvec3(0.0));
+        ExecOptions quiet = *exec;
+        quiet.progress = nullptr;
+        detail::parallelEachRow(base.height, quiet, [&](int j) {
+            for (int i = 0; i < base.width; ++i) {
+                const double sr = map.texelSolidAngle(i, j);
+                dvec3 w;
+                if (!(sr > 0) || !map.texelDirection(i, j, w)) continue;
+                const double y = detail::luminance(base.at(i, j));
+                if (std::isfinite(y) && y > 0) fine[std::size_t(j) * base.width + i] = (y * sr) * glm::normalize(w);
+            }
+        });
+        int W = base.width;
+        for (int k = 1; k < pyr.levels(); ++k) {
+            const Image& lv = pyr.level(k);
+            std::vector<dvec3> coarse(std::size_t(lv.width) * lv.height, dvec3(0.0));
+            const std::vector<dvec3>& prev = k == 1 ? fine : centroids.back();
+            for (int j = 0; j < lv.height; ++j)
+                for (int i = 0; i < lv.width; ++i) {
+                    dvec3 sum(0.0);
+                    for (int q = 0; q < 4; ++q) sum += prev[std::size_t(2 * j + (q >> 1)) * W + 2 * i + (q & 1)];
+                    coarse[std::size_t(j) * lv.width + i] = sum;
+                }
+            centroids.push_back(std::move(coarse));
+            W = lv.width;
+        }
     }
 };
 
@@ -525,6 +657,7 @@ std::vector<Ring> fastRingsAt(LevelCache& cache, double firstTexel, double first
         if (lv == rings.back().level) rings.back().outer = outer;
         else rings.push_back({lv, inner, outer});
     }
+    for (std::size_t k = 0; k + 1 < rings.size(); ++k) cache.linkAncestor(rings[k], rings[k + 1].level);
     return rings;
 }
 
@@ -541,14 +674,11 @@ constexpr double kCoreLevelFraction = 1.0 / 3.0;
 constexpr double kBandGridFraction = 1.0 / 6.0;
 constexpr double kBandLevelFraction = 1.0 / 4.0;
 constexpr double kMaxSplitRad = 0.7;
-// A compact light (the texels over half the peak luminance, stats.h) holding
-// this share of the probe's luminance or more keeps the rings: the bands'
-// bilinear reads err by ~2.5 (h/R)^2 of the lobe next to a point light
-// (measured on the Blender probes, chain levels 1-2: night 2.6% / 4.9%,
-// interior 0.9% / 2.1%, studio 1.8% / 1.6%, sunrise 1.2% / 1.3%, against
-// 0.2-0.8% on the rings; lights of 16-62%). forest 3%, sunset 1%,
-// courtyard 0.1% keep the split (0.2-0.7%).
-constexpr double kSplitMaxLightShare = 0.1;
+// (Until the quadrature nodes became luminance centroids and the rings an
+// exact partition (LevelCache, Ring), probes with a compact light holding
+// >= 10% of the luminance kept the rings: next to a point light the bands
+// erred by 1-5% at chain levels 1-2. Now every probe takes the split:
+// studio 0.62% / 0.56%, night 0.35% / 0.59%, sunrise 0.26% / 0.55%.)
 
 // One smooth part of the split: its sums on a vstrip cube of face nc.
 struct CoarsePart {
@@ -572,15 +702,14 @@ CoarsePart coarseSums(const std::vector<Ring>& rings, const Kernel& kern, int nc
 
 int coarseFace(double spacingRad) { return std::max(2, static_cast<int>(std::ceil(2.0 / spacingRad))); }
 
-Image filterSplit(const Image& src, Layout from, const LayoutMap& outMap, int outChannels, const FilterOptions& o,
-                  double width, Plan& plan) {
+Image filterSplit(LevelCache& cache, const LayoutMap& outMap, int outChannels, const FilterOptions& o, double width,
+                  Plan& plan) {
     const double support = std::acos(std::clamp(supportCos(o), -1.0, 1.0));
-    LevelCache cache(src, from, o.exec);
     double split = kCoreWidths * width;
     const std::vector<Ring> coreRings = fastRingsAt(cache, kCoreLevelFraction * width, split, std::min(split, support));
     const Kernel core = splitKernel(o, split, split, KernelPart::core);
     plan.path = "split";
-    plan.level = static_cast<int>(coreRings.front().level - cache.levels.data());
+    plan.level = cache.indexOf(coreRings.front().level);
     plan.rings = static_cast<int>(coreRings.size());
     std::vector<CoarsePart> parts;
     // bands T(R) - T(2R) while 2R <= kMaxSplitRad and the band's grid has
@@ -619,21 +748,56 @@ Image filterSplit(const Image& src, Layout from, const LayoutMap& outMap, int ou
     return dst;
 }
 
-Result<Image> filterImpl(const Image& src, Layout from, Layout to, long long n, const FilterOptions& o, Plan& plan) {
+// The texel average the report measures against (CONVENTIONS.md: a texel
+// holds the filtered function averaged over it): the centre value when the
+// kernel is at least 2 mean output texels wide (the average then differs
+// from it by ~ (h / w)^2 / 24 of the curvature term), else the average over
+// sub x sub sub-texels of spacing <= w / 2 (at most 4 x 4).
+int referenceSubsamples(double widthRad, double texelRad) {
+    if (widthRad >= 2.0 * texelRad) return 1;
+    return std::clamp(static_cast<int>(std::ceil(2.0 * texelRad / widthRad)), 2, 4);
+}
+
+double meanTexelRad(const LayoutMap& map) {
+    long long valid = 0;
+    for (int j = 0; j < map.height(); ++j)
+        for (int i = 0; i < map.width(); ++i) valid += map.texelValid(i, j) ? 1 : 0;
+    return std::sqrt(4.0 * kPiD / static_cast<double>(std::max<long long>(valid, 1)));
+}
+
+// The quadrature averaged over output texel (i, j): sub x sub midpoints
+// weighted by the layout's Jacobian.
+void quadratureTexelAverage(const std::vector<Ring>& rings, const LayoutMap& out, int i, int j, int sub,
+                            const Kernel& kern, double* rgb) {
+    double num[3] = {0, 0, 0}, den = 0;
+    for (int b = 0; b < sub; ++b)
+        for (int a = 0; a < sub; ++a) {
+            const double u = (i + (a + 0.5) / sub) / out.width(), v = (j + (b + 0.5) / sub) / out.height();
+            dvec3 w;
+            if (!out.toDirection(u, v, w)) continue;
+            const double jw = out.jacobian(u, v);
+            if (!(jw > 0)) continue;
+            double f[3];
+            quadrature(rings, glm::normalize(w), kern, f);
+            for (int c = 0; c < 3; ++c) num[c] += jw * f[c];
+            den += jw;
+        }
+    for (int c = 0; c < 3; ++c) rgb[c] = den > 0 ? num[c] / den : 0.0;
+}
+
+// shared: the source's pyramid cache (fast method; null = a local one), so
+// the levels of a mip chain build it once.
+Result<Image> filterImpl(const Image& src, Layout from, Layout to, long long n, const FilterOptions& o, Plan& plan,
+                         LevelCache* shared = nullptr) {
     if (auto s = validate(src, from, o); !s) return s.error();
     if (n == 0) n = defaultSizeParameter(from, src.width, src.height, to);
     auto size = layoutImageSize(to, n);
     if (!size) return size.error();
     LayoutMap outMap(to, size->width, size->height);
     const double width = filterKernelWidthRad(o);
-    double outTexelRad = 0.0;
+    const double outTexelRad = meanTexelRad(outMap);
     if (o.method == FilterMethod::fast) {
         // kernel narrower than the output texel (mean angular size): area average
-        const double validSr = 4.0 * kPiD;
-        long long valid = 0;
-        for (int j = 0; j < size->height; ++j)
-            for (int i = 0; i < size->width; ++i) valid += outMap.texelValid(i, j) ? 1 : 0;
-        outTexelRad = std::sqrt(validSr / std::max<long long>(valid, 1));
         if (width < outTexelRad) {
             plan.path = "convert";
             ConvertOptions co;
@@ -643,24 +807,29 @@ Result<Image> filterImpl(const Image& src, Layout from, Layout to, long long n, 
     }
     if (o.method == FilterMethod::fast && o.kernel == FilterKernel::ggx) {
         const double splitRad = kCoreWidths * width, coarseTexel = splitRad * kBandGridFraction;
-        if (splitRad <= kMaxSplitRad && coarseTexel >= 2.0 * outTexelRad &&
-            analyzeProbe(src, from, o.exec).brightestEnergyFraction < kSplitMaxLightShare)
-            return filterSplit(src, from, outMap, hasEmptyTexels(to) ? 4 : 3, o, width, plan);
+        if (splitRad <= kMaxSplitRad && coarseTexel >= 2.0 * outTexelRad) {
+            std::optional<LevelCache> local;
+            LevelCache& cache = shared ? *shared : local.emplace(src, from, o.exec);
+            return filterSplit(cache, outMap, hasEmptyTexels(to) ? 4 : 3, o, width, plan);
+        }
     }
     std::vector<Level> levels;
-    std::optional<LevelCache> cache;
+    std::optional<LevelCache> local;
     std::vector<Ring> rings;
     const Kernel kern = makeKernel(o);
     if (o.method == FilterMethod::fast) {
         const double support = std::acos(std::clamp(supportCos(o), -1.0, 1.0));
-        cache.emplace(src, from, o.exec);
-        rings = fastRings(*cache, width, support, o);
-        plan.level = static_cast<int>(rings.front().level - cache->levels.data());
+        LevelCache& cache = shared ? *shared : local.emplace(src, from, o.exec);
+        rings = fastRings(cache, width, support, o);
+        plan.level = cache.indexOf(rings.front().level);
         plan.rings = static_cast<int>(rings.size());
     } else {
         levels.push_back(buildLevel(src, from, false));
         rings = referenceRings(levels.front());
     }
+    // a kernel under 2 output texels wide: texel averages (referenceSubsamples)
+    const int sub = referenceSubsamples(width, outTexelRad);
+    if (sub > 1) plan.subsamples = sub;
     Image dst(size->width, size->height, hasEmptyTexels(to) ? 4 : 3);
     detail::parallelEachRow(size->height, o.exec, [&](int j) {
         for (int i = 0; i < size->width; ++i) {
@@ -668,7 +837,8 @@ Result<Image> filterImpl(const Image& src, Layout from, Layout to, long long n, 
             float* p = dst.at(i, j);
             if (!outMap.texelValid(i, j) || !outMap.texelDirection(i, j, m)) continue;
             double v[3];
-            quadrature(rings, glm::normalize(m), kern, v);
+            if (sub == 1) quadrature(rings, glm::normalize(m), kern, v);
+            else quadratureTexelAverage(rings, outMap, i, j, sub, kern, v);
             for (int c = 0; c < 3; ++c) p[c] = static_cast<float>(v[c]);
             if (dst.channels == 4) p[3] = 1.0f;
         }
@@ -809,6 +979,7 @@ std::string FilterReport::toJson() const {
                   filterKernelName(kernel), rmsRelError, maxRelError, directions, seconds, filterMethodName(method),
                   path.c_str(), level, referenceSeconds, rings);
     std::string json = buf;
+    if (!reference.empty()) json += ", \"reference\": \"" + reference + "\"";
     if (mipLevel >= 0) {
         std::snprintf(buf, sizeof buf, ", \"mip_level\": %d, \"roughness\": %.9g, \"parameter\": \"%s\"", mipLevel,
                       roughness, parameter.c_str());
@@ -951,24 +1122,47 @@ Result<Image> filterProbe(const Image& src, Layout from, Layout to, long long n,
     return filterImpl(src, from, to, n, opt, plan);
 }
 
-Result<FilterResult> filterProbeMeasured(const Image& src, Layout from, Layout to, long long n,
-                                         const FilterOptions& opt, bool report, int directions) {
-    if (opt.kernel == FilterKernel::chrome) return filterChrome(src, from, to, n, opt, report, directions);
+namespace {
+
+Result<FilterResult> measuredImpl(const Image& src, Layout from, Layout to, long long n, const FilterOptions& opt,
+                                  bool report, int directions, LevelCache* cache) {
     Plan plan;
     const auto t0 = std::chrono::steady_clock::now();
-    auto img = filterImpl(src, from, to, n, opt, plan);
+    auto img = filterImpl(src, from, to, n, opt, plan, cache);
     if (!img) return img.error();
     FilterResult r{std::move(img).value(), std::nullopt};
     if (!report) return r;
     FilterReport rep = startReport(opt, plan, seconds(t0));
+    const LayoutMap outMap(to, r.image.width, r.image.height);
+    if (plan.path == "convert") {
+        // the kernel is narrower than an output texel: its zero-width limit
+        rep.reference = "area average (zero-width limit)";
+        measure(r.image, to, directions, rep, [&](int i, int j, const dvec3&, double* ref) {
+            bilinearTexelAverage(src, from, outMap, i, j, ref);
+        });
+        r.report = rep;
+        return r;
+    }
     const Level all = buildLevel(src, from, false);
     const std::vector<Ring> reference = referenceRings(all);
     const Kernel kern = makeKernel(opt);
-    measure(r.image, to, directions, rep, [&](int, int, const dvec3& m, double* ref) {
-        quadrature(reference, m, kern, ref);
+    const int sub = referenceSubsamples(filterKernelWidthRad(opt), meanTexelRad(outMap));
+    rep.reference = sub == 1 ? "quadrature at texel centres" : "texel average of the quadrature, " +
+                                                                   std::to_string(sub) + "x" + std::to_string(sub);
+    measure(r.image, to, directions, rep, [&](int i, int j, const dvec3& m, double* ref) {
+        if (sub == 1) quadrature(reference, m, kern, ref);
+        else quadratureTexelAverage(reference, outMap, i, j, sub, kern, ref);
     });
     r.report = rep;
     return r;
+}
+
+}  // namespace
+
+Result<FilterResult> filterProbeMeasured(const Image& src, Layout from, Layout to, long long n,
+                                         const FilterOptions& opt, bool report, int directions) {
+    if (opt.kernel == FilterKernel::chrome) return filterChrome(src, from, to, n, opt, report, directions);
+    return measuredImpl(src, from, to, n, opt, report, directions, nullptr);
 }
 
 // ---- mip chains -------------------------------------------------------------
@@ -1018,12 +1212,15 @@ Result<std::vector<FilterResult>> filterMipChainMeasured(const Image& src, Layou
         return makeError("filter: " + std::to_string(levels) + " mip levels for " + layoutName(to) + " size " +
                          std::to_string(n) + " (expected 1 to " + std::to_string(most) + ")");
     std::vector<FilterResult> chain;
+    // one source pyramid (and its quadrature levels) for every level
+    std::optional<LevelCache> cache;
+    if (opt.method == FilterMethod::fast && levels > 1) cache.emplace(src, from, opt.exec);
     for (int k = 0; k < levels; ++k) {
         const double p = mipRoughness(k, levels, mapping);
         const long long nk = n >> k;
         if (p > 0) {
             const FilterOptions o = mipLevelOptions(opt, p);
-            auto r = filterProbeMeasured(src, from, to, nk, o, report, directions);
+            auto r = measuredImpl(src, from, to, nk, o, report, directions, cache ? &*cache : nullptr);
             if (!r) return r.error();
             chain.push_back(std::move(r).value());
             if (chain.back().report) chain.back().report->parameter = filterParameterText(o);
@@ -1039,6 +1236,7 @@ Result<std::vector<FilterResult>> filterMipChainMeasured(const Image& src, Layou
                 Plan plan;
                 plan.path = "convert";
                 FilterReport rep = startReport(opt, plan, seconds(t0));
+                rep.reference = "area average";
                 measure(r.image, to, directions, rep, [&](int i, int j, const dvec3&, double* ref) {
                     bilinearTexelAverage(src, from, LayoutMap(to, r.image.width, r.image.height), i, j, ref);
                 });

@@ -3,24 +3,32 @@
 //
 // Common principles
 //   * Directions are file directions of the source (no reorientation).
-//   * Output texel (i, j) holds the filtered function at its centre
-//     direction m. fast only: a kernel narrower than an output texel
-//     (filterKernelWidthRad below the mean output texel size
-//     sqrt(4 pi / valid texels)) is replaced by plain conversion
-//     (convert.h): the texel's area average, the zero-width limit
-//     CONVENTIONS asks for. reference always does the quadrature.
+//   * Output texel (i, j) holds the filtered function averaged over it
+//     (CONVENTIONS): with h the mean output texel size sqrt(4 pi / valid
+//     texels) and w = filterKernelWidthRad, the value at its centre
+//     direction m when w >= 2 h (it differs from the average by ~
+//     (h / w)^2 / 24 of the curvature term), the average over S x S
+//     sub-texels of spacing <= w / 2 (S <= 4, Jacobian-weighted) when
+//     h <= w < 2 h, both methods. fast only: w < h is plain conversion
+//     (convert.h), the texel's area average, the zero-width limit.
 //   * fast: the quadrature over the coarsest source-pyramid level whose
-//     largest texel is <= levelFraction (1/8) of the kernel width out to 4
+//     largest texel is <= levelFraction (1/8) of the kernel width out to 2
 //     widths, then over rings of doubling radius theta on levels of texels
 //     <= theta / 8, over the texels whose weight is >= supportCutoff (1e-6)
-//     of the peak (see filter.cpp for the error argument). Measured on
-//     forest.exr (1024 x 512 -> 32^2 cube): relative RMS against reference
-//     7e-4 (ggx 0.25), 2e-3 (ggx 0.5 and 1), 2.5e-4 (phong 64), 3.7e-4
-//     (gauss 100), 2e-3 (irradiance, level 4).
+//     of the peak (see filter.cpp for the error argument). A coarse texel
+//     is evaluated at its luminance centroid (exact for a light that is one
+//     texel, a sun), and the rings partition the sphere exactly (each
+//     boundary tested at the coarser level's nodes). Measured with --report
+//     (1024 x 512 Blender probes -> 64^2 cube, 32 texels, bench/
+//     filter_accuracy.sh): rms 1e-4 to 3e-3 for phong 64, gauss 100, ggx
+//     0.3 / 0.6 / 1 and irradiance on all eight probes (studio, a light of
+//     63% of the luminance in 0.03 sr: 1.1e-3 to 3e-3).
+//     Known gap: a light straddling the horizon of a wide lobe (the kink of
+//     max(0, m.w), irradiance and rough ggx) inside one coarse texel is
+//     counted whole or not at all at its node; the error there is bounded by
+//     the light's energy times that texel's radius (test_filter_ggx.cpp).
 //   * fast ggx (the split path), when 2 widths R0 = 2 s (s = kernel width)
-//     is <= 0.7 rad, R0 / 6 >= 2 output texels and no compact light holds
-//     >= 10% of the luminance (ProbeInfo::brightestEnergyFraction, stats.h;
-//     next to a point light the bilinear bands below err by several %):
+//     is <= 0.7 rad and R0 / 6 >= 2 output texels:
 //     W is split at the angles
 //     R_0 < R_1 = 2 R_0 < ... (R_k <= 0.7 rad) into parts that sum to W
 //     exactly. With T_R(c) = W(c) for c <= cos R and W's tangent in c above
@@ -37,9 +45,10 @@
 //     at most the hemisphere (supportCutoff is for phong and gauss; the
 //     GGX tail beyond a 1e-6 peak cutoff holds 1e-3 of the lobe).
 //     Measured, forest.exr 1024 x 512 -> 5-level chain 256 -> 16 (--report,
-//     32 directions): p = 0.25 rms 3.0e-3 (max 8.1e-3), p = 0.5 3.4e-3
-//     (6.7e-3) split; p = 0.75 1.3e-3, p = 1 1.7e-3 rings; courtyard and
-//     sunset 2.1e-3 to 7.1e-3 at levels 1-2. p = 0.05 (rings, forest 256 x
+//     32 directions): p = 0.25 rms 2.3e-3 (max 6.1e-3), p = 0.5 3.2e-3
+//     (8.2e-3) split; p = 0.75 6e-4, p = 1 1.1e-3 rings; studio 6.2e-3 /
+//     5.6e-3, night 3.5e-3 / 5.9e-3, sunrise 2.6e-3 / 5.5e-3, interior
+//     2.8e-3 / 4.1e-3 at levels 1-2. p = 0.05 (rings, forest 256 x
 //     128 -> 512^2): 1.0e-3. With R0 up to 1 rad, p = 0.6 on a 64^2 cube
 //     was 1.5e-2 (forest) and 1.2e-2 (courtyard): hence 0.7 rad.
 //     Tried and dropped: filtered importance sampling (Krivanek-Colbert,
@@ -154,6 +163,12 @@ struct FilterReport {
     double seconds = 0.0;      // time of the filtering (not of the measurement)
     double referenceSeconds = 0.0;  // time of the reference at the measured texels
     int rings = 1;             // fast quadrature: rings of growing texel size (see filter.cpp)
+    // What the result was measured against: "quadrature at texel centres"
+    // (kernel >= 2 output texels wide), "texel average of the quadrature,
+    // SxS" (narrower: S x S sub-texels of spacing <= width / 2), "area
+    // average (zero-width limit)" (path convert: a 16 x 16 average of the
+    // bilinear source) or "area average" (mip level 0).
+    std::string reference;
     // Mip chains only (mipLevel >= 0): the level, its perceptual roughness
     // and the kernel parameter it gave (filterParameterText, "" at level 0).
     int mipLevel = -1;
@@ -174,7 +189,9 @@ struct FilterResult {
 // has empty texels (alpha 1 on texels with data).
 Result<Image> filterProbe(const Image& src, Layout from, Layout to, long long n, const FilterOptions& opt);
 // ... and with report = true also measures the result against the reference
-// quadrature at `directions` random output texels (fixed seed).
+// quadrature at `directions` random output texels (fixed seed): its texel
+// average as above (FilterReport::reference says which), and for path
+// convert the 16 x 16 area average of the bilinear source.
 Result<FilterResult> filterProbeMeasured(const Image& src, Layout from, Layout to, long long n,
                                          const FilterOptions& opt, bool report, int directions = 32);
 
