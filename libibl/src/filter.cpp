@@ -557,18 +557,23 @@ struct LevelCache {
     std::vector<std::vector<dvec3>> nodeCache;  // per level, built on first use
     LevelCache(const Image& s, Layout f, const ExecOptions& e)
         : src(&s), from(f), exec(&e), pyr(detail::buildPyramid(s, f, 30, e)) {
-        for (int k = 0; k < pyr.levels(); ++k) texelRad.push_back(maxTexelRad(pyr.level(k), f));
+        // largest texels, on first use (level 0's is never needed by pick)
+        texelRad.assign(std::size_t(pyr.levels()), -1.0);
         levels.resize(texelRad.size());
     }
     // the coarsest level whose texels are at most `texel` (level 0 if none)
     const Level* pick(double texel) {
         std::size_t k = 0;
-        while (k + 1 < texelRad.size() && texelRad[k + 1] <= texel) ++k;
+        while (k + 1 < texelRad.size() && texelRadOf(k + 1) <= texel) ++k;
         if (levels[k].size() == 0)
             levels[k] = buildLevel(pyr.level(static_cast<int>(k)), from, true, k > 0 ? &centroidsOf(int(k)) : nullptr);
         return &levels[k];
     }
     int indexOf(const Level* lv) const { return static_cast<int>(lv - levels.data()); }
+    double texelRadOf(std::size_t k) {
+        if (texelRad[k] < 0) texelRad[k] = maxTexelRad(pyr.level(static_cast<int>(k)), from);
+        return texelRad[k];
+    }
     // the quadrature node of every texel of level k (row-major): the
     // centroid (k >= 1, when the texel has light) or the centre direction
     const std::vector<dvec3>& nodes(int k) {
@@ -606,7 +611,7 @@ struct LevelCache {
         }
         r.ancestor = a.data();
         // a descendant's node and its ancestor's lie within the ancestor texel
-        r.ancestorMargin = 2.0 * texelRad[std::size_t(kn)] + 1e-9;
+        r.ancestorMargin = 2.0 * texelRadOf(std::size_t(kn)) + 1e-9;
     }
     const std::vector<dvec3>& centroidsOf(int k) {
         if (centroids.empty()) buildCentroids();
