@@ -7,6 +7,8 @@
 // turned into CliError by unwrap().
 #pragma once
 #include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <cstdint>
 #include <functional>
 #include <mutex>
@@ -38,6 +40,22 @@ public:
 
 private:
     int exitCode_;
+};
+
+// IBL_TIMING=1 prints the time of each phase on stderr (for benchmarks):
+// "ibl <command>: <phase> <seconds> s".
+struct PhaseTimes {
+    explicit PhaseTimes(const char* command) : command(command) {}
+    const char* command;
+    bool on = std::getenv("IBL_TIMING") != nullptr;
+    std::chrono::steady_clock::time_point last = std::chrono::steady_clock::now();
+    void mark(const char* phase) {
+        auto now = std::chrono::steady_clock::now();
+        if (on)
+            std::fprintf(stderr, "ibl %s: %-8s %.3f s\n", command, phase,
+                         std::chrono::duration<double>(now - last).count());
+        last = now;
+    }
 };
 
 [[noreturn]] void usageError(const std::string& message);

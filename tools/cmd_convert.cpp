@@ -95,19 +95,8 @@ Metadata outputMetadata(const ConvertArgs& a, const InputProbe& in, const dmat3&
     return md;
 }
 
-// IBL_TIMING=1 prints the time of each phase on stderr (for benchmarks).
-struct PhaseTimes {
-    bool on = std::getenv("IBL_TIMING") != nullptr;
-    std::chrono::steady_clock::time_point last = std::chrono::steady_clock::now();
-    void mark(const char* phase) {
-        auto now = std::chrono::steady_clock::now();
-        if (on) std::fprintf(stderr, "ibl convert: %-8s %.3f s\n", phase, std::chrono::duration<double>(now - last).count());
-        last = now;
-    }
-};
-
 int runConvert(const ConvertArgs& a) {
-    PhaseTimes times;
+    PhaseTimes times("convert");
     ConvertPlan p = planConvert(a);
     Layout inGuess = p.from.value_or(hasFacePattern(a.in) ? Layout::faces : Layout::latlong);
     checkOutputFolder(a.out, p.to);

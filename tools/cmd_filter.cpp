@@ -77,7 +77,9 @@ MipArgs parseMipArgs(const FilterArgs& a, FilterKernel kernel, Layout to, FileFo
 
 int runFilterChain(const FilterArgs& a, const FilterOptions& o, const MipArgs& mips, Layout to, FileFormat format,
                    const std::optional<Layout>& from, const std::optional<long long>& size) {
+    PhaseTimes times("filter");
     InputProbe in = readInputProbe(a.in, from, ReadOptions{});
+    times.mark("read");
     const Image& src = in.loaded.image;
     const long long n = size.value_or(defaultSizeParameter(in.layout, src.width, src.height, to));
     const int most = maxMipLevels(to, n);
@@ -92,6 +94,7 @@ int runFilterChain(const FilterArgs& a, const FilterOptions& o, const MipArgs& m
         unwrap(filterMipChainMeasured(src, in.layout, to, n, mips.levels, mips.mapping, opt, a.report), kExitFailure,
                a.in);
     progress.finish();
+    times.mark("filter");
 
     WriteOptions w;
     w.format = format;
@@ -116,6 +119,7 @@ int runFilterChain(const FilterArgs& a, const FilterOptions& o, const MipArgs& m
         images.push_back(std::move(chain[k].image));
     }
     WriteReport report = unwrap(writeProbeMips(a.out, images, to, w, levelMetadata));
+    times.mark("write");
     if (report.halfOverflow > 0)
         warn(a.out + ": " + std::to_string(report.halfOverflow) +
              " values above the half maximum 65504 were clamped; use --format exr for float");

@@ -366,27 +366,56 @@ void eachRingTexel(const Ring& r, const dvec3& m, Fn&& fn, const std::vector<int
 // texel of the first ring nearest to m.
 // The unnormalised sums: num[c] = sum L W sr, returns sum W sr.
 // cells: per ring, its ringCells around a nearby direction (or null).
+// The hot loop: eachRingTexel's tests, with the sums of each cell in locals
+// (accumulating through references kept them in memory: ~2x slower).
+template <class WeightFn>
+void ringSums(const Ring& r, const dvec3& m, WeightFn&& weight, const std::vector<int>* cells, double* acc) {
+    const Level& lv = *r.level;
+    const double cosOuter = r.outer >= kPiD ? -2.0 : std::cos(r.outer);
+    const double cullOuter = r.outer + r.ancestorMargin;
+    const double cosCull = cullOuter >= kPiD ? -2.0 : std::cos(cullOuter), sinCull = std::sin(cullOuter);
+    const double cosInner = r.inner > 0 ? std::cos(r.inner) : 2.0, sinInner = std::sin(r.inner);
+    const double* X = lv.x.data();
+    const double* Y = lv.y.data();
+    const double* Z = lv.z.data();
+    const double* SR = lv.sr.data();
+    const float* RGB = lv.rgb.data();
+    const double* A = r.ancestor;
+    const double mx = m.x, my = m.y, mz = m.z;
+    const bool cull = lv.cells.size() > 1;
+    double s0 = 0, s1 = 0, s2 = 0, sd = 0;
+    auto visit = [&](const Level::Cell& cell) {
+        if (cull) {
+            const double cd = glm::dot(m, cell.centre);
+            if (cullOuter + cell.radius < kPiD && cd < cosCull * cell.cosRadius - sinCull * cell.sinRadius) return;
+            if (r.inner > cell.radius && cd >= cosInner * cell.cosRadius + sinInner * cell.sinRadius) return;
+        }
+        double a0 = 0, a1 = 0, a2 = 0, d = 0;
+        for (std::size_t t = cell.begin; t < cell.end; ++t) {
+            const double c = mx * X[t] + my * Y[t] + mz * Z[t];
+            const bool in = A ? (c < cosInner && mx * A[3 * t] + my * A[3 * t + 1] + mz * A[3 * t + 2] >= cosOuter)
+                              : (c >= cosOuter && c < cosInner);
+            if (!in) continue;
+            const double w = weight(c) * SR[t];
+            const float* p = RGB + 3 * t;
+            a0 += w * p[0], a1 += w * p[1], a2 += w * p[2], d += w;
+        }
+        s0 += a0, s1 += a1, s2 += a2, sd += d;
+    };
+    if (cells)
+        for (int k : *cells) visit(lv.cells[k]);
+    else
+        for (const Level::Cell& cell : lv.cells) visit(cell);
+    acc[0] += s0, acc[1] += s1, acc[2] += s2, acc[3] += sd;
+}
+
 template <class WeightFn>
 double quadratureSumsWith(const std::vector<Ring>& rings, const dvec3& m, WeightFn&& weight, double* num,
                           const std::vector<std::vector<int>>* cells) {
-    double den = 0, n0 = 0, n1 = 0, n2 = 0;
-    for (std::size_t k = 0; k < rings.size(); ++k) {
-        const Level& lv = *rings[k].level;
-        const double* sr = lv.sr.data();
-        const float* rgb = lv.rgb.data();
-        eachRingTexel(
-            rings[k], m,
-            [&](std::size_t t, double c) {
-                const double w = weight(c) * sr[t];
-                if (w == 0 || !std::isfinite(w)) return;
-                const float* p = rgb + 3 * t;
-                n0 += w * p[0], n1 += w * p[1], n2 += w * p[2];
-                den += w;
-            },
-            cells ? &(*cells)[k] : nullptr);
-    }
-    num[0] = n0, num[1] = n1, num[2] = n2;
-    return den;
+    double acc[4] = {0, 0, 0, 0};
+    for (std::size_t k = 0; k < rings.size(); ++k) ringSums(rings[k], m, weight, cells ? &(*cells)[k] : nullptr, acc);
+    num[0] = acc[0], num[1] = acc[1], num[2] = acc[2];
+    return acc[3];
 }
 
 // The ggx parts with their case chosen once per query, not per texel.
@@ -403,22 +432,45 @@ double quadratureSums(const std::vector<Ring>& rings, const dvec3& m, const Kern
             case KernelPart::whole: return quadratureSumsWith(rings, m, ggx, num, cells);
             case KernelPart::core:
                 return quadratureSumsWith(
-                    rings, m, [=](double c) { return c <= in.c ? 0.0 : ggx(c) - (in.w + in.slope * (c - in.c)); },
+                    rings, m,
+                    [=](double c) {
+                        const double t = in.w + in.slope * (c - in.c);
+                        return c <= in.c ? 0.0 : ggx(c) - t;
+                    },
                     num, cells);
             case KernelPart::band:
                 return quadratureSumsWith(
                     rings, m,
                     [=](double c) {
-                        if (c <= out.c) return 0.0;
-                        const double ti = c <= in.c ? ggx(c) : in.w + in.slope * (c - in.c);
-                        return ti - (out.w + out.slope * (c - out.c));
+                        const double g = ggx(c), ti = in.w + in.slope * (c - in.c), to = out.w + out.slope * (c - out.c);
+                        return c <= out.c ? 0.0 : (c <= in.c ? g : ti) - to;
                     },
                     num, cells);
             case KernelPart::tail:
                 return quadratureSumsWith(
-                    rings, m, [=](double c) { return c <= in.c ? ggx(c) : in.w + in.slope * (c - in.c); }, num, cells);
+                    rings, m,
+                    [=](double c) {
+                        const double g = ggx(c), ti = in.w + in.slope * (c - in.c);
+                        return c <= in.c ? g : ti;
+                    },
+                    num, cells);
         }
     }
+    if (kern.part == KernelPart::whole) switch (kern.kind) {
+            case FilterKernel::irradiance:
+                return quadratureSumsWith(rings, m, [](double c) { return c > 0 ? c : 0.0; }, num, cells);
+            case FilterKernel::gauss:
+            case FilterKernel::chrome: {
+                const double k = kern.k, cRef = kern.cRef;
+                return quadratureSumsWith(rings, m, [=](double c) { return std::exp(k * (c - cRef)); }, num, cells);
+            }
+            case FilterKernel::phong: {
+                const double e = kern.e, logRef = kern.logRef;
+                return quadratureSumsWith(
+                    rings, m, [=](double c) { return c > 0 ? std::exp(e * (std::log(c) - logRef)) : 0.0; }, num, cells);
+            }
+            default: break;
+        }
     return quadratureSumsWith(rings, m, [&](double c) { return kern(c); }, num, cells);
 }
 
@@ -458,17 +510,8 @@ void quadrature(const std::vector<Ring>& rings, const dvec3& m, Kernel kern, dou
         eachRingTexel(rings.front(), m, [&](std::size_t, double c) { best = std::max(best, c); });
         kern.setRef(best);
     }
-    double num[3] = {0, 0, 0}, den = 0;
-    for (const Ring& r : rings) {
-        const Level& lv = *r.level;
-        eachRingTexel(r, m, [&](std::size_t t, double c) {
-            const double w = kern(c) * lv.sr[t];
-            if (!(w > 0)) return;
-            const float* p = &lv.rgb[3 * t];
-            num[0] += w * p[0], num[1] += w * p[1], num[2] += w * p[2];
-            den += w;
-        });
-    }
+    double num[3];
+    const double den = quadratureSums(rings, m, kern, num);
     const double scale = kern.kind == FilterKernel::irradiance ? kPiD : 1.0;
     for (int c = 0; c < 3; ++c) out[c] = den > 0 ? scale * num[c] / den : 0.0;
 }
