@@ -7,9 +7,19 @@
 // the level's texel size h. For a lobe of angular width s (filterKernelWidthRad)
 // that adds a variance of ~h^2/12 to the lobe's s^2, and the midpoint rule of
 // the weight over a texel errs by O((h/s)^2 / 24) relatively: with the
-// coarsest level whose largest texel has h <= s/8 both are ~1e-3 of the
+// coarsest level whose largest texel has h <= s/7 both are ~1e-3 of the
 // lobe's curvature term, i.e. a relative error well under 1e-3 on smooth
-// probes and at most ~1% next to a feature as sharp as a texel (a sun).
+// probes; a light inside a texel is placed at its luminance centroid (see
+// LevelCache). (s/7 rather than s/8: the levels halve, and at GGX 0.75 the
+// s/8 rule fell just short of the next level; the chain's level 3 went from
+// 0.033 s to 0.008 s, rms 0.06% -> 0.10% on forest, 0.16% -> 0.24% studio.)
+//
+// Cost. Texels are stored per level in structure-of-arrays (double), sorted
+// into cells and each cell into 2 x 2 sub-cells with bounding cones (a ring
+// visits the sub-cells its annulus meets: 2.9x fewer texels than cells
+// alone); the GGX and irradiance weights run four texels at a time
+// (cellSumsSelect: GCC vector extensions, an AVX2 and a baseline clone),
+// phong and gauss (exp, log) one at a time.
 // Support: texels whose weight is under supportCutoff (1e-6) of the peak are
 // skipped; they hold under 1e-6 * (4 pi / lobe solid angle) of the weight.
 //
@@ -55,6 +65,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <map>
 #include <random>
 #include <vector>
@@ -76,23 +87,32 @@ constexpr double kPiD = 3.14159265358979323846;
 // dominant axis of the texel's centre direction), each cell with the cone
 // (centre, radius) that holds its texel centres. A query visits only the
 // cells whose cone meets its ring.
+constexpr std::size_t kPad = 4;
+
 struct Level {
     struct Cell {
         std::size_t begin = 0, end = 0;
         dvec3 centre{0, 0, 1};
         double radius = kPiD;  // rad
         double cosRadius = -1.0, sinRadius = 0.0;
+        int subBegin = 0, subEnd = 0;  // its sub-cells in `subs`
     };
-    std::vector<double> x, y, z, sr;
-    std::vector<float> rgb;  // 3 per texel
+    // per texel, each padded with kPad zeros (whole SIMD blocks, ringSums)
+    std::vector<double> x, y, z, sr, r, g, b;
+    std::size_t count = 0;
     std::vector<int> index;  // per texel, its image index j * width + i
     int width = 0;
     std::vector<Cell> cells;
+    // each cell's 2 x 2 sub-cells (the grid twice as fine), texels sorted by
+    // cell then sub-cell: ringSums tests a cell, then its sub-cells
+    std::vector<Cell> subs;
     double maxTexelRad = 0.0;
     // per coarser pyramid level k: the quadrature node of each texel's
-    // ancestor there, 3 per texel (see Ring); built by LevelCache.
+    // ancestor there (see Ring), as x[count + kPad], y[...], z[...]; built
+    // by LevelCache.
     std::map<int, std::vector<double>> ancestors;
-    std::size_t size() const { return sr.size(); }
+    std::size_t stride() const { return count + kPad; }
+    std::size_t size() const { return count; }
 };
 
 int cellOf(const dvec3& w, int grid) {
@@ -109,6 +129,10 @@ int cellOf(const dvec3& w, int grid) {
 double maxTexelRad(const Image& img, Layout layout) {
     LayoutMap map(layout, img.width, img.height);
     double maxSr = 0.0;
+    if (layout == Layout::latlong) {  // a texel's solid angle depends on its row only
+        for (int j = 0; j < img.height; ++j) maxSr = std::max(maxSr, map.texelSolidAngle(0, j));
+        return std::sqrt(maxSr);
+    }
     for (int j = 0; j < img.height; ++j)
         for (int i = 0; i < img.width; ++i) maxSr = std::max(maxSr, map.texelSolidAngle(i, j));
     return std::sqrt(maxSr);
@@ -124,7 +148,7 @@ constexpr double kTexelsPerCell = 128.0;
 // node instead of its centre, see LevelCache.
 Level buildLevel(const Image& img, Layout layout, bool cells, const std::vector<dvec3>* centroids = nullptr) {
     LayoutMap map(layout, img.width, img.height);
-    struct T { int cell; dvec3 w; double sr; const float* p; int index; };
+    struct T { int cell; dvec3 w; double sr; const float* p; int index; int sub = 0; };
     std::vector<T> ts;
     ts.reserve(img.pixelCount());
     double maxSr = 0.0;
@@ -145,30 +169,49 @@ Level buildLevel(const Image& img, Layout layout, bool cells, const std::vector<
     // ~kTexelsPerCell texels a cell, at most 32 x 32 cells a face
     const int grid = cells ? std::clamp(static_cast<int>(std::sqrt(ts.size() / (6.0 * kTexelsPerCell))), 1, 32) : 0;
     if (grid > 0)
-        for (T& t : ts) t.cell = cellOf(t.w, grid);
-    std::stable_sort(ts.begin(), ts.end(), [](const T& a, const T& b) { return a.cell < b.cell; });
+        for (T& t : ts) {
+            // sub-cell on the grid 2G; its cell (face, row / 2, column / 2) on G
+            const int g2 = 2 * grid, sub = cellOf(t.w, g2), face = sub / (g2 * g2);
+            const int row = (sub / g2) % g2, col = sub % g2;
+            t.sub = sub;
+            t.cell = (face * grid + row / 2) * grid + col / 2;
+        }
+    std::stable_sort(ts.begin(), ts.end(),
+                     [](const T& a, const T& b) { return a.cell != b.cell ? a.cell < b.cell : a.sub < b.sub; });
     Level lv;
-    lv.x.resize(ts.size()), lv.y.resize(ts.size()), lv.z.resize(ts.size()), lv.sr.resize(ts.size());
-    lv.rgb.resize(ts.size() * 3);
+    lv.count = ts.size();
+    for (auto* v : {&lv.x, &lv.y, &lv.z, &lv.sr, &lv.r, &lv.g, &lv.b}) v->assign(lv.stride(), 0.0);
     lv.index.resize(ts.size());
     lv.width = img.width;
     for (std::size_t t = 0; t < ts.size(); ++t) {
         lv.x[t] = ts[t].w.x, lv.y[t] = ts[t].w.y, lv.z[t] = ts[t].w.z, lv.sr[t] = ts[t].sr;
         lv.index[t] = ts[t].index;
-        for (int c = 0; c < 3; ++c) lv.rgb[3 * t + c] = ts[t].p[c];
+        lv.r[t] = ts[t].p[0], lv.g[t] = ts[t].p[1], lv.b[t] = ts[t].p[2];
         if (grid == 0) continue;
-        if (lv.cells.empty() || ts[t - 1].cell != ts[t].cell) lv.cells.push_back({t, t, dvec3(0.0), 0.0});
-        lv.cells.back().end = t + 1;
+        const bool newCell = lv.cells.empty() || ts[t - 1].cell != ts[t].cell;
+        if (newCell) {
+            lv.cells.push_back({t, t, dvec3(0.0), 0.0});
+            lv.cells.back().subBegin = lv.cells.back().subEnd = static_cast<int>(lv.subs.size());
+        }
+        if (newCell || ts[t - 1].sub != ts[t].sub) {
+            lv.subs.push_back({t, t, dvec3(0.0), 0.0});
+            lv.cells.back().subEnd = static_cast<int>(lv.subs.size());
+        }
+        lv.cells.back().end = lv.subs.back().end = t + 1;
         lv.cells.back().centre += ts[t].w;
+        lv.subs.back().centre += ts[t].w;
     }
     if (grid == 0) lv.cells.push_back({0, ts.size(), dvec3(0, 0, 1), kPiD});
-    for (Level::Cell& c : lv.cells) {
-        if (grid == 0) break;
+    auto bound = [&](Level::Cell& c) {
         c.centre = glm::length(c.centre) > 0 ? glm::normalize(c.centre) : ts[c.begin].w;
         double minCos = 1.0;
         for (std::size_t t = c.begin; t < c.end; ++t) minCos = std::min(minCos, glm::dot(c.centre, ts[t].w));
         c.radius = std::acos(std::clamp(minCos, -1.0, 1.0)) + 1e-9;
         c.cosRadius = std::cos(c.radius), c.sinRadius = std::sin(c.radius);
+    };
+    if (grid > 0) {
+        for (Level::Cell& c : lv.cells) bound(c);
+        for (Level::Cell& c : lv.subs) bound(c);
     }
     lv.maxTexelRad = std::sqrt(maxSr);
     return lv;
@@ -344,9 +387,10 @@ void eachRingTexel(const Ring& r, const dvec3& m, Fn&& fn, const std::vector<int
             if (r.inner > cell.radius && cd >= cosInner * cell.cosRadius + sinInner * cell.sinRadius) return;
         }
         if (A) {
+            const std::size_t st = lv.stride();
             for (std::size_t t = cell.begin; t < cell.end; ++t) {
                 const double c = m.x * X[t] + m.y * Y[t] + m.z * Z[t];
-                if (c < cosInner && m.x * A[3 * t] + m.y * A[3 * t + 1] + m.z * A[3 * t + 2] >= cosOuter) fn(t, c);
+                if (c < cosInner && m.x * A[t] + m.y * A[st + t] + m.z * A[2 * st + t] >= cosOuter) fn(t, c);
             }
             return;
         }
@@ -366,10 +410,71 @@ void eachRingTexel(const Ring& r, const dvec3& m, Fn&& fn, const std::vector<int
 // texel of the first ring nearest to m.
 // The unnormalised sums: num[c] = sum L W sr, returns sum W sr.
 // cells: per ring, its ringCells around a nearby direction (or null).
+// The GGX parts and irradiance as one weight of c = m.w (selects, no
+// branches): with G = k4 max(c, 0) / ((1 + c) h + 1)^2,
+// Ti = G for c <= inC else inW + inS (c - inC), To likewise at outC,
+//     W = a G + b Ti + d To:
+// whole (1, 0, 0), core (1, -1, 0), band (0, 1, -1), tail (0, 1, 0);
+// irradiance is k4 = 1, h = 0 (G = max(c, 0)).
+struct SelectWeight {
+    double k4 = 1, h = 0, inC = 2, inW = 0, inS = 0, outC = 2, outW = 0, outS = 0, a = 1, b = 0, d = 0;
+};
+
+// One cell of a ring: acc[0..3] += sum over texels [begin, end) in the ring
+// of W(c) Omega (R, G, B, 1). Four texels at a time in double (GCC vector
+// extensions; an AVX2 clone and a baseline one, chosen at load time);
+// Level arrays are padded with kPad zeros so the last block reads in
+// bounds, its lanes past `end` masked off. ax: the ancestors (Ring) or null.
+using v4d = double __attribute__((vector_size(32)));
+using v4l = long long __attribute__((vector_size(32)));
+
+__attribute__((target_clones("avx2", "default"))) void cellSumsSelect(
+    const SelectWeight& W, const double* X, const double* Y, const double* Z, const double* SR, const double* R,
+    const double* G, const double* B, const double* AX, const double* AY, const double* AZ, std::size_t begin,
+    std::size_t end, double mx, double my, double mz, double cosInner, double cosOuter, double* acc) {
+    // no helper functions: they would be compiled for the baseline target and
+    // not inlined into the AVX2 clone
+#define IBL_ALL(v) (v4d{(v), (v), (v), (v)})
+#define IBL_LOAD(p) (__extension__({ v4d v_; std::memcpy(&v_, (p), sizeof v_); v_; }))
+    const v4d vmx = IBL_ALL(mx), vmy = IBL_ALL(my), vmz = IBL_ALL(mz), ci = IBL_ALL(cosInner), co = IBL_ALL(cosOuter);
+    const v4d zero = IBL_ALL(0.0), one = IBL_ALL(1.0), k4 = IBL_ALL(W.k4), h = IBL_ALL(W.h), inC = IBL_ALL(W.inC);
+    const v4d inW = IBL_ALL(W.inW), inS = IBL_ALL(W.inS), outC = IBL_ALL(W.outC), outW = IBL_ALL(W.outW);
+    const v4d outS = IBL_ALL(W.outS), wa = IBL_ALL(W.a), wb = IBL_ALL(W.b), wd = IBL_ALL(W.d);
+    const long long e = static_cast<long long>(end);
+    v4d s0 = zero, s1 = zero, s2 = zero, sd = zero;
+    for (std::size_t t = begin; t < end; t += 4) {
+        const long long l = static_cast<long long>(t);
+        const v4l lane = v4l{l, l + 1, l + 2, l + 3};
+        const v4d c = vmx * IBL_LOAD(X + t) + vmy * IBL_LOAD(Y + t) + vmz * IBL_LOAD(Z + t);
+        v4l in = lane < v4l{e, e, e, e};
+        if (AX) {
+            const v4d ca = vmx * IBL_LOAD(AX + t) + vmy * IBL_LOAD(AY + t) + vmz * IBL_LOAD(AZ + t);
+            in &= (c < ci) & (ca >= co);
+        } else {
+            in &= (c >= co) & (c < ci);
+        }
+        const v4d dd = (one + c) * h + one;
+        const v4d g = k4 * (c > zero ? c : zero) / (dd * dd);
+        const v4d ti = c <= inC ? g : inW + inS * (c - inC);
+        const v4d to = c <= outC ? g : outW + outS * (c - outC);
+        v4d w = (wa * g + wb * ti + wd * to) * IBL_LOAD(SR + t);
+        w = in ? w : zero;
+        s0 += w * IBL_LOAD(R + t), s1 += w * IBL_LOAD(G + t), s2 += w * IBL_LOAD(B + t), sd += w;
+    }
+    acc[0] += (s0[0] + s0[1]) + (s0[2] + s0[3]);
+    acc[1] += (s1[0] + s1[1]) + (s1[2] + s1[3]);
+    acc[2] += (s2[0] + s2[1]) + (s2[2] + s2[3]);
+    acc[3] += (sd[0] + sd[1]) + (sd[2] + sd[3]);
+#undef IBL_ALL
+#undef IBL_LOAD
+}
+
 // The hot loop: eachRingTexel's tests, with the sums of each cell in locals
 // (accumulating through references kept them in memory: ~2x slower).
+// With a SelectWeight (select != null) each cell goes to cellSumsSelect.
 template <class WeightFn>
-void ringSums(const Ring& r, const dvec3& m, WeightFn&& weight, const std::vector<int>* cells, double* acc) {
+void ringSums(const Ring& r, const dvec3& m, WeightFn&& weight, const std::vector<int>* cells, double* acc,
+              const SelectWeight* select = nullptr) {
     const Level& lv = *r.level;
     const double cosOuter = r.outer >= kPiD ? -2.0 : std::cos(r.outer);
     const double cullOuter = r.outer + r.ancestorMargin;
@@ -379,28 +484,41 @@ void ringSums(const Ring& r, const dvec3& m, WeightFn&& weight, const std::vecto
     const double* Y = lv.y.data();
     const double* Z = lv.z.data();
     const double* SR = lv.sr.data();
-    const float* RGB = lv.rgb.data();
+    const double *R = lv.r.data(), *G = lv.g.data(), *B = lv.b.data();
     const double* A = r.ancestor;
+    const std::size_t st = lv.stride();
     const double mx = m.x, my = m.y, mz = m.z;
     const bool cull = lv.cells.size() > 1;
     double s0 = 0, s1 = 0, s2 = 0, sd = 0;
-    auto visit = [&](const Level::Cell& cell) {
-        if (cull) {
-            const double cd = glm::dot(m, cell.centre);
-            if (cullOuter + cell.radius < kPiD && cd < cosCull * cell.cosRadius - sinCull * cell.sinRadius) return;
-            if (r.inner > cell.radius && cd >= cosInner * cell.cosRadius + sinInner * cell.sinRadius) return;
+    auto outside = [&](const Level::Cell& cell) {
+        const double cd = glm::dot(m, cell.centre);
+        if (cullOuter + cell.radius < kPiD && cd < cosCull * cell.cosRadius - sinCull * cell.sinRadius) return true;
+        return r.inner > cell.radius && cd >= cosInner * cell.cosRadius + sinInner * cell.sinRadius;
+    };
+    auto visitRange = [&](const Level::Cell& cell) {
+        if (select) {
+            double part[4] = {0, 0, 0, 0};
+            cellSumsSelect(*select, X, Y, Z, SR, R, G, B, A, A ? A + st : nullptr, A ? A + 2 * st : nullptr,
+                           cell.begin, cell.end, mx, my, mz, cosInner, cosOuter, part);
+            s0 += part[0], s1 += part[1], s2 += part[2], sd += part[3];
+            return;
         }
         double a0 = 0, a1 = 0, a2 = 0, d = 0;
         for (std::size_t t = cell.begin; t < cell.end; ++t) {
             const double c = mx * X[t] + my * Y[t] + mz * Z[t];
-            const bool in = A ? (c < cosInner && mx * A[3 * t] + my * A[3 * t + 1] + mz * A[3 * t + 2] >= cosOuter)
+            const bool in = A ? (c < cosInner && mx * A[t] + my * A[st + t] + mz * A[2 * st + t] >= cosOuter)
                               : (c >= cosOuter && c < cosInner);
             if (!in) continue;
             const double w = weight(c) * SR[t];
-            const float* p = RGB + 3 * t;
-            a0 += w * p[0], a1 += w * p[1], a2 += w * p[2], d += w;
+            a0 += w * R[t], a1 += w * G[t], a2 += w * B[t], d += w;
         }
         s0 += a0, s1 += a1, s2 += a2, sd += d;
+    };
+    auto visit = [&](const Level::Cell& cell) {
+        if (!cull) return visitRange(cell);
+        if (outside(cell)) return;
+        for (int k = cell.subBegin; k < cell.subEnd; ++k)
+            if (!outside(lv.subs[std::size_t(k)])) visitRange(lv.subs[std::size_t(k)]);
     };
     if (cells)
         for (int k : *cells) visit(lv.cells[k]);
@@ -411,54 +529,38 @@ void ringSums(const Ring& r, const dvec3& m, WeightFn&& weight, const std::vecto
 
 template <class WeightFn>
 double quadratureSumsWith(const std::vector<Ring>& rings, const dvec3& m, WeightFn&& weight, double* num,
-                          const std::vector<std::vector<int>>* cells) {
+                          const std::vector<std::vector<int>>* cells, const SelectWeight* select = nullptr) {
     double acc[4] = {0, 0, 0, 0};
-    for (std::size_t k = 0; k < rings.size(); ++k) ringSums(rings[k], m, weight, cells ? &(*cells)[k] : nullptr, acc);
+    for (std::size_t k = 0; k < rings.size(); ++k)
+        ringSums(rings[k], m, weight, cells ? &(*cells)[k] : nullptr, acc, select);
     num[0] = acc[0], num[1] = acc[1], num[2] = acc[2];
     return acc[3];
+}
+
+double quadratureSumsSelect(const std::vector<Ring>& rings, const dvec3& m, const SelectWeight& w, double* num,
+                            const std::vector<std::vector<int>>* cells) {
+    return quadratureSumsWith(rings, m, [](double) { return 0.0; }, num, cells, &w);
 }
 
 // The ggx parts with their case chosen once per query, not per texel.
 double quadratureSums(const std::vector<Ring>& rings, const dvec3& m, const Kernel& kern, double* num,
                       const std::vector<std::vector<int>>* cells = nullptr) {
     if (kern.kind == FilterKernel::ggx) {
-        const double k4 = kern.a2 / (4.0 * kPiD), h = 0.5 * (kern.a2 - 1.0);
-        auto ggx = [=](double c) {
-            const double d = (1.0 + c) * h + 1.0;
-            return c > 0 ? k4 * c / (d * d) : 0.0;
-        };
-        const Kernel::Tangent in = kern.inner, out = kern.outer;
+        SelectWeight w;
+        w.k4 = kern.a2 / (4.0 * kPiD), w.h = 0.5 * (kern.a2 - 1.0);
+        w.inC = kern.inner.c, w.inW = kern.inner.w, w.inS = kern.inner.slope;
+        w.outC = kern.outer.c, w.outW = kern.outer.w, w.outS = kern.outer.slope;
         switch (kern.part) {
-            case KernelPart::whole: return quadratureSumsWith(rings, m, ggx, num, cells);
-            case KernelPart::core:
-                return quadratureSumsWith(
-                    rings, m,
-                    [=](double c) {
-                        const double t = in.w + in.slope * (c - in.c);
-                        return c <= in.c ? 0.0 : ggx(c) - t;
-                    },
-                    num, cells);
-            case KernelPart::band:
-                return quadratureSumsWith(
-                    rings, m,
-                    [=](double c) {
-                        const double g = ggx(c), ti = in.w + in.slope * (c - in.c), to = out.w + out.slope * (c - out.c);
-                        return c <= out.c ? 0.0 : (c <= in.c ? g : ti) - to;
-                    },
-                    num, cells);
-            case KernelPart::tail:
-                return quadratureSumsWith(
-                    rings, m,
-                    [=](double c) {
-                        const double g = ggx(c), ti = in.w + in.slope * (c - in.c);
-                        return c <= in.c ? g : ti;
-                    },
-                    num, cells);
+            case KernelPart::whole: w.a = 1, w.b = 0, w.d = 0; break;
+            case KernelPart::core: w.a = 1, w.b = -1, w.d = 0; break;
+            case KernelPart::band: w.a = 0, w.b = 1, w.d = -1; break;
+            case KernelPart::tail: w.a = 0, w.b = 1, w.d = 0; break;
         }
+        return quadratureSumsSelect(rings, m, w, num, cells);
     }
+    if (kern.kind == FilterKernel::irradiance && kern.part == KernelPart::whole)
+        return quadratureSumsSelect(rings, m, SelectWeight{}, num, cells);
     if (kern.part == KernelPart::whole) switch (kern.kind) {
-            case FilterKernel::irradiance:
-                return quadratureSumsWith(rings, m, [](double c) { return c > 0 ? c : 0.0; }, num, cells);
             case FilterKernel::gauss:
             case FilterKernel::chrome: {
                 const double k = kern.k, cRef = kern.cRef;
@@ -645,11 +747,12 @@ struct LevelCache {
         if (a.empty()) {
             const std::vector<dvec3>& up = nodes(kn);
             const int d = kn - k, wn = pyr.level(kn).width;
-            a.resize(3 * lv.size());
+            const std::size_t st = lv.stride();
+            a.assign(3 * st, 0.0);
             for (std::size_t t = 0; t < lv.size(); ++t) {
                 const int i = lv.index[t] % lv.width, j = lv.index[t] / lv.width;
                 const dvec3& w = up[std::size_t(j >> d) * wn + (i >> d)];
-                a[3 * t] = w.x, a[3 * t + 1] = w.y, a[3 * t + 2] = w.z;
+                a[t] = w.x, a[st + t] = w.y, a[2 * st + t] = w.z;
             }
         }
         r.ancestor = a.data();
@@ -662,34 +765,64 @@ struct LevelCache {
     }
     void buildCentroids() {
         const Image& base = *src;
+        if (pyr.levels() < 2) return;
         LayoutMap map(from, base.width, base.height);
-        std::vector<dvec3> fine(std::size_t(base.width) * base.height, dvec3(0.0));
         ExecOptions quiet = *exec;
         quiet.progress = nullptr;
-        detail::parallelEachRow(base.height, quiet, [&](int j) {
+        // level 1 straight from level 0 (no level-0 buffer: in this VM the
+        // page faults of a 12 MB buffer cost more than the arithmetic)
+        std::vector<double> sl, cl;
+        if (from == Layout::latlong) {
+            // separable: per-column sin / cos of the longitude, per-row of the
+            // latitude and the row's solid angle (maps.h latlongToDir)
+            sl.resize(std::size_t(base.width)), cl.resize(sl.size());
             for (int i = 0; i < base.width; ++i) {
-                const double sr = map.texelSolidAngle(i, j);
-                dvec3 w;
-                if (!(sr > 0) || !map.texelDirection(i, j, w)) continue;
-                const double y = detail::luminance(base.at(i, j));
-                if (std::isfinite(y) && y > 0) fine[std::size_t(j) * base.width + i] = (y * sr) * glm::normalize(w);
+                const double lambda = 2.0 * kPiD * (0.5 - (i + 0.5) / base.width);
+                sl[std::size_t(i)] = std::sin(lambda), cl[std::size_t(i)] = std::cos(lambda);
+            }
+        }
+        auto weighted = [&](int i, int j, double srRow, double sb, double cb) {
+            const double y = detail::luminance(base.at(i, j));
+            if (!(std::isfinite(y) && y > 0)) return dvec3(0.0);
+            if (!sl.empty()) return (y * srRow) * dvec3(sl[std::size_t(i)] * cb, sb, cl[std::size_t(i)] * cb);
+            const double sr = map.texelSolidAngle(i, j);
+            dvec3 w;
+            if (!(sr > 0) || !map.texelDirection(i, j, w)) return dvec3(0.0);
+            return (y * sr) * glm::normalize(w);
+        };
+        const Image& l1 = pyr.level(1);
+        std::vector<dvec3> first(std::size_t(l1.width) * l1.height);
+        detail::parallelEachRow(l1.height, quiet, [&](int J) {
+            double sr[2] = {0, 0}, sb[2] = {0, 0}, cb[2] = {0, 0};
+            for (int b = 0; b < 2 && !sl.empty(); ++b) {
+                const int j = 2 * J + b;
+                const double beta = kPiD * (0.5 - (j + 0.5) / base.height);
+                sr[b] = map.texelSolidAngle(0, j), sb[b] = std::sin(beta), cb[b] = std::cos(beta);
+            }
+            for (int I = 0; I < l1.width; ++I) {
+                dvec3 sum(0.0);
+                for (int b = 0; b < 2; ++b)
+                    for (int a = 0; a < 2; ++a) sum += weighted(2 * I + a, 2 * J + b, sr[b], sb[b], cb[b]);
+                first[std::size_t(J) * l1.width + I] = sum;
             }
         });
-        int W = base.width;
-        for (int k = 1; k < pyr.levels(); ++k) {
+        centroids.push_back(std::move(first));
+        int W = l1.width;
+        for (int k = 2; k < pyr.levels(); ++k) {
             const Image& lv = pyr.level(k);
-            std::vector<dvec3> coarse(std::size_t(lv.width) * lv.height, dvec3(0.0));
-            const std::vector<dvec3>& prev = k == 1 ? fine : centroids.back();
-            for (int j = 0; j < lv.height; ++j)
-                for (int i = 0; i < lv.width; ++i) {
-                    dvec3 sum(0.0);
-                    for (int q = 0; q < 4; ++q) sum += prev[std::size_t(2 * j + (q >> 1)) * W + 2 * i + (q & 1)];
-                    coarse[std::size_t(j) * lv.width + i] = sum;
-                }
+            std::vector<dvec3> coarse(std::size_t(lv.width) * lv.height);
+            const std::vector<dvec3>& prev = centroids.back();
+            detail::parallelEachRow(lv.height, quiet, [&](int j) {
+                const dvec3* r0 = prev.data() + std::size_t(2 * j) * W;
+                const dvec3* r1 = r0 + W;
+                dvec3* out = coarse.data() + std::size_t(j) * lv.width;
+                for (int i = 0; i < lv.width; ++i) out[i] = (r0[2 * i] + r0[2 * i + 1]) + (r1[2 * i] + r1[2 * i + 1]);
+            });
             centroids.push_back(std::move(coarse));
             W = lv.width;
         }
     }
+
 };
 
 // Rings: the first, [0, firstOuter], over the level of firstTexel, then

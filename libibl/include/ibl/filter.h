@@ -12,7 +12,7 @@
 //     h <= w < 2 h, both methods. fast only: w < h is plain conversion
 //     (convert.h), the texel's area average, the zero-width limit.
 //   * fast: the quadrature over the coarsest source-pyramid level whose
-//     largest texel is <= levelFraction (1/8) of the kernel width out to 2
+//     largest texel is <= levelFraction (1/7) of the kernel width out to 2
 //     widths, then over rings of doubling radius theta on levels of texels
 //     <= theta / 8, over the texels whose weight is >= supportCutoff (1e-6)
 //     of the peak (see filter.cpp for the error argument). A coarse texel
@@ -132,7 +132,7 @@ struct FilterOptions {
     FilterMethod method = FilterMethod::fast;
     // fast: largest source-pyramid texel (its angular size, sqrt of its solid
     // angle) as a fraction of the kernel's angular width.
-    double levelFraction = 1.0 / 8.0;
+    double levelFraction = 1.0 / 7.0;
     // fast, phong and gauss: relative weight below which a source texel is
     // outside the kernel's support (ggx: by its mass, see above).
     double supportCutoff = 1e-6;
