@@ -354,14 +354,13 @@ bool cellMeetsRing(const Level::Cell& cell, const dvec3& m, double inner, double
 // The cells of the ring's level that meet the ring around any direction
 // within `spreadRad` of m (the ring widened by spreadRad): a candidate list
 // shared by a run of neighbouring output texels.
-std::vector<int> ringCells(const Ring& r, const dvec3& m, double spreadRad) {
-    std::vector<int> out;
+void ringCells(const Ring& r, const dvec3& m, double spreadRad, std::vector<int>& out) {
+    out.clear();
     const Level& lv = *r.level;
     for (std::size_t k = 0; k < lv.cells.size(); ++k)
         if (lv.cells.size() == 1 ||
             cellMeetsRing(lv.cells[k], m, std::max(0.0, r.inner - spreadRad), r.outer + spreadRad + r.ancestorMargin))
             out.push_back(static_cast<int>(k));
-    return out;
 }
 
 // Calls fn(t, c) for every texel t of the ring around m, c = m.w_t; only
@@ -600,7 +599,7 @@ void eachRowTexelWithCells(const LayoutMap& map, int j, const std::vector<Ring>&
             if (ok[i - i0]) spread = std::max(spread, std::acos(std::clamp(glm::dot(centre, dirs[i - i0]), -1.0, 1.0)));
         // a run that wraps round a face edge may be wide: then no shared list
         const bool share = spread < 0.5;
-        for (std::size_t k = 0; k < rings.size() && share; ++k) cells[k] = ringCells(rings[k], centre, spread + 1e-9);
+        for (std::size_t k = 0; k < rings.size() && share; ++k) ringCells(rings[k], centre, spread + 1e-9, cells[k]);
         for (int i = i0; i < i1; ++i)
             if (ok[i - i0]) fn(i, dirs[i - i0], share ? &cells : nullptr);
     }

@@ -21,13 +21,17 @@ Image halve(const Image& src, Layout l, const ExecOptions& exec) {
     Image dst(W, H, src.channels);
     LayoutMap fine(l, src.width, src.height);
     const bool disc = l == Layout::sphere || l == Layout::angular || l == Layout::paraboloid;
+    // latlong: a texel's solid angle depends on its row only
+    std::vector<double> rowSr;
+    if (l == Layout::latlong)
+        for (int j = 0; j < src.height; ++j) rowSr.push_back(fine.texelSolidAngle(0, j));
     parallelRows(H, 4.0 * W, exec, [&](int j0, int j1) {
         for (int j = j0; j < j1; ++j)
             for (int i = 0; i < W; ++i) {
                 double acc[3] = {0, 0, 0}, wsum = 0;
                 for (int k = 0; k < 4; ++k) {
                     int ci = 2 * i + (k & 1), cj = 2 * j + (k >> 1);
-                    double sr = fine.texelSolidAngle(ci, cj);
+                    double sr = rowSr.empty() ? fine.texelSolidAngle(ci, cj) : rowSr[std::size_t(cj)];
                     if (!(sr > 0) || (disc && !discTexelHasData(ci % src.height, cj, src.height))) continue;
                     const float* p = src.at(ci, cj);
                     for (int c = 0; c < 3; ++c) acc[c] += sr * p[c];
