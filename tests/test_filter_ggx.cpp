@@ -61,23 +61,19 @@ TEST(FilterGgxFast, WithinOnePercentOfReference) {
     }
 }
 
-// Compact lights (the case behind the centroid nodes and the exact ring
-// partition of filter.cpp): a dim sky with a gradient, a 3 x 2 texel lamp
-// 1.5e5 times brighter and a lone texel 5e5 brighter, placed off the
-// pyramid's block grid. Every texel of the fast result against an
-// independent exhaustive quadrature written here from filter.h's weights.
-// (With texel centres as nodes and rings tested on each texel's own
-// centre, irradiance was 2.5% rms off here and ggx 0.3 up to 30% at single
-// texels of the Blender studio probe.)
-//   ggx 0.3 / 0.6, phong 16: rms <= 1% (the target; this probe is
-//     harsher than any real one: a light dominating a coarse ring texel
-//     errs by ~ (h / theta)^2 |W'' / W| / 24 <= ~1.3% with h <= theta / 8);
-//   irradiance: rms <= 0.5% over the texels whose horizon passes no closer
-//     than 0.2 rad (2 quadrature texels) to a light. At the others a light
-//     straddles the horizon (the kink of max(0, n.l)) inside one coarse
-//     texel, counted whole or not at all at its node: the error is bounded
-//     by the lights' energy times the coarse texel radius (filter.h, known
-//     gap), which is checked instead.
+// Compact lights (the case behind the centroid nodes, the exact ring
+// partition and the light entries of filter.cpp): a dim sky with a
+// gradient, a 3 x 2 texel lamp 1.5e5 times brighter and a lone texel 5e5
+// brighter, placed off the pyramid's block grid. Every texel of the fast
+// result against an independent exhaustive quadrature written here from
+// filter.h's weights: rms <= 0.2%, max <= 1%, for irradiance, ggx 0.3 / 0.6
+// and phong 16; at the texels with a light within 0.2 rad of their horizon
+// (the kink of max(0, n.l)) also the error against the lights' energy
+// times a coarse texel radius, <= 1%. (With texel centres as nodes and
+// rings tested on each texel's own centre: irradiance 2.8% rms, ggx 0.3
+// 8.7%; with centroids but no light entries a light straddling the horizon
+// inside one coarse texel was counted whole or not at all: 3.4% of that
+// bound, ggx 0.6 0.47% rms.)
 double weightOf(FilterKernel k, double c, double param) {
     if (c <= 0) return 0.0;
     switch (k) {
@@ -108,7 +104,9 @@ TEST(FilterCompactLight, FastMatchesIndependentQuadratureEveryTexel) {
     src.at(190, 83)[0] = 1e4f, src.at(190, 83)[1] = 8e3f, src.at(190, 83)[2] = 6e3f;
     lights.push_back({190, 83});
     struct C { FilterKernel k; double param; int face; };
-    const C cases[] = {{FilterKernel::irradiance, 0, 8}, {FilterKernel::ggx, 0.3, 16}, {FilterKernel::ggx, 0.6, 16},
+    // ggx 0.3 on a 32^2 cube: at 16^2 it is under 2 texels wide, so a texel
+    // average (filter.h), which this centre-value reference is not
+    const C cases[] = {{FilterKernel::irradiance, 0, 8}, {FilterKernel::ggx, 0.3, 32}, {FilterKernel::ggx, 0.6, 16},
                        {FilterKernel::phong, 16, 16}};
     LayoutMap sm(Layout::latlong, W, H);
     std::vector<dvec3> dirs(std::size_t(W) * H);
@@ -155,11 +153,11 @@ TEST(FilterCompactLight, FastMatchesIndependentQuadratureEveryTexel) {
                 bool nearHorizon = false;
                 for (auto [li, lj] : lights)
                     nearHorizon |= std::abs(glm::dot(m, dirs[std::size_t(lj) * W + li])) < std::sin(0.2);
-                if (c.k == FilterKernel::irradiance && nearHorizon) {
-                    // |error| of E <= light energy x coarse texel radius (0.1 rad)
+                if (nearHorizon) {
+                    // a light within 0.2 rad of the horizon: also its error
+                    // against the light's energy times a coarse texel radius
                     worstStraddle = std::max(worstStraddle, std::sqrt(d2 / 3) / (lightEnergy * 0.1));
                     ++straddling;
-                    continue;
                 }
                 sum2 += rel * rel, worst = std::max(worst, rel), ++count;
             }
@@ -168,8 +166,9 @@ TEST(FilterCompactLight, FastMatchesIndependentQuadratureEveryTexel) {
                     worst, count);
         if (straddling) std::printf("; %d with a light at the horizon: error / bound %.3g", straddling, worstStraddle);
         std::printf("\n");
-        EXPECT_LE(rms, c.k == FilterKernel::irradiance ? 5e-3 : 1e-2) << filterKernelName(c.k) << " " << c.param;
-        EXPECT_LE(worstStraddle, 1.0);
+        EXPECT_LE(rms, 2e-3) << filterKernelName(c.k) << " " << c.param;
+        EXPECT_LE(worst, 1e-2) << filterKernelName(c.k) << " " << c.param;
+        EXPECT_LE(worstStraddle, 1e-2);
     }
 }
 

@@ -51,7 +51,7 @@ constexpr double kSmoothSingleTap = 2.0;
 // of the output texel (then sub-samples at 1/oversample of those).
 constexpr double kLevelRatio = 16.0;
 
-bool isDiscLayout(Layout l) { return l == Layout::sphere || l == Layout::angular || l == Layout::paraboloid; }
+using detail::isDiscLayout;
 
 // Does texel (i, j) of a disc layout straddle a disc rim?
 bool straddlesRim(Layout to, int H, int i, int j) {

@@ -97,8 +97,12 @@ struct Level {
         double cosRadius = -1.0, sinRadius = 0.0;
         int subBegin = 0, subEnd = 0;  // its sub-cells in `subs`
     };
-    // per texel, each padded with kPad zeros (whole SIMD blocks, ringSums)
-    std::vector<double> x, y, z, sr, r, g, b;
+    // per texel, each padded with kPad zeros (whole SIMD blocks, ringSums):
+    // the weight node (x, y, z), solid angle, value; and, on levels with
+    // light entries (LightSplit), the ring-membership node (nx, ny, nz: the
+    // whole coarse texel's, which its descendants' ancestor tests use;
+    // empty = the weight node)
+    std::vector<double> x, y, z, sr, r, g, b, nx, ny, nz;
     std::size_t count = 0;
     std::vector<int> index;  // per texel, its image index j * width + i
     int width = 0;
@@ -113,6 +117,7 @@ struct Level {
     std::map<int, std::vector<double>> ancestors;
     std::size_t stride() const { return count + kPad; }
     std::size_t size() const { return count; }
+    int pyramidLevel = 0;
 };
 
 int cellOf(const dvec3& w, int grid) {
@@ -146,12 +151,28 @@ constexpr double kTexelsPerCell = 128.0;
 // sum over its level-0 texels of max(Y, 0) Omega w; a texel whose sum is
 // non-zero takes its direction (the luminance centroid) as its quadrature
 // node instead of its centre, see LevelCache.
-Level buildLevel(const Image& img, Layout layout, bool cells, const std::vector<dvec3>* centroids = nullptr) {
+// Light entries of a coarse level (LevelCache): per coarse texel holding
+// level-0 light texels, those texels (direction, solid angle, value), each
+// its own quadrature entry, and the remainder of the coarse texel as one
+// more (its solid angle and energy less the lights', at its own centroid).
+struct LightTexel {
+    dvec3 w;
+    double sr;
+    float rgb[3];
+};
+struct LightSplit {
+    std::map<int, std::vector<LightTexel>> byTexel;  // image index at the level -> its lights
+};
+
+Level buildLevel(const Image& img, Layout layout, bool cells, const std::vector<dvec3>* centroids = nullptr,
+                 const LightSplit* lights = nullptr) {
     LayoutMap map(layout, img.width, img.height);
-    struct T { int cell; dvec3 w; double sr; const float* p; int index; int sub = 0; };
+    // w: membership node, wn: weight node
+    struct T { int cell; dvec3 w; double sr; float p[3]; int index; int sub = 0; dvec3 wn; };
     std::vector<T> ts;
     ts.reserve(img.pixelCount());
     double maxSr = 0.0;
+    const bool split = lights && !lights->byTexel.empty();
     for (int j = 0; j < img.height; ++j)
         for (int i = 0; i < img.width; ++i) {
             double sr = map.texelSolidAngle(i, j);
@@ -160,11 +181,37 @@ Level buildLevel(const Image& img, Layout layout, bool cells, const std::vector<
             const float* p = img.at(i, j);
             if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2])) continue;
             maxSr = std::max(maxSr, sr);
+            const int index = j * img.width + i;
             if (centroids) {
-                const dvec3& c = (*centroids)[std::size_t(j) * img.width + i];
+                const dvec3& c = (*centroids)[std::size_t(index)];
                 if (glm::length(c) > 0) w = c;
             }
-            ts.push_back({0, glm::normalize(w), sr, p, j * img.width + i});
+            w = glm::normalize(w);
+            const std::vector<LightTexel>* mine = nullptr;
+            if (split)
+                if (auto it = lights->byTexel.find(index); it != lights->byTexel.end()) mine = &it->second;
+            if (!mine) {
+                ts.push_back({0, w, sr, {p[0], p[1], p[2]}, index, 0, w});
+                continue;
+            }
+            // the lights, then the rest: energy E = p sr less theirs, at the
+            // centroid of the rest (the texel's moment less theirs)
+            double e[3] = {p[0] * sr, p[1] * sr, p[2] * sr}, restSr = sr;
+            dvec3 moment = glm::length((*centroids)[std::size_t(index)]) > 0 ? (*centroids)[std::size_t(index)]
+                                                                                : dvec3(0.0);
+            for (const LightTexel& l : *mine) {
+                ts.push_back({0, w, l.sr, {l.rgb[0], l.rgb[1], l.rgb[2]}, index, 0, l.w});
+                for (int c = 0; c < 3; ++c) e[c] -= double(l.rgb[c]) * l.sr;
+                restSr -= l.sr;
+                moment -= (std::max(0.0, detail::luminance(l.rgb)) * l.sr) * l.w;
+            }
+            if (!(restSr > 1e-9 * sr)) continue;
+            const dvec3 wn = glm::length(moment) > 1e-12 * glm::length((*centroids)[std::size_t(index)])
+                                 ? glm::normalize(moment)
+                                 : w;
+            T rest{0, w, restSr, {0, 0, 0}, index, 0, wn};
+            for (int c = 0; c < 3; ++c) rest.p[c] = static_cast<float>(std::max(0.0, e[c] / restSr));
+            ts.push_back(rest);
         }
     // ~kTexelsPerCell texels a cell, at most 32 x 32 cells a face
     const int grid = cells ? std::clamp(static_cast<int>(std::sqrt(ts.size() / (6.0 * kTexelsPerCell))), 1, 32) : 0;
@@ -181,10 +228,13 @@ Level buildLevel(const Image& img, Layout layout, bool cells, const std::vector<
     Level lv;
     lv.count = ts.size();
     for (auto* v : {&lv.x, &lv.y, &lv.z, &lv.sr, &lv.r, &lv.g, &lv.b}) v->assign(lv.stride(), 0.0);
+    if (split)
+        for (auto* v : {&lv.nx, &lv.ny, &lv.nz}) v->assign(lv.stride(), 0.0);
     lv.index.resize(ts.size());
     lv.width = img.width;
     for (std::size_t t = 0; t < ts.size(); ++t) {
-        lv.x[t] = ts[t].w.x, lv.y[t] = ts[t].w.y, lv.z[t] = ts[t].w.z, lv.sr[t] = ts[t].sr;
+        lv.x[t] = ts[t].wn.x, lv.y[t] = ts[t].wn.y, lv.z[t] = ts[t].wn.z, lv.sr[t] = ts[t].sr;
+        if (split) lv.nx[t] = ts[t].w.x, lv.ny[t] = ts[t].w.y, lv.nz[t] = ts[t].w.z;
         lv.index[t] = ts[t].index;
         lv.r[t] = ts[t].p[0], lv.g[t] = ts[t].p[1], lv.b[t] = ts[t].p[2];
         if (grid == 0) continue;
@@ -338,6 +388,11 @@ struct Ring {
     double inner, outer;  // rad
     const double* ancestor = nullptr;
     double ancestorMargin = 0.0;
+    // false for a last ring whose weight is exactly 0 beyond `outer` (a GGX
+    // core or band, max(0, c) at the horizon): no per-texel outer test, so a
+    // coarse texel whose membership node lies just beyond still counts its
+    // light entries inside (cells are still culled, ancestorMargin wider)
+    bool testOuter = true;
 };
 
 // Whether cell may hold texel centres at an angle in (inner, outer] from m:
@@ -368,7 +423,7 @@ void ringCells(const Ring& r, const dvec3& m, double spreadRad, std::vector<int>
 template <class Fn>
 void eachRingTexel(const Ring& r, const dvec3& m, Fn&& fn, const std::vector<int>* cells = nullptr) {
     const Level& lv = *r.level;
-    const double cosOuter = r.outer >= kPiD ? -2.0 : std::cos(r.outer);
+    const double cosOuter = r.outer >= kPiD || !r.testOuter ? -2.0 : std::cos(r.outer);
     const double cullOuter = r.outer + r.ancestorMargin;
     const double cosCull = cullOuter >= kPiD ? -2.0 : std::cos(cullOuter), sinCull = std::sin(cullOuter);
     const double cosInner = r.inner > 0 ? std::cos(r.inner) : 2.0, sinInner = std::sin(r.inner);
@@ -385,17 +440,14 @@ void eachRingTexel(const Ring& r, const dvec3& m, Fn&& fn, const std::vector<int
             if (cullOuter + cell.radius < kPiD && cd < cosCull * cell.cosRadius - sinCull * cell.sinRadius) return;
             if (r.inner > cell.radius && cd >= cosInner * cell.cosRadius + sinInner * cell.sinRadius) return;
         }
-        if (A) {
-            const std::size_t st = lv.stride();
-            for (std::size_t t = cell.begin; t < cell.end; ++t) {
-                const double c = m.x * X[t] + m.y * Y[t] + m.z * Z[t];
-                if (c < cosInner && m.x * A[t] + m.y * A[st + t] + m.z * A[2 * st + t] >= cosOuter) fn(t, c);
-            }
-            return;
-        }
+        const bool sep = !lv.nx.empty();
+        const std::size_t st = lv.stride();
         for (std::size_t t = cell.begin; t < cell.end; ++t) {
             const double c = m.x * X[t] + m.y * Y[t] + m.z * Z[t];
-            if (c >= cosOuter && c < cosInner) fn(t, c);
+            const double cm = sep ? m.x * lv.nx[t] + m.y * lv.ny[t] + m.z * lv.nz[t] : c;
+            const bool in = A ? (cm < cosInner && m.x * A[t] + m.y * A[st + t] + m.z * A[2 * st + t] >= cosOuter)
+                              : (cm >= cosOuter && cm < cosInner);
+            if (in) fn(t, c);
         }
     };
     if (cells)
@@ -428,7 +480,8 @@ using v4d = double __attribute__((vector_size(32)));
 using v4l = long long __attribute__((vector_size(32)));
 
 __attribute__((target_clones("avx2", "default"))) void cellSumsSelect(
-    const SelectWeight& W, const double* X, const double* Y, const double* Z, const double* SR, const double* R,
+    const SelectWeight& W, const double* X, const double* Y, const double* Z, const double* NX, const double* NY,
+    const double* NZ, const double* SR, const double* R,
     const double* G, const double* B, const double* AX, const double* AY, const double* AZ, std::size_t begin,
     std::size_t end, double mx, double my, double mz, double cosInner, double cosOuter, double* acc) {
     // no helper functions: they would be compiled for the baseline target and
@@ -445,12 +498,13 @@ __attribute__((target_clones("avx2", "default"))) void cellSumsSelect(
         const long long l = static_cast<long long>(t);
         const v4l lane = v4l{l, l + 1, l + 2, l + 3};
         const v4d c = vmx * IBL_LOAD(X + t) + vmy * IBL_LOAD(Y + t) + vmz * IBL_LOAD(Z + t);
+        const v4d cm = NX ? vmx * IBL_LOAD(NX + t) + vmy * IBL_LOAD(NY + t) + vmz * IBL_LOAD(NZ + t) : c;
         v4l in = lane < v4l{e, e, e, e};
         if (AX) {
             const v4d ca = vmx * IBL_LOAD(AX + t) + vmy * IBL_LOAD(AY + t) + vmz * IBL_LOAD(AZ + t);
-            in &= (c < ci) & (ca >= co);
+            in &= (cm < ci) & (ca >= co);
         } else {
-            in &= (c >= co) & (c < ci);
+            in &= (cm >= co) & (cm < ci);
         }
         const v4d dd = (one + c) * h + one;
         const v4d g = k4 * (c > zero ? c : zero) / (dd * dd);
@@ -475,7 +529,7 @@ template <class WeightFn>
 void ringSums(const Ring& r, const dvec3& m, WeightFn&& weight, const std::vector<int>* cells, double* acc,
               const SelectWeight* select = nullptr) {
     const Level& lv = *r.level;
-    const double cosOuter = r.outer >= kPiD ? -2.0 : std::cos(r.outer);
+    const double cosOuter = r.outer >= kPiD || !r.testOuter ? -2.0 : std::cos(r.outer);
     const double cullOuter = r.outer + r.ancestorMargin;
     const double cosCull = cullOuter >= kPiD ? -2.0 : std::cos(cullOuter), sinCull = std::sin(cullOuter);
     const double cosInner = r.inner > 0 ? std::cos(r.inner) : 2.0, sinInner = std::sin(r.inner);
@@ -486,6 +540,9 @@ void ringSums(const Ring& r, const dvec3& m, WeightFn&& weight, const std::vecto
     const double *R = lv.r.data(), *G = lv.g.data(), *B = lv.b.data();
     const double* A = r.ancestor;
     const std::size_t st = lv.stride();
+    const double* NX = lv.nx.empty() ? nullptr : lv.nx.data();
+    const double* NY = lv.ny.empty() ? nullptr : lv.ny.data();
+    const double* NZ = lv.nz.empty() ? nullptr : lv.nz.data();
     const double mx = m.x, my = m.y, mz = m.z;
     const bool cull = lv.cells.size() > 1;
     double s0 = 0, s1 = 0, s2 = 0, sd = 0;
@@ -497,16 +554,17 @@ void ringSums(const Ring& r, const dvec3& m, WeightFn&& weight, const std::vecto
     auto visitRange = [&](const Level::Cell& cell) {
         if (select) {
             double part[4] = {0, 0, 0, 0};
-            cellSumsSelect(*select, X, Y, Z, SR, R, G, B, A, A ? A + st : nullptr, A ? A + 2 * st : nullptr,
-                           cell.begin, cell.end, mx, my, mz, cosInner, cosOuter, part);
+            cellSumsSelect(*select, X, Y, Z, NX, NY, NZ, SR, R, G, B, A, A ? A + st : nullptr,
+                           A ? A + 2 * st : nullptr, cell.begin, cell.end, mx, my, mz, cosInner, cosOuter, part);
             s0 += part[0], s1 += part[1], s2 += part[2], sd += part[3];
             return;
         }
         double a0 = 0, a1 = 0, a2 = 0, d = 0;
         for (std::size_t t = cell.begin; t < cell.end; ++t) {
             const double c = mx * X[t] + my * Y[t] + mz * Z[t];
-            const bool in = A ? (c < cosInner && mx * A[t] + my * A[st + t] + mz * A[2 * st + t] >= cosOuter)
-                              : (c >= cosOuter && c < cosInner);
+            const double cm = NX ? mx * NX[t] + my * NY[t] + mz * NZ[t] : c;
+            const bool in = A ? (cm < cosInner && mx * A[t] + my * A[st + t] + mz * A[2 * st + t] >= cosOuter)
+                              : (cm >= cosOuter && cm < cosInner);
             if (!in) continue;
             const double w = weight(c) * SR[t];
             a0 += w * R[t], a1 += w * G[t], a2 += w * B[t], d += w;
@@ -697,6 +755,7 @@ struct LevelCache {
     detail::Pyramid pyr;
     std::vector<double> texelRad;  // largest texel of each level
     std::vector<Level> levels;
+    std::vector<Level> lit;  // the same with light entries, built on first use
     std::vector<std::vector<dvec3>> centroids;  // per level >= 1 (index k - 1), built on first use
     std::vector<std::vector<dvec3>> nodeCache;  // per level, built on first use
     LevelCache(const Image& s, Layout f, const ExecOptions& e)
@@ -704,16 +763,30 @@ struct LevelCache {
         // largest texels, on first use (level 0's is never needed by pick)
         texelRad.assign(std::size_t(pyr.levels()), -1.0);
         levels.resize(texelRad.size());
+        lit.resize(texelRad.size());
     }
-    // the coarsest level whose texels are at most `texel` (level 0 if none)
-    const Level* pick(double texel) {
+    // the coarsest level whose texels are at most `texel` (level 0 if none);
+    // withLights: with light entries (LightSplit; level 0 is its own)
+    const Level* pick(double texel, bool withLights = false) {
         std::size_t k = 0;
         while (k + 1 < texelRad.size() && texelRadOf(k + 1) <= texel) ++k;
-        if (levels[k].size() == 0)
-            levels[k] = buildLevel(pyr.level(static_cast<int>(k)), from, true, k > 0 ? &centroidsOf(int(k)) : nullptr);
-        return &levels[k];
+        const bool split = withLights && k > 0;
+        std::vector<Level>& set = split ? lit : levels;
+        if (set[k].size() == 0) {
+            const LightSplit lights = split ? lightsAt(int(k)) : LightSplit{};
+            set[k] = buildLevel(pyr.level(static_cast<int>(k)), from, true, k > 0 ? &centroidsOf(int(k)) : nullptr,
+                                &lights);
+            set[k].pyramidLevel = static_cast<int>(k);
+        }
+        return &set[k];
     }
-    int indexOf(const Level* lv) const { return static_cast<int>(lv - levels.data()); }
+    int indexOf(const Level* lv) const { return lv->pyramidLevel; }
+    // the cache's own (mutable) copy of a level it handed out
+    Level& own(const Level* lv) {
+        for (std::vector<Level>* set : {&levels, &lit})
+            if (lv >= set->data() && lv < set->data() + set->size()) return (*set)[std::size_t(lv - set->data())];
+        return levels.front();  // not reached: every ring level comes from pick
+    }
     double texelRadOf(std::size_t k) {
         if (texelRad[k] < 0) texelRad[k] = maxTexelRad(pyr.level(static_cast<int>(k)), from);
         return texelRad[k];
@@ -741,7 +814,7 @@ struct LevelCache {
     void linkAncestor(Ring& r, const Level* next) {
         const int k = indexOf(r.level), kn = indexOf(next);
         if (kn <= k) return;
-        Level& lv = levels[std::size_t(k)];
+        Level& lv = own(r.level);
         std::vector<double>& a = lv.ancestors[kn];
         if (a.empty()) {
             const std::vector<dvec3>& up = nodes(kn);
@@ -757,6 +830,78 @@ struct LevelCache {
         r.ancestor = a.data();
         // a descendant's node and its ancestor's lie within the ancestor texel
         r.ancestorMargin = 2.0 * texelRadOf(std::size_t(kn)) + 1e-9;
+    }
+    // Light texels: level-0 texels of luminance >= kLightRatio times the
+    // probe's mean (at most kMaxLights, the brightest), each kept as its own
+    // entry on every coarse level (LightSplit): a light inside a coarse
+    // texel is then evaluated where each of its texels is, not at one
+    // centroid, which also keeps a light straddling a lobe's horizon (the
+    // kink of max(0, c)) right texel by texel. Not for disc layouts (their
+    // pyramid drops children without data).
+    static constexpr double kLightRatio = 50.0;
+    static constexpr std::size_t kMaxLights = 8192;
+    std::vector<LightTexel> lights;
+    std::vector<int> lightAt;  // level-0 image index of each
+    bool lightsFound = false;
+    void findLights() {
+        lightsFound = true;
+        if (detail::isDiscLayout(from)) return;
+        const Image& base = *src;
+        LayoutMap map(from, base.width, base.height);
+        ExecOptions quiet = *exec;
+        quiet.progress = nullptr;
+        // per-row sums and candidates (rows in parallel, merged in row order)
+        std::vector<double> rowSum(std::size_t(base.height), 0.0), rowArea(rowSum.size(), 0.0);
+        std::vector<float> rowMax(rowSum.size(), 0.0f);
+        const bool latlong = from == Layout::latlong;
+        detail::parallelEachRow(base.height, quiet, [&](int j) {
+            double sum = 0, area = 0;
+            float mx = 0;
+            const double rowSr = latlong ? map.texelSolidAngle(0, j) : 0.0;
+            for (int i = 0; i < base.width; ++i) {
+                const double sr = latlong ? rowSr : map.texelSolidAngle(i, j), y = detail::luminance(base.at(i, j));
+                if (!(sr > 0 && std::isfinite(y))) continue;
+                sum += y * sr, area += sr, mx = std::max(mx, static_cast<float>(y));
+            }
+            rowSum[std::size_t(j)] = sum, rowArea[std::size_t(j)] = area, rowMax[std::size_t(j)] = mx;
+        });
+        double sum = 0, area = 0;
+        for (std::size_t j = 0; j < rowSum.size(); ++j) sum += rowSum[j], area += rowArea[j];
+        if (!(sum > 0 && area > 0)) return;
+        const double threshold = kLightRatio * sum / area;
+        std::vector<std::pair<double, int>> hot;
+        for (int j = 0; j < base.height; ++j) {
+            if (!(rowMax[std::size_t(j)] >= threshold)) continue;
+            for (int i = 0; i < base.width; ++i) {
+                const double y = detail::luminance(base.at(i, j));
+                if (std::isfinite(y) && y >= threshold) hot.push_back({y, j * base.width + i});
+            }
+        }
+        if (hot.size() > kMaxLights) {
+            std::nth_element(hot.begin(), hot.begin() + kMaxLights, hot.end(), std::greater<>());
+            hot.resize(kMaxLights);
+        }
+        for (auto [y, index] : hot) {
+            const int i = index % base.width, j = index / base.width;
+            const float* p = base.at(i, j);
+            dvec3 w;
+            const double sr = map.texelSolidAngle(i, j);
+            if (!(sr > 0) || !map.texelDirection(i, j, w) || !std::isfinite(p[0]) || !std::isfinite(p[1]) ||
+                !std::isfinite(p[2]))
+                continue;
+            lights.push_back({glm::normalize(w), sr, {p[0], p[1], p[2]}});
+            lightAt.push_back(index);
+        }
+    }
+    LightSplit lightsAt(int k) {
+        if (!lightsFound) findLights();
+        LightSplit split;
+        const int W0 = src->width, Wk = pyr.level(k).width;
+        for (std::size_t q = 0; q < lights.size(); ++q) {
+            const int i = lightAt[q] % W0, j = lightAt[q] / W0;
+            split.byTexel[(j >> k) * Wk + (i >> k)].push_back(lights[q]);
+        }
+        return split;
     }
     const std::vector<dvec3>& centroidsOf(int k) {
         if (centroids.empty()) buildCentroids();
@@ -826,23 +971,38 @@ struct LevelCache {
 
 // Rings: the first, [0, firstOuter], over the level of firstTexel, then
 // doubling radii over levels of kRingTexelFraction of the inner radius.
-std::vector<Ring> fastRingsAt(LevelCache& cache, double firstTexel, double firstOuter, double support) {
+// openEnd: the weight is exactly 0 beyond `support` (Ring::testOuter).
+// lights: over levels with light entries (LevelCache::lightsAt).
+std::vector<Ring> fastRingsAt(LevelCache& cache, double firstTexel, double firstOuter, double support,
+                              bool openEnd = false, bool lights = false) {
     std::vector<Ring> rings;
     double inner = 0.0, outer = std::min(support, firstOuter);
-    rings.push_back({cache.pick(firstTexel), 0.0, outer});
+    rings.push_back({cache.pick(firstTexel, lights), 0.0, outer});
     while (outer < support) {
         inner = outer;
         outer = std::min(support, 2.0 * inner);
-        const Level* lv = cache.pick(std::max(firstTexel, kRingTexelFraction * inner));
+        const Level* lv = cache.pick(std::max(firstTexel, kRingTexelFraction * inner), lights);
         if (lv == rings.back().level) rings.back().outer = outer;
         else rings.push_back({lv, inner, outer});
     }
     for (std::size_t k = 0; k + 1 < rings.size(); ++k) cache.linkAncestor(rings[k], rings[k + 1].level);
+    if (openEnd) {
+        // weight nodes lie within their texel of the membership node
+        rings.back().testOuter = false;
+        rings.back().ancestorMargin = 2.0 * cache.texelRadOf(std::size_t(cache.indexOf(rings.back().level))) + 1e-9;
+    }
     return rings;
 }
 
+// Whether the kernel's weight is exactly 0 beyond its support angle: the
+// max(0, c) kernels when the support is the hemisphere.
+bool vanishesBeyond(const FilterOptions& o, double support) {
+    return o.kernel != FilterKernel::gauss && o.kernel != FilterKernel::chrome && support >= 0.5 * kPiD - 1e-12;
+}
+
 std::vector<Ring> fastRings(LevelCache& cache, double width, double support, const FilterOptions& o) {
-    return fastRingsAt(cache, o.levelFraction * width, kFirstRingWidths * width, support);
+    return fastRingsAt(cache, o.levelFraction * width, kFirstRingWidths * width, support, vanishesBeyond(o, support),
+                       true);
 }
 
 // The split ggx path (see the top of this file): core radius R0 in kernel

@@ -10,6 +10,9 @@
 
 namespace ibl::detail {
 
+// The layouts whose image is a disc (texels outside it hold no data).
+inline bool isDiscLayout(Layout l) { return l == Layout::sphere || l == Layout::angular || l == Layout::paraboloid; }
+
 // Rec.709 / sRGB primaries (D65) relative luminance Y: the one definition
 // every luminance weight, threshold and hot-texel test of libibl uses.
 inline constexpr double kLumR = 0.2126, kLumG = 0.7152, kLumB = 0.0722;

@@ -125,7 +125,7 @@ void randomPoints(std::uint64_t seed, std::uint32_t stream, int n, dvec2* out) {
 // A point is drawn by inverting that area in x (bisection; the area is
 // monotone in x) and placing y uniformly on the chord: measure-preserving,
 // no rejection.
-inline bool isDiscLayout(Layout l) { return l == Layout::sphere || l == Layout::angular || l == Layout::paraboloid; }
+using detail::isDiscLayout;
 
 struct DiscRect {
     double x0 = 0, x1 = 0, y0 = 0, y1 = 0;

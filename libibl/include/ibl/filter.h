@@ -23,10 +23,11 @@
 //     filter_accuracy.sh): rms 1e-4 to 3e-3 for phong 64, gauss 100, ggx
 //     0.3 / 0.6 / 1 and irradiance on all eight probes (studio, a light of
 //     63% of the luminance in 0.03 sr: 1.1e-3 to 3e-3).
-//     Known gap: a light straddling the horizon of a wide lobe (the kink of
-//     max(0, m.w), irradiance and rough ggx) inside one coarse texel is
-//     counted whole or not at all at its node; the error there is bounded by
-//     the light's energy times that texel's radius (test_filter_ggx.cpp).
+//     Level-0 texels >= 50x the mean luminance (at most 8192, not for disc
+//     layouts) are also kept as entries of their own on the coarse levels
+//     of this path, so a light inside a coarse texel, or straddling the
+//     horizon of a wide lobe (the kink of max(0, m.w)), is summed texel by
+//     texel (test_filter_ggx.cpp: 0.01-0.04% rms on a lamp 1.5e5x the sky).
 //   * fast ggx (the split path), when 2 widths R0 = 2 s (s = kernel width)
 //     is <= 0.7 rad and R0 / 6 >= 2 output texels:
 //     W is split at the angles
