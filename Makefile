@@ -49,6 +49,8 @@ bench: build
 	@$(BUILD)/bench/ibl_bench
 	@bash bench/compare_exrenvmap.sh $(BUILD)/tools/ibl $(BUILD)/bench-tmp
 	@$(BUILD)/tools/ibl bench integrate --quick --out $(BUILD)/bench-integrate
+	@bash bench/filter_bench.sh $(BUILD)/tools/ibl $(BUILD)/bench-filter
+	@bash bench/compare_cmgen.sh $(BUILD)/tools/ibl $(BUILD)/bench-cmgen
 
 install: build
 	@cmake --install $(BUILD)

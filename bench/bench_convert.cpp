@@ -75,15 +75,21 @@ public:
         ConsoleReporter::ReportRuns(runs);
         for (const Run& r : runs) {
             double t = r.GetAdjustedRealTime();
-            if (r.benchmark_name().find("MemcpyBaseline") != std::string::npos) memcpyMs_ = t;
-            if (r.benchmark_name().find("latlong4k_to_vstrip1024") != std::string::npos && memcpyMs_ > 0)
-                std::printf("  -> %s is %.1fx the memcpy of the same bytes (%.2f ms)\n",
-                            r.benchmark_name().c_str(), t / memcpyMs_, memcpyMs_);
+            const std::string name = r.benchmark_name();
+            if (name.rfind("BM_MemcpyBaseline", 0) == 0) memcpyMs_ = t;
+            if (name.rfind("BM_ShMemcpyBaseline1k", 0) == 0) shMemcpyMs_ = t;
+            if (name.find("latlong4k_to_vstrip1024") != std::string::npos && memcpyMs_ > 0)
+                std::printf("  -> %s is %.1fx the memcpy of the same bytes (%.2f ms)\n", name.c_str(),
+                            t / memcpyMs_, memcpyMs_);
+            // the benchmarks run in milliseconds (Unit above)
+            if (name.find("BM_ShProject/latlong1024x512_order2") != std::string::npos && shMemcpyMs_ > 0)
+                std::printf("  -> %s: %.2f ms (target < 5 ms: %s), %.1fx the memcpy of the probe (%.3f ms)\n",
+                            name.c_str(), t, t < 5.0 ? "met" : "NOT met", t / shMemcpyMs_, shMemcpyMs_);
         }
     }
 
 private:
-    double memcpyMs_ = 0;
+    double memcpyMs_ = 0, shMemcpyMs_ = 0;
 };
 
 }  // namespace
