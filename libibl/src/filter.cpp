@@ -1100,8 +1100,12 @@ int referenceSubsamples(double widthRad, double texelRad) {
 
 double meanTexelRad(const LayoutMap& map) {
     long long valid = 0;
-    for (int j = 0; j < map.height(); ++j)
-        for (int i = 0; i < map.width(); ++i) valid += map.texelValid(i, j) ? 1 : 0;
+    if (!hasEmptyTexels(map.layout())) {  // every texel holds data (cubes, latlong, octahedral)
+        valid = static_cast<long long>(map.width()) * map.height();
+    } else {
+        for (int j = 0; j < map.height(); ++j)
+            for (int i = 0; i < map.width(); ++i) valid += map.texelValid(i, j) ? 1 : 0;
+    }
     return std::sqrt(4.0 * kPiD / static_cast<double>(std::max<long long>(valid, 1)));
 }
 
