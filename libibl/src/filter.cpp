@@ -1109,10 +1109,10 @@ double meanTexelRad(const LayoutMap& map) {
     return std::sqrt(4.0 * kPiD / static_cast<double>(std::max<long long>(valid, 1)));
 }
 
-// The quadrature averaged over output texel (i, j): sub x sub midpoints
-// weighted by the layout's Jacobian.
-void quadratureTexelAverage(const std::vector<Ring>& rings, const LayoutMap& out, int i, int j, int sub,
-                            const Kernel& kern, double* rgb) {
+// The average of f (f(w, rgb): 3 values at unit direction w) over output
+// texel (i, j): sub x sub midpoints weighted by the layout's Jacobian.
+template <class Fn>
+void texelAverage(const LayoutMap& out, int i, int j, int sub, Fn&& f, double* rgb) {
     double num[3] = {0, 0, 0}, den = 0;
     for (int b = 0; b < sub; ++b)
         for (int a = 0; a < sub; ++a) {
@@ -1121,12 +1121,18 @@ void quadratureTexelAverage(const std::vector<Ring>& rings, const LayoutMap& out
             if (!out.toDirection(u, v, w)) continue;
             const double jw = out.jacobian(u, v);
             if (!(jw > 0)) continue;
-            double f[3];
-            quadrature(rings, glm::normalize(w), kern, f);
-            for (int c = 0; c < 3; ++c) num[c] += jw * f[c];
+            double value[3];
+            f(glm::normalize(w), value);
+            for (int c = 0; c < 3; ++c) num[c] += jw * value[c];
             den += jw;
         }
     for (int c = 0; c < 3; ++c) rgb[c] = den > 0 ? num[c] / den : 0.0;
+}
+
+// The quadrature averaged over output texel (i, j).
+void quadratureTexelAverage(const std::vector<Ring>& rings, const LayoutMap& out, int i, int j, int sub,
+                            const Kernel& kern, double* rgb) {
+    texelAverage(out, i, j, sub, [&](const dvec3& w, double* f) { quadrature(rings, w, kern, f); }, rgb);
 }
 
 // shared: the source's pyramid cache (fast method; null = a local one), so
@@ -1237,20 +1243,14 @@ void measure(const Image& img, Layout to, int directions, FilterReport& rep, Ref
 // 16 x 16 midpoint rule weighted by the output layout's Jacobian.
 void bilinearTexelAverage(const Image& src, Layout from, const LayoutMap& out, int i, int j, double* rgb) {
     constexpr int kGrid = 16;
-    double num[3] = {0, 0, 0}, den = 0;
-    for (int b = 0; b < kGrid; ++b)
-        for (int a = 0; a < kGrid; ++a) {
-            const double u = (i + (a + 0.5) / kGrid) / out.width(), v = (j + (b + 0.5) / kGrid) / out.height();
-            dvec3 w;
-            if (!out.toDirection(u, v, w)) continue;
-            const double jw = out.jacobian(u, v);
-            if (!(jw > 0)) continue;
+    texelAverage(
+        out, i, j, kGrid,
+        [&](const dvec3& w, double* v) {
             float L[3];
-            sampleBilinear(src, from, glm::normalize(w), L);
-            for (int c = 0; c < 3; ++c) num[c] += jw * L[c];
-            den += jw;
-        }
-    for (int c = 0; c < 3; ++c) rgb[c] = den > 0 ? num[c] / den : 0.0;
+            sampleBilinear(src, from, w, L);
+            for (int c = 0; c < 3; ++c) v[c] = L[c];
+        },
+        rgb);
 }
 
 }  // namespace
