@@ -110,7 +110,6 @@ struct Level {
     // each cell's 2 x 2 sub-cells (the grid twice as fine), texels sorted by
     // cell then sub-cell: ringSums tests a cell, then its sub-cells
     std::vector<Cell> subs;
-    double maxTexelRad = 0.0;
     // per coarser pyramid level k: the quadrature node of each texel's
     // ancestor there (see Ring), as x[count + kPad], y[...], z[...]; built
     // by LevelCache.
@@ -171,7 +170,6 @@ Level buildLevel(const Image& img, Layout layout, bool cells, const std::vector<
     struct T { int cell; dvec3 w; double sr; float p[3]; int index; int sub = 0; dvec3 wn; };
     std::vector<T> ts;
     ts.reserve(img.pixelCount());
-    double maxSr = 0.0;
     const bool split = lights && !lights->byTexel.empty();
     for (int j = 0; j < img.height; ++j)
         for (int i = 0; i < img.width; ++i) {
@@ -180,7 +178,6 @@ Level buildLevel(const Image& img, Layout layout, bool cells, const std::vector<
             if (!(sr > 0) || !map.texelDirection(i, j, w)) continue;
             const float* p = img.at(i, j);
             if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2])) continue;
-            maxSr = std::max(maxSr, sr);
             const int index = j * img.width + i;
             if (centroids) {
                 const dvec3& c = (*centroids)[std::size_t(index)];
@@ -263,7 +260,6 @@ Level buildLevel(const Image& img, Layout layout, bool cells, const std::vector<
         for (Level::Cell& c : lv.cells) bound(c);
         for (Level::Cell& c : lv.subs) bound(c);
     }
-    lv.maxTexelRad = std::sqrt(maxSr);
     return lv;
 }
 
@@ -398,13 +394,29 @@ struct Ring {
 // Whether cell may hold texel centres at an angle in (inner, outer] from m:
 // with d = angle(m, centre), rho = cell radius, not when d > outer + rho
 // (cell beyond the ring) or d <= inner - rho (inside it).
-bool cellMeetsRing(const Level::Cell& cell, const dvec3& m, double inner, double outer) {
-    const double cd = glm::dot(m, cell.centre);
-    if (outer + cell.radius < kPiD && cd < std::cos(outer) * cell.cosRadius - std::sin(outer) * cell.sinRadius)
-        return false;
-    if (inner > cell.radius && cd >= std::cos(inner) * cell.cosRadius + std::sin(inner) * cell.sinRadius) return false;
-    return true;
-}
+// The cone test of a cell against an annulus (inner, outer] around m, its
+// cosines and sines computed once: with d = angle(m, centre), rho = cell
+// radius, the cell is outside when d > outer + rho or d <= inner - rho.
+struct Annulus {
+    double inner, outer, cosInner, sinInner, cosOuter, sinOuter;
+    Annulus(double in, double out)
+        : inner(in), outer(out), cosInner(in > 0 ? std::cos(in) : 2.0), sinInner(std::sin(in)),
+          cosOuter(out >= kPiD ? -2.0 : std::cos(out)), sinOuter(std::sin(out)) {}
+    bool outside(const Level::Cell& cell, const dvec3& m) const {
+        const double cd = glm::dot(m, cell.centre);
+        if (outer + cell.radius < kPiD && cd < cosOuter * cell.cosRadius - sinOuter * cell.sinRadius) return true;
+        return inner > cell.radius && cd >= cosInner * cell.cosRadius + sinInner * cell.sinRadius;
+    }
+};
+// A ring's culling annulus (its outer bound widened by ancestorMargin) and
+// its per-texel bounds: cosOuter -2 when the ring tests no outer bound.
+struct RingBounds {
+    Annulus cull;
+    double cosInner, cosOuter;
+    explicit RingBounds(const Ring& r)
+        : cull(r.inner, r.outer + r.ancestorMargin), cosInner(cull.cosInner),
+          cosOuter(r.outer >= kPiD || !r.testOuter ? -2.0 : std::cos(r.outer)) {}
+};
 
 // The cells of the ring's level that meet the ring around any direction
 // within `spreadRad` of m (the ring widened by spreadRad): a candidate list
@@ -412,9 +424,10 @@ bool cellMeetsRing(const Level::Cell& cell, const dvec3& m, double inner, double
 void ringCells(const Ring& r, const dvec3& m, double spreadRad, std::vector<int>& out) {
     out.clear();
     const Level& lv = *r.level;
+    const Annulus wide(std::max(0.0, r.inner - spreadRad), r.outer + spreadRad + r.ancestorMargin);
     for (std::size_t k = 0; k < lv.cells.size(); ++k)
         if (lv.cells.size() == 1 ||
-            cellMeetsRing(lv.cells[k], m, std::max(0.0, r.inner - spreadRad), r.outer + spreadRad + r.ancestorMargin))
+            !wide.outside(lv.cells[k], m))
             out.push_back(static_cast<int>(k));
 }
 
@@ -423,23 +436,15 @@ void ringCells(const Ring& r, const dvec3& m, double spreadRad, std::vector<int>
 template <class Fn>
 void eachRingTexel(const Ring& r, const dvec3& m, Fn&& fn, const std::vector<int>* cells = nullptr) {
     const Level& lv = *r.level;
-    const double cosOuter = r.outer >= kPiD || !r.testOuter ? -2.0 : std::cos(r.outer);
-    const double cullOuter = r.outer + r.ancestorMargin;
-    const double cosCull = cullOuter >= kPiD ? -2.0 : std::cos(cullOuter), sinCull = std::sin(cullOuter);
-    const double cosInner = r.inner > 0 ? std::cos(r.inner) : 2.0, sinInner = std::sin(r.inner);
+    const RingBounds rb(r);
+    const double cosInner = rb.cosInner, cosOuter = rb.cosOuter;
     const double* X = lv.x.data();
     const double* Y = lv.y.data();
     const double* Z = lv.z.data();
     const double* A = r.ancestor;
     const bool cull = lv.cells.size() > 1;
     auto visit = [&](const Level::Cell& cell) {
-        if (cull) {
-            // with d = angle(m, centre), rho = cell radius: skip when
-            // d > outer + margin + rho (cell beyond the ring) or d <= inner - rho (inside it)
-            const double cd = glm::dot(m, cell.centre);
-            if (cullOuter + cell.radius < kPiD && cd < cosCull * cell.cosRadius - sinCull * cell.sinRadius) return;
-            if (r.inner > cell.radius && cd >= cosInner * cell.cosRadius + sinInner * cell.sinRadius) return;
-        }
+        if (cull && rb.cull.outside(cell, m)) return;
         const bool sep = !lv.nx.empty();
         const std::size_t st = lv.stride();
         for (std::size_t t = cell.begin; t < cell.end; ++t) {
@@ -529,10 +534,8 @@ template <class WeightFn>
 void ringSums(const Ring& r, const dvec3& m, WeightFn&& weight, const std::vector<int>* cells, double* acc,
               const SelectWeight* select = nullptr) {
     const Level& lv = *r.level;
-    const double cosOuter = r.outer >= kPiD || !r.testOuter ? -2.0 : std::cos(r.outer);
-    const double cullOuter = r.outer + r.ancestorMargin;
-    const double cosCull = cullOuter >= kPiD ? -2.0 : std::cos(cullOuter), sinCull = std::sin(cullOuter);
-    const double cosInner = r.inner > 0 ? std::cos(r.inner) : 2.0, sinInner = std::sin(r.inner);
+    const RingBounds rb(r);
+    const double cosInner = rb.cosInner, cosOuter = rb.cosOuter;
     const double* X = lv.x.data();
     const double* Y = lv.y.data();
     const double* Z = lv.z.data();
@@ -546,11 +549,7 @@ void ringSums(const Ring& r, const dvec3& m, WeightFn&& weight, const std::vecto
     const double mx = m.x, my = m.y, mz = m.z;
     const bool cull = lv.cells.size() > 1;
     double s0 = 0, s1 = 0, s2 = 0, sd = 0;
-    auto outside = [&](const Level::Cell& cell) {
-        const double cd = glm::dot(m, cell.centre);
-        if (cullOuter + cell.radius < kPiD && cd < cosCull * cell.cosRadius - sinCull * cell.sinRadius) return true;
-        return r.inner > cell.radius && cd >= cosInner * cell.cosRadius + sinInner * cell.sinRadius;
-    };
+    auto outside = [&](const Level::Cell& cell) { return rb.cull.outside(cell, m); };
     auto visitRange = [&](const Level::Cell& cell) {
         if (select) {
             double part[4] = {0, 0, 0, 0};
