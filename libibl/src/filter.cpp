@@ -476,19 +476,30 @@ struct SelectWeight {
     double k4 = 1, h = 0, inC = 2, inW = 0, inS = 0, outC = 2, outW = 0, outS = 0, a = 1, b = 0, d = 0;
 };
 
-// One cell of a ring: acc[0..3] += sum over texels [begin, end) in the ring
-// of W(c) Omega (R, G, B, 1). Four texels at a time in double (GCC vector
-// extensions; an AVX2 clone and a baseline one, chosen at load time);
-// Level arrays are padded with kPad zeros so the last block reads in
-// bounds, its lanes past `end` masked off. ax: the ancestors (Ring) or null.
+// The texel ranges of one ring's visited (sub-)cells, contiguous ones
+// merged, for one cellSumsSelect call.
+struct Span {
+    std::size_t begin, end;
+};
+constexpr std::size_t kMaxSpans = 64;
+
+// The texels of one ring in the spans: acc[0..3] += sum over texels of the
+// spans that lie in the ring of W(c) Omega (R, G, B, 1). Four texels at a
+// time in double (GCC vector extensions; an AVX2 clone and a baseline one,
+// chosen at load time), the sums in registers across all the spans (one
+// call per ring and batch of spans: a call per sub-cell, ~9 blocks each,
+// spent more on filling and draining the pipeline than on the blocks).
+// Level arrays are padded with kPad zeros so the last block of a span
+// reads in bounds, its lanes past `end` masked off. AX: the ancestors
+// (Ring) or null.
 using v4d = double __attribute__((vector_size(32)));
 using v4l = long long __attribute__((vector_size(32)));
 
 __attribute__((target_clones("avx2", "default"))) void cellSumsSelect(
     const SelectWeight& W, const double* X, const double* Y, const double* Z, const double* NX, const double* NY,
-    const double* NZ, const double* SR, const double* R,
-    const double* G, const double* B, const double* AX, const double* AY, const double* AZ, std::size_t begin,
-    std::size_t end, double mx, double my, double mz, double cosInner, double cosOuter, double* acc) {
+    const double* NZ, const double* SR, const double* R, const double* G, const double* B, const double* AX,
+    const double* AY, const double* AZ, const Span* spans, std::size_t spanCount, double mx, double my, double mz,
+    double cosInner, double cosOuter, double* acc) {
     // no helper functions: they would be compiled for the baseline target and
     // not inlined into the AVX2 clone
 #define IBL_ALL(v) (v4d{(v), (v), (v), (v)})
@@ -497,27 +508,30 @@ __attribute__((target_clones("avx2", "default"))) void cellSumsSelect(
     const v4d zero = IBL_ALL(0.0), one = IBL_ALL(1.0), k4 = IBL_ALL(W.k4), h = IBL_ALL(W.h), inC = IBL_ALL(W.inC);
     const v4d inW = IBL_ALL(W.inW), inS = IBL_ALL(W.inS), outC = IBL_ALL(W.outC), outW = IBL_ALL(W.outW);
     const v4d outS = IBL_ALL(W.outS), wa = IBL_ALL(W.a), wb = IBL_ALL(W.b), wd = IBL_ALL(W.d);
-    const long long e = static_cast<long long>(end);
     v4d s0 = zero, s1 = zero, s2 = zero, sd = zero;
-    for (std::size_t t = begin; t < end; t += 4) {
-        const long long l = static_cast<long long>(t);
-        const v4l lane = v4l{l, l + 1, l + 2, l + 3};
-        const v4d c = vmx * IBL_LOAD(X + t) + vmy * IBL_LOAD(Y + t) + vmz * IBL_LOAD(Z + t);
-        const v4d cm = NX ? vmx * IBL_LOAD(NX + t) + vmy * IBL_LOAD(NY + t) + vmz * IBL_LOAD(NZ + t) : c;
-        v4l in = lane < v4l{e, e, e, e};
-        if (AX) {
-            const v4d ca = vmx * IBL_LOAD(AX + t) + vmy * IBL_LOAD(AY + t) + vmz * IBL_LOAD(AZ + t);
-            in &= (cm < ci) & (ca >= co);
-        } else {
-            in &= (cm >= co) & (cm < ci);
+    for (std::size_t k = 0; k < spanCount; ++k) {
+        const std::size_t begin = spans[k].begin, end = spans[k].end;
+        const long long e = static_cast<long long>(end);
+        for (std::size_t t = begin; t < end; t += 4) {
+            const long long l = static_cast<long long>(t);
+            const v4l lane = v4l{l, l + 1, l + 2, l + 3};
+            const v4d c = vmx * IBL_LOAD(X + t) + vmy * IBL_LOAD(Y + t) + vmz * IBL_LOAD(Z + t);
+            const v4d cm = NX ? vmx * IBL_LOAD(NX + t) + vmy * IBL_LOAD(NY + t) + vmz * IBL_LOAD(NZ + t) : c;
+            v4l in = lane < v4l{e, e, e, e};
+            if (AX) {
+                const v4d ca = vmx * IBL_LOAD(AX + t) + vmy * IBL_LOAD(AY + t) + vmz * IBL_LOAD(AZ + t);
+                in &= (cm < ci) & (ca >= co);
+            } else {
+                in &= (cm >= co) & (cm < ci);
+            }
+            const v4d dd = (one + c) * h + one;
+            const v4d g = k4 * (c > zero ? c : zero) / (dd * dd);
+            const v4d ti = c <= inC ? g : inW + inS * (c - inC);
+            const v4d to = c <= outC ? g : outW + outS * (c - outC);
+            v4d w = (wa * g + wb * ti + wd * to) * IBL_LOAD(SR + t);
+            w = in ? w : zero;
+            s0 += w * IBL_LOAD(R + t), s1 += w * IBL_LOAD(G + t), s2 += w * IBL_LOAD(B + t), sd += w;
         }
-        const v4d dd = (one + c) * h + one;
-        const v4d g = k4 * (c > zero ? c : zero) / (dd * dd);
-        const v4d ti = c <= inC ? g : inW + inS * (c - inC);
-        const v4d to = c <= outC ? g : outW + outS * (c - outC);
-        v4d w = (wa * g + wb * ti + wd * to) * IBL_LOAD(SR + t);
-        w = in ? w : zero;
-        s0 += w * IBL_LOAD(R + t), s1 += w * IBL_LOAD(G + t), s2 += w * IBL_LOAD(B + t), sd += w;
     }
     acc[0] += (s0[0] + s0[1]) + (s0[2] + s0[3]);
     acc[1] += (s1[0] + s1[1]) + (s1[2] + s1[3]);
@@ -529,7 +543,8 @@ __attribute__((target_clones("avx2", "default"))) void cellSumsSelect(
 
 // The hot loop: eachRingTexel's tests, with the sums of each cell in locals
 // (accumulating through references kept them in memory: ~2x slower).
-// With a SelectWeight (select != null) each cell goes to cellSumsSelect.
+// With a SelectWeight (select != null) the visited sub-cells are gathered
+// into spans and summed by cellSumsSelect.
 template <class WeightFn>
 void ringSums(const Ring& r, const dvec3& m, WeightFn&& weight, const std::vector<int>* cells, double* acc,
               const SelectWeight* select = nullptr) {
@@ -549,13 +564,25 @@ void ringSums(const Ring& r, const dvec3& m, WeightFn&& weight, const std::vecto
     const double mx = m.x, my = m.y, mz = m.z;
     const bool cull = lv.cells.size() > 1;
     double s0 = 0, s1 = 0, s2 = 0, sd = 0;
+    Span spans[kMaxSpans];
+    std::size_t spanCount = 0;
+    auto flush = [&] {
+        if (spanCount == 0) return;
+        double part[4] = {0, 0, 0, 0};
+        cellSumsSelect(*select, X, Y, Z, NX, NY, NZ, SR, R, G, B, A, A ? A + st : nullptr, A ? A + 2 * st : nullptr,
+                       spans, spanCount, mx, my, mz, cosInner, cosOuter, part);
+        s0 += part[0], s1 += part[1], s2 += part[2], sd += part[3];
+        spanCount = 0;
+    };
     auto outside = [&](const Level::Cell& cell) { return rb.cull.outside(cell, m); };
     auto visitRange = [&](const Level::Cell& cell) {
         if (select) {
-            double part[4] = {0, 0, 0, 0};
-            cellSumsSelect(*select, X, Y, Z, NX, NY, NZ, SR, R, G, B, A, A ? A + st : nullptr,
-                           A ? A + 2 * st : nullptr, cell.begin, cell.end, mx, my, mz, cosInner, cosOuter, part);
-            s0 += part[0], s1 += part[1], s2 += part[2], sd += part[3];
+            if (spanCount > 0 && spans[spanCount - 1].end == cell.begin) {
+                spans[spanCount - 1].end = cell.end;
+                return;
+            }
+            if (spanCount == kMaxSpans) flush();
+            spans[spanCount++] = {cell.begin, cell.end};
             return;
         }
         double a0 = 0, a1 = 0, a2 = 0, d = 0;
@@ -580,6 +607,7 @@ void ringSums(const Ring& r, const dvec3& m, WeightFn&& weight, const std::vecto
         for (int k : *cells) visit(lv.cells[k]);
     else
         for (const Level::Cell& cell : lv.cells) visit(cell);
+    if (select) flush();
     acc[0] += s0, acc[1] += s1, acc[2] += s2, acc[3] += sd;
 }
 
