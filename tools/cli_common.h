@@ -18,6 +18,8 @@
 #include <string_view>
 #include <vector>
 
+#include <sys/resource.h>
+
 #include <CLI/CLI.hpp>
 
 #include "ibl/error.h"
@@ -44,17 +46,27 @@ private:
 
 // IBL_TIMING=1 prints the time of each phase on stderr (for benchmarks):
 // "ibl <command>: <phase> <seconds> s".
+// With the page faults of each phase (minor faults: first touches of fresh
+// memory, ~10 us each on the project VM, so they show up in the times).
 struct PhaseTimes {
     explicit PhaseTimes(const char* command) : command(command) {}
     const char* command;
     bool on = std::getenv("IBL_TIMING") != nullptr;
     std::chrono::steady_clock::time_point last = std::chrono::steady_clock::now();
+    long lastFaults = faults();
+    static long faults() {
+        rusage u{};
+        getrusage(RUSAGE_SELF, &u);
+        return u.ru_minflt + u.ru_majflt;
+    }
     void mark(const char* phase) {
         auto now = std::chrono::steady_clock::now();
+        const long f = faults();
         if (on)
-            std::fprintf(stderr, "ibl %s: %-8s %.3f s\n", command, phase,
-                         std::chrono::duration<double>(now - last).count());
+            std::fprintf(stderr, "ibl %s: %-8s %.3f s  %ld page faults\n", command, phase,
+                         std::chrono::duration<double>(now - last).count(), f - lastFaults);
         last = now;
+        lastFaults = f;
     }
 };
 

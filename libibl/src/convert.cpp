@@ -117,31 +117,23 @@ inline dvec3 toFile(const TexelJob& job, const dvec3& w) { return job.rotate ? j
 
 // Average of the reconstruction over texel (i, j) on an nu x nv grid.
 // Returns the weight sum (0 = no data) and the largest tap luminance.
-template <class Sampler>
-double averageTexel(const Sampler& s, const TexelJob& job, int i, int j, int nu, int nv, double* acc,
-                    double& maxLum) {
-    const double W = job.dst->width(), H = job.dst->height();
+// centres.subSamples gives the grid's directions and Jacobians.
+template <class Sampler, class Centres>
+double averageTexel(const Sampler& s, const TexelJob& job, const Centres& centres, int i, int j, int nu, int nv,
+                    double* acc, double& maxLum) {
     double wsum = 0.0;
     acc[0] = acc[1] = acc[2] = 0.0;
     maxLum = 0.0;
     float rgb[3];
     double sr;
-    for (int b = 0; b < nv; ++b) {
-        double v = (j + (b + 0.5) / nv) / H;
-        for (int a = 0; a < nu; ++a) {
-            double u = (i + (a + 0.5) / nu) / W;
-            dvec3 w;
-            if (!job.dst->toDirection(u, v, w)) continue;
-            double jw = job.dst->jacobian(u, v);
-            if (!(jw > 0)) continue;
-            s.sample(toFile(job, w), rgb, sr);
-            acc[0] += jw * rgb[0];
-            acc[1] += jw * rgb[1];
-            acc[2] += jw * rgb[2];
-            wsum += jw;
-            maxLum = std::max(maxLum, luminance(rgb));
-        }
-    }
+    centres.subSamples(i, j, nu, nv, [&](const dvec3& w, double jw) {
+        s.sample(toFile(job, w), rgb, sr);
+        acc[0] += jw * rgb[0];
+        acc[1] += jw * rgb[1];
+        acc[2] += jw * rgb[2];
+        wsum += jw;
+        maxLum = std::max(maxLum, luminance(rgb));
+    });
     return wsum;
 }
 
@@ -239,6 +231,22 @@ struct MapCentres {
         texelExtentsAnalytic(to, W, H, j, w, lenU, lenV);
         return true;
     }
+    // fn(w, J) at the nu x nv sub-texel midpoints of texel (i, j) that hold
+    // data (J: the layout's Jacobian there, > 0)
+    template <class Fn>
+    void subSamples(int i, int j, int nu, int nv, Fn&& fn) const {
+        const double W = map->width(), H = map->height();
+        for (int b = 0; b < nv; ++b) {
+            const double v = (j + (b + 0.5) / nv) / H;
+            for (int a = 0; a < nu; ++a) {
+                const double u = (i + (a + 0.5) / nu) / W;
+                dvec3 w;
+                if (!map->toDirection(u, v, w)) continue;
+                const double jw = map->jacobian(u, v);
+                if (jw > 0) fn(w, jw);
+            }
+        }
+    }
 };
 
 // Cube layouts: texel (li, lj) of every face is at the same face-plane point
@@ -274,6 +282,27 @@ struct CubeCentres {
         lenU = scale * std::sqrt(1.0 + b * b);
         lenV = scale * std::sqrt(1.0 + a * a);
         return true;
+    }
+    // MapCentres::subSamples from the face plane: the texel lies on one face,
+    // so every sub-sample shares its basis; J = (1 + a^2 + b^2)^(-3/2) up to
+    // the layout's constant factor, which the average divides out.
+    template <class Fn>
+    void subSamples(int i, int j, int nu, int nv, Fn&& fn) const {
+        const int col = i / N, row = j / N;
+        const int f = face[row][col];
+        if (f < 0) return;
+        const bool flip = grid->cells[f].rotated180;
+        const int li = i - col * N, lj = j - row * N;
+        const FaceBasis& fb = kFaceBasis[f];
+        for (int y = 0; y < nv; ++y) {
+            // position across the texel, mirrored for a face stored rotated
+            const double fy = (y + 0.5) / nv, b = 2.0 * (flip ? N - lj - fy : lj + fy) * invN - 1.0;
+            for (int x = 0; x < nu; ++x) {
+                const double fx = (x + 0.5) / nu, a = 2.0 * (flip ? N - li - fx : li + fx) * invN - 1.0;
+                const double q = 1.0 + a * a + b * b, invLen = 1.0 / std::sqrt(q);
+                fn((fb.axis + a * fb.right + b * fb.down) * invLen, invLen * invLen * invLen);
+            }
+        }
     }
 };
 
@@ -333,8 +362,8 @@ void findCentre(const Sampler& s, const TexelJob& job, const Centres& centres, i
 }
 
 template <class Sampler, class Centres>
-void convertTexel(const std::vector<Sampler>& levels, const TexelJob& job, const TexelCentre<Sampler>& tc, Layout to,
-                  int i, int j, float* out, int outC) {
+void convertTexel(const std::vector<Sampler>& levels, const TexelJob& job, const Centres& centres,
+                  const TexelCentre<Sampler>& tc, Layout to, int i, int j, float* out, int outC) {
     // the hot mask is read at the texel coordinates the located centre gives
     static_assert(TexelCentre<Sampler>::kLocated || !requires { Sampler::kHasTexelCoords; });
     const Sampler& s = levels[0];
@@ -419,7 +448,7 @@ void convertTexel(const std::vector<Sampler>& levels, const TexelJob& job, const
         nv = std::max(nv, std::min(nr, 64));
     }
     double acc[3], maxLum;
-    double wsum = averageTexel(sl, job, i, j, nu, nv, acc, maxLum);
+    double wsum = averageTexel(sl, job, centres, i, j, nu, nv, acc, maxLum);
     if (wsum > 0 && nu * nv > 1) {
         // Hot texel (a sun): the largest tap dominates the texel mean. Redo
         // it from level 0, kRefine times finer than level 0 needs, so the
@@ -441,7 +470,7 @@ void convertTexel(const std::vector<Sampler>& levels, const TexelJob& job, const
                 ru = std::max(1, int(ru * k));
                 rv = std::max(1, int(rv * k));
             }
-            wsum = averageTexel(levels[0], job, i, j, std::max(ru, nu), std::max(rv, nv), acc, maxLum);
+            wsum = averageTexel(levels[0], job, centres, i, j, std::max(ru, nu), std::max(rv, nv), acc, maxLum);
         }
     }
     if (!(wsum > 0) && rim) {
@@ -485,7 +514,7 @@ void convertTiles(const std::vector<Sampler>& levels, const TexelJob& job, const
                     for (int i = i0; i < i1; ++i) findCentre(levels[0], job, centres, i, j, tc[i - i0]);
                     float* row = dst.row(j);
                     for (int i = i0; i < i1; ++i)
-                        convertTexel<Sampler, Centres>(levels, job, tc[i - i0], to, i, j, row + i * outC, outC);
+                        convertTexel<Sampler, Centres>(levels, job, centres, tc[i - i0], to, i, j, row + i * outC, outC);
                 }
             }
         }

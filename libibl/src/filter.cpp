@@ -163,19 +163,39 @@ struct LightSplit {
     std::map<int, std::vector<LightTexel>> byTexel;  // image index at the level -> its lights
 };
 
-Level buildLevel(const Image& img, Layout layout, bool cells, const std::vector<dvec3>* centroids = nullptr,
-                 const LightSplit* lights = nullptr) {
+Level buildLevel(const Image& img, Layout layout, bool cells, const ExecOptions& exec,
+                 const std::vector<dvec3>* centroids = nullptr, const LightSplit* lights = nullptr) {
     LayoutMap map(layout, img.width, img.height);
+    ExecOptions quiet = exec;
+    quiet.progress = nullptr;
     // w: membership node, wn: weight node
-    struct T { int cell; dvec3 w; double sr; float p[3]; int index; int sub = 0; dvec3 wn; };
-    std::vector<T> ts;
-    ts.reserve(img.pixelCount());
+    struct T { int key; dvec3 w; double sr; float p[3]; int index; dvec3 wn; };
     const bool split = lights && !lights->byTexel.empty();
-    for (int j = 0; j < img.height; ++j)
+    // latlong directions are separable: per-column sin / cos of the
+    // longitude, per-row of the latitude (maps.h latlongToDir)
+    std::vector<double> sl, cl;
+    const bool latlong = layout == Layout::latlong;
+    if (latlong) {
+        sl.resize(std::size_t(img.width)), cl.resize(sl.size());
         for (int i = 0; i < img.width; ++i) {
-            double sr = map.texelSolidAngle(i, j);
+            const double lambda = 2.0 * kPiD * (0.5 - (i + 0.5) / img.width);
+            sl[std::size_t(i)] = std::sin(lambda), cl[std::size_t(i)] = std::cos(lambda);
+        }
+    }
+    // rows in parallel, each into its own list (merged in row order below)
+    std::vector<std::vector<T>> rows(std::size_t(img.height));
+    detail::parallelEachRow(img.height, quiet, [&](int j) {
+        std::vector<T>& ts = rows[std::size_t(j)];
+        ts.reserve(std::size_t(img.width));
+        const double beta = kPiD * (0.5 - (j + 0.5) / img.height);
+        const double sb = std::sin(beta), cb = std::cos(beta);
+        const double rowSr = latlong ? map.texelSolidAngle(0, j) : 0.0;
+        for (int i = 0; i < img.width; ++i) {
+            const double sr = latlong ? rowSr : map.texelSolidAngle(i, j);
             dvec3 w;
-            if (!(sr > 0) || !map.texelDirection(i, j, w)) continue;
+            if (latlong) w = dvec3(sl[std::size_t(i)] * cb, sb, cl[std::size_t(i)] * cb);
+            else if (!(sr > 0) || !map.texelDirection(i, j, w)) continue;
+            if (!(sr > 0)) continue;
             const float* p = img.at(i, j);
             if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2])) continue;
             const int index = j * img.width + i;
@@ -188,7 +208,7 @@ Level buildLevel(const Image& img, Layout layout, bool cells, const std::vector<
             if (split)
                 if (auto it = lights->byTexel.find(index); it != lights->byTexel.end()) mine = &it->second;
             if (!mine) {
-                ts.push_back({0, w, sr, {p[0], p[1], p[2]}, index, 0, w});
+                ts.push_back({0, w, sr, {p[0], p[1], p[2]}, index, w});
                 continue;
             }
             // the lights, then the rest: energy E = p sr less theirs, at the
@@ -197,7 +217,7 @@ Level buildLevel(const Image& img, Layout layout, bool cells, const std::vector<
             dvec3 moment = glm::length((*centroids)[std::size_t(index)]) > 0 ? (*centroids)[std::size_t(index)]
                                                                                 : dvec3(0.0);
             for (const LightTexel& l : *mine) {
-                ts.push_back({0, w, l.sr, {l.rgb[0], l.rgb[1], l.rgb[2]}, index, 0, l.w});
+                ts.push_back({0, w, l.sr, {l.rgb[0], l.rgb[1], l.rgb[2]}, index, l.w});
                 for (int c = 0; c < 3; ++c) e[c] -= double(l.rgb[c]) * l.sr;
                 restSr -= l.sr;
                 moment -= (std::max(0.0, detail::luminance(l.rgb)) * l.sr) * l.w;
@@ -206,22 +226,41 @@ Level buildLevel(const Image& img, Layout layout, bool cells, const std::vector<
             const dvec3 wn = glm::length(moment) > 1e-12 * glm::length((*centroids)[std::size_t(index)])
                                  ? glm::normalize(moment)
                                  : w;
-            T rest{0, w, restSr, {0, 0, 0}, index, 0, wn};
+            T rest{0, w, restSr, {0, 0, 0}, index, wn};
             for (int c = 0; c < 3; ++c) rest.p[c] = static_cast<float>(std::max(0.0, e[c] / restSr));
             ts.push_back(rest);
         }
+    });
+    std::size_t total = 0;
+    for (const std::vector<T>& r : rows) total += r.size();
     // ~kTexelsPerCell texels a cell, at most 32 x 32 cells a face
-    const int grid = cells ? std::clamp(static_cast<int>(std::sqrt(ts.size() / (6.0 * kTexelsPerCell))), 1, 32) : 0;
-    if (grid > 0)
-        for (T& t : ts) {
-            // sub-cell on the grid 2G; its cell (face, row / 2, column / 2) on G
-            const int g2 = 2 * grid, sub = cellOf(t.w, g2), face = sub / (g2 * g2);
-            const int row = (sub / g2) % g2, col = sub % g2;
-            t.sub = sub;
-            t.cell = (face * grid + row / 2) * grid + col / 2;
-        }
-    std::stable_sort(ts.begin(), ts.end(),
-                     [](const T& a, const T& b) { return a.cell != b.cell ? a.cell < b.cell : a.sub < b.sub; });
+    const int grid = cells ? std::clamp(static_cast<int>(std::sqrt(total / (6.0 * kTexelsPerCell))), 1, 32) : 0;
+    // Sort key: the texel's cell, then its sub-cell in the cell. Sub-cell
+    // (face, row, column) on the grid 2G, its cell (face, row / 2, column / 2)
+    // on G; 4 cell + (row & 1) 2 + (column & 1) orders the sub-cells of a
+    // cell as their grid index does. Counting sort, stable (row order).
+    std::vector<T> ts;
+    ts.reserve(total);
+    if (grid == 0) {
+        for (const std::vector<T>& r : rows) ts.insert(ts.end(), r.begin(), r.end());
+    } else {
+        const int g2 = 2 * grid;
+        detail::parallelEachRow(img.height, quiet, [&](int j) {
+            for (T& t : rows[std::size_t(j)]) {
+                const int sub = cellOf(t.w, g2), face = sub / (g2 * g2);
+                const int row = (sub / g2) % g2, col = sub % g2;
+                t.key = 4 * ((face * grid + row / 2) * grid + col / 2) + 2 * (row & 1) + (col & 1);
+            }
+        });
+        std::vector<std::size_t> start(std::size_t(24) * grid * grid + 1, 0);
+        for (const std::vector<T>& r : rows)
+            for (const T& t : r) ++start[std::size_t(t.key) + 1];
+        for (std::size_t k = 1; k < start.size(); ++k) start[k] += start[k - 1];
+        ts.resize(total);
+        for (const std::vector<T>& r : rows)
+            for (const T& t : r) ts[start[std::size_t(t.key)]++] = t;
+    }
+    rows = {};
     Level lv;
     lv.count = ts.size();
     for (auto* v : {&lv.x, &lv.y, &lv.z, &lv.sr, &lv.r, &lv.g, &lv.b}) v->assign(lv.stride(), 0.0);
@@ -235,12 +274,12 @@ Level buildLevel(const Image& img, Layout layout, bool cells, const std::vector<
         lv.index[t] = ts[t].index;
         lv.r[t] = ts[t].p[0], lv.g[t] = ts[t].p[1], lv.b[t] = ts[t].p[2];
         if (grid == 0) continue;
-        const bool newCell = lv.cells.empty() || ts[t - 1].cell != ts[t].cell;
+        const bool newCell = lv.cells.empty() || ts[t - 1].key / 4 != ts[t].key / 4;
         if (newCell) {
             lv.cells.push_back({t, t, dvec3(0.0), 0.0});
             lv.cells.back().subBegin = lv.cells.back().subEnd = static_cast<int>(lv.subs.size());
         }
-        if (newCell || ts[t - 1].sub != ts[t].sub) {
+        if (newCell || ts[t - 1].key != ts[t].key) {
             lv.subs.push_back({t, t, dvec3(0.0), 0.0});
             lv.cells.back().subEnd = static_cast<int>(lv.subs.size());
         }
@@ -801,8 +840,8 @@ struct LevelCache {
         std::vector<Level>& set = split ? lit : levels;
         if (set[k].size() == 0) {
             const LightSplit lights = split ? lightsAt(int(k)) : LightSplit{};
-            set[k] = buildLevel(pyr.level(static_cast<int>(k)), from, true, k > 0 ? &centroidsOf(int(k)) : nullptr,
-                                &lights);
+            set[k] = buildLevel(pyr.level(static_cast<int>(k)), from, true, *exec,
+                                k > 0 ? &centroidsOf(int(k)) : nullptr, &lights);
             set[k].pyramidLevel = static_cast<int>(k);
         }
         return &set[k];
@@ -1201,7 +1240,7 @@ Result<Image> filterImpl(const Image& src, Layout from, Layout to, long long n, 
         plan.level = cache.indexOf(rings.front().level);
         plan.rings = static_cast<int>(rings.size());
     } else {
-        levels.push_back(buildLevel(src, from, false));
+        levels.push_back(buildLevel(src, from, false, o.exec));
         rings = referenceRings(levels.front());
     }
     // a kernel under 2 output texels wide: texel averages (referenceSubsamples)
@@ -1361,7 +1400,7 @@ std::string FilterReport::toJson() const {
 
 Status filterReferenceAt(const Image& src, Layout from, const dvec3& m, const FilterOptions& opt, double* rgb) {
     if (auto s = validate(src, from, opt); !s) return s;
-    const Level all = buildLevel(src, from, false);
+    const Level all = buildLevel(src, from, false, opt.exec);
     quadrature(referenceRings(all), glm::normalize(m), makeKernel(opt), rgb);
     return okStatus();
 }
@@ -1469,7 +1508,7 @@ Result<FilterResult> filterChrome(const Image& src, Layout from, Layout to, long
     // the lights image (discrete normalisation), plus the same gradient
     FilterOptions blur = opt;
     blur.kernel = FilterKernel::gauss;
-    const Level all = buildLevel(*lights, from, false);
+    const Level all = buildLevel(*lights, from, false, opt.exec);
     const std::vector<Ring> reference = referenceRings(all);
     const Kernel kern = makeKernel(blur);
     measure(r.image, to, directions, rep, [&](int, int, const dvec3& m, double* ref) {
@@ -1514,7 +1553,7 @@ Result<FilterResult> measuredImpl(const Image& src, Layout from, Layout to, long
         r.report = rep;
         return r;
     }
-    const Level all = buildLevel(src, from, false);
+    const Level all = buildLevel(src, from, false, opt.exec);
     const std::vector<Ring> reference = referenceRings(all);
     const Kernel kern = makeKernel(opt);
     const int sub = referenceSubsamples(filterKernelWidthRad(opt), meanTexelRad(outMap));
