@@ -1086,24 +1086,72 @@ constexpr double kMaxSplitRad = 0.7;
 // erred by 1-5% at chain levels 1-2. Now every probe takes the split:
 // studio 0.62% / 0.56%, night 0.35% / 0.59%, sunrise 0.26% / 0.55%.)
 
-// One smooth part of the split: its sums on a vstrip cube of face nc.
-struct CoarsePart {
-    Image num, den;  // rgb sums; den in channel 0
+// One smooth part of the split: its sums (r, g, b numerators and the
+// denominator) on a cube of face nc, stored by face (dirToFace's index and
+// plane coordinates) with a one-texel border on every side that holds the
+// bilinear value across the face edge (what CubeSampler::fetchAcross
+// returns), so a bilinear read is one face lookup for all parts and four
+// taps, never an edge case.
+struct PartGrid {
+    int n = 0;
+    std::vector<float> v;  // [face][n + 2 rows][n + 2 columns][4]
+    float* at(int f, int i, int j) { return &v[((std::size_t(f) * (n + 2) + (j + 1)) * (n + 2) + (i + 1)) * 4]; }
+    const float* at(int f, int i, int j) const {
+        return &v[((std::size_t(f) * (n + 2) + (j + 1)) * (n + 2) + (i + 1)) * 4];
+    }
+    // acc[0..3] += the bilinear value at face-plane point (a, b) of face f
+    void read(int f, double a, double b, double* acc) const {
+        const double x = (a + 1.0) * 0.5 * n - 0.5, y = (b + 1.0) * 0.5 * n - 0.5;
+        const int i0 = std::clamp(detail::floorToInt(x), -1, n - 1), j0 = std::clamp(detail::floorToInt(y), -1, n - 1);
+        const double fx = x - i0, fy = y - j0;
+        const float* p0 = at(f, i0, j0);
+        const float* p1 = p0 + std::size_t(n + 2) * 4;  // the row below
+        const double w00 = (1 - fx) * (1 - fy), w10 = fx * (1 - fy), w01 = (1 - fx) * fy, w11 = fx * fy;
+        for (int c = 0; c < 4; ++c) acc[c] += w00 * p0[c] + w10 * p0[4 + c] + w01 * p1[c] + w11 * p1[4 + c];
+    }
 };
 
-CoarsePart coarseSums(const std::vector<Ring>& rings, const Kernel& kern, int nc, const ExecOptions& exec) {
-    CoarsePart part{Image(nc, 6 * nc, 3, 0.0f), Image(nc, 6 * nc, 3, 0.0f)};
+PartGrid coarseSums(const std::vector<Ring>& rings, const Kernel& kern, int nc, const ExecOptions& exec) {
+    Image sums(nc, 6 * nc, 4, 0.0f);
     LayoutMap coarse(Layout::vstrip, nc, 6 * nc);
     ExecOptions quiet = exec;
     quiet.progress = nullptr;
     detail::parallelEachRow(6 * nc, quiet, [&](int j) {
         eachRowTexelWithCells(coarse, j, rings, [&](int i, const dvec3& m, const std::vector<std::vector<int>>* cells) {
             double num[3];
-            part.den.at(i, j)[0] = static_cast<float>(quadratureSums(rings, m, kern, num, cells));
-            for (int c = 0; c < 3; ++c) part.num.at(i, j)[c] = static_cast<float>(num[c]);
+            float* p = sums.at(i, j);
+            p[3] = static_cast<float>(quadratureSums(rings, m, kern, num, cells));
+            for (int c = 0; c < 3; ++c) p[c] = static_cast<float>(num[c]);
         });
     });
-    return part;
+    const detail::CubeSampler cs(sums, Layout::vstrip);
+    PartGrid grid;
+    grid.n = nc;
+    grid.v.assign(std::size_t(6) * (nc + 2) * (nc + 2) * 4, 0.0f);
+    for (int f = 0; f < 6; ++f)
+        for (int j = -1; j <= nc; ++j)
+            for (int i = -1; i <= nc; ++i) {
+                float* out = grid.at(f, i, j);
+                if (i >= 0 && i < nc && j >= 0 && j < nc) {
+                    std::memcpy(out, cs.texel(f, i, j), 4 * sizeof(float));
+                    continue;
+                }
+                // beyond the edge: bilinear on the neighbouring face at the
+                // virtual texel centre's direction, taps clamped to that face
+                double a, b;
+                const int g = detail::dirToFace(detail::faceToDir(f, 2.0 * (i + 0.5) / nc - 1.0, 2.0 * (j + 0.5) / nc - 1.0), a, b);
+                const double x = std::clamp((a + 1) * 0.5 * nc - 0.5, 0.0, nc - 1.0);
+                const double y = std::clamp((b + 1) * 0.5 * nc - 0.5, 0.0, nc - 1.0);
+                const int i0 = std::min(detail::floorToInt(x), std::max(nc - 2, 0));
+                const int j0 = std::min(detail::floorToInt(y), std::max(nc - 2, 0));
+                const int i1 = std::min(i0 + 1, nc - 1), j1 = std::min(j0 + 1, nc - 1);
+                const double fx = x - i0, fy = y - j0;
+                const float* p[4] = {cs.texel(g, i0, j0), cs.texel(g, i1, j0), cs.texel(g, i0, j1), cs.texel(g, i1, j1)};
+                const double wt[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
+                for (int c = 0; c < 4; ++c)
+                    out[c] = static_cast<float>(wt[0] * p[0][c] + wt[1] * p[1][c] + wt[2] * p[2][c] + wt[3] * p[3][c]);
+            }
+    return grid;
 }
 
 int coarseFace(double spacingRad) { return std::max(2, static_cast<int>(std::ceil(2.0 / spacingRad))); }
@@ -1117,7 +1165,7 @@ Image filterSplit(LevelCache& cache, const LayoutMap& outMap, int outChannels, c
     plan.path = "split";
     plan.level = cache.indexOf(coreRings.front().level);
     plan.rings = static_cast<int>(coreRings.size());
-    std::vector<CoarsePart> parts;
+    std::vector<PartGrid> parts;
     // bands T(R) - T(2R) while 2R <= kMaxSplitRad and the band's grid has
     // more than 2 texels a face, then the tail T(R)
     while (2.0 * split <= std::min(kMaxSplitRad, support) && coarseFace(2.0 * split * kBandGridFraction) > 2) {
@@ -1131,21 +1179,17 @@ Image filterSplit(LevelCache& cache, const LayoutMap& outMap, int outChannels, c
     parts.push_back(coarseSums(tailRings, splitKernel(o, split, split, KernelPart::tail),
                                coarseFace(split * kBandGridFraction), o.exec));
     plan.rings += static_cast<int>(tailRings.size());
-    std::vector<detail::CubeSampler> numAt, denAt;
-    for (const CoarsePart& cp : parts) numAt.emplace_back(cp.num, Layout::vstrip), denAt.emplace_back(cp.den, Layout::vstrip);
     Image dst(outMap.width(), outMap.height(), outChannels);
     detail::parallelEachRow(dst.height, o.exec, [&](int j) {
         eachRowTexelWithCells(outMap, j, coreRings, [&](int i, const dvec3& m, const std::vector<std::vector<int>>* cells) {
-            double num[3];
-            double den = quadratureSums(coreRings, m, core, num, cells);
-            for (std::size_t k = 0; k < parts.size(); ++k) {
-                float tn[3], td[3];
-                double sr;
-                numAt[k].sample(m, tn, sr);
-                denAt[k].sample(m, td, sr);
-                for (int c = 0; c < 3; ++c) num[c] += tn[c];
-                den += td[0];
-            }
+            // sums: r, g, b numerators and the denominator, core then parts
+            double sums[4];
+            sums[3] = quadratureSums(coreRings, m, core, sums, cells);
+            double a, b;
+            const int f = detail::dirToFace(m, a, b);
+            for (const PartGrid& part : parts) part.read(f, a, b, sums);
+            const double* num = sums;
+            const double den = sums[3];
             float* p = dst.at(i, j);
             for (int c = 0; c < 3; ++c) p[c] = den > 0 ? static_cast<float>(std::max(0.0, num[c] / den)) : 0.0f;
             if (dst.channels == 4) p[3] = 1.0f;
