@@ -238,12 +238,19 @@ Level buildLevel(const Image& img, Layout layout, bool cells, const ExecOptions&
     // Sort key: the texel's cell, then its sub-cell in the cell. Sub-cell
     // (face, row, column) on the grid 2G, its cell (face, row / 2, column / 2)
     // on G; 4 cell + (row & 1) 2 + (column & 1) orders the sub-cells of a
-    // cell as their grid index does. Counting sort, stable (row order).
-    std::vector<T> ts;
-    ts.reserve(total);
-    if (grid == 0) {
-        for (const std::vector<T>& r : rows) ts.insert(ts.end(), r.begin(), r.end());
-    } else {
+    // cell as their grid index does. Counting sort, stable (row order),
+    // scattered straight into the level's arrays.
+    Level lv;
+    lv.count = total;
+    for (auto* v : {&lv.x, &lv.y, &lv.z, &lv.sr, &lv.r, &lv.g, &lv.b}) v->assign(lv.stride(), 0.0);
+    if (split)
+        for (auto* v : {&lv.nx, &lv.ny, &lv.nz}) v->assign(lv.stride(), 0.0);
+    lv.index.resize(total);
+    lv.width = img.width;
+    std::vector<int> keys(total, 0);  // in sorted order
+    // row j's first texel in sorted order (grid 0: rows in order)
+    std::vector<std::size_t> start;
+    if (grid > 0) {
         const int g2 = 2 * grid;
         detail::parallelEachRow(img.height, quiet, [&](int j) {
             for (T& t : rows[std::size_t(j)]) {
@@ -252,46 +259,47 @@ Level buildLevel(const Image& img, Layout layout, bool cells, const ExecOptions&
                 t.key = 4 * ((face * grid + row / 2) * grid + col / 2) + 2 * (row & 1) + (col & 1);
             }
         });
-        std::vector<std::size_t> start(std::size_t(24) * grid * grid + 1, 0);
+        start.assign(std::size_t(24) * grid * grid + 1, 0);
         for (const std::vector<T>& r : rows)
             for (const T& t : r) ++start[std::size_t(t.key) + 1];
         for (std::size_t k = 1; k < start.size(); ++k) start[k] += start[k - 1];
-        ts.resize(total);
-        for (const std::vector<T>& r : rows)
-            for (const T& t : r) ts[start[std::size_t(t.key)]++] = t;
     }
+    std::size_t next = 0;
+    for (const std::vector<T>& r : rows)
+        for (const T& t : r) {
+            const std::size_t q = grid > 0 ? start[std::size_t(t.key)]++ : next++;
+            keys[q] = t.key;
+            lv.x[q] = t.wn.x, lv.y[q] = t.wn.y, lv.z[q] = t.wn.z, lv.sr[q] = t.sr;
+            if (split) lv.nx[q] = t.w.x, lv.ny[q] = t.w.y, lv.nz[q] = t.w.z;
+            lv.index[q] = t.index;
+            lv.r[q] = t.p[0], lv.g[q] = t.p[1], lv.b[q] = t.p[2];
+        }
     rows = {};
-    Level lv;
-    lv.count = ts.size();
-    for (auto* v : {&lv.x, &lv.y, &lv.z, &lv.sr, &lv.r, &lv.g, &lv.b}) v->assign(lv.stride(), 0.0);
-    if (split)
-        for (auto* v : {&lv.nx, &lv.ny, &lv.nz}) v->assign(lv.stride(), 0.0);
-    lv.index.resize(ts.size());
-    lv.width = img.width;
-    for (std::size_t t = 0; t < ts.size(); ++t) {
-        lv.x[t] = ts[t].wn.x, lv.y[t] = ts[t].wn.y, lv.z[t] = ts[t].wn.z, lv.sr[t] = ts[t].sr;
-        if (split) lv.nx[t] = ts[t].w.x, lv.ny[t] = ts[t].w.y, lv.nz[t] = ts[t].w.z;
-        lv.index[t] = ts[t].index;
-        lv.r[t] = ts[t].p[0], lv.g[t] = ts[t].p[1], lv.b[t] = ts[t].p[2];
-        if (grid == 0) continue;
-        const bool newCell = lv.cells.empty() || ts[t - 1].key / 4 != ts[t].key / 4;
-        if (newCell) {
-            lv.cells.push_back({t, t, dvec3(0.0), 0.0});
-            lv.cells.back().subBegin = lv.cells.back().subEnd = static_cast<int>(lv.subs.size());
+    // membership nodes (cells bound these)
+    const double* MX = split ? lv.nx.data() : lv.x.data();
+    const double* MY = split ? lv.ny.data() : lv.y.data();
+    const double* MZ = split ? lv.nz.data() : lv.z.data();
+    auto member = [&](std::size_t t) { return dvec3(MX[t], MY[t], MZ[t]); };
+    if (grid == 0) lv.cells.push_back({0, total, dvec3(0, 0, 1), kPiD});
+    else
+        for (std::size_t t = 0; t < total; ++t) {
+            const bool newCell = lv.cells.empty() || keys[t - 1] / 4 != keys[t] / 4;
+            if (newCell) {
+                lv.cells.push_back({t, t, dvec3(0.0), 0.0});
+                lv.cells.back().subBegin = lv.cells.back().subEnd = static_cast<int>(lv.subs.size());
+            }
+            if (newCell || keys[t - 1] != keys[t]) {
+                lv.subs.push_back({t, t, dvec3(0.0), 0.0});
+                lv.cells.back().subEnd = static_cast<int>(lv.subs.size());
+            }
+            lv.cells.back().end = lv.subs.back().end = t + 1;
+            lv.cells.back().centre += member(t);
+            lv.subs.back().centre += member(t);
         }
-        if (newCell || ts[t - 1].key != ts[t].key) {
-            lv.subs.push_back({t, t, dvec3(0.0), 0.0});
-            lv.cells.back().subEnd = static_cast<int>(lv.subs.size());
-        }
-        lv.cells.back().end = lv.subs.back().end = t + 1;
-        lv.cells.back().centre += ts[t].w;
-        lv.subs.back().centre += ts[t].w;
-    }
-    if (grid == 0) lv.cells.push_back({0, ts.size(), dvec3(0, 0, 1), kPiD});
     auto bound = [&](Level::Cell& c) {
-        c.centre = glm::length(c.centre) > 0 ? glm::normalize(c.centre) : ts[c.begin].w;
+        c.centre = glm::length(c.centre) > 0 ? glm::normalize(c.centre) : member(c.begin);
         double minCos = 1.0;
-        for (std::size_t t = c.begin; t < c.end; ++t) minCos = std::min(minCos, glm::dot(c.centre, ts[t].w));
+        for (std::size_t t = c.begin; t < c.end; ++t) minCos = std::min(minCos, glm::dot(c.centre, member(t)));
         c.radius = std::acos(std::clamp(minCos, -1.0, 1.0)) + 1e-9;
         c.cosRadius = std::cos(c.radius), c.sinRadius = std::sin(c.radius);
     };
@@ -830,6 +838,7 @@ struct LevelCache {
         texelRad.assign(std::size_t(pyr.levels()), -1.0);
         levels.resize(texelRad.size());
         lit.resize(texelRad.size());
+        centroids.resize(texelRad.size() > 0 ? texelRad.size() - 1 : 0);
     }
     // the coarsest level whose texels are at most `texel` (level 0 if none);
     // withLights: with light entries (LightSplit; level 0 is its own)
@@ -969,68 +978,74 @@ struct LevelCache {
         }
         return split;
     }
+    // Level k's centroid sums, built on first use from the finest level
+    // already built below it (or level 0) by 2^d x 2^d blocks: levels no ring
+    // uses are never stored (level 1 of a 1024 x 512 probe is 3 MB of fresh
+    // memory, ~8 ms of page faults on the project VM).
     const std::vector<dvec3>& centroidsOf(int k) {
-        if (centroids.empty()) buildCentroids();
-        return centroids[std::size_t(k) - 1];
+        std::vector<dvec3>& out = centroids[std::size_t(k) - 1];
+        if (out.empty()) buildCentroids(k, out);
+        return out;
     }
-    void buildCentroids() {
+    void buildCentroids(int k, std::vector<dvec3>& out) {
         const Image& base = *src;
-        if (pyr.levels() < 2) return;
-        LayoutMap map(from, base.width, base.height);
+        int from0 = k - 1;
+        while (from0 >= 1 && centroids[std::size_t(from0) - 1].empty()) --from0;
+        const int d = k - from0, B = 1 << d;
+        const Image& lk = pyr.level(k);
+        out.assign(std::size_t(lk.width) * lk.height, dvec3(0.0));
         ExecOptions quiet = *exec;
         quiet.progress = nullptr;
-        // level 1 straight from level 0 (no level-0 buffer: in this VM the
-        // page faults of a 12 MB buffer cost more than the arithmetic)
+        if (from0 >= 1) {
+            const std::vector<dvec3>& prev = centroids[std::size_t(from0) - 1];
+            const int W = pyr.level(from0).width;
+            detail::parallelEachRow(lk.height, quiet, [&](int J) {
+                dvec3* row = out.data() + std::size_t(J) * lk.width;
+                for (int b = 0; b < B; ++b) {
+                    const dvec3* fine = prev.data() + std::size_t(J * B + b) * W;
+                    for (int I = 0; I < lk.width; ++I)
+                        for (int a = 0; a < B; ++a) row[I] += fine[I * B + a];
+                }
+            });
+            return;
+        }
+        // from level 0 (no level-0 buffer: page faults cost more than the
+        // arithmetic); latlong separable: per-column sin / cos of the
+        // longitude, per-row of the latitude and the row's solid angle
+        // (maps.h latlongToDir)
+        LayoutMap map(from, base.width, base.height);
         std::vector<double> sl, cl;
-        if (from == Layout::latlong) {
-            // separable: per-column sin / cos of the longitude, per-row of the
-            // latitude and the row's solid angle (maps.h latlongToDir)
+        const bool latlong = from == Layout::latlong;
+        if (latlong) {
             sl.resize(std::size_t(base.width)), cl.resize(sl.size());
             for (int i = 0; i < base.width; ++i) {
                 const double lambda = 2.0 * kPiD * (0.5 - (i + 0.5) / base.width);
                 sl[std::size_t(i)] = std::sin(lambda), cl[std::size_t(i)] = std::cos(lambda);
             }
         }
-        auto weighted = [&](int i, int j, double srRow, double sb, double cb) {
-            const double y = detail::luminance(base.at(i, j));
-            if (!(std::isfinite(y) && y > 0)) return dvec3(0.0);
-            if (!sl.empty()) return (y * srRow) * dvec3(sl[std::size_t(i)] * cb, sb, cl[std::size_t(i)] * cb);
-            const double sr = map.texelSolidAngle(i, j);
-            dvec3 w;
-            if (!(sr > 0) || !map.texelDirection(i, j, w)) return dvec3(0.0);
-            return (y * sr) * glm::normalize(w);
-        };
-        const Image& l1 = pyr.level(1);
-        std::vector<dvec3> first(std::size_t(l1.width) * l1.height);
-        detail::parallelEachRow(l1.height, quiet, [&](int J) {
-            double sr[2] = {0, 0}, sb[2] = {0, 0}, cb[2] = {0, 0};
-            for (int b = 0; b < 2 && !sl.empty(); ++b) {
-                const int j = 2 * J + b;
+        detail::parallelEachRow(lk.height, quiet, [&](int J) {
+            dvec3* row = out.data() + std::size_t(J) * lk.width;
+            for (int b = 0; b < B; ++b) {
+                const int j = J * B + b;
                 const double beta = kPiD * (0.5 - (j + 0.5) / base.height);
-                sr[b] = map.texelSolidAngle(0, j), sb[b] = std::sin(beta), cb[b] = std::cos(beta);
-            }
-            for (int I = 0; I < l1.width; ++I) {
-                dvec3 sum(0.0);
-                for (int b = 0; b < 2; ++b)
-                    for (int a = 0; a < 2; ++a) sum += weighted(2 * I + a, 2 * J + b, sr[b], sb[b], cb[b]);
-                first[std::size_t(J) * l1.width + I] = sum;
+                const double srRow = latlong ? map.texelSolidAngle(0, j) : 0.0;
+                const double sb = std::sin(beta), cb = std::cos(beta);
+                for (int I = 0; I < lk.width; ++I)
+                    for (int a = 0; a < B; ++a) {
+                        const int i = I * B + a;
+                        const double y = detail::luminance(base.at(i, j));
+                        if (!(std::isfinite(y) && y > 0)) continue;
+                        if (latlong) {
+                            row[I] += (y * srRow) * dvec3(sl[std::size_t(i)] * cb, sb, cl[std::size_t(i)] * cb);
+                            continue;
+                        }
+                        const double sr = map.texelSolidAngle(i, j);
+                        dvec3 w;
+                        if (!(sr > 0) || !map.texelDirection(i, j, w)) continue;
+                        row[I] += (y * sr) * glm::normalize(w);
+                    }
             }
         });
-        centroids.push_back(std::move(first));
-        int W = l1.width;
-        for (int k = 2; k < pyr.levels(); ++k) {
-            const Image& lv = pyr.level(k);
-            std::vector<dvec3> coarse(std::size_t(lv.width) * lv.height);
-            const std::vector<dvec3>& prev = centroids.back();
-            detail::parallelEachRow(lv.height, quiet, [&](int j) {
-                const dvec3* r0 = prev.data() + std::size_t(2 * j) * W;
-                const dvec3* r1 = r0 + W;
-                dvec3* out = coarse.data() + std::size_t(j) * lv.width;
-                for (int i = 0; i < lv.width; ++i) out[i] = (r0[2 * i] + r0[2 * i + 1]) + (r1[2 * i] + r1[2 * i + 1]);
-            });
-            centroids.push_back(std::move(coarse));
-            W = lv.width;
-        }
     }
 
 };
