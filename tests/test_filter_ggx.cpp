@@ -39,7 +39,11 @@ struct Case {
 };
 
 TEST(FilterGgxFast, WithinOnePercentOfReference) {
-    const Case cases[] = {{0.05, 128, 460, "quadrature"}, {0.3, 256, 128, "split"}, {1.0, 256, 32, "quadrature"}};
+    // p = 0.05 on a 460^2 cube from a 128 x 64 probe: the split with every
+    // band summed at the output texels (their grids would be finer than the
+    // output) and 2 x 2 texel averages; p = 0.3: bands on coarse grids;
+    // p = 1: the rings (the lobe is too wide to split).
+    const Case cases[] = {{0.05, 128, 460, "split"}, {0.3, 256, 128, "split"}, {1.0, 256, 32, "quadrature"}};
     for (const Case& c : cases) {
         Image src = forestAt(c.sourceWidth);
         ASSERT_FALSE(src.empty());

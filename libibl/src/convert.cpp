@@ -44,9 +44,6 @@ constexpr double kHotMaskRatio = 4.0;
 // bilinear tap (its tent spans two source texels: no aliasing, and taps at
 // most a texel apart keep the energy).
 constexpr double kSingleTap = 1.0;
-// Up to this many source texels wide, an output texel over smooth source
-// (no hot block, see sampler.h HotMask) also takes one bilinear tap.
-constexpr double kSmoothSingleTap = 2.0;
 // Downsampling reads the pyramid level whose texels are about 1/kLevelRatio
 // of the output texel (then sub-samples at 1/oversample of those).
 constexpr double kLevelRatio = 16.0;
@@ -111,6 +108,7 @@ struct TexelJob {
     bool rotate;
     double oversample;
     int maxSub;
+    double smoothSingleTap;  // ConvertOptions
 };
 
 inline dvec3 toFile(const TexelJob& job, const dvec3& w) { return job.rotate ? job.fileFromWorld * w : w; }
@@ -402,7 +400,7 @@ void convertTexel(const std::vector<Sampler>& levels, const TexelJob& job, const
         const bool upsampling = lenMax <= kSingleTap * srcLenC;
         if constexpr (requires { Sampler::kHasTexelCoords; })
             if (!upsampling) hot = job.hot->at(sx, sy);  // only read when it decides
-        if (!rim && (upsampling || (!hot && lenMax <= kSmoothSingleTap * srcLenC))) {
+        if (!rim && (upsampling || (!hot && lenMax <= job.smoothSingleTap * srcLenC))) {
             out[0] = rgb[0], out[1] = rgb[1], out[2] = rgb[2];
             if (outC == 4) out[3] = 1.0f;
             return;
@@ -564,8 +562,11 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
     if (Status st = checkLayoutSize(to, dst.width, dst.height); !st) return st;
     if (src.channels < 3 || dst.channels < 3 || &src == &dst)
         return makeError("convert: source and destination must be distinct RGB(A) images");
-    if (!(opt.oversample > 0 && opt.oversample <= 64) || opt.maxSubsamples < 1 || opt.maxSubsamples > 4096)
-        return makeError("convert: bad sampling options (oversample in (0, 64], maxSubsamples in [1, 4096])");
+    if (!(opt.oversample > 0 && opt.oversample <= 64) || opt.maxSubsamples < 1 || opt.maxSubsamples > 4096 ||
+        !(opt.smoothSingleTap >= 1.0 && opt.smoothSingleTap <= 64))
+        return makeError(
+            "convert: bad sampling options (oversample in (0, 64], maxSubsamples in [1, 4096], smoothSingleTap in [1, "
+            "64])");
     {
         const dmat3& m = opt.worldFromFile;
         dmat3 g = glm::transpose(m) * m;
@@ -578,8 +579,13 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
     // Only the latlong sampler reports texel coordinates, so only it reads the
     // mask; other sources treat every texel as hot (the careful path).
     HotMask hotMask = from == Layout::latlong ? buildHotMask(src, kHotMaskRatio, true, opt.exec) : HotMask{};
-    TexelJob job{&dm, &hotMask, glm::transpose(opt.worldFromFile), opt.worldFromFile != dmat3(1.0), opt.oversample,
-                 opt.maxSubsamples};
+    TexelJob job{&dm,
+                 &hotMask,
+                 glm::transpose(opt.worldFromFile),
+                 opt.worldFromFile != dmat3(1.0),
+                 opt.oversample,
+                 opt.maxSubsamples,
+                 opt.smoothSingleTap};
     double linearRatio = std::sqrt(double(src.pixelCount()) / double(dst.pixelCount()));
     withSampler(src, from, [&](const auto& s0) {
         using S = std::decay_t<decltype(s0)>;

@@ -68,6 +68,7 @@
 #include <cstring>
 #include <map>
 #include <random>
+#include <span>
 #include <vector>
 
 #include "ibl/convert.h"
@@ -658,24 +659,26 @@ void ringSums(const Ring& r, const dvec3& m, WeightFn&& weight, const std::vecto
     acc[0] += s0, acc[1] += s1, acc[2] += s2, acc[3] += sd;
 }
 
+// cells: per ring, its candidate cells (ringCells around a nearby
+// direction; cells[k] for rings[k]), or null.
 template <class WeightFn>
-double quadratureSumsWith(const std::vector<Ring>& rings, const dvec3& m, WeightFn&& weight, double* num,
-                          const std::vector<std::vector<int>>* cells, const SelectWeight* select = nullptr) {
+double quadratureSumsWith(std::span<const Ring> rings, const dvec3& m, WeightFn&& weight, double* num,
+                          const std::vector<int>* cells, const SelectWeight* select = nullptr) {
     double acc[4] = {0, 0, 0, 0};
     for (std::size_t k = 0; k < rings.size(); ++k)
-        ringSums(rings[k], m, weight, cells ? &(*cells)[k] : nullptr, acc, select);
+        ringSums(rings[k], m, weight, cells ? cells + k : nullptr, acc, select);
     num[0] = acc[0], num[1] = acc[1], num[2] = acc[2];
     return acc[3];
 }
 
-double quadratureSumsSelect(const std::vector<Ring>& rings, const dvec3& m, const SelectWeight& w, double* num,
-                            const std::vector<std::vector<int>>* cells) {
+double quadratureSumsSelect(std::span<const Ring> rings, const dvec3& m, const SelectWeight& w, double* num,
+                            const std::vector<int>* cells) {
     return quadratureSumsWith(rings, m, [](double) { return 0.0; }, num, cells, &w);
 }
 
 // The ggx parts with their case chosen once per query, not per texel.
-double quadratureSums(const std::vector<Ring>& rings, const dvec3& m, const Kernel& kern, double* num,
-                      const std::vector<std::vector<int>>* cells = nullptr) {
+double quadratureSums(std::span<const Ring> rings, const dvec3& m, const Kernel& kern, double* num,
+                      const std::vector<int>* cells = nullptr) {
     if (kern.kind == FilterKernel::ggx) {
         SelectWeight w;
         w.k4 = kern.a2 / (4.0 * kPiD), w.h = 0.5 * (kern.a2 - 1.0);
@@ -711,9 +714,14 @@ double quadratureSums(const std::vector<Ring>& rings, const dvec3& m, const Kern
 constexpr int kRunTexels = 8;
 
 // Calls fn(i, m, cells) for every valid texel (i, j) of row j of `map`
-// (m its unit direction), with the candidate cells of each ring for its run.
+// (m its unit direction), with the candidate cells of each ring for its run
+// (cells[k] for rings[k], or null). wholeTexels: the candidates hold for
+// every direction inside the run's texels (their corners bound the run),
+// not only their centres (texel averages); a run with a corner outside the
+// layout's data shares no list.
 template <class Fn>
-void eachRowTexelWithCells(const LayoutMap& map, int j, const std::vector<Ring>& rings, Fn&& fn) {
+void eachRowTexelWithCells(const LayoutMap& map, int j, const std::vector<Ring>& rings, Fn&& fn,
+                           bool wholeTexels = false) {
     std::vector<std::vector<int>> cells(rings.size());
     for (int i0 = 0; i0 < map.width(); i0 += kRunTexels) {
         const int i1 = std::min(map.width(), i0 + kRunTexels);
@@ -727,13 +735,27 @@ void eachRowTexelWithCells(const LayoutMap& map, int j, const std::vector<Ring>&
         if (!(glm::length(sum) > 0)) continue;
         const dvec3 centre = glm::normalize(sum);
         double spread = 0;
-        for (int i = i0; i < i1; ++i)
-            if (ok[i - i0]) spread = std::max(spread, std::acos(std::clamp(glm::dot(centre, dirs[i - i0]), -1.0, 1.0)));
+        bool cornersOk = true;
+        auto cover = [&](const dvec3& w) {
+            spread = std::max(spread, std::acos(std::clamp(glm::dot(centre, glm::normalize(w)), -1.0, 1.0)));
+        };
+        for (int i = i0; i < i1; ++i) {
+            if (!ok[i - i0]) continue;
+            cover(dirs[i - i0]);
+            for (int k = 0; k < 4 && wholeTexels; ++k) {
+                dvec3 w;
+                const double u = double(i + (k & 1)) / map.width(), v = double(j + (k >> 1)) / map.height();
+                // corners pulled a hair inside the texel (a face edge belongs to one face)
+                const double e = 1e-7;
+                if (map.toDirection(u + ((k & 1) ? -e : e), v + ((k >> 1) ? -e : e), w) && glm::length(w) > 0) cover(w);
+                else cornersOk = false;
+            }
+        }
         // a run that wraps round a face edge may be wide: then no shared list
-        const bool share = spread < 0.5;
+        const bool share = spread < 0.5 && cornersOk;
         for (std::size_t k = 0; k < rings.size() && share; ++k) ringCells(rings[k], centre, spread + 1e-9, cells[k]);
         for (int i = i0; i < i1; ++i)
-            if (ok[i - i0]) fn(i, dirs[i - i0], share ? &cells : nullptr);
+            if (ok[i - i0]) fn(i, dirs[i - i0], share ? cells.data() : nullptr);
     }
 }
 
@@ -1132,7 +1154,7 @@ PartGrid coarseSums(const std::vector<Ring>& rings, const Kernel& kern, int nc, 
     ExecOptions quiet = exec;
     quiet.progress = nullptr;
     detail::parallelEachRow(6 * nc, quiet, [&](int j) {
-        eachRowTexelWithCells(coarse, j, rings, [&](int i, const dvec3& m, const std::vector<std::vector<int>>* cells) {
+        eachRowTexelWithCells(coarse, j, rings, [&](int i, const dvec3& m, const std::vector<int>* cells) {
             double num[3];
             float* p = sums.at(i, j);
             p[3] = static_cast<float>(quadratureSums(rings, m, kern, num, cells));
@@ -1171,35 +1193,85 @@ PartGrid coarseSums(const std::vector<Ring>& rings, const Kernel& kern, int nc, 
 
 int coarseFace(double spacingRad) { return std::max(2, static_cast<int>(std::ceil(2.0 / spacingRad))); }
 
+// The split (see the top of this file). A band whose grid (R / 6) would be
+// finer than 2 output texels is cheaper at the output texels themselves, so
+// it is summed there ("near" parts, with the core); the rest on coarse
+// grids. sub > 1: the output texels hold texel averages (sub x sub
+// sub-samples, referenceSubsamples) of the core and of the near bands
+// narrower than 4 output texels; wider parts vary too slowly across a
+// texel to need them (the centre errs by ~ (h / R)^2 / 24 of the part's
+// curvature, R >= 4 h: < 0.3%; at 2 h the rms error of ggx 0.125 at 128^2
+// rose from 0.05% to 0.12% on forest, 0.21% to 0.37% night, for 1.45x
+// less time).
+constexpr double kNearAverage = 4.0;
 Image filterSplit(LevelCache& cache, const LayoutMap& outMap, int outChannels, const FilterOptions& o, double width,
-                  Plan& plan) {
+                  double outTexelRad, int sub, Plan& plan) {
     const double support = std::acos(std::clamp(supportCos(o), -1.0, 1.0));
     double split = kCoreWidths * width;
-    const std::vector<Ring> coreRings = fastRingsAt(cache, kCoreLevelFraction * width, split, std::min(split, support));
-    const Kernel core = splitKernel(o, split, split, KernelPart::core);
+    // parts summed at each output texel: rings[first, first + count)
+    struct NearPart {
+        Kernel kern;
+        std::size_t first, count;
+        bool average;  // texel average (sub x sub)
+    };
+    std::vector<Ring> perTexel = fastRingsAt(cache, kCoreLevelFraction * width, split, std::min(split, support));
+    std::vector<NearPart> nearParts{{splitKernel(o, split, split, KernelPart::core), 0, perTexel.size(), true}};
     plan.path = "split";
-    plan.level = cache.indexOf(coreRings.front().level);
-    plan.rings = static_cast<int>(coreRings.size());
+    plan.level = cache.indexOf(perTexel.front().level);
+    plan.rings = static_cast<int>(perTexel.size());
+    if (sub > 1) plan.subsamples = sub;
     std::vector<PartGrid> parts;
+    auto add = [&](const std::vector<Ring>& rings, const Kernel& kern, double radius, double spacing) {
+        plan.rings += static_cast<int>(rings.size());
+        if (spacing >= 2.0 * outTexelRad) {
+            parts.push_back(coarseSums(rings, kern, coarseFace(spacing), o.exec));
+            return;
+        }
+        nearParts.push_back({kern, perTexel.size(), rings.size(), sub > 1 && radius < kNearAverage * outTexelRad});
+        perTexel.insert(perTexel.end(), rings.begin(), rings.end());
+    };
     // bands T(R) - T(2R) while 2R <= kMaxSplitRad and the band's grid has
     // more than 2 texels a face, then the tail T(R)
     while (2.0 * split <= std::min(kMaxSplitRad, support) && coarseFace(2.0 * split * kBandGridFraction) > 2) {
-        const std::vector<Ring> rings = fastRingsAt(cache, split * kBandLevelFraction, 2.0 * split, 2.0 * split);
-        parts.push_back(coarseSums(rings, splitKernel(o, split, 2.0 * split, KernelPart::band),
-                                   coarseFace(split * kBandGridFraction), o.exec));
-        plan.rings += static_cast<int>(rings.size());
+        add(fastRingsAt(cache, split * kBandLevelFraction, 2.0 * split, 2.0 * split),
+            splitKernel(o, split, 2.0 * split, KernelPart::band), split, split * kBandGridFraction);
         split *= 2.0;
     }
-    const std::vector<Ring> tailRings = fastRingsAt(cache, split * kBandLevelFraction, split, support);
-    parts.push_back(coarseSums(tailRings, splitKernel(o, split, split, KernelPart::tail),
-                               coarseFace(split * kBandGridFraction), o.exec));
-    plan.rings += static_cast<int>(tailRings.size());
+    add(fastRingsAt(cache, split * kBandLevelFraction, split, support), splitKernel(o, split, split, KernelPart::tail),
+        split, split * kBandGridFraction);
+    const bool averaging = sub > 1;
     Image dst(outMap.width(), outMap.height(), outChannels);
     detail::parallelEachRow(dst.height, o.exec, [&](int j) {
-        eachRowTexelWithCells(outMap, j, coreRings, [&](int i, const dvec3& m, const std::vector<std::vector<int>>* cells) {
-            // sums: r, g, b numerators and the denominator, core then parts
-            double sums[4];
-            sums[3] = quadratureSums(coreRings, m, core, sums, cells);
+        auto each = [&](int i, const dvec3& m, const std::vector<int>* cells) {
+            // sums: r, g, b numerators and the denominator, near parts then grids
+            double sums[4] = {0, 0, 0, 0};
+            for (const NearPart& np : nearParts) {
+                const std::span<const Ring> rings(perTexel.data() + np.first, np.count);
+                const std::vector<int>* c = cells ? cells + np.first : nullptr;
+                double num[3];
+                if (!np.average) {
+                    sums[3] += quadratureSums(rings, m, np.kern, num, c);
+                    for (int k = 0; k < 3; ++k) sums[k] += num[k];
+                    continue;
+                }
+                // the texel average of the part's sums (its denominator too:
+                // the ratio of averages keeps the energy)
+                double acc[4] = {0, 0, 0, 0}, jsum = 0;
+                for (int bb = 0; bb < sub; ++bb)
+                    for (int aa = 0; aa < sub; ++aa) {
+                        const double u = (i + (aa + 0.5) / sub) / outMap.width();
+                        const double v = (j + (bb + 0.5) / sub) / outMap.height();
+                        dvec3 w;
+                        if (!outMap.toDirection(u, v, w)) continue;
+                        const double jw = outMap.jacobian(u, v);
+                        if (!(jw > 0)) continue;
+                        acc[3] += jw * quadratureSums(rings, glm::normalize(w), np.kern, num, c);
+                        for (int k = 0; k < 3; ++k) acc[k] += jw * num[k];
+                        jsum += jw;
+                    }
+                if (jsum > 0)
+                    for (int k = 0; k < 4; ++k) sums[k] += acc[k] / jsum;
+            }
             double a, b;
             const int f = detail::dirToFace(m, a, b);
             for (const PartGrid& part : parts) part.read(f, a, b, sums);
@@ -1208,9 +1280,21 @@ Image filterSplit(LevelCache& cache, const LayoutMap& outMap, int outChannels, c
             float* p = dst.at(i, j);
             for (int c = 0; c < 3; ++c) p[c] = den > 0 ? static_cast<float>(std::max(0.0, num[c] / den)) : 0.0f;
             if (dst.channels == 4) p[3] = 1.0f;
-        });
+        };
+        eachRowTexelWithCells(outMap, j, perTexel, each, averaging);
     });
     return dst;
+}
+
+// The zero-width limit (a kernel narrower than the output texel): the area
+// average of every downsampled texel, no single-tap shortcut over smooth
+// source (ConvertOptions::smoothSingleTap; with it, ggx 0.07 at 128^2 from
+// a 1024 x 512 probe erred by 2-5% rms from the area average, 24% max).
+ConvertOptions zeroWidthConvertOptions(const ExecOptions& exec) {
+    ConvertOptions co;
+    co.exec = exec;
+    co.smoothSingleTap = 1.0;
+    return co;
 }
 
 // The texel average the report measures against (CONVENTIONS.md: a texel
@@ -1275,18 +1359,14 @@ Result<Image> filterImpl(const Image& src, Layout from, Layout to, long long n, 
         // kernel narrower than the output texel (mean angular size): area average
         if (width < outTexelRad) {
             plan.path = "convert";
-            ConvertOptions co;
-            co.exec = o.exec;
-            return convert(src, from, to, n, co);
+            return convert(src, from, to, n, zeroWidthConvertOptions(o.exec));
         }
     }
-    if (o.method == FilterMethod::fast && o.kernel == FilterKernel::ggx) {
-        const double splitRad = kCoreWidths * width, coarseTexel = splitRad * kBandGridFraction;
-        if (splitRad <= kMaxSplitRad && coarseTexel >= 2.0 * outTexelRad) {
-            std::optional<LevelCache> local;
-            LevelCache& cache = shared ? *shared : local.emplace(src, from, o.exec);
-            return filterSplit(cache, outMap, hasEmptyTexels(to) ? 4 : 3, o, width, plan);
-        }
+    if (o.method == FilterMethod::fast && o.kernel == FilterKernel::ggx && kCoreWidths * width <= kMaxSplitRad) {
+        std::optional<LevelCache> local;
+        LevelCache& cache = shared ? *shared : local.emplace(src, from, o.exec);
+        return filterSplit(cache, outMap, hasEmptyTexels(to) ? 4 : 3, o, width, outTexelRad,
+                           referenceSubsamples(width, outTexelRad), plan);
     }
     std::vector<Level> levels;
     std::optional<LevelCache> local;
@@ -1696,6 +1776,7 @@ Result<std::vector<FilterResult>> filterMipChainMeasured(const Image& src, Layou
         } else {
             // p = 0: the zero-width limit, plain conversion
             const auto t0 = std::chrono::steady_clock::now();
+            // p = 0: what `ibl convert` gives (its default sampling)
             ConvertOptions co;
             co.exec = opt.exec;
             auto img = convert(src, from, to, nk, co);

@@ -14,8 +14,8 @@
 //     partition of unity of bilinear reconstruction sampled at sub-texel
 //     spacing, energy is conserved and downsampling does not alias.
 //   * A texel at most one source texel wide (upsampling) is one bilinear
-//     tap at its centre; so is a texel up to two source texels wide over
-//     smooth source (no "hot" 8 x 8 source block, i.e. none whose peak
+//     tap at its centre; so is a texel up to smoothSingleTap (2) source
+//     texels wide over smooth source (no "hot" 8 x 8 source block, i.e. none whose peak
 //     exceeds 4x the surrounding mean; polar latlong blocks are compared
 //     with a window ~1/cos(latitude) blocks wide). Texels over hot blocks
 //     take the sub-sample path, and those whose largest tap exceeds 8x their
@@ -35,6 +35,11 @@ struct ConvertOptions {
     dmat3 worldFromFile{1.0};  // see orient.h; applied to the source
     double oversample = 2.0;   // sub-samples per source texel, per axis
     int maxSubsamples = 256;   // cap per axis per output texel
+    // Up to this many source texels wide (>= 1), an output texel over smooth
+    // source takes one bilinear tap (see above): 2 trades a few percent of
+    // texel-scale detail for speed; 1 averages every downsampled texel
+    // (prefiltering's zero-width limit uses 1).
+    double smoothSingleTap = 2.0;
     ExecOptions exec;
 };
 

@@ -10,7 +10,11 @@
 //     (h / w)^2 / 24 of the curvature term), the average over S x S
 //     sub-texels of spacing <= w / 2 (S <= 4, Jacobian-weighted) when
 //     h <= w < 2 h, both methods. fast only: w < h is plain conversion
-//     (convert.h), the texel's area average, the zero-width limit.
+//     (convert.h), the texel's area average, the zero-width limit, with
+//     every downsampled texel averaged (ConvertOptions::smoothSingleTap =
+//     1: no single-tap shortcut; ggx 0.07 at 128^2 from a 1024 x 512
+//     probe: 0.3-0.6% rms from the area average, 2-5% with the shortcut;
+//     a chain's level 0, p = 0, is plain conversion: see below).
 //   * fast: the quadrature over the coarsest source-pyramid level whose
 //     largest texel is <= levelFraction (1/7) of the kernel width out to 2
 //     widths, then over rings of doubling radius theta on levels of texels
@@ -29,17 +33,24 @@
 //     horizon of a wide lobe (the kink of max(0, m.w)), is summed texel by
 //     texel (test_filter_ggx.cpp: 0.01-0.04% rms on a lamp 1.5e5x the sky).
 //   * fast ggx (the split path), when 2 widths R0 = 2 s (s = kernel width)
-//     is <= 0.7 rad and R0 / 6 >= 2 output texels:
-//     W is split at the angles
+//     is <= 0.7 rad: W is split at the angles
 //     R_0 < R_1 = 2 R_0 < ... (R_k <= 0.7 rad) into parts that sum to W
 //     exactly. With T_R(c) = W(c) for c <= cos R and W's tangent in c above
 //     (C1, smooth on the scale R):
 //       core   W - T_{R0}, zero beyond R0: at every output texel, over the
 //              level of texels <= s/3;
 //       band k T_{R(k-1)} - T_{Rk}, zero beyond R_k, and the tail T_{Rlast}
-//              (out to the support): each on a vstrip cube of texels
-//              <= R/6 (R its inner split) over the level of texels <= R/4
-//              (then the rings), read bilinearly (seamless) at each texel.
+//              (out to the support): each over the level of texels <= R/4
+//              (then the rings), on a cube of texels R/6 (R its inner
+//              split) read bilinearly (seamless) at each texel when R/6 >=
+//              2 output texels, else summed at each output texel like the
+//              core (a grid finer than the output would cost more).
+//     With texel averages (w < 2 h), the core and the bands with R < 4 h
+//     are averaged over the S x S sub-texels; wider bands vary too little
+//     across a texel (~ (h / R)^2 / 24 of their curvature) and are taken at
+//     the centre. (Before bands could be summed at the output texels, such
+//     outputs took the rings: ggx 0.125 at 128^2, 12 s; now 1.0 s, rms
+//     5e-4 forest, 3.1e-3 studio, 2.1e-3 night.)
 //     S = (core + bands + tail numerators) / (the same denominators), so a
 //     constant stays exact. GGX support: the angle 2 theta_h beyond which
 //     the lobe holds < 1e-4 of its mass (tan theta_h = alpha sqrt(1e4 - 1)),
@@ -49,8 +60,9 @@
 //     32 directions): p = 0.25 rms 2.3e-3 (max 6.1e-3), p = 0.5 3.2e-3
 //     (8.2e-3) split; p = 0.75 6e-4, p = 1 1.1e-3 rings; studio 6.2e-3 /
 //     5.6e-3, night 3.5e-3 / 5.9e-3, sunrise 2.6e-3 / 5.5e-3, interior
-//     2.8e-3 / 4.1e-3 at levels 1-2. p = 0.05 (rings, forest 256 x
-//     128 -> 512^2): 1.0e-3. With R0 up to 1 rad, p = 0.6 on a 64^2 cube
+//     2.8e-3 / 4.1e-3 at levels 1-2. p = 0.05 (forest 128 x 64 -> 460^2,
+//     every band at the output texels, 2 x 2 averages): 3.1e-3. With R0 up
+//     to 1 rad, p = 0.6 on a 64^2 cube
 //     was 1.5e-2 (forest) and 1.2e-2 (courtyard): hence 0.7 rad.
 //     Tried and dropped: filtered importance sampling (Krivanek-Colbert,
 //     cmgen's scheme: NDF samples with n = v = m, each read at pyramid
@@ -209,8 +221,10 @@ Result<FilterResult> filterProbeMeasured(const Image& src, Layout from, Layout t
 //             with a = 2, b = -1), the inverse of the renderer's
 //             perceptualRoughnessToLod: lod / (M - 1) = p (2 - p). (Older
 //             cmgen versions used p = t, i.e. linear.)
-// Level 0 has p = 0 and is plain conversion (the zero-width limit), with
-// either method. The kernel parameter of level k > 0 (mipLevelOptions):
+// Level 0 has p = 0 and is plain conversion with convert.h's default
+// sampling (what `ibl convert` writes), with either method; its --report
+// measures against the 16 x 16 area average (forest -> 256^2: 8.9% rms:
+// near 1:1 the single bilinear tap of a texel is not its area average). The kernel parameter of level k > 0 (mipLevelOptions):
 //   ggx    roughness p_k;
 //   phong  exponent e = 1 / w^2 and gauss sharpness k = 1 / w^2, with w =
 //          filterKernelWidthRad of GGX at p_k: the lobe of the same angular
