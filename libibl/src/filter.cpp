@@ -1447,9 +1447,14 @@ void measure(const Image& img, Layout to, int directions, FilterReport& rep, Ref
 // The area average of the bilinear source over output texel (i, j): a
 // 16 x 16 midpoint rule weighted by the output layout's Jacobian.
 void bilinearTexelAverage(const Image& src, Layout from, const LayoutMap& out, int i, int j, double* rgb) {
-    constexpr int kGrid = 16;
+    // sub-samples at most half a mean source texel apart, at least 16 x 16
+    // and at most 128 x 128 (a 16^2 cube texel from a 1024 x 512 latlong
+    // spans ~24 source texels: a fixed 16 x 16 grid aliased the reference)
+    const LayoutMap in(from, src.width, src.height);
+    const double ratio = meanTexelRad(out) / meanTexelRad(in);
+    const int grid = std::clamp(static_cast<int>(std::ceil(2.0 * ratio)), 16, 128);
     texelAverage(
-        out, i, j, kGrid,
+        out, i, j, grid,
         [&](const dvec3& w, double* v) {
             float L[3];
             sampleBilinear(src, from, w, L);
