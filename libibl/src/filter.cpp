@@ -1221,9 +1221,15 @@ Image filterSplit(LevelCache& cache, const LayoutMap& outMap, int outChannels, c
     plan.rings = static_cast<int>(perTexel.size());
     if (sub > 1) plan.subsamples = sub;
     std::vector<PartGrid> parts;
-    auto add = [&](const std::vector<Ring>& rings, const Kernel& kern, double radius, double spacing) {
+    // a part over rings from level texel t, first ring to fo, out to sup; near
+    // parts over the levels with light entries (LevelCache::lightsAt: ggx 0.2
+    // at 32^2 on studio 0.65% -> 0.35% rms; on the coarse grids they made
+    // the bands worse, and the core gains nothing)
+    auto add = [&](double t, double fo, double sup, const Kernel& kern, double radius, double spacing) {
+        const bool coarse = spacing >= 2.0 * outTexelRad;
+        const std::vector<Ring> rings = fastRingsAt(cache, t, fo, sup, false, !coarse);
         plan.rings += static_cast<int>(rings.size());
-        if (spacing >= 2.0 * outTexelRad) {
+        if (coarse) {
             parts.push_back(coarseSums(rings, kern, coarseFace(spacing), o.exec));
             return;
         }
@@ -1233,11 +1239,11 @@ Image filterSplit(LevelCache& cache, const LayoutMap& outMap, int outChannels, c
     // bands T(R) - T(2R) while 2R <= kMaxSplitRad and the band's grid has
     // more than 2 texels a face, then the tail T(R)
     while (2.0 * split <= std::min(kMaxSplitRad, support) && coarseFace(2.0 * split * kBandGridFraction) > 2) {
-        add(fastRingsAt(cache, split * kBandLevelFraction, 2.0 * split, 2.0 * split),
+        add(split * kBandLevelFraction, 2.0 * split, 2.0 * split,
             splitKernel(o, split, 2.0 * split, KernelPart::band), split, split * kBandGridFraction);
         split *= 2.0;
     }
-    add(fastRingsAt(cache, split * kBandLevelFraction, split, support), splitKernel(o, split, split, KernelPart::tail),
+    add(split * kBandLevelFraction, split, support, splitKernel(o, split, split, KernelPart::tail),
         split, split * kBandGridFraction);
     const bool averaging = sub > 1;
     Image dst(outMap.width(), outMap.height(), outChannels);
