@@ -33,7 +33,10 @@ find_package(CLI11 CONFIG REQUIRED)
 # nlohmann-json: JSON output for `info --json`, `sh`, reports.
 find_package(nlohmann_json CONFIG REQUIRED)
 
-set(IBL_WARNINGS -Wall -Wextra)
+# -Wno-psabi: GCC's note that 32-byte vector arguments changed ABI in GCC
+# 4.6, printed at every call of the always-inlined four-lane math of
+# libibl/src/simd_math.h (never called across an ABI boundary)
+set(IBL_WARNINGS -Wall -Wextra -Wno-psabi)
 if(IBL_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)

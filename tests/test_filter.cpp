@@ -7,11 +7,13 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <random>
 
 #include "ibl/convert.h"
 #include "ibl/filter.h"
 #include "ibl/io.h"
 #include "ibl/synth.h"
+#include "simd_math.h"
 #include "test_util.h"
 
 namespace ibl {
@@ -319,6 +321,39 @@ TEST(FilterStiff, ExtremeInputsKeepEnergyWithoutFireflies) {
             }
         }
     }
+}
+
+// The four-lane exp and log behind the phong and gauss weights
+// (simd_math.h) against std::exp / std::log: exp over the weights' range
+// [-750, 1] (0 below -708), log over (1e-300, 10], relative 1e-15 (exp) and
+// 4e-16 of max(1, |log x|) (log), and exact at the points that are exact.
+TEST(SimdMath, ExpLogMatchStd) {
+    std::mt19937_64 rng(7);
+    std::uniform_real_distribution<double> ux(-750.0, 1.0), ue(-690.0, 1.0);
+    double worstExp = 0, worstLog = 0;
+    for (int it = 0; it < 20000; ++it) {
+        detail::v4d x, y;
+        for (int k = 0; k < 4; ++k) x[k] = ux(rng), y[k] = std::exp(ue(rng) * (k + 1) / 4.0);
+        const detail::v4d ex = detail::vexp(x), ly = detail::vlog(y);
+        for (int k = 0; k < 4; ++k) {
+            if (x[k] < -708.0) {
+                EXPECT_EQ(ex[k], 0.0) << x[k];
+            } else {
+                worstExp = std::max(worstExp, std::abs(ex[k] / std::exp(x[k]) - 1.0));
+            }
+            worstLog = std::max(worstLog, std::abs(ly[k] - std::log(y[k])) / std::max(1.0, std::abs(std::log(y[k]))));
+        }
+    }
+    std::printf("vexp rel %.2e, vlog rel %.2e\n", worstExp, worstLog);
+    EXPECT_LT(worstExp, 1e-15);
+    EXPECT_LT(worstLog, 4e-16);
+    const detail::v4d z = {0.0, -1.0, 1.0, -708.0}, o = {1.0, 0.5, 2.0, 10.0};
+    const detail::v4d ez = detail::vexp(z), lo = detail::vlog(o);
+    EXPECT_EQ(ez[0], 1.0);
+    EXPECT_NEAR(ez[1], std::exp(-1.0), 1e-16);
+    EXPECT_EQ(lo[0], 0.0);
+    EXPECT_NEAR(lo[1], std::log(0.5), 4e-16);
+    EXPECT_NEAR(lo[3], std::log(10.0), 4e-16 * std::log(10.0));
 }
 
 TEST(FilterErrors, BadParameters) {

@@ -76,6 +76,7 @@
 #include "maps.h"
 #include "parallel.h"
 #include "sampler.h"
+#include "simd_math.h"
 
 namespace ibl {
 
@@ -520,8 +521,13 @@ void eachRingTexel(const Ring& r, const dvec3& m, Fn&& fn, const std::vector<int
 //     W = a G + b Ti + d To:
 // whole (1, 0, 0), core (1, -1, 0), band (0, 1, -1), tail (0, 1, 0);
 // irradiance is k4 = 1, h = 0 (G = max(c, 0)).
+// kind 1 is exp(k (c - cRef)) (gauss, chrome), kind 2 exp(e (log c -
+// logRef)) for c > 0, else 0 (phong): the whole kernels relative to their
+// reference texel (Kernel::setRef).
 struct SelectWeight {
     double k4 = 1, h = 0, inC = 2, inW = 0, inS = 0, outC = 2, outW = 0, outS = 0, a = 1, b = 0, d = 0;
+    int kind = 0;
+    double k = 0, cRef = 1, e = 1, logRef = 0;
 };
 
 // The texel ranges of one ring's visited (sub-)cells, contiguous ones
@@ -540,8 +546,11 @@ constexpr std::size_t kMaxSpans = 64;
 // Level arrays are padded with kPad zeros so the last block of a span
 // reads in bounds, its lanes past `end` masked off. AX: the ancestors
 // (Ring) or null.
-using v4d = double __attribute__((vector_size(32)));
-using v4l = long long __attribute__((vector_size(32)));
+using detail::v4d;
+using detail::v4l;
+using detail::vexp;
+using detail::vlog;
+
 
 __attribute__((target_clones("avx2", "default"))) void cellSumsSelect(
     const SelectWeight& W, const double* X, const double* Y, const double* Z, const double* NX, const double* NY,
@@ -556,6 +565,9 @@ __attribute__((target_clones("avx2", "default"))) void cellSumsSelect(
     const v4d zero = IBL_ALL(0.0), one = IBL_ALL(1.0), k4 = IBL_ALL(W.k4), h = IBL_ALL(W.h), inC = IBL_ALL(W.inC);
     const v4d inW = IBL_ALL(W.inW), inS = IBL_ALL(W.inS), outC = IBL_ALL(W.outC), outW = IBL_ALL(W.outW);
     const v4d outS = IBL_ALL(W.outS), wa = IBL_ALL(W.a), wb = IBL_ALL(W.b), wd = IBL_ALL(W.d);
+    const v4d gk = IBL_ALL(W.k), cRef = IBL_ALL(W.cRef), pe = IBL_ALL(W.e), logRef = IBL_ALL(W.logRef);
+    const v4d tiny = IBL_ALL(1e-300);
+    const int kind = W.kind;
     v4d s0 = zero, s1 = zero, s2 = zero, sd = zero;
     for (std::size_t k = 0; k < spanCount; ++k) {
         const std::size_t begin = spans[k].begin, end = spans[k].end;
@@ -572,12 +584,21 @@ __attribute__((target_clones("avx2", "default"))) void cellSumsSelect(
             } else {
                 in &= (cm >= co) & (cm < ci);
             }
-            const v4d dd = (one + c) * h + one;
-            const v4d g = k4 * (c > zero ? c : zero) / (dd * dd);
-            const v4d ti = c <= inC ? g : inW + inS * (c - inC);
-            const v4d to = c <= outC ? g : outW + outS * (c - outC);
-            v4d w = (wa * g + wb * ti + wd * to) * IBL_LOAD(SR + t);
-            w = in ? w : zero;
+            v4d w;
+            if (kind == 0) {
+                const v4d dd = (one + c) * h + one;
+                const v4d g = k4 * (c > zero ? c : zero) / (dd * dd);
+                const v4d ti = c <= inC ? g : inW + inS * (c - inC);
+                const v4d to = c <= outC ? g : outW + outS * (c - outC);
+                w = wa * g + wb * ti + wd * to;
+            } else if (kind == 1) {
+                w = vexp(gk * (c - cRef));
+            } else {
+                const v4l pos = c > tiny;
+                w = vexp(pe * (vlog(pos ? c : one) - logRef));
+                w = pos ? w : zero;
+            }
+            w = in ? w * IBL_LOAD(SR + t) : zero;
             s0 += w * IBL_LOAD(R + t), s1 += w * IBL_LOAD(G + t), s2 += w * IBL_LOAD(B + t), sd += w;
         }
     }
@@ -697,13 +718,14 @@ double quadratureSums(std::span<const Ring> rings, const dvec3& m, const Kernel&
     if (kern.part == KernelPart::whole) switch (kern.kind) {
             case FilterKernel::gauss:
             case FilterKernel::chrome: {
-                const double k = kern.k, cRef = kern.cRef;
-                return quadratureSumsWith(rings, m, [=](double c) { return std::exp(k * (c - cRef)); }, num, cells);
+                SelectWeight w;
+                w.kind = 1, w.k = kern.k, w.cRef = kern.cRef;
+                return quadratureSumsSelect(rings, m, w, num, cells);
             }
             case FilterKernel::phong: {
-                const double e = kern.e, logRef = kern.logRef;
-                return quadratureSumsWith(
-                    rings, m, [=](double c) { return c > 0 ? std::exp(e * (std::log(c) - logRef)) : 0.0; }, num, cells);
+                SelectWeight w;
+                w.kind = 2, w.e = kern.e, w.logRef = kern.logRef;
+                return quadratureSumsSelect(rings, m, w, num, cells);
             }
             default: break;
         }
