@@ -1,6 +1,7 @@
 // Private: exp and log of four doubles at a time (GCC vector extensions),
 // for the quadrature weights of filter.cpp.
 #pragma once
+#include <cstddef>
 #include <cstring>
 
 namespace ibl::detail {
@@ -14,6 +15,14 @@ using v4l = long long __attribute__((vector_size(32)));
 // ln 2; log: 2 atanh((m - 1) / (m + 1)) to s^21 with m in [sqrt 1/2, sqrt 2)),
 // tested against std::exp / std::log in test_filter.cpp (SimdMath; -Wno-psabi
 // in CMakeLists.txt silences GCC's ABI note on their 32-byte arguments).
+// sum c[k] x^(N-1-k) by Horner's rule (c from the highest power down)
+template <std::size_t N>
+__attribute__((always_inline)) inline v4d horner(v4d x, const double (&c)[N]) {
+    v4d p = x * c[0] + c[1];
+    for (std::size_t k = 2; k < N; ++k) p = p * x + c[k];
+    return p;
+}
+
 // vexp: x < -708 gives 0 (weights far below their peak), x is at most ~0.
 __attribute__((always_inline)) inline v4d vexp(v4d x) {
     const v4d lo = {-708.0, -708.0, -708.0, -708.0}, hi = {708.0, 708.0, 708.0, 708.0};
@@ -29,18 +38,12 @@ __attribute__((always_inline)) inline v4d vexp(v4d x) {
     std::memcpy(&sb, &sh, sizeof sb);
     const v4l n = tb - sb;
     const v4d r = (xc - nd * 0.693145751953125) - nd * 1.42860682030941723212e-6;
-    v4d p = r * (1.0 / 479001600.0) + 1.0 / 39916800.0;
-    p = p * r + 1.0 / 3628800.0;
-    p = p * r + 1.0 / 362880.0;
-    p = p * r + 1.0 / 40320.0;
-    p = p * r + 1.0 / 5040.0;
-    p = p * r + 1.0 / 720.0;
-    p = p * r + 1.0 / 120.0;
-    p = p * r + 1.0 / 24.0;
-    p = p * r + 1.0 / 6.0;
-    p = p * r + 0.5;
-    p = p * r + 1.0;
-    p = p * r + 1.0;
+    // 1 / k!, k = 12 down to 0
+    static constexpr double kExp[] = {1.0 / 479001600.0, 1.0 / 39916800.0, 1.0 / 3628800.0, 1.0 / 362880.0,
+                                      1.0 / 40320.0,     1.0 / 5040.0,     1.0 / 720.0,     1.0 / 120.0,
+                                      1.0 / 24.0,        1.0 / 6.0,        0.5,             1.0,
+                                      1.0};
+    const v4d p = horner(r, kExp);
     const v4l bits = (n + 1023) << 52;
     v4d scale;
     std::memcpy(&scale, &bits, sizeof scale);
@@ -64,16 +67,10 @@ __attribute__((always_inline)) inline v4d vlog(v4d x) {
     m = up ? m * 0.5 : m;
     ex = up ? ex + 1.0 : ex;
     const v4d s = (m - 1.0) / (m + 1.0), s2 = s * s;
-    v4d q = s2 * (1.0 / 21.0) + 1.0 / 19.0;
-    q = q * s2 + 1.0 / 17.0;
-    q = q * s2 + 1.0 / 15.0;
-    q = q * s2 + 1.0 / 13.0;
-    q = q * s2 + 1.0 / 11.0;
-    q = q * s2 + 1.0 / 9.0;
-    q = q * s2 + 1.0 / 7.0;
-    q = q * s2 + 1.0 / 5.0;
-    q = q * s2 + 1.0 / 3.0;
-    q = q * s2 + 1.0;
+    // 1 / (2k + 1), k = 10 down to 0
+    static constexpr double kAtanh[] = {1.0 / 21.0, 1.0 / 19.0, 1.0 / 17.0, 1.0 / 15.0, 1.0 / 13.0, 1.0 / 11.0,
+                                        1.0 / 9.0,  1.0 / 7.0,  1.0 / 5.0,  1.0 / 3.0,  1.0};
+    const v4d q = horner(s2, kAtanh);
     return ex * 0.6931471805599453 + 2.0 * s * q;
 }
 
