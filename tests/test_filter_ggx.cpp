@@ -66,7 +66,7 @@ TEST(FilterGgxFast, WithinOnePercentOfReference) {
 }
 
 // Compact lights (the case behind the centroid nodes, the exact ring
-// partition and the light entries of filter.cpp): a dim sky with a
+// partition and the light entries of filter_quadrature.h / filter_fast.h): a dim sky with a
 // gradient, a 3 x 2 texel lamp 1.5e5 times brighter and a lone texel 5e5
 // brighter, placed off the pyramid's block grid. Every texel of the fast
 // result against an independent exhaustive quadrature written here from

@@ -19,7 +19,7 @@
 //     largest texel is <= levelFraction (1/7) of the kernel width out to 2
 //     widths, then over rings of doubling radius theta on levels of texels
 //     <= theta / 8, over the texels whose weight is >= supportCutoff (1e-6)
-//     of the peak (see filter.cpp for the error argument). A coarse texel
+//     of the peak (see libibl/src/filter_quadrature.h for the error argument). A coarse texel
 //     is evaluated at its luminance centroid (exact for a light that is one
 //     texel, a sun), and the rings partition the sphere exactly (each
 //     boundary tested at the coarser level's nodes). Measured with --report
@@ -175,7 +175,7 @@ struct FilterReport {
     int directions = 0;        // output texels measured
     double seconds = 0.0;      // time of the filtering (not of the measurement)
     double referenceSeconds = 0.0;  // time of the reference at the measured texels
-    int rings = 1;             // fast quadrature: rings of growing texel size (see filter.cpp)
+    int rings = 1;             // fast quadrature: rings of growing texel size (filter_quadrature.h)
     // What the result was measured against: "quadrature at texel centres"
     // (kernel >= 2 output texels wide), "texel average of the quadrature,
     // SxS" (narrower: S x S sub-texels of spacing <= width / 2), "area

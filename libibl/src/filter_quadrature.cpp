@@ -1,0 +1,349 @@
+// The quadrature of the prefilters: levels, kernels, rings and their sums
+// (see filter_quadrature.h).
+#include "filter_quadrature.h"
+
+#include "parallel.h"
+
+namespace ibl::fq {
+
+void latlongColumns(int W, std::vector<double>& sinLon, std::vector<double>& cosLon) {
+    sinLon.resize(std::size_t(W)), cosLon.resize(std::size_t(W));
+    for (int i = 0; i < W; ++i) {
+        const double lambda = 2.0 * kPiD * (0.5 - (i + 0.5) / W);
+        sinLon[std::size_t(i)] = std::sin(lambda), cosLon[std::size_t(i)] = std::cos(lambda);
+    }
+}
+
+int cellOf(const dvec3& w, int grid) {
+    const double ax = std::fabs(w.x), ay = std::fabs(w.y), az = std::fabs(w.z);
+    int face;
+    double a, b, d;
+    if (ax >= ay && ax >= az) face = w.x > 0 ? 0 : 1, a = w.y, b = w.z, d = ax;
+    else if (ay >= az) face = w.y > 0 ? 2 : 3, a = w.x, b = w.z, d = ay;
+    else face = w.z > 0 ? 4 : 5, a = w.x, b = w.y, d = az;
+    auto index = [&](double t) { return std::clamp(static_cast<int>((t / d + 1.0) * 0.5 * grid), 0, grid - 1); };
+    return (face * grid + index(b)) * grid + index(a);
+}
+
+double maxTexelRad(const Image& img, Layout layout) {
+    LayoutMap map(layout, img.width, img.height);
+    double maxSr = 0.0;
+    if (layout == Layout::latlong) {  // a texel's solid angle depends on its row only
+        for (int j = 0; j < img.height; ++j) maxSr = std::max(maxSr, map.texelSolidAngle(0, j));
+        return std::sqrt(maxSr);
+    }
+    for (int j = 0; j < img.height; ++j)
+        for (int i = 0; i < img.width; ++i) maxSr = std::max(maxSr, map.texelSolidAngle(i, j));
+    return std::sqrt(maxSr);
+}
+
+Level buildLevel(const Image& img, Layout layout, bool cells, const ExecOptions& exec,
+                 const std::vector<dvec3>* centroids, const LightSplit* lights) {
+    LayoutMap map(layout, img.width, img.height);
+    ExecOptions quiet = exec;
+    quiet.progress = nullptr;
+    // w: membership node, wn: weight node
+    struct T { int key; dvec3 w; double sr; float p[3]; int index; dvec3 wn; };
+    const bool split = lights && !lights->byTexel.empty();
+    // latlong directions are separable: per-column sin / cos of the
+    // longitude, per-row of the latitude (maps.h latlongToDir)
+    std::vector<double> sl, cl;
+    const bool latlong = layout == Layout::latlong;
+    if (latlong) latlongColumns(img.width, sl, cl);
+    // rows in parallel, each into its own list (merged in row order below)
+    std::vector<std::vector<T>> rows(std::size_t(img.height));
+    detail::parallelEachRow(img.height, quiet, [&](int j) {
+        std::vector<T>& ts = rows[std::size_t(j)];
+        ts.reserve(std::size_t(img.width));
+        const double beta = kPiD * (0.5 - (j + 0.5) / img.height);
+        const double sb = std::sin(beta), cb = std::cos(beta);
+        const double rowSr = latlong ? map.texelSolidAngle(0, j) : 0.0;
+        for (int i = 0; i < img.width; ++i) {
+            const double sr = latlong ? rowSr : map.texelSolidAngle(i, j);
+            dvec3 w;
+            if (latlong) w = dvec3(sl[std::size_t(i)] * cb, sb, cl[std::size_t(i)] * cb);
+            else if (!(sr > 0) || !map.texelDirection(i, j, w)) continue;
+            if (!(sr > 0)) continue;
+            const float* p = img.at(i, j);
+            if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2])) continue;
+            const int index = j * img.width + i;
+            if (centroids) {
+                const dvec3& c = (*centroids)[std::size_t(index)];
+                if (glm::length(c) > 0) w = c;
+            }
+            w = glm::normalize(w);
+            const std::vector<LightTexel>* mine = nullptr;
+            if (split)
+                if (auto it = lights->byTexel.find(index); it != lights->byTexel.end()) mine = &it->second;
+            if (!mine) {
+                ts.push_back({0, w, sr, {p[0], p[1], p[2]}, index, w});
+                continue;
+            }
+            // the lights, then the rest: energy E = p sr less theirs, at the
+            // centroid of the rest (the texel's moment less theirs)
+            double e[3] = {p[0] * sr, p[1] * sr, p[2] * sr}, restSr = sr;
+            dvec3 moment = glm::length((*centroids)[std::size_t(index)]) > 0 ? (*centroids)[std::size_t(index)]
+                                                                                : dvec3(0.0);
+            for (const LightTexel& l : *mine) {
+                ts.push_back({0, w, l.sr, {l.rgb[0], l.rgb[1], l.rgb[2]}, index, l.w});
+                for (int c = 0; c < 3; ++c) e[c] -= double(l.rgb[c]) * l.sr;
+                restSr -= l.sr;
+                moment -= (std::max(0.0, detail::luminance(l.rgb)) * l.sr) * l.w;
+            }
+            if (!(restSr > 1e-9 * sr)) continue;
+            const dvec3 wn = glm::length(moment) > 1e-12 * glm::length((*centroids)[std::size_t(index)])
+                                 ? glm::normalize(moment)
+                                 : w;
+            T rest{0, w, restSr, {0, 0, 0}, index, wn};
+            for (int c = 0; c < 3; ++c) rest.p[c] = static_cast<float>(std::max(0.0, e[c] / restSr));
+            ts.push_back(rest);
+        }
+    });
+    std::size_t total = 0;
+    for (const std::vector<T>& r : rows) total += r.size();
+    // ~kTexelsPerCell texels a cell, at most 32 x 32 cells a face
+    const int grid = cells ? std::clamp(static_cast<int>(std::sqrt(total / (6.0 * kTexelsPerCell))), 1, 32) : 0;
+    // Sort key: the texel's cell, then its sub-cell in the cell. Sub-cell
+    // (face, row, column) on the grid 2G, its cell (face, row / 2, column / 2)
+    // on G; 4 cell + (row & 1) 2 + (column & 1) orders the sub-cells of a
+    // cell as their grid index does. Counting sort, stable (row order),
+    // scattered straight into the level's arrays.
+    Level lv;
+    lv.count = total;
+    for (auto* v : {&lv.x, &lv.y, &lv.z, &lv.sr, &lv.r, &lv.g, &lv.b}) v->assign(lv.stride(), 0.0);
+    if (split)
+        for (auto* v : {&lv.nx, &lv.ny, &lv.nz}) v->assign(lv.stride(), 0.0);
+    lv.index.resize(total);
+    lv.width = img.width;
+    std::vector<int> keys(total, 0);  // in sorted order
+    // row j's first texel in sorted order (grid 0: rows in order)
+    std::vector<std::size_t> start;
+    if (grid > 0) {
+        const int g2 = 2 * grid;
+        detail::parallelEachRow(img.height, quiet, [&](int j) {
+            for (T& t : rows[std::size_t(j)]) {
+                const int sub = cellOf(t.w, g2), face = sub / (g2 * g2);
+                const int row = (sub / g2) % g2, col = sub % g2;
+                t.key = 4 * ((face * grid + row / 2) * grid + col / 2) + 2 * (row & 1) + (col & 1);
+            }
+        });
+        start.assign(std::size_t(24) * grid * grid + 1, 0);
+        for (const std::vector<T>& r : rows)
+            for (const T& t : r) ++start[std::size_t(t.key) + 1];
+        for (std::size_t k = 1; k < start.size(); ++k) start[k] += start[k - 1];
+    }
+    std::size_t next = 0;
+    for (const std::vector<T>& r : rows)
+        for (const T& t : r) {
+            const std::size_t q = grid > 0 ? start[std::size_t(t.key)]++ : next++;
+            keys[q] = t.key;
+            lv.x[q] = t.wn.x, lv.y[q] = t.wn.y, lv.z[q] = t.wn.z, lv.sr[q] = t.sr;
+            if (split) lv.nx[q] = t.w.x, lv.ny[q] = t.w.y, lv.nz[q] = t.w.z;
+            lv.index[q] = t.index;
+            lv.r[q] = t.p[0], lv.g[q] = t.p[1], lv.b[q] = t.p[2];
+        }
+    rows = {};
+    // membership nodes (cells bound these)
+    const double* MX = split ? lv.nx.data() : lv.x.data();
+    const double* MY = split ? lv.ny.data() : lv.y.data();
+    const double* MZ = split ? lv.nz.data() : lv.z.data();
+    auto member = [&](std::size_t t) { return dvec3(MX[t], MY[t], MZ[t]); };
+    if (grid == 0) lv.cells.push_back({0, total, dvec3(0, 0, 1), kPiD});
+    else
+        for (std::size_t t = 0; t < total; ++t) {
+            const bool newCell = lv.cells.empty() || keys[t - 1] / 4 != keys[t] / 4;
+            if (newCell) {
+                lv.cells.push_back({t, t, dvec3(0.0), 0.0});
+                lv.cells.back().subBegin = lv.cells.back().subEnd = static_cast<int>(lv.subs.size());
+            }
+            if (newCell || keys[t - 1] != keys[t]) {
+                lv.subs.push_back({t, t, dvec3(0.0), 0.0});
+                lv.cells.back().subEnd = static_cast<int>(lv.subs.size());
+            }
+            lv.cells.back().end = lv.subs.back().end = t + 1;
+            lv.cells.back().centre += member(t);
+            lv.subs.back().centre += member(t);
+        }
+    auto bound = [&](Level::Cell& c) {
+        c.centre = glm::length(c.centre) > 0 ? glm::normalize(c.centre) : member(c.begin);
+        double minCos = 1.0;
+        for (std::size_t t = c.begin; t < c.end; ++t) minCos = std::min(minCos, glm::dot(c.centre, member(t)));
+        c.radius = std::acos(std::clamp(minCos, -1.0, 1.0)) + 1e-9;
+        c.cosRadius = std::cos(c.radius), c.sinRadius = std::sin(c.radius);
+    };
+    if (grid > 0) {
+        for (Level::Cell& c : lv.cells) bound(c);
+        for (Level::Cell& c : lv.subs) bound(c);
+    }
+    return lv;
+}
+
+Kernel makeKernel(const FilterOptions& o) {
+    Kernel k;
+    k.kind = o.kernel;
+    k.e = o.exponent;
+    k.k = o.sharpness;
+    double alpha = o.roughness * o.roughness;
+    k.a2 = alpha * alpha;
+    return k;
+}
+
+Kernel::Tangent ggxTangent(const Kernel& k, double splitRad) {
+    Kernel::Tangent t;
+    t.c = std::cos(splitRad);
+    t.w = k.whole(t.c);
+    const double d = 0.5 * (1.0 + t.c) * (k.a2 - 1.0) + 1.0;
+    t.slope = t.w * (1.0 / t.c - (k.a2 - 1.0) / d);
+    return t;
+}
+
+Kernel splitKernel(const FilterOptions& o, double innerRad, double outerRad, KernelPart part) {
+    Kernel k = makeKernel(o);
+    k.inner = ggxTangent(k, innerRad);
+    k.outer = ggxTangent(k, outerRad);
+    k.part = part;
+    return k;
+}
+
+double supportCos(const FilterOptions& o) {
+    if (o.kernel == FilterKernel::irradiance) return 0.0;
+    if (o.kernel == FilterKernel::ggx) {
+        const double alpha = o.roughness * o.roughness;
+        const double thetaH = std::atan(alpha * std::sqrt(1.0 / kGgxTailMass - 1.0));
+        return std::max(0.0, std::cos(2.0 * thetaH));
+    }
+    Kernel k = makeKernel(o);
+    k.setRef(1.0);
+    const double peak = k(1.0), target = o.supportCutoff * peak;
+    double lo = -1.0, hi = 1.0;
+    if (k(0.0) >= target && o.kernel != FilterKernel::gauss) return 0.0;
+    if (k(-1.0) >= target) return -1.0;
+    for (int it = 0; it < 100; ++it) {
+        double mid = 0.5 * (lo + hi);
+        (k(mid) >= target ? hi : lo) = mid;
+    }
+    return lo;
+}
+
+void ringCells(const Ring& r, const dvec3& m, double spreadRad, std::vector<int>& out) {
+    out.clear();
+    const Level& lv = *r.level;
+    const Annulus wide(std::max(0.0, r.inner - spreadRad), r.outer + spreadRad + r.ancestorMargin);
+    for (std::size_t k = 0; k < lv.cells.size(); ++k)
+        if (lv.cells.size() == 1 ||
+            !wide.outside(lv.cells[k], m))
+            out.push_back(static_cast<int>(k));
+}
+
+__attribute__((target_clones("avx2", "default"))) void cellSumsSelect(
+    const SelectWeight& W, const double* X, const double* Y, const double* Z, const double* NX, const double* NY,
+    const double* NZ, const double* SR, const double* R, const double* G, const double* B, const double* AX,
+    const double* AY, const double* AZ, const Span* spans, std::size_t spanCount, double mx, double my, double mz,
+    double cosInner, double cosOuter, double* acc) {
+    // no helper functions: they would be compiled for the baseline target and
+    // not inlined into the AVX2 clone
+#define IBL_ALL(v) (v4d{(v), (v), (v), (v)})
+#define IBL_LOAD(p) (__extension__({ v4d v_; std::memcpy(&v_, (p), sizeof v_); v_; }))
+    const v4d vmx = IBL_ALL(mx), vmy = IBL_ALL(my), vmz = IBL_ALL(mz), ci = IBL_ALL(cosInner), co = IBL_ALL(cosOuter);
+    const v4d zero = IBL_ALL(0.0), one = IBL_ALL(1.0), k4 = IBL_ALL(W.k4), h = IBL_ALL(W.h), inC = IBL_ALL(W.inC);
+    const v4d inW = IBL_ALL(W.inW), inS = IBL_ALL(W.inS), outC = IBL_ALL(W.outC), outW = IBL_ALL(W.outW);
+    const v4d outS = IBL_ALL(W.outS), wa = IBL_ALL(W.a), wb = IBL_ALL(W.b), wd = IBL_ALL(W.d);
+    const v4d gk = IBL_ALL(W.k), cRef = IBL_ALL(W.cRef), pe = IBL_ALL(W.e), logRef = IBL_ALL(W.logRef);
+    const v4d tiny = IBL_ALL(1e-300);
+    const int kind = W.kind;
+    v4d s0 = zero, s1 = zero, s2 = zero, sd = zero;
+    for (std::size_t k = 0; k < spanCount; ++k) {
+        const std::size_t begin = spans[k].begin, end = spans[k].end;
+        const long long e = static_cast<long long>(end);
+        for (std::size_t t = begin; t < end; t += 4) {
+            const long long l = static_cast<long long>(t);
+            const v4l lane = v4l{l, l + 1, l + 2, l + 3};
+            const v4d c = vmx * IBL_LOAD(X + t) + vmy * IBL_LOAD(Y + t) + vmz * IBL_LOAD(Z + t);
+            const v4d cm = NX ? vmx * IBL_LOAD(NX + t) + vmy * IBL_LOAD(NY + t) + vmz * IBL_LOAD(NZ + t) : c;
+            v4l in = lane < v4l{e, e, e, e};
+            if (AX) {
+                const v4d ca = vmx * IBL_LOAD(AX + t) + vmy * IBL_LOAD(AY + t) + vmz * IBL_LOAD(AZ + t);
+                in &= (cm < ci) & (ca >= co);
+            } else {
+                in &= (cm >= co) & (cm < ci);
+            }
+            v4d w;
+            if (kind == 0) {
+                const v4d dd = (one + c) * h + one;
+                const v4d g = k4 * (c > zero ? c : zero) / (dd * dd);
+                const v4d ti = c <= inC ? g : inW + inS * (c - inC);
+                const v4d to = c <= outC ? g : outW + outS * (c - outC);
+                w = wa * g + wb * ti + wd * to;
+            } else if (kind == 1) {
+                w = vexp(gk * (c - cRef));
+            } else {
+                const v4l pos = c > tiny;
+                w = vexp(pe * (vlog(pos ? c : one) - logRef));
+                w = pos ? w : zero;
+            }
+            w = in ? w * IBL_LOAD(SR + t) : zero;
+            s0 += w * IBL_LOAD(R + t), s1 += w * IBL_LOAD(G + t), s2 += w * IBL_LOAD(B + t), sd += w;
+        }
+    }
+    acc[0] += (s0[0] + s0[1]) + (s0[2] + s0[3]);
+    acc[1] += (s1[0] + s1[1]) + (s1[2] + s1[3]);
+    acc[2] += (s2[0] + s2[1]) + (s2[2] + s2[3]);
+    acc[3] += (sd[0] + sd[1]) + (sd[2] + sd[3]);
+#undef IBL_ALL
+#undef IBL_LOAD
+}
+
+double quadratureSumsSelect(std::span<const Ring> rings, const dvec3& m, const SelectWeight& w, double* num,
+                            const std::vector<int>* cells) {
+    return quadratureSumsWith(rings, m, [](double) { return 0.0; }, num, cells, &w);
+}
+
+double quadratureSums(std::span<const Ring> rings, const dvec3& m, const Kernel& kern, double* num,
+                      const std::vector<int>* cells) {
+    if (kern.kind == FilterKernel::ggx) {
+        SelectWeight w;
+        w.k4 = kern.a2 / (4.0 * kPiD), w.h = 0.5 * (kern.a2 - 1.0);
+        w.inC = kern.inner.c, w.inW = kern.inner.w, w.inS = kern.inner.slope;
+        w.outC = kern.outer.c, w.outW = kern.outer.w, w.outS = kern.outer.slope;
+        switch (kern.part) {
+            case KernelPart::whole: w.a = 1, w.b = 0, w.d = 0; break;
+            case KernelPart::core: w.a = 1, w.b = -1, w.d = 0; break;
+            case KernelPart::band: w.a = 0, w.b = 1, w.d = -1; break;
+            case KernelPart::tail: w.a = 0, w.b = 1, w.d = 0; break;
+        }
+        return quadratureSumsSelect(rings, m, w, num, cells);
+    }
+    if (kern.kind == FilterKernel::irradiance && kern.part == KernelPart::whole)
+        return quadratureSumsSelect(rings, m, SelectWeight{}, num, cells);
+    if (kern.part == KernelPart::whole) switch (kern.kind) {
+            case FilterKernel::gauss:
+            case FilterKernel::chrome: {
+                SelectWeight w;
+                w.kind = 1, w.k = kern.k, w.cRef = kern.cRef;
+                return quadratureSumsSelect(rings, m, w, num, cells);
+            }
+            case FilterKernel::phong: {
+                SelectWeight w;
+                w.kind = 2, w.e = kern.e, w.logRef = kern.logRef;
+                return quadratureSumsSelect(rings, m, w, num, cells);
+            }
+            default: break;
+        }
+    return quadratureSumsWith(rings, m, [&](double c) { return kern(c); }, num, cells);
+}
+
+void quadrature(const std::vector<Ring>& rings, const dvec3& m, Kernel kern, double* out) {
+    if (kern.needsRef()) {
+        double best = -2.0;
+        eachRingTexel(rings.front(), m, [&](std::size_t, double c) { best = std::max(best, c); });
+        kern.setRef(best);
+    }
+    double num[3];
+    const double den = quadratureSums(rings, m, kern, num);
+    const double scale = kern.kind == FilterKernel::irradiance ? kPiD : 1.0;
+    for (int c = 0; c < 3; ++c) out[c] = den > 0 ? scale * num[c] / den : 0.0;
+}
+
+std::vector<Ring> referenceRings(const Level& all) { return {Ring{&all, 0.0, kPiD}}; }
+
+}  // namespace ibl::fq

@@ -1,0 +1,494 @@
+// Private: the quadrature of the prefilters (filter.cpp), exhaustive (reference)
+// and over a pyramid level restricted to the kernel's support (fast). See
+// ibl/filter.h; the split GGX path is in filter_fast.h / filter_split.cpp.
+//
+// Fast path, the level rule. Level k of the source pyramid (sampler.h) is the
+// exact solid-angle box average of level 0, so it holds the same energy, and
+// the quadrature over it computes the kernel applied to L blurred by a box of
+// the level's texel size h. For a lobe of angular width s (filterKernelWidthRad)
+// that adds a variance of ~h^2/12 to the lobe's s^2, and the midpoint rule of
+// the weight over a texel errs by O((h/s)^2 / 24) relatively: with the
+// coarsest level whose largest texel has h <= s/7 both are ~1e-3 of the
+// lobe's curvature term, i.e. a relative error well under 1e-3 on smooth
+// probes; a light inside a texel is placed at its luminance centroid (see
+// LevelCache). (s/7 rather than s/8: the levels halve, and at GGX 0.75 the
+// s/8 rule fell just short of the next level; the chain's level 3 went from
+// 0.033 s to 0.008 s, rms 0.06% -> 0.10% on forest, 0.16% -> 0.24% studio.)
+//
+// Cost. Texels are stored per level in structure-of-arrays (double), sorted
+// into cells and each cell into 2 x 2 sub-cells with bounding cones (a ring
+// visits the sub-cells its annulus meets: 2.9x fewer texels than cells
+// alone); the GGX and irradiance weights run four texels at a time
+// (cellSumsSelect: GCC vector extensions, an AVX2 and a baseline clone),
+// phong and gauss (exp, log) one at a time.
+// Support: texels whose weight is under supportCutoff (1e-6) of the peak are
+// skipped; they hold under 1e-6 * (4 pi / lobe solid angle) of the weight.
+//
+// Rings. Lobe tails are wide (GGX: D ~ theta^-4, its 1e-6 support at p =
+// 0.25 reaches ~120 degrees), but far from m the weight varies on the scale
+// of the angle theta itself, not of s: the midpoint rule over a texel h errs
+// by ~(h / theta)^2 there. So the quadrature is split into rings around m:
+// [0, 2 s] over the level above, then rings of doubling radius
+// (theta, 2 theta], each over the coarsest level whose largest texel is <=
+// theta / 8, up to the support angle. The rings partition the sphere
+// exactly (Ring: each boundary is tested at the coarser level's nodes) and
+// coarse texels are evaluated at their luminance centroids (LevelCache).
+// (First ring to 4 s: the same error on the Blender probes at 2.2x the
+// time for phong 64, 1.6x for ggx 0.3.) Each ring costs ~ pi (2^2 - 1) 8^2 ~ 600 texels, against
+// (support / h0)^2 for one level (p = 0.25 from a 1024 x 512 latlong to a
+// 32^2 cube: 19 s -> 1.6 s, relative RMS on forest.exr 9e-4 -> 7e-4).
+// Measured on forest.exr (32^2 cube): rms 7e-4 (ggx 0.25), 2e-3 (ggx 0.5,
+// 1), 2.5e-4 (phong 64), 3.7e-4 (gauss 100). Each level is stored once,
+// sorted into cells (a grid on each face of the cube around the centre) with
+// their bounding cones; a ring visits only the cells its annulus meets.
+//
+// Split (ggx). The rings still cost ~600 texels an octave at every output
+// texel, though the parts of the lobe beyond a few widths vary with m only on
+// their own scale. So W is split into a core and smooth bands (filter.h):
+// with T_R the C1 continuation of W inside R by its tangent in c,
+//     W = (W - T_R0) + sum_k (T_R(k-1) - T_Rk) + T_Rlast,
+// each part zero beyond its outer split, convex W keeps every part >= 0.
+// A band split at R has a filtered function that varies on the scale R, so
+// it is computed on a cube of texels R/6 and read bilinearly: the error of
+// interpolating a C1 function with a jump in its second derivative is
+// ~ (h/R)^2 / 8 times that jump, measured 3e-3 at forest p = 0.5 (R/4:
+// 7e-3). The core needs the fine source only out to 2 widths. Cost per
+// output texel: the core (~pi (2 s / (s/4))^2 = 200 texels) plus one
+// bilinear read per part; forest chain level 1 (p = 0.25, 128^2 cube):
+// 8.8 s -> 1.2 s CPU. Runs of 8 texels of a row share their candidate cells.
+//
+// Stability: phong and gauss weights are computed relative to the texel
+// nearest to m (log-domain difference), so e = 1e5 or k = 1e6 do not
+// underflow to 0 / 0.
+#pragma once
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <span>
+#include <vector>
+
+#include "ibl/exec.h"
+#include "ibl/filter.h"
+#include "ibl/image.h"
+#include "ibl/layout.h"
+#include "maps.h"
+#include "simd_math.h"
+
+namespace ibl::fq {
+
+constexpr double kPiD = 3.14159265358979323846;
+
+// The valid texels of one image (one pyramid level), sorted into cells: a
+// G x G grid on each of the six faces of the cube around the origin (by the
+// dominant axis of the texel's centre direction), each cell with the cone
+// (centre, radius) that holds its texel centres. A query visits only the
+// cells whose cone meets its ring.
+constexpr std::size_t kPad = 4;
+
+struct Level {
+    struct Cell {
+        std::size_t begin = 0, end = 0;
+        dvec3 centre{0, 0, 1};
+        double radius = kPiD;  // rad
+        double cosRadius = -1.0, sinRadius = 0.0;
+        int subBegin = 0, subEnd = 0;  // its sub-cells in `subs`
+    };
+    // per texel, each padded with kPad zeros (whole SIMD blocks, ringSums):
+    // the weight node (x, y, z), solid angle, value; and, on levels with
+    // light entries (LightSplit), the ring-membership node (nx, ny, nz: the
+    // whole coarse texel's, which its descendants' ancestor tests use;
+    // empty = the weight node)
+    std::vector<double> x, y, z, sr, r, g, b, nx, ny, nz;
+    std::size_t count = 0;
+    std::vector<int> index;  // per texel, its image index j * width + i
+    int width = 0;
+    std::vector<Cell> cells;
+    // each cell's 2 x 2 sub-cells (the grid twice as fine), texels sorted by
+    // cell then sub-cell: ringSums tests a cell, then its sub-cells
+    std::vector<Cell> subs;
+    // per coarser pyramid level k: the quadrature node of each texel's
+    // ancestor there (see Ring), as x[count + kPad], y[...], z[...]; built
+    // by LevelCache.
+    std::map<int, std::vector<double>> ancestors;
+    std::size_t stride() const { return count + kPad; }
+    std::size_t size() const { return count; }
+    int pyramidLevel = 0;
+};
+
+int cellOf(const dvec3& w, int grid);
+
+// sin and cos of the longitude of every column of a latlong of width W
+// (maps.h latlongToDir: directions are separable in column and row).
+void latlongColumns(int W, std::vector<double>& sinLon, std::vector<double>& cosLon);
+
+double maxTexelRad(const Image& img, Layout layout);
+
+constexpr double kTexelsPerCell = 128.0;
+
+// Directions, solid angles and values of every valid texel of img, sorted by
+// cell; cells = false puts every texel in one cell (the reference).
+// centroids (a coarse pyramid level, optional): per texel (row-major) the
+// sum over its level-0 texels of max(Y, 0) Omega w; a texel whose sum is
+// non-zero takes its direction (the luminance centroid) as its quadrature
+// node instead of its centre, see LevelCache.
+// Light entries of a coarse level (LevelCache): per coarse texel holding
+// level-0 light texels, those texels (direction, solid angle, value), each
+// its own quadrature entry, and the remainder of the coarse texel as one
+// more (its solid angle and energy less the lights', at its own centroid).
+struct LightTexel {
+    dvec3 w;
+    double sr;
+    float rgb[3];
+};
+struct LightSplit {
+    std::map<int, std::vector<LightTexel>> byTexel;  // image index at the level -> its lights
+};
+
+Level buildLevel(const Image& img, Layout layout, bool cells, const ExecOptions& exec,
+                 const std::vector<dvec3>* centroids = nullptr, const LightSplit* lights = nullptr);
+
+// Weight as a function of c = m.w, relative to its value at cRef (phong,
+// gauss) so narrow lobes do not underflow; callers pass cRef = the largest c.
+enum class KernelPart { whole, core, band, tail };
+
+struct Kernel {
+    FilterKernel kind = FilterKernel::phong;
+    double e = 1, k = 1, a2 = 1;
+    double cRef = 1.0, logRef = 0.0;
+    // ggx split at c = cSplit (see splitKernel): tail = W for c <= cSplit and
+    // its tangent in c above; core = W - tail.
+    KernelPart part = KernelPart::whole;
+    struct Tangent {
+        double c = 1.0, w = 0.0, slope = 0.0;
+    } inner, outer;
+    void setRef(double c) {
+        cRef = c;
+        logRef = kind == FilterKernel::phong && c > 0 ? std::log(c) : 0.0;
+    }
+    double smooth(const Tangent& t, double c) const { return c <= t.c ? whole(c) : t.w + t.slope * (c - t.c); }
+    double operator()(double c) const {
+        switch (part) {
+            case KernelPart::whole: return whole(c);
+            case KernelPart::core: return c <= inner.c ? 0.0 : whole(c) - smooth(inner, c);
+            case KernelPart::band: return c <= outer.c ? 0.0 : smooth(inner, c) - smooth(outer, c);
+            case KernelPart::tail: return smooth(inner, c);
+        }
+        return 0.0;
+    }
+    double whole(double c) const {
+        switch (kind) {
+            case FilterKernel::phong: return c > 0 ? std::exp(e * (std::log(c) - logRef)) : 0.0;
+            case FilterKernel::gauss:
+            case FilterKernel::chrome: return std::exp(k * (c - cRef));
+            case FilterKernel::ggx: {
+                if (c <= 0) return 0.0;
+                double nh2 = 0.5 * (1.0 + c), d = nh2 * (a2 - 1.0) + 1.0;
+                return a2 / (kPiD * d * d) * 0.25 * c;
+            }
+            case FilterKernel::irradiance: return c > 0 ? c : 0.0;
+        }
+        return 0.0;
+    }
+    bool needsRef() const { return kind != FilterKernel::ggx && kind != FilterKernel::irradiance; }
+};
+
+Kernel makeKernel(const FilterOptions& o);
+
+// The ggx weight split at angle R from m into a tail that is C1 and smooth
+// on the scale R (W beyond R, W's tangent in c = m.w inside) and the core
+// W - tail, zero beyond R. dW/dc = W (1/c - (a2 - 1) / d) with
+// d = (1 + c)/2 (a2 - 1) + 1.
+Kernel::Tangent ggxTangent(const Kernel& k, double splitRad);
+
+// inner split at innerRad (core, band, tail), outer at outerRad (band).
+Kernel splitKernel(const FilterOptions& o, double innerRad, double outerRad, KernelPart part);
+
+// Smallest c with W(c) >= cutoff * W(1) (W increases with c for every kernel).
+// ggx: its tail is heavy (D ~ alpha^2 / theta_h^4): beyond the 1e-6 peak
+// cutoff it still holds ~1e-3 of the lobe at every alpha, which put dark
+// texels next to a bright sky 1-2% low at p = 0.05. So its support is set by
+// the lobe's mass instead: the sampling CDF of theta_h leaves
+// 1 - u = alpha^2 / (alpha^2 + tan^2 theta_h) beyond theta_h (the weight
+// D/4 (n.l) has at most that), kGgxTailMass = 1e-4 of it: tan theta_h =
+// alpha sqrt(1/kGgxTailMass - 1), theta = 2 theta_h, at most the hemisphere.
+constexpr double kGgxTailMass = 1e-4;
+double supportCos(const FilterOptions& o);
+
+// One ring of the quadrature: the texels of `level` whose node (centre or
+// centroid) is at an angle in (inner, outer] from m (the first ring:
+// [0, outer]). The rings of one quadrature partition the sphere exactly, as
+// a quadtree descent: the outer test of a ring that is not the last is made
+// on each texel's ancestor at the next ring's level (`ancestor`, 3 per
+// texel: that ancestor's node), the very test that level's own texels pass
+// as its inner one. (Testing each texel's own node instead leaves a band
+// ~ half a coarse texel wide along every ring boundary counted twice or
+// not at all: a light on it was up to 30% off.) ancestorMargin: the most
+// an ancestor's node lies from its descendants' (for cell culling).
+struct Ring {
+    const Level* level;
+    double inner, outer;  // rad
+    const double* ancestor = nullptr;
+    double ancestorMargin = 0.0;
+    // false for a last ring whose weight is exactly 0 beyond `outer` (a GGX
+    // core or band, max(0, c) at the horizon): no per-texel outer test, so a
+    // coarse texel whose membership node lies just beyond still counts its
+    // light entries inside (cells are still culled, ancestorMargin wider)
+    bool testOuter = true;
+};
+
+// Whether cell may hold texel centres at an angle in (inner, outer] from m:
+// with d = angle(m, centre), rho = cell radius, not when d > outer + rho
+// (cell beyond the ring) or d <= inner - rho (inside it).
+// The cone test of a cell against an annulus (inner, outer] around m, its
+// cosines and sines computed once: with d = angle(m, centre), rho = cell
+// radius, the cell is outside when d > outer + rho or d <= inner - rho.
+struct Annulus {
+    double inner, outer, cosInner, sinInner, cosOuter, sinOuter;
+    Annulus(double in, double out)
+        : inner(in), outer(out), cosInner(in > 0 ? std::cos(in) : 2.0), sinInner(std::sin(in)),
+          cosOuter(out >= kPiD ? -2.0 : std::cos(out)), sinOuter(std::sin(out)) {}
+    bool outside(const Level::Cell& cell, const dvec3& m) const {
+        const double cd = glm::dot(m, cell.centre);
+        if (outer + cell.radius < kPiD && cd < cosOuter * cell.cosRadius - sinOuter * cell.sinRadius) return true;
+        return inner > cell.radius && cd >= cosInner * cell.cosRadius + sinInner * cell.sinRadius;
+    }
+};
+// A ring's culling annulus (its outer bound widened by ancestorMargin) and
+// its per-texel bounds: cosOuter -2 when the ring tests no outer bound.
+struct RingBounds {
+    Annulus cull;
+    double cosInner, cosOuter;
+    explicit RingBounds(const Ring& r)
+        : cull(r.inner, r.outer + r.ancestorMargin), cosInner(cull.cosInner),
+          cosOuter(r.outer >= kPiD || !r.testOuter ? -2.0 : std::cos(r.outer)) {}
+};
+
+// A ring's level, bounds and node arrays as the per-texel loops read them
+// (eachRingTexel, ringSums): cull = the level has more than one cell.
+struct RingView {
+    const Level& lv;
+    RingBounds rb;
+    double cosInner, cosOuter;
+    const double *X, *Y, *Z, *A;
+    bool cull;
+    explicit RingView(const Ring& r)
+        : lv(*r.level), rb(r), cosInner(rb.cosInner), cosOuter(rb.cosOuter), X(lv.x.data()), Y(lv.y.data()),
+          Z(lv.z.data()), A(r.ancestor), cull(lv.cells.size() > 1) {}
+};
+
+// The cells of the ring's level that meet the ring around any direction
+// within `spreadRad` of m (the ring widened by spreadRad): a candidate list
+// shared by a run of neighbouring output texels.
+void ringCells(const Ring& r, const dvec3& m, double spreadRad, std::vector<int>& out);
+
+// Calls fn(t, c) for every texel t of the ring around m, c = m.w_t; only
+// the cells in `cells` when given (ringCells of a nearby direction).
+template <class Fn>
+void eachRingTexel(const Ring& r, const dvec3& m, Fn&& fn, const std::vector<int>* cells = nullptr) {
+    const RingView view(r);
+    const auto& [lv, rb, cosInner, cosOuter, X, Y, Z, A, cull] = view;
+    auto visit = [&](const Level::Cell& cell) {
+        if (cull && rb.cull.outside(cell, m)) return;
+        const bool sep = !lv.nx.empty();
+        const std::size_t st = lv.stride();
+        for (std::size_t t = cell.begin; t < cell.end; ++t) {
+            const double c = m.x * X[t] + m.y * Y[t] + m.z * Z[t];
+            const double cm = sep ? m.x * lv.nx[t] + m.y * lv.ny[t] + m.z * lv.nz[t] : c;
+            const bool in = A ? (cm < cosInner && m.x * A[t] + m.y * A[st + t] + m.z * A[2 * st + t] >= cosOuter)
+                              : (cm >= cosOuter && cm < cosInner);
+            if (in) fn(t, c);
+        }
+    };
+    if (cells)
+        for (int k : *cells) visit(lv.cells[k]);
+    else
+        for (const Level::Cell& cell : lv.cells) visit(cell);
+}
+
+// One output direction: sum over the rings of L W sr / sum W sr
+// (irradiance times pi). phong and gauss weights are taken relative to the
+// texel of the first ring nearest to m.
+// The unnormalised sums: num[c] = sum L W sr, returns sum W sr.
+// cells: per ring, its ringCells around a nearby direction (or null).
+// The GGX parts and irradiance as one weight of c = m.w (selects, no
+// branches): with G = k4 max(c, 0) / ((1 + c) h + 1)^2,
+// Ti = G for c <= inC else inW + inS (c - inC), To likewise at outC,
+//     W = a G + b Ti + d To:
+// whole (1, 0, 0), core (1, -1, 0), band (0, 1, -1), tail (0, 1, 0);
+// irradiance is k4 = 1, h = 0 (G = max(c, 0)).
+// kind 1 is exp(k (c - cRef)) (gauss, chrome), kind 2 exp(e (log c -
+// logRef)) for c > 0, else 0 (phong): the whole kernels relative to their
+// reference texel (Kernel::setRef).
+struct SelectWeight {
+    double k4 = 1, h = 0, inC = 2, inW = 0, inS = 0, outC = 2, outW = 0, outS = 0, a = 1, b = 0, d = 0;
+    int kind = 0;
+    double k = 0, cRef = 1, e = 1, logRef = 0;
+};
+
+// The texel ranges of one ring's visited (sub-)cells, contiguous ones
+// merged, for one cellSumsSelect call.
+struct Span {
+    std::size_t begin, end;
+};
+constexpr std::size_t kMaxSpans = 64;
+
+// The texels of one ring in the spans: acc[0..3] += sum over texels of the
+// spans that lie in the ring of W(c) Omega (R, G, B, 1). Four texels at a
+// time in double (GCC vector extensions; an AVX2 clone and a baseline one,
+// chosen at load time), the sums in registers across all the spans (one
+// call per ring and batch of spans: a call per sub-cell, ~9 blocks each,
+// spent more on filling and draining the pipeline than on the blocks).
+// Level arrays are padded with kPad zeros so the last block of a span
+// reads in bounds, its lanes past `end` masked off. AX: the ancestors
+// (Ring) or null.
+using detail::v4d;
+using detail::v4l;
+using detail::vexp;
+using detail::vlog;
+
+
+__attribute__((target_clones("avx2", "default"))) void cellSumsSelect(
+    const SelectWeight& W, const double* X, const double* Y, const double* Z, const double* NX, const double* NY,
+    const double* NZ, const double* SR, const double* R, const double* G, const double* B, const double* AX,
+    const double* AY, const double* AZ, const Span* spans, std::size_t spanCount, double mx, double my, double mz,
+    double cosInner, double cosOuter, double* acc);
+
+// The hot loop: eachRingTexel's tests, with the sums of each cell in locals
+// (accumulating through references kept them in memory: ~2x slower).
+// With a SelectWeight (select != null) the visited sub-cells are gathered
+// into spans and summed by cellSumsSelect.
+template <class WeightFn>
+void ringSums(const Ring& r, const dvec3& m, WeightFn&& weight, const std::vector<int>* cells, double* acc,
+              const SelectWeight* select = nullptr) {
+    const RingView view(r);
+    const auto& [lv, rb, cosInner, cosOuter, X, Y, Z, A, cull] = view;
+    const double* SR = lv.sr.data();
+    const double *R = lv.r.data(), *G = lv.g.data(), *B = lv.b.data();
+    const std::size_t st = lv.stride();
+    const double* NX = lv.nx.empty() ? nullptr : lv.nx.data();
+    const double* NY = lv.ny.empty() ? nullptr : lv.ny.data();
+    const double* NZ = lv.nz.empty() ? nullptr : lv.nz.data();
+    const double mx = m.x, my = m.y, mz = m.z;
+    double s0 = 0, s1 = 0, s2 = 0, sd = 0;
+    Span spans[kMaxSpans];
+    std::size_t spanCount = 0;
+    auto flush = [&] {
+        if (spanCount == 0) return;
+        double part[4] = {0, 0, 0, 0};
+        cellSumsSelect(*select, X, Y, Z, NX, NY, NZ, SR, R, G, B, A, A ? A + st : nullptr, A ? A + 2 * st : nullptr,
+                       spans, spanCount, mx, my, mz, cosInner, cosOuter, part);
+        s0 += part[0], s1 += part[1], s2 += part[2], sd += part[3];
+        spanCount = 0;
+    };
+    auto outside = [&](const Level::Cell& cell) { return rb.cull.outside(cell, m); };
+    auto visitRange = [&](const Level::Cell& cell) {
+        if (select) {
+            if (spanCount > 0 && spans[spanCount - 1].end == cell.begin) {
+                spans[spanCount - 1].end = cell.end;
+                return;
+            }
+            if (spanCount == kMaxSpans) flush();
+            spans[spanCount++] = {cell.begin, cell.end};
+            return;
+        }
+        double a0 = 0, a1 = 0, a2 = 0, d = 0;
+        for (std::size_t t = cell.begin; t < cell.end; ++t) {
+            const double c = mx * X[t] + my * Y[t] + mz * Z[t];
+            const double cm = NX ? mx * NX[t] + my * NY[t] + mz * NZ[t] : c;
+            const bool in = A ? (cm < cosInner && mx * A[t] + my * A[st + t] + mz * A[2 * st + t] >= cosOuter)
+                              : (cm >= cosOuter && cm < cosInner);
+            if (!in) continue;
+            const double w = weight(c) * SR[t];
+            a0 += w * R[t], a1 += w * G[t], a2 += w * B[t], d += w;
+        }
+        s0 += a0, s1 += a1, s2 += a2, sd += d;
+    };
+    auto visit = [&](const Level::Cell& cell) {
+        if (!cull) return visitRange(cell);
+        if (outside(cell)) return;
+        for (int k = cell.subBegin; k < cell.subEnd; ++k)
+            if (!outside(lv.subs[std::size_t(k)])) visitRange(lv.subs[std::size_t(k)]);
+    };
+    if (cells)
+        for (int k : *cells) visit(lv.cells[k]);
+    else
+        for (const Level::Cell& cell : lv.cells) visit(cell);
+    if (select) flush();
+    acc[0] += s0, acc[1] += s1, acc[2] += s2, acc[3] += sd;
+}
+
+// cells: per ring, its candidate cells (ringCells around a nearby
+// direction; cells[k] for rings[k]), or null.
+template <class WeightFn>
+double quadratureSumsWith(std::span<const Ring> rings, const dvec3& m, WeightFn&& weight, double* num,
+                          const std::vector<int>* cells, const SelectWeight* select = nullptr) {
+    double acc[4] = {0, 0, 0, 0};
+    for (std::size_t k = 0; k < rings.size(); ++k)
+        ringSums(rings[k], m, weight, cells ? cells + k : nullptr, acc, select);
+    num[0] = acc[0], num[1] = acc[1], num[2] = acc[2];
+    return acc[3];
+}
+
+double quadratureSumsSelect(std::span<const Ring> rings, const dvec3& m, const SelectWeight& w, double* num,
+                            const std::vector<int>* cells);
+
+// The ggx parts with their case chosen once per query, not per texel.
+double quadratureSums(std::span<const Ring> rings, const dvec3& m, const Kernel& kern, double* num,
+                      const std::vector<int>* cells = nullptr);
+
+// Runs of kRunTexels output texels of a row share their candidate cells.
+constexpr int kRunTexels = 8;
+
+// Calls fn(i, m, cells) for every valid texel (i, j) of row j of `map`
+// (m its unit direction), with the candidate cells of each ring for its run
+// (cells[k] for rings[k], or null). wholeTexels: the candidates hold for
+// every direction inside the run's texels (their corners bound the run),
+// not only their centres (texel averages); a run with a corner outside the
+// layout's data shares no list.
+template <class Fn>
+void eachRowTexelWithCells(const LayoutMap& map, int j, const std::vector<Ring>& rings, Fn&& fn,
+                           bool wholeTexels = false) {
+    std::vector<std::vector<int>> cells(rings.size());
+    for (int i0 = 0; i0 < map.width(); i0 += kRunTexels) {
+        const int i1 = std::min(map.width(), i0 + kRunTexels);
+        dvec3 dirs[kRunTexels];
+        bool ok[kRunTexels];
+        dvec3 sum(0.0);
+        for (int i = i0; i < i1; ++i) {
+            ok[i - i0] = map.texelValid(i, j) && map.texelDirection(i, j, dirs[i - i0]);
+            if (ok[i - i0]) dirs[i - i0] = glm::normalize(dirs[i - i0]), sum += dirs[i - i0];
+        }
+        if (!(glm::length(sum) > 0)) continue;
+        const dvec3 centre = glm::normalize(sum);
+        double spread = 0;
+        bool cornersOk = true;
+        auto cover = [&](const dvec3& w) {
+            spread = std::max(spread, std::acos(std::clamp(glm::dot(centre, glm::normalize(w)), -1.0, 1.0)));
+        };
+        for (int i = i0; i < i1; ++i) {
+            if (!ok[i - i0]) continue;
+            cover(dirs[i - i0]);
+            for (int k = 0; k < 4 && wholeTexels; ++k) {
+                dvec3 w;
+                const double u = double(i + (k & 1)) / map.width(), v = double(j + (k >> 1)) / map.height();
+                // corners pulled a hair inside the texel (a face edge belongs to one face)
+                const double e = 1e-7;
+                if (map.toDirection(u + ((k & 1) ? -e : e), v + ((k >> 1) ? -e : e), w) && glm::length(w) > 0) cover(w);
+                else cornersOk = false;
+            }
+        }
+        // a run that wraps round a face edge may be wide: then no shared list
+        const bool share = spread < 0.5 && cornersOk;
+        for (std::size_t k = 0; k < rings.size() && share; ++k) ringCells(rings[k], centre, spread + 1e-9, cells[k]);
+        for (int i = i0; i < i1; ++i)
+            if (ok[i - i0]) fn(i, dirs[i - i0], share ? cells.data() : nullptr);
+    }
+}
+
+void quadrature(const std::vector<Ring>& rings, const dvec3& m, Kernel kern, double* out);
+
+// The reference: every texel of the source, one ring.
+std::vector<Ring> referenceRings(const Level& all);
+
+}  // namespace ibl::fq

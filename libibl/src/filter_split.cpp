@@ -1,0 +1,208 @@
+// The fast path's rings and the split GGX path (see filter_quadrature.h,
+// "Split").
+#include "filter_fast.h"
+
+namespace ibl::fq {
+
+double seconds(std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+std::vector<Ring> fastRingsAt(LevelCache& cache, double firstTexel, double firstOuter, double support,
+                              bool openEnd, bool lights) {
+    std::vector<Ring> rings;
+    double inner = 0.0, outer = std::min(support, firstOuter);
+    rings.push_back({cache.pick(firstTexel, lights), 0.0, outer});
+    while (outer < support) {
+        inner = outer;
+        outer = std::min(support, 2.0 * inner);
+        const Level* lv = cache.pick(std::max(firstTexel, kRingTexelFraction * inner), lights);
+        if (lv == rings.back().level) rings.back().outer = outer;
+        else rings.push_back({lv, inner, outer});
+    }
+    for (std::size_t k = 0; k + 1 < rings.size(); ++k) cache.linkAncestor(rings[k], rings[k + 1].level);
+    if (openEnd) {
+        // weight nodes lie within their texel of the membership node
+        rings.back().testOuter = false;
+        rings.back().ancestorMargin = 2.0 * cache.texelRadOf(std::size_t(cache.indexOf(rings.back().level))) + 1e-9;
+    }
+    return rings;
+}
+
+bool vanishesBeyond(const FilterOptions& o, double support) {
+    return o.kernel != FilterKernel::gauss && o.kernel != FilterKernel::chrome && support >= 0.5 * kPiD - 1e-12;
+}
+
+std::vector<Ring> fastRings(LevelCache& cache, double width, double support, const FilterOptions& o) {
+    return fastRingsAt(cache, o.levelFraction * width, kFirstRingWidths * width, support, vanishesBeyond(o, support),
+                       true);
+}
+
+namespace {
+
+// One smooth part of the split: its sums (r, g, b numerators and the
+// denominator) on a cube of face nc, stored by face (dirToFace's index and
+// plane coordinates) with a one-texel border on every side that holds the
+// bilinear value across the face edge (what CubeSampler::fetchAcross
+// returns), so a bilinear read is one face lookup for all parts and four
+// taps, never an edge case.
+struct PartGrid {
+    int n = 0;
+    std::vector<float> v;  // [face][n + 2 rows][n + 2 columns][4]
+    float* at(int f, int i, int j) { return &v[((std::size_t(f) * (n + 2) + (j + 1)) * (n + 2) + (i + 1)) * 4]; }
+    const float* at(int f, int i, int j) const {
+        return &v[((std::size_t(f) * (n + 2) + (j + 1)) * (n + 2) + (i + 1)) * 4];
+    }
+    // acc[0..3] += the bilinear value at face-plane point (a, b) of face f
+    void read(int f, double a, double b, double* acc) const {
+        const double x = (a + 1.0) * 0.5 * n - 0.5, y = (b + 1.0) * 0.5 * n - 0.5;
+        const int i0 = std::clamp(detail::floorToInt(x), -1, n - 1), j0 = std::clamp(detail::floorToInt(y), -1, n - 1);
+        const double fx = x - i0, fy = y - j0;
+        const float* p0 = at(f, i0, j0);
+        const float* p1 = p0 + std::size_t(n + 2) * 4;  // the row below
+        const double w00 = (1 - fx) * (1 - fy), w10 = fx * (1 - fy), w01 = (1 - fx) * fy, w11 = fx * fy;
+        for (int c = 0; c < 4; ++c) acc[c] += w00 * p0[c] + w10 * p0[4 + c] + w01 * p1[c] + w11 * p1[4 + c];
+    }
+};
+
+// The texel averages of near parts narrower than kNearAverage output texels
+// (filterSplit).
+constexpr double kNearAverage = 4.0;
+
+
+PartGrid coarseSums(const std::vector<Ring>& rings, const Kernel& kern, int nc, const ExecOptions& exec) {
+    Image sums(nc, 6 * nc, 4, 0.0f);
+    LayoutMap coarse(Layout::vstrip, nc, 6 * nc);
+    ExecOptions quiet = exec;
+    quiet.progress = nullptr;
+    detail::parallelEachRow(6 * nc, quiet, [&](int j) {
+        eachRowTexelWithCells(coarse, j, rings, [&](int i, const dvec3& m, const std::vector<int>* cells) {
+            double num[3];
+            float* p = sums.at(i, j);
+            p[3] = static_cast<float>(quadratureSums(rings, m, kern, num, cells));
+            for (int c = 0; c < 3; ++c) p[c] = static_cast<float>(num[c]);
+        });
+    });
+    const detail::CubeSampler cs(sums, Layout::vstrip);
+    PartGrid grid;
+    grid.n = nc;
+    grid.v.assign(std::size_t(6) * (nc + 2) * (nc + 2) * 4, 0.0f);
+    for (int f = 0; f < 6; ++f)
+        for (int j = -1; j <= nc; ++j)
+            for (int i = -1; i <= nc; ++i) {
+                float* out = grid.at(f, i, j);
+                if (i >= 0 && i < nc && j >= 0 && j < nc) {
+                    std::memcpy(out, cs.texel(f, i, j), 4 * sizeof(float));
+                    continue;
+                }
+                // beyond the edge: bilinear on the neighbouring face at the
+                // virtual texel centre's direction, taps clamped to that face
+                double a, b;
+                const int g = detail::dirToFace(detail::faceToDir(f, 2.0 * (i + 0.5) / nc - 1.0, 2.0 * (j + 0.5) / nc - 1.0), a, b);
+                const double x = std::clamp((a + 1) * 0.5 * nc - 0.5, 0.0, nc - 1.0);
+                const double y = std::clamp((b + 1) * 0.5 * nc - 0.5, 0.0, nc - 1.0);
+                const int i0 = std::min(detail::floorToInt(x), std::max(nc - 2, 0));
+                const int j0 = std::min(detail::floorToInt(y), std::max(nc - 2, 0));
+                const int i1 = std::min(i0 + 1, nc - 1), j1 = std::min(j0 + 1, nc - 1);
+                const double fx = x - i0, fy = y - j0;
+                const float* p[4] = {cs.texel(g, i0, j0), cs.texel(g, i1, j0), cs.texel(g, i0, j1), cs.texel(g, i1, j1)};
+                const double wt[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
+                for (int c = 0; c < 4; ++c)
+                    out[c] = static_cast<float>(wt[0] * p[0][c] + wt[1] * p[1][c] + wt[2] * p[2][c] + wt[3] * p[3][c]);
+            }
+    return grid;
+}
+
+int coarseFace(double spacingRad) { return std::max(2, static_cast<int>(std::ceil(2.0 / spacingRad))); }
+
+}  // namespace
+
+Image filterSplit(LevelCache& cache, const LayoutMap& outMap, int outChannels, const FilterOptions& o, double width,
+                  double outTexelRad, int sub, Plan& plan) {
+    const double support = std::acos(std::clamp(supportCos(o), -1.0, 1.0));
+    double split = kCoreWidths * width;
+    // parts summed at each output texel: rings[first, first + count)
+    struct NearPart {
+        Kernel kern;
+        std::size_t first, count;
+        bool average;  // texel average (sub x sub)
+    };
+    std::vector<Ring> perTexel = fastRingsAt(cache, kCoreLevelFraction * width, split, std::min(split, support));
+    std::vector<NearPart> nearParts{{splitKernel(o, split, split, KernelPart::core), 0, perTexel.size(), true}};
+    plan.path = "split";
+    plan.level = cache.indexOf(perTexel.front().level);
+    plan.rings = static_cast<int>(perTexel.size());
+    if (sub > 1) plan.subsamples = sub;
+    std::vector<PartGrid> parts;
+    // a part over rings from level texel t, first ring to fo, out to sup; near
+    // parts over the levels with light entries (LevelCache::lightsAt: ggx 0.2
+    // at 32^2 on studio 0.65% -> 0.35% rms; on the coarse grids they made
+    // the bands worse, and the core gains nothing)
+    auto add = [&](double t, double fo, double sup, const Kernel& kern, double radius, double spacing) {
+        const bool coarse = spacing >= 2.0 * outTexelRad;
+        const std::vector<Ring> rings = fastRingsAt(cache, t, fo, sup, false, !coarse);
+        plan.rings += static_cast<int>(rings.size());
+        if (coarse) {
+            parts.push_back(coarseSums(rings, kern, coarseFace(spacing), o.exec));
+            return;
+        }
+        nearParts.push_back({kern, perTexel.size(), rings.size(), sub > 1 && radius < kNearAverage * outTexelRad});
+        perTexel.insert(perTexel.end(), rings.begin(), rings.end());
+    };
+    // bands T(R) - T(2R) while 2R <= kMaxSplitRad and the band's grid has
+    // more than 2 texels a face, then the tail T(R)
+    while (2.0 * split <= std::min(kMaxSplitRad, support) && coarseFace(2.0 * split * kBandGridFraction) > 2) {
+        add(split * kBandLevelFraction, 2.0 * split, 2.0 * split,
+            splitKernel(o, split, 2.0 * split, KernelPart::band), split, split * kBandGridFraction);
+        split *= 2.0;
+    }
+    add(split * kBandLevelFraction, split, support, splitKernel(o, split, split, KernelPart::tail),
+        split, split * kBandGridFraction);
+    const bool averaging = sub > 1;
+    Image dst(outMap.width(), outMap.height(), outChannels);
+    detail::parallelEachRow(dst.height, o.exec, [&](int j) {
+        auto each = [&](int i, const dvec3& m, const std::vector<int>* cells) {
+            // sums: r, g, b numerators and the denominator, near parts then grids
+            double sums[4] = {0, 0, 0, 0};
+            for (const NearPart& np : nearParts) {
+                const std::span<const Ring> rings(perTexel.data() + np.first, np.count);
+                const std::vector<int>* c = cells ? cells + np.first : nullptr;
+                double num[3];
+                if (!np.average) {
+                    sums[3] += quadratureSums(rings, m, np.kern, num, c);
+                    for (int k = 0; k < 3; ++k) sums[k] += num[k];
+                    continue;
+                }
+                // the texel average of the part's sums (its denominator too:
+                // the ratio of averages keeps the energy)
+                double acc[4] = {0, 0, 0, 0}, jsum = 0;
+                for (int bb = 0; bb < sub; ++bb)
+                    for (int aa = 0; aa < sub; ++aa) {
+                        const double u = (i + (aa + 0.5) / sub) / outMap.width();
+                        const double v = (j + (bb + 0.5) / sub) / outMap.height();
+                        dvec3 w;
+                        if (!outMap.toDirection(u, v, w)) continue;
+                        const double jw = outMap.jacobian(u, v);
+                        if (!(jw > 0)) continue;
+                        acc[3] += jw * quadratureSums(rings, glm::normalize(w), np.kern, num, c);
+                        for (int k = 0; k < 3; ++k) acc[k] += jw * num[k];
+                        jsum += jw;
+                    }
+                if (jsum > 0)
+                    for (int k = 0; k < 4; ++k) sums[k] += acc[k] / jsum;
+            }
+            double a, b;
+            const int f = detail::dirToFace(m, a, b);
+            for (const PartGrid& part : parts) part.read(f, a, b, sums);
+            const double* num = sums;
+            const double den = sums[3];
+            float* p = dst.at(i, j);
+            for (int c = 0; c < 3; ++c) p[c] = den > 0 ? static_cast<float>(std::max(0.0, num[c] / den)) : 0.0f;
+            if (dst.channels == 4) p[3] = 1.0f;
+        };
+        eachRowTexelWithCells(outMap, j, perTexel, each, averaging);
+    });
+    return dst;
+}
+
+}  // namespace ibl::fq
