@@ -42,8 +42,14 @@ TEST(FilterGgxFast, WithinOnePercentOfReference) {
     // p = 0.05 on a 460^2 cube from a 128 x 64 probe: the split with every
     // band summed at the output texels (their grids would be finer than the
     // output) and 2 x 2 texel averages; p = 0.3: bands on coarse grids;
-    // p = 1: the rings (the lobe is too wide to split).
-    const Case cases[] = {{0.05, 128, 460, "split"}, {0.3, 256, 128, "split"}, {1.0, 256, 32, "quadrature"}};
+    // p = 1: the rings (the lobe is too wide to split); p = 0.05 on a 32^2
+    // cube from the same 128 x 64 probe (~1:1): narrower than a texel, the
+    // conversion, within 1% of the texel's area average (one bilinear tap
+    // per texel was ~9% on forest at 1:1).
+    const Case cases[] = {{0.05, 128, 460, "split"},
+                          {0.3, 256, 128, "split"},
+                          {1.0, 256, 32, "quadrature"},
+                          {0.05, 128, 32, "convert"}};
     for (const Case& c : cases) {
         Image src = forestAt(c.sourceWidth);
         ASSERT_FALSE(src.empty());

@@ -40,10 +40,6 @@ constexpr double kRefineBudget = 65536.0;  // taps for one hot texel at most
 // block mean: a feature of up to 16 texels in an 8 x 8 block over a dark
 // background (a checker's 2:1 is not hot).
 constexpr double kHotMaskRatio = 4.0;
-// A texel at most one source texel wide (along both axes) takes one
-// bilinear tap (its tent spans two source texels: no aliasing, and taps at
-// most a texel apart keep the energy).
-constexpr double kSingleTap = 1.0;
 // Downsampling reads the pyramid level whose texels are about 1/kLevelRatio
 // of the output texel (then sub-samples at 1/oversample of those).
 constexpr double kLevelRatio = 16.0;
@@ -108,7 +104,7 @@ struct TexelJob {
     bool rotate;
     double oversample;
     int maxSub;
-    double smoothSingleTap;  // ConvertOptions
+    double singleTap, smoothSingleTap;  // ConvertOptions
 };
 
 inline dvec3 toFile(const TexelJob& job, const dvec3& w) { return job.rotate ? job.fileFromWorld * w : w; }
@@ -397,7 +393,7 @@ void convertTexel(const std::vector<Sampler>& levels, const TexelJob& job, const
         const double lenMax = std::max(lenU, lenV), srcLenC = std::sqrt(srcSr);
         // upsampling, or up to two source texels where the source is smooth
         // (no hot block): one bilinear tap
-        const bool upsampling = lenMax <= kSingleTap * srcLenC;
+        const bool upsampling = lenMax <= job.singleTap * srcLenC;
         if constexpr (requires { Sampler::kHasTexelCoords; })
             if (!upsampling) hot = job.hot->at(sx, sy);  // only read when it decides
         if (!rim && (upsampling || (!hot && lenMax <= job.smoothSingleTap * srcLenC))) {
@@ -563,10 +559,11 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
     if (src.channels < 3 || dst.channels < 3 || &src == &dst)
         return makeError("convert: source and destination must be distinct RGB(A) images");
     if (!(opt.oversample > 0 && opt.oversample <= 64) || opt.maxSubsamples < 1 || opt.maxSubsamples > 4096 ||
-        !(opt.smoothSingleTap >= 1.0 && opt.smoothSingleTap <= 64))
+        !(opt.singleTap > 0 && opt.singleTap <= 1) ||
+        !(opt.smoothSingleTap >= opt.singleTap && opt.smoothSingleTap <= 64))
         return makeError(
-            "convert: bad sampling options (oversample in (0, 64], maxSubsamples in [1, 4096], smoothSingleTap in [1, "
-            "64])");
+            "convert: bad sampling options (oversample in (0, 64], maxSubsamples in [1, 4096], singleTap in (0, 1], "
+            "smoothSingleTap in [singleTap, 64])");
     {
         const dmat3& m = opt.worldFromFile;
         dmat3 g = glm::transpose(m) * m;
@@ -585,6 +582,7 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
                  opt.worldFromFile != dmat3(1.0),
                  opt.oversample,
                  opt.maxSubsamples,
+                 opt.singleTap,
                  opt.smoothSingleTap};
     double linearRatio = std::sqrt(double(src.pixelCount()) / double(dst.pixelCount()));
     withSampler(src, from, [&](const auto& s0) {

@@ -62,14 +62,19 @@ Status validate(const Image& src, Layout from, const FilterOptions& o) {
     return okStatus();
 }
 
-// The zero-width limit (a kernel narrower than the output texel): the area
-// average of every downsampled texel, no single-tap shortcut over smooth
-// source (ConvertOptions::smoothSingleTap; with it, ggx 0.07 at 128^2 from
-// a 1024 x 512 probe erred by 2-5% rms from the area average, 24% max).
+// The zero-width limit (a kernel narrower than the output texel, p > 0):
+// the area average of every texel wider than half a source texel, on a
+// grid of 4 sub-samples per source texel, no single-tap shortcut
+// (ConvertOptions). From a 1024 x 512 probe, ggx 0.05 at 256^2 is then
+// 0.25% rms from the area average (forest; studio 0.19%) in 0.3 s, at
+// 128^2 0.18% / 0.11%; with convert's defaults 8.9% and 2-5% (24% max):
+// near 1:1 a single bilinear tap is not the texel's average.
 ConvertOptions zeroWidthConvertOptions(const ExecOptions& exec) {
     ConvertOptions co;
     co.exec = exec;
-    co.smoothSingleTap = 1.0;
+    co.singleTap = 0.5;
+    co.smoothSingleTap = 0.5;
+    co.oversample = 4.0;
     return co;
 }
 

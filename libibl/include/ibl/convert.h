@@ -35,10 +35,15 @@ struct ConvertOptions {
     dmat3 worldFromFile{1.0};  // see orient.h; applied to the source
     double oversample = 2.0;   // sub-samples per source texel, per axis
     int maxSubsamples = 256;   // cap per axis per output texel
-    // Up to this many source texels wide (>= 1), an output texel over smooth
-    // source takes one bilinear tap (see above): 2 trades a few percent of
-    // texel-scale detail for speed; 1 averages every downsampled texel
-    // (prefiltering's zero-width limit uses 1).
+    // Up to singleTap source texels wide (in (0, 1]), an output texel takes
+    // one bilinear tap (its tent spans two source texels: no aliasing, and
+    // taps at most a texel apart keep the energy); up to smoothSingleTap
+    // (>= singleTap) over smooth source too (see above). The defaults, 1
+    // and 2, trade a few percent of texel-scale detail for speed (near 1:1
+    // a tap differs from the area average by up to 9% rms on a detailed
+    // probe); prefiltering's zero-width limit uses 0.5 and 0.5 (and
+    // oversample 4): every texel wider than half a source texel averaged.
+    double singleTap = 1.0;
     double smoothSingleTap = 2.0;
     ExecOptions exec;
 };

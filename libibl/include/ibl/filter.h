@@ -11,10 +11,12 @@
 //     sub-texels of spacing <= w / 2 (S <= 4, Jacobian-weighted) when
 //     h <= w < 2 h, both methods. fast only: w < h is plain conversion
 //     (convert.h), the texel's area average, the zero-width limit, with
-//     every downsampled texel averaged (ConvertOptions::smoothSingleTap =
-//     1: no single-tap shortcut; ggx 0.07 at 128^2 from a 1024 x 512
-//     probe: 0.3-0.6% rms from the area average, 2-5% with the shortcut;
-//     a chain's level 0, p = 0, is plain conversion: see below).
+//     every texel wider than half a source texel averaged on 4 sub-samples
+//     per source texel (ConvertOptions singleTap, smoothSingleTap,
+//     oversample; ggx 0.05 from a 1024 x 512 probe: 0.11-0.25% rms from
+//     the area average at 128^2 and 256^2, where convert's defaults gave
+//     2-5% and 8.9%); a chain's level 0, p = 0, is plain conversion with
+//     convert's defaults: see below.
 //   * fast: the quadrature over the coarsest source-pyramid level whose
 //     largest texel is <= levelFraction (1/7) of the kernel width out to 2
 //     widths, then over rings of doubling radius theta on levels of texels
