@@ -128,7 +128,7 @@ Image filterSplit(LevelCache& cache, const LayoutMap& outMap, int outChannels, c
         bool average;  // texel average (sub x sub)
     };
     std::vector<Ring> perTexel = fastRingsAt(cache, kCoreLevelFraction * width, split, std::min(split, support));
-    std::vector<NearPart> nearParts{{splitKernel(o, split, split, KernelPart::core), 0, perTexel.size(), true}};
+    std::vector<NearPart> nearParts{{splitKernel(o, split, split, KernelPart::core), 0, perTexel.size(), sub > 1}};
     plan.path = "split";
     plan.level = cache.indexOf(perTexel.front().level);
     plan.rings = static_cast<int>(perTexel.size());
