@@ -193,6 +193,28 @@ TEST(FilterForest, FastMatchesReference) {
 // (sum L max(0, n.w) Omega over all source texels, no normalisation).
 // Both are estimates of the same error from different texel sets, hence
 // the factor 2 (plus 1e-6 for float rounding when the error is tiny).
+// Phong and Gauss on outputs large enough for the split (filter.cpp
+// splitPaysForPhongGauss: more than 6 x 64^2 quadratures): the same
+// source, a 72^2 cube, against the reference at every texel; the map's mean
+// radiance equals the probe's.
+TEST(FilterForest, PhongGaussSplitOnLargeOutputs) {
+    Image src = forestSource();
+    ASSERT_FALSE(src.empty());
+    const double srcMean = test::energy(src, Layout::latlong) / (4 * kPi);
+    const std::pair<FilterKernel, double> cases[] = {{FilterKernel::phong, 64}, {FilterKernel::gauss, 100}};
+    for (auto [k, param] : cases) {
+        auto r = filterProbeMeasured(src, Layout::latlong, Layout::vstrip, 72,
+                                     kernelOptions(k, param, FilterMethod::fast), true, 48);
+        ASSERT_TRUE(r.ok()) << r.error().message;
+        ASSERT_TRUE(r->report.has_value());
+        std::printf("%s 72^2: %s\n", filterKernelName(k), r->report->toJson().c_str());
+        EXPECT_EQ(r->report->path, "split") << filterKernelName(k);
+        EXPECT_LE(r->report->rmsRelError, 1e-2) << filterKernelName(k);
+        const double mean = test::energy(r->image, Layout::vstrip) / (4 * kPi);
+        EXPECT_NEAR(mean / srcMean, 1.0, 5e-3) << filterKernelName(k);
+    }
+}
+
 TEST(FilterReport, RmsAgreesWithIndependentMeasurement) {
     Image src = forestSource();
     ASSERT_FALSE(src.empty());

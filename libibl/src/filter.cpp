@@ -125,6 +125,24 @@ void quadratureTexelAverage(const std::vector<Ring>& rings, const LayoutMap& out
     texelAverage(out, i, j, sub, [&](const dvec3& w, double* f) { quadrature(rings, w, kern, f); }, rgb);
 }
 
+// Phong and Gauss take the split (see filter_fast.h) only where the rings
+// cost more than its accuracy: more than kSplitMinEvaluations quadratures
+// (valid output texels x texel-average sub-samples; 6 x 64^2: a 64^2 cube
+// keeps the rings' 0.03-0.11% rms), and a probe whose texels are at most
+// half the lobe wide (the parts are not normalised per direction like the
+// rings' weights, which a lobe far narrower than the texels would
+// underflow). Measured from the 1024 x 512 Blender probes: phong 64 at
+// 256^2 15 s -> 2 s (forest, 0.08% rms), gauss 100 8.7 s -> 0.9 s (0.11%);
+// at 128^2 on all eight phong 16 <= 0.51% rms, phong 64 <= 0.40%, gauss 100
+// <= 0.18% (studio and night the worst), phong 1000 3.2 s -> 2.4 s.
+constexpr double kSplitMinEvaluations = 6.0 * 64 * 64;
+bool splitPaysForPhongGauss(const Image& src, Layout from, const FilterOptions& o, double width, double outTexelRad) {
+    if (o.kernel != FilterKernel::phong && o.kernel != FilterKernel::gauss) return false;
+    const int sub = referenceSubsamples(width, outTexelRad);
+    const double evaluations = 4.0 * kPiD / (outTexelRad * outTexelRad) * sub * sub;
+    return evaluations > kSplitMinEvaluations && maxTexelRad(src, from) <= 0.5 * width;
+}
+
 // shared: the source's pyramid cache (fast method; null = a local one), so
 // the levels of a mip chain build it once.
 Result<Image> filterImpl(const Image& src, Layout from, Layout to, long long n, const FilterOptions& o, Plan& plan,
@@ -143,7 +161,8 @@ Result<Image> filterImpl(const Image& src, Layout from, Layout to, long long n, 
             return convert(src, from, to, n, zeroWidthConvertOptions(o.exec));
         }
     }
-    if (o.method == FilterMethod::fast && o.kernel == FilterKernel::ggx && kCoreWidths * width <= kMaxSplitRad) {
+    if (o.method == FilterMethod::fast && kCoreWidths * width <= kMaxSplitRad &&
+        (o.kernel == FilterKernel::ggx || splitPaysForPhongGauss(src, from, o, width, outTexelRad))) {
         std::optional<LevelCache> local;
         LevelCache& cache = shared ? *shared : local.emplace(src, from, o.exec);
         return filterSplit(cache, outMap, hasEmptyTexels(to) ? 4 : 3, o, width, outTexelRad,

@@ -289,6 +289,11 @@ constexpr double kCoreLevelFraction = 1.0 / 3.0;
 constexpr double kBandGridFraction = 1.0 / 6.0;
 constexpr double kBandLevelFraction = 1.0 / 4.0;
 constexpr double kMaxSplitRad = 0.7;
+// The same for phong and gauss (filter.cpp splitPaysForPhongGauss): at R/6
+// and R/4, phong 16 at 128^2 was 1.76% rms on studio, phong 64 0.79% on
+// night; at R/10 and R/8 0.51% and 0.22% (0.4% studio) for 1.3-1.9x time.
+constexpr double kPhongBandGridFraction = 1.0 / 10.0;
+constexpr double kPhongBandLevelFraction = 1.0 / 8.0;
 // (Until the quadrature nodes became luminance centroids and the rings an
 // exact partition (LevelCache, Ring), probes with a compact light holding
 // >= 10% of the luminance kept the rings: next to a point light the bands

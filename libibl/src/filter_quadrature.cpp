@@ -188,19 +188,26 @@ Kernel makeKernel(const FilterOptions& o) {
     return k;
 }
 
-Kernel::Tangent ggxTangent(const Kernel& k, double splitRad) {
+Kernel::Tangent splitTangent(const Kernel& k, double splitRad) {
     Kernel::Tangent t;
     t.c = std::cos(splitRad);
     t.w = k.whole(t.c);
-    const double d = 0.5 * (1.0 + t.c) * (k.a2 - 1.0) + 1.0;
-    t.slope = t.w * (1.0 / t.c - (k.a2 - 1.0) / d);
+    switch (k.kind) {
+        case FilterKernel::ggx: {
+            const double d = 0.5 * (1.0 + t.c) * (k.a2 - 1.0) + 1.0;
+            t.slope = t.w * (1.0 / t.c - (k.a2 - 1.0) / d);
+            break;
+        }
+        case FilterKernel::phong: t.slope = t.c > 0 ? k.e * t.w / t.c : 0.0; break;  // d/dc c^e
+        default: t.slope = k.k * t.w; break;                                          // d/dc e^(k c)
+    }
     return t;
 }
 
 Kernel splitKernel(const FilterOptions& o, double innerRad, double outerRad, KernelPart part) {
     Kernel k = makeKernel(o);
-    k.inner = ggxTangent(k, innerRad);
-    k.outer = ggxTangent(k, outerRad);
+    k.inner = splitTangent(k, innerRad);
+    k.outer = splitTangent(k, outerRad);
     k.part = part;
     return k;
 }
@@ -267,20 +274,20 @@ __attribute__((target_clones("avx2", "default"))) void cellSumsSelect(
             } else {
                 in &= (cm >= co) & (cm < ci);
             }
-            v4d w;
+            v4d g;
             if (kind == 0) {
                 const v4d dd = (one + c) * h + one;
-                const v4d g = k4 * (c > zero ? c : zero) / (dd * dd);
-                const v4d ti = c <= inC ? g : inW + inS * (c - inC);
-                const v4d to = c <= outC ? g : outW + outS * (c - outC);
-                w = wa * g + wb * ti + wd * to;
+                g = k4 * (c > zero ? c : zero) / (dd * dd);
             } else if (kind == 1) {
-                w = vexp(gk * (c - cRef));
+                g = vexp(gk * (c - cRef));
             } else {
                 const v4l pos = c > tiny;
-                w = vexp(pe * (vlog(pos ? c : one) - logRef));
-                w = pos ? w : zero;
+                g = vexp(pe * (vlog(pos ? c : one) - logRef));
+                g = pos ? g : zero;
             }
+            const v4d ti = c <= inC ? g : inW + inS * (c - inC);
+            const v4d to = c <= outC ? g : outW + outS * (c - outC);
+            v4d w = wa * g + wb * ti + wd * to;
             w = in ? w * IBL_LOAD(SR + t) : zero;
             s0 += w * IBL_LOAD(R + t), s1 += w * IBL_LOAD(G + t), s2 += w * IBL_LOAD(B + t), sd += w;
         }
@@ -300,36 +307,29 @@ double quadratureSumsSelect(std::span<const Ring> rings, const dvec3& m, const S
 
 double quadratureSums(std::span<const Ring> rings, const dvec3& m, const Kernel& kern, double* num,
                       const std::vector<int>* cells) {
-    if (kern.kind == FilterKernel::ggx) {
-        SelectWeight w;
-        w.k4 = kern.a2 / (4.0 * kPiD), w.h = 0.5 * (kern.a2 - 1.0);
-        w.inC = kern.inner.c, w.inW = kern.inner.w, w.inS = kern.inner.slope;
-        w.outC = kern.outer.c, w.outW = kern.outer.w, w.outS = kern.outer.slope;
-        switch (kern.part) {
-            case KernelPart::whole: w.a = 1, w.b = 0, w.d = 0; break;
-            case KernelPart::core: w.a = 1, w.b = -1, w.d = 0; break;
-            case KernelPart::band: w.a = 0, w.b = 1, w.d = -1; break;
-            case KernelPart::tail: w.a = 0, w.b = 1, w.d = 0; break;
-        }
-        return quadratureSumsSelect(rings, m, w, num, cells);
-    }
     if (kern.kind == FilterKernel::irradiance && kern.part == KernelPart::whole)
         return quadratureSumsSelect(rings, m, SelectWeight{}, num, cells);
-    if (kern.part == KernelPart::whole) switch (kern.kind) {
-            case FilterKernel::gauss:
-            case FilterKernel::chrome: {
-                SelectWeight w;
-                w.kind = 1, w.k = kern.k, w.cRef = kern.cRef;
-                return quadratureSumsSelect(rings, m, w, num, cells);
-            }
-            case FilterKernel::phong: {
-                SelectWeight w;
-                w.kind = 2, w.e = kern.e, w.logRef = kern.logRef;
-                return quadratureSumsSelect(rings, m, w, num, cells);
-            }
-            default: break;
-        }
-    return quadratureSumsWith(rings, m, [&](double c) { return kern(c); }, num, cells);
+    if (kern.kind == FilterKernel::irradiance) return quadratureSumsWith(rings, m, [&](double c) { return kern(c); }, num, cells);
+    // ggx, gauss (chrome), phong: the whole weight g four lanes at a time,
+    // and its split parts by the tangents' selects
+    SelectWeight w;
+    switch (kern.kind) {
+        case FilterKernel::ggx: w.kind = 0, w.k4 = kern.a2 / (4.0 * kPiD), w.h = 0.5 * (kern.a2 - 1.0); break;
+        case FilterKernel::gauss:
+        case FilterKernel::chrome: w.kind = 1, w.k = kern.k, w.cRef = kern.cRef; break;
+        default: w.kind = 2, w.e = kern.e, w.logRef = kern.logRef; break;
+    }
+    if (kern.part != KernelPart::whole) {
+        w.inC = kern.inner.c, w.inW = kern.inner.w, w.inS = kern.inner.slope;
+        w.outC = kern.outer.c, w.outW = kern.outer.w, w.outS = kern.outer.slope;
+    }
+    switch (kern.part) {
+        case KernelPart::whole: w.a = 1, w.b = 0, w.d = 0; break;
+        case KernelPart::core: w.a = 1, w.b = -1, w.d = 0; break;
+        case KernelPart::band: w.a = 0, w.b = 1, w.d = -1; break;
+        case KernelPart::tail: w.a = 0, w.b = 1, w.d = 0; break;
+    }
+    return quadratureSumsSelect(rings, m, w, num, cells);
 }
 
 void quadrature(const std::vector<Ring>& rings, const dvec3& m, Kernel kern, double* out) {

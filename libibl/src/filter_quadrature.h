@@ -195,11 +195,12 @@ struct Kernel {
 
 Kernel makeKernel(const FilterOptions& o);
 
-// The ggx weight split at angle R from m into a tail that is C1 and smooth
-// on the scale R (W beyond R, W's tangent in c = m.w inside) and the core
-// W - tail, zero beyond R. dW/dc = W (1/c - (a2 - 1) / d) with
-// d = (1 + c)/2 (a2 - 1) + 1.
-Kernel::Tangent ggxTangent(const Kernel& k, double splitRad);
+// The weight (ggx, phong, gauss) split at angle R from m into a tail that
+// is C1 and smooth on the scale R (W beyond R, W's tangent in c = m.w
+// inside) and the core W - tail, zero beyond R. dW/dc = W (1/c - (a2 - 1)
+// / d) with d = (1 + c)/2 (a2 - 1) + 1 (ggx), e W / c (phong), k W (gauss).
+// W is convex in c for all three, so every part is >= 0.
+Kernel::Tangent splitTangent(const Kernel& k, double splitRad);
 
 // inner split at innerRad (core, band, tail), outer at outerRad (band).
 Kernel splitKernel(const FilterOptions& o, double innerRad, double outerRad, KernelPart part);

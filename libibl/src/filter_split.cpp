@@ -151,13 +151,18 @@ Image filterSplit(LevelCache& cache, const LayoutMap& outMap, int outChannels, c
     };
     // bands T(R) - T(2R) while 2R <= kMaxSplitRad and the band's grid has
     // more than 2 texels a face, then the tail T(R)
-    while (2.0 * split <= std::min(kMaxSplitRad, support) && coarseFace(2.0 * split * kBandGridFraction) > 2) {
-        add(split * kBandLevelFraction, 2.0 * split, 2.0 * split,
-            splitKernel(o, split, 2.0 * split, KernelPart::band), split, split * kBandGridFraction);
+    // phong and gauss: finer grids and levels (their parts' interpolation
+    // error is larger than ggx's at the same width; see filter_fast.h)
+    const bool ggx = o.kernel == FilterKernel::ggx;
+    const double gridF = ggx ? kBandGridFraction : kPhongBandGridFraction;
+    const double levF = ggx ? kBandLevelFraction : kPhongBandLevelFraction;
+    while (2.0 * split <= std::min(kMaxSplitRad, support) && coarseFace(2.0 * split * gridF) > 2) {
+        add(split * levF, 2.0 * split, 2.0 * split,
+            splitKernel(o, split, 2.0 * split, KernelPart::band), split, split * gridF);
         split *= 2.0;
     }
-    add(split * kBandLevelFraction, split, support, splitKernel(o, split, split, KernelPart::tail),
-        split, split * kBandGridFraction);
+    add(split * levF, split, support, splitKernel(o, split, split, KernelPart::tail),
+        split, split * gridF);
     const bool averaging = sub > 1;
     Image dst(outMap.width(), outMap.height(), outChannels);
     detail::parallelEachRow(dst.height, o.exec, [&](int j) {

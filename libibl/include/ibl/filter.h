@@ -35,7 +35,10 @@
 //     horizon of a wide lobe (the kink of max(0, m.w)), is summed texel by
 //     texel (test_filter_ggx.cpp: 0.01-0.04% rms on a lamp 1.5e5x the sky).
 //   * fast ggx (the split path), when 2 widths R0 = 2 s (s = kernel width)
-//     is <= 0.7 rad: W is split at the angles
+//     is <= 0.7 rad (phong and gauss too on outputs of more than 6 x 64^2
+//     quadratures from probes whose texels are <= s/2, with grids of R/10
+//     and levels of R/8: phong 64 at 256^2 15 s -> 2 s; filter.cpp
+//     splitPaysForPhongGauss): W is split at the angles
 //     R_0 < R_1 = 2 R_0 < ... (R_k <= 0.7 rad) into parts that sum to W
 //     exactly. With T_R(c) = W(c) for c <= cos R and W's tangent in c above
 //     (C1, smooth on the scale R):
