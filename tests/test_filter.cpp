@@ -188,15 +188,11 @@ TEST(FilterForest, FastMatchesReference) {
     }
 }
 
-// The report's RMS against an independent measurement: the irradiance of
-// every output texel computed here from the CONVENTIONS formula
-// (sum L max(0, n.w) Omega over all source texels, no normalisation).
-// Both are estimates of the same error from different texel sets, hence
-// the factor 2 (plus 1e-6 for float rounding when the error is tiny).
 // Phong and Gauss on outputs large enough for the split (filter.cpp
 // splitPaysForPhongGauss: more than 6 x 64^2 quadratures): the same
-// source, a 72^2 cube, against the reference at every texel; the map's mean
-// radiance equals the probe's.
+// source, a 72^2 cube, the fast path's --report against the exhaustive
+// quadrature at 48 random texels <= 1% rms; the map's mean radiance equals
+// the probe's.
 TEST(FilterForest, PhongGaussSplitOnLargeOutputs) {
     Image src = forestSource();
     ASSERT_FALSE(src.empty());
@@ -215,6 +211,11 @@ TEST(FilterForest, PhongGaussSplitOnLargeOutputs) {
     }
 }
 
+// The report's RMS against an independent measurement: the irradiance of
+// every output texel computed here from the CONVENTIONS formula
+// (sum L max(0, n.w) Omega over all source texels, no normalisation).
+// Both are estimates of the same error from different texel sets, hence
+// the factor 2 (plus 1e-6 for float rounding when the error is tiny).
 TEST(FilterReport, RmsAgreesWithIndependentMeasurement) {
     Image src = forestSource();
     ASSERT_FALSE(src.empty());
@@ -347,15 +348,15 @@ TEST(FilterStiff, ExtremeInputsKeepEnergyWithoutFireflies) {
 
 // The four-lane exp and log behind the phong and gauss weights
 // (simd_math.h) against std::exp / std::log: exp over the weights' range
-// [-750, 1] (0 below -708), log over (1e-300, 10], relative 1e-15 (exp) and
+// [-750, 1] (0 below -708), log over [1e-300, 10], relative 5e-16 (exp) and
 // 4e-16 of max(1, |log x|) (log), and exact at the points that are exact.
 TEST(SimdMath, ExpLogMatchStd) {
     std::mt19937_64 rng(7);
-    std::uniform_real_distribution<double> ux(-750.0, 1.0), ue(-690.0, 1.0);
+    std::uniform_real_distribution<double> ux(-750.0, 1.0), ue(-690.0, 2.31);
     double worstExp = 0, worstLog = 0;
     for (int it = 0; it < 20000; ++it) {
         detail::v4d x, y;
-        for (int k = 0; k < 4; ++k) x[k] = ux(rng), y[k] = std::exp(ue(rng) * (k + 1) / 4.0);
+        for (int k = 0; k < 4; ++k) x[k] = ux(rng), y[k] = std::exp(ue(rng));
         const detail::v4d ex = detail::vexp(x), ly = detail::vlog(y);
         for (int k = 0; k < 4; ++k) {
             if (x[k] < -708.0) {
@@ -367,12 +368,15 @@ TEST(SimdMath, ExpLogMatchStd) {
         }
     }
     std::printf("vexp rel %.2e, vlog rel %.2e\n", worstExp, worstLog);
-    EXPECT_LT(worstExp, 1e-15);
+    EXPECT_LT(worstExp, 5e-16);
     EXPECT_LT(worstLog, 4e-16);
     const detail::v4d z = {0.0, -1.0, 1.0, -708.0}, o = {1.0, 0.5, 2.0, 10.0};
     const detail::v4d ez = detail::vexp(z), lo = detail::vlog(o);
     EXPECT_EQ(ez[0], 1.0);
     EXPECT_NEAR(ez[1], std::exp(-1.0), 1e-16);
+    EXPECT_NEAR(ez[2], std::exp(1.0), 5e-16 * std::exp(1.0));
+    EXPECT_NEAR(ez[3] / std::exp(-708.0), 1.0, 5e-16);  // the clamp's edge is not 0
+    EXPECT_NEAR(lo[2], std::log(2.0), 4e-16);
     EXPECT_EQ(lo[0], 0.0);
     EXPECT_NEAR(lo[1], std::log(0.5), 4e-16);
     EXPECT_NEAR(lo[3], std::log(10.0), 4e-16 * std::log(10.0));

@@ -1,11 +1,10 @@
 // The fast GGX path against the reference quadrature on a captured probe
 // (forest.exr, reduced): relative RMS <= 1% (the accuracy target) at
-// p = 0.05, 0.3 and 1, each on an output fine enough that the fast path
-// filters rather than converts (a lobe narrower than the output texel is
-// the texel's area average by definition, not the value the reference
-// gives at its centre). p = 0.3 at a 128^2 cube takes the split path (core
-// at every texel, smooth bands on coarse cubes), the others the rings.
-// Measured by the report at 48 random texels against filterReferenceAt.
+// p = 0.05, 0.3 and 1 on outputs where the fast path filters (the split,
+// with every band summed at the texels for p = 0.05 and on coarse cubes for
+// p = 0.3; the rings for p = 1), and p = 0.05 at ~1:1, narrower than a
+// texel: the conversion, against the texel's area average (its definition
+// there). Measured by the report at 48 random texels.
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -391,8 +391,8 @@ void convertTexel(const std::vector<Sampler>& levels, const TexelJob& job, const
             lenV = std::max(lenV, mean);
         }
         const double lenMax = std::max(lenU, lenV), srcLenC = std::sqrt(srcSr);
-        // upsampling, or up to two source texels where the source is smooth
-        // (no hot block): one bilinear tap
+        // up to singleTap source texels (upsampling), or smoothSingleTap where
+        // the source is smooth (no hot block): one bilinear tap
         const bool upsampling = lenMax <= job.singleTap * srcLenC;
         if constexpr (requires { Sampler::kHasTexelCoords; })
             if (!upsampling) hot = job.hot->at(sx, sy);  // only read when it decides

@@ -244,15 +244,19 @@ void measure(const Image& img, Layout to, int directions, FilterReport& rep, Ref
     rep.referenceSeconds = seconds(t1);
 }
 
+// The sub-sample grid (per axis) of the area-average reference: at most
+// half a mean source texel apart, at least 16 and at most 128 (a 16^2 cube
+// texel from a 1024 x 512 latlong spans ~24 source texels: a fixed 16 x 16
+// grid aliased the reference). Computed once per map (meanTexelRad scans
+// layouts with empty texels).
+int areaAverageGrid(const Image& src, Layout from, const LayoutMap& out) {
+    const double ratio = meanTexelRad(out) / meanTexelRad(LayoutMap(from, src.width, src.height));
+    return std::clamp(static_cast<int>(std::ceil(2.0 * ratio)), 16, 128);
+}
+
 // The area average of the bilinear source over output texel (i, j): a
-// 16 x 16 midpoint rule weighted by the output layout's Jacobian.
-void bilinearTexelAverage(const Image& src, Layout from, const LayoutMap& out, int i, int j, double* rgb) {
-    // sub-samples at most half a mean source texel apart, at least 16 x 16
-    // and at most 128 x 128 (a 16^2 cube texel from a 1024 x 512 latlong
-    // spans ~24 source texels: a fixed 16 x 16 grid aliased the reference)
-    const LayoutMap in(from, src.width, src.height);
-    const double ratio = meanTexelRad(out) / meanTexelRad(in);
-    const int grid = std::clamp(static_cast<int>(std::ceil(2.0 * ratio)), 16, 128);
+// grid x grid midpoint rule weighted by the output layout's Jacobian.
+void bilinearTexelAverage(const Image& src, Layout from, const LayoutMap& out, int i, int j, int grid, double* rgb) {
     texelAverage(
         out, i, j, grid,
         [&](const dvec3& w, double* v) {
@@ -491,8 +495,9 @@ Result<FilterResult> measuredImpl(const Image& src, Layout from, Layout to, long
     if (plan.path == "convert") {
         // the kernel is narrower than an output texel: its zero-width limit
         rep.reference = "area average (zero-width limit)";
+        const int grid = areaAverageGrid(src, from, outMap);
         measure(r.image, to, directions, rep, [&](int i, int j, const dvec3&, double* ref) {
-            bilinearTexelAverage(src, from, outMap, i, j, ref);
+            bilinearTexelAverage(src, from, outMap, i, j, grid, ref);
         });
         r.report = rep;
         return r;
@@ -592,8 +597,10 @@ Result<std::vector<FilterResult>> filterMipChainMeasured(const Image& src, Layou
                 plan.path = "convert";
                 FilterReport rep = startReport(opt, plan, seconds(t0));
                 rep.reference = "area average";
+                const LayoutMap outMap(to, r.image.width, r.image.height);
+                const int grid = areaAverageGrid(src, from, outMap);
                 measure(r.image, to, directions, rep, [&](int i, int j, const dvec3&, double* ref) {
-                    bilinearTexelAverage(src, from, LayoutMap(to, r.image.width, r.image.height), i, j, ref);
+                    bilinearTexelAverage(src, from, outMap, i, j, grid, ref);
                 });
                 r.report = rep;
             }

@@ -1,6 +1,6 @@
 // Private: the fast path's source pyramid cache (LevelCache), its rings,
-// and the split GGX path (filter_split.cpp). See filter_quadrature.h for
-// the design.
+// and the split path (GGX; phong and gauss on large outputs;
+// filter_split.cpp). See filter_quadrature.h for the design.
 #pragma once
 #include <chrono>
 #include <optional>
@@ -44,7 +44,8 @@ constexpr double kRingTexelFraction = 1.0 / 8.0;
 // sum max(Y, 0) Omega w over its level-0 texels: exact for a texel whose
 // light is one point, the solid-angle centroid (exact for a linear weight)
 // for a uniform one, and in between the light-weighted node. Sums are
-// built once, level 0 up, by the pyramid's 2 x 2 blocks (pyramid.cpp).
+// built per level on first use (centroidsOf), from the finest built level
+// below by 2^d x 2^d blocks.
 struct LevelCache {
     const Image* src;
     Layout from;

@@ -199,6 +199,7 @@ Kernel::Tangent splitTangent(const Kernel& k, double splitRad) {
             break;
         }
         case FilterKernel::phong: t.slope = t.c > 0 ? k.e * t.w / t.c : 0.0; break;  // d/dc c^e
+        case FilterKernel::irradiance: t.slope = t.c > 0 ? 1.0 : 0.0; break;          // d/dc max(c, 0)
         default: t.slope = k.k * t.w; break;                                          // d/dc e^(k c)
     }
     return t;
@@ -247,8 +248,8 @@ __attribute__((target_clones("avx2", "default"))) void cellSumsSelect(
     const double* NZ, const double* SR, const double* R, const double* G, const double* B, const double* AX,
     const double* AY, const double* AZ, const Span* spans, std::size_t spanCount, double mx, double my, double mz,
     double cosInner, double cosOuter, double* acc) {
-    // no helper functions: they would be compiled for the baseline target and
-    // not inlined into the AVX2 clone
+    // helpers only always_inline (vexp, vlog): others would be compiled for
+    // the baseline target and not inlined into the AVX2 clone
 #define IBL_ALL(v) (v4d{(v), (v), (v), (v)})
 #define IBL_LOAD(p) (__extension__({ v4d v_; std::memcpy(&v_, (p), sizeof v_); v_; }))
     const v4d vmx = IBL_ALL(mx), vmy = IBL_ALL(my), vmz = IBL_ALL(mz), ci = IBL_ALL(cosInner), co = IBL_ALL(cosOuter);

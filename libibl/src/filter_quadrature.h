@@ -1,4 +1,4 @@
-// Private: the quadrature of the prefilters (filter.cpp), exhaustive (reference)
+// Private: the quadrature of the prefilters (filter_quadrature.cpp), exhaustive (reference)
 // and over a pyramid level restricted to the kernel's support (fast). See
 // ibl/filter.h; the split GGX path is in filter_fast.h / filter_split.cpp.
 //
@@ -18,9 +18,9 @@
 // Cost. Texels are stored per level in structure-of-arrays (double), sorted
 // into cells and each cell into 2 x 2 sub-cells with bounding cones (a ring
 // visits the sub-cells its annulus meets: 2.9x fewer texels than cells
-// alone); the GGX and irradiance weights run four texels at a time
-// (cellSumsSelect: GCC vector extensions, an AVX2 and a baseline clone),
-// phong and gauss (exp, log) one at a time.
+// alone); every weight runs four texels at a time (cellSumsSelect: GCC
+// vector extensions, an AVX2 and a baseline clone; phong and gauss through
+// simd_math.h's exp and log).
 // Support: texels whose weight is under supportCutoff (1e-6) of the peak are
 // skipped; they hold under 1e-6 * (4 pi / lobe solid angle) of the weight.
 //
@@ -42,7 +42,7 @@
 // sorted into cells (a grid on each face of the cube around the centre) with
 // their bounding cones; a ring visits only the cells its annulus meets.
 //
-// Split (ggx). The rings still cost ~600 texels an octave at every output
+// Split (ggx; phong and gauss on large outputs, filter.cpp). The rings still cost ~600 texels an octave at every output
 // texel, though the parts of the lobe beyond a few widths vary with m only on
 // their own scale. So W is split into a core and smooth bands (filter.h):
 // with T_R the C1 continuation of W inside R by its tangent in c,
@@ -57,9 +57,11 @@
 // bilinear read per part; forest chain level 1 (p = 0.25, 128^2 cube):
 // 8.8 s -> 1.2 s CPU. Runs of 8 texels of a row share their candidate cells.
 //
-// Stability: phong and gauss weights are computed relative to the texel
-// nearest to m (log-domain difference), so e = 1e5 or k = 1e6 do not
-// underflow to 0 / 0.
+// Stability: on the rings, phong and gauss weights are computed relative to
+// the texel nearest to m (log-domain difference), so e = 1e5 or k = 1e6 do
+// not underflow to 0 / 0; the split's parts use the absolute weight
+// (cRef = 1), so filter.cpp sends phong and gauss there only from probes
+// whose texels are at most half the lobe wide.
 #pragma once
 #include <algorithm>
 #include <cmath>
@@ -149,15 +151,16 @@ Level buildLevel(const Image& img, Layout layout, bool cells, const ExecOptions&
                  const std::vector<dvec3>* centroids = nullptr, const LightSplit* lights = nullptr);
 
 // Weight as a function of c = m.w, relative to its value at cRef (phong,
-// gauss) so narrow lobes do not underflow; callers pass cRef = the largest c.
+// gauss) so narrow lobes do not underflow; the rings' callers pass cRef =
+// the largest c (quadrature), split parts keep cRef = 1.
 enum class KernelPart { whole, core, band, tail };
 
 struct Kernel {
     FilterKernel kind = FilterKernel::phong;
     double e = 1, k = 1, a2 = 1;
     double cRef = 1.0, logRef = 0.0;
-    // ggx split at c = cSplit (see splitKernel): tail = W for c <= cSplit and
-    // its tangent in c above; core = W - tail.
+    // split at c = inner.c (and outer.c for a band; see splitKernel): tail =
+    // W for c <= inner.c and its tangent in c above; core = W - tail.
     KernelPart part = KernelPart::whole;
     struct Tangent {
         double c = 1.0, w = 0.0, slope = 0.0;
@@ -434,7 +437,8 @@ double quadratureSumsWith(std::span<const Ring> rings, const dvec3& m, WeightFn&
 double quadratureSumsSelect(std::span<const Ring> rings, const dvec3& m, const SelectWeight& w, double* num,
                             const std::vector<int>* cells);
 
-// The ggx parts with their case chosen once per query, not per texel.
+// Every kernel's whole weight and split parts as one SelectWeight (the case
+// chosen once per query, not per texel).
 double quadratureSums(std::span<const Ring> rings, const dvec3& m, const Kernel& kern, double* num,
                       const std::vector<int>* cells = nullptr);
 

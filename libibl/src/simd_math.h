@@ -1,5 +1,5 @@
 // Private: exp and log of four doubles at a time (GCC vector extensions),
-// for the quadrature weights of filter.cpp.
+// for the quadrature weights of filter_quadrature.cpp.
 #pragma once
 #include <cstddef>
 #include <cstring>
@@ -10,7 +10,7 @@ using v4d = double __attribute__((vector_size(32)));
 using v4l = long long __attribute__((vector_size(32)));
 
 // exp and log four lanes at a time (always inlined, so they are compiled
-// for whichever clone of cellSumsSelect calls them). Relative error < 4e-16
+// for whichever clone of cellSumsSelect calls them). Relative error < 5e-16
 // (exp: Taylor to r^12 on |r| <= ln 2 / 2 after n ln 2 is taken out, two-part
 // ln 2; log: 2 atanh((m - 1) / (m + 1)) to s^21 with m in [sqrt 1/2, sqrt 2)),
 // tested against std::exp / std::log in test_filter.cpp (SimdMath; -Wno-psabi

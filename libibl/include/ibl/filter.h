@@ -184,7 +184,7 @@ struct FilterReport {
     // What the result was measured against: "quadrature at texel centres"
     // (kernel >= 2 output texels wide), "texel average of the quadrature,
     // SxS" (narrower: S x S sub-texels of spacing <= width / 2), "area
-    // average (zero-width limit)" (path convert: a 16 x 16 average of the
+    // average (zero-width limit)" (path convert: a 16 x 16 to 128 x 128 average of the
     // bilinear source) or "area average" (mip level 0).
     std::string reference;
     // Mip chains only (mipLevel >= 0): the level, its perceptual roughness
@@ -209,7 +209,7 @@ Result<Image> filterProbe(const Image& src, Layout from, Layout to, long long n,
 // ... and with report = true also measures the result against the reference
 // quadrature at `directions` random output texels (fixed seed): its texel
 // average as above (FilterReport::reference says which), and for path
-// convert the 16 x 16 area average of the bilinear source.
+// convert the 16 x 16 to 128 x 128 area average of the bilinear source.
 Result<FilterResult> filterProbeMeasured(const Image& src, Layout from, Layout to, long long n,
                                          const FilterOptions& opt, bool report, int directions = 32);
 
@@ -228,7 +228,7 @@ Result<FilterResult> filterProbeMeasured(const Image& src, Layout from, Layout t
 //             cmgen versions used p = t, i.e. linear.)
 // Level 0 has p = 0 and is plain conversion with convert.h's default
 // sampling (what `ibl convert` writes), with either method; its --report
-// measures against the 16 x 16 area average (forest -> 256^2: 8.9% rms:
+// measures against the area average (16 x 16 here; forest -> 256^2: 8.9% rms:
 // near 1:1 the single bilinear tap of a texel is not its area average). The kernel parameter of level k > 0 (mipLevelOptions):
 //   ggx    roughness p_k;
 //   phong  exponent e = 1 / w^2 and gauss sharpness k = 1 / w^2, with w =
@@ -256,7 +256,7 @@ Result<std::vector<Image>> filterMipChain(const Image& src, Layout from, Layout 
                                           MipMapping mapping, const FilterOptions& opt);
 // ... and with report = true one FilterReport per level (mipLevel set):
 // levels > 0 against the reference quadrature as filterProbeMeasured;
-// level 0 (conversion) against a 16 x 16 Jacobian-weighted average of the
+// level 0 (conversion) against a 16 x 16 (up to 128 x 128) Jacobian-weighted average of the
 // bilinear source over each measured texel (the area average it stands for).
 Result<std::vector<FilterResult>> filterMipChainMeasured(const Image& src, Layout from, Layout to, long long n,
                                                          int levels, MipMapping mapping, const FilterOptions& opt,
