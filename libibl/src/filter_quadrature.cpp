@@ -222,13 +222,13 @@ double supportCos(const FilterOptions& o) {
     }
     Kernel k = makeKernel(o);
     k.setRef(1.0);
-    const double peak = k(1.0), target = o.supportCutoff * peak;
+    const double peak = k.whole(1.0), target = o.supportCutoff * peak;
     double lo = -1.0, hi = 1.0;
-    if (k(0.0) >= target && o.kernel != FilterKernel::gauss) return 0.0;
-    if (k(-1.0) >= target) return -1.0;
+    if (k.whole(0.0) >= target && o.kernel != FilterKernel::gauss) return 0.0;
+    if (k.whole(-1.0) >= target) return -1.0;
     for (int it = 0; it < 100; ++it) {
         double mid = 0.5 * (lo + hi);
-        (k(mid) >= target ? hi : lo) = mid;
+        (k.whole(mid) >= target ? hi : lo) = mid;
     }
     return lo;
 }
@@ -301,21 +301,61 @@ __attribute__((target_clones("avx2", "default"))) void cellSumsSelect(
 #undef IBL_LOAD
 }
 
+void ringSums(const Ring& r, const dvec3& m, const SelectWeight& w, const std::vector<int>* cells, double* acc) {
+    const RingView view(r);
+    const auto& [lv, rb, cosInner, cosOuter, X, Y, Z, A, cull] = view;
+    const std::size_t st = lv.stride();
+    const double* NX = lv.nx.empty() ? nullptr : lv.nx.data();
+    const double* NY = lv.ny.empty() ? nullptr : lv.ny.data();
+    const double* NZ = lv.nz.empty() ? nullptr : lv.nz.data();
+    Span spans[kMaxSpans];
+    std::size_t spanCount = 0;
+    auto flush = [&] {
+        if (spanCount == 0) return;
+        cellSumsSelect(w, X, Y, Z, NX, NY, NZ, lv.sr.data(), lv.r.data(), lv.g.data(), lv.b.data(), A,
+                       A ? A + st : nullptr, A ? A + 2 * st : nullptr, spans, spanCount, m.x, m.y, m.z, cosInner,
+                       cosOuter, acc);
+        spanCount = 0;
+    };
+    auto visitRange = [&](const Level::Cell& cell) {
+        if (spanCount > 0 && spans[spanCount - 1].end == cell.begin) {
+            spans[spanCount - 1].end = cell.end;
+            return;
+        }
+        if (spanCount == kMaxSpans) flush();
+        spans[spanCount++] = {cell.begin, cell.end};
+    };
+    auto outside = [&](const Level::Cell& cell) { return rb.cull.outside(cell, m); };
+    auto visit = [&](const Level::Cell& cell) {
+        if (!cull) return visitRange(cell);
+        if (outside(cell)) return;
+        for (int k = cell.subBegin; k < cell.subEnd; ++k)
+            if (!outside(lv.subs[std::size_t(k)])) visitRange(lv.subs[std::size_t(k)]);
+    };
+    if (cells)
+        for (int k : *cells) visit(lv.cells[k]);
+    else
+        for (const Level::Cell& cell : lv.cells) visit(cell);
+    flush();
+}
+
 double quadratureSumsSelect(std::span<const Ring> rings, const dvec3& m, const SelectWeight& w, double* num,
                             const std::vector<int>* cells) {
-    return quadratureSumsWith(rings, m, [](double) { return 0.0; }, num, cells, &w);
+    double acc[4] = {0, 0, 0, 0};
+    for (std::size_t k = 0; k < rings.size(); ++k) ringSums(rings[k], m, w, cells ? cells + k : nullptr, acc);
+    num[0] = acc[0], num[1] = acc[1], num[2] = acc[2];
+    return acc[3];
 }
 
 double quadratureSums(std::span<const Ring> rings, const dvec3& m, const Kernel& kern, double* num,
                       const std::vector<int>* cells) {
-    if (kern.kind == FilterKernel::irradiance && kern.part == KernelPart::whole)
-        return quadratureSumsSelect(rings, m, SelectWeight{}, num, cells);
-    if (kern.kind == FilterKernel::irradiance) return quadratureSumsWith(rings, m, [&](double c) { return kern(c); }, num, cells);
-    // ggx, gauss (chrome), phong: the whole weight g four lanes at a time,
-    // and its split parts by the tangents' selects
+    // every kernel: the whole weight g four lanes at a time (ggx and
+    // irradiance, k4 = 1 and h = 0, in closed form; gauss and phong through
+    // vexp / vlog), and its split parts by the tangents' selects
     SelectWeight w;
     switch (kern.kind) {
         case FilterKernel::ggx: w.kind = 0, w.k4 = kern.a2 / (4.0 * kPiD), w.h = 0.5 * (kern.a2 - 1.0); break;
+        case FilterKernel::irradiance: w.kind = 0, w.k4 = 1.0, w.h = 0.0; break;  // max(c, 0)
         case FilterKernel::gauss:
         case FilterKernel::chrome: w.kind = 1, w.k = kern.k, w.cRef = kern.cRef; break;
         default: w.kind = 2, w.e = kern.e, w.logRef = kern.logRef; break;

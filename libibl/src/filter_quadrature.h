@@ -169,16 +169,7 @@ struct Kernel {
         cRef = c;
         logRef = kind == FilterKernel::phong && c > 0 ? std::log(c) : 0.0;
     }
-    double smooth(const Tangent& t, double c) const { return c <= t.c ? whole(c) : t.w + t.slope * (c - t.c); }
-    double operator()(double c) const {
-        switch (part) {
-            case KernelPart::whole: return whole(c);
-            case KernelPart::core: return c <= inner.c ? 0.0 : whole(c) - smooth(inner, c);
-            case KernelPart::band: return c <= outer.c ? 0.0 : smooth(inner, c) - smooth(outer, c);
-            case KernelPart::tail: return smooth(inner, c);
-        }
-        return 0.0;
-    }
+    // the whole weight at c (the parts are evaluated by SelectWeight)
     double whole(double c) const {
         switch (kind) {
             case FilterKernel::phong: return c > 0 ? std::exp(e * (std::log(c) - logRef)) : 0.0;
@@ -358,82 +349,15 @@ __attribute__((target_clones("avx2", "default"))) void cellSumsSelect(
     const double* AY, const double* AZ, const Span* spans, std::size_t spanCount, double mx, double my, double mz,
     double cosInner, double cosOuter, double* acc);
 
-// The hot loop: eachRingTexel's tests, with the sums of each cell in locals
-// (accumulating through references kept them in memory: ~2x slower).
-// With a SelectWeight (select != null) the visited sub-cells are gathered
-// into spans and summed by cellSumsSelect.
-template <class WeightFn>
-void ringSums(const Ring& r, const dvec3& m, WeightFn&& weight, const std::vector<int>* cells, double* acc,
-              const SelectWeight* select = nullptr) {
-    const RingView view(r);
-    const auto& [lv, rb, cosInner, cosOuter, X, Y, Z, A, cull] = view;
-    const double* SR = lv.sr.data();
-    const double *R = lv.r.data(), *G = lv.g.data(), *B = lv.b.data();
-    const std::size_t st = lv.stride();
-    const double* NX = lv.nx.empty() ? nullptr : lv.nx.data();
-    const double* NY = lv.ny.empty() ? nullptr : lv.ny.data();
-    const double* NZ = lv.nz.empty() ? nullptr : lv.nz.data();
-    const double mx = m.x, my = m.y, mz = m.z;
-    double s0 = 0, s1 = 0, s2 = 0, sd = 0;
-    Span spans[kMaxSpans];
-    std::size_t spanCount = 0;
-    auto flush = [&] {
-        if (spanCount == 0) return;
-        double part[4] = {0, 0, 0, 0};
-        cellSumsSelect(*select, X, Y, Z, NX, NY, NZ, SR, R, G, B, A, A ? A + st : nullptr, A ? A + 2 * st : nullptr,
-                       spans, spanCount, mx, my, mz, cosInner, cosOuter, part);
-        s0 += part[0], s1 += part[1], s2 += part[2], sd += part[3];
-        spanCount = 0;
-    };
-    auto outside = [&](const Level::Cell& cell) { return rb.cull.outside(cell, m); };
-    auto visitRange = [&](const Level::Cell& cell) {
-        if (select) {
-            if (spanCount > 0 && spans[spanCount - 1].end == cell.begin) {
-                spans[spanCount - 1].end = cell.end;
-                return;
-            }
-            if (spanCount == kMaxSpans) flush();
-            spans[spanCount++] = {cell.begin, cell.end};
-            return;
-        }
-        double a0 = 0, a1 = 0, a2 = 0, d = 0;
-        for (std::size_t t = cell.begin; t < cell.end; ++t) {
-            const double c = mx * X[t] + my * Y[t] + mz * Z[t];
-            const double cm = NX ? mx * NX[t] + my * NY[t] + mz * NZ[t] : c;
-            const bool in = A ? (cm < cosInner && mx * A[t] + my * A[st + t] + mz * A[2 * st + t] >= cosOuter)
-                              : (cm >= cosOuter && cm < cosInner);
-            if (!in) continue;
-            const double w = weight(c) * SR[t];
-            a0 += w * R[t], a1 += w * G[t], a2 += w * B[t], d += w;
-        }
-        s0 += a0, s1 += a1, s2 += a2, sd += d;
-    };
-    auto visit = [&](const Level::Cell& cell) {
-        if (!cull) return visitRange(cell);
-        if (outside(cell)) return;
-        for (int k = cell.subBegin; k < cell.subEnd; ++k)
-            if (!outside(lv.subs[std::size_t(k)])) visitRange(lv.subs[std::size_t(k)]);
-    };
-    if (cells)
-        for (int k : *cells) visit(lv.cells[k]);
-    else
-        for (const Level::Cell& cell : lv.cells) visit(cell);
-    if (select) flush();
-    acc[0] += s0, acc[1] += s1, acc[2] += s2, acc[3] += sd;
-}
+// The hot loop: the sums of one ring around m, acc[0..3] += sum over its
+// texels of W Omega (R, G, B, 1) with W given by `w`: the (sub-)cells the
+// ring meets are gathered into spans (contiguous ones merged) and summed by
+// cellSumsSelect. cells: the ring's candidate cells (ringCells of a nearby
+// direction), or null for all.
+void ringSums(const Ring& r, const dvec3& m, const SelectWeight& w, const std::vector<int>* cells, double* acc);
 
-// cells: per ring, its candidate cells (ringCells around a nearby
-// direction; cells[k] for rings[k]), or null.
-template <class WeightFn>
-double quadratureSumsWith(std::span<const Ring> rings, const dvec3& m, WeightFn&& weight, double* num,
-                          const std::vector<int>* cells, const SelectWeight* select = nullptr) {
-    double acc[4] = {0, 0, 0, 0};
-    for (std::size_t k = 0; k < rings.size(); ++k)
-        ringSums(rings[k], m, weight, cells ? cells + k : nullptr, acc, select);
-    num[0] = acc[0], num[1] = acc[1], num[2] = acc[2];
-    return acc[3];
-}
-
+// The sums over all rings: num[0..2] = sum L W Omega, returns sum W Omega.
+// cells: per ring, its candidate cells (cells[k] for rings[k]), or null.
 double quadratureSumsSelect(std::span<const Ring> rings, const dvec3& m, const SelectWeight& w, double* num,
                             const std::vector<int>* cells);
 
