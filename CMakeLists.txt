@@ -11,6 +11,7 @@ endif()
 
 option(IBL_BUILD_TESTS "Build the tests" ON)
 option(IBL_BUILD_BENCH "Build the benchmarks" ON)
+option(IBL_BUILD_GL "Build the OpenGL front end (OSMesa): ibl::gl and ibl render" ON)
 option(IBL_SANITIZE "Build with AddressSanitizer + UBSan" OFF)
 
 include(GNUInstallDirs)
@@ -32,6 +33,10 @@ find_package(TBB CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 # nlohmann-json: JSON output for `info --json`, `sh`, reports.
 find_package(nlohmann_json CONFIG REQUIRED)
+if(IBL_BUILD_GL)
+  # OSMesa: offscreen GL 4.5 core (llvmpipe); never libGL in the same binary.
+  pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET GLOBAL osmesa)
+endif()
 
 # -Wno-psabi: GCC's note that 32-byte vector arguments changed ABI in GCC
 # 4.6, printed at every call of the always-inlined four-lane math of

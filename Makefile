@@ -51,6 +51,7 @@ bench: build
 	@$(BUILD)/tools/ibl bench integrate --quick --out $(BUILD)/bench-integrate
 	@bash bench/filter_bench.sh $(BUILD)/tools/ibl $(BUILD)/bench-filter
 	@bash bench/compare_cmgen.sh $(BUILD)/tools/ibl $(BUILD)/bench-cmgen
+	@bash bench/render_bench.sh $(BUILD)/tools/ibl $(BUILD)/bench-render
 
 install: build
 	@cmake --install $(BUILD)

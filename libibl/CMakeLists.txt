@@ -27,3 +27,9 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/iblConfigVersion.cm
   VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/iblConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/iblConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ibl)
+
+# The front end's modules (arrows one way: scene -> ibl, gl -> scene -> ibl).
+add_subdirectory(scene)
+if(IBL_BUILD_GL)
+  add_subdirectory(gl)
+endif()

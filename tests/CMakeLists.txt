@@ -1,10 +1,16 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 file(GLOB IBL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+if(NOT IBL_BUILD_GL)
+  list(FILTER IBL_TEST_SOURCES EXCLUDE REGEX "test_gl\\.cpp$")
+endif()
 add_executable(ibl_tests ${IBL_TEST_SOURCES})
 target_compile_options(ibl_tests PRIVATE ${IBL_WARNINGS})
 target_include_directories(ibl_tests PRIVATE ${PROJECT_SOURCE_DIR}/libibl/src)
-target_link_libraries(ibl_tests PRIVATE ibl::ibl GTest::gtest_main TBB::tbb nlohmann_json::nlohmann_json)
+target_link_libraries(ibl_tests PRIVATE ibl::ibl ibl::scene GTest::gtest_main TBB::tbb nlohmann_json::nlohmann_json)
+if(IBL_BUILD_GL)
+  target_link_libraries(ibl_tests PRIVATE ibl::gl PkgConfig::OSMESA)
+endif()
 target_compile_definitions(ibl_tests PRIVATE
   IBL_CLI="$<TARGET_FILE:ibl_cli>"
   IBL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

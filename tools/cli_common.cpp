@@ -216,4 +216,15 @@ void Progress::finish() {
     shown_ = false;
 }
 
+std::string matrixText(const dmat3& m) {
+    std::string s;
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) {
+            char buf[32];
+            std::snprintf(buf, sizeof buf, "%s%.9g", s.empty() ? "" : " ", m[c][r]);  // glm: m[col][row]
+            s += buf;
+        }
+    return s;
+}
+
 }  // namespace ibl::cli

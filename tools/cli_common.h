@@ -26,6 +26,7 @@
 #include "ibl/exec.h"
 #include "ibl/io.h"
 #include "ibl/layout.h"
+#include "ibl/orient.h"
 #include "ibl/synth.h"
 
 namespace ibl::cli {
@@ -107,6 +108,9 @@ ibl::dvec3 parseVec3Option(const std::string& option, const std::string& text);
 double parseNumberOption(const std::string& option, const std::string& text);
 std::vector<double> parseNumberList(const std::string& option, const std::string& text);
 
+// A 3 x 3 matrix as 9 numbers, row by row (for metadata).
+std::string matrixText(const dmat3& m);
+
 // ---- files ----
 // The six face file names of a `faces` pattern, or {path} for other layouts.
 std::vector<std::string> probeFiles(const std::string& path, Layout layout);
@@ -156,5 +160,6 @@ Action setupSh(CLI::App& sub);
 Action setupFilter(CLI::App& sub);
 Action setupIntegrate(CLI::App& sub);
 Action setupBench(CLI::App& sub);
+Action setupRender(CLI::App& sub);  // with IBL_HAVE_GL (cmd_render.cpp)
 
 }  // namespace ibl::cli

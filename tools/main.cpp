@@ -26,6 +26,9 @@ const Subcommand kSubcommands[] = {
     {"filter", "prefilter a probe: Phong, spherical Gaussian, GGX or irradiance", setupFilter},
     {"integrate", "outgoing radiance Lo(n, v) from the probe: reference, Monte Carlo, SH, split-sum", setupIntegrate},
     {"bench", "benchmarks: integrate (error versus time of the integrators)", setupBench},
+#ifdef IBL_HAVE_GL
+    {"render", "render a scene's objects lit by its probe (OpenGL front end, scene file)", setupRender},
+#endif
 };
 
 // One line: newlines in library or parser messages become "; ".

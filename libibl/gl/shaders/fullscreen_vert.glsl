@@ -1,0 +1,6 @@
+// One triangle covering the viewport, at the far plane (z = w).
+#version 450 core
+void main() {
+    vec2 p = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));
+    gl_Position = vec4(p * 2.0 - 1.0, 1.0, 1.0);
+}

@@ -1,0 +1,54 @@
+// The surface shader's main: builds the Surface of the fragment and calls
+// the material's shade() (the material's file comes before this one).
+//
+// Analytic spheres: where the mesh is the tessellated hull of an exact
+// sphere (mesh.h analyticSphere), the view ray is intersected with the sphere
+// itself (|o + t d - c|^2 = r^2, the near root; written with
+// h = r^2 - |oc - (oc.d) d|^2 to avoid cancellation), fragments whose ray
+// misses are discarded and the depth of the exact hit is written, so a
+// mirror sphere shows the exact reflection, not its facets.
+in vec3 vWorldPos;
+in vec3 vNormal;
+in vec2 vUv;
+in vec4 vTangent;
+
+uniform mat4 uViewProj;
+uniform vec3 uCameraPos;
+uniform bool uAnalyticSphere;
+uniform vec4 uSphere;  // world centre, radius
+uniform mat4 uView;
+
+layout(location = 0) out vec4 outColor;
+layout(location = 1) out vec4 outNormalMask;  // world normal, coverage 1
+layout(location = 2) out vec4 outDepth;       // view-space depth (distance along the view axis)
+
+void main() {
+    Surface s;
+    s.P = vWorldPos;
+    s.N = normalize(vNormal);
+    if (uAnalyticSphere) {
+        vec3 d = normalize(vWorldPos - uCameraPos);
+        vec3 oc = uCameraPos - uSphere.xyz;
+        float b = dot(oc, d);
+        vec3 q = oc - b * d;
+        float h = uSphere.w * uSphere.w - dot(q, q);
+        if (h < 0.0) discard;
+        float t = -b - sqrt(h);
+        s.P = uCameraPos + t * d;
+        s.N = normalize(s.P - uSphere.xyz);
+        vec4 clip = uViewProj * vec4(s.P, 1.0);
+        gl_FragDepth = clamp(0.5 * clip.z / clip.w + 0.5, 0.0, 1.0);
+    } else {
+        gl_FragDepth = gl_FragCoord.z;
+        if (!gl_FrontFacing) s.N = -s.N;
+    }
+    s.V = normalize(uCameraPos - s.P);
+    s.uv = vUv;
+    vec3 t = vTangent.xyz - s.N * dot(s.N, vTangent.xyz);
+    float tl = length(t);
+    s.T = tl > 1e-8 ? t / tl : vec3(0.0);
+    s.B = (vTangent.w < 0.0 ? -1.0 : 1.0) * cross(s.N, s.T);
+    outColor = vec4(shade(s), 1.0);
+    outNormalMask = vec4(s.N, 1.0);
+    outDepth = vec4(-(uView * vec4(s.P, 1.0)).z, 0.0, 0.0, 1.0);
+}

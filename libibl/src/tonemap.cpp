@@ -1,0 +1,49 @@
+// Display tone curves (tonemap.h).
+#include "ibl/tonemap.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace ibl {
+
+namespace {
+struct TonemapRow {
+    Tonemap curve;
+    const char* name;
+};
+constexpr TonemapRow kTonemaps[] = {{Tonemap::none, "none"}, {Tonemap::aces, "aces"}};
+
+double aces(double x) {
+    x *= 0.6;
+    return std::clamp(x * (2.51 * x + 0.03) / (x * (2.43 * x + 0.59) + 0.14), 0.0, 1.0);
+}
+}  // namespace
+
+std::optional<Tonemap> parseTonemap(std::string_view name) {
+    for (const auto& r : kTonemaps)
+        if (name == r.name) return r.curve;
+    return std::nullopt;
+}
+
+const char* tonemapName(Tonemap t) {
+    for (const auto& r : kTonemaps)
+        if (r.curve == t) return r.name;
+    return "?";
+}
+
+void applyTonemap(Image& img, Tonemap curve, double exposureStops) {
+    const double scale = std::exp2(exposureStops);
+    const std::size_t n = img.pixelCount();
+    for (std::size_t k = 0; k < n; ++k) {
+        float* p = img.pixels.data() + k * img.channels;
+        for (int c = 0; c < 3; ++c) {
+            const double x = scale * p[c];
+            switch (curve) {
+                case Tonemap::none: p[c] = static_cast<float>(x); break;
+                case Tonemap::aces: p[c] = std::isnan(x) ? p[c] : static_cast<float>(aces(x)); break;
+            }
+        }
+    }
+}
+
+}  // namespace ibl

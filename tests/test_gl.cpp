@@ -1,0 +1,522 @@
+// The GL front end against the library (oracles, not snapshots): cube-face
+// conventions, the exact mirror sphere, diffuse irradiance, the white
+// furnace with and without multiscatter, seams, determinism, GL errors.
+// Images are small (llvmpipe renders them in milliseconds).
+#define GL_GLEXT_PROTOTYPES 1
+#include <GL/osmesa.h>
+#include <GL/gl.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <random>
+
+#include <glm/geometric.hpp>
+
+#include "ibl/convert.h"
+#include "ibl/dfg.h"
+#include "ibl/filter.h"
+#include "ibl/gl/context.h"
+#include "ibl/gl/renderer.h"
+#include "ibl/orient.h"
+#include "ibl/scene/mesh.h"
+#include "ibl/scene/products.h"
+#include "ibl/sh.h"
+#include "ibl/synth.h"
+#include "test_util.h"
+
+namespace ibl::test {
+namespace {
+
+using scene::Material;
+using scene::MaterialType;
+
+gl::Context& context() {
+    static std::unique_ptr<gl::Context> ctx = [] {
+        auto c = gl::Context::create();
+        if (!c) ADD_FAILURE() << c.error().message;
+        return c ? std::move(c.value()) : nullptr;
+    }();
+    return *ctx;
+}
+
+// A smooth, coloured probe with a distinct value in every direction:
+// L(w) = a + b.w per channel (CONVENTIONS "Linear" probe), latlong.
+Image linearProbe(int width) {
+    return pointSampled(Layout::latlong, width, width / 2, [](const dvec3& w, double* v) {
+        v[0] = 1.0 + 0.6 * w.x + 0.2 * w.y;
+        v[1] = 1.0 + 0.5 * w.y - 0.3 * w.z;
+        v[2] = 1.0 + 0.7 * w.z + 0.1 * w.x;
+    });
+}
+
+Image constantProbe(double c) {
+    return pointSampled(Layout::latlong, 64, 32, [c](const dvec3&, double* v) { v[0] = v[1] = v[2] = c; });
+}
+
+struct SceneCase {
+    scene::Scene scene;
+    Image probe;
+    dmat3 worldFromFile{1.0};
+};
+
+// One sphere of radius 1 at the origin, camera on +Z at distance 4.
+SceneCase sphereScene(const Material& m, const Image& probe, int size = 64, int samples = 1) {
+    SceneCase s;
+    s.scene.camera.position = {0, 0, 4};
+    s.scene.image = {size, size, samples};
+    s.scene.background.kind = scene::BackgroundKind::color;
+    s.scene.materials[m.name] = m;
+    scene::Object o;
+    o.shape = scene::ShapeKind::sphere;
+    o.material = m.name;
+    s.scene.objects.push_back(o);
+    s.probe = probe;
+    return s;
+}
+
+struct Rendered {
+    gl::Frame frame;
+    scene::Products products;
+};
+
+Rendered render(const SceneCase& s) {
+    Rendered out;
+    const scene::ProductPlan plan =
+        scene::planProducts(s.scene, {Layout::latlong, s.probe.width, s.probe.height}, false);
+    auto prods = scene::computeProducts(plan, s.probe, Layout::latlong, s.worldFromFile, s.scene.camera, {});
+    EXPECT_TRUE(prods.ok()) << (prods ? "" : prods.error().message);
+    out.products = std::move(prods.value());
+    scene::Mesh sphere = scene::makeSphere(1.0);
+    std::vector<gl::DrawItem> items;
+    for (const auto& o : s.scene.objects) {
+        gl::DrawItem it;
+        it.mesh = &sphere;
+        it.worldFromObject = gl::objectWorldFromObject(o);
+        it.material = &s.scene.materials.at(o.material);
+        items.push_back(it);
+    }
+    gl::RenderSetup rs;
+    rs.camera = s.scene.camera;
+    rs.width = s.scene.image.width;
+    rs.height = s.scene.image.height;
+    rs.samples = s.scene.image.samples;
+    rs.background = s.scene.background;
+    rs.fileFromWorld = glm::transpose(s.worldFromFile);
+    rs.aovs = true;
+    auto r = gl::Renderer::create(context(), rs, out.products, items);
+    EXPECT_TRUE(r.ok()) << (r ? "" : r.error().message);
+    auto f = r.value()->render();
+    EXPECT_TRUE(f.ok()) << (f ? "" : f.error().message);
+    out.frame = std::move(f.value());
+    EXPECT_TRUE(context().errorLog().empty()) << context().errorLog().front();
+    return out;
+}
+
+// The camera ray through pixel (i, j) (at the point (i + du, j + dv)) of the
+// scene's pinhole camera, and its hit with the unit sphere at the origin.
+struct Hit {
+    bool hit = false;
+    dvec3 p, n, v;           // point, normal, towards the viewer
+    double edgeDistancePx;   // distance of the pixel centre from the silhouette, in pixels
+};
+Hit cameraHit(const scene::Camera& c, int W, int H, double x, double y) {
+    const dvec3 f = glm::normalize(c.target - c.position);
+    const dvec3 r = glm::normalize(glm::cross(f, c.up));
+    const dvec3 u = glm::cross(r, f);
+    const double t = std::tan(c.fovYDeg * kPi / 360.0);
+    const double ndcX = 2.0 * x / W - 1.0, ndcY = 1.0 - 2.0 * y / H;
+    const dvec3 d = glm::normalize(f + r * (ndcX * t * W / H) + u * (ndcY * t));
+    Hit h;
+    const dvec3 oc = c.position;
+    const double b = glm::dot(oc, d);
+    const dvec3 q = oc - b * d;
+    const double disc = 1.0 - glm::dot(q, q);
+    // Angular distance of the ray from the silhouette cone, in pixels.
+    const double dist = glm::length(c.position);
+    const double silhouette = std::asin(1.0 / dist);
+    const double angle = std::acos(std::clamp(glm::dot(d, -glm::normalize(c.position)), -1.0, 1.0));
+    const double radPerPx = 2.0 * t / H;  // at the centre; the sphere is small in the view
+    h.edgeDistancePx = std::fabs(silhouette - angle) / radPerPx;
+    if (disc < 0) return h;
+    const double tt = -b - std::sqrt(disc);
+    h.hit = true;
+    h.p = c.position + tt * d;
+    h.n = glm::normalize(h.p);
+    h.v = -d;
+    return h;
+}
+
+double relErr(const float* a, const double* b) {
+    double num = 0, den = 0;
+    for (int c = 0; c < 3; ++c) {
+        num += (a[c] - b[c]) * (a[c] - b[c]);
+        den += b[c] * b[c];
+    }
+    return std::sqrt(num / den);
+}
+
+// ---------------------------------------------------------------- cube faces
+
+// GL's seamless cube filtering written from the specification (OpenGL 4.5
+// core, 8.13.1 "Cube Map Texture Selection" and 8.14.2 "Coordinate
+// Wrapping"; TEXTURE_CUBE_MAP_SEAMLESS): the 2 x 2 bilinear footprint is
+// taken in the texel grid of the face the direction selects; a texel past
+// one edge is the texel of the adjacent face that touches it across that
+// edge, and a texel past a corner (outside in both i and j) is the average
+// of the three texels that meet at the corner. Independent of both the
+// library's sampler and GL, it is the CPU half of the GL tests.
+void texelBeyond(const Image& cube, int face, int i, int j, float* rgb) {
+    const int n = cube.width;
+    const double a = 2.0 * (i + 0.5) / n - 1.0, b = 2.0 * (j + 0.5) / n - 1.0;
+    double fa, fb;
+    const int f = cubeDirectionToFace(cubeFaceToDirection(face, a, b), fa, fb);
+    const int ti = std::clamp(int(std::floor((fa + 1) / 2 * n)), 0, n - 1);
+    const int tj = std::clamp(int(std::floor((fb + 1) / 2 * n)), 0, n - 1);
+    const float* p = cube.at(ti, f * n + tj);
+    for (int c = 0; c < 3; ++c) rgb[c] = p[c];
+}
+
+void glSeamlessBilinear(const Image& cube, const dvec3& w, float* rgb) {
+    const int n = cube.width;
+    double a, b;
+    const int face = cubeDirectionToFace(w, a, b);
+    const double s = (a + 1) / 2 * n - 0.5, t = (b + 1) / 2 * n - 0.5;
+    const int i0 = int(std::floor(s)), j0 = int(std::floor(t));
+    const double fs = s - i0, ft = t - j0;
+    double acc[3] = {0, 0, 0};
+    for (int dj = 0; dj < 2; ++dj)
+        for (int di = 0; di < 2; ++di) {
+            const int i = i0 + di, j = j0 + dj;
+            const double wgt = (di ? fs : 1 - fs) * (dj ? ft : 1 - ft);
+            float v[3];
+            const bool outI = i < 0 || i >= n, outJ = j < 0 || j >= n;
+            if (!outI && !outJ) {
+                const float* p = cube.at(i, face * n + j);
+                for (int c = 0; c < 3; ++c) v[c] = p[c];
+            } else if (outI != outJ) {
+                texelBeyond(cube, face, i, j, v);
+            } else {
+                // The corner: the face's own corner texel and its two neighbours across the edges.
+                const int ci = std::clamp(i, 0, n - 1), cj = std::clamp(j, 0, n - 1);
+                float x[3], y[3];
+                texelBeyond(cube, face, i, cj, x);
+                texelBeyond(cube, face, ci, j, y);
+                const float* p = cube.at(ci, face * n + cj);
+                for (int c = 0; c < 3; ++c) v[c] = (p[c] + x[c] + y[c]) / 3.0f;
+            }
+            for (int c = 0; c < 3; ++c) acc[c] += wgt * v[c];
+        }
+    for (int c = 0; c < 3; ++c) rgb[c] = float(acc[c]);
+}
+
+// A cube with a distinct value in every texel: R = face, G and B the texel's
+// column and row, plus an off-axis marker (one texel of +X at (3, 1) is hot).
+Image markedCube(int n) {
+    Image cube(n, 6 * n, 3);
+    for (int f = 0; f < 6; ++f)
+        for (int j = 0; j < n; ++j)
+            for (int i = 0; i < n; ++i) {
+                float* p = cube.at(i, f * n + j);
+                p[0] = float(f + 1);
+                p[1] = float(i) / n;
+                p[2] = float(j) / n;
+            }
+    cube.at(3, 1)[0] = 100.0f;
+    return cube;
+}
+
+TEST(GlCube, NearestSamplesPickTheLibrarysTexel) {
+    const int n = 16;
+    const Image cube = markedCube(n);
+    std::mt19937 rng(7);
+    std::normal_distribution<double> g;
+    std::vector<glm::vec3> dirs;
+    std::vector<dvec3> exact;
+    while (dirs.size() < 10000) {
+        dvec3 w(g(rng), g(rng), g(rng));
+        w = glm::normalize(w);
+        double a, b;
+        cubeDirectionToFace(w, a, b);
+        // Away from texel boundaries (float rounding of the direction decides there).
+        const double ua = (a + 1) / 2 * n, vb = (b + 1) / 2 * n;
+        if (std::fabs(ua - std::round(ua)) < 1e-3 || std::fabs(vb - std::round(vb)) < 1e-3) continue;
+        dirs.push_back(glm::vec3(w));
+        exact.push_back(w);
+    }
+    dirs.push_back(glm::vec3(glm::normalize(cubeFaceToDirection(0, 2.0 * 3.5 / n - 1, 2.0 * 1.5 / n - 1))));
+    exact.push_back(glm::normalize(cubeFaceToDirection(0, 2.0 * 3.5 / n - 1, 2.0 * 1.5 / n - 1)));
+    auto got = gl::sampleCube(context(), cube, dirs, true);
+    ASSERT_TRUE(got.ok()) << got.error().message;
+    int bad = 0;
+    for (std::size_t k = 0; k < dirs.size(); ++k) {
+        double a, b;
+        const int f = cubeDirectionToFace(exact[k], a, b);
+        const int i = std::min(n - 1, int((a + 1) / 2 * n)), j = std::min(n - 1, int((b + 1) / 2 * n));
+        const float* want = cube.at(i, f * n + j);
+        if (got.value()[k].x != want[0] || got.value()[k].y != want[1] || got.value()[k].z != want[2]) ++bad;
+    }
+    EXPECT_EQ(bad, 0);
+    EXPECT_EQ(got.value().back().x, 100.0f);  // the marker: face +X, column 3, row 1
+}
+
+TEST(GlCube, LinearSamplesMatchTheLibrarysBilinear) {
+    const int n = 16;
+    Image cube(n, 6 * n, 3);
+    // A smooth field (seamless by construction): the linear probe at texel centres.
+    const LayoutMap map(Layout::vstrip, n, 6 * n);
+    for (int j = 0; j < 6 * n; ++j)
+        for (int i = 0; i < n; ++i) {
+            dvec3 w;
+            map.texelDirection(i, j, w);
+            float* p = cube.at(i, j);
+            p[0] = float(1 + 0.6 * w.x), p[1] = float(1 + 0.5 * w.y), p[2] = float(1 + 0.7 * w.z);
+        }
+    std::mt19937 rng(11);
+    std::normal_distribution<double> g;
+    std::vector<glm::vec3> dirs;
+    for (int k = 0; k < 10000; ++k) dirs.push_back(glm::vec3(glm::normalize(dvec3(g(rng), g(rng), g(rng)))));
+    auto got = gl::sampleCube(context(), cube, dirs, false);
+    ASSERT_TRUE(got.ok()) << got.error().message;
+    double worst = 0, worstInside = 0;
+    std::size_t worstK = 0;
+    int inside = 0;
+    for (std::size_t k = 0; k < dirs.size(); ++k) {
+        float spec[3], lib[3];
+        glSeamlessBilinear(cube, dvec3(dirs[k]), spec);
+        sampleBilinear(cube, Layout::vstrip, dvec3(dirs[k]), lib);
+        double a, b;
+        cubeDirectionToFace(dvec3(dirs[k]), a, b);
+        const double s = (a + 1) / 2 * n - 0.5, t = (b + 1) / 2 * n - 0.5;
+        const bool footprintInFace = s >= 0 && s <= n - 1 && t >= 0 && t <= n - 1;
+        inside += footprintInFace;
+        for (int c = 0; c < 3; ++c) {
+            const double d = std::fabs(got.value()[k][c] - spec[c]);
+            if (d > worst) worst = d, worstK = k;
+            // Inside a face the library's bilinear is the same filter.
+            if (footprintInFace) worstInside = std::max(worstInside, double(std::fabs(got.value()[k][c] - lib[c])));
+        }
+    }
+    EXPECT_GT(inside, 8000);
+    EXPECT_LT(worstInside, 3e-4);
+    double wa, wb;
+    const int wf = cubeDirectionToFace(dvec3(dirs[worstK]), wa, wb);
+    // llvmpipe interpolates with 8-bit fractional weights (1/256 of a texel
+    // step; the field's step between texels is <= 0.07 here): <= 3e-4.
+    EXPECT_LT(worst, 3e-4) << "face " << wf << " texel (" << (wa + 1) / 2 * n - 0.5 << ", " << (wb + 1) / 2 * n - 0.5
+                           << ")";
+}
+
+// ---------------------------------------------------------------- mirror
+
+// The largest relative difference between the rendered mirror sphere and the
+// CPU reflection (exact ray-sphere hit, r = 2 (n.v) n - v, the GL rule's
+// bilinear lookup in the same cube at fileFromWorld * r) over the pixels more
+// than 2 pixels from the silhouette; `checked` counts them.
+double mirrorError(const SceneCase& s, const Rendered& r, int& checked) {
+    const Image& cube = r.products.items.at(0).levels.at(0);
+    const int W = s.scene.image.width, H = s.scene.image.height;
+    checked = 0;
+    double worst = 0;
+    for (int j = 0; j < H; ++j)
+        for (int i = 0; i < W; ++i) {
+            const Hit h = cameraHit(s.scene.camera, W, H, i + 0.5, j + 0.5);
+            if (!h.hit || h.edgeDistancePx <= 2.0) continue;
+            const dvec3 refl = 2.0 * glm::dot(h.n, h.v) * h.n - h.v;
+            float want[3];
+            glSeamlessBilinear(cube, glm::transpose(s.worldFromFile) * refl, want);
+            const double wd[3] = {want[0], want[1], want[2]};
+            worst = std::max(worst, relErr(r.frame.color.at(i, j), wd));
+            ++checked;
+        }
+    return worst;
+}
+
+TEST(GlRender, MirrorSphereIsTheExactReflection) {
+    Material m;
+    m.name = "chrome";
+    m.type = MaterialType::mirror;
+    const SceneCase s = sphereScene(m, linearProbe(512), 96);
+    const Rendered r = render(s);
+    int checked = 0;
+    const double worst = mirrorError(s, r, checked);
+    EXPECT_GT(checked, 2000);
+    EXPECT_LT(worst, 1e-3);
+    // The centre pixel reflects the view straight back: the probe at +Z.
+    const Hit c = cameraHit(s.scene.camera, 96, 96, 48.0, 48.0);
+    ASSERT_TRUE(c.hit);
+    const float* px = r.frame.color.at(48, 48);  // centre (48.5, 48.5): 0.5 px off axis
+    EXPECT_NEAR(px[0], 1.0, 0.02);
+    EXPECT_NEAR(px[1], 1.0 - 0.3, 0.02);
+    EXPECT_NEAR(px[2], 1.0 + 0.7, 0.02);
+}
+
+TEST(GlRender, MirrorSphereFollowsTheProbeRotation) {
+    Material m;
+    m.name = "chrome";
+    m.type = MaterialType::mirror;
+    SceneCase s = sphereScene(m, linearProbe(256), 48);
+    s.worldFromFile = rotationYawPitchRollDeg(90, 0, 0);  // file +Z is world +X
+    const Rendered r = render(s);
+    int checked = 0;
+    const double worst = mirrorError(s, r, checked);
+    EXPECT_GT(checked, 400);
+    EXPECT_LT(worst, 1e-3);
+}
+
+// ---------------------------------------------------------------- diffuse
+
+TEST(GlRender, DiffuseSphereIsTheLibrarysIrradiance) {
+    const Image probe = linearProbe(256);
+    for (auto mode : {scene::IrradianceMode::map, scene::IrradianceMode::sh}) {
+        Material m;
+        m.name = "white";
+        m.type = MaterialType::diffuse;
+        m.albedo = {1, 1, 1};
+        m.irradiance = mode;
+        const SceneCase s = sphereScene(m, probe, 48);
+        const Rendered r = render(s);
+        FilterOptions fo;
+        fo.kernel = FilterKernel::irradiance;
+        const auto sh = shProject(probe, Layout::latlong, 2);
+        ASSERT_TRUE(sh.ok());
+        double worst = 0;
+        int checked = 0;
+        for (int j = 0; j < 48; j += 3)
+            for (int i = 0; i < 48; i += 3) {
+                const Hit h = cameraHit(s.scene.camera, 48, 48, i + 0.5, j + 0.5);
+                if (!h.hit || h.edgeDistancePx <= 2.0) continue;
+                double e[3];
+                if (mode == scene::IrradianceMode::map) {
+                    ASSERT_TRUE(filterReferenceAt(probe, Layout::latlong, h.n, fo, e).ok());
+                } else {
+                    const Rgb v = shEvaluateIrradiance(sh->coefficients, 2, h.n);
+                    for (int c = 0; c < 3; ++c) e[c] = v[c];
+                }
+                for (double& x : e) x /= kPi;
+                worst = std::max(worst, relErr(r.frame.color.at(i, j), e));
+                ++checked;
+            }
+        EXPECT_GT(checked, 100);
+        // map: the fast filter (~1e-4 on a linear probe) read bilinearly from a
+        // 32^2 cube (E is linear in n here: bilinear error is from the face
+        // projection's curvature, < 1e-3); sh: float rounding only.
+        EXPECT_LT(worst, mode == scene::IrradianceMode::map ? 2e-3 : 1e-5) << int(mode);
+    }
+}
+
+// ---------------------------------------------------------------- furnace
+
+TEST(GlRender, WhiteFurnace) {
+    const Image probe = constantProbe(1.0);
+    {
+        Material m;
+        m.name = "white";
+        m.type = MaterialType::diffuse;
+        m.albedo = {1, 1, 1};
+        const Rendered r = render(sphereScene(m, probe, 32));
+        for (int j = 0; j < 32; ++j)
+            for (int i = 0; i < 32; ++i)
+                if (r.frame.mask.at(i, j)[0] == 1.0f) {
+                    ASSERT_NEAR(r.frame.color.at(i, j)[0], 1.0, 0.005);
+                }
+    }
+    for (double p : {0.0, 0.25, 0.5, 0.75, 1.0}) {
+        for (bool ms : {true, false}) {
+            Material m;
+            m.name = "metal";
+            m.type = MaterialType::pbr;
+            m.baseColor = {1, 1, 1};
+            m.metallic = 1.0;
+            m.roughness = p;
+            m.multiscatter = ms;
+            const SceneCase s = sphereScene(m, probe, 32);
+            const Rendered r = render(s);
+            int checked = 0;
+            for (int j = 0; j < 32; ++j)
+                for (int i = 0; i < 32; ++i) {
+                    const Hit h = cameraHit(s.scene.camera, 32, 32, i + 0.5, j + 0.5);
+                    if (!h.hit || h.edgeDistancePx <= 2.0) continue;
+                    const float v = r.frame.color.at(i, j)[1];
+                    if (ms) {
+                        ASSERT_NEAR(v, 1.0, 0.005) << "p " << p << " pixel " << i << "," << j;
+                    } else {
+                        const auto ab = dfgIntegrate(std::max(glm::dot(h.n, h.v), 1e-4), p);
+                        ASSERT_NEAR(1.0 - v, 1.0 - (ab[0] + ab[1]), 0.01) << "p " << p << " pixel " << i << "," << j;
+                    }
+                    ++checked;
+                }
+            EXPECT_GT(checked, 300);
+        }
+    }
+}
+
+// ---------------------------------------------------------------- seams
+
+TEST(GlRender, NoSeamsAcrossCubeFaces) {
+    Material m;
+    m.name = "chrome";
+    m.type = MaterialType::mirror;
+    SceneCase s = sphereScene(m, linearProbe(128), 128);
+    const Rendered r = render(s);
+    // The jump between horizontal neighbours per radian of their reflection
+    // directions: a directional derivative of the smooth probe; at face
+    // edges it must be no larger than inside faces.
+    double edgeMax = 0, insideMax = 0;
+    int edgePairs = 0;
+    for (int j = 0; j < 128; ++j)
+        for (int i = 0; i + 1 < 128; ++i) {
+            const Hit a = cameraHit(s.scene.camera, 128, 128, i + 0.5, j + 0.5);
+            const Hit b = cameraHit(s.scene.camera, 128, 128, i + 1.5, j + 0.5);
+            if (!a.hit || !b.hit || a.edgeDistancePx < 4 || b.edgeDistancePx < 4) continue;
+            const dvec3 ra = 2.0 * glm::dot(a.n, a.v) * a.n - a.v, rb = 2.0 * glm::dot(b.n, b.v) * b.n - b.v;
+            double ua, va, ub, vb;
+            const bool crosses = cubeDirectionToFace(ra, ua, va) != cubeDirectionToFace(rb, ub, vb);
+            const double angle = std::acos(std::clamp(glm::dot(ra, rb), -1.0, 1.0));
+            double jump = 0;
+            for (int c = 0; c < 3; ++c)
+                jump = std::max(jump, double(std::fabs(r.frame.color.at(i + 1, j)[c] - r.frame.color.at(i, j)[c])));
+            const double rate = jump / angle;
+            if (crosses) {
+                edgeMax = std::max(edgeMax, rate);
+                ++edgePairs;
+            } else {
+                insideMax = std::max(insideMax, rate);
+            }
+        }
+    EXPECT_GT(edgePairs, 20);
+    EXPECT_LE(edgeMax, insideMax);
+}
+
+// ---------------------------------------------------------------- determinism, errors
+
+TEST(GlRender, Deterministic) {
+    Material m;
+    m.name = "metal";
+    m.type = MaterialType::pbr;
+    m.roughness = 0.4;
+    const SceneCase s = sphereScene(m, linearProbe(128), 40, 2);
+    const Rendered a = render(s), b = render(s);
+    ASSERT_EQ(a.frame.color.pixels.size(), b.frame.color.pixels.size());
+    EXPECT_EQ(0, std::memcmp(a.frame.color.pixels.data(), b.frame.color.pixels.data(),
+                             a.frame.color.pixels.size() * sizeof(float)));
+}
+
+TEST(GlContext, ReportsGlErrors) {
+    gl::Context& c = context();
+    ASSERT_TRUE(c.checkErrors("before").ok());
+    const std::size_t logged = c.errorLog().size();
+    glEnable(0x7fff);  // not a capability: GL_INVALID_ENUM
+    const Status s = c.checkErrors("deliberate");
+    ASSERT_FALSE(s.ok());
+    EXPECT_NE(s.error().message.find("deliberate"), std::string::npos) << s.error().message;
+    EXPECT_EQ(s.error().message.find('\n'), std::string::npos);
+    EXPECT_TRUE(c.checkErrors("after").ok());
+    // The debug log keeps it (the other tests assert an empty log).
+    EXPECT_GT(c.errorLog().size(), logged);
+    c.clearErrorLog();
+}
+
+}  // namespace
+}  // namespace ibl::test

@@ -1,0 +1,294 @@
+// `ibl render SCENE.json OUT.exr|OUT.png`: renders a scene's objects lit by
+// its probe with the GL front end (OSMesa). A thin layer: the scene file is
+// read and validated by ibl::scene, the maps its materials need are planned
+// and computed by ibl::scene / ibl::ibl, ibl::gl draws them.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+
+#include <nlohmann/json.hpp>
+
+#include "cli_common.h"
+#include "cli_probe.h"
+#include "ibl/gl/context.h"
+#include "ibl/gl/renderer.h"
+#include "ibl/orient.h"
+#include "ibl/scene/mesh.h"
+#include "ibl/scene/products.h"
+#include "ibl/scene/scene.h"
+#include "ibl/tonemap.h"
+
+namespace ibl::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+struct RenderArgs {
+    std::string scene, out;
+    int width = 0, height = 0, samples = 0, repeat = 1;
+    std::string exposure, tonemap = "none", aov;
+    bool json = false, quiet = false;
+};
+
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+struct Aovs {
+    bool normal = false, depth = false, mask = false;
+    bool any() const { return normal || depth || mask; }
+};
+
+Aovs parseAovs(const std::string& text) {
+    Aovs a;
+    if (text.empty()) return a;
+    std::size_t b = 0;
+    while (b <= text.size()) {
+        std::size_t e = text.find(',', b);
+        if (e == std::string::npos) e = text.size();
+        const std::string w = text.substr(b, e - b);
+        if (w == "normal")
+            a.normal = true;
+        else if (w == "depth")
+            a.depth = true;
+        else if (w == "mask")
+            a.mask = true;
+        else
+            usageError("--aov: unknown output '" + w + "' (expected normal, depth, mask, comma-separated)");
+        b = e + 1;
+    }
+    return a;
+}
+
+// OUT.exr -> OUT.normal.exr
+std::string aovPath(const std::string& out, const char* name) {
+    fs::path p(out);
+    return (p.parent_path() / (p.stem().string() + "." + name + ".exr")).string();
+}
+
+
+// The mesh of an object (built-in shapes tessellated, files loaded).
+scene::Mesh objectMesh(const scene::Scene& sc, const scene::Object& o, int index) {
+    switch (o.shape) {
+        case scene::ShapeKind::sphere: return scene::makeSphere(o.radius);
+        case scene::ShapeKind::teapot: return scene::makeTeapot(o.subdivisions);
+        case scene::ShapeKind::torus: return scene::makeTorus(o.major, o.minor);
+        case scene::ShapeKind::plane: return scene::makePlane(o.size);
+        case scene::ShapeKind::cube: return scene::makeCube(o.size);
+        case scene::ShapeKind::mesh: {
+            auto m = scene::loadMesh(o.meshPath);
+            if (!m) inputError(sc.path + ": objects[" + std::to_string(index) + "].path: " + m.error().message);
+            return std::move(m.value());
+        }
+    }
+    return {};
+}
+
+int runRender(const RenderArgs& a) {
+    const auto t0 = Clock::now();
+    PhaseTimes times("render");
+    // Everything the command line says, before any work.
+    const FileFormat format = outputFormat(a.out, "");
+    if (format != FileFormat::exr && format != FileFormat::png)
+        usageError(a.out + ": render writes .exr (linear float) or .png (display-encoded)");
+    if (a.width < 0 || a.height < 0 || a.samples < 0) usageError("--width, --height and --samples must be >= 1");
+    if (a.repeat < 1 || a.repeat > 1000) usageError("--repeat must be in [1, 1000]");
+    const auto tonemap = parseTonemap(a.tonemap);
+    if (!tonemap) usageError("--tonemap: unknown curve '" + a.tonemap + "' (expected none or aces)");
+    double exposure = 0.0;
+    if (!a.exposure.empty()) exposure = parseNumberOption("--exposure", a.exposure);
+    if ((!a.exposure.empty() || *tonemap != Tonemap::none) && format != FileFormat::png)
+        usageError("--exposure and --tonemap apply to PNG output only (EXR is linear radiance)");
+    const Aovs aovs = parseAovs(a.aov);
+    checkOutputFolder(a.out, Layout::latlong);
+
+    scene::Scene sc = unwrap(scene::loadScene(a.scene));
+    if (a.width) sc.image.width = a.width;
+    if (a.height) sc.image.height = a.height;
+    if (a.samples) sc.image.samples = a.samples;
+    if (sc.image.width > 16384 || sc.image.height > 16384 || sc.image.samples > 16)
+        usageError("--width/--height at most 16384, --samples at most 16");
+    times.mark("scene");
+
+    // The probe, as `ibl convert` reads it.
+    InputProbe in = readInputProbe(sc.probe.path, sc.probe.from, ReadOptions{});
+    applyBadPixelPolicy(in, BadPixelPolicy::error, a.quiet);
+    dmat3 conventionM(1.0);
+    if (!sc.probe.convention.empty()) {
+        const Convention c = unwrap(findConvention(sc.probe.convention), kExitFailure, sc.path + ": probe.convention");
+        if (isCubeLayout(in.layout))
+            applyCubeFaceOrder(in.loaded.image, in.layout, c);
+        else if (c.cubeOnly)
+            inputError(sc.path + ": probe.convention: " + c.name + " applies to cube layouts only, but " +
+                       sc.probe.path + " is " + layoutName(in.layout));
+        conventionM = c.worldFromFile;
+    }
+    const dmat3 worldFromFile =
+        rotationYawPitchRollDeg(sc.probe.rotateDeg.x, sc.probe.rotateDeg.y, sc.probe.rotateDeg.z) * conventionM;
+    times.mark("probe");
+
+    // Meshes and draws.
+    std::vector<std::unique_ptr<scene::Mesh>> meshes;
+    std::vector<gl::DrawItem> items;
+    bool meshMaterials = false;
+    for (std::size_t k = 0; k < sc.objects.size(); ++k) {
+        const scene::Object& o = sc.objects[k];
+        meshes.push_back(std::make_unique<scene::Mesh>(objectMesh(sc, o, static_cast<int>(k))));
+        gl::DrawItem it;
+        it.mesh = meshes.back().get();
+        it.worldFromObject = gl::objectWorldFromObject(o);
+        it.material = o.material.empty() ? nullptr : &sc.materials.at(o.material);
+        it.cullBackFaces = o.shape != scene::ShapeKind::plane && o.shape != scene::ShapeKind::mesh;
+        if (!it.material) meshMaterials = true;
+        items.push_back(it);
+    }
+    times.mark("meshes");
+
+    // The maps the materials read, and only those.
+    const auto tMaps = Clock::now();
+    const Image& probe = in.loaded.image;
+    const scene::ProductPlan plan =
+        scene::planProducts(sc, {in.layout, probe.width, probe.height}, meshMaterials);
+    Progress progress("ibl render: maps", a.quiet);
+    ExecOptions exec;
+    exec.progress = progress.callback();
+    const scene::Products products =
+        unwrap(scene::computeProducts(plan, probe, in.layout, worldFromFile, sc.camera, exec), kExitFailure,
+               sc.probe.path);
+    progress.finish();
+    const double setupSeconds = since(tMaps);
+    times.mark("maps");
+
+    auto ctx = unwrap(gl::Context::create());
+    gl::RenderSetup setup;
+    setup.camera = sc.camera;
+    setup.width = sc.image.width;
+    setup.height = sc.image.height;
+    setup.samples = sc.image.samples;
+    setup.background = sc.background;
+    setup.fileFromWorld = glm::transpose(worldFromFile);
+    setup.probeScale = std::exp2(sc.probe.exposure);
+    setup.aovs = aovs.any();
+    auto renderer = unwrap(gl::Renderer::create(*ctx, setup, products, items));
+    times.mark("upload");
+    std::vector<double> frameTimes;
+    gl::Frame frame;
+    for (int r = 0; r < a.repeat; ++r) {
+        const auto tf = Clock::now();
+        frame = unwrap(renderer->render());
+        frameTimes.push_back(since(tf));
+    }
+    std::vector<double> sorted = frameTimes;
+    std::sort(sorted.begin(), sorted.end());
+    const double frameSeconds = sorted[sorted.size() / 2];
+    times.mark("frames");
+
+    // Outputs.
+    WriteOptions wo;
+    wo.format = format;
+    Metadata& md = wo.metadata;
+    md["ibl:scene"] = a.scene;
+    md["ibl:probe"] = sc.probe.path;
+    md["ibl:worldFromFile"] = matrixText(worldFromFile);
+    md["ibl:commandLine"] = commandLine();
+    md["ibl:renderer"] = ctx->renderer();
+    md["ibl:samples"] = std::to_string(sc.image.samples);
+    std::string labels;
+    for (const auto& p : products.items) labels += (labels.empty() ? "" : "; ") + p.plan.label();
+    md["ibl:products"] = labels;
+    char tbuf[128];
+    std::snprintf(tbuf, sizeof tbuf, "maps %.4f s, upload %.4f s, frame %.4f s", setupSeconds,
+                  renderer->uploadSeconds(), frameSeconds);
+    md["ibl:timings"] = tbuf;
+    md["ibl:pixel"] = "box average of samples x samples regular supersamples, linear radiance";
+    Image color = std::move(frame.color);
+    if (sc.background.kind != scene::BackgroundKind::transparent) {
+        Image rgb(color.width, color.height, 3);
+        for (std::size_t k = 0; k < color.pixelCount(); ++k)
+            for (int c = 0; c < 3; ++c) rgb.pixels[3 * k + c] = color.pixels[4 * k + c];
+        color = std::move(rgb);
+    }
+    if (format == FileFormat::png) {
+        md["ibl:tonemap"] = tonemapName(*tonemap);
+        if (*tonemap != Tonemap::none) {
+            applyTonemap(color, *tonemap, exposure);
+        } else {
+            wo.exposure = exposure;
+        }
+    }
+    // AOVs first: the main output is the last file renamed into place.
+    auto writeAov = [&](bool on, const char* name, const Image& img) {
+        if (!on) return;
+        WriteOptions ao;
+        ao.format = FileFormat::exr;
+        ao.metadata = md;
+        ao.metadata["ibl:aov"] = name;
+        (void)unwrap(writeImage(aovPath(a.out, name), img, ao));
+    };
+    writeAov(aovs.normal, "normal", frame.normal);
+    writeAov(aovs.depth, "depth", frame.depth);
+    writeAov(aovs.mask, "mask", frame.mask);
+    const WriteReport rep = unwrap(writeImage(a.out, color, wo));
+    if (rep.ldrClipped && !a.quiet && *tonemap == Tonemap::none)
+        warn(a.out + ": " + std::to_string(rep.ldrClipped) +
+             " values outside [0, 1] after encoding were clipped (try --tonemap aces or --exposure)");
+    times.mark("write");
+
+    if (a.json) {
+        nlohmann::json j;
+        j["width"] = sc.image.width;
+        j["height"] = sc.image.height;
+        j["samples"] = sc.image.samples;
+        j["triangles"] = renderer->triangles();
+        j["setup_seconds"] = setupSeconds;
+        j["upload_seconds"] = renderer->uploadSeconds();
+        j["frame_seconds"] = frameSeconds;
+        j["frames"] = frameTimes.size();
+        j["total_seconds"] = since(t0);
+        nlohmann::json maps = nlohmann::json::array();
+        for (const auto& p : products.items) {
+            nlohmann::json m;
+            m["product"] = p.plan.label();
+            m["size"] = p.plan.size;
+            m["levels"] = p.plan.key.kind == scene::ProductKind::ggxChain ? p.plan.levels : 1;
+            m["seconds"] = p.seconds;
+            m["readers"] = p.plan.readers;
+            maps.push_back(m);
+        }
+        j["maps"] = maps;
+        j["renderer"] = ctx->renderer();
+        j["output"] = a.out;
+        std::printf("%s\n", j.dump().c_str());
+    } else if (!a.quiet) {
+        std::fprintf(stderr, "ibl render: %s: %dx%d, %zu triangles, %zu maps in %.2f s, frame %.3f s\n",
+                     a.out.c_str(), sc.image.width, sc.image.height, renderer->triangles(), products.items.size(),
+                     setupSeconds, frameSeconds);
+    }
+    if (std::fflush(stdout) != 0 || std::ferror(stdout)) inputError("cannot write to standard output");
+    return kExitOk;
+}
+
+}  // namespace
+
+Action setupRender(CLI::App& sub) {
+    auto a = std::make_shared<RenderArgs>();
+    sub.add_option("SCENE", a->scene, "scene file (JSON, docs/scene.md)")->required();
+    sub.add_option("OUT", a->out, "output image: .exr (linear radiance, float) or .png (sRGB)")->required();
+    sub.add_option("--width", a->width, "image width (overrides image.width)")->type_name("W");
+    sub.add_option("--height", a->height, "image height (overrides image.height)")->type_name("H");
+    sub.add_option("--samples", a->samples, "supersamples per pixel per axis (overrides image.samples)")
+        ->type_name("S");
+    sub.add_option("--exposure", a->exposure, "display exposure in stops, PNG only")->type_name("EV");
+    sub.add_option("--tonemap", a->tonemap, "display curve for PNG: none (default) or aces")->type_name("CURVE");
+    sub.add_option("--aov", a->aov, "extra EXR outputs OUT.<name>.exr: normal, depth, mask (comma-separated)")
+        ->type_name("LIST");
+    sub.add_option("--repeat", a->repeat, "render N frames, report the median frame time (default 1)")
+        ->type_name("N");
+    sub.add_flag("--json", a->json, "print one JSON line: sizes, triangles, timings, maps, GL renderer");
+    sub.add_flag("--quiet,-q", a->quiet, "no progress line and no summary");
+    return [a] { return runRender(*a); };
+}
+
+}  // namespace ibl::cli
