@@ -21,28 +21,35 @@ uniform sampler2D uDfg;
 uniform vec3 uBaseColor;
 uniform float uMetallic;
 uniform float uRoughness;
-uniform bool uMultiscatter;
+uniform bool uMultiscatter;  // both sides are cheap arithmetic
 uniform vec3 uEmissive;
 uniform float uNormalScale;
 uniform float uOcclusionStrength;
-uniform bool uHasBaseColorTex, uHasMetalRoughTex, uHasNormalTex, uHasOcclusionTex, uHasEmissiveTex;
+// The glTF textures a draw has are compile-time choices (IBL_BASE_COLOR_TEX,
+// IBL_METAL_ROUGH_TEX, IBL_NORMAL_TEX, IBL_OCCLUSION_TEX, IBL_EMISSIVE_TEX):
+// llvmpipe runs both sides of a branch on a uniform under a mask, so an
+// absent texture behind `if (uniform)` would still be sampled.
 uniform sampler2D uBaseColorTex, uMetalRoughTex, uNormalTex, uOcclusionTex, uEmissiveTex;
 
 vec3 shade(Surface s) {
     vec3 base = uBaseColor;
     float metallic = uMetallic, p = uRoughness;
-    if (uHasBaseColorTex) base *= texture(uBaseColorTex, s.uv).rgb;
-    if (uHasMetalRoughTex) {
-        vec4 mr = texture(uMetalRoughTex, s.uv);
-        p *= mr.g;
-        metallic *= mr.b;
-    }
+#ifdef IBL_BASE_COLOR_TEX
+    base *= texture(uBaseColorTex, s.uv).rgb;
+#endif
+#ifdef IBL_METAL_ROUGH_TEX
+    vec4 mr = texture(uMetalRoughTex, s.uv);
+    p *= mr.g;
+    metallic *= mr.b;
+#endif
     vec3 n = s.N;
-    if (uHasNormalTex && s.T != vec3(0.0)) {
+#ifdef IBL_NORMAL_TEX
+    if (s.T != vec3(0.0)) {
         vec3 t = texture(uNormalTex, s.uv).xyz * 2.0 - 1.0;
         t.xy *= uNormalScale;
         n = normalize(mat3(s.T, s.B, s.N) * t);
     }
+#endif
     p = clamp(p, 0.0, 1.0);
     float NoV = clamp(dot(n, s.V), 1e-4, 1.0);
     vec3 r = reflect(-s.V, n);
@@ -63,8 +70,12 @@ vec3 shade(Surface s) {
     } else {
         lo = FssEss * spec + cDiff * irr;
     }
-    if (uHasOcclusionTex) lo = mix(lo, lo * texture(uOcclusionTex, s.uv).r, uOcclusionStrength);
+#ifdef IBL_OCCLUSION_TEX
+    lo = mix(lo, lo * texture(uOcclusionTex, s.uv).r, uOcclusionStrength);
+#endif
     vec3 e = uEmissive;
-    if (uHasEmissiveTex) e *= texture(uEmissiveTex, s.uv).rgb;
+#ifdef IBL_EMISSIVE_TEX
+    e *= texture(uEmissiveTex, s.uv).rgb;
+#endif
     return lo + e;
 }

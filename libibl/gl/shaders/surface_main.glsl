@@ -6,7 +6,9 @@
 // itself (|o + t d - c|^2 = r^2, the near root; written with
 // h = r^2 - |oc - (oc.d) d|^2 to avoid cancellation), fragments whose ray
 // misses are discarded and the depth of the exact hit is written, so a
-// mirror sphere shows the exact reflection, not its facets.
+// mirror sphere shows the exact reflection, not its facets. Only the program
+// variant compiled with IBL_ANALYTIC_SPHERE writes gl_FragDepth: a shader that
+// writes it disables the early depth test (every hidden fragment is shaded).
 in vec3 vWorldPos;
 in vec3 vNormal;
 in vec2 vUv;
@@ -14,8 +16,7 @@ in vec4 vTangent;
 
 uniform mat4 uViewProj;
 uniform vec3 uCameraPos;
-uniform bool uAnalyticSphere;
-uniform vec4 uSphere;  // world centre, radius
+uniform vec4 uSphere;  // world centre, radius (IBL_ANALYTIC_SPHERE)
 uniform mat4 uView;
 
 layout(location = 0) out vec4 outColor;
@@ -26,7 +27,8 @@ void main() {
     Surface s;
     s.P = vWorldPos;
     s.N = normalize(vNormal);
-    if (uAnalyticSphere) {
+#ifdef IBL_ANALYTIC_SPHERE
+    {
         vec3 d = normalize(vWorldPos - uCameraPos);
         vec3 oc = uCameraPos - uSphere.xyz;
         float b = dot(oc, d);
@@ -38,10 +40,10 @@ void main() {
         s.N = normalize(s.P - uSphere.xyz);
         vec4 clip = uViewProj * vec4(s.P, 1.0);
         gl_FragDepth = clamp(0.5 * clip.z / clip.w + 0.5, 0.0, 1.0);
-    } else {
-        gl_FragDepth = gl_FragCoord.z;
-        if (!gl_FrontFacing) s.N = -s.N;
     }
+#else
+    if (!gl_FrontFacing) s.N = -s.N;
+#endif
     s.V = normalize(uCameraPos - s.P);
     s.uv = vUv;
     vec3 t = vTangent.xyz - s.N * dot(s.N, vTangent.xyz);

@@ -30,6 +30,7 @@ struct Context::Impl {
 };
 
 Result<std::unique_ptr<Context>> Context::create() {
+    if (Status s = loadGl(); !s) return s.error();
     std::unique_ptr<Context> c(new Context());
     c->impl_ = std::make_unique<Impl>();
     c->impl_->owner = c.get();

@@ -19,9 +19,11 @@ struct Program {
     GLint uniform(const char* name) const { return glGetUniformLocation(id, name); }
 };
 
-// Compiles and links: each stage is the concatenation of the named files.
+// Compiles and links: each stage is the concatenation of the named files;
+// `defines` ("#define X\n" lines) go right after the first file's #version line.
 // Errors carry the compiler's log (one line) and the file names.
-Result<Program> buildProgram(const std::vector<std::string>& vertexFiles, const std::vector<std::string>& fragmentFiles);
+Result<Program> buildProgram(const std::vector<std::string>& vertexFiles, const std::vector<std::string>& fragmentFiles,
+                             const std::string& defines = {});
 Result<Program> buildComputeProgram(const std::vector<std::string>& files);
 
 // Cube texture from vstrip images (level k = mip k; 3 or 4 channels),

@@ -180,7 +180,8 @@ struct Renderer::Impl {
     const scene::Products* products = nullptr;
     std::vector<DrawItem> items;
     std::map<const scene::Mesh*, GpuMesh> meshes;
-    std::map<ProgramKind, Program> programs;
+    // (material, analytic sphere, glTF texture mask)
+    std::map<std::tuple<ProgramKind, bool, int>, Program> programs;
     Program background, resolve;
     bool hasBackground = false;
     std::map<int, GLuint> productTextures;  // product index -> texture
@@ -222,12 +223,37 @@ struct Renderer::Impl {
         return ProgramKind::flat;
     }
 
-    Result<Program*> program(ProgramKind k) {
-        auto it = programs.find(k);
+    // The glTF textures of a part's own material, as a mask of kTextureDefines.
+    static constexpr const char* kTextureDefines[5] = {"IBL_BASE_COLOR_TEX", "IBL_METAL_ROUGH_TEX", "IBL_NORMAL_TEX",
+                                                       "IBL_OCCLUSION_TEX", "IBL_EMISSIVE_TEX"};
+    static int textureMask(const scene::Material* m, const scene::Mesh& mesh, int meshMaterial) {
+        if (m || meshMaterial < 0 || meshMaterial >= static_cast<int>(mesh.materials.size())) return 0;
+        const scene::MeshMaterial& mm = mesh.materials[meshMaterial];
+        const int n = static_cast<int>(mesh.textures.size());
+        const int idx[5] = {mm.baseColorTexture, mm.metallicRoughnessTexture, mm.normalTexture, mm.occlusionTexture,
+                            mm.emissiveTexture};
+        int mask = 0;
+        for (int k = 0; k < 5; ++k)
+            if (idx[k] >= 0 && idx[k] < n) mask |= 1 << k;
+        return mask;
+    }
+
+    Result<Program*> program(ProgramKind k, bool analytic, int texMask) {
+        auto it = programs.find({k, analytic, texMask});
         if (it != programs.end()) return &it->second;
-        auto p = detail::buildProgram({"mesh_vert.glsl"}, fragmentFiles(k));
+        std::string defines = analytic ? "#define IBL_ANALYTIC_SPHERE 1\n" : "";
+        for (int b = 0; b < 5; ++b)
+            if (texMask & (1 << b)) defines += std::string("#define ") + kTextureDefines[b] + " 1\n";
+        auto p = detail::buildProgram({"mesh_vert.glsl"}, fragmentFiles(k), defines);
         if (!p) return p.error();
-        return &programs.emplace(k, *p).first->second;
+        return &programs.emplace(std::make_tuple(k, analytic, texMask), *p).first->second;
+    }
+
+    // The exact sphere when the mesh is a sphere's hull and the transform scales uniformly.
+    static bool analyticSphere(const DrawItem& it) {
+        const glm::dmat3 L(it.worldFromObject);
+        const double sx = glm::length(L[0]), sy = glm::length(L[1]), sz = glm::length(L[2]);
+        return it.mesh->analyticSphere && std::abs(sx - sy) <= 1e-9 * sx && std::abs(sx - sz) <= 1e-9 * sx;
     }
 
     Status setShUniforms(const Program& p, int order) {
@@ -253,9 +279,8 @@ struct Renderer::Impl {
         glUniform1f(p.uniform("uChainMaxLod"), float(products->items[ci].levels.size() - 1));
         if (auto s = setShUniforms(p, 2); !s) return s;
         // Texture units 16.. for the mesh's own textures.
-        auto tex = [&](const char* flag, const char* sampler, int index, int unit) {
+        auto tex = [&](const char* sampler, int index, int unit) {
             const bool has = index >= 0 && index < static_cast<int>(gm.textures.size());
-            glUniform1i(p.uniform(flag), has ? 1 : 0);
             glUniform1i(p.uniform(sampler), unit);
             glActiveTexture(GL_TEXTURE0 + unit);
             glBindTexture(GL_TEXTURE_2D, has ? gm.textures[index] : 0);
@@ -268,11 +293,11 @@ struct Renderer::Impl {
             setVec3(p, "uEmissive", {0, 0, 0});
             glUniform1f(p.uniform("uNormalScale"), 1.0f);
             glUniform1f(p.uniform("uOcclusionStrength"), 1.0f);
-            tex("uHasBaseColorTex", "uBaseColorTex", -1, 16);
-            tex("uHasMetalRoughTex", "uMetalRoughTex", -1, 17);
-            tex("uHasNormalTex", "uNormalTex", -1, 18);
-            tex("uHasOcclusionTex", "uOcclusionTex", -1, 19);
-            tex("uHasEmissiveTex", "uEmissiveTex", -1, 20);
+            tex("uBaseColorTex", -1, 16);
+            tex("uMetalRoughTex", -1, 17);
+            tex("uNormalTex", -1, 18);
+            tex("uOcclusionTex", -1, 19);
+            tex("uEmissiveTex", -1, 20);
         } else {
             scene::MeshMaterial def;  // glTF's default material
             const scene::MeshMaterial& mm =
@@ -285,11 +310,11 @@ struct Renderer::Impl {
             setVec3(p, "uEmissive", mm.emissiveFactor);
             glUniform1f(p.uniform("uNormalScale"), float(mm.normalScale));
             glUniform1f(p.uniform("uOcclusionStrength"), float(mm.occlusionStrength));
-            tex("uHasBaseColorTex", "uBaseColorTex", mm.baseColorTexture, 16);
-            tex("uHasMetalRoughTex", "uMetalRoughTex", mm.metallicRoughnessTexture, 17);
-            tex("uHasNormalTex", "uNormalTex", mm.normalTexture, 18);
-            tex("uHasOcclusionTex", "uOcclusionTex", mm.occlusionTexture, 19);
-            tex("uHasEmissiveTex", "uEmissiveTex", mm.emissiveTexture, 20);
+            tex("uBaseColorTex", mm.baseColorTexture, 16);
+            tex("uMetalRoughTex", mm.metallicRoughnessTexture, 17);
+            tex("uNormalTex", mm.normalTexture, 18);
+            tex("uOcclusionTex", mm.occlusionTexture, 19);
+            tex("uEmissiveTex", mm.emissiveTexture, 20);
         }
         return okStatus();
     }
@@ -457,8 +482,11 @@ Result<std::unique_ptr<Renderer>> Renderer::create(Context& ctx, const RenderSet
     // Programs the draws need.
     for (const DrawItem& it : I.items) {
         int order = 2;
-        auto p = I.program(Impl::programOf(it.material, &order));
-        if (!p) return p.error();
+        for (const scene::MeshPart& part : it.mesh->parts) {
+            auto p = I.program(Impl::programOf(it.material, &order), Impl::analyticSphere(it),
+                               Impl::textureMask(it.material, *it.mesh, part.material));
+            if (!p) return p.error();
+        }
     }
     I.hasBackground = setup.background.kind == scene::BackgroundKind::probe ||
                       setup.background.kind == scene::BackgroundKind::blurred;
@@ -542,32 +570,25 @@ Result<Frame> Renderer::render() {
         const scene::Mesh& mesh = *it.mesh;
         int order = 2;
         const ProgramKind kind = Impl::programOf(it.material, &order);
-        auto pp = I.program(kind);
-        if (!pp) return pp.error();
-        const Program& p = **pp;
-        glUseProgram(p.id);
-        setMat4(p, "uViewProj", I.viewProj);
-        setMat4(p, "uView", I.view);
-        setMat4(p, "uWorldFromObject", it.worldFromObject);
-        setMat3(p, "uNormalWorldFromObject", glm::inverseTranspose(glm::dmat3(it.worldFromObject)));
-        setMat3(p, "uFileFromWorld", fileFromWorld);
-        glUniform1f(p.uniform("uProbeScale"), float(S.probeScale));
-        glUniform3f(p.uniform("uCameraPos"), float(S.camera.position.x), float(S.camera.position.y),
-                    float(S.camera.position.z));
-        // The exact sphere when the transform scales uniformly.
-        const glm::dmat3 L(it.worldFromObject);
-        const double sx = glm::length(L[0]), sy = glm::length(L[1]), sz = glm::length(L[2]);
-        const bool analytic = mesh.analyticSphere && std::abs(sx - sy) <= 1e-9 * sx && std::abs(sx - sz) <= 1e-9 * sx;
-        glUniform1i(p.uniform("uAnalyticSphere"), analytic ? 1 : 0);
-        if (analytic)
-            glUniform4f(p.uniform("uSphere"), float(it.worldFromObject[3].x), float(it.worldFromObject[3].y),
-                        float(it.worldFromObject[3].z), float(*mesh.analyticSphere * sx));
-        if (it.cullBackFaces && !analytic)
-            glEnable(GL_CULL_FACE);
-        else
-            glDisable(GL_CULL_FACE);
+        const bool analytic = Impl::analyticSphere(it);
         glBindVertexArray(gm.vao);
         for (const scene::MeshPart& part : mesh.parts) {
+            auto pp = I.program(kind, analytic, Impl::textureMask(it.material, mesh, part.material));
+            if (!pp) return pp.error();
+            const Program& p = **pp;
+            glUseProgram(p.id);
+            setMat4(p, "uViewProj", I.viewProj);
+            setMat4(p, "uView", I.view);
+            setMat4(p, "uWorldFromObject", it.worldFromObject);
+            setMat3(p, "uNormalWorldFromObject", glm::inverseTranspose(glm::dmat3(it.worldFromObject)));
+            setMat3(p, "uFileFromWorld", fileFromWorld);
+            glUniform1f(p.uniform("uProbeScale"), float(S.probeScale));
+            glUniform3f(p.uniform("uCameraPos"), float(S.camera.position.x), float(S.camera.position.y),
+                        float(S.camera.position.z));
+            if (analytic)
+                glUniform4f(p.uniform("uSphere"), float(it.worldFromObject[3].x), float(it.worldFromObject[3].y),
+                            float(it.worldFromObject[3].z),
+                            float(*mesh.analyticSphere * glm::length(glm::dvec3(it.worldFromObject[0]))));
             if (auto s = I.setMaterialUniforms(kind, p, it.material, gm, mesh, part.material); !s) return s.error();
             bool cull = it.cullBackFaces && !analytic;
             if (!it.material && part.material >= 0 && part.material < int(mesh.materials.size()) &&
@@ -609,24 +630,27 @@ Result<Frame> Renderer::render() {
     }
     glDisable(GL_DEPTH_TEST);
 
-    // Resolve: the box average of each pixel's S x S samples.
-    glBindFramebuffer(GL_FRAMEBUFFER, I.out.fbo);
-    glViewport(0, 0, I.out.width, I.out.height);
-    glUseProgram(I.resolve.id);
-    glActiveTexture(GL_TEXTURE0 + 24);
-    glBindTexture(GL_TEXTURE_2D, I.ss.color);
-    glActiveTexture(GL_TEXTURE0 + 25);
-    glBindTexture(GL_TEXTURE_2D, I.ss.normalMask);
-    glActiveTexture(GL_TEXTURE0 + 26);
-    glBindTexture(GL_TEXTURE_2D, I.ss.depthAov);
-    glUniform1i(I.resolve.uniform("uColor"), 24);
-    glUniform1i(I.resolve.uniform("uNormalMask"), 25);
-    glUniform1i(I.resolve.uniform("uDepth"), 26);
-    glUniform1i(I.resolve.uniform("uSamples"), S.samples);
-    glUniform1i(I.resolve.uniform("uAovs"), S.aovs ? 1 : 0);
-    glBindVertexArray(I.emptyVao);
-    glDrawArrays(GL_TRIANGLES, 0, 3);
-    if (auto s = I.ctx->checkErrors("resolve"); !s) return s.error();
+    // Resolve: the box average of each pixel's S x S samples (with one
+    // sample per pixel the supersampled target is the image: read it directly).
+    if (S.samples > 1) {
+        glBindFramebuffer(GL_FRAMEBUFFER, I.out.fbo);
+        glViewport(0, 0, I.out.width, I.out.height);
+        glUseProgram(I.resolve.id);
+        glActiveTexture(GL_TEXTURE0 + 24);
+        glBindTexture(GL_TEXTURE_2D, I.ss.color);
+        glActiveTexture(GL_TEXTURE0 + 25);
+        glBindTexture(GL_TEXTURE_2D, I.ss.normalMask);
+        glActiveTexture(GL_TEXTURE0 + 26);
+        glBindTexture(GL_TEXTURE_2D, I.ss.depthAov);
+        glUniform1i(I.resolve.uniform("uColor"), 24);
+        glUniform1i(I.resolve.uniform("uNormalMask"), 25);
+        glUniform1i(I.resolve.uniform("uDepth"), 26);
+        glUniform1i(I.resolve.uniform("uSamples"), S.samples);
+        glUniform1i(I.resolve.uniform("uAovs"), S.aovs ? 1 : 0);
+        glBindVertexArray(I.emptyVao);
+        glDrawArrays(GL_TRIANGLES, 0, 3);
+        if (auto s = I.ctx->checkErrors("resolve"); !s) return s.error();
+    }
 
     // Read back, top row first.
     Frame f;

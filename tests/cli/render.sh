@@ -1,0 +1,113 @@
+# `ibl render`: a scene renders to EXR and PNG with its JSON report and AOVs,
+# deterministically; every bad scene gives one line naming the file and the
+# JSON path, exit 1, and writes nothing (existing outputs untouched).
+source "$(dirname "$0")/lib.sh"
+
+step "inputs"
+expect_ok "$IBL" synth linear probe.exr --size 128 --value 1,1,1 --gradient 0.5,0.3,0.2 --direction 0,1,0
+scene() {  # scene FILE MATERIALS_JSON OBJECTS_JSON [EXTRA_TOP_LEVEL]
+    cat > "$1" <<JSON
+{"probe": {"path": "probe.exr", "from": "latlong"},
+ "camera": {"position": [0, 0, 4], "target": [0, 0, 0], "fov_y": 30},
+ "image": {"width": 48, "height": 32, "samples": 2},
+ "background": "probe",
+ "materials": $2,
+ "objects": $3 ${4:-}}
+JSON
+}
+MATS='{"chrome": {"type": "mirror"}, "white": {"type": "diffuse", "albedo": [1, 1, 1]},
+       "metal": {"type": "pbr", "metallic": 1, "roughness": 0.4}}'
+OBJS='[{"shape": "sphere", "radius": 1, "position": [-1.2, 0, 0], "material": "chrome"},
+       {"shape": "cube", "size": 1, "position": [1.2, 0, 0], "rotate": [30, 20, 0], "material": "metal"},
+       {"shape": "plane", "size": 6, "position": [0, -1, 0], "material": "white"}]'
+scene good.json "$MATS" "$OBJS"
+ok "scene written"
+
+step "renders EXR and PNG, with a one-line JSON report"
+expect_ok "$IBL" render good.json out.exr --json --quiet
+expect_file out.exr
+grep -q '"triangles":' "$LOG/stdout" || die "no triangles in --json"
+[ "$(wc -l < "$LOG/stdout")" -eq 1 ] || die "--json is not one line"
+for k in width height setup_seconds upload_seconds frame_seconds maps renderer; do
+    grep -q "\"$k\":" "$LOG/stdout" || die "--json has no $k"
+done
+[ "$(json_number "$LOG/stdout" width)" = 48 ] || die "width is not 48"
+grep -q 'llvmpipe\|softpipe\|Mesa' "$LOG/stdout" || die "no GL renderer string"
+ok "json has the sizes, timings, maps and renderer"
+oiiotool --info -v out.exr > "$LOG/info.txt" || die "oiiotool cannot read out.exr"
+grep -q '48 x  *32' "$LOG/info.txt" || die "out.exr is not 48 x 32: $(head -1 "$LOG/info.txt")"
+grep -q 'ibl:products' "$LOG/info.txt" || die "out.exr has no ibl:products metadata"
+grep -q 'ibl:scene' "$LOG/info.txt" || die "out.exr has no ibl:scene metadata"
+ok "out.exr: 48 x 32 with metadata"
+expect_ok "$IBL" render good.json out.png --tonemap aces --quiet
+expect_file out.png
+expect_ok "$IBL" render good.json small.exr --width 24 --height 16 --samples 1 --quiet
+oiiotool --info small.exr | grep -q '24 x  *16' || die "--width/--height not applied"
+ok "overrides applied"
+
+step "only the maps the materials read"
+grep -o '"product":"[^"]*"' "$LOG/stdout" > /dev/null
+expect_ok "$IBL" render good.json out2.exr --json --quiet
+grep -q 'radiance cube' "$LOG/stdout" || die "mirror without a radiance cube"
+grep -q 'ggx chain' "$LOG/stdout" || die "pbr without a GGX chain"
+grep -q 'dfg table' "$LOG/stdout" || die "pbr without a DFG table"
+! grep -q 'sphere map\|chrome cube\|irradiance cube' "$LOG/stdout" || die "maps no material reads were made"
+scene flat.json '{"f": {"type": "flat", "color": [1, 0, 0]}, "unused": {"type": "chrome"}}' \
+      '[{"shape": "sphere", "material": "f"}]' ', "version": 1'
+sed -i 's/"background": "probe"/"background": [0, 0, 0]/' flat.json
+expect_ok "$IBL" render flat.json flat.exr --json --quiet
+grep -q '"maps":\[\]' "$LOG/stdout" || die "a flat scene on a colour background made maps: $(cat "$LOG/stdout")"
+ok "flat scene: no maps at all (the unused chrome material makes none)"
+
+step "deterministic: the same scene twice gives the same pixels"
+expect_ok "$IBL" render good.json again.exr --quiet
+idiff -fail 0 -failpercent 0 out.exr again.exr > "$LOG/idiff.txt" 2>&1 || die "two renders differ: $(tail -3 "$LOG/idiff.txt")"
+ok "identical pixels"
+
+step "AOVs"
+expect_ok "$IBL" render good.json aov.exr --aov normal,depth,mask --quiet
+for a in normal depth mask; do expect_file "aov.$a.exr"; done
+ok "aov.normal.exr, aov.depth.exr, aov.mask.exr"
+
+step "bad scenes: one line naming file and JSON path, exit 1, nothing written"
+make_constant existing.exr 8x8 0.5
+sum=$(sha256sum existing.exr)
+scene bad_material.json "$MATS" '[{"shape": "sphere", "material": "mirorr"}]'
+expect_error 1 "bad_material.json: objects[0].material: unknown material 'mirorr'" "$IBL" render bad_material.json new.exr
+expect_error 1 "bad_material.json: objects[0].material" "$IBL" render bad_material.json existing.exr
+[ "$(sha256sum existing.exr)" = "$sum" ] || die "existing.exr was clobbered by a failed render"
+ok "existing output untouched"
+scene missing_probe.json "$MATS" "$OBJS"
+sed -i 's/"probe.exr"/"nowhere.exr"/' missing_probe.json
+expect_error 1 "missing_probe.json: probe.path: 'nowhere.exr' not found" "$IBL" render missing_probe.json new.exr
+printf '{"asset": {"version": "2.0"}, "meshes": [' > broken.gltf
+scene bad_mesh.json "$MATS" '[{"shape": "mesh", "path": "broken.gltf", "material": "chrome"}]'
+expect_error 1 "bad_mesh.json: objects[0].path: " "$IBL" render bad_mesh.json new.exr
+grep -q "broken.gltf" "$LOG/stderr" || die "the mesh error does not name broken.gltf"
+scene zero.json "$MATS" "$OBJS"
+sed -i 's/"width": 48/"width": 0/' zero.json
+expect_error 1 "zero.json: image.width" "$IBL" render zero.json new.exr
+scene camera.json "$MATS" "$OBJS"
+sed -i 's/"target": \[0, 0, 0\]/"target": [0, 0, 4]/' camera.json
+expect_error 1 "camera.json: camera" "$IBL" render camera.json new.exr
+scene huge.json "$MATS" "$OBJS"
+sed -i 's/"fov_y": 30/"fov_y": 1e999/' huge.json
+expect_error 1 "huge.json: camera.fov_y" "$IBL" render huge.json new.exr
+scene nan.json "$MATS" "$OBJS"
+sed -i 's/"fov_y": 30/"fov_y": NaN/' nan.json
+expect_error 1 "nan.json: JSON syntax error" "$IBL" render nan.json new.exr
+scene unknown_key.json "$MATS" "$OBJS"
+sed -i 's/"fov_y": 30/"fov_y": 30, "fovy": 30/' unknown_key.json
+expect_error 1 "unknown_key.json: camera.fovy" "$IBL" render unknown_key.json new.exr
+expect_error 1 "nothere.json" "$IBL" render nothere.json new.exr
+
+step "bad usage: exit 2"
+expect_error 2 "out.tif" "$IBL" render good.json out.tif
+expect_error 2 "--tonemap" "$IBL" render good.json new.png --tonemap filmic
+expect_error 2 "--exposure" "$IBL" render good.json new.exr --exposure 1
+expect_error 2 "--aov" "$IBL" render good.json new.exr --aov albedo
+
+step "--help"
+expect_ok "$IBL" render --help
+grep -q -- "--aov" "$LOG/stdout" || die "render --help does not list --aov"
+finish
