@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # The ibl demo: converts the forest probe into every layout (EXR and PNG),
-# times each conversion and builds a labelled contact sheet.
+# times each conversion, renders the GL front end's scenes (scenes/*.json:
+# a mirror teapot, the row of materials, the metallic-roughness grid) and
+# builds a labelled contact sheet of both.
 #   bash scripts/demo.sh BUILD_IBL OUTDIR      (make demo: build/tools/ibl demo-out)
 # IBL_DEMO_PROBE overrides the input probe (a 2:1 latlong).
 set -euo pipefail
@@ -89,9 +91,49 @@ for L in "${LAYOUTS[@]}"; do
     make_tile "$L" $i
     i=$((i + 1))
 done
-oiiotool "$OUT"/tiles/[0-9]*_*.png --mosaic:pad=4 5x2 -o "$OUT/contact_sheet.png"
+oiiotool "$OUT"/tiles/[0-9]*_*.png --mosaic:pad=4 5x2 -o "$OUT/tiles/layouts.png"
+
+# The renders (ibl render, GL front end), when this build has it.
+SCENES=(teapot spheres metal_rough)
+ROOT=$(cd "$(dirname "$0")/.." && pwd)
+if "$IBL" render --help >/dev/null 2>&1; then
+    echo "demo: rendering scenes/*.json (GL front end)"
+    mkdir -p "$OUT/render"
+    for S in "${SCENES[@]}"; do
+        scene="$ROOT/scenes/$S.json"
+        if [ "$PROBE" != /usr/share/blender/datafiles/studiolights/world/forest.exr ]; then
+            sed "s#/usr/share/blender/datafiles/studiolights/world/forest.exr#$(realpath "$PROBE")#" "$scene" \
+                > "$OUT/render/$S.scene.json"
+            scene="$OUT/render/$S.scene.json"
+        fi
+        t0=$(now)
+        "$IBL" render "$scene" "$OUT/render/$S.exr" --quiet || die "ibl render $S failed"
+        t1=$(now)
+        "$IBL" render "$scene" "$OUT/render/$S.png" --tonemap aces --quiet || die "ibl render $S (png) failed"
+        printf "  %-11s exr  %s  %s\n" "$S" "$(elapsed "$t0" "$t1")" "$OUT/render/$S.exr"
+        caption=$S
+        [ "$S" = spheres ] && caption="mirror | spheremap | glossy phong 64 | glossy ggx 0.3 | chrome | diffuse (SH) | pbr copper 0.35"
+        [ "$S" = metal_rough ] && caption="pbr: metallic 1 (top), 0 (bottom); roughness 0 .. 1"
+        text=()
+        [ $labels -eq 1 ] && text=(--text:x=10:y=30:size=22:color=1,1,1:font="$FONT" "$caption")
+        oiiotool "$OUT/render/$S.png" "${text[@]}" -o "$OUT/tiles/render_$S.png"
+    done
+    # Layouts on top; the row of materials under them; teapot and grid side by side at the bottom.
+    LS=$(image_size "$OUT/tiles/layouts.png"); W=${LS%x*}; LH=${LS#*x}
+    oiiotool "$OUT/tiles/render_spheres.png" --fit:pad=1 ${W}x300 -o "$OUT/tiles/r1.png"
+    oiiotool "$OUT/tiles/render_teapot.png" --fit:pad=1 $(((W - 4) / 2))x500 "$OUT/tiles/render_metal_rough.png" \
+        --fit:pad=1 $(((W - 4) / 2))x500 --mosaic:pad=4 2x1 -o "$OUT/tiles/r2.png"
+    # (--paste: the image under the top of the stack goes onto the top one.)
+    oiiotool "$OUT/tiles/layouts.png" --ch R,G,B --pattern constant:color=0.12,0.12,0.12 ${W}x$((LH + 808)) 3 \
+        --paste +0+0 "$OUT/tiles/r1.png" --ch R,G,B --swap --paste +0+$((LH + 4)) \
+        "$OUT/tiles/r2.png" --ch R,G,B --swap --paste +0+$((LH + 308)) -o "$OUT/contact_sheet.png"
+else
+    echo "demo: this ibl has no GL front end (IBL_BUILD_GL=OFF): no renders"
+    cp "$OUT/tiles/layouts.png" "$OUT/contact_sheet.png"
+fi
 
 echo "demo: outputs"
 echo "  EXR (float):   $OUT/exr/ ($(ls "$OUT/exr" | wc -l) files)"
 echo "  PNG (sRGB):    $OUT/png/ ($(ls "$OUT/png" | wc -l) files)"
+[ -d "$OUT/render" ] && echo "  renders:       $OUT/render/ (EXR linear, PNG sRGB with ACES tone curve)"
 echo "  contact sheet: $OUT/contact_sheet.png"

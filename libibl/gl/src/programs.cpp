@@ -33,13 +33,19 @@ std::string joined(const std::vector<std::string>& files) {
     return s;
 }
 
-Result<GLuint> compile(GLenum stage, const std::vector<std::string>& files) {
+Result<GLuint> compile(GLenum stage, const std::vector<std::string>& files, const std::string& defines = {}) {
     std::string src;
     for (const auto& f : files) {
         const char* s = shaderSource(f);
         if (!s) return makeError("OpenGL: no embedded shader '" + f + "'");
         src += s;
         src += "\n";
+    }
+    if (!defines.empty()) {
+        const std::size_t v = src.find("#version");
+        const std::size_t eol = v == std::string::npos ? std::string::npos : src.find('\n', v);
+        if (eol == std::string::npos) return makeError("OpenGL: shader " + joined(files) + " has no #version line");
+        src.insert(eol + 1, defines);
     }
     GLuint sh = glCreateShader(stage);
     const char* p = src.c_str();
@@ -75,10 +81,11 @@ Result<Program> link(const std::vector<GLuint>& shaders, const std::string& what
 
 }  // namespace
 
-Result<Program> buildProgram(const std::vector<std::string>& vertexFiles, const std::vector<std::string>& fragmentFiles) {
+Result<Program> buildProgram(const std::vector<std::string>& vertexFiles, const std::vector<std::string>& fragmentFiles,
+                             const std::string& defines) {
     auto v = compile(GL_VERTEX_SHADER, vertexFiles);
     if (!v) return v.error();
-    auto f = compile(GL_FRAGMENT_SHADER, fragmentFiles);
+    auto f = compile(GL_FRAGMENT_SHADER, fragmentFiles, defines);
     if (!f) {
         glDeleteShader(*v);
         return f.error();
