@@ -51,6 +51,16 @@ Image linearProbe(int width) {
     });
 }
 
+// The linear probe plus band-2 content (xy, yz, 3z^2 - 1, xz, x^2 - y^2):
+// every coefficient of the SH shader form is exercised.
+Image quadraticProbe(int width) {
+    return pointSampled(Layout::latlong, width, width / 2, [](const dvec3& w, double* v) {
+        v[0] = 1.2 + 0.6 * w.x + 0.3 * w.x * w.y + 0.2 * (3 * w.z * w.z - 1);
+        v[1] = 1.2 + 0.5 * w.y + 0.3 * w.y * w.z + 0.2 * (w.x * w.x - w.y * w.y);
+        v[2] = 1.2 + 0.7 * w.z + 0.3 * w.x * w.z - 0.2 * w.x * w.y;
+    });
+}
+
 Image constantProbe(double c) {
     return pointSampled(Layout::latlong, 64, 32, [c](const dvec3&, double* v) { v[0] = v[1] = v[2] = c; });
 }
@@ -59,6 +69,7 @@ struct SceneCase {
     scene::Scene scene;
     Image probe;
     dmat3 worldFromFile{1.0};
+    bool aovs = true;
 };
 
 // One sphere of radius 1 at the origin, camera on +Z at distance 4.
@@ -86,7 +97,10 @@ Rendered render(const SceneCase& s) {
     const scene::ProductPlan plan =
         scene::planProducts(s.scene, {Layout::latlong, s.probe.width, s.probe.height}, false);
     auto prods = scene::computeProducts(plan, s.probe, Layout::latlong, s.worldFromFile, s.scene.camera, {});
-    EXPECT_TRUE(prods.ok()) << (prods ? "" : prods.error().message);
+    if (!prods) {
+        ADD_FAILURE() << prods.error().message;
+        return out;
+    }
     out.products = std::move(prods.value());
     scene::Mesh sphere = scene::makeSphere(1.0);
     std::vector<gl::DrawItem> items;
@@ -104,11 +118,17 @@ Rendered render(const SceneCase& s) {
     rs.samples = s.scene.image.samples;
     rs.background = s.scene.background;
     rs.fileFromWorld = glm::transpose(s.worldFromFile);
-    rs.aovs = true;
+    rs.aovs = s.aovs;
     auto r = gl::Renderer::create(context(), rs, out.products, items);
-    EXPECT_TRUE(r.ok()) << (r ? "" : r.error().message);
+    if (!r) {
+        ADD_FAILURE() << r.error().message;
+        return out;
+    }
     auto f = r.value()->render();
-    EXPECT_TRUE(f.ok()) << (f ? "" : f.error().message);
+    if (!f) {
+        ADD_FAILURE() << f.error().message;
+        return out;
+    }
     out.frame = std::move(f.value());
     EXPECT_TRUE(context().errorLog().empty()) << context().errorLog().front();
     return out;
@@ -368,15 +388,19 @@ TEST(GlRender, MirrorSphereFollowsTheProbeRotation) {
 // ---------------------------------------------------------------- diffuse
 
 TEST(GlRender, DiffuseSphereIsTheLibrarysIrradiance) {
-    const Image probe = linearProbe(256);
+    const Image probe = quadraticProbe(256);
+    for (int rotated = 0; rotated < 2; ++rotated)
     for (auto mode : {scene::IrradianceMode::map, scene::IrradianceMode::sh}) {
         Material m;
         m.name = "white";
         m.type = MaterialType::diffuse;
         m.albedo = {1, 1, 1};
         m.irradiance = mode;
-        const SceneCase s = sphereScene(m, probe, 48);
+        SceneCase s = sphereScene(m, probe, 48);
+        if (rotated) s.worldFromFile = rotationYawPitchRollDeg(70, 25, -10);
         const Rendered r = render(s);
+        ASSERT_FALSE(r.frame.color.empty());
+        const dmat3 fileFromWorld = glm::transpose(s.worldFromFile);
         FilterOptions fo;
         fo.kernel = FilterKernel::irradiance;
         const auto sh = shProject(probe, Layout::latlong, 2);
@@ -388,10 +412,11 @@ TEST(GlRender, DiffuseSphereIsTheLibrarysIrradiance) {
                 const Hit h = cameraHit(s.scene.camera, 48, 48, i + 0.5, j + 0.5);
                 if (!h.hit || h.edgeDistancePx <= 2.0) continue;
                 double e[3];
+                const dvec3 nFile = fileFromWorld * h.n;
                 if (mode == scene::IrradianceMode::map) {
-                    ASSERT_TRUE(filterReferenceAt(probe, Layout::latlong, h.n, fo, e).ok());
+                    ASSERT_TRUE(filterReferenceAt(probe, Layout::latlong, nFile, fo, e).ok());
                 } else {
-                    const Rgb v = shEvaluateIrradiance(sh->coefficients, 2, h.n);
+                    const Rgb v = shEvaluateIrradiance(sh->coefficients, 2, nFile);
                     for (int c = 0; c < 3; ++c) e[c] = v[c];
                 }
                 for (double& x : e) x /= kPi;
@@ -399,10 +424,12 @@ TEST(GlRender, DiffuseSphereIsTheLibrarysIrradiance) {
                 ++checked;
             }
         EXPECT_GT(checked, 100);
-        // map: the fast filter (~1e-4 on a linear probe) read bilinearly from a
-        // 32^2 cube (E is linear in n here: bilinear error is from the face
-        // projection's curvature, < 1e-3); sh: float rounding only.
-        EXPECT_LT(worst, mode == scene::IrradianceMode::map ? 2e-3 : 1e-5) << int(mode);
+        // map: the exhaustive reference against the fast filter (~1e-4 on a
+        // smooth probe) read bilinearly from a 32^2 cube: E has curvature
+        // ~|band 2| / E ~ 0.3 per rad^2, the texel ~0.06 rad: h^2/8 f'' ~
+        // 1.4e-4, plus the face projection's: < 2e-3. sh: float rounding
+        // of the 9-term polynomial only (1e-5).
+        EXPECT_LT(worst, mode == scene::IrradianceMode::map ? 2e-3 : 1e-5) << int(mode) << " rotated " << rotated;
     }
 }
 
@@ -416,12 +443,24 @@ TEST(GlRender, WhiteFurnace) {
         m.type = MaterialType::diffuse;
         m.albedo = {1, 1, 1};
         const Rendered r = render(sphereScene(m, probe, 32));
+        ASSERT_FALSE(r.frame.color.empty());
+        int covered = 0;
         for (int j = 0; j < 32; ++j)
             for (int i = 0; i < 32; ++i)
                 if (r.frame.mask.at(i, j)[0] == 1.0f) {
-                    ASSERT_NEAR(r.frame.color.at(i, j)[0], 1.0, 0.005);
+                    ++covered;
+                    // The SH projection of the 64 x 32 point-sampled constant by
+                    // texel-centre quadrature leaves |L_2m| ~ 1e-4 L_00 (the
+                    // midpoint rule in latitude): E within 1e-3 (asked: 0.5%).
+                    for (int c = 0; c < 3; ++c) ASSERT_NEAR(r.frame.color.at(i, j)[c], 1.0, 1e-3);
                 }
+        EXPECT_GT(covered, 400);  // pi 11.3^2 pixels of radius ~ 32 / (2 tan 15 deg * 4) * ...
     }
+    // The white metal (F0 = 1): 1 with multiscatter (the prefiltered chain
+    // and the SH of a constant are exact, so 0.5% is the DFG table's
+    // bilinear error, <= 4.5e-3, which cancels here: FssEss + Fms Ems = 1
+    // for any A, B); without it the loss is 1 - (A + B) of the exact
+    // integral, within 1% (the table's bilinear error at grazing NoV).
     for (double p : {0.0, 0.25, 0.5, 0.75, 1.0}) {
         for (bool ms : {true, false}) {
             Material m;
@@ -452,14 +491,303 @@ TEST(GlRender, WhiteFurnace) {
     }
 }
 
+// A white dielectric (c_diff = 1, F0 = 0.04) keeps L = 1 with and without
+// multiscatter (the diffuse takes what the specular does not), and a
+// coloured metal (F0 = 0.9, 0.5, 0.2) follows Fdez-Aguera's formula
+// evaluated here with the exact A, B: these depend on the DFG table, which
+// the white metal's furnace cannot see.
+TEST(GlRender, FurnaceDielectricAndColouredMetal) {
+    const Image probe = constantProbe(1.0);
+    for (double p : {0.1, 0.5, 0.9}) {
+        for (int metal = 0; metal < 2; ++metal) {
+            Material m;
+            m.name = "m";
+            m.type = MaterialType::pbr;
+            m.baseColor = metal ? Rgb{0.9, 0.5, 0.2} : Rgb{1, 1, 1};
+            m.metallic = metal;
+            m.roughness = p;
+            const SceneCase s = sphereScene(m, probe, 32);
+            const Rendered r = render(s);
+            ASSERT_FALSE(r.frame.color.empty());
+            int checked = 0;
+            for (int j = 0; j < 32; ++j)
+                for (int i = 0; i < 32; ++i) {
+                    const Hit h = cameraHit(s.scene.camera, 32, 32, i + 0.5, j + 0.5);
+                    if (!h.hit || h.edgeDistancePx <= 2.0) continue;
+                    const auto ab = dfgIntegrate(std::max(glm::dot(h.n, h.v), 1e-4), p);
+                    const double ess = ab[0] + ab[1], ems = 1 - ess;
+                    for (int c = 0; c < 3; ++c) {
+                        double want = 1.0;
+                        if (metal) {
+                            const double f0 = m.baseColor[c], fss = f0 * ab[0] + ab[1];
+                            const double favg = f0 + (1 - f0) / 21, fms = fss * favg / (1 - ems * favg);
+                            want = fss + fms * ems;
+                        }
+                        // dielectric: the table's error cancels (c_diff = 1), the
+                        // SH quadrature's (1e-3, WhiteFurnace) stays; metal:
+                        // the table's bilinear error (<= 4.5e-3) through FssEss.
+                        ASSERT_NEAR(r.frame.color.at(i, j)[c], want, metal ? 6e-3 : 1e-3)
+                            << "p " << p << " metal " << metal << " pixel " << i << "," << j << " channel " << c;
+                    }
+                    ++checked;
+                }
+            EXPECT_GT(checked, 300);
+        }
+    }
+}
+
+// ---------------------------------------------------------------- other lookups
+
+// glossy (phong, gauss, ggx) and chrome read their prefiltered cube at r
+// exactly as mirror reads the radiance cube (product 0 of each plan).
+TEST(GlRender, GlossyAndChromeReadTheirMapsAtTheReflection) {
+    struct Case {
+        MaterialType type;
+        scene::GlossyKernel kernel;
+    };
+    for (const Case& c : {Case{MaterialType::glossy, scene::GlossyKernel::phong},
+                          Case{MaterialType::glossy, scene::GlossyKernel::gauss},
+                          Case{MaterialType::glossy, scene::GlossyKernel::ggx},
+                          Case{MaterialType::chrome, scene::GlossyKernel::ggx}}) {
+        Material m;
+        m.name = "g";
+        m.type = c.type;
+        m.kernel = c.kernel;
+        m.exponent = 16;
+        m.sharpness = 20;
+        m.roughness = 0.4;
+        const SceneCase s = sphereScene(m, quadraticProbe(128), 48);
+        const Rendered r = render(s);
+        ASSERT_FALSE(r.frame.color.empty());
+        ASSERT_EQ(r.products.items.size(), 1u);
+        int checked = 0;
+        EXPECT_LT(mirrorError(s, r, checked), 1e-3) << scene::glossyKernelName(c.kernel) << " " << int(c.type);
+        EXPECT_GT(checked, 600);
+    }
+}
+
+// GL's plain bilinear of a 2D texture stored top row first, clamp to edge.
+void bilinear2D(const Image& img, double u, double v, float* rgb) {
+    const double x = u * img.width - 0.5, y = v * img.height - 0.5;
+    const int x0 = int(std::floor(x)), y0 = int(std::floor(y));
+    const double fx = x - x0, fy = y - y0;
+    double acc[3] = {0, 0, 0};
+    for (int dy = 0; dy < 2; ++dy)
+        for (int dx = 0; dx < 2; ++dx) {
+            const float* p = img.at(std::clamp(x0 + dx, 0, img.width - 1), std::clamp(y0 + dy, 0, img.height - 1));
+            const double w = (dx ? fx : 1 - fx) * (dy ? fy : 1 - fy);
+            for (int c = 0; c < 3; ++c) acc[c] += w * p[c];
+        }
+    for (int c = 0; c < 3; ++c) rgb[c] = float(acc[c]);
+}
+
+// spheremap: GL_SPHERE_MAP's (s, t) of the eye-space reflection, read from
+// the library's mirror-ball map made for this camera (u = s, v = 1 - t).
+TEST(GlRender, SphereMapIsGlSphereMapOfTheCamerasMap) {
+    Material m;
+    m.name = "ball";
+    m.type = MaterialType::spheremap;
+    SceneCase s = sphereScene(m, quadraticProbe(256), 64);
+    s.scene.camera.position = {1.5, 1.0, 3.5};  // off-axis: the eye frame is not the world's
+    const Rendered r = render(s);
+    ASSERT_FALSE(r.frame.color.empty());
+    const Image& ball = r.products.items.at(0).levels.at(0);
+    const auto& c = s.scene.camera;
+    const dvec3 f = glm::normalize(c.target - c.position), rt = glm::normalize(glm::cross(f, c.up)),
+                up = glm::cross(rt, f);
+    double worst = 0;
+    int checked = 0;
+    for (int j = 0; j < 64; ++j)
+        for (int i = 0; i < 64; ++i) {
+            const Hit h = cameraHit(c, 64, 64, i + 0.5, j + 0.5);
+            if (!h.hit || h.edgeDistancePx <= 2.0) continue;
+            const dvec3 refl = 2.0 * glm::dot(h.n, h.v) * h.n - h.v;
+            const dvec3 re(glm::dot(refl, rt), glm::dot(refl, up), glm::dot(refl, -f));  // eye space
+            const double mm = 2.0 * std::sqrt(re.x * re.x + re.y * re.y + (re.z + 1) * (re.z + 1));
+            float want[3];
+            bilinear2D(ball, re.x / mm + 0.5, 1.0 - (re.y / mm + 0.5), want);
+            const double wd[3] = {want[0], want[1], want[2]};
+            // Near the rim the map holds black outside the disc: skip texels
+            // whose footprint reaches it (r_e pointing away from the camera).
+            if (re.z < -0.8) continue;
+            worst = std::max(worst, relErr(r.frame.color.at(i, j), wd));
+            ++checked;
+        }
+    EXPECT_GT(checked, 1000);
+    EXPECT_LT(worst, 1e-3);
+}
+
+// ---------------------------------------------------------------- background, pixels
+
+// background "probe": every pixel off the object is L(camera ray) from the
+// radiance cube; "transparent": alpha is the covered fraction.
+TEST(GlRender, BackgroundIsTheProbeThroughTheCamera) {
+    Material m;
+    m.name = "f";
+    m.type = MaterialType::flat;
+    m.color = {0, 0, 0};
+    SceneCase s = sphereScene(m, quadraticProbe(256), 64);
+    s.scene.background.kind = scene::BackgroundKind::probe;
+    s.scene.camera.position = {0.5, 0.3, 4};
+    s.worldFromFile = rotationYawPitchRollDeg(40, 0, 0);
+    const Rendered r = render(s);
+    ASSERT_FALSE(r.frame.color.empty());
+    const Image& cube = r.products.items.at(0).levels.at(0);
+    const auto& c = s.scene.camera;
+    const dvec3 f = glm::normalize(c.target - c.position), rt = glm::normalize(glm::cross(f, c.up)),
+                up = glm::cross(rt, f);
+    const double t = std::tan(c.fovYDeg * kPi / 360.0);
+    double worst = 0;
+    int checked = 0;
+    for (int j = 0; j < 64; ++j)
+        for (int i = 0; i < 64; ++i) {
+            const Hit h = cameraHit(c, 64, 64, i + 0.5, j + 0.5);
+            if (h.hit || h.edgeDistancePx <= 2.0) continue;
+            const double x = 2.0 * (i + 0.5) / 64 - 1, y = 1 - 2.0 * (j + 0.5) / 64;
+            const dvec3 d = glm::normalize(f + rt * (x * t) + up * (y * t));
+            float want[3];
+            glSeamlessBilinear(cube, glm::transpose(s.worldFromFile) * d, want);
+            const double wd[3] = {want[0], want[1], want[2]};
+            worst = std::max(worst, relErr(r.frame.color.at(i, j), wd));
+            EXPECT_EQ(r.frame.color.at(i, j)[3], 1.0f);
+            ++checked;
+        }
+    EXPECT_GT(checked, 500);  // the sphere (14.5 of the 15 degrees half-height) leaves the corners
+    EXPECT_LT(worst, 1e-3);
+
+    s.scene.background.kind = scene::BackgroundKind::transparent;
+    const Rendered tr = render(s);
+    ASSERT_FALSE(tr.frame.color.empty());
+    for (int j = 0; j < 64; ++j)
+        for (int i = 0; i < 64; ++i) {
+            const Hit h = cameraHit(c, 64, 64, i + 0.5, j + 0.5);
+            if (h.edgeDistancePx <= 2.0) continue;
+            ASSERT_EQ(tr.frame.color.at(i, j)[3], h.hit ? 1.0f : 0.0f) << i << "," << j;
+            ASSERT_EQ(tr.frame.mask.at(i, j)[0], h.hit ? 1.0f : 0.0f) << i << "," << j;
+        }
+}
+
+// image.samples = S: each pixel is the mean of the S x S regular
+// supersamples (the box filter): the mirror sphere at S = 3, without AOVs,
+// against the CPU mean of the 9 sub-pixel reflections.
+TEST(GlRender, PixelIsTheBoxAverageOfItsSupersamples) {
+    Material m;
+    m.name = "chrome";
+    m.type = MaterialType::mirror;
+    SceneCase s = sphereScene(m, quadraticProbe(256), 40, 3);
+    s.aovs = false;
+    const Rendered r = render(s);
+    ASSERT_FALSE(r.frame.color.empty());
+    const Image& cube = r.products.items.at(0).levels.at(0);
+    double worst = 0;
+    int checked = 0;
+    for (int j = 0; j < 40; ++j)
+        for (int i = 0; i < 40; ++i) {
+            const Hit centre = cameraHit(s.scene.camera, 40, 40, i + 0.5, j + 0.5);
+            if (!centre.hit || centre.edgeDistancePx <= 2.0) continue;
+            double want[3] = {0, 0, 0};
+            for (int b = 0; b < 3; ++b)
+                for (int a = 0; a < 3; ++a) {
+                    const Hit h = cameraHit(s.scene.camera, 40, 40, i + (a + 0.5) / 3, j + (b + 0.5) / 3);
+                    const dvec3 refl = 2.0 * glm::dot(h.n, h.v) * h.n - h.v;
+                    float v[3];
+                    glSeamlessBilinear(cube, refl, v);
+                    for (int c = 0; c < 3; ++c) want[c] += v[c] / 9.0;
+                }
+            worst = std::max(worst, relErr(r.frame.color.at(i, j), want));
+            ++checked;
+        }
+    EXPECT_GT(checked, 300);
+    EXPECT_LT(worst, 1e-3);
+    // A single-sample render differs from it (the test can tell them apart).
+    SceneCase one = s;
+    one.scene.image.samples = 1;
+    const Rendered r1 = render(one);
+    double diff = 0;
+    for (std::size_t k = 0; k < r1.frame.color.pixels.size(); ++k)
+        diff = std::max(diff, double(std::fabs(r1.frame.color.pixels[k] - r.frame.color.pixels[k])));
+    EXPECT_GT(diff, 1e-3);
+}
+
+// ---------------------------------------------------------------- glTF materials
+
+// A mesh's own metallic-roughness material with textures (as loadMesh gives
+// them: linear RGBA): base colour red | green, metallic (B of the
+// metal-rough texture) 0 | 1, in a white furnace. Left: a red dielectric,
+// R = E_spec + 1 (1 - E_spec) = 1 and G = B = E_spec (the specular's share,
+// small); right: a green metal, G = 1 (the white-metal furnace) and R = B =
+// the F0 = 0 metal's few percent. This pins the texture units, the
+// compile-time texture variants and glTF's channel assignment.
+TEST(GlRender, GltfMaterialTexturesAreRead) {
+    scene::Mesh quad = scene::makePlane(2.0);
+    scene::MeshMaterial mm;
+    mm.baseColorFactor = {1, 1, 1, 1};
+    mm.metallicFactor = 1.0;
+    mm.roughnessFactor = 0.5;
+    mm.baseColorTexture = 0;
+    mm.metallicRoughnessTexture = 1;
+    quad.materials.push_back(mm);
+    quad.parts.at(0).material = 0;
+    Image base(4, 1, 4), mr(4, 1, 4);
+    for (int i = 0; i < 4; ++i) {
+        float* b = base.at(i, 0);
+        b[0] = i < 2 ? 1.0f : 0.0f, b[1] = i < 2 ? 0.0f : 1.0f, b[2] = 0.0f, b[3] = 1.0f;
+        float* m = mr.at(i, 0);
+        m[0] = 0.0f, m[1] = 1.0f, m[2] = i < 2 ? 0.0f : 1.0f, m[3] = 1.0f;
+    }
+    quad.textures = {base, mr};
+
+    scene::Scene sc;
+    sc.camera.position = {0, 0, 4};
+    sc.background.kind = scene::BackgroundKind::color;
+    const Image probe = constantProbe(1.0);
+    const scene::ProductPlan plan = scene::planProducts(sc, {Layout::latlong, probe.width, probe.height}, true);
+    auto prods = scene::computeProducts(plan, probe, Layout::latlong, dmat3(1.0), sc.camera, {});
+    ASSERT_TRUE(prods.ok()) << prods.error().message;
+    gl::DrawItem it;
+    it.mesh = &quad;
+    it.worldFromObject = glm::dmat4(rotationYawPitchRollDeg(0, 90, 0));  // y = 0 plane -> facing +Z
+    it.material = nullptr;
+    it.cullBackFaces = false;
+    gl::RenderSetup rs;
+    rs.camera = sc.camera;
+    rs.width = rs.height = 64;
+    rs.background = sc.background;
+    auto r = gl::Renderer::create(context(), rs, prods.value(), {it});
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    auto f = r.value()->render();
+    ASSERT_TRUE(f.ok()) << f.error().message;
+    EXPECT_TRUE(context().errorLog().empty());
+    // The quad spans x in [-1, 1] at distance 4 (fov 30: +-1.07 at the
+    // centre row): columns near 25% and 75% of its width read one texel pair.
+    const Image& img = f.value().color;
+    for (int j = 28; j < 36; ++j) {
+        const float* left = img.at(32 - 15, j);
+        const float* right = img.at(32 + 15, j);
+        EXPECT_NEAR(left[0], 1.0, 2e-3) << j;
+        EXPECT_NEAR(left[1], left[2], 1e-4);
+        EXPECT_GT(left[1], 0.01);
+        EXPECT_LT(left[1], 0.2);
+        EXPECT_NEAR(right[1], 1.0, 2e-3) << j;
+        EXPECT_NEAR(right[0], right[2], 1e-4);
+        EXPECT_LT(right[0], 0.1);
+    }
+}
+
 // ---------------------------------------------------------------- seams
 
 TEST(GlRender, NoSeamsAcrossCubeFaces) {
     Material m;
     m.name = "chrome";
     m.type = MaterialType::mirror;
-    SceneCase s = sphereScene(m, linearProbe(128), 128);
+    // A 64 x 32 probe gives 16^2 faces: a texel (~0.12 rad) spans ~4 pixels'
+    // reflections, so a lookup that clamps at face edges (not seamless) jumps
+    // by half a texel's step there (checked: without seamless filtering this
+    // test fails).
+    SceneCase s = sphereScene(m, linearProbe(64), 128);
     const Rendered r = render(s);
+    ASSERT_FALSE(r.frame.color.empty());
+    ASSERT_EQ(r.products.items.at(0).levels.at(0).width, 16);
     // The jump between horizontal neighbours per radian of their reflection
     // directions: a directional derivative of the smooth probe; at face
     // edges it must be no larger than inside faces.

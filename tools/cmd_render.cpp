@@ -8,6 +8,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
+#include <string_view>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
@@ -29,7 +32,8 @@ using Clock = std::chrono::steady_clock;
 
 struct RenderArgs {
     std::string scene, out;
-    int width = 0, height = 0, samples = 0, repeat = 1;
+    std::optional<int> width, height, samples;
+    int repeat = 1;
     std::string exposure, tonemap = "none", aov;
     bool json = false, quiet = false;
 };
@@ -93,7 +97,10 @@ int runRender(const RenderArgs& a) {
     const FileFormat format = outputFormat(a.out, "");
     if (format != FileFormat::exr && format != FileFormat::png)
         usageError(a.out + ": render writes .exr (linear float) or .png (display-encoded)");
-    if (a.width < 0 || a.height < 0 || a.samples < 0) usageError("--width, --height and --samples must be >= 1");
+    for (const auto& [name, v] : {std::pair{"--width", a.width}, {"--height", a.height}, {"--samples", a.samples}})
+        if (v && (*v < 1 || *v > (std::string_view(name) == "--samples" ? 16 : 16384)))
+            usageError(std::string(name) + " must be in [1, " +
+                       (std::string_view(name) == "--samples" ? "16" : "16384") + "], not " + std::to_string(*v));
     if (a.repeat < 1 || a.repeat > 1000) usageError("--repeat must be in [1, 1000]");
     const auto tonemap = parseTonemap(a.tonemap);
     if (!tonemap) usageError("--tonemap: unknown curve '" + a.tonemap + "' (expected none or aces)");
@@ -105,16 +112,19 @@ int runRender(const RenderArgs& a) {
     checkOutputFolder(a.out, Layout::latlong);
 
     scene::Scene sc = unwrap(scene::loadScene(a.scene));
-    if (a.width) sc.image.width = a.width;
-    if (a.height) sc.image.height = a.height;
-    if (a.samples) sc.image.samples = a.samples;
-    if (sc.image.width > 16384 || sc.image.height > 16384 || sc.image.samples > 16)
-        usageError("--width/--height at most 16384, --samples at most 16");
+    if (a.width) sc.image.width = *a.width;
+    if (a.height) sc.image.height = *a.height;
+    if (a.samples) sc.image.samples = *a.samples;
     times.mark("scene");
 
-    // The probe, as `ibl convert` reads it.
-    InputProbe in = readInputProbe(sc.probe.path, sc.probe.from, ReadOptions{});
-    applyBadPixelPolicy(in, BadPixelPolicy::error, a.quiet);
+    // The probe, as `ibl convert` reads it; its errors name the scene and key.
+    InputProbe in;
+    try {
+        in = readInputProbe(sc.probe.path, sc.probe.from, ReadOptions{});
+        applyBadPixelPolicy(in, BadPixelPolicy::error, a.quiet);
+    } catch (const CliError& e) {
+        throw CliError(e.exitCode(), sc.path + ": probe.path: " + e.what());
+    }
     dmat3 conventionM(1.0);
     if (!sc.probe.convention.empty()) {
         const Convention c = unwrap(findConvention(sc.probe.convention), kExitFailure, sc.path + ": probe.convention");
@@ -140,7 +150,12 @@ int runRender(const RenderArgs& a) {
         it.mesh = meshes.back().get();
         it.worldFromObject = gl::objectWorldFromObject(o);
         it.material = o.material.empty() ? nullptr : &sc.materials.at(o.material);
-        it.cullBackFaces = o.shape != scene::ShapeKind::plane && o.shape != scene::ShapeKind::mesh;
+        // Closed shapes are culled; the plane and the teapot (open at the
+        // spout: Newell's patches) are not, nor OBJ files (no sidedness);
+        // glTF meshes are, part by part, unless doubleSided (glTF 2.0 3.9.5).
+        it.cullBackFaces = o.shape == scene::ShapeKind::sphere || o.shape == scene::ShapeKind::cube ||
+                           o.shape == scene::ShapeKind::torus ||
+                           (o.shape == scene::ShapeKind::mesh && fs::path(o.meshPath).extension() != ".obj");
         if (!it.material) meshMaterials = true;
         items.push_back(it);
     }
@@ -210,6 +225,14 @@ int runRender(const RenderArgs& a) {
             for (int c = 0; c < 3; ++c) rgb.pixels[3 * k + c] = color.pixels[4 * k + c];
         color = std::move(rgb);
     }
+    if (format == FileFormat::png && color.channels == 4) {
+        // The resolved colour is premultiplied by coverage; PNG stores straight alpha.
+        for (std::size_t k = 0; k < color.pixelCount(); ++k) {
+            float* p = &color.pixels[4 * k];
+            if (p[3] > 0.0f)
+                for (int c = 0; c < 3; ++c) p[c] /= p[3];
+        }
+    }
     if (format == FileFormat::png) {
         md["ibl:tonemap"] = tonemapName(*tonemap);
         if (*tonemap != Tonemap::none) {
@@ -218,19 +241,37 @@ int runRender(const RenderArgs& a) {
             wo.exposure = exposure;
         }
     }
-    // AOVs first: the main output is the last file renamed into place.
+    // AOVs first, the main output last; a failed write removes the AOVs
+    // this run wrote (each write is temp + rename: nothing half-written).
+    std::vector<std::string> written;
+    auto undo = [&] {
+        for (const auto& w : written) {
+            std::error_code ec;
+            fs::remove(w, ec);
+        }
+    };
     auto writeAov = [&](bool on, const char* name, const Image& img) {
         if (!on) return;
         WriteOptions ao;
         ao.format = FileFormat::exr;
         ao.metadata = md;
         ao.metadata["ibl:aov"] = name;
-        (void)unwrap(writeImage(aovPath(a.out, name), img, ao));
+        auto r = writeImage(aovPath(a.out, name), img, ao);
+        if (!r) {
+            undo();
+            inputError(r.error().message);
+        }
+        written.push_back(aovPath(a.out, name));
     };
     writeAov(aovs.normal, "normal", frame.normal);
     writeAov(aovs.depth, "depth", frame.depth);
     writeAov(aovs.mask, "mask", frame.mask);
-    const WriteReport rep = unwrap(writeImage(a.out, color, wo));
+    auto wr = writeImage(a.out, color, wo);
+    if (!wr) {
+        undo();
+        inputError(wr.error().message);
+    }
+    const WriteReport rep = wr.value();
     if (rep.ldrClipped && !a.quiet && *tonemap == Tonemap::none)
         warn(a.out + ": " + std::to_string(rep.ldrClipped) +
              " values outside [0, 1] after encoding were clipped (try --tonemap aces or --exposure)");

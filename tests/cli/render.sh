@@ -46,11 +46,12 @@ oiiotool --info small.exr | grep -q '24 x  *16' || die "--width/--height not app
 ok "overrides applied"
 
 step "only the maps the materials read"
-grep -o '"product":"[^"]*"' "$LOG/stdout" > /dev/null
 expect_ok "$IBL" render good.json out2.exr --json --quiet
 grep -q 'radiance cube' "$LOG/stdout" || die "mirror without a radiance cube"
 grep -q 'ggx chain' "$LOG/stdout" || die "pbr without a GGX chain"
 grep -q 'dfg table' "$LOG/stdout" || die "pbr without a DFG table"
+grep -q '"readers":\["chrome","background"\]' "$LOG/stdout" || die "the radiance cube is not shared by the mirror and the background"
+grep -q '"product":"ggx chain [0-9] levels 32^2"' "$LOG/stdout" || die "the chain is not sized from the 128 x 64 probe (32^2 faces)"
 ! grep -q 'sphere map\|chrome cube\|irradiance cube' "$LOG/stdout" || die "maps no material reads were made"
 scene flat.json '{"f": {"type": "flat", "color": [1, 0, 0]}, "unused": {"type": "chrome"}}' \
       '[{"shape": "sphere", "material": "f"}]' ', "version": 1'
@@ -68,6 +69,11 @@ step "AOVs"
 expect_ok "$IBL" render good.json aov.exr --aov normal,depth,mask --quiet
 for a in normal depth mask; do expect_file "aov.$a.exr"; done
 ok "aov.normal.exr, aov.depth.exr, aov.mask.exr"
+# The mask is the covered fraction: in [0, 1], 1 at the sphere's centre pixel
+# (column 12 of 48: x = -1.2 at distance 4), 0 in the top-left corner (sky).
+read -r mmin mmax < <(oiiotool aov.mask.exr --printstats 2>/dev/null | sed -n 's/.*Min: *\([-0-9.e]*\).*/\1/p; s/.*Max: *\([-0-9.e]*\).*/\1/p' | head -2 | tr '\n' ' ')
+near "$mmin" 0 0 1e-6 && near "$mmax" 1 0 1e-6 || die "mask range $mmin .. $mmax (expected 0 .. 1)"
+ok "mask in [0, 1] with both ends reached"
 
 step "bad scenes: one line naming file and JSON path, exit 1, nothing written"
 make_constant existing.exr 8x8 0.5
@@ -89,7 +95,7 @@ sed -i 's/"width": 48/"width": 0/' zero.json
 expect_error 1 "zero.json: image.width" "$IBL" render zero.json new.exr
 scene camera.json "$MATS" "$OBJS"
 sed -i 's/"target": \[0, 0, 0\]/"target": [0, 0, 4]/' camera.json
-expect_error 1 "camera.json: camera" "$IBL" render camera.json new.exr
+expect_error 1 "camera.json: camera.target: equals camera.position" "$IBL" render camera.json new.exr
 scene huge.json "$MATS" "$OBJS"
 sed -i 's/"fov_y": 30/"fov_y": 1e999/' huge.json
 expect_error 1 "huge.json: camera.fov_y" "$IBL" render huge.json new.exr
@@ -101,7 +107,15 @@ sed -i 's/"fov_y": 30/"fov_y": 30, "fovy": 30/' unknown_key.json
 expect_error 1 "unknown_key.json: camera.fovy" "$IBL" render unknown_key.json new.exr
 expect_error 1 "nothere.json" "$IBL" render nothere.json new.exr
 
+scene unreadable_probe.json "$MATS" "$OBJS"
+echo "not an image" > text.exr
+sed -i 's/"probe.exr"/"text.exr"/' unreadable_probe.json
+expect_error 1 "unreadable_probe.json: probe.path: " "$IBL" render unreadable_probe.json new.exr
+grep -q "text.exr" "$LOG/stderr" || die "the probe error does not name text.exr"
+
 step "bad usage: exit 2"
+expect_error 2 "--width must be in [1, 16384], not 0" "$IBL" render good.json new.exr --width 0
+expect_error 2 "--samples" "$IBL" render good.json new.exr --samples 17
 expect_error 2 "out.tif" "$IBL" render good.json out.tif
 expect_error 2 "--tonemap" "$IBL" render good.json new.png --tonemap filmic
 expect_error 2 "--exposure" "$IBL" render good.json new.exr --exposure 1

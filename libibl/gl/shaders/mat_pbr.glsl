@@ -11,7 +11,8 @@
 //     Ess = A + B, Ems = 1 - Ess, Favg = F0 + (1 - F0) / 21,
 //     Fms = FssEss Favg / (1 - Ems Favg),  kD = c_diff (1 - FssEss - Fms Ems)
 //     Lo = FssEss S_p(r) + (Fms Ems + kD) E(n) / pi
-//   multiscatter off: Lo = FssEss S_p(r) + c_diff E(n) / pi
+//   multiscatter off: Lo = FssEss S_p(r) + c_diff (1 - FssEss) E(n) / pi
+//     (the energy the single-scattering specular reflects is not diffused)
 //   then Lo = mix(Lo, Lo * ao, occlusion_strength) + emissive.
 // A white metal (F0 = 1) in a constant probe 1 gives FssEss + Fms Ems =
 // Ess + (1 - Ess) = 1 with multiscatter: the white furnace.
@@ -68,7 +69,7 @@ vec3 shade(Surface s) {
         vec3 kD = cDiff * (1.0 - FssEss - Fms * Ems);
         lo = FssEss * spec + (Fms * Ems + kD) * irr;
     } else {
-        lo = FssEss * spec + cDiff * irr;
+        lo = FssEss * spec + cDiff * (1.0 - FssEss) * irr;
     }
 #ifdef IBL_OCCLUSION_TEX
     lo = mix(lo, lo * texture(uOcclusionTex, s.uv).r, uOcclusionStrength);

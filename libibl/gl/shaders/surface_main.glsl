@@ -36,8 +36,11 @@ void main() {
         float h = uSphere.w * uSphere.w - dot(q, q);
         if (h < 0.0) discard;
         float t = -b - sqrt(h);
+        if (t < 0.0) t = -b + sqrt(h);  // the camera inside the sphere: its far side
+        if (t < 0.0) discard;           // the sphere behind the camera
         s.P = uCameraPos + t * d;
         s.N = normalize(s.P - uSphere.xyz);
+        if (dot(s.N, d) > 0.0) s.N = -s.N;  // seen from inside
         vec4 clip = uViewProj * vec4(s.P, 1.0);
         gl_FragDepth = clamp(0.5 * clip.z / clip.w + 0.5, 0.0, 1.0);
     }

@@ -163,6 +163,18 @@ void worldBounds(const scene::Mesh& m, const glm::dmat4& M, glm::dvec3& c, doubl
     }
 }
 
+// Distance from p to the world-space box of a mesh (0 inside).
+double distanceToWorldBox(const scene::Mesh& m, const glm::dmat4& M, const glm::dvec3& p) {
+    glm::dvec3 lo(1e300), hi(-1e300);
+    for (const auto& q : m.positions) {
+        const glm::dvec3 w(M * glm::dvec4(glm::dvec3(q), 1.0));
+        lo = glm::min(lo, w);
+        hi = glm::max(hi, w);
+    }
+    const glm::dvec3 d = glm::max(glm::max(lo - p, p - hi), glm::dvec3(0.0));
+    return glm::length(d);
+}
+
 }  // namespace
 
 glm::dmat4 objectWorldFromObject(const scene::Object& o) {
@@ -186,6 +198,8 @@ struct Renderer::Impl {
     bool hasBackground = false;
     std::map<int, GLuint> productTextures;  // product index -> texture
     std::map<int, int> productUnits;        // product index -> texture unit
+    int meshUnit0 = 0;                      // the five glTF textures: meshUnit0 .. meshUnit0 + 4
+    int resolveUnit0 = 0;                   // the resolve's three inputs
     Target ss, out;
     GLuint emptyVao = 0;
     glm::dmat4 view{1.0}, proj{1.0}, viewProj{1.0};
@@ -278,7 +292,7 @@ struct Renderer::Impl {
         const int ci = productIndex({ProductKind::ggxChain, FilterKernel::ggx, 0, 0});
         glUniform1f(p.uniform("uChainMaxLod"), float(products->items[ci].levels.size() - 1));
         if (auto s = setShUniforms(p, 2); !s) return s;
-        // Texture units 16.. for the mesh's own textures.
+        // Texture units meshUnit0.. for the mesh's own textures.
         auto tex = [&](const char* sampler, int index, int unit) {
             const bool has = index >= 0 && index < static_cast<int>(gm.textures.size());
             glUniform1i(p.uniform(sampler), unit);
@@ -293,11 +307,11 @@ struct Renderer::Impl {
             setVec3(p, "uEmissive", {0, 0, 0});
             glUniform1f(p.uniform("uNormalScale"), 1.0f);
             glUniform1f(p.uniform("uOcclusionStrength"), 1.0f);
-            tex("uBaseColorTex", -1, 16);
-            tex("uMetalRoughTex", -1, 17);
-            tex("uNormalTex", -1, 18);
-            tex("uOcclusionTex", -1, 19);
-            tex("uEmissiveTex", -1, 20);
+            tex("uBaseColorTex", -1, meshUnit0 + 0);
+            tex("uMetalRoughTex", -1, meshUnit0 + 1);
+            tex("uNormalTex", -1, meshUnit0 + 2);
+            tex("uOcclusionTex", -1, meshUnit0 + 3);
+            tex("uEmissiveTex", -1, meshUnit0 + 4);
         } else {
             scene::MeshMaterial def;  // glTF's default material
             const scene::MeshMaterial& mm =
@@ -310,11 +324,11 @@ struct Renderer::Impl {
             setVec3(p, "uEmissive", mm.emissiveFactor);
             glUniform1f(p.uniform("uNormalScale"), float(mm.normalScale));
             glUniform1f(p.uniform("uOcclusionStrength"), float(mm.occlusionStrength));
-            tex("uBaseColorTex", mm.baseColorTexture, 16);
-            tex("uMetalRoughTex", mm.metallicRoughnessTexture, 17);
-            tex("uNormalTex", mm.normalTexture, 18);
-            tex("uOcclusionTex", mm.occlusionTexture, 19);
-            tex("uEmissiveTex", mm.emissiveTexture, 20);
+            tex("uBaseColorTex", mm.baseColorTexture, meshUnit0 + 0);
+            tex("uMetalRoughTex", mm.metallicRoughnessTexture, meshUnit0 + 1);
+            tex("uNormalTex", mm.normalTexture, meshUnit0 + 2);
+            tex("uOcclusionTex", mm.occlusionTexture, meshUnit0 + 3);
+            tex("uEmissiveTex", mm.emissiveTexture, meshUnit0 + 4);
         }
         return okStatus();
     }
@@ -373,20 +387,25 @@ struct Renderer::Impl {
     void camera() {
         const auto& c = setup.camera;
         view = glm::lookAt(c.position, c.target, c.up);
-        // Near and far planes from the objects' bounding spheres.
+        const double aspect = double(setup.width) / setup.height;
+        const double tanHalf = std::tan(glm::radians(c.fovYDeg) / 2.0);
+        // Far: the farthest bounding sphere. Near: a visible point at
+        // distance d from the camera lies at view depth >= d cos(corner
+        // angle), so the nearest box distance times that cosine (0.9 of it),
+        // at least 1e-3 of far (the camera inside a box): D32F then resolves
+        // depth to ~1e-7 d^2 / near.
         double nearD = 1e300, farD = 0.0;
         for (const DrawItem& it : items) {
             glm::dvec3 centre;
             double r;
             worldBounds(*it.mesh, it.worldFromObject, centre, r);
-            const double z = -(view * glm::dvec4(centre, 1.0)).z;
-            nearD = std::min(nearD, z - r);
-            farD = std::max(farD, z + r);
+            farD = std::max(farD, -(view * glm::dvec4(centre, 1.0)).z + r);
+            nearD = std::min(nearD, distanceToWorldBox(*it.mesh, it.worldFromObject, c.position));
         }
         if (!(farD > 0.0)) farD = 1.0;
         farD *= 1.01;
-        nearD = std::max(nearD * 0.99, farD * 1e-5);
-        const double aspect = double(setup.width) / setup.height;
+        const double cosCorner = 1.0 / std::sqrt(1.0 + tanHalf * tanHalf * (1.0 + aspect * aspect));
+        nearD = std::max(0.9 * cosCorner * nearD, farD * 1e-3);
         proj = glm::perspective(glm::radians(c.fovYDeg), aspect, nearD, farD);
         viewProj = proj * view;
     }
@@ -439,6 +458,13 @@ Result<std::unique_ptr<Renderer>> Renderer::create(Context& ctx, const RenderSet
         I.productTextures[static_cast<int>(k)] = tex;
         I.productUnits[static_cast<int>(k)] = unit++;
     }
+    I.meshUnit0 = unit;
+    I.resolveUnit0 = unit + 5;
+    GLint maxUnits = 0;
+    glGetIntegerv(GL_MAX_COMBINED_TEXTURE_IMAGE_UNITS, &maxUnits);
+    if (I.resolveUnit0 + 3 > maxUnits)
+        return makeError("renderer: " + std::to_string(products.items.size()) + " maps need more texture units than " +
+                         "the GL's " + std::to_string(maxUnits));
     if (auto s = ctx.checkErrors("product upload"); !s) return s.error();
 
     // Meshes.
@@ -636,15 +662,16 @@ Result<Frame> Renderer::render() {
         glBindFramebuffer(GL_FRAMEBUFFER, I.out.fbo);
         glViewport(0, 0, I.out.width, I.out.height);
         glUseProgram(I.resolve.id);
-        glActiveTexture(GL_TEXTURE0 + 24);
+        const int u0 = I.resolveUnit0;
+        glActiveTexture(GL_TEXTURE0 + u0);
         glBindTexture(GL_TEXTURE_2D, I.ss.color);
-        glActiveTexture(GL_TEXTURE0 + 25);
+        glActiveTexture(GL_TEXTURE0 + u0 + 1);
         glBindTexture(GL_TEXTURE_2D, I.ss.normalMask);
-        glActiveTexture(GL_TEXTURE0 + 26);
+        glActiveTexture(GL_TEXTURE0 + u0 + 2);
         glBindTexture(GL_TEXTURE_2D, I.ss.depthAov);
-        glUniform1i(I.resolve.uniform("uColor"), 24);
-        glUniform1i(I.resolve.uniform("uNormalMask"), 25);
-        glUniform1i(I.resolve.uniform("uDepth"), 26);
+        glUniform1i(I.resolve.uniform("uColor"), u0);
+        glUniform1i(I.resolve.uniform("uNormalMask"), u0 + 1);
+        glUniform1i(I.resolve.uniform("uDepth"), u0 + 2);
         glUniform1i(I.resolve.uniform("uSamples"), S.samples);
         glUniform1i(I.resolve.uniform("uAovs"), S.aovs ? 1 : 0);
         glBindVertexArray(I.emptyVao);
