@@ -35,11 +35,12 @@ field() { sed -n "s/.*\"$2\":\([0-9.e+-]*\).*/\1/p" <<< "$1"; }
 pbr=$(frame pbr)
 flat=$(frame flat)
 tp=$(field "$pbr" frame_seconds); tf=$(field "$flat" frame_seconds)
+tpm=$(field "$pbr" frame_seconds_min); tfm=$(field "$flat" frame_seconds_min)
 tri=$(field "$pbr" triangles)
 renderer=$(sed -n 's/.*"renderer":"\([^"]*\)".*/\1/p' <<< "$pbr")
 printf 'render: teapot %s triangles, 512x512, 1 spp, %s\n' "$tri" "$renderer"
-printf '  pbr   frame %.4f s (median of 15)\n' "$tp"
-printf '  flat  frame %.4f s (raster baseline)\n' "$tf"
+printf '  pbr   frame %.4f s (median of 15; fastest %.4f s)\n' "$tp" "$tpm"
+printf '  flat  frame %.4f s (raster baseline; fastest %.4f s)\n' "$tf" "$tfm"
 awk -v a="$tp" -v b="$tf" 'BEGIN { printf "  pbr / flat = %.2f\n", a / b }'
 
 t0=$(date +%s.%N)

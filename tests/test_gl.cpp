@@ -472,21 +472,30 @@ TEST(GlRender, WhiteFurnace) {
             m.multiscatter = ms;
             const SceneCase s = sphereScene(m, probe, 32);
             const Rendered r = render(s);
+            ASSERT_FALSE(r.frame.color.empty());
             int checked = 0;
+            double worst = 0, meanLoss = 0, meanWant = 0;
             for (int j = 0; j < 32; ++j)
                 for (int i = 0; i < 32; ++i) {
                     const Hit h = cameraHit(s.scene.camera, 32, 32, i + 0.5, j + 0.5);
                     if (!h.hit || h.edgeDistancePx <= 2.0) continue;
                     const float v = r.frame.color.at(i, j)[1];
+                    const auto ab = dfgIntegrate(std::max(glm::dot(h.n, h.v), 1e-4), p);
                     if (ms) {
                         ASSERT_NEAR(v, 1.0, 0.005) << "p " << p << " pixel " << i << "," << j;
+                        worst = std::max(worst, std::fabs(v - 1.0));
                     } else {
-                        const auto ab = dfgIntegrate(std::max(glm::dot(h.n, h.v), 1e-4), p);
                         ASSERT_NEAR(1.0 - v, 1.0 - (ab[0] + ab[1]), 0.01) << "p " << p << " pixel " << i << "," << j;
+                        worst = std::max(worst, std::fabs(v - (ab[0] + ab[1])));
                     }
+                    meanLoss += 1.0 - v;
+                    meanWant += 1.0 - (ab[0] + ab[1]);
                     ++checked;
                 }
             EXPECT_GT(checked, 300);
+            // The figures the issue asks for (README, issue note).
+            std::printf("furnace white metal p=%.2f multiscatter %-3s: mean loss %.4f (1 - E_ss %.4f), max |error| %.1e over %d px\n",
+                        p, ms ? "on" : "off", meanLoss / checked, meanWant / checked, worst, checked);
         }
     }
 }

@@ -286,6 +286,7 @@ int runRender(const RenderArgs& a) {
         j["setup_seconds"] = setupSeconds;
         j["upload_seconds"] = renderer->uploadSeconds();
         j["frame_seconds"] = frameSeconds;
+        j["frame_seconds_min"] = sorted.front();
         j["frames"] = frameTimes.size();
         j["total_seconds"] = since(t0);
         nlohmann::json maps = nlohmann::json::array();

@@ -1,5 +1,7 @@
 // Transforms a mesh vertex to clip space; passes world position, normal,
-// uv and tangent frame to the surface shader.
+// and (when the material reads textures: IBL_UV, IBL_TANGENT) uv and
+// tangent to the surface shader. Every varying costs llvmpipe setup per
+// triangle and interpolation per fragment, so unused ones are left out.
 #version 450 core
 layout(location = 0) in vec3 aPosition;
 layout(location = 1) in vec3 aNormal;
@@ -12,14 +14,22 @@ uniform mat3 uNormalWorldFromObject;  // inverse transpose of the upper 3x3
 
 out vec3 vWorldPos;
 out vec3 vNormal;
+#ifdef IBL_UV
 out vec2 vUv;
+#endif
+#ifdef IBL_TANGENT
 out vec4 vTangent;
+#endif
 
 void main() {
     vec4 p = uWorldFromObject * vec4(aPosition, 1.0);
     vWorldPos = p.xyz;
     vNormal = uNormalWorldFromObject * aNormal;
+#ifdef IBL_UV
     vUv = aUv;
+#endif
+#ifdef IBL_TANGENT
     vTangent = vec4(mat3(uWorldFromObject) * aTangent.xyz, aTangent.w);
+#endif
     gl_Position = uViewProj * p;
 }

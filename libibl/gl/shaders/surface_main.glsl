@@ -11,8 +11,12 @@
 // writes it disables the early depth test (every hidden fragment is shaded).
 in vec3 vWorldPos;
 in vec3 vNormal;
+#ifdef IBL_UV
 in vec2 vUv;
+#endif
+#ifdef IBL_TANGENT
 in vec4 vTangent;
+#endif
 
 uniform mat4 uViewProj;
 uniform vec3 uCameraPos;
@@ -48,11 +52,20 @@ void main() {
     if (!gl_FrontFacing) s.N = -s.N;
 #endif
     s.V = normalize(uCameraPos - s.P);
+#ifdef IBL_UV
     s.uv = vUv;
+#else
+    s.uv = vec2(0.0);
+#endif
+#ifdef IBL_TANGENT
     vec3 t = vTangent.xyz - s.N * dot(s.N, vTangent.xyz);
     float tl = length(t);
     s.T = tl > 1e-8 ? t / tl : vec3(0.0);
     s.B = (vTangent.w < 0.0 ? -1.0 : 1.0) * cross(s.N, s.T);
+#else
+    s.T = vec3(0.0);
+    s.B = vec3(0.0);
+#endif
     outColor = vec4(shade(s), 1.0);
     outNormalMask = vec4(s.N, 1.0);
     outDepth = vec4(-(uView * vec4(s.P, 1.0)).z, 0.0, 0.0, 1.0);

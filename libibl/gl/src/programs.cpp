@@ -83,7 +83,7 @@ Result<Program> link(const std::vector<GLuint>& shaders, const std::string& what
 
 Result<Program> buildProgram(const std::vector<std::string>& vertexFiles, const std::vector<std::string>& fragmentFiles,
                              const std::string& defines) {
-    auto v = compile(GL_VERTEX_SHADER, vertexFiles);
+    auto v = compile(GL_VERTEX_SHADER, vertexFiles, defines);
     if (!v) return v.error();
     auto f = compile(GL_FRAGMENT_SHADER, fragmentFiles, defines);
     if (!f) {

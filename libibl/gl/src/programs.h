@@ -20,7 +20,8 @@ struct Program {
 };
 
 // Compiles and links: each stage is the concatenation of the named files;
-// `defines` ("#define X\n" lines) go right after the first file's #version line.
+// `defines` ("#define X\n" lines) go right after the #version line of
+// both stages.
 // Errors carry the compiler's log (one line) and the file names.
 Result<Program> buildProgram(const std::vector<std::string>& vertexFiles, const std::vector<std::string>& fragmentFiles,
                              const std::string& defines = {});

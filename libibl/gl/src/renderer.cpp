@@ -258,6 +258,8 @@ struct Renderer::Impl {
         std::string defines = analytic ? "#define IBL_ANALYTIC_SPHERE 1\n" : "";
         for (int b = 0; b < 5; ++b)
             if (texMask & (1 << b)) defines += std::string("#define ") + kTextureDefines[b] + " 1\n";
+        if (texMask) defines += "#define IBL_UV 1\n";
+        if (texMask & 4) defines += "#define IBL_TANGENT 1\n";  // the normal map
         auto p = detail::buildProgram({"mesh_vert.glsl"}, fragmentFiles(k), defines);
         if (!p) return p.error();
         return &programs.emplace(std::make_tuple(k, analytic, texMask), *p).first->second;
