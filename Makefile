@@ -36,7 +36,7 @@ test-release: build
 test-asan: setup
 	@cmake -S . -B $(ASAN) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DIBL_SANITIZE=ON -DIBL_BUILD_BENCH=OFF $(CMAKE_FLAGS) >/dev/null
 	@cmake --build $(ASAN) -j $(JOBS) --target ibl_tests ibl_cli
-	@cd $(ASAN) && ASAN_OPTIONS=detect_leaks=1:fast_unwind_on_malloc=0 \
+	@cd $(ASAN) && ASAN_OPTIONS=detect_leaks=1 \
 	  LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp \
 	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	  ./tests/ibl_tests --gtest_brief=1 --gtest_filter='-$(ASAN_SKIP)'
