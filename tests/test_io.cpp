@@ -7,6 +7,10 @@
 // the build tree and checks that no temporary file is left there.
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+#include <sys/sysmacros.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -587,4 +591,98 @@ TEST_F(Io, FacesOfUnequalSizeAreRejected) {
     r = readProbe(path("sky_%s.exr"), Layout::faces);
     ASSERT_FALSE(r);
     EXPECT_NE(r.error().message.find("not square"), std::string::npos) << r.error().message;
+}
+
+// ---- output safety (io.h, "Outputs") -----------------------------------------
+
+namespace {
+bool isFifo(const std::string& p) { return fs::is_fifo(fs::symlink_status(p)); }
+
+}  // namespace
+
+TEST_F(Io, SpecialFilesAreNeverReplaced) {
+    const std::string fifo = path("fifo.exr");
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0666), 0);
+    auto w = writeImage(fifo, Image(4, 2, 3, 1.0f));
+    ASSERT_FALSE(w);
+    EXPECT_EQ(w.error().message, fifo + ": is a FIFO, not a regular file; only regular files are replaced");
+    EXPECT_TRUE(isFifo(fifo));
+    // A faces set with one special face writes none of them.
+    const std::string face = path("sky_py.exr");
+    ASSERT_EQ(::mkfifo(face.c_str(), 0666), 0);
+    auto f = writeProbe(path("sky_%s.exr"), facesStrip(4), Layout::faces);
+    ASSERT_FALSE(f);
+    EXPECT_EQ(f.error().message.rfind(face + ": is a FIFO", 0), 0u) << f.error().message;
+    EXPECT_EQ(listing(), (std::set<std::string>{"fifo.exr", "sky_py.exr"}));
+    // A character device made here when allowed (root): /dev/null's numbers.
+    const std::string dev = path("dev.exr");
+    if (::mknod(dev.c_str(), S_IFCHR | 0666, makedev(1, 3)) == 0) {
+        auto d = writeImage(dev, Image(4, 2, 3, 1.0f));
+        ASSERT_FALSE(d);
+        EXPECT_NE(d.error().message.find("is a character device"), std::string::npos) << d.error().message;
+        EXPECT_TRUE(fs::is_character_file(fs::symlink_status(dev)));
+    }
+    auto t = outputTarget(fifo);
+    ASSERT_FALSE(t);
+    EXPECT_EQ(t.error().message, w.error().message);
+}
+
+TEST_F(Io, SymbolicLinksAreFollowedToARegularFile) {
+    fs::create_directory(path("sub"));
+    const std::string target = path("sub/target.exr");
+    ASSERT_TRUE(writeImage(target, Image(4, 2, 3, 1.0f)));
+    fs::create_symlink("sub/target.exr", path("link.exr"));
+    auto t = outputTarget(path("link.exr"));
+    ASSERT_TRUE(t);
+    EXPECT_EQ(fs::path(*t), fs::canonical(target));
+    ASSERT_TRUE(writeImage(path("link.exr"), Image(4, 2, 3, 2.0f)));
+    EXPECT_TRUE(fs::is_symlink(path("link.exr")));
+    EXPECT_EQ(fs::read_symlink(path("link.exr")), fs::path("sub/target.exr"));
+    auto back = readImage(target);
+    ASSERT_TRUE(back);
+    EXPECT_EQ(back->image.pixels[0], 2.0f);
+    for (const auto& e : fs::recursive_directory_iterator(dir_))  // the temporary was in sub/, and is gone
+        EXPECT_EQ(e.path().filename().string().find(".tmp."), std::string::npos) << e.path();
+    // Links to a missing file, to a FIFO and to a folder are refused, and stay.
+    ASSERT_EQ(::mkfifo(path("fifo").c_str(), 0666), 0);
+    fs::create_symlink("fifo", path("fifolink.exr"));
+    fs::create_symlink("missing.exr", path("dangling.exr"));
+    fs::create_symlink("sub", path("dirlink.exr"));
+    auto a = writeImage(path("fifolink.exr"), Image(4, 2, 3));
+    ASSERT_FALSE(a);
+    EXPECT_EQ(a.error().message.rfind(path("fifolink.exr") + ": is a symbolic link to ", 0), 0u) << a.error().message;
+    EXPECT_NE(a.error().message.find("a FIFO"), std::string::npos) << a.error().message;
+    auto b = writeImage(path("dangling.exr"), Image(4, 2, 3));
+    ASSERT_FALSE(b);
+    EXPECT_NE(b.error().message.find("symbolic link to a missing file"), std::string::npos) << b.error().message;
+    auto c = writeImage(path("dirlink.exr"), Image(4, 2, 3));
+    ASSERT_FALSE(c);
+    EXPECT_NE(c.error().message.find("a folder"), std::string::npos) << c.error().message;
+    EXPECT_TRUE(isFifo(path("fifo")));
+    EXPECT_TRUE(fs::is_symlink(path("dangling.exr")));
+    EXPECT_FALSE(fs::exists(path("missing.exr")));
+    EXPECT_EQ(listing(), (std::set<std::string>{"sub", "link.exr", "fifo", "fifolink.exr", "dangling.exr", "dirlink.exr"}));
+}
+
+TEST_F(Io, EmptyNamesAndBadPatternsAreRefused) {
+    auto e = writeImage("", Image(4, 2, 3));
+    ASSERT_FALSE(e);
+    EXPECT_EQ(e.error().message, "the output file name is empty");
+    EXPECT_FALSE(writeProbe("", facesStrip(4), Layout::vstrip));
+    // Faces: "%%s" was written as "%px"...; mips: "%5d" and "%05d" were literal names.
+    auto f = writeProbe(path("f_%%s.exr"), facesStrip(4), Layout::faces);
+    ASSERT_FALSE(f);
+    EXPECT_EQ(f.error().message.rfind(path("f_%%s.exr") + ": unsupported '%%'", 0), 0u) << f.error().message;
+    const std::vector<Image> chain{Image(8, 4, 3, 1.0f), Image(4, 2, 3, 1.0f)};
+    for (const char* bad : {"m%5d.exr", "m%05d.exr", "m%x.exr", "m%.exr", "m%"}) {
+        auto m = writeProbeMips(path(bad), chain, Layout::latlong);
+        ASSERT_FALSE(m) << bad;
+        EXPECT_EQ(m.error().message.rfind(path(bad) + ": unsupported '%", 0), 0u) << m.error().message;
+    }
+    EXPECT_TRUE(listing().empty());
+    EXPECT_TRUE(checkOutputPattern("a_%s_%d.exr", true, true));
+    EXPECT_TRUE(checkOutputPattern("plain.exr", false, false));
+    EXPECT_FALSE(checkOutputPattern("a_%s.exr", false, true));
+    EXPECT_FALSE(checkOutputPattern("a_%d.exr", true, false));
+    EXPECT_FALSE(checkOutputPattern("a_%s%%.exr", true, false));
 }

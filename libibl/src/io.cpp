@@ -15,6 +15,7 @@
 
 #include <fcntl.h>
 #include <sys/mman.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -384,16 +385,70 @@ const char* pluginName(FileFormat f) {
 
 bool isExr(FileFormat f) { return f == FileFormat::exr || f == FileFormat::exrHalf; }
 
-// Output folder must exist and the target must not be a folder.
-Status checkOutputPath(const std::string& path) {
-    const fs::path p(path);
-    const fs::path folder = p.parent_path().empty() ? fs::path(".") : p.parent_path();
+constexpr const char* kEmptyOutputName = "the output file name is empty";
+
+// What a non-regular file is, for messages.
+const char* fileKind(mode_t mode) {
+    if (S_ISDIR(mode)) return "a folder";
+    if (S_ISCHR(mode)) return "a character device";
+    if (S_ISBLK(mode)) return "a block device";
+    if (S_ISFIFO(mode)) return "a FIFO";
+    if (S_ISSOCK(mode)) return "a socket";
+    if (S_ISLNK(mode)) return "a symbolic link";
+    return "not a regular file";
+}
+
+// The folder a file name is in ("." for a bare name).
+fs::path folderOf(const fs::path& p) { return p.parent_path().empty() ? fs::path(".") : p.parent_path(); }
+
+}  // namespace
+
+Result<std::string> outputTarget(const std::string& path) {
+    if (path.empty()) return makeError(kEmptyOutputName);
+    std::string target = path;
+    struct stat st {};
+    if (::lstat(path.c_str(), &st) == 0 && S_ISLNK(st.st_mode)) {
+        // Followed to the file it names; that file is what gets replaced.
+        std::error_code ec;
+        const fs::path resolved = fs::canonical(path, ec);
+        if (ec) return fileError(path, "is a symbolic link to a missing file (" + ec.message() + "); refusing to write through it");
+        target = resolved.string();
+        if (::stat(target.c_str(), &st) != 0 || !S_ISREG(st.st_mode))
+            return fileError(path, "is a symbolic link to " + target + ", " + fileKind(st.st_mode) +
+                                       "; only regular files are replaced");
+        return target;
+    }
+    const fs::path folder = folderOf(fs::path(path));
     std::error_code ec;
     if (!fs::is_directory(folder, ec))
         return fileError(path, "output folder '" + folder.string() + "' does not exist");
-    if (fs::is_directory(p, ec)) return fileError(path, "is a folder; cannot write an image over it");
+    if (::lstat(path.c_str(), &st) == 0) {
+        if (S_ISDIR(st.st_mode)) return fileError(path, "is a folder; cannot write an image over it");
+        if (!S_ISREG(st.st_mode))
+            return fileError(path, std::string("is ") + fileKind(st.st_mode) +
+                                       ", not a regular file; only regular files are replaced");
+    }
+    return target;
+}
+
+Status checkOutputPattern(const std::string& path, bool faces, bool levels) {
+    for (std::size_t p = path.find('%'); p != std::string::npos; p = path.find('%', p + 2)) {
+        const char next = p + 1 < path.size() ? path[p + 1] : '\0';
+        if (next == 's' && faces) continue;
+        if (next == 'd' && levels) continue;
+        const std::string seq = next ? path.substr(p, 2) : std::string("%");
+        if (next == 's') return fileError(path, "'%s' (the face names) applies only to a faces output");
+        if (next == 'd') return fileError(path, "'%d' (the level number) applies only to a mip chain written as one file per level");
+        const char* allowed = faces && levels ? "only %s and %d are replaced; no widths, flags or literal %"
+                              : faces         ? "only %s is replaced; no widths, flags or literal %"
+                              : levels        ? "only %d is replaced; no widths, flags or literal %"
+                                              : "this name takes no % sequences";
+        return fileError(path, "unsupported '" + seq + "' in the file name (" + allowed + ")");
+    }
     return okStatus();
 }
+
+namespace {
 
 // A uniquely named file ".<name>.tmp.XXXXXX" next to the target, removed on
 // destruction unless it was renamed onto the target.
@@ -676,8 +731,9 @@ Result<TempFile> writeTemp(const std::string& path, std::vector<Part> parts, Wri
         if (!t) return fileError(path, t.error().message);
         encode = *t;
     }
-    if (auto s = checkOutputPath(path); !s) return s.error();
-    auto tmp = TempFile::create(path);
+    auto target = outputTarget(path);
+    if (!target) return target.error();
+    auto tmp = TempFile::create(*target);
     if (!tmp) return tmp.error();
     for (Part& p : parts)
         if (!isExr(*fmt)) p.tags.envmap = nullptr;
@@ -722,11 +778,16 @@ Result<WriteReport> writeAll(const std::vector<FileJob>& jobs) {
         written.push_back(std::move(*tmp));
     }
     // Renames are the only step left; rename() fails for a folder in the
-    // way, so check that first to keep the set all-or-nothing.
-    for (const FileJob& job : jobs)
-        if (auto s = checkOutputPath(job.path); !s) return s.error();
+    // way and would replace a special file made meanwhile, so check the
+    // targets again first to keep the set all-or-nothing.
+    std::vector<std::string> targets;
+    for (const FileJob& job : jobs) {
+        auto target = outputTarget(job.path);
+        if (!target) return target.error();
+        targets.push_back(*target);
+    }
     for (std::size_t k = 0; k < jobs.size(); ++k) {
-        if (auto s = written[k].renameTo(jobs[k].path); !s) {
+        if (auto s = written[k].renameTo(targets[k]); !s) {
             if (k == 0) return s.error();
             return makeError(s.error().message + "; " + std::to_string(k) + " of " + std::to_string(jobs.size()) +
                              " files were already replaced");
@@ -738,6 +799,7 @@ Result<WriteReport> writeAll(const std::vector<FileJob>& jobs) {
 // The six face files of a vstrip image (pattern with %s).
 Status addFaceJobs(const std::string& pattern, const Image& img, const WriteOptions& opt, std::vector<FileJob>& jobs) {
     if (auto s = checkFacesPattern(pattern); !s) return s;
+    if (auto s = checkOutputPattern(pattern, true, false); !s) return s;
     if (auto s = checkLayoutSize(Layout::vstrip, img.width, img.height); !s)
         return fileError(pattern, "faces are written from a vstrip image: " + s.error().message);
     if (auto s = checkView(pattern, viewOf(img), img.pixels.size()); !s) return s;
@@ -834,6 +896,7 @@ std::optional<FileFormat> parseFileFormat(std::string_view name) {
 }
 
 Result<WriteReport> writeImage(const std::string& path, const Image& img, const WriteOptions& opt) {
+    if (path.empty()) return makeError(kEmptyOutputName);
     ensureIoSetup();
     try {
         auto tags = layoutTags(path, img, opt.layout);
@@ -847,6 +910,7 @@ Result<WriteReport> writeImage(const std::string& path, const Image& img, const 
 }
 
 Result<WriteReport> writeProbe(const std::string& path, const Image& img, Layout layout, const WriteOptions& opt) {
+    if (path.empty()) return makeError(kEmptyOutputName);
     if (layout != Layout::faces) {
         WriteOptions o = opt;
         o.layout = layout;
@@ -872,6 +936,7 @@ std::string mipLevelPath(const std::string& pattern, int level) {
 
 Result<WriteReport> writeProbeMips(const std::string& path, const std::vector<Image>& levels, Layout layout,
                                    const WriteOptions& opt, const std::vector<Metadata>& levelMetadata) {
+    if (path.empty()) return makeError(kEmptyOutputName);
     ensureIoSetup();
     try {
         if (levels.empty()) return fileError(path, "no mip levels to write");
@@ -885,6 +950,8 @@ Result<WriteReport> writeProbeMips(const std::string& path, const std::vector<Im
                 for (const auto& [key, value] : levelMetadata[k]) o.metadata[key] = value;
             return o;
         };
+        if (path.find('%') != std::string::npos)
+            if (auto s = checkOutputPattern(path, layout == Layout::faces, true); !s) return s.error();
         std::vector<FileJob> jobs;
         if (path.find("%d") != std::string::npos) {
             for (std::size_t k = 0; k < levels.size(); ++k)

@@ -9,6 +9,13 @@
 // OpenColorIO, with exposure). Outputs go to a temporary name in the target
 // folder and are renamed into place: a failed write leaves nothing behind and
 // never clobbers an existing file.
+//
+// Outputs (every write function):
+//   * Only regular files are replaced. A folder, device, FIFO or socket at
+//     the output path is refused before anything is written.
+//   * A symbolic link is followed: the file it points to (which must exist
+//     and be a regular file) is replaced atomically, and the link stays. A
+//     link to a missing file or to a special file is refused.
 #pragma once
 #include <cstdint>
 #include <optional>
@@ -63,6 +70,18 @@ struct WriteReport {
     std::uint64_t ldrClipped = 0;       // PNG values outside [0, 1] after encoding
     bool alphaDropped = false;          // the format (HDR) cannot store the image's alpha
 };
+
+// The file a write to `path` replaces: `path` itself, or for a symbolic
+// link the file it points to; an error naming `path` when the output is
+// refused (empty name, missing folder, a folder, a special file, a link to
+// a missing or special file). Writes check this themselves; callers use it
+// to refuse an output before heavy work.
+Result<std::string> outputTarget(const std::string& path);
+// Checks the %-sequences of an output name: "%s" only when `faces` (face
+// names), "%d" only when `levels` (mip level numbers); any other '%'
+// ("%%", "%5d", "%05d", "%x", a trailing '%') is an error naming the file.
+// Writes of faces and mip chains check their patterns with this.
+Status checkOutputPattern(const std::string& path, bool faces, bool levels);
 
 Result<WriteReport> writeImage(const std::string& path, const Image& img, const WriteOptions& opt = {});
 // Writes a probe; for `faces`, `path` is a pattern with "%s" and img is a vstrip.
