@@ -7,11 +7,13 @@
 // the build tree and checks that no temporary file is left there.
 #include <gtest/gtest.h>
 
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/sysmacros.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <csignal>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -598,6 +600,8 @@ TEST_F(Io, FacesOfUnequalSizeAreRejected) {
 namespace {
 bool isFifo(const std::string& p) { return fs::is_fifo(fs::symlink_status(p)); }
 
+// A noise image (poor compression): w x h RGB, > 1 byte per pixel in every format.
+Image noiseImage(int w, int h) { return randomImage(w, h, 3, 0.0f, 1.0f, 7); }
 }  // namespace
 
 TEST_F(Io, SpecialFilesAreNeverReplaced) {
@@ -685,4 +689,53 @@ TEST_F(Io, EmptyNamesAndBadPatternsAreRefused) {
     EXPECT_FALSE(checkOutputPattern("a_%s.exr", false, true));
     EXPECT_FALSE(checkOutputPattern("a_%d.exr", true, false));
     EXPECT_FALSE(checkOutputPattern("a_%s%%.exr", true, false));
+}
+
+// A file size limit (RLIMIT_FSIZE, SIGXFSZ ignored) fails writes with
+// EFBIG like a full disk: every format's write fails, names the file, keeps
+// the old file and leaves no temporary. (OpenImageIO's PNG writer ignored
+// this: a truncated PNG was renamed over the old one.)
+TEST_F(Io, WriteErrorsFailAndKeepTheOldFile) {
+    const Image small(8, 4, 3, 0.5f);
+    const Image big = noiseImage(512, 256);
+    struct {
+        const char* name;
+        FileFormat format;
+    } const kFiles[] = {{"old.png", FileFormat::png}, {"old.exr", FileFormat::exr},
+                        {"old_half.exr", FileFormat::exrHalf}, {"old.hdr", FileFormat::hdr}};
+    for (const auto& f : kFiles) {
+        WriteOptions o;
+        o.format = f.format;
+        ASSERT_TRUE(writeImage(path(f.name), small, o));
+    }
+    std::vector<std::string> before;
+    for (const auto& f : kFiles) before.push_back(readBytes(path(f.name)));
+
+    rlimit saved{};
+    ASSERT_EQ(::getrlimit(RLIMIT_FSIZE, &saved), 0);
+    auto oldHandler = std::signal(SIGXFSZ, SIG_IGN);
+    rlimit limited = saved;
+    limited.rlim_cur = 64 * 1024;  // the noise image is >= 256 KB in every format
+    ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &limited), 0);
+    std::vector<std::string> errors;
+    for (const auto& f : kFiles) {
+        WriteOptions o;
+        o.format = f.format;
+        auto w = writeImage(path(f.name), big, o);
+        errors.push_back(w ? std::string("(written)") : w.error().message);
+    }
+    auto m = writeProbeMips(path("chain.exr"), {big, noiseImage(256, 128)}, Layout::latlong);
+    ::setrlimit(RLIMIT_FSIZE, &saved);
+    std::signal(SIGXFSZ, oldHandler);
+
+    for (std::size_t k = 0; k < std::size(kFiles); ++k) {
+        EXPECT_EQ(errors[k], path(kFiles[k].name) + ": cannot write (File too large)");
+        EXPECT_EQ(readBytes(path(kFiles[k].name)), before[k]) << kFiles[k].name;
+    }
+    // A multi-part EXR is written by OpenEXR itself (OpenImageIO 2.4): its message.
+    ASSERT_FALSE(m);
+    EXPECT_EQ(m.error().message.rfind(path("chain.exr") + ": ", 0), 0u) << m.error().message;
+    EXPECT_NE(m.error().message.find("File too large"), std::string::npos) << m.error().message;
+    EXPECT_EQ(m.error().message.find(".tmp."), std::string::npos) << m.error().message;
+    EXPECT_EQ(listing(), (std::set<std::string>{"old.png", "old.exr", "old_half.exr", "old.hdr"}));
 }

@@ -10,7 +10,11 @@
 //
 // Every file is written under a temporary name in the target folder and
 // renamed into place (rename() is atomic within one file system), so a
-// failure never leaves a partial file or clobbers an existing one.
+// failure never leaves a partial file or clobbers an existing one. The
+// writers write through an IOProxy on our own descriptor, so every short
+// write (full disk, file size limit) is seen even where a plugin ignores
+// it (OpenImageIO's PNG writer does not check fclose); multi-part EXR files,
+// which OpenImageIO 2.4 writes by name, are read back instead.
 #include "ibl/io.h"
 
 #include <fcntl.h>
@@ -22,6 +26,7 @@
 #include <array>
 #include <atomic>
 #include <cassert>
+#include <cctype>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -37,6 +42,7 @@
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfMultiPartInputFile.h>
 #include <OpenEXR/ImfStandardAttributes.h>
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_reduce.h>
@@ -450,22 +456,39 @@ Status checkOutputPattern(const std::string& path, bool faces, bool levels) {
 
 namespace {
 
-// A uniquely named file ".<name>.tmp.XXXXXX" next to the target, removed on
-// destruction unless it was renamed onto the target.
+// A uniquely named file ".<name>.tmp.XXXXXX" next to the file it will
+// replace, open while it is written; removed on destruction unless it was
+// renamed onto its target.
 class TempFile {
 public:
     static Result<TempFile> create(const std::string& target);
-    TempFile(TempFile&& o) noexcept : path_(std::exchange(o.path_, {})) {}
+    TempFile(TempFile&& o) noexcept
+        : path_(std::exchange(o.path_, {})), fd_(std::exchange(o.fd_, -1)) {}
     TempFile& operator=(TempFile&&) = delete;
     ~TempFile() { discard(); }
     const std::string& path() const { return path_; }
+    int fd() const { return fd_; }
     void discard() {
-        if (path_.empty()) return;
-        std::error_code ec;
-        fs::remove(path_, ec);
+        closeFd();
+        if (!path_.empty()) ::unlink(path_.c_str());
         path_.clear();
     }
+    // After the writer: fsync, a size of at least `bytesWritten` (> 0),
+    // close. Errors have no file name.
+    Status finish(std::uint64_t bytesWritten) {
+        if (::fsync(fd_) != 0) return makeError(std::string("cannot flush the file to disk (") + std::strerror(errno) + ")");
+        struct stat st {};
+        if (::fstat(fd_, &st) != 0) return makeError(std::string("cannot check the written file (") + std::strerror(errno) + ")");
+        if (bytesWritten == 0 || st.st_size == 0) return makeError("the writer produced an empty file");
+        if (static_cast<std::uint64_t>(st.st_size) < bytesWritten)
+            return makeError("the written file is " + std::to_string(st.st_size) + " bytes, " +
+                             std::to_string(bytesWritten) + " were written");
+        const int fd = std::exchange(fd_, -1);
+        if (::close(fd) != 0) return makeError(std::string("cannot close the written file (") + std::strerror(errno) + ")");
+        return okStatus();
+    }
     Status renameTo(const std::string& target) {
+        closeFd();
         std::error_code ec;
         fs::rename(path_, target, ec);
         if (ec) return fileError(target, "cannot rename the finished file into place (" + ec.message() + ")");
@@ -474,8 +497,12 @@ public:
     }
 
 private:
-    explicit TempFile(std::string p) : path_(std::move(p)) {}
+    TempFile(std::string p, int fd) : path_(std::move(p)), fd_(fd) {}
+    void closeFd() {
+        if (fd_ >= 0) ::close(std::exchange(fd_, -1));
+    }
     std::string path_;
+    int fd_ = -1;
 };
 
 Result<TempFile> TempFile::create(const std::string& target) {
@@ -492,19 +519,70 @@ Result<TempFile> TempFile::create(const std::string& target) {
         // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on "." + str.
         std::string name(1, '.');
         name.append(p.filename().string()).append(".tmp.").append(suffix);
-        const fs::path tmp = p.parent_path() / name;
+        const fs::path tmp = folderOf(p) / name;
         // O_EXCL: never reuse another writer's file. Mode 0666 & ~umask, like
         // any new file (mkstemp would force 0600 on the final output).
-        const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-        if (fd >= 0) {
-            ::close(fd);
-            return TempFile(tmp.string());
-        }
+        const int fd = ::open(tmp.c_str(), O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+        if (fd >= 0) return TempFile(tmp.string(), fd);
         lastErrno = errno;
         if (lastErrno != EEXIST) break;
     }
     return fileError(target, std::string("cannot create a file in its folder (") + std::strerror(lastErrno) + ")");
 }
+
+// The writers' output: positioned writes on the temporary's descriptor, every
+// failure recorded (OpenImageIO plugins do not all check theirs).
+class CheckedFileProxy final : public OIIO::Filesystem::IOProxy {
+public:
+    CheckedFileProxy(const std::string& name, int fd) : IOProxy(name, Write), fd_(fd) {}
+    const char* proxytype() const override { return "ibl-checked-file"; }
+    size_t write(const void* buf, size_t size) override {
+        const size_t n = pwrite(buf, size, m_pos);
+        m_pos += static_cast<int64_t>(n);
+        return n;
+    }
+    size_t pwrite(const void* buf, size_t size, int64_t offset) override {
+        const char* p = static_cast<const char*>(buf);
+        size_t done = 0;
+        while (done < size) {
+            const ssize_t w = ::pwrite(fd_, p + done, size - done, static_cast<off_t>(offset + done));
+            if (w < 0 && errno == EINTR) continue;
+            if (w <= 0) {
+                fail(w < 0 ? errno : EIO);
+                break;
+            }
+            done += static_cast<size_t>(w);
+        }
+        std::uint64_t e = end_.load();
+        const std::uint64_t reached = static_cast<std::uint64_t>(offset) + done;
+        while (reached > e && !end_.compare_exchange_weak(e, reached)) {}
+        return done;
+    }
+    size_t read(void* buf, size_t size) override {
+        const size_t n = pread(buf, size, m_pos);
+        m_pos += static_cast<int64_t>(n);
+        return n;
+    }
+    size_t pread(void* buf, size_t size, int64_t offset) override {
+        const ssize_t r = ::pread(fd_, buf, size, static_cast<off_t>(offset));
+        return r < 0 ? 0 : static_cast<size_t>(r);
+    }
+    size_t size() const override {
+        struct stat st {};
+        return ::fstat(fd_, &st) == 0 ? static_cast<size_t>(st.st_size) : 0;
+    }
+    int failure() const { return errno_.load(); }  // the first errno, 0 when every write succeeded
+    std::uint64_t bytesReached() const { return end_.load(); }
+
+private:
+    void fail(int e) {
+        int none = 0;
+        if (errno_.compare_exchange_strong(none, e)) error(std::strerror(e));  // once: error() is not thread-safe
+    }
+    int fd_;
+    std::atomic<int> errno_{0};
+    std::atomic<std::uint64_t> end_{0};
+};
 
 // ---- writing: pixels ---------------------------------------------------------
 
@@ -666,15 +744,48 @@ struct Part {
     std::string name;  // part name (multi-part EXR)
 };
 
-// Writes the parts into the file `tmp` (already created); several parts make
+// Reads back the headers and offset tables of a written multi-part EXR: all
+// `parts` there and complete (a lost write leaves offsets unset).
+Status checkExrParts(const std::string& file, int parts) {
+    try {
+        Imf::MultiPartInputFile in(file.c_str());
+        if (in.parts() != parts)
+            return makeError("the written file has " + std::to_string(in.parts()) + " parts, not " + std::to_string(parts));
+        for (int k = 0; k < parts; ++k)
+            if (!in.partComplete(k)) return makeError("the written file is incomplete (part " + std::to_string(k) + ")");
+    } catch (const std::exception& e) {
+        return makeError(std::string("the written file does not read back (") + e.what() + ")");
+    }
+    return okStatus();
+}
+
+// Writes the parts into the temporary file `tmp`; several parts make
 // a multi-part EXR (OpenEXR needs unique part names and one display window,
-// the first part's). Errors have no file name.
-Status writePixels(const std::string& tmp, const std::vector<Part>& parts, FileFormat fmt,
+// the first part's). Every write is checked (CheckedFileProxy), then the file
+// is flushed to disk and its size checked. Errors have no file name.
+Status writePixels(TempFile& tmp, const std::vector<Part>& parts, FileFormat fmt,
                    const detail::ColorTransform* encode, WriteStats& stats) {
     // Radiance HDR has no alpha: the colour is written, the loss reported.
     auto fileChannels = [&](const Part& p) { return fmt == FileFormat::hdr ? 3 : p.view.channels; };
     auto out = OIIO::ImageOutput::create(pluginName(fmt));
     if (!out) return makeError("no OpenImageIO writer for " + std::string(pluginName(fmt)));
+    if (!out->supports("ioproxy")) return makeError("the OpenImageIO writer for " + std::string(pluginName(fmt)) +
+                                                    " cannot write through a checked file");
+    CheckedFileProxy proxy(tmp.path(), tmp.fd());
+    // Written problems come first: a short write makes the plugin fail with a
+    // vaguer message ("PNG library error"). Messages name the output, not the
+    // temporary (the caller prefixes the output's name).
+    auto failed = [&](std::string pluginError) {
+        if (proxy.failure()) return makeError(std::string("cannot write (") + std::strerror(proxy.failure()) + ")");
+        for (std::size_t at; (at = pluginError.find(tmp.path())) != std::string::npos;)
+            pluginError.replace(at, tmp.path().size(), "(its temporary file)");
+        return makeError(pluginError);
+    };
+    // OpenImageIO 2.4 writes a multi-part EXR by name (OpenEXR's own stream;
+    // the proxy is ignored): its write errors are OpenEXR's, and the file is
+    // read back below, so an unchecked last flush cannot pass unseen.
+    const bool proxied = parts.size() == 1;
+    if (proxied) out->set_ioproxy(&proxy);
     std::vector<OIIO::ImageSpec> specs;
     for (const Part& p : parts) {
         stats.alphaDropped = stats.alphaDropped || fileChannels(p) < p.view.channels;
@@ -684,24 +795,26 @@ Status writePixels(const std::string& tmp, const std::vector<Part>& parts, FileF
         specs.back().full_width = parts.front().view.width;
         specs.back().full_height = parts.front().view.height;
     }
-    const bool opened = parts.size() == 1 ? out->open(tmp, specs.front())
-                                          : out->open(tmp, static_cast<int>(specs.size()), specs.data());
-    if (!opened) return makeError(out->geterror());
+    const bool opened = parts.size() == 1 ? out->open(tmp.path(), specs.front())
+                                          : out->open(tmp.path(), static_cast<int>(specs.size()), specs.data());
+    if (!opened) return failed(out->geterror());
     for (std::size_t k = 0; k < parts.size(); ++k) {
-        if (k > 0 && !out->open(tmp, specs[k], OIIO::ImageOutput::AppendSubimage)) return makeError(out->geterror());
+        if (k > 0 && !out->open(tmp.path(), specs[k], OIIO::ImageOutput::AppendSubimage)) return failed(out->geterror());
         const Part& p = parts[k];
         Status s = fmt == FileFormat::exrHalf ? writeHalfRows(*out, p.view, stats)
                    : fmt == FileFormat::png   ? writePngRows(*out, p.view, *encode, p.opt.exposure, stats)
                                               : writeFloatRows(*out, p.view, fileChannels(p));
-        if (!s) return s;
+        if (!s) return failed(s.error().message);
+        if (proxy.failure()) return failed({});
     }
-    if (!out->close()) return makeError(out->geterror());
+    if (!out->close()) return failed(out->geterror());
     // OpenImageIO 2.4's EXR writer finishes environment-map files only when
     // the ImageOutput is destroyed, so destroy it before checking the result.
     out.reset();
-    std::error_code ec;
-    if (fs::file_size(tmp, ec) == 0 || ec) return makeError("the writer produced an empty file");
-    return okStatus();
+    if (proxy.failure()) return failed({});
+    if (proxied) return tmp.finish(proxy.bytesReached());
+    if (auto s = checkExrParts(tmp.path(), static_cast<int>(parts.size())); !s) return failed(s.error().message);
+    return tmp.finish(1);
 }
 
 Status checkView(const std::string& path, const ImageView& v, std::size_t available) {
@@ -737,7 +850,7 @@ Result<TempFile> writeTemp(const std::string& path, std::vector<Part> parts, Wri
     if (!tmp) return tmp.error();
     for (Part& p : parts)
         if (!isExr(*fmt)) p.tags.envmap = nullptr;
-    if (auto s = writePixels(tmp->path(), parts, *fmt, encode ? &*encode : nullptr, stats); !s)
+    if (auto s = writePixels(*tmp, parts, *fmt, encode ? &*encode : nullptr, stats); !s)
         return fileError(path, s.error().message);  // tmp removed by its destructor
     return std::move(*tmp);
 }

@@ -16,6 +16,11 @@
 //   * A symbolic link is followed: the file it points to (which must exist
 //     and be a regular file) is replaced atomically, and the link stays. A
 //     link to a missing file or to a special file is refused.
+//   * The temporary file is ".<name>.tmp.<6 random characters>" in the
+//     folder of the file replaced. Every byte the writer hands over is
+//     checked (a full disk or a file size limit fails the write), the file
+//     is fsync'ed and its size checked before the rename; a failure removes
+//     it and leaves the old file untouched.
 #pragma once
 #include <cstdint>
 #include <optional>
