@@ -7,6 +7,8 @@
 // the build tree and checks that no temporary file is left there.
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
+#include <sys/file.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/sysmacros.h>
@@ -600,6 +602,14 @@ TEST_F(Io, FacesOfUnequalSizeAreRejected) {
 namespace {
 bool isFifo(const std::string& p) { return fs::is_fifo(fs::symlink_status(p)); }
 
+// A pid no process has: above the kernel's pid_max.
+long deadPid() {
+    std::ifstream f("/proc/sys/kernel/pid_max");
+    long maxPid = 4194304;
+    f >> maxPid;
+    return maxPid + 1;
+}
+
 // A noise image (poor compression): w x h RGB, > 1 byte per pixel in every format.
 Image noiseImage(int w, int h) { return randomImage(w, h, 3, 0.0f, 1.0f, 7); }
 }  // namespace
@@ -738,4 +748,28 @@ TEST_F(Io, WriteErrorsFailAndKeepTheOldFile) {
     EXPECT_NE(m.error().message.find("File too large"), std::string::npos) << m.error().message;
     EXPECT_EQ(m.error().message.find(".tmp."), std::string::npos) << m.error().message;
     EXPECT_EQ(listing(), (std::set<std::string>{"old.png", "old.exr", "old_half.exr", "old.hdr"}));
+}
+
+TEST_F(Io, StaleTemporariesOfDeadWritersAreRemoved) {
+    const std::string dead = std::to_string(deadPid());
+    const std::string live = std::to_string(::getpid());
+    const std::vector<std::string> kept = {
+        ".out.exr.tmp." + live + ".abc123",    // a live process (this one)
+        ".out.exr.tmp.abc123",                 // no pid: owner unknown (older versions)
+        ".other.exr.tmp." + dead + ".abc123",  // another output's
+        ".out.exr.tmp." + dead + ".locked",    // locked: a writer elsewhere holds it
+    };
+    const std::string stale = ".out.exr.tmp." + dead + ".def456";
+    for (const std::string& n : kept) writeBytes(path(n), "x");
+    writeBytes(path(stale), "x");
+    const int lockFd = ::open(path(kept.back()).c_str(), O_RDONLY);
+    ASSERT_GE(lockFd, 0);
+    ASSERT_EQ(::flock(lockFd, LOCK_EX), 0);
+    ASSERT_TRUE(writeImage(path("out.exr"), Image(4, 2, 3, 1.0f)));
+    ::close(lockFd);
+    EXPECT_FALSE(fs::exists(path(stale)));
+    std::set<std::string> want(kept.begin(), kept.end());
+    want.insert("out.exr");
+    EXPECT_EQ(listing(), want);
+    for (const std::string& n : kept) fs::remove(path(n));  // the fixture refuses leftover temporaries
 }

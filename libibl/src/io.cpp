@@ -18,6 +18,9 @@
 #include "ibl/io.h"
 
 #include <fcntl.h>
+#include <limits.h>
+#include <signal.h>
+#include <sys/file.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -407,7 +410,42 @@ const char* fileKind(mode_t mode) {
 // The folder a file name is in ("." for a bare name).
 fs::path folderOf(const fs::path& p) { return p.parent_path().empty() ? fs::path(".") : p.parent_path(); }
 
+// ---- the temporaries being written, for signal handlers ---------------------
+
+// A fixed table (no allocation in the handler): state 0 free, 1 being
+// filled, 2 holds a path the handler may unlink. std::atomic<int> is
+// lock-free, so reading it in a handler is async-signal-safe.
+struct TempSlot {
+    std::atomic<int> state{0};
+    char path[PATH_MAX];
+};
+constexpr int kTempSlots = 256;
+TempSlot gTempSlots[kTempSlots];
+
+// The slot holding `path`, or -1 when the table is full or the name too long
+// (the file is then left to the stale-temporary cleanup of a later run).
+int registerTemp(const std::string& path) {
+    if (path.size() >= PATH_MAX) return -1;
+    for (int k = 0; k < kTempSlots; ++k) {
+        int expected = 0;
+        if (!gTempSlots[k].state.compare_exchange_strong(expected, 1)) continue;
+        std::memcpy(gTempSlots[k].path, path.c_str(), path.size() + 1);
+        gTempSlots[k].state.store(2, std::memory_order_release);
+        return k;
+    }
+    return -1;
+}
+
+void unregisterTemp(int slot) {
+    if (slot >= 0) gTempSlots[slot].state.store(0, std::memory_order_release);
+}
+
 }  // namespace
+
+void removeWriteTemporaries() noexcept {
+    for (TempSlot& s : gTempSlots)
+        if (s.state.load(std::memory_order_acquire) == 2) ::unlink(s.path);
+}
 
 Result<std::string> outputTarget(const std::string& path) {
     if (path.empty()) return makeError(kEmptyOutputName);
@@ -456,14 +494,49 @@ Status checkOutputPattern(const std::string& path, bool faces, bool levels) {
 
 namespace {
 
-// A uniquely named file ".<name>.tmp.XXXXXX" next to the file it will
-// replace, open while it is written; removed on destruction unless it was
-// renamed onto its target.
+// True when `rest` (what follows ".<name>.tmp.") is "<pid>.<6 alnum>";
+// sets pid.
+bool parseTempSuffix(const std::string& rest, long& pid) {
+    const std::size_t dot = rest.find('.');
+    if (dot == 0 || dot == std::string::npos || dot > 10 || rest.size() != dot + 7) return false;
+    pid = 0;
+    for (std::size_t k = 0; k < dot; ++k) {
+        if (!std::isdigit(static_cast<unsigned char>(rest[k]))) return false;
+        pid = pid * 10 + (rest[k] - '0');
+    }
+    for (std::size_t k = dot + 1; k < rest.size(); ++k)
+        if (!std::isalnum(static_cast<unsigned char>(rest[k]))) return false;
+    return pid > 0;
+}
+
+// Removes the temporaries of `target` left by writers that died: the pid in
+// the name is not a live process and no process holds the file's lock (io.h).
+void removeStaleTemps(const fs::path& target) {
+    const std::string prefix = "." + target.filename().string() + ".tmp.";
+    std::error_code ec;
+    for (fs::directory_iterator it(folderOf(target), ec), end; !ec && it != end; it.increment(ec)) {
+        const std::string name = it->path().filename().string();
+        long pid = 0;
+        if (name.rfind(prefix, 0) != 0 || !parseTempSuffix(name.substr(prefix.size()), pid)) continue;
+        if (pid > INT_MAX || ::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;  // alive (or unknown)
+        // O_NONBLOCK | O_NOFOLLOW: never wait on a FIFO, never follow a link.
+        const int fd = ::open(it->path().c_str(), O_RDONLY | O_NONBLOCK | O_NOFOLLOW | O_CLOEXEC);
+        if (fd < 0) continue;
+        struct stat st {};
+        if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && ::flock(fd, LOCK_EX | LOCK_NB) == 0)
+            ::unlink(it->path().c_str());
+        ::close(fd);
+    }
+}
+
+// A uniquely named file ".<name>.tmp.<pid>.XXXXXX" next to the file it will
+// replace, open and locked (flock) while it is written, listed for the signal
+// handler; removed on destruction unless it was renamed onto its target.
 class TempFile {
 public:
     static Result<TempFile> create(const std::string& target);
     TempFile(TempFile&& o) noexcept
-        : path_(std::exchange(o.path_, {})), fd_(std::exchange(o.fd_, -1)) {}
+        : path_(std::exchange(o.path_, {})), fd_(std::exchange(o.fd_, -1)), slot_(std::exchange(o.slot_, -1)) {}
     TempFile& operator=(TempFile&&) = delete;
     ~TempFile() { discard(); }
     const std::string& path() const { return path_; }
@@ -472,6 +545,7 @@ public:
         closeFd();
         if (!path_.empty()) ::unlink(path_.c_str());
         path_.clear();
+        unregisterTemp(std::exchange(slot_, -1));
     }
     // After the writer: fsync, a size of at least `bytesWritten` (> 0),
     // close. Errors have no file name.
@@ -493,20 +567,25 @@ public:
         fs::rename(path_, target, ec);
         if (ec) return fileError(target, "cannot rename the finished file into place (" + ec.message() + ")");
         path_.clear();
+        unregisterTemp(std::exchange(slot_, -1));
         return okStatus();
     }
 
 private:
-    TempFile(std::string p, int fd) : path_(std::move(p)), fd_(fd) {}
+    TempFile(std::string p, int fd) : path_(std::move(p)), fd_(fd), slot_(registerTemp(path_)) {}
     void closeFd() {
         if (fd_ >= 0) ::close(std::exchange(fd_, -1));
     }
     std::string path_;
     int fd_ = -1;
+    int slot_ = -1;
 };
 
 Result<TempFile> TempFile::create(const std::string& target) {
-    const fs::path p(target);
+    std::error_code ec;
+    const fs::path p = fs::absolute(target, ec);  // the signal handler may run after a chdir
+    if (ec) return fileError(target, "cannot name a file in its folder (" + ec.message() + ")");
+    removeStaleTemps(p);
     static std::atomic<unsigned> counter{0};
     std::mt19937_64 rng(std::random_device{}() ^ (static_cast<std::uint64_t>(::getpid()) << 32) ^
                         counter.fetch_add(1) ^
@@ -518,12 +597,15 @@ Result<TempFile> TempFile::create(const std::string& target) {
         for (char& c : suffix) c = kAlnum[rng() % (sizeof(kAlnum) - 1)];
         // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on "." + str.
         std::string name(1, '.');
-        name.append(p.filename().string()).append(".tmp.").append(suffix);
+        name.append(p.filename().string()).append(".tmp.").append(std::to_string(::getpid())).append(".").append(suffix);
         const fs::path tmp = folderOf(p) / name;
         // O_EXCL: never reuse another writer's file. Mode 0666 & ~umask, like
         // any new file (mkstemp would force 0600 on the final output).
         const int fd = ::open(tmp.c_str(), O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-        if (fd >= 0) return TempFile(tmp.string(), fd);
+        if (fd >= 0) {
+            ::flock(fd, LOCK_EX | LOCK_NB);  // ours, just created: marks it owned (io.h)
+            return TempFile(tmp.string(), fd);
+        }
         lastErrno = errno;
         if (lastErrno != EEXIST) break;
     }

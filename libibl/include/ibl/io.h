@@ -16,11 +16,20 @@
 //   * A symbolic link is followed: the file it points to (which must exist
 //     and be a regular file) is replaced atomically, and the link stays. A
 //     link to a missing file or to a special file is refused.
-//   * The temporary file is ".<name>.tmp.<6 random characters>" in the
+//   * The temporary file is ".<name>.tmp.<pid>.<6 random characters>" in the
 //     folder of the file replaced. Every byte the writer hands over is
-//     checked (a full disk or a file size limit fails the write), the file
+//     checked (a full disk or a file size limit fails the write; a
+//     multi-part EXR, which OpenEXR writes by name, is read back), the file
 //     is fsync'ed and its size checked before the rename; a failure removes
 //     it and leaves the old file untouched.
+//   * Stale temporaries: before writing NAME, temporaries of NAME whose
+//     process (the <pid> in the name) is not alive, and which no process
+//     holds locked (the writer holds an flock on its temporary while it
+//     writes; this covers writers on other hosts of a shared folder), are
+//     removed. Temporaries without a pid (older versions) are left alone.
+//   * Signals: removeWriteTemporaries() removes the temporaries being
+//     written; the CLI calls it from its SIGINT/SIGTERM/SIGHUP/SIGXFSZ
+//     handler (the library installs no handler).
 #pragma once
 #include <cstdint>
 #include <optional>
@@ -87,6 +96,12 @@ Result<std::string> outputTarget(const std::string& path);
 // ("%%", "%5d", "%05d", "%x", a trailing '%') is an error naming the file.
 // Writes of faces and mip chains check their patterns with this.
 Status checkOutputPattern(const std::string& path, bool faces, bool levels);
+// Removes every temporary file this process is writing (async-signal-safe:
+// unlink() only, no allocation or lock), for a fatal-signal handler. The
+// write functions keep a fixed table of 256 temporary names (of at most
+// PATH_MAX bytes); a temporary beyond it is not removed on a signal, and a
+// later write of the same name removes it as stale.
+void removeWriteTemporaries() noexcept;
 
 Result<WriteReport> writeImage(const std::string& path, const Image& img, const WriteOptions& opt = {});
 // Writes a probe; for `faces`, `path` is a pattern with "%s" and img is a vstrip.
