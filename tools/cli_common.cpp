@@ -86,6 +86,7 @@ FileFormat parseFormatOption(const std::string& text) {
 }
 
 FileFormat outputFormat(const std::string& path, const std::string& formatOption) {
+    if (path.empty()) usageError("OUT: the output file name is empty");
     if (!formatOption.empty()) return parseFormatOption(formatOption);
     std::string ext = extensionOf(path);
     if (ext == ".exr") return FileFormat::exr;
@@ -168,18 +169,32 @@ void checkNotSameFile(const std::string& in, Layout inLayout, const std::string&
         }
 }
 
-void checkOutputFolder(const std::string& out, Layout outLayout) {
-    if (outLayout == Layout::faces && !hasFacePattern(out))
+void checkOutputFolder(const std::string& out, Layout outLayout, int mipLevels) {
+    if (out.empty()) usageError("OUT: the output file name is empty");
+    const bool faces = outLayout == Layout::faces;
+    const bool levels = mipLevels > 0;
+    if (faces && !hasFacePattern(out))
         usageError(out + ": a faces output needs a name pattern with %s (replaced by px nx py ny pz nz)");
-    for (const std::string& o : probeFiles(out, outLayout)) {
-        fs::path parent = fs::path(o).parent_path();
-        if (parent.empty()) parent = ".";
-        std::error_code ec;
-        if (!fs::is_directory(parent, ec)) inputError(o + ": the folder '" + parent.string() + "' does not exist");
-        if (::access(parent.c_str(), W_OK) != 0)
-            inputError(o + ": the folder '" + parent.string() + "' is not writable");
-        if (fs::is_directory(o, ec)) inputError(o + ": is a folder");
+    check(checkOutputPattern(out, faces, levels), kExitUsage);
+    std::vector<std::string> names;
+    if (levels && out.find("%d") != std::string::npos) {
+        for (int k = 0; k < mipLevels; ++k) names.push_back(mipLevelPath(out, k));
+    } else {
+        names.push_back(out);
     }
+    for (const std::string& name : names)
+        for (const std::string& o : probeFiles(name, outLayout)) {
+            fs::path parent = fs::path(o).parent_path();
+            if (parent.empty()) parent = ".";
+            std::error_code ec;
+            if (!fs::is_directory(parent, ec)) inputError(o + ": the folder '" + parent.string() + "' does not exist");
+            if (fs::is_directory(o, ec)) inputError(o + ": is a folder");
+            const std::string target = unwrap(outputTarget(o));
+            parent = fs::path(target).parent_path();
+            if (parent.empty()) parent = ".";
+            if (::access(parent.c_str(), W_OK) != 0)
+                inputError(o + ": the folder '" + parent.string() + "' is not writable");
+        }
 }
 
 // ---- progress ----

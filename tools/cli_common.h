@@ -117,8 +117,13 @@ std::vector<std::string> probeFiles(const std::string& path, Layout layout);
 bool hasFacePattern(const std::string& path);
 // Usage error when an output file would be (or be reached through) an input.
 void checkNotSameFile(const std::string& in, Layout inLayout, const std::string& out, Layout outLayout);
-// Fails early (before heavy work) when the output's folder is missing or not writable.
-void checkOutputFolder(const std::string& out, Layout outLayout);
+// Refuses an output before heavy work. Usage errors: an empty name, and any
+// '%' in it except "%s" for a faces output and "%d" for a mip chain written
+// one file per level (mipLevels > 0; then every level's files are checked).
+// Failures (exit 1): a missing or unwritable folder, a folder, device, FIFO
+// or socket at the output, a symbolic link to a missing or special file (a
+// link to a regular file is followed: io.h, "Outputs").
+void checkOutputFolder(const std::string& out, Layout outLayout, int mipLevels = 0);
 
 // ---- progress ----
 // A "\r label  42%" line on stderr for work that lasts over ~1 s, throttled to

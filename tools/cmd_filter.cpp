@@ -180,7 +180,7 @@ int runFilter(const FilterArgs& a) {
     const FileFormat format = outputFormat(a.out, a.format);
     const MipArgs mips = parseMipArgs(a, o.kernel, to, format);
     if (mips.levels > 0) {
-        checkOutputFolder(a.out, to);
+        checkOutputFolder(a.out, to, mips.levels);
         return runFilterChain(a, o, mips, to, format, from, size);
     }
     Layout inGuess = from.value_or(hasFacePattern(a.in) ? Layout::faces : Layout::latlong);

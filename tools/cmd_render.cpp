@@ -110,6 +110,8 @@ int runRender(const RenderArgs& a) {
         usageError("--exposure and --tonemap apply to PNG output only (EXR is linear radiance)");
     const Aovs aovs = parseAovs(a.aov);
     checkOutputFolder(a.out, Layout::latlong);
+    for (const auto& [on, name] : {std::pair{aovs.normal, "normal"}, {aovs.depth, "depth"}, {aovs.mask, "mask"}})
+        if (on) checkOutputFolder(aovPath(a.out, name), Layout::latlong);
 
     scene::Scene sc = unwrap(scene::loadScene(a.scene));
     if (a.width) sc.image.width = *a.width;
