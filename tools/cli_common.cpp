@@ -6,8 +6,10 @@
 #include <algorithm>
 #include <cctype>
 #include <charconv>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <system_error>
 
@@ -195,6 +197,14 @@ void checkOutputFolder(const std::string& out, Layout outLayout, int mipLevels) 
             if (::access(parent.c_str(), W_OK) != 0)
                 inputError(o + ": the folder '" + parent.string() + "' is not writable");
         }
+}
+
+void flushStdout() {
+    errno = 0;
+    if (std::fflush(stdout) == 0 && !std::ferror(stdout)) return;
+    const int e = errno;
+    std::clearerr(stdout);
+    inputError(std::string("cannot write to standard output") + (e ? std::string(" (") + std::strerror(e) + ")" : ""));
 }
 
 // ---- progress ----

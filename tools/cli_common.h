@@ -125,6 +125,12 @@ void checkNotSameFile(const std::string& in, Layout inLayout, const std::string&
 // link to a regular file is followed: io.h, "Outputs").
 void checkOutputFolder(const std::string& out, Layout outLayout, int mipLevels = 0);
 
+// ---- process ----
+// Flushes stdout and fails (exit 1, "cannot write to standard output (...)")
+// when anything written to it was lost: a full disk, /dev/full, a closed
+// pipe. main() calls it after every subcommand.
+void flushStdout();
+
 // ---- progress ----
 // A "\r label  42%" line on stderr for work that lasts over ~1 s, throttled to
 // ~10 updates a second; off when stderr is not a terminal or when quiet.

@@ -309,8 +309,7 @@ int runRender(const RenderArgs& a) {
                      a.out.c_str(), sc.image.width, sc.image.height, renderer->triangles(), products.items.size(),
                      setupSeconds, frameSeconds);
     }
-    if (std::fflush(stdout) != 0 || std::ferror(stdout)) inputError("cannot write to standard output");
-    return kExitOk;
+    return kExitOk;  // main() flushes and checks stdout (flushStdout)
 }
 
 }  // namespace

@@ -80,12 +80,20 @@ int parseAndRun(int argc, char** argv) {
         root.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
         nameFromParsed(root);
-        if (e.get_exit_code() == 0) return root.exit(e);  // --help, --version
+        if (e.get_exit_code() == 0) {  // --help, --version
+            const int code = root.exit(e);
+            flushStdout();
+            return code;
+        }
         return fail(kExitUsage, std::string(e.what()) + " (see --help)");
     }
     nameFromParsed(root);
     for (const Entry& e : entries)
-        if (e.app->parsed()) return e.action();
+        if (e.app->parsed()) {
+            const int code = e.action();
+            flushStdout();  // what a subcommand printed is part of its result
+            return code;
+        }
     return fail(kExitUsage, "no subcommand given (see --help)");
 }
 

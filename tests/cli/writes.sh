@@ -1,8 +1,8 @@
 # ibl writes (issue 16, "Writes"): only regular files are replaced (devices,
 # FIFOs and sockets refused before any work; a symbolic link is followed to
 # the regular file it names), write errors past a file size limit fail and
-# keep the old file, and empty names and bad %-patterns are usage errors
-# found before any work.
+# keep the old file, stdout errors fail, and empty names and bad
+# %-patterns are usage errors found before any work.
 # Needs no privileges; the device case uses mknod and is skipped (saying so)
 # where that is not allowed.
 source "$(dirname "$0")/lib.sh"
@@ -19,10 +19,22 @@ no_temps() {
 # full disk). An array, not a function: run and expect_error use timeout.
 LIMITED=(bash -c 'trap "" XFSZ; ulimit -f "$0"; exec "$@"')
 
+# expect_full CMD...: stdout on /dev/full gives exit 1 and one line on
+# stderr about standard output.
+expect_full() {
+    timeout "$TIMEOUT" "$@" >/dev/full 2>"$LOG/stderr"
+    RC=$?
+    [ $RC -eq 1 ] || die "exit $RC (expected 1) with stdout on /dev/full: $*"
+    [ "$(wc -l <"$LOG/stderr")" -eq 1 ] || die "stderr has $(wc -l <"$LOG/stderr") lines (expected 1): $*"
+    grep -q "^ibl[a-z ]*: cannot write to standard output" "$LOG/stderr" || die "no stdout error: $*"
+    ok "> /dev/full: '$(cat "$LOG/stderr")'"
+}
+
 step "inputs"
 make_constant c.exr 32x16 0.5
 oiiotool --pattern noise:type=uniform:min=0:max=1 512x256 3 -d float -o noise.exr >/dev/null ||
     die "oiiotool could not make noise.exr"
+printf 'nx,ny,nz,vx,vy,vz\n0,1,0,0,1,0\n' >q1.csv
 
 step "a device, FIFO or socket at the output is refused before any work and left as it is"
 if mknod dev.exr c 1 3 2>/dev/null; then  # a second /dev/null, inside the scratch folder
@@ -84,6 +96,23 @@ done
 expect_error 1 "cannot write (File too large)" "${LIMITED[@]}" 64 "$IBL" filter noise.exr "m_%d.exr" --kernel ggx --mips 3 --to latlong --size 512 --quiet
 expect_error 1 "File too large" "${LIMITED[@]}" 64 "$IBL" filter noise.exr chain.exr --kernel ggx --mips 3 --to latlong --size 512 --quiet
 expect_error 1 "cannot write (File too large)" "${LIMITED[@]}" 64 "$IBL" synth checker "f_%s.png" --to faces --size 256 --quiet
+
+step "stdout write errors: exit 1 and one line"
+expect_full "$IBL" info c.exr
+expect_full "$IBL" info c.exr --json
+expect_full "$IBL" sh c.exr
+expect_full "$IBL" sh c.exr --json
+expect_full "$IBL" integrate c.exr --normal 0,1,0 --quiet
+expect_full "$IBL" integrate c.exr --normal 0,1,0 --json --quiet
+expect_full "$IBL" integrate c.exr --queries q1.csv --quiet
+expect_full "$IBL" filter c.exr rep.exr --kernel phong --size 8 --report --quiet
+expect_full "$IBL" --help
+awk 'BEGIN { print "nx,ny,nz,vx,vy,vz"; for (k = 0; k < 3000; ++k) print "0,1,0,0,1,0" }' >q3000.csv
+"${LIMITED[@]}" 16 "$IBL" integrate c.exr --queries q3000.csv --quiet --method sh >lo.csv 2>"$LOG/stderr"
+RC=$?
+[ $RC -eq 1 ] && [ "$(wc -l <"$LOG/stderr")" -eq 1 ] && grep -q "cannot write to standard output (File too large)" "$LOG/stderr" ||
+    die "a CSV past the file size limit gave exit $RC: $(cat "$LOG/stderr")"
+ok "CSV of 3000 queries into a 16 KB limit: '$(cat "$LOG/stderr")'"
 
 step "empty output names and bad patterns are usage errors, found before the input is read"
 expect_error 2 "OUT: the output file name is empty" "$IBL" convert missing.exr "" --to latlong
