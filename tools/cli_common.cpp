@@ -1,6 +1,7 @@
 // Shared helpers of the `ibl` subcommands (see cli_common.h).
 #include "cli_common.h"
 
+#include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -205,6 +206,33 @@ void flushStdout() {
     const int e = errno;
     std::clearerr(stdout);
     inputError(std::string("cannot write to standard output") + (e ? std::string(" (") + std::strerror(e) + ")" : ""));
+}
+
+namespace {
+constexpr int kCleanupSignals[] = {SIGINT, SIGTERM, SIGHUP, SIGXFSZ};
+
+// Async-signal-safe: unlink() in removeWriteTemporaries, then raise(). With
+// SA_RESETHAND the action is already the default one; the raised signal is
+// blocked until the handler returns, then ends the process as the original
+// would have (the shell sees 128 + signal).
+void onFatalSignal(int sig) {
+    const int saved = errno;
+    ibl::removeWriteTemporaries();
+    ::raise(sig);
+    errno = saved;
+}
+}  // namespace
+
+void installSignalCleanup() {
+    for (int sig : kCleanupSignals) {
+        struct sigaction old {};
+        if (::sigaction(sig, nullptr, &old) != 0 || old.sa_handler == SIG_IGN) continue;
+        struct sigaction sa {};
+        sa.sa_handler = onFatalSignal;
+        sigemptyset(&sa.sa_mask);
+        sa.sa_flags = SA_RESETHAND;
+        ::sigaction(sig, &sa, nullptr);
+    }
 }
 
 // ---- progress ----

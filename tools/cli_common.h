@@ -130,6 +130,11 @@ void checkOutputFolder(const std::string& out, Layout outLayout, int mipLevels =
 // when anything written to it was lost: a full disk, /dev/full, a closed
 // pipe. main() calls it after every subcommand.
 void flushStdout();
+// SIGINT, SIGTERM, SIGHUP and SIGXFSZ remove the temporary files of writes in
+// progress (ibl::removeWriteTemporaries), then end the process with the
+// signal's default action. Signals ignored at start (nohup, trap '' XFSZ)
+// stay ignored: a write past a file size limit then fails with EFBIG.
+void installSignalCleanup();
 
 // ---- progress ----
 // A "\r label  42%" line on stderr for work that lasts over ~1 s, throttled to

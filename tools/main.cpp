@@ -103,6 +103,7 @@ int parseAndRun(int argc, char** argv) {
 int main(int argc, char** argv) {
     using namespace ibl::cli;
     setCommandLine(argc, argv);
+    installSignalCleanup();
     try {
         return parseAndRun(argc, argv);
     } catch (const CliError& e) {

@@ -1,8 +1,9 @@
 # ibl writes (issue 16, "Writes"): only regular files are replaced (devices,
 # FIFOs and sockets refused before any work; a symbolic link is followed to
 # the regular file it names), write errors past a file size limit fail and
-# keep the old file, stdout errors fail, and empty names and bad
-# %-patterns are usage errors found before any work.
+# keep the old file, stdout errors fail, signals during a write remove the
+# temporaries, a later run removes stale temporaries of dead writers, and
+# empty names and bad %-patterns are usage errors found before any work.
 # Needs no privileges; the device case uses mknod and is skipped (saying so)
 # where that is not allowed.
 source "$(dirname "$0")/lib.sh"
@@ -96,6 +97,64 @@ done
 expect_error 1 "cannot write (File too large)" "${LIMITED[@]}" 64 "$IBL" filter noise.exr "m_%d.exr" --kernel ggx --mips 3 --to latlong --size 512 --quiet
 expect_error 1 "File too large" "${LIMITED[@]}" 64 "$IBL" filter noise.exr chain.exr --kernel ggx --mips 3 --to latlong --size 512 --quiet
 expect_error 1 "cannot write (File too large)" "${LIMITED[@]}" 64 "$IBL" synth checker "f_%s.png" --to faces --size 256 --quiet
+
+step "SIGXFSZ (default action) during a write removes the temporary"
+before=$(sha256sum old.png)
+timeout "$TIMEOUT" bash -c 'ulimit -f 64; exec "$@"' - "$IBL" convert noise.exr old.png --to latlong --quiet \
+    >"$LOG/stdout" 2>"$LOG/stderr"
+RC=$?
+[ $RC -gt 128 ] && [ "$(kill -l $RC)" = XFSZ ] || die "exit $RC (expected 128 + SIGXFSZ)"
+[ "$(sha256sum old.png)" = "$before" ] || die "old.png changed"
+no_temps
+ok "killed by SIGXFSZ, old.png unchanged, no temporary"
+
+step "SIGINT, SIGTERM and SIGHUP during a write remove the temporary"
+set -m  # job control: background jobs get SIGINT (else a non-interactive shell ignores it for them)
+for sig in INT TERM HUP; do
+    size=2048
+    while :; do
+        "$IBL" synth checker "slow_$sig.png" --size $size --quiet >"$LOG/stdout" 2>"$LOG/stderr" &
+        pid=$!
+        # the temporary appears when the PNG writer opens it; the checker is
+        # encoded for a while after (zlib)
+        for _ in $(seq 1 3000); do
+            [ -n "$(find . -maxdepth 1 -name ".slow_$sig.png.tmp.*" -print -quit)" ] && break
+            kill -0 $pid 2>/dev/null || break
+            sleep 0.01
+        done
+        kill -s $sig $pid 2>/dev/null
+        wait $pid
+        RC=$?
+        [ $RC -eq 0 ] || break
+        # the write won the race: try a larger image
+        rm -f "slow_$sig.png"
+        [ $size -lt 8192 ] || die "could not signal ibl during a write (it finished first at size $size)"
+        size=$((size * 2))
+    done
+    [ $RC -gt 128 ] && [ "$(kill -l $RC)" = "$sig" ] || die "exit $RC after SIG$sig (expected 128 + SIG$sig)"
+    [ ! -e "slow_$sig.png" ] || die "slow_$sig.png was written despite SIG$sig"
+    no_temps
+    ok "SIG$sig at size $size: no output, no temporary"
+done
+set +m
+
+step "stale temporaries of the output name are removed when no live process owns them"
+dead=$(($(cat /proc/sys/kernel/pid_max) + 1))  # no process has this pid
+touch ".s.exr.tmp.$dead.abc123" ".s.exr.tmp.$$.def456" ".s.exr.tmp.ghi789" ".t.exr.tmp.$dead.abc123" \
+    ".s.exr.tmp.$dead.locked"
+flock ".s.exr.tmp.$dead.locked" sleep 30 &
+locker=$!
+for _ in $(seq 1 100); do flock -n ".s.exr.tmp.$dead.locked" true || break; sleep 0.05; done
+expect_ok "$IBL" synth constant s.exr --size 16
+[ ! -e ".s.exr.tmp.$dead.abc123" ] || die "the stale temporary of a dead writer is still there"
+[ -e ".s.exr.tmp.$$.def456" ] || die "the temporary of a live process (this shell) was removed"
+[ -e ".s.exr.tmp.$dead.locked" ] || die "a temporary locked by a live process was removed"
+[ -e ".s.exr.tmp.ghi789" ] || die "a temporary without a pid (no owner known) was removed"
+[ -e ".t.exr.tmp.$dead.abc123" ] || die "a temporary of another output name was removed"
+kill $locker 2>/dev/null
+wait $locker 2>/dev/null
+rm -f .s.exr.tmp.* .t.exr.tmp.*
+ok "dead writer's temporary removed; live, locked, pid-less and other names kept"
 
 step "stdout write errors: exit 1 and one line"
 expect_full "$IBL" info c.exr
