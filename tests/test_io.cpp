@@ -7,7 +7,15 @@
 // the build tree and checks that no temporary file is left there.
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <sys/sysmacros.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <csignal>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -587,4 +595,181 @@ TEST_F(Io, FacesOfUnequalSizeAreRejected) {
     r = readProbe(path("sky_%s.exr"), Layout::faces);
     ASSERT_FALSE(r);
     EXPECT_NE(r.error().message.find("not square"), std::string::npos) << r.error().message;
+}
+
+// ---- output safety (io.h, "Outputs") -----------------------------------------
+
+namespace {
+bool isFifo(const std::string& p) { return fs::is_fifo(fs::symlink_status(p)); }
+
+// A pid no process has: above the kernel's pid_max.
+long deadPid() {
+    std::ifstream f("/proc/sys/kernel/pid_max");
+    long maxPid = 4194304;
+    f >> maxPid;
+    return maxPid + 1;
+}
+
+// A noise image (poor compression): w x h RGB, > 1 byte per pixel in every format.
+Image noiseImage(int w, int h) { return randomImage(w, h, 3, 0.0f, 1.0f, 7); }
+}  // namespace
+
+TEST_F(Io, SpecialFilesAreNeverReplaced) {
+    const std::string fifo = path("fifo.exr");
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0666), 0);
+    auto w = writeImage(fifo, Image(4, 2, 3, 1.0f));
+    ASSERT_FALSE(w);
+    EXPECT_EQ(w.error().message, fifo + ": is a FIFO, not a regular file; only regular files are replaced");
+    EXPECT_TRUE(isFifo(fifo));
+    // A faces set with one special face writes none of them.
+    const std::string face = path("sky_py.exr");
+    ASSERT_EQ(::mkfifo(face.c_str(), 0666), 0);
+    auto f = writeProbe(path("sky_%s.exr"), facesStrip(4), Layout::faces);
+    ASSERT_FALSE(f);
+    EXPECT_EQ(f.error().message.rfind(face + ": is a FIFO", 0), 0u) << f.error().message;
+    EXPECT_EQ(listing(), (std::set<std::string>{"fifo.exr", "sky_py.exr"}));
+    // A character device made here when allowed (root): /dev/null's numbers.
+    const std::string dev = path("dev.exr");
+    if (::mknod(dev.c_str(), S_IFCHR | 0666, makedev(1, 3)) == 0) {
+        auto d = writeImage(dev, Image(4, 2, 3, 1.0f));
+        ASSERT_FALSE(d);
+        EXPECT_NE(d.error().message.find("is a character device"), std::string::npos) << d.error().message;
+        EXPECT_TRUE(fs::is_character_file(fs::symlink_status(dev)));
+    }
+    auto t = outputTarget(fifo);
+    ASSERT_FALSE(t);
+    EXPECT_EQ(t.error().message, w.error().message);
+}
+
+TEST_F(Io, SymbolicLinksAreFollowedToARegularFile) {
+    fs::create_directory(path("sub"));
+    const std::string target = path("sub/target.exr");
+    ASSERT_TRUE(writeImage(target, Image(4, 2, 3, 1.0f)));
+    fs::create_symlink("sub/target.exr", path("link.exr"));
+    auto t = outputTarget(path("link.exr"));
+    ASSERT_TRUE(t);
+    EXPECT_EQ(fs::path(*t), fs::canonical(target));
+    ASSERT_TRUE(writeImage(path("link.exr"), Image(4, 2, 3, 2.0f)));
+    EXPECT_TRUE(fs::is_symlink(path("link.exr")));
+    EXPECT_EQ(fs::read_symlink(path("link.exr")), fs::path("sub/target.exr"));
+    auto back = readImage(target);
+    ASSERT_TRUE(back);
+    EXPECT_EQ(back->image.pixels[0], 2.0f);
+    for (const auto& e : fs::recursive_directory_iterator(dir_))  // the temporary was in sub/, and is gone
+        EXPECT_EQ(e.path().filename().string().find(".tmp."), std::string::npos) << e.path();
+    // Links to a missing file, to a FIFO and to a folder are refused, and stay.
+    ASSERT_EQ(::mkfifo(path("fifo").c_str(), 0666), 0);
+    fs::create_symlink("fifo", path("fifolink.exr"));
+    fs::create_symlink("missing.exr", path("dangling.exr"));
+    fs::create_symlink("sub", path("dirlink.exr"));
+    auto a = writeImage(path("fifolink.exr"), Image(4, 2, 3));
+    ASSERT_FALSE(a);
+    EXPECT_EQ(a.error().message.rfind(path("fifolink.exr") + ": is a symbolic link to ", 0), 0u) << a.error().message;
+    EXPECT_NE(a.error().message.find("a FIFO"), std::string::npos) << a.error().message;
+    auto b = writeImage(path("dangling.exr"), Image(4, 2, 3));
+    ASSERT_FALSE(b);
+    EXPECT_NE(b.error().message.find("symbolic link to a missing file"), std::string::npos) << b.error().message;
+    auto c = writeImage(path("dirlink.exr"), Image(4, 2, 3));
+    ASSERT_FALSE(c);
+    EXPECT_NE(c.error().message.find("a folder"), std::string::npos) << c.error().message;
+    EXPECT_TRUE(isFifo(path("fifo")));
+    EXPECT_TRUE(fs::is_symlink(path("dangling.exr")));
+    EXPECT_FALSE(fs::exists(path("missing.exr")));
+    EXPECT_EQ(listing(), (std::set<std::string>{"sub", "link.exr", "fifo", "fifolink.exr", "dangling.exr", "dirlink.exr"}));
+}
+
+TEST_F(Io, EmptyNamesAndBadPatternsAreRefused) {
+    auto e = writeImage("", Image(4, 2, 3));
+    ASSERT_FALSE(e);
+    EXPECT_EQ(e.error().message, "the output file name is empty");
+    EXPECT_FALSE(writeProbe("", facesStrip(4), Layout::vstrip));
+    // Faces: "%%s" was written as "%px"...; mips: "%5d" and "%05d" were literal names.
+    auto f = writeProbe(path("f_%%s.exr"), facesStrip(4), Layout::faces);
+    ASSERT_FALSE(f);
+    EXPECT_EQ(f.error().message.rfind(path("f_%%s.exr") + ": unsupported '%%'", 0), 0u) << f.error().message;
+    const std::vector<Image> chain{Image(8, 4, 3, 1.0f), Image(4, 2, 3, 1.0f)};
+    for (const char* bad : {"m%5d.exr", "m%05d.exr", "m%x.exr", "m%.exr", "m%"}) {
+        auto m = writeProbeMips(path(bad), chain, Layout::latlong);
+        ASSERT_FALSE(m) << bad;
+        EXPECT_EQ(m.error().message.rfind(path(bad) + ": unsupported '%", 0), 0u) << m.error().message;
+    }
+    EXPECT_TRUE(listing().empty());
+    EXPECT_TRUE(checkOutputPattern("a_%s_%d.exr", true, true));
+    EXPECT_TRUE(checkOutputPattern("plain.exr", false, false));
+    EXPECT_FALSE(checkOutputPattern("a_%s.exr", false, true));
+    EXPECT_FALSE(checkOutputPattern("a_%d.exr", true, false));
+    EXPECT_FALSE(checkOutputPattern("a_%s%%.exr", true, false));
+}
+
+// A file size limit (RLIMIT_FSIZE, SIGXFSZ ignored) fails writes with
+// EFBIG like a full disk: every format's write fails, names the file, keeps
+// the old file and leaves no temporary. (OpenImageIO's PNG writer ignored
+// this: a truncated PNG was renamed over the old one.)
+TEST_F(Io, WriteErrorsFailAndKeepTheOldFile) {
+    const Image small(8, 4, 3, 0.5f);
+    const Image big = noiseImage(512, 256);
+    struct {
+        const char* name;
+        FileFormat format;
+    } const kFiles[] = {{"old.png", FileFormat::png}, {"old.exr", FileFormat::exr},
+                        {"old_half.exr", FileFormat::exrHalf}, {"old.hdr", FileFormat::hdr}};
+    for (const auto& f : kFiles) {
+        WriteOptions o;
+        o.format = f.format;
+        ASSERT_TRUE(writeImage(path(f.name), small, o));
+    }
+    std::vector<std::string> before;
+    for (const auto& f : kFiles) before.push_back(readBytes(path(f.name)));
+
+    rlimit saved{};
+    ASSERT_EQ(::getrlimit(RLIMIT_FSIZE, &saved), 0);
+    auto oldHandler = std::signal(SIGXFSZ, SIG_IGN);
+    rlimit limited = saved;
+    limited.rlim_cur = 64 * 1024;  // the noise image is >= 256 KB in every format
+    ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &limited), 0);
+    std::vector<std::string> errors;
+    for (const auto& f : kFiles) {
+        WriteOptions o;
+        o.format = f.format;
+        auto w = writeImage(path(f.name), big, o);
+        errors.push_back(w ? std::string("(written)") : w.error().message);
+    }
+    auto m = writeProbeMips(path("chain.exr"), {big, noiseImage(256, 128)}, Layout::latlong);
+    ::setrlimit(RLIMIT_FSIZE, &saved);
+    std::signal(SIGXFSZ, oldHandler);
+
+    for (std::size_t k = 0; k < std::size(kFiles); ++k) {
+        EXPECT_EQ(errors[k], path(kFiles[k].name) + ": cannot write (File too large)");
+        EXPECT_EQ(readBytes(path(kFiles[k].name)), before[k]) << kFiles[k].name;
+    }
+    // A multi-part EXR is written by OpenEXR itself (OpenImageIO 2.4): its message.
+    ASSERT_FALSE(m);
+    EXPECT_EQ(m.error().message.rfind(path("chain.exr") + ": ", 0), 0u) << m.error().message;
+    EXPECT_NE(m.error().message.find("File too large"), std::string::npos) << m.error().message;
+    EXPECT_EQ(m.error().message.find(".tmp."), std::string::npos) << m.error().message;
+    EXPECT_EQ(listing(), (std::set<std::string>{"old.png", "old.exr", "old_half.exr", "old.hdr"}));
+}
+
+TEST_F(Io, StaleTemporariesOfDeadWritersAreRemoved) {
+    const std::string dead = std::to_string(deadPid());
+    const std::string live = std::to_string(::getpid());
+    const std::vector<std::string> kept = {
+        ".out.exr.tmp." + live + ".abc123",    // a live process (this one)
+        ".out.exr.tmp.abc123",                 // no pid: owner unknown (older versions)
+        ".other.exr.tmp." + dead + ".abc123",  // another output's
+        ".out.exr.tmp." + dead + ".locked",    // locked: a writer elsewhere holds it
+    };
+    const std::string stale = ".out.exr.tmp." + dead + ".def456";
+    for (const std::string& n : kept) writeBytes(path(n), "x");
+    writeBytes(path(stale), "x");
+    const int lockFd = ::open(path(kept.back()).c_str(), O_RDONLY);
+    ASSERT_GE(lockFd, 0);
+    ASSERT_EQ(::flock(lockFd, LOCK_EX), 0);
+    ASSERT_TRUE(writeImage(path("out.exr"), Image(4, 2, 3, 1.0f)));
+    ::close(lockFd);
+    EXPECT_FALSE(fs::exists(path(stale)));
+    std::set<std::string> want(kept.begin(), kept.end());
+    want.insert("out.exr");
+    EXPECT_EQ(listing(), want);
+    for (const std::string& n : kept) fs::remove(path(n));  // the fixture refuses leftover temporaries
 }

@@ -1,13 +1,16 @@
 // Shared helpers of the `ibl` subcommands (see cli_common.h).
 #include "cli_common.h"
 
+#include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cctype>
 #include <charconv>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <system_error>
 
@@ -86,6 +89,7 @@ FileFormat parseFormatOption(const std::string& text) {
 }
 
 FileFormat outputFormat(const std::string& path, const std::string& formatOption) {
+    if (path.empty()) usageError("OUT: the output file name is empty");
     if (!formatOption.empty()) return parseFormatOption(formatOption);
     std::string ext = extensionOf(path);
     if (ext == ".exr") return FileFormat::exr;
@@ -168,17 +172,66 @@ void checkNotSameFile(const std::string& in, Layout inLayout, const std::string&
         }
 }
 
-void checkOutputFolder(const std::string& out, Layout outLayout) {
-    if (outLayout == Layout::faces && !hasFacePattern(out))
+void checkOutputFolder(const std::string& out, Layout outLayout, int mipLevels) {
+    if (out.empty()) usageError("OUT: the output file name is empty");
+    const bool faces = outLayout == Layout::faces;
+    const bool levels = mipLevels > 0;
+    if (faces && !hasFacePattern(out))
         usageError(out + ": a faces output needs a name pattern with %s (replaced by px nx py ny pz nz)");
-    for (const std::string& o : probeFiles(out, outLayout)) {
-        fs::path parent = fs::path(o).parent_path();
-        if (parent.empty()) parent = ".";
-        std::error_code ec;
-        if (!fs::is_directory(parent, ec)) inputError(o + ": the folder '" + parent.string() + "' does not exist");
-        if (::access(parent.c_str(), W_OK) != 0)
-            inputError(o + ": the folder '" + parent.string() + "' is not writable");
-        if (fs::is_directory(o, ec)) inputError(o + ": is a folder");
+    check(checkOutputPattern(out, faces, levels), kExitUsage);
+    std::vector<std::string> names;
+    if (levels && out.find("%d") != std::string::npos) {
+        for (int k = 0; k < mipLevels; ++k) names.push_back(mipLevelPath(out, k));
+    } else {
+        names.push_back(out);
+    }
+    for (const std::string& name : names)
+        for (const std::string& o : probeFiles(name, outLayout)) {
+            fs::path parent = fs::path(o).parent_path();
+            if (parent.empty()) parent = ".";
+            std::error_code ec;
+            if (!fs::is_directory(parent, ec)) inputError(o + ": the folder '" + parent.string() + "' does not exist");
+            if (fs::is_directory(o, ec)) inputError(o + ": is a folder");
+            const std::string target = unwrap(outputTarget(o));
+            parent = fs::path(target).parent_path();
+            if (parent.empty()) parent = ".";
+            if (::access(parent.c_str(), W_OK) != 0)
+                inputError(o + ": the folder '" + parent.string() + "' is not writable");
+        }
+}
+
+void flushStdout() {
+    errno = 0;
+    if (std::fflush(stdout) == 0 && !std::ferror(stdout)) return;
+    const int e = errno;
+    std::clearerr(stdout);
+    inputError(std::string("cannot write to standard output") + (e ? std::string(" (") + std::strerror(e) + ")" : ""));
+}
+
+namespace {
+constexpr int kCleanupSignals[] = {SIGINT, SIGTERM, SIGHUP, SIGXFSZ};
+
+// Async-signal-safe: unlink() in removeWriteTemporaries, then raise(). With
+// SA_RESETHAND the action is already the default one; the raised signal is
+// blocked until the handler returns, then ends the process as the original
+// would have (the shell sees 128 + signal).
+void onFatalSignal(int sig) {
+    const int saved = errno;
+    ibl::removeWriteTemporaries();
+    ::raise(sig);
+    errno = saved;
+}
+}  // namespace
+
+void installSignalCleanup() {
+    for (int sig : kCleanupSignals) {
+        struct sigaction old {};
+        if (::sigaction(sig, nullptr, &old) != 0 || old.sa_handler == SIG_IGN) continue;
+        struct sigaction sa {};
+        sa.sa_handler = onFatalSignal;
+        sigemptyset(&sa.sa_mask);
+        sa.sa_flags = SA_RESETHAND;
+        ::sigaction(sig, &sa, nullptr);
     }
 }
 

@@ -110,6 +110,8 @@ int runRender(const RenderArgs& a) {
         usageError("--exposure and --tonemap apply to PNG output only (EXR is linear radiance)");
     const Aovs aovs = parseAovs(a.aov);
     checkOutputFolder(a.out, Layout::latlong);
+    for (const auto& [on, name] : {std::pair{aovs.normal, "normal"}, {aovs.depth, "depth"}, {aovs.mask, "mask"}})
+        if (on) checkOutputFolder(aovPath(a.out, name), Layout::latlong);
 
     scene::Scene sc = unwrap(scene::loadScene(a.scene));
     if (a.width) sc.image.width = *a.width;
@@ -308,8 +310,7 @@ int runRender(const RenderArgs& a) {
                      a.out.c_str(), sc.image.width, sc.image.height, renderer->triangles(), products.items.size(),
                      setupSeconds, frameSeconds);
     }
-    if (std::fflush(stdout) != 0 || std::ferror(stdout)) inputError("cannot write to standard output");
-    return kExitOk;
+    return kExitOk;  // main() flushes and checks stdout (flushStdout)
 }
 
 }  // namespace

@@ -10,17 +10,26 @@
 //
 // Every file is written under a temporary name in the target folder and
 // renamed into place (rename() is atomic within one file system), so a
-// failure never leaves a partial file or clobbers an existing one.
+// failure never leaves a partial file or clobbers an existing one. The
+// writers write through an IOProxy on our own descriptor, so every short
+// write (full disk, file size limit) is seen even where a plugin ignores
+// it (OpenImageIO's PNG writer does not check fclose); multi-part EXR files,
+// which OpenImageIO 2.4 writes by name, are read back instead.
 #include "ibl/io.h"
 
 #include <fcntl.h>
+#include <limits.h>
+#include <signal.h>
+#include <sys/file.h>
 #include <sys/mman.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <array>
 #include <atomic>
 #include <cassert>
+#include <cctype>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -36,6 +45,7 @@
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfMultiPartInputFile.h>
 #include <OpenEXR/ImfStandardAttributes.h>
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_reduce.h>
@@ -384,47 +394,198 @@ const char* pluginName(FileFormat f) {
 
 bool isExr(FileFormat f) { return f == FileFormat::exr || f == FileFormat::exrHalf; }
 
-// Output folder must exist and the target must not be a folder.
-Status checkOutputPath(const std::string& path) {
-    const fs::path p(path);
-    const fs::path folder = p.parent_path().empty() ? fs::path(".") : p.parent_path();
+constexpr const char* kEmptyOutputName = "the output file name is empty";
+
+// What a non-regular file is, for messages.
+const char* fileKind(mode_t mode) {
+    if (S_ISDIR(mode)) return "a folder";
+    if (S_ISCHR(mode)) return "a character device";
+    if (S_ISBLK(mode)) return "a block device";
+    if (S_ISFIFO(mode)) return "a FIFO";
+    if (S_ISSOCK(mode)) return "a socket";
+    if (S_ISLNK(mode)) return "a symbolic link";
+    return "not a regular file";
+}
+
+// The folder a file name is in ("." for a bare name).
+fs::path folderOf(const fs::path& p) { return p.parent_path().empty() ? fs::path(".") : p.parent_path(); }
+
+// ---- the temporaries being written, for signal handlers ---------------------
+
+// A fixed table (no allocation in the handler): state 0 free, 1 being
+// filled, 2 holds a path the handler may unlink. std::atomic<int> is
+// lock-free, so reading it in a handler is async-signal-safe.
+struct TempSlot {
+    std::atomic<int> state{0};
+    char path[PATH_MAX];
+};
+constexpr int kTempSlots = 256;
+TempSlot gTempSlots[kTempSlots];
+
+// The slot holding `path`, or -1 when the table is full or the name too long
+// (the file is then left to the stale-temporary cleanup of a later run).
+int registerTemp(const std::string& path) {
+    if (path.size() >= PATH_MAX) return -1;
+    for (int k = 0; k < kTempSlots; ++k) {
+        int expected = 0;
+        if (!gTempSlots[k].state.compare_exchange_strong(expected, 1)) continue;
+        std::memcpy(gTempSlots[k].path, path.c_str(), path.size() + 1);
+        gTempSlots[k].state.store(2, std::memory_order_release);
+        return k;
+    }
+    return -1;
+}
+
+void unregisterTemp(int slot) {
+    if (slot >= 0) gTempSlots[slot].state.store(0, std::memory_order_release);
+}
+
+}  // namespace
+
+void removeWriteTemporaries() noexcept {
+    for (TempSlot& s : gTempSlots)
+        if (s.state.load(std::memory_order_acquire) == 2) ::unlink(s.path);
+}
+
+Result<std::string> outputTarget(const std::string& path) {
+    if (path.empty()) return makeError(kEmptyOutputName);
+    std::string target = path;
+    struct stat st {};
+    if (::lstat(path.c_str(), &st) == 0 && S_ISLNK(st.st_mode)) {
+        // Followed to the file it names; that file is what gets replaced.
+        std::error_code ec;
+        const fs::path resolved = fs::canonical(path, ec);
+        if (ec) return fileError(path, "is a symbolic link to a missing file (" + ec.message() + "); refusing to write through it");
+        target = resolved.string();
+        if (::stat(target.c_str(), &st) != 0 || !S_ISREG(st.st_mode))
+            return fileError(path, "is a symbolic link to " + target + ", " + fileKind(st.st_mode) +
+                                       "; only regular files are replaced");
+        return target;
+    }
+    const fs::path folder = folderOf(fs::path(path));
     std::error_code ec;
     if (!fs::is_directory(folder, ec))
         return fileError(path, "output folder '" + folder.string() + "' does not exist");
-    if (fs::is_directory(p, ec)) return fileError(path, "is a folder; cannot write an image over it");
+    if (::lstat(path.c_str(), &st) == 0) {
+        if (S_ISDIR(st.st_mode)) return fileError(path, "is a folder; cannot write an image over it");
+        if (!S_ISREG(st.st_mode))
+            return fileError(path, std::string("is ") + fileKind(st.st_mode) +
+                                       ", not a regular file; only regular files are replaced");
+    }
+    return target;
+}
+
+Status checkOutputPattern(const std::string& path, bool faces, bool levels) {
+    for (std::size_t p = path.find('%'); p != std::string::npos; p = path.find('%', p + 2)) {
+        const char next = p + 1 < path.size() ? path[p + 1] : '\0';
+        if (next == 's' && faces) continue;
+        if (next == 'd' && levels) continue;
+        const std::string seq = next ? path.substr(p, 2) : std::string("%");
+        if (next == 's') return fileError(path, "'%s' (the face names) applies only to a faces output");
+        if (next == 'd') return fileError(path, "'%d' (the level number) applies only to a mip chain written as one file per level");
+        const char* allowed = faces && levels ? "only %s and %d are replaced; no widths, flags or literal %"
+                              : faces         ? "only %s is replaced; no widths, flags or literal %"
+                              : levels        ? "only %d is replaced; no widths, flags or literal %"
+                                              : "this name takes no % sequences";
+        return fileError(path, "unsupported '" + seq + "' in the file name (" + allowed + ")");
+    }
     return okStatus();
 }
 
-// A uniquely named file ".<name>.tmp.XXXXXX" next to the target, removed on
-// destruction unless it was renamed onto the target.
+namespace {
+
+// True when `rest` (what follows ".<name>.tmp.") is "<pid>.<6 alnum>";
+// sets pid.
+bool parseTempSuffix(const std::string& rest, long& pid) {
+    const std::size_t dot = rest.find('.');
+    if (dot == 0 || dot == std::string::npos || dot > 10 || rest.size() != dot + 7) return false;
+    pid = 0;
+    for (std::size_t k = 0; k < dot; ++k) {
+        if (!std::isdigit(static_cast<unsigned char>(rest[k]))) return false;
+        pid = pid * 10 + (rest[k] - '0');
+    }
+    for (std::size_t k = dot + 1; k < rest.size(); ++k)
+        if (!std::isalnum(static_cast<unsigned char>(rest[k]))) return false;
+    return pid > 0;
+}
+
+// Removes the temporaries of `target` left by writers that died: the pid in
+// the name is not a live process and no process holds the file's lock (io.h).
+void removeStaleTemps(const fs::path& target) {
+    const std::string prefix = "." + target.filename().string() + ".tmp.";
+    std::error_code ec;
+    for (fs::directory_iterator it(folderOf(target), ec), end; !ec && it != end; it.increment(ec)) {
+        const std::string name = it->path().filename().string();
+        long pid = 0;
+        if (name.rfind(prefix, 0) != 0 || !parseTempSuffix(name.substr(prefix.size()), pid)) continue;
+        if (pid > INT_MAX || ::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;  // alive (or unknown)
+        // O_NONBLOCK | O_NOFOLLOW: never wait on a FIFO, never follow a link.
+        const int fd = ::open(it->path().c_str(), O_RDONLY | O_NONBLOCK | O_NOFOLLOW | O_CLOEXEC);
+        if (fd < 0) continue;
+        struct stat st {};
+        if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && ::flock(fd, LOCK_EX | LOCK_NB) == 0)
+            ::unlink(it->path().c_str());
+        ::close(fd);
+    }
+}
+
+// A uniquely named file ".<name>.tmp.<pid>.XXXXXX" next to the file it will
+// replace, open and locked (flock) while it is written, listed for the signal
+// handler; removed on destruction unless it was renamed onto its target.
 class TempFile {
 public:
     static Result<TempFile> create(const std::string& target);
-    TempFile(TempFile&& o) noexcept : path_(std::exchange(o.path_, {})) {}
+    TempFile(TempFile&& o) noexcept
+        : path_(std::exchange(o.path_, {})), fd_(std::exchange(o.fd_, -1)), slot_(std::exchange(o.slot_, -1)) {}
     TempFile& operator=(TempFile&&) = delete;
     ~TempFile() { discard(); }
     const std::string& path() const { return path_; }
+    int fd() const { return fd_; }
     void discard() {
-        if (path_.empty()) return;
-        std::error_code ec;
-        fs::remove(path_, ec);
+        closeFd();
+        if (!path_.empty()) ::unlink(path_.c_str());
         path_.clear();
+        unregisterTemp(std::exchange(slot_, -1));
+    }
+    // After the writer: fsync, a size of at least `bytesWritten` (> 0),
+    // close. Errors have no file name.
+    Status finish(std::uint64_t bytesWritten) {
+        if (::fsync(fd_) != 0) return makeError(std::string("cannot flush the file to disk (") + std::strerror(errno) + ")");
+        struct stat st {};
+        if (::fstat(fd_, &st) != 0) return makeError(std::string("cannot check the written file (") + std::strerror(errno) + ")");
+        if (bytesWritten == 0 || st.st_size == 0) return makeError("the writer produced an empty file");
+        if (static_cast<std::uint64_t>(st.st_size) < bytesWritten)
+            return makeError("the written file is " + std::to_string(st.st_size) + " bytes, " +
+                             std::to_string(bytesWritten) + " were written");
+        const int fd = std::exchange(fd_, -1);
+        if (::close(fd) != 0) return makeError(std::string("cannot close the written file (") + std::strerror(errno) + ")");
+        return okStatus();
     }
     Status renameTo(const std::string& target) {
+        closeFd();
         std::error_code ec;
         fs::rename(path_, target, ec);
         if (ec) return fileError(target, "cannot rename the finished file into place (" + ec.message() + ")");
         path_.clear();
+        unregisterTemp(std::exchange(slot_, -1));
         return okStatus();
     }
 
 private:
-    explicit TempFile(std::string p) : path_(std::move(p)) {}
+    TempFile(std::string p, int fd) : path_(std::move(p)), fd_(fd), slot_(registerTemp(path_)) {}
+    void closeFd() {
+        if (fd_ >= 0) ::close(std::exchange(fd_, -1));
+    }
     std::string path_;
+    int fd_ = -1;
+    int slot_ = -1;
 };
 
 Result<TempFile> TempFile::create(const std::string& target) {
-    const fs::path p(target);
+    std::error_code ec;
+    const fs::path p = fs::absolute(target, ec);  // the signal handler may run after a chdir
+    if (ec) return fileError(target, "cannot name a file in its folder (" + ec.message() + ")");
+    removeStaleTemps(p);
     static std::atomic<unsigned> counter{0};
     std::mt19937_64 rng(std::random_device{}() ^ (static_cast<std::uint64_t>(::getpid()) << 32) ^
                         counter.fetch_add(1) ^
@@ -436,20 +597,74 @@ Result<TempFile> TempFile::create(const std::string& target) {
         for (char& c : suffix) c = kAlnum[rng() % (sizeof(kAlnum) - 1)];
         // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on "." + str.
         std::string name(1, '.');
-        name.append(p.filename().string()).append(".tmp.").append(suffix);
-        const fs::path tmp = p.parent_path() / name;
+        name.append(p.filename().string()).append(".tmp.").append(std::to_string(::getpid())).append(".").append(suffix);
+        const fs::path tmp = folderOf(p) / name;
         // O_EXCL: never reuse another writer's file. Mode 0666 & ~umask, like
         // any new file (mkstemp would force 0600 on the final output).
-        const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+        const int fd = ::open(tmp.c_str(), O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
         if (fd >= 0) {
-            ::close(fd);
-            return TempFile(tmp.string());
+            ::flock(fd, LOCK_EX | LOCK_NB);  // ours, just created: marks it owned (io.h)
+            return TempFile(tmp.string(), fd);
         }
         lastErrno = errno;
         if (lastErrno != EEXIST) break;
     }
     return fileError(target, std::string("cannot create a file in its folder (") + std::strerror(lastErrno) + ")");
 }
+
+// The writers' output: positioned writes on the temporary's descriptor, every
+// failure recorded (OpenImageIO plugins do not all check theirs).
+class CheckedFileProxy final : public OIIO::Filesystem::IOProxy {
+public:
+    CheckedFileProxy(const std::string& name, int fd) : IOProxy(name, Write), fd_(fd) {}
+    const char* proxytype() const override { return "ibl-checked-file"; }
+    size_t write(const void* buf, size_t size) override {
+        const size_t n = pwrite(buf, size, m_pos);
+        m_pos += static_cast<int64_t>(n);
+        return n;
+    }
+    size_t pwrite(const void* buf, size_t size, int64_t offset) override {
+        const char* p = static_cast<const char*>(buf);
+        size_t done = 0;
+        while (done < size) {
+            const ssize_t w = ::pwrite(fd_, p + done, size - done, static_cast<off_t>(offset + done));
+            if (w < 0 && errno == EINTR) continue;
+            if (w <= 0) {
+                fail(w < 0 ? errno : EIO);
+                break;
+            }
+            done += static_cast<size_t>(w);
+        }
+        std::uint64_t e = end_.load();
+        const std::uint64_t reached = static_cast<std::uint64_t>(offset) + done;
+        while (reached > e && !end_.compare_exchange_weak(e, reached)) {}
+        return done;
+    }
+    size_t read(void* buf, size_t size) override {
+        const size_t n = pread(buf, size, m_pos);
+        m_pos += static_cast<int64_t>(n);
+        return n;
+    }
+    size_t pread(void* buf, size_t size, int64_t offset) override {
+        const ssize_t r = ::pread(fd_, buf, size, static_cast<off_t>(offset));
+        return r < 0 ? 0 : static_cast<size_t>(r);
+    }
+    size_t size() const override {
+        struct stat st {};
+        return ::fstat(fd_, &st) == 0 ? static_cast<size_t>(st.st_size) : 0;
+    }
+    int failure() const { return errno_.load(); }  // the first errno, 0 when every write succeeded
+    std::uint64_t bytesReached() const { return end_.load(); }
+
+private:
+    void fail(int e) {
+        int none = 0;
+        if (errno_.compare_exchange_strong(none, e)) error(std::strerror(e));  // once: error() is not thread-safe
+    }
+    int fd_;
+    std::atomic<int> errno_{0};
+    std::atomic<std::uint64_t> end_{0};
+};
 
 // ---- writing: pixels ---------------------------------------------------------
 
@@ -611,15 +826,48 @@ struct Part {
     std::string name;  // part name (multi-part EXR)
 };
 
-// Writes the parts into the file `tmp` (already created); several parts make
+// Reads back the headers and offset tables of a written multi-part EXR: all
+// `parts` there and complete (a lost write leaves offsets unset).
+Status checkExrParts(const std::string& file, int parts) {
+    try {
+        Imf::MultiPartInputFile in(file.c_str());
+        if (in.parts() != parts)
+            return makeError("the written file has " + std::to_string(in.parts()) + " parts, not " + std::to_string(parts));
+        for (int k = 0; k < parts; ++k)
+            if (!in.partComplete(k)) return makeError("the written file is incomplete (part " + std::to_string(k) + ")");
+    } catch (const std::exception& e) {
+        return makeError(std::string("the written file does not read back (") + e.what() + ")");
+    }
+    return okStatus();
+}
+
+// Writes the parts into the temporary file `tmp`; several parts make
 // a multi-part EXR (OpenEXR needs unique part names and one display window,
-// the first part's). Errors have no file name.
-Status writePixels(const std::string& tmp, const std::vector<Part>& parts, FileFormat fmt,
+// the first part's). Every write is checked (CheckedFileProxy), then the file
+// is flushed to disk and its size checked. Errors have no file name.
+Status writePixels(TempFile& tmp, const std::vector<Part>& parts, FileFormat fmt,
                    const detail::ColorTransform* encode, WriteStats& stats) {
     // Radiance HDR has no alpha: the colour is written, the loss reported.
     auto fileChannels = [&](const Part& p) { return fmt == FileFormat::hdr ? 3 : p.view.channels; };
     auto out = OIIO::ImageOutput::create(pluginName(fmt));
     if (!out) return makeError("no OpenImageIO writer for " + std::string(pluginName(fmt)));
+    if (!out->supports("ioproxy")) return makeError("the OpenImageIO writer for " + std::string(pluginName(fmt)) +
+                                                    " cannot write through a checked file");
+    CheckedFileProxy proxy(tmp.path(), tmp.fd());
+    // Written problems come first: a short write makes the plugin fail with a
+    // vaguer message ("PNG library error"). Messages name the output, not the
+    // temporary (the caller prefixes the output's name).
+    auto failed = [&](std::string pluginError) {
+        if (proxy.failure()) return makeError(std::string("cannot write (") + std::strerror(proxy.failure()) + ")");
+        for (std::size_t at; (at = pluginError.find(tmp.path())) != std::string::npos;)
+            pluginError.replace(at, tmp.path().size(), "(its temporary file)");
+        return makeError(pluginError);
+    };
+    // OpenImageIO 2.4 writes a multi-part EXR by name (OpenEXR's own stream;
+    // the proxy is ignored): its write errors are OpenEXR's, and the file is
+    // read back below, so an unchecked last flush cannot pass unseen.
+    const bool proxied = parts.size() == 1;
+    if (proxied) out->set_ioproxy(&proxy);
     std::vector<OIIO::ImageSpec> specs;
     for (const Part& p : parts) {
         stats.alphaDropped = stats.alphaDropped || fileChannels(p) < p.view.channels;
@@ -629,24 +877,26 @@ Status writePixels(const std::string& tmp, const std::vector<Part>& parts, FileF
         specs.back().full_width = parts.front().view.width;
         specs.back().full_height = parts.front().view.height;
     }
-    const bool opened = parts.size() == 1 ? out->open(tmp, specs.front())
-                                          : out->open(tmp, static_cast<int>(specs.size()), specs.data());
-    if (!opened) return makeError(out->geterror());
+    const bool opened = parts.size() == 1 ? out->open(tmp.path(), specs.front())
+                                          : out->open(tmp.path(), static_cast<int>(specs.size()), specs.data());
+    if (!opened) return failed(out->geterror());
     for (std::size_t k = 0; k < parts.size(); ++k) {
-        if (k > 0 && !out->open(tmp, specs[k], OIIO::ImageOutput::AppendSubimage)) return makeError(out->geterror());
+        if (k > 0 && !out->open(tmp.path(), specs[k], OIIO::ImageOutput::AppendSubimage)) return failed(out->geterror());
         const Part& p = parts[k];
         Status s = fmt == FileFormat::exrHalf ? writeHalfRows(*out, p.view, stats)
                    : fmt == FileFormat::png   ? writePngRows(*out, p.view, *encode, p.opt.exposure, stats)
                                               : writeFloatRows(*out, p.view, fileChannels(p));
-        if (!s) return s;
+        if (!s) return failed(s.error().message);
+        if (proxy.failure()) return failed({});
     }
-    if (!out->close()) return makeError(out->geterror());
+    if (!out->close()) return failed(out->geterror());
     // OpenImageIO 2.4's EXR writer finishes environment-map files only when
     // the ImageOutput is destroyed, so destroy it before checking the result.
     out.reset();
-    std::error_code ec;
-    if (fs::file_size(tmp, ec) == 0 || ec) return makeError("the writer produced an empty file");
-    return okStatus();
+    if (proxy.failure()) return failed({});
+    if (proxied) return tmp.finish(proxy.bytesReached());
+    if (auto s = checkExrParts(tmp.path(), static_cast<int>(parts.size())); !s) return failed(s.error().message);
+    return tmp.finish(1);
 }
 
 Status checkView(const std::string& path, const ImageView& v, std::size_t available) {
@@ -676,12 +926,13 @@ Result<TempFile> writeTemp(const std::string& path, std::vector<Part> parts, Wri
         if (!t) return fileError(path, t.error().message);
         encode = *t;
     }
-    if (auto s = checkOutputPath(path); !s) return s.error();
-    auto tmp = TempFile::create(path);
+    auto target = outputTarget(path);
+    if (!target) return target.error();
+    auto tmp = TempFile::create(*target);
     if (!tmp) return tmp.error();
     for (Part& p : parts)
         if (!isExr(*fmt)) p.tags.envmap = nullptr;
-    if (auto s = writePixels(tmp->path(), parts, *fmt, encode ? &*encode : nullptr, stats); !s)
+    if (auto s = writePixels(*tmp, parts, *fmt, encode ? &*encode : nullptr, stats); !s)
         return fileError(path, s.error().message);  // tmp removed by its destructor
     return std::move(*tmp);
 }
@@ -722,11 +973,16 @@ Result<WriteReport> writeAll(const std::vector<FileJob>& jobs) {
         written.push_back(std::move(*tmp));
     }
     // Renames are the only step left; rename() fails for a folder in the
-    // way, so check that first to keep the set all-or-nothing.
-    for (const FileJob& job : jobs)
-        if (auto s = checkOutputPath(job.path); !s) return s.error();
+    // way and would replace a special file made meanwhile, so check the
+    // targets again first to keep the set all-or-nothing.
+    std::vector<std::string> targets;
+    for (const FileJob& job : jobs) {
+        auto target = outputTarget(job.path);
+        if (!target) return target.error();
+        targets.push_back(*target);
+    }
     for (std::size_t k = 0; k < jobs.size(); ++k) {
-        if (auto s = written[k].renameTo(jobs[k].path); !s) {
+        if (auto s = written[k].renameTo(targets[k]); !s) {
             if (k == 0) return s.error();
             return makeError(s.error().message + "; " + std::to_string(k) + " of " + std::to_string(jobs.size()) +
                              " files were already replaced");
@@ -738,6 +994,7 @@ Result<WriteReport> writeAll(const std::vector<FileJob>& jobs) {
 // The six face files of a vstrip image (pattern with %s).
 Status addFaceJobs(const std::string& pattern, const Image& img, const WriteOptions& opt, std::vector<FileJob>& jobs) {
     if (auto s = checkFacesPattern(pattern); !s) return s;
+    if (auto s = checkOutputPattern(pattern, true, false); !s) return s;
     if (auto s = checkLayoutSize(Layout::vstrip, img.width, img.height); !s)
         return fileError(pattern, "faces are written from a vstrip image: " + s.error().message);
     if (auto s = checkView(pattern, viewOf(img), img.pixels.size()); !s) return s;
@@ -834,6 +1091,7 @@ std::optional<FileFormat> parseFileFormat(std::string_view name) {
 }
 
 Result<WriteReport> writeImage(const std::string& path, const Image& img, const WriteOptions& opt) {
+    if (path.empty()) return makeError(kEmptyOutputName);
     ensureIoSetup();
     try {
         auto tags = layoutTags(path, img, opt.layout);
@@ -847,6 +1105,7 @@ Result<WriteReport> writeImage(const std::string& path, const Image& img, const 
 }
 
 Result<WriteReport> writeProbe(const std::string& path, const Image& img, Layout layout, const WriteOptions& opt) {
+    if (path.empty()) return makeError(kEmptyOutputName);
     if (layout != Layout::faces) {
         WriteOptions o = opt;
         o.layout = layout;
@@ -872,6 +1131,7 @@ std::string mipLevelPath(const std::string& pattern, int level) {
 
 Result<WriteReport> writeProbeMips(const std::string& path, const std::vector<Image>& levels, Layout layout,
                                    const WriteOptions& opt, const std::vector<Metadata>& levelMetadata) {
+    if (path.empty()) return makeError(kEmptyOutputName);
     ensureIoSetup();
     try {
         if (levels.empty()) return fileError(path, "no mip levels to write");
@@ -885,6 +1145,8 @@ Result<WriteReport> writeProbeMips(const std::string& path, const std::vector<Im
                 for (const auto& [key, value] : levelMetadata[k]) o.metadata[key] = value;
             return o;
         };
+        if (path.find('%') != std::string::npos)
+            if (auto s = checkOutputPattern(path, layout == Layout::faces, true); !s) return s.error();
         std::vector<FileJob> jobs;
         if (path.find("%d") != std::string::npos) {
             for (std::size_t k = 0; k < levels.size(); ++k)
