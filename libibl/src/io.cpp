@@ -849,11 +849,14 @@ Status writePixels(TempFile& tmp, const std::vector<Part>& parts, FileFormat fmt
                    const detail::ColorTransform* encode, WriteStats& stats) {
     // Radiance HDR has no alpha: the colour is written, the loss reported.
     auto fileChannels = [&](const Part& p) { return fmt == FileFormat::hdr ? 3 : p.view.channels; };
+    // The proxy outlives the writer: on an early return the ImageOutput's
+    // destructor still closes the file through it (ASan caught a write to a
+    // destroyed proxy when it was declared after `out`).
+    CheckedFileProxy proxy(tmp.path(), tmp.fd());
     auto out = OIIO::ImageOutput::create(pluginName(fmt));
     if (!out) return makeError("no OpenImageIO writer for " + std::string(pluginName(fmt)));
     if (!out->supports("ioproxy")) return makeError("the OpenImageIO writer for " + std::string(pluginName(fmt)) +
                                                     " cannot write through a checked file");
-    CheckedFileProxy proxy(tmp.path(), tmp.fd());
     // Written problems come first: a short write makes the plugin fail with a
     // vaguer message ("PNG library error"). Messages name the output, not the
     // temporary (the caller prefixes the output's name).
