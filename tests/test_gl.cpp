@@ -322,8 +322,9 @@ TEST(GlCube, LinearSamplesMatchTheLibrarysBilinear) {
     EXPECT_LT(worstInside, 3e-4);
     double wa, wb;
     const int wf = cubeDirectionToFace(dvec3(dirs[worstK]), wa, wb);
-    // llvmpipe interpolates with 8-bit fractional weights (1/256 of a texel
-    // step; the field's step between texels is <= 0.07 here): <= 3e-4.
+    // The field's step between texels is <= 0.07; 3e-4 allows the GPU's
+    // bilinear weights a rounding of 1/256 of a texel (an assumed bound on
+    // llvmpipe's filter precision, which is not documented).
     EXPECT_LT(worst, 3e-4) << "face " << wf << " texel (" << (wa + 1) / 2 * n - 0.5 << ", " << (wb + 1) / 2 * n - 0.5
                            << ")";
 }
@@ -454,7 +455,9 @@ TEST(GlRender, WhiteFurnace) {
                     // midpoint rule in latitude): E within 1e-3 (asked: 0.5%).
                     for (int c = 0; c < 3; ++c) ASSERT_NEAR(r.frame.color.at(i, j)[c], 1.0, 1e-3);
                 }
-        EXPECT_GT(covered, 400);  // pi 11.3^2 pixels of radius ~ 32 / (2 tan 15 deg * 4) * ...
+        // The sphere subtends asin(1/4) = 14.5 of the 15 degrees of half
+        // height: a disc of radius ~15.5 px, ~750 px; 400 leaves the rim out.
+        EXPECT_GT(covered, 400);
     }
     // The white metal (F0 = 1): 1 with multiscatter (the prefiltered chain
     // and the SH of a constant are exact, so 0.5% is the DFG table's

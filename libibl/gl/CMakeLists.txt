@@ -21,7 +21,7 @@ target_include_directories(ibl_gl
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(ibl_gl PRIVATE ${IBL_WARNINGS})
 # Never libGL (OpenGL::GL) in the same binary: GL calls then silently do nothing.
-# OSMesa is opened at run time (src/gl_api.h: linking it costs every command 0.23 s of start-up);
+# OSMesa is opened at run time (src/gl_api.h: linking it cost every command ~0.1 s of start-up);
 # its headers come from libosmesa6-dev.
 target_link_libraries(ibl_gl PUBLIC ibl::ibl ibl::scene PRIVATE TBB::tbb ${CMAKE_DL_LIBS})
 target_include_directories(ibl_gl PRIVATE ${OSMESA_INCLUDE_DIRS})

@@ -1,7 +1,8 @@
 // Private: the GL API of the front end, loaded at run time.
 //
 // libOSMesa pulls in LLVM (libLLVM-15, ~100 MB): linked into the `ibl`
-// binary it cost every subcommand ~0.23 s of start-up (the loader relocating
+// binary it cost every subcommand ~0.1 s of start-up (`ibl --help` 0.56-0.58 s
+// linked, 0.45-0.52 s without, on the project VM: the loader relocating
 // it). So ibl::gl does not link it: loadGl() opens libOSMesa with dlopen on
 // the first Context::create and fills the function pointers below through
 // OSMesaGetProcAddress. Inside namespace ibl::gl the names glFoo are these

@@ -146,33 +146,31 @@ GLuint uploadDfg(const DfgTable& t) {
     return tex;
 }
 
-// Bounding sphere of a mesh in world space (centre of the box, radius to
-// the farthest corner).
-void worldBounds(const scene::Mesh& m, const glm::dmat4& M, glm::dvec3& c, double& r) {
+// The world-space box enclosing a mesh: its object box's eight corners
+// transformed (conservative: it encloses the transformed mesh), one pass over
+// the positions.
+struct WorldBox {
+    glm::dvec3 lo{1e300}, hi{-1e300};
+    glm::dvec3 centre() const { return 0.5 * (lo + hi); }
+    double radius() const { return 0.5 * glm::length(hi - lo); }
+    double distanceTo(const glm::dvec3& p) const {  // 0 inside
+        return glm::length(glm::max(glm::max(lo - p, p - hi), glm::dvec3(0.0)));
+    }
+};
+WorldBox worldBox(const scene::Mesh& m, const glm::dmat4& M) {
     glm::dvec3 lo(1e300), hi(-1e300);
     for (const auto& p : m.positions) {
         lo = glm::min(lo, glm::dvec3(p));
         hi = glm::max(hi, glm::dvec3(p));
     }
-    const glm::dvec3 oc = 0.5 * (lo + hi);
-    c = glm::dvec3(M * glm::dvec4(oc, 1.0));
-    r = 0.0;
+    WorldBox w;
     for (int k = 0; k < 8; ++k) {
-        glm::dvec3 q((k & 1) ? hi.x : lo.x, (k & 2) ? hi.y : lo.y, (k & 4) ? hi.z : lo.z);
-        r = std::max(r, glm::length(glm::dvec3(M * glm::dvec4(q, 1.0)) - c));
+        const glm::dvec3 q((k & 1) ? hi.x : lo.x, (k & 2) ? hi.y : lo.y, (k & 4) ? hi.z : lo.z);
+        const glm::dvec3 t(M * glm::dvec4(q, 1.0));
+        w.lo = glm::min(w.lo, t);
+        w.hi = glm::max(w.hi, t);
     }
-}
-
-// Distance from p to the world-space box of a mesh (0 inside).
-double distanceToWorldBox(const scene::Mesh& m, const glm::dmat4& M, const glm::dvec3& p) {
-    glm::dvec3 lo(1e300), hi(-1e300);
-    for (const auto& q : m.positions) {
-        const glm::dvec3 w(M * glm::dvec4(glm::dvec3(q), 1.0));
-        lo = glm::min(lo, w);
-        hi = glm::max(hi, w);
-    }
-    const glm::dvec3 d = glm::max(glm::max(lo - p, p - hi), glm::dvec3(0.0));
-    return glm::length(d);
+    return w;
 }
 
 }  // namespace
@@ -207,9 +205,8 @@ struct Renderer::Impl {
     double uploadSeconds = 0.0;
 
     int productIndex(const ProductKey& key) const {
-        for (std::size_t k = 0; k < products->items.size(); ++k)
-            if (products->items[k].plan.key == key) return static_cast<int>(k);
-        return -1;
+        const scene::Product* p = products->find(key);
+        return p ? static_cast<int>(p - products->items.data()) : -1;
     }
 
     Result<int> unitOf(const ProductKey& key) {
@@ -220,7 +217,7 @@ struct Renderer::Impl {
         return productUnits.at(k);
     }
 
-    static ProgramKind programOf(const scene::Material* m, int shOrderOut[1]) {
+    static ProgramKind programOf(const scene::Material* m) {
         if (!m) return ProgramKind::pbr;
         switch (m->type) {
             case MaterialType::mirror: return ProgramKind::mirror;
@@ -228,7 +225,6 @@ struct Renderer::Impl {
             case MaterialType::glossy: return ProgramKind::glossy;
             case MaterialType::chrome: return ProgramKind::chrome;
             case MaterialType::diffuse:
-                shOrderOut[0] = m->shOrder;
                 return m->irradiance == scene::IrradianceMode::sh && m->shOrder <= 2 ? ProgramKind::diffuseSh
                                                                                       : ProgramKind::diffuseMap;
             case MaterialType::pbr: return ProgramKind::pbr;
@@ -335,38 +331,26 @@ struct Renderer::Impl {
         return okStatus();
     }
 
+    // A material that reads one map through `sampler`, tinted.
+    Status bindTinted(const Program& p, const ProductKey& key, const char* sampler, const scene::Rgb& tint) {
+        auto u = unitOf(key);
+        if (!u) return u.error();
+        glUniform1i(p.uniform(sampler), *u);
+        setVec3(p, "uTint", tint);
+        return okStatus();
+    }
+
     Status setMaterialUniforms(ProgramKind kind, const Program& p, const scene::Material* m, const GpuMesh& gm,
                                const scene::Mesh& mesh, int meshMaterial) {
         switch (kind) {
-            case ProgramKind::mirror: {
-                auto u = unitOf({ProductKind::radianceCube});
-                if (!u) return u.error();
-                glUniform1i(p.uniform("uRadiance"), *u);
-                setVec3(p, "uTint", m->tint);
-                return okStatus();
-            }
-            case ProgramKind::spheremap: {
-                auto u = unitOf({ProductKind::sphereMap});
-                if (!u) return u.error();
-                glUniform1i(p.uniform("uSphereMap"), *u);
+            case ProgramKind::mirror: return bindTinted(p, {ProductKind::radianceCube}, "uRadiance", m->tint);
+            case ProgramKind::spheremap:
                 setMat3(p, "uEyeFromWorld", glm::dmat3(view));
-                setVec3(p, "uTint", m->tint);
-                return okStatus();
-            }
-            case ProgramKind::glossy: {
-                auto u = unitOf({ProductKind::filteredCube, kernelOf(m->kernel), kernelParameter(*m), 0});
-                if (!u) return u.error();
-                glUniform1i(p.uniform("uFiltered"), *u);
-                setVec3(p, "uTint", m->tint);
-                return okStatus();
-            }
-            case ProgramKind::chrome: {
-                auto u = unitOf({ProductKind::chromeCube});
-                if (!u) return u.error();
-                glUniform1i(p.uniform("uChrome"), *u);
-                setVec3(p, "uTint", m->tint);
-                return okStatus();
-            }
+                return bindTinted(p, {ProductKind::sphereMap}, "uSphereMap", m->tint);
+            case ProgramKind::glossy:
+                return bindTinted(p, {ProductKind::filteredCube, kernelOf(m->kernel), kernelParameter(*m), 0},
+                                  "uFiltered", m->tint);
+            case ProgramKind::chrome: return bindTinted(p, {ProductKind::chromeCube}, "uChrome", m->tint);
             case ProgramKind::diffuseSh:
                 setVec3(p, "uAlbedo", m->albedo);
                 return setShUniforms(p, m->shOrder);
@@ -398,11 +382,9 @@ struct Renderer::Impl {
         // depth to ~1e-7 d^2 / near.
         double nearD = 1e300, farD = 0.0;
         for (const DrawItem& it : items) {
-            glm::dvec3 centre;
-            double r;
-            worldBounds(*it.mesh, it.worldFromObject, centre, r);
-            farD = std::max(farD, -(view * glm::dvec4(centre, 1.0)).z + r);
-            nearD = std::min(nearD, distanceToWorldBox(*it.mesh, it.worldFromObject, c.position));
+            const WorldBox box = worldBox(*it.mesh, it.worldFromObject);
+            farD = std::max(farD, -(view * glm::dvec4(box.centre(), 1.0)).z + box.radius());
+            nearD = std::min(nearD, box.distanceTo(c.position));
         }
         if (!(farD > 0.0)) farD = 1.0;
         farD *= 1.01;
@@ -509,9 +491,8 @@ Result<std::unique_ptr<Renderer>> Renderer::create(Context& ctx, const RenderSet
 
     // Programs the draws need.
     for (const DrawItem& it : I.items) {
-        int order = 2;
         for (const scene::MeshPart& part : it.mesh->parts) {
-            auto p = I.program(Impl::programOf(it.material, &order), Impl::analyticSphere(it),
+            auto p = I.program(Impl::programOf(it.material), Impl::analyticSphere(it),
                                Impl::textureMask(it.material, *it.mesh, part.material));
             if (!p) return p.error();
         }
@@ -596,8 +577,7 @@ Result<Frame> Renderer::render() {
     for (const DrawItem& it : I.items) {
         const GpuMesh& gm = I.meshes.at(it.mesh);
         const scene::Mesh& mesh = *it.mesh;
-        int order = 2;
-        const ProgramKind kind = Impl::programOf(it.material, &order);
+        const ProgramKind kind = Impl::programOf(it.material);
         const bool analytic = Impl::analyticSphere(it);
         glBindVertexArray(gm.vao);
         for (const scene::MeshPart& part : mesh.parts) {
