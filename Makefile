@@ -57,6 +57,7 @@ bench: build
 	@bash bench/filter_bench.sh $(BUILD)/tools/ibl $(BUILD)/bench-filter
 	@bash bench/compare_cmgen.sh $(BUILD)/tools/ibl $(BUILD)/bench-cmgen
 	@bash bench/render_bench.sh $(BUILD)/tools/ibl $(BUILD)/bench-render
+	@bash bench/spheres_error.sh $(BUILD)/tools/ibl $(BUILD)/bench-spheres --width 700 --target 0.5%
 	@$(BUILD)/tools/ibl bench render --quick --out $(BUILD)/bench-render-error
 
 # libFuzzer (clang, coverage + ASan + UBSan) on the probe readers and layout

@@ -87,6 +87,17 @@ SceneCase sphereScene(const Material& m, const Image& probe, int size = 64, int 
     return s;
 }
 
+// A pbr material named "m".
+Material pbrMaterial(const Rgb& base, double metallic, double roughness) {
+    Material m;
+    m.name = "m";
+    m.type = MaterialType::pbr;
+    m.baseColor = base;
+    m.metallic = metallic;
+    m.roughness = roughness;
+    return m;
+}
+
 struct Rendered {
     gl::Frame frame;
     scene::Products products;
@@ -166,6 +177,22 @@ Hit cameraHit(const scene::Camera& c, int W, int H, double x, double y) {
     h.n = glm::normalize(h.p);
     h.v = -d;
     return h;
+}
+
+// Calls fn(i, j, hit) for each pixel of a size x size sphere scene whose
+// centre hits the sphere more than 2 pixels inside its silhouette; returns
+// how many.
+template <class Fn>
+int forInteriorPixels(const SceneCase& s, int size, Fn&& fn) {
+    int n = 0;
+    for (int j = 0; j < size; ++j)
+        for (int i = 0; i < size; ++i) {
+            const Hit h = cameraHit(s.scene.camera, size, size, i + 0.5, j + 0.5);
+            if (!h.hit || h.edgeDistancePx <= 2.0) continue;
+            fn(i, j, h);
+            ++n;
+        }
+    return n;
 }
 
 double relErr(const float* a, const double* b) {
@@ -512,12 +539,7 @@ TEST(GlRender, FurnaceDielectricAndColouredMetal) {
     const Image probe = constantProbe(1.0);
     for (double p : {0.1, 0.5, 0.9}) {
         for (int metal = 0; metal < 2; ++metal) {
-            Material m;
-            m.name = "m";
-            m.type = MaterialType::pbr;
-            m.baseColor = metal ? Rgb{0.9, 0.5, 0.2} : Rgb{1, 1, 1};
-            m.metallic = metal;
-            m.roughness = p;
+            const Material m = pbrMaterial(metal ? Rgb{0.9, 0.5, 0.2} : Rgb{1, 1, 1}, metal, p);
             const SceneCase s = sphereScene(m, probe, 32);
             const Rendered r = render(s);
             ASSERT_FALSE(r.frame.color.empty());
@@ -545,6 +567,48 @@ TEST(GlRender, FurnaceDielectricAndColouredMetal) {
                 }
             EXPECT_GT(checked, 300);
         }
+    }
+}
+
+// specular "fis" in a constant probe: every level of the radiance chain is
+// 1, so the estimate is the Hammersley quadrature of the single-scattering
+// albedo, F0 A + B with the exact A, B of dfgIntegrate (the oracle; the GL
+// reads no DFG table for it with multiscatter off and a metal). Its error
+// falls as N grows. Measured (max relative error over the pixels and
+// channels): p = 0.1: 1.9e-3 at N = 16; p = 0.5: 5.1e-2 at 16, 2.5e-3 at
+// 1024; p = 0.9: 1.2e-1 at 16 (a wide lobe loses many of 16 samples below
+// the horizon), 1.4e-3 at 1024. Bounds: 0.15 at 16, 0.004 at 1024, and the
+// mean error at 1024 under a quarter of that at 16.
+TEST(GlRender, FisIsTheQuadratureOfTheSingleScatteringAlbedo) {
+    const Image probe = constantProbe(1.0);
+    for (double p : {0.1, 0.5, 0.9}) {
+        double meanErr[2] = {0, 0}, maxErr[2] = {0, 0};
+        for (int run = 0; run < 2; ++run) {
+            const int n = run == 0 ? 16 : 1024;
+            Material m = pbrMaterial({0.9, 0.5, 0.2}, 1.0, p);
+            m.multiscatter = false;
+            m.specular = scene::PbrSpecular::fis;
+            m.fisSamples = n;
+            const SceneCase s = sphereScene(m, probe, 32);
+            const Rendered r = render(s);
+            ASSERT_FALSE(r.frame.color.empty());
+            const int checked = forInteriorPixels(s, 32, [&](int i, int j, const Hit& h) {
+                const auto ab = dfgIntegrate(std::max(glm::dot(h.n, h.v), 1e-4), p);
+                for (int c = 0; c < 3; ++c) {
+                    const double want = m.baseColor[c] * ab[0] + ab[1];
+                    const double err = std::fabs(r.frame.color.at(i, j)[c] - want) / want;
+                    maxErr[run] = std::max(maxErr[run], err);
+                    meanErr[run] += err;
+                }
+            });
+            EXPECT_GT(checked, 300);
+            meanErr[run] /= 3.0 * checked;
+        }
+        EXPECT_LT(maxErr[0], 0.15) << "p " << p;
+        EXPECT_LT(maxErr[1], 0.004) << "p " << p;
+        EXPECT_LT(meanErr[1], 0.25 * meanErr[0]) << "p " << p;
+        std::printf("fis furnace p=%.1f: relative error mean %.2e max %.2e at N=16, mean %.2e max %.2e at N=1024\n",
+                    p, meanErr[0], maxErr[0], meanErr[1], maxErr[1]);
     }
 }
 

@@ -110,6 +110,7 @@ TEST_F(SceneFile, FullSceneReadsBackAsWritten) {
         "wmap":   {"type": "diffuse", "irradiance": "map"},
         "gold":   {"type": "pbr", "base_color": [1, 0.78, 0.34], "metallic": 1, "roughness": 0.2,
                    "multiscatter": false},
+        "fis":    {"type": "pbr", "specular": "fis", "fis_samples": 256},
         "base":   {"type": "flat", "color": [0.1, 0.2, 0.3]}
       },
       "objects": [
@@ -140,7 +141,7 @@ TEST_F(SceneFile, FullSceneReadsBackAsWritten) {
     EXPECT_EQ(s.background.kind, BackgroundKind::blurred);
     EXPECT_EQ(s.background.roughness, 0.25);
 
-    ASSERT_EQ(s.materials.size(), 10u);
+    ASSERT_EQ(s.materials.size(), 11u);
     const Material& chrome = s.materials.at("chrome");
     EXPECT_EQ(chrome.name, "chrome");
     EXPECT_EQ(chrome.type, MaterialType::mirror);
@@ -169,6 +170,9 @@ TEST_F(SceneFile, FullSceneReadsBackAsWritten) {
     EXPECT_EQ(gold.metallic, 1.0);
     EXPECT_EQ(gold.roughness, 0.2);
     EXPECT_FALSE(gold.multiscatter);
+    EXPECT_EQ(gold.specular, scene::PbrSpecular::splitSum);
+    EXPECT_EQ(s.materials.at("fis").specular, scene::PbrSpecular::fis);
+    EXPECT_EQ(s.materials.at("fis").fisSamples, 256);
     EXPECT_EQ(s.materials.at("base").type, MaterialType::flat);
     EXPECT_EQ(s.materials.at("base").color, (Rgb{0.1, 0.2, 0.3}));
 
@@ -238,6 +242,8 @@ TEST_F(SceneFile, DefaultsWhenKeysAreAbsent) {
     EXPECT_EQ(s.materials.at("p").metallic, 0.0);
     EXPECT_EQ(s.materials.at("p").roughness, 0.5);
     EXPECT_TRUE(s.materials.at("p").multiscatter);
+    EXPECT_EQ(s.materials.at("p").specular, scene::PbrSpecular::splitSum);
+    EXPECT_EQ(s.materials.at("p").fisSamples, 64);
     EXPECT_EQ(s.materials.at("f").color, (Rgb{1, 1, 1}));
 
     ASSERT_EQ(s.objects.size(), 5u);
@@ -334,6 +340,10 @@ TEST(SceneNames, EveryNameRoundTrips) {
         auto m = static_cast<IrradianceMode>(k);
         EXPECT_EQ(parseIrradianceMode(irradianceModeName(m)), m) << k;
     }
+    for (int k = 0; k < scene::kPbrSpecularCount; ++k) {
+        auto m = static_cast<scene::PbrSpecular>(k);
+        EXPECT_EQ(scene::parsePbrSpecular(scene::pbrSpecularName(m)), m) << k;
+    }
     for (int k = 0; k < kShapeKindCount; ++k) {
         auto s = static_cast<ShapeKind>(k);
         EXPECT_EQ(parseShapeKind(shapeKindName(s)), s) << k;
@@ -415,8 +425,10 @@ TEST_F(SceneFile, KeysOfAnotherTypeOrShape) {
     expectError(materialDoc({{"type", "diffuse"}, {"irradiance", "map"}, {"sh_order", 3}}),
                 "materials.x.sh_order: not a key of a 'diffuse' material with irradiance 'map'");
     expectError(materialDoc({{"type", "pbr"}, {"albedo", {1, 1, 1}}}),
-                "materials.x.albedo: not a key of a 'pbr' material (keys: type, base_color, metallic, roughness, "
-                "multiscatter)");
+                "materials.x.albedo: not a key of a 'pbr' material with specular 'split_sum' (keys: type, "
+                "base_color, metallic, roughness, multiscatter, specular)");
+    expectError(materialDoc({{"type", "pbr"}, {"fis_samples", 64}}),
+                "materials.x.fis_samples: not a key of a 'pbr' material with specular 'split_sum'");
     expectError(materialDoc({{"type", "flat"}, {"tint", {1, 1, 1}}}), "materials.x.tint: not a key of a 'flat' material");
 
     json doc = minimal();
@@ -511,6 +523,9 @@ TEST_F(SceneFile, OutOfRangeValues) {
         {{{"type", "glossy"}, {"kernel", "phong"}, {"exponent", 0}}, "materials.x.exponent: 0 out of range (must be > 0)"},
         {{{"type", "glossy"}, {"kernel", "gauss"}, {"sharpness", -3}}, "materials.x.sharpness: -3 out of range"},
         {{{"type", "flat"}, {"color", {0, 0, -1}}}, "materials.x.color[2]: -1 out of range"},
+        {{{"type", "pbr"}, {"specular", "fis"}, {"fis_samples", 0}},
+         "materials.x.fis_samples: 0 out of range (must be an integer in [1, 4096])"},
+        {{{"type", "pbr"}, {"specular", "fis"}, {"fis_samples", 4097}}, "materials.x.fis_samples: 4097 out of range"},
     };
     for (const MatCase& c : mats) {
         SCOPED_TRACE(c.material.dump());
@@ -578,6 +593,8 @@ TEST_F(SceneFile, UnknownKernelOrIrradianceMode) {
                 "materials.x.kernel: unknown kernel 'beckmann' (known: phong, gauss, ggx)");
     expectError(materialDoc({{"type", "diffuse"}, {"irradiance", "spherical"}}),
                 "materials.x.irradiance: unknown irradiance mode 'spherical' (known: sh, map)");
+    expectError(materialDoc({{"type", "pbr"}, {"specular", "fsi"}}),
+                "materials.x.specular: unknown specular mode 'fsi' (did you mean 'fis'?)");
 }
 
 TEST_F(SceneFile, UnknownShape) {

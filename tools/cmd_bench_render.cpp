@@ -86,6 +86,7 @@ constexpr double kTarget = 0.01;        // summary: the fastest mode under this 
 constexpr double kCameraFovYDeg = 34.0;  // 2 asin(1/4) = 28.96 degrees / 0.85
 constexpr int kChainSizeMax = 256;
 constexpr int kChainLevels[] = {3, 4, 6};
+constexpr int kFisSamples[] = {16, 64, 256, 1024};
 constexpr int kShOrders[] = {2, 4};
 constexpr int kIrradianceSizes[] = {16, 32};
 // Bump when the scene, a material or the reference options change: cached
@@ -147,6 +148,7 @@ struct Mode {
     std::optional<scene::IrradianceMode> irradiance;
     int shOrder = 2;
     bool multiscatterOff = false;
+    int fisSamples = 0;  // > 0: pbr specular "fis" with this many samples per pixel
 };
 
 Mode makeMode(std::string curve, std::string label, scene::ProductKind kind, int size = 0, int levels = 0) {
@@ -220,6 +222,11 @@ std::vector<Mode> modesOf(const MaterialCase& mc, const Plan& plan) {
                 Mode off = makeMode("multiscatter off", "chain default, multiscatter off", K::ggxChain);
                 off.multiscatterOff = true;
                 modes.push_back(off);
+            }
+            for (int n : kFisSamples) {
+                Mode m = makeMode("fis", "fis " + std::to_string(n) + " samples", K::radianceChain);
+                m.fisSamples = n;
+                modes.push_back(m);
             }
             break;
         case scene::MaterialType::diffuse:
@@ -378,7 +385,7 @@ scene::ProductPlan modePlan(const scene::Scene& sc, const scene::ProbeShape& sha
         if (mode.size > 0) pp.size = mode.size;
         if (mode.levels > 0) pp.levels = mode.levels;
         size = pp.size;
-        levels = pp.key.kind == scene::ProductKind::ggxChain ? pp.levels : 1;
+        levels = pp.levels;
     }
     return plan;
 }
@@ -389,6 +396,10 @@ Row measureMode(const Plan& plan, const ProbeCase& p, const MaterialCase& mc, co
     if (mode.irradiance) m.irradiance = *mode.irradiance;
     m.shOrder = mode.shOrder;
     if (mode.multiscatterOff) m.multiscatter = false;
+    if (mode.fisSamples > 0) {
+        m.specular = scene::PbrSpecular::fis;
+        m.fisSamples = mode.fisSamples;
+    }
     const scene::Scene sc = benchScene(plan, m);
     Row row{p.name, mc.name, mode.curve, mode.label};
     const Image& probe = p.in.loaded.image;
@@ -567,7 +578,8 @@ std::string summaryText(const std::vector<Row>& rows, const std::vector<RefRow>&
          "material, size, target).\n";
     s << "- **GL modes**: the material's product plan with one product resized (cube face edge; chain level-0 "
          "edge and levels; SH order; irradiance map size), computeProducts, gl::Renderer. pbr's `multiscatter off` "
-         "is compared with the multiscatter reference.\n";
+         "is compared with the multiscatter reference; pbr `fis N` is specular \"fis\" (per-pixel filtered "
+         "importance sampling of the radiance chain, N samples; its setup is the chain, its frame the sampling).\n";
     s << "- **Time**: frame = median of " << plan.frames
       << " renders after a warm-up (draw + read back, llvmpipe on the CPU); setup = computeProducts (every map "
          "the material reads).\n";

@@ -430,7 +430,7 @@ int runRender(const RenderArgs& a) {
             nlohmann::json m;
             m["product"] = p.plan.label();
             m["size"] = p.plan.size;
-            m["levels"] = p.plan.key.kind == scene::ProductKind::ggxChain ? p.plan.levels : 1;
+            m["levels"] = p.plan.levels;
             m["seconds"] = p.seconds;
             m["readers"] = p.plan.readers;
             maps.push_back(m);

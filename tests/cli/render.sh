@@ -157,9 +157,11 @@ step "GL against the reference: regression thresholds (twice the measured relMSE
 # sunsky (a 0.27-degree sun of 1e5 over a sky), one sphere on a transparent
 # background (alpha masks the comparison). Measured on the project VM:
 # irradiance map 1.2e-5, SH order 2 1.6e-3 (the sun rings in 9 coefficients),
-# pbr metal p = 0.5 6.8e-3 (the split sum under a sun).
+# pbr metal p = 0.5 6.8e-3 (the split sum under a sun), the same with
+# specular "fis" at 1024 samples 9.9e-4 (the split's error gone; what is
+# left is the sampling of a 0.27-degree sun by 1024 filtered taps).
 expect_ok "$IBL" synth sunsky sky.exr --size 256
-for case in "d_map 3e-5" "d_sh 3e-3" "pbr 1.5e-2"; do
+for case in "d_map 3e-5" "d_sh 3e-3" "pbr 1.5e-2" "pbr_fis 2e-3"; do
     read -r mat limit <<<"$case"
     cat > "gvr_$mat.json" <<JSON
 {"probe": {"path": "sky.exr", "from": "latlong"},
@@ -167,7 +169,8 @@ for case in "d_map 3e-5" "d_sh 3e-3" "pbr 1.5e-2"; do
  "image": {"width": 32, "height": 32, "samples": 1},
  "background": "transparent",
  "materials": {"d_map": {"type": "diffuse", "irradiance": "map"}, "d_sh": {"type": "diffuse"},
-               "pbr": {"type": "pbr", "metallic": 1, "roughness": 0.5}},
+               "pbr": {"type": "pbr", "metallic": 1, "roughness": 0.5},
+               "pbr_fis": {"type": "pbr", "metallic": 1, "roughness": 0.5, "specular": "fis", "fis_samples": 1024}},
  "objects": [{"shape": "sphere", "radius": 1, "material": "$mat"}]}
 JSON
     expect_ok "$IBL" render "gvr_$mat.json" "gvr_${mat}_gl.exr" --quiet
@@ -175,6 +178,12 @@ JSON
     expect_ok "$IBL" compare "gvr_${mat}_gl.exr" "gvr_${mat}_ref.exr" --json --fail-above "relmse=$limit"
     grep -q '"mask":"alpha' "$LOG/stdout" || die "the comparison is not masked by alpha"
 done
+
+step "GL against the reference on the demo spheres (limits: twice what bench/spheres_error.sh measured)"
+ROOT=$(cd "$(dirname "$0")/../.." && pwd)
+TIMEOUT=300 expect_ok bash "$ROOT/bench/spheres_error.sh" "$IBL" spheres --width 350 --target 1% \
+    --limits "$ROOT/tests/cli/spheres_limits.txt"
+grep -q "| pbr |" spheres/spheres_error.md || die "spheres_error.md has no pbr row"
 
 step "--help"
 expect_ok "$IBL" render --help

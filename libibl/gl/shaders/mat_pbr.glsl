@@ -14,6 +14,21 @@
 //   multiscatter off: Lo = FssEss S_p(r) + c_diff (1 - FssEss) E(n) / pi
 //     (the energy the single-scattering specular reflects is not diffused)
 //   then Lo = mix(Lo, Lo * ao, occlusion_strength) + emissive.
+// specular "fis" (IBL_PBR_FIS) replaces the split product FssEss S_p(r) by
+// the single-scattering integral itself, I = integral D V F L(l) (n.l) dl
+// (V = G / (4 n.l n.v), height-correlated Smith; F Schlick with F0),
+// estimated per pixel by filtered importance sampling (Krivanek & Colbert,
+// GPU Gems 3 ch. 20, 2007; Filament's FIS): N Hammersley points u_i,
+//   h_i ~ D(h) (n.h): cos t = sqrt((1 - u1) / (1 + (a^2 - 1) u1)), phi = 2 pi u2
+//   l_i = 2 (v.h_i) h_i - v,  pdf_i = D(h_i) (n.h_i) / (4 v.h_i)
+//   I ~ (1/N) sum over n.l_i > 0 of L_lod(l_i) F 4 V (n.l_i) (v.h_i) / (n.h_i)
+//   L_lod: the radiance cube's area-averaged mip chain (the library's
+//   products, no GL mipmap generation) at lod_i = 0.5 log2(O_s / O_p) + 1,
+//   O_s = 1 / (N pdf_i) the sample's solid angle, O_p = 4 pi / (6 N0^2)
+//   level 0's mean texel: each sample reads the radiance averaged over about
+//   its share of the lobe, so few samples give a smooth, slightly blurred
+//   estimate (that blur is the mode's bias; it falls as N grows).
+// The diffuse and multiscatter terms are those above (FssEss from the table).
 // A white metal (F0 = 1) in a constant probe 1 gives FssEss + Fms Ems =
 // Ess + (1 - Ess) = 1 with multiscatter: the white furnace.
 uniform samplerCube uGgxChain;
@@ -31,6 +46,44 @@ uniform float uOcclusionStrength;
 // llvmpipe runs both sides of a branch on a uniform under a mask, so an
 // absent texture behind `if (uniform)` would still be sampled.
 uniform sampler2D uBaseColorTex, uMetalRoughTex, uNormalTex, uOcclusionTex, uEmissiveTex;
+
+#ifdef IBL_PBR_FIS
+uniform samplerCube uRadianceChain;
+uniform float uRadianceMaxLod;    // levels - 1
+uniform float uTexelSolidAngle;   // O_p = 4 pi / (6 N0^2)
+uniform int uFisSamples;          // N
+
+vec3 fisSpecular(vec3 n, vec3 v, float NoV, vec3 F0, float p) {
+    const float kPi = 3.14159265358979;
+    float a = max(p * p, 1e-3);  // alpha = p^2; the floor keeps D finite (a mirror's samples all give h = n)
+    float a2 = a * a;
+    vec3 up = abs(n.z) < 0.999 ? vec3(0.0, 0.0, 1.0) : vec3(1.0, 0.0, 0.0);
+    vec3 tx = normalize(cross(up, n));
+    vec3 ty = cross(n, tx);
+    uint count = uint(uFisSamples);
+    float invN = 1.0 / float(count);
+    float visV = NoV * NoV * (1.0 - a2) + a2;
+    vec3 sum = vec3(0.0);
+    for (uint i = 0u; i < count; ++i) {
+        vec2 u = vec2((float(i) + 0.5) * invN, float(bitfieldReverse(i)) * 2.3283064365386963e-10);
+        float cosT = sqrt((1.0 - u.x) / (1.0 + (a2 - 1.0) * u.x));
+        float sinT = sqrt(max(0.0, 1.0 - cosT * cosT));
+        float phi = 2.0 * kPi * u.y;
+        vec3 h = tx * (sinT * cos(phi)) + ty * (sinT * sin(phi)) + n * cosT;
+        float VoH = dot(v, h);
+        vec3 l = 2.0 * VoH * h - v;
+        float NoL = dot(n, l);
+        if (NoL <= 0.0 || VoH <= 0.0) continue;
+        float d = cosT * cosT * (a2 - 1.0) + 1.0;
+        float pdf = a2 * cosT / (kPi * d * d * 4.0 * VoH);
+        float lod = clamp(0.5 * log2(invN / (pdf * uTexelSolidAngle)) + 1.0, 0.0, uRadianceMaxLod);
+        float vis = 0.5 / (NoV * sqrt(NoL * NoL * (1.0 - a2) + a2) + NoL * sqrt(visV));
+        vec3 F = F0 + (1.0 - F0) * pow(1.0 - VoH, 5.0);
+        sum += envCubeLod(uRadianceChain, l, lod) * F * (4.0 * vis * NoL * VoH / cosT);
+    }
+    return sum * invN;
+}
+#endif
 
 vec3 shade(Surface s) {
     vec3 base = uBaseColor;
@@ -57,9 +110,13 @@ vec3 shade(Surface s) {
     vec2 ab = texture(uDfg, vec2(NoV, p)).rg;
     vec3 F0 = mix(vec3(0.04), base, metallic);
     vec3 cDiff = base * (1.0 - metallic);
-    vec3 spec = envCubeLod(uGgxChain, r, p * uChainMaxLod);
     vec3 irr = shIrradiance(n) * (1.0 / 3.14159265358979);
     vec3 FssEss = F0 * ab.x + ab.y;
+#ifdef IBL_PBR_FIS
+    vec3 specSs = fisSpecular(n, s.V, NoV, F0, p);
+#else
+    vec3 specSs = FssEss * envCubeLod(uGgxChain, r, p * uChainMaxLod);
+#endif
     vec3 lo;
     if (uMultiscatter) {
         float Ess = ab.x + ab.y;
@@ -67,9 +124,9 @@ vec3 shade(Surface s) {
         vec3 Favg = F0 + (1.0 - F0) / 21.0;
         vec3 Fms = FssEss * Favg / (1.0 - Ems * Favg);
         vec3 kD = cDiff * (1.0 - FssEss - Fms * Ems);
-        lo = FssEss * spec + (Fms * Ems + kD) * irr;
+        lo = specSs + (Fms * Ems + kD) * irr;
     } else {
-        lo = FssEss * spec + cDiff * (1.0 - FssEss) * irr;
+        lo = specSs + cDiff * (1.0 - FssEss) * irr;
     }
 #ifdef IBL_OCCLUSION_TEX
     lo = mix(lo, lo * texture(uOcclusionTex, s.uv).r, uOcclusionStrength);

@@ -23,7 +23,7 @@ using scene::ProductKind;
 using scene::ProductKey;
 
 // The shader program of a draw: the material's formula file(s).
-enum class ProgramKind { mirror, spheremap, glossy, chrome, diffuseSh, diffuseMap, pbr, flat };
+enum class ProgramKind { mirror, spheremap, glossy, chrome, diffuseSh, diffuseMap, pbr, pbrFis, flat };
 
 namespace {
 
@@ -36,7 +36,8 @@ std::vector<std::string> fragmentFiles(ProgramKind k) {
         case ProgramKind::diffuseSh:
             return {"common.glsl", "sh_irradiance.glsl", "mat_diffuse_sh.glsl", "surface_main.glsl"};
         case ProgramKind::diffuseMap: return {"common.glsl", "mat_diffuse_map.glsl", "surface_main.glsl"};
-        case ProgramKind::pbr: return {"common.glsl", "sh_irradiance.glsl", "mat_pbr.glsl", "surface_main.glsl"};
+        case ProgramKind::pbr:
+        case ProgramKind::pbrFis: return {"common.glsl", "sh_irradiance.glsl", "mat_pbr.glsl", "surface_main.glsl"};
         case ProgramKind::flat: return {"common.glsl", "mat_flat.glsl", "surface_main.glsl"};
     }
     return {};
@@ -219,7 +220,8 @@ struct Renderer::Impl {
             case MaterialType::diffuse:
                 return m->irradiance == scene::IrradianceMode::sh && m->shOrder <= 2 ? ProgramKind::diffuseSh
                                                                                       : ProgramKind::diffuseMap;
-            case MaterialType::pbr: return ProgramKind::pbr;
+            case MaterialType::pbr:
+                return m->specular == scene::PbrSpecular::fis ? ProgramKind::pbrFis : ProgramKind::pbr;
             case MaterialType::flat: return ProgramKind::flat;
         }
         return ProgramKind::flat;
@@ -244,6 +246,7 @@ struct Renderer::Impl {
         auto it = programs.find({k, analytic, texMask});
         if (it != programs.end()) return &it->second;
         std::string defines = analytic ? "#define IBL_ANALYTIC_SPHERE 1\n" : "";
+        if (k == ProgramKind::pbrFis) defines += "#define IBL_PBR_FIS 1\n";
         for (int b = 0; b < 5; ++b)
             if (texMask & (1 << b)) defines += std::string("#define ") + kTextureDefines[b] + " 1\n";
         if (texMask) defines += "#define IBL_UV 1\n";
@@ -271,14 +274,26 @@ struct Renderer::Impl {
 
     Status setPbrUniforms(const Program& p, const scene::Material* m, const GpuMesh& gm, const scene::Mesh& mesh,
                           int meshMaterial) {
-        auto chain = unitOf({ProductKind::ggxChain, FilterKernel::ggx, 0, 0});
+        const bool fis = m && m->specular == scene::PbrSpecular::fis;
+        const ProductKey chainKey = fis ? ProductKey{ProductKind::radianceChain}
+                                        : ProductKey{ProductKind::ggxChain, FilterKernel::ggx, 0, 0};
+        auto chain = unitOf(chainKey);
         auto dfg = unitOf({ProductKind::dfg, FilterKernel::ggx, 0, 0});
         if (!chain) return chain.error();
         if (!dfg) return dfg.error();
-        glUniform1i(p.uniform("uGgxChain"), *chain);
         glUniform1i(p.uniform("uDfg"), *dfg);
-        const int ci = productIndex({ProductKind::ggxChain, FilterKernel::ggx, 0, 0});
-        glUniform1f(p.uniform("uChainMaxLod"), float(products->items[ci].levels.size() - 1));
+        const scene::Product& cp = products->items[productIndex(chainKey)];
+        const float maxLod = float(cp.levels.size() - 1);
+        if (fis) {
+            const double n0 = cp.levels[0].width;  // vstrip: face edge
+            glUniform1i(p.uniform("uRadianceChain"), *chain);
+            glUniform1f(p.uniform("uRadianceMaxLod"), maxLod);
+            glUniform1f(p.uniform("uTexelSolidAngle"), float(4.0 * 3.14159265358979323846 / (6.0 * n0 * n0)));
+            glUniform1i(p.uniform("uFisSamples"), m->fisSamples);
+        } else {
+            glUniform1i(p.uniform("uGgxChain"), *chain);
+            glUniform1f(p.uniform("uChainMaxLod"), maxLod);
+        }
         if (auto s = setShUniforms(p, 2); !s) return s;
         // Texture units meshUnit0.. for the mesh's own textures.
         auto tex = [&](const char* sampler, int index, int unit) {
@@ -354,7 +369,8 @@ struct Renderer::Impl {
                 setVec3(p, "uAlbedo", m->albedo);
                 return okStatus();
             }
-            case ProgramKind::pbr: return setPbrUniforms(p, m, gm, mesh, meshMaterial);
+            case ProgramKind::pbr:
+            case ProgramKind::pbrFis: return setPbrUniforms(p, m, gm, mesh, meshMaterial);
             case ProgramKind::flat: setVec3(p, "uColor", m->color); return okStatus();
         }
         return okStatus();
@@ -413,6 +429,7 @@ Result<std::unique_ptr<Renderer>> Renderer::create(Context& ctx, const RenderSet
         GLuint tex = 0;
         switch (p.plan.key.kind) {
             case ProductKind::radianceCube:
+            case ProductKind::radianceChain:
             case ProductKind::filteredCube:
             case ProductKind::chromeCube:
             case ProductKind::ggxChain:

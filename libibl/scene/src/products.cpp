@@ -19,6 +19,7 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr int kMinCube = 16;
 constexpr int kMaxMirrorCube = 1024;
 constexpr int kChainBaseMax = 256;
+constexpr int kRadianceChainBaseMax = 512;  // FIS: level 0 of the radiance chain
 constexpr int kChainLevelsMax = 6;  // 256 .. 8: roughness 1 on 8^2 faces (its lobe is ~2.6 rad wide)
 constexpr int kIrradianceCube = 32;
 constexpr int kShBakeCube = 64;
@@ -53,6 +54,7 @@ FilterOptions filterOptionsOf(const ProductKey& k) {
         case ProductKind::ggxChain: o.kernel = FilterKernel::ggx; break;
         case ProductKind::irradianceCube: o.kernel = FilterKernel::irradiance; break;
         case ProductKind::radianceCube:
+        case ProductKind::radianceChain:
         case ProductKind::sphereMap:
         case ProductKind::irradianceSh:
         case ProductKind::dfg: break;
@@ -65,6 +67,7 @@ FilterOptions filterOptionsOf(const ProductKey& k) {
 const char* productKindName(ProductKind k) {
     switch (k) {
         case ProductKind::radianceCube: return "radiance cube";
+        case ProductKind::radianceChain: return "radiance chain";
         case ProductKind::sphereMap: return "sphere map";
         case ProductKind::filteredCube: return "filtered cube";
         case ProductKind::chromeCube: return "chrome cube";
@@ -83,7 +86,8 @@ std::string PlannedProduct::label() const {
             s += std::string(" ") + filterKernelName(key.kernel) + " " + filterParameterText(filterOptionsOf(key));
             break;
         case ProductKind::irradianceSh: s += " order " + std::to_string(key.shOrder); break;
-        case ProductKind::ggxChain: s += " " + std::to_string(levels) + " levels"; break;
+        case ProductKind::ggxChain:
+        case ProductKind::radianceChain: s += " " + std::to_string(levels) + " levels"; break;
         case ProductKind::radianceCube:
         case ProductKind::sphereMap:
         case ProductKind::chromeCube:
@@ -128,10 +132,15 @@ ProductPlan planProducts(const Scene& scene, const ProbeShape& probe, bool meshM
         ProductKey key{ProductKind::filteredCube, kernel, parameter, 0};
         add(key, filteredCubeSize(filterKernelWidthRad(filterOptionsOf(key)), mirror), 1, reader);
     };
-    auto addPbr = [&](const std::string& reader) {
-        const int base = std::min(mirror, kChainBaseMax);
-        add({ProductKind::ggxChain, FilterKernel::ggx, 0, 0}, base,
-            std::min(kChainLevelsMax, maxMipLevels(Layout::vstrip, base)), reader);
+    auto addPbr = [&](PbrSpecular specular, const std::string& reader) {
+        if (specular == PbrSpecular::fis) {
+            const int base = std::min(mirror, kRadianceChainBaseMax);
+            add({ProductKind::radianceChain}, base, maxMipLevels(Layout::vstrip, base), reader);
+        } else {
+            const int base = std::min(mirror, kChainBaseMax);
+            add({ProductKind::ggxChain, FilterKernel::ggx, 0, 0}, base,
+                std::min(kChainLevelsMax, maxMipLevels(Layout::vstrip, base)), reader);
+        }
         add({ProductKind::irradianceSh, FilterKernel::ggx, 0, 2}, 0, 1, reader);
         add({ProductKind::dfg, FilterKernel::ggx, 0, 0}, kDfgSize, 1, reader);
     };
@@ -171,11 +180,11 @@ ProductPlan planProducts(const Scene& scene, const ProbeShape& probe, bool meshM
                     add({ProductKind::irradianceSh, FilterKernel::ggx, 0, m.shOrder}, m.shOrder <= 2 ? 0 : kShBakeCube,
                         1, name);
                 break;
-            case MaterialType::pbr: addPbr(name); break;
+            case MaterialType::pbr: addPbr(m.specular, name); break;
             case MaterialType::flat: break;
         }
     }
-    if (meshMaterialsUsed) addPbr("glTF materials");
+    if (meshMaterialsUsed) addPbr(PbrSpecular::splitSum, "glTF materials");
     switch (scene.background.kind) {
         case BackgroundKind::probe: add({ProductKind::radianceCube}, mirror, 1, "background"); break;
         case BackgroundKind::blurred: addFiltered(FilterKernel::ggx, scene.background.roughness, "background"); break;
@@ -229,6 +238,19 @@ Result<Product> computeOne(const PlannedProduct& p, const Image& probe, Layout l
             out.levels.push_back(std::move(r.value()));
             break;
         }
+        case ProductKind::radianceChain:
+            // Level k: the probe area-averaged over the texels of a (size >> k)
+            // cube, each level converted from the probe (exact box averages
+            // over the texels' solid angles, not 2x2 means of the level above).
+            for (int k = 0; k < p.levels; ++k) {
+                ConvertOptions co;
+                co.exec = exec;
+                co.exec.progress = nullptr;
+                auto r = convert(probe, layout, Layout::vstrip, std::max(1, p.size >> k), co);
+                if (!r) return r.error();
+                out.levels.push_back(std::move(r.value()));
+            }
+            break;
         case ProductKind::sphereMap: {
             ConvertOptions co;
             co.worldFromFile = glm::transpose(sphereMapWorldFromFile(camera)) * worldFromFile;

@@ -44,7 +44,7 @@ struct MaterialTypeRow {
 constexpr std::string_view kTintKeys[] = {"type", "tint"};
 constexpr std::string_view kGlossyKeys[] = {"type", "tint", "kernel"};
 constexpr std::string_view kDiffuseKeys[] = {"type", "albedo", "irradiance"};
-constexpr std::string_view kPbrKeys[] = {"type", "base_color", "metallic", "roughness", "multiscatter"};
+constexpr std::string_view kPbrKeys[] = {"type", "base_color", "metallic", "roughness", "multiscatter", "specular"};
 constexpr std::string_view kFlatKeys[] = {"type", "color"};
 constexpr std::array<MaterialTypeRow, kMaterialTypeCount> kMaterialTypes{{
     {MaterialType::mirror, "mirror", kTintKeys},
@@ -67,14 +67,23 @@ constexpr std::array<GlossyKernelRow, kGlossyKernelCount> kGlossyKernels{{
     {GlossyKernel::ggx, "ggx", "roughness"},
 }};
 
-struct IrradianceModeRow {
-    IrradianceMode mode;
+// A material's sub-choice (diffuse irradiance, pbr specular) and the key it adds.
+template <class Mode>
+struct SubChoiceRow {
+    Mode mode;
     std::string_view name;
     std::string_view extraKey;  // "" = none
 };
+using IrradianceModeRow = SubChoiceRow<IrradianceMode>;
+using PbrSpecularRow = SubChoiceRow<PbrSpecular>;
 constexpr std::array<IrradianceModeRow, kIrradianceModeCount> kIrradianceModes{{
     {IrradianceMode::sh, "sh", "sh_order"},
     {IrradianceMode::map, "map", ""},
+}};
+
+constexpr std::array<PbrSpecularRow, kPbrSpecularCount> kPbrSpeculars{{
+    {PbrSpecular::splitSum, "split_sum", ""},
+    {PbrSpecular::fis, "fis", "fis_samples"},
 }};
 
 struct ShapeRow {
@@ -106,6 +115,7 @@ constexpr bool inEnumOrder(const Rows& rows, Field field) {
 static_assert(inEnumOrder(kMaterialTypes, &MaterialTypeRow::type));
 static_assert(inEnumOrder(kGlossyKernels, &GlossyKernelRow::kernel));
 static_assert(inEnumOrder(kIrradianceModes, &IrradianceModeRow::mode));
+static_assert(inEnumOrder(kPbrSpeculars, &PbrSpecularRow::mode));
 static_assert(inEnumOrder(kShapes, &ShapeRow::shape));
 
 constexpr std::string_view kTopKeys[] = {"version", "probe",     "camera",  "image",
@@ -501,6 +511,7 @@ std::vector<std::string_view> allMaterialKeys() {
         for (std::string_view k : row.keys) add(k);
     for (const auto& row : kGlossyKernels) add(row.parameterKey);
     for (const auto& row : kIrradianceModes) add(row.extraKey);
+    for (const auto& row : kPbrSpeculars) add(row.extraKey);
     return v;
 }
 
@@ -538,10 +549,18 @@ Material readMaterial(const Reader& r, const json& j, const std::string& name, c
                 keys.push_back(extra);
             variant += " with irradiance " + inQuotes(irradianceModeName(m.irradiance));
             break;
+        case MaterialType::pbr:
+            if (const json* v = r.find(j, "specular")) {
+                m.specular = r.choice<PbrSpecular>(*v, at("specular"), "specular mode", rowNames(kPbrSpeculars),
+                                                   [](const std::string& s) { return parsePbrSpecular(s); });
+            }
+            if (std::string_view extra = kPbrSpeculars[static_cast<std::size_t>(m.specular)].extraKey; !extra.empty())
+                keys.push_back(extra);
+            variant += " with specular " + inQuotes(pbrSpecularName(m.specular));
+            break;
         case MaterialType::mirror:
         case MaterialType::spheremap:
         case MaterialType::chrome:
-        case MaterialType::pbr:
         case MaterialType::flat: break;
     }
     r.checkVariantKeys(j, path, keys, allMaterialKeys(), variant);
@@ -577,6 +596,8 @@ Material readMaterial(const Reader& r, const json& j, const std::string& name, c
             m.roughness = 0.5;
             if (const json* v = r.find(j, "roughness")) m.roughness = r.number(*v, at("roughness"), kUnit);
             if (const json* v = r.find(j, "multiscatter")) m.multiscatter = r.boolean(*v, at("multiscatter"));
+            if (const json* v = r.find(j, "fis_samples"))
+                m.fisSamples = r.integer(*v, at("fis_samples"), 1, kMaxFisSamples);
             break;
         case MaterialType::flat:
             if (const json* v = r.find(j, "color")) m.color = r.rgb(*v, at("color"), kNonNegative);
@@ -835,6 +856,12 @@ std::optional<GlossyKernel> parseGlossyKernel(std::string_view name) {
 const char* irradianceModeName(IrradianceMode m) { return kIrradianceModes[static_cast<std::size_t>(m)].name.data(); }
 std::optional<IrradianceMode> parseIrradianceMode(std::string_view name) {
     for (const auto& row : kIrradianceModes)
+        if (row.name == name) return row.mode;
+    return std::nullopt;
+}
+const char* pbrSpecularName(PbrSpecular m) { return kPbrSpeculars[static_cast<std::size_t>(m)].name.data(); }
+std::optional<PbrSpecular> parsePbrSpecular(std::string_view name) {
+    for (const auto& row : kPbrSpeculars)
         if (row.name == name) return row.mode;
     return std::nullopt;
 }

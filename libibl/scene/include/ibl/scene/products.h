@@ -35,6 +35,7 @@ namespace ibl::scene {
 
 enum class ProductKind {
     radianceCube,    // the probe converted to a cube (mirror, background "probe")
+    radianceChain,   // the same with its mip chain, every level area-averaged (pbr "fis")
     sphereMap,       // mirror-ball map for the camera (spheremap)
     filteredCube,    // phong / gauss / ggx prefiltered cube (glossy, background "blurred")
     chromeCube,      // the chrome kernel's map (chrome)
@@ -58,7 +59,7 @@ struct ProductKey {
 struct PlannedProduct {
     ProductKey key;
     int size = 0;   // cube face edge, sphere-map width, table size, chain level-0 face; 0 for SH coefficients
-    int levels = 1; // ggxChain
+    int levels = 1; // ggxChain, radianceChain
     std::vector<std::string> readers;  // materials (and "background") that read it
     std::string label() const;         // "filtered cube ggx p=0.3 64^2", for --json and metadata
 };

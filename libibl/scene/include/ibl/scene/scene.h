@@ -90,6 +90,17 @@ inline constexpr int kIrradianceModeCount = 2;
 const char* irradianceModeName(IrradianceMode m);
 std::optional<IrradianceMode> parseIrradianceMode(std::string_view name);
 
+// pbr specular: "split_sum" (the prefiltered GGX chain times the DFG
+// table, one lookup) or "fis" (filtered importance sampling per pixel:
+// fis_samples GGX half vectors, each read from the radiance cube's
+// area-averaged mip chain at the level its sample density selects; the
+// single-scattering integral itself instead of its split approximation).
+enum class PbrSpecular { splitSum, fis };
+inline constexpr int kPbrSpecularCount = 2;
+inline constexpr int kMaxFisSamples = 4096;
+const char* pbrSpecularName(PbrSpecular m);
+std::optional<PbrSpecular> parsePbrSpecular(std::string_view name);
+
 struct Material {
     std::string name;  // its key in "materials" (not empty)
     MaterialType type = MaterialType::diffuse;  // "type", required
@@ -109,10 +120,14 @@ struct Material {
     IrradianceMode irradiance = IrradianceMode::sh;
     int shOrder = 2;
     // pbr: "base_color" [r, g, b] in [0, 1] (default [1, 1, 1]), "metallic"
-    // [0, 1] (default 0), "roughness" (above), "multiscatter" bool (default true)
+    // [0, 1] (default 0), "roughness" (above), "multiscatter" bool (default
+    // true), "specular" split_sum | fis (default split_sum), "fis_samples"
+    // [1, 4096] (default 64; fis only)
     Rgb baseColor{1, 1, 1};
     double metallic = 0.0;
     bool multiscatter = true;
+    PbrSpecular specular = PbrSpecular::splitSum;
+    int fisSamples = 64;
     // flat: "color" [r, g, b] >= 0 (default [1, 1, 1]): Lo = color, unlit
     // (the raster baseline of the benchmarks)
     Rgb color{1, 1, 1};
