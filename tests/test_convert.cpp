@@ -196,16 +196,30 @@ TEST(Convert, SmoothProbeMatchesAnalyticAverage) {
 
 // Upsampling a small cube is seamless: across face edges the result follows
 // the smooth probe (a seam would show as a jump of a texel's gradient).
+// Cube sources: a tap past a face edge is the neighbour's edge texel (GL's
+// rule, continuous across the edge: Convert.BilinearIsContinuousAcrossEverySeam),
+// whose centre lies up to half a texel further along the edge than the tap
+// it stands for (at the face corners), an O(h) term: measured 0.17 / N
+// (1.08% at N = 16, 0.51% at 32, 0.24% at 64); bound 0.2 / N at N = 16 and
+// 32. Other layouts: 1% (bilinear's O(h^2) away from seams).
 TEST(Convert, UpsamplingIsSeamless) {
     auto L = [](const dvec3& w) { return 2.0 + w.x + 0.5 * w.y - 0.7 * w.z; };
     auto f = [&](const dvec3& w, double* v) { v[0] = v[1] = v[2] = L(w); };
-    for (Layout from : {Layout::vstrip, Layout::hcross, Layout::octahedral, Layout::latlong, Layout::paraboloid}) {
-        // Paraboloid: at its seam the bilinear taps of both halves are one-sided
-        // (texels past each rim hold no data), an O(h) term: 1.3% at 64 texels
-        // per half, 0.48% at 128; dropping the other half's taps (a real seam)
-        // shows ~7%. Hence 256 wide for it.
-        Image src = make(from, isCubeLayout(from) ? 16 : from == Layout::paraboloid ? 256 : 128, f);
-        auto out = convert(src, from, Layout::latlong, 512);
+    struct Case {
+        Layout from;
+        int n;
+        double bound;
+    };
+    // Paraboloid: at its seam the bilinear taps of both halves are one-sided
+    // (texels past each rim hold no data), an O(h) term: 1.3% at 64 texels
+    // per half, 0.48% at 128; dropping the other half's taps (a real seam)
+    // shows ~7%. Hence 256 wide for it.
+    const Case cases[] = {{Layout::vstrip, 16, 0.2 / 16},    {Layout::vstrip, 32, 0.2 / 32},
+                          {Layout::hcross, 16, 0.2 / 16},    {Layout::octahedral, 128, 0.01},
+                          {Layout::latlong, 128, 0.01},      {Layout::paraboloid, 256, 0.01}};
+    for (const Case& c : cases) {
+        Image src = make(c.from, c.n, f);
+        auto out = convert(src, c.from, Layout::latlong, 512);
         ASSERT_TRUE(out.ok());
         LayoutMap m(Layout::latlong, 512, 256);
         double worst = 0;
@@ -215,8 +229,7 @@ TEST(Convert, UpsamplingIsSeamless) {
                 m.texelDirection(i, j, w);
                 worst = std::max(worst, std::fabs(out->at(i, j)[0] - L(w)) / L(w));
             }
-        // bilinear on a 16-texel face: O(texel^2) = ~0.5% away from seams
-        EXPECT_LT(worst, 0.01) << layoutName(from);
+        EXPECT_LT(worst, c.bound) << layoutName(c.from) << " " << c.n;
     }
 }
 
@@ -287,6 +300,98 @@ TEST(Convert, LatlongSamplerLocatesExactly) {
     }
     std::printf("  latlong sampler: max position error %.3g texels at 16K\n", worst);
     EXPECT_LT(worst, 1e-4);
+}
+
+// A random image (texel values uniform in [0, 1)) in a layout at about 64
+// texels around the equator.
+Image randomLayoutImage(Layout l, std::uint64_t seed) {
+    auto sz = layoutImageSize(l, isCubeLayout(l) ? 16 : 64);
+    EXPECT_TRUE(sz.ok());
+    Image img(sz->width, sz->height, 3);
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    for (float& v : img.pixels) v = u(rng);
+    return img;
+}
+
+double sampleGap(const Image& img, Layout l, const dvec3& a, const dvec3& b) {
+    float fa[3], fb[3];
+    sampleBilinear(img, l, glm::normalize(a), fa);
+    sampleBilinear(img, l, glm::normalize(b), fb);
+    double d = 0;
+    for (int c = 0; c < 3; ++c) d = std::max(d, double(std::fabs(fa[c] - fb[c])));
+    return d;
+}
+
+// Through the latlong's poles the bilinear reconstruction is continuous
+// between opposite meridians (a tap above the first row's centre reads the
+// row half a turn away): on a random 64 x 32 latlong, samples at colatitude
+// 1e-6 on meridians phi and phi + pi agree to 1e-4, at both poles (a field
+// step between texels is up to 1; dropping the half-turn jumps by ~0.8).
+TEST(Convert, LatlongBilinearIsContinuousThroughThePoles) {
+    const Image img = randomLayoutImage(Layout::latlong, 11);
+    const double t = 1e-6;
+    double worst = 0;
+    for (int k = 0; k < 720; ++k) {
+        const double phi = 2 * kPi * (k + 0.37) / 720;
+        for (double y : {1.0, -1.0}) {
+            const dvec3 a(std::sin(t) * std::cos(phi), y * std::cos(t), std::sin(t) * std::sin(phi));
+            const dvec3 b(-a.x, a.y, -a.z);
+            worst = std::max(worst, sampleGap(img, Layout::latlong, a, b));
+        }
+    }
+    EXPECT_LT(worst, 1e-4);
+}
+
+// Every layout's seams: walking 400 random great circles in steps of 1e-3
+// rad, wherever two consecutive points land more than 2 texels apart in the
+// image (a seam: face edges, the latlong's -Z meridian, the octahedral
+// folds, the paraboloid's equator), bisection brings them within 1e-8 rad
+// of each other, and the bilinear samples there agree to 1e-4 (a random
+// field: any tap read from the wrong side shows as a jump of order 1).
+// Excluded: 0.01 rad around the latlong's poles (continuous only between
+// opposite meridians, the test above) and around the sphere and angular
+// maps' single singular rim direction.
+TEST(Convert, BilinearIsContinuousAcrossEverySeam) {
+    for (Layout l : kAllLayouts) {
+        const Image img = randomLayoutImage(l, 5 + static_cast<int>(l));
+        const LayoutMap map(l, img.width, img.height);
+        auto texelGap = [&](const dvec3& a, const dvec3& b) {
+            const dvec2 ua = map.toUv(glm::normalize(a)), ub = map.toUv(glm::normalize(b));
+            return std::max(std::fabs(ua.x - ub.x) * img.width, std::fabs(ua.y - ub.y) * img.height);
+        };
+        auto excluded = [&](const dvec3& w) {
+            if (l == Layout::latlong) return std::fabs(w.y) > std::cos(0.01);
+            if (l == Layout::sphere) return w.z > std::cos(0.01);
+            if (l == Layout::angular) return w.z < -std::cos(0.01);
+            return false;
+        };
+        std::mt19937_64 rng(17);
+        std::normal_distribution<double> g;
+        int seams = 0;
+        double worst = 0;
+        for (int c = 0; c < 400; ++c) {
+            const dvec3 e0 = glm::normalize(dvec3(g(rng), g(rng), g(rng)));
+            const dvec3 e1 = glm::normalize(glm::cross(e0, dvec3(g(rng), g(rng), g(rng))));
+            auto at = [&](double s) { return std::cos(s) * e0 + std::sin(s) * e1; };
+            for (double s = 0; s < 2 * kPi; s += 1e-3) {
+                if (excluded(at(s)) || excluded(at(s + 1e-3)) || texelGap(at(s), at(s + 1e-3)) <= 2.0) continue;
+                double lo = s, hi = s + 1e-3;
+                while (hi - lo > 1e-8) {
+                    const double mid = 0.5 * (lo + hi);
+                    if (texelGap(at(lo), at(mid)) >= texelGap(at(mid), at(hi)))
+                        hi = mid;
+                    else
+                        lo = mid;
+                }
+                ++seams;
+                worst = std::max(worst, sampleGap(img, l, at(lo), at(hi)));
+            }
+        }
+        std::printf("  %-10s %5d seam crossings, max sample gap %.2g\n", layoutName(l), seams, worst);
+        if (l != Layout::sphere && l != Layout::angular) EXPECT_GT(seams, 100) << layoutName(l);
+        EXPECT_LT(worst, 1e-4) << layoutName(l);
+    }
 }
 
 TEST(Convert, DefaultSizes) {

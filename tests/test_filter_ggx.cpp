@@ -88,6 +88,7 @@ double weightOf(FilterKernel k, double c, double param) {
     switch (k) {
         case FilterKernel::irradiance: return c;
         case FilterKernel::phong: return std::pow(c, param);
+        case FilterKernel::gauss: return std::exp(param * (c - 1));  // vMF G_k, k = param
         case FilterKernel::ggx: {
             const double a2 = std::pow(param, 4), nh2 = 0.5 * (1 + c), d = nh2 * (a2 - 1) + 1;
             return a2 / (d * d) * c;
@@ -116,7 +117,7 @@ TEST(FilterCompactLight, FastMatchesIndependentQuadratureEveryTexel) {
     // ggx 0.3 on a 32^2 cube: at 16^2 it is under 2 texels wide, so a texel
     // average (filter.h), which this centre-value reference is not
     const C cases[] = {{FilterKernel::irradiance, 0, 8}, {FilterKernel::ggx, 0.3, 32}, {FilterKernel::ggx, 0.6, 16},
-                       {FilterKernel::phong, 16, 16}};
+                       {FilterKernel::phong, 16, 16}, {FilterKernel::gauss, 24, 16}};
     LayoutMap sm(Layout::latlong, W, H);
     std::vector<dvec3> dirs(std::size_t(W) * H);
     std::vector<double> sr(dirs.size());
@@ -133,6 +134,7 @@ TEST(FilterCompactLight, FastMatchesIndependentQuadratureEveryTexel) {
         o.kernel = c.k;
         o.roughness = c.k == FilterKernel::ggx ? c.param : 0.3;
         o.exponent = c.k == FilterKernel::phong ? c.param : 64;
+        o.sharpness = c.k == FilterKernel::gauss ? c.param : 100;
         auto r = filterProbe(src, Layout::latlong, Layout::vstrip, c.face, o);
         ASSERT_TRUE(r.ok()) << r.error().message;
         LayoutMap om(Layout::vstrip, r->width, r->height);

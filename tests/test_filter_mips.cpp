@@ -52,10 +52,19 @@ TEST(FilterMips, RoughnessPerMapping) {
     EXPECT_NEAR(mipRoughness(2, 5, MipMapping::filament), 1 - std::sqrt(0.5), 1e-12);
     EXPECT_EQ(mipRoughness(0, 1, MipMapping::linear), 0.0);
     EXPECT_EQ(mipLevelOptions(kernelOf(FilterKernel::ggx), 0.4).roughness, 0.4);
-    // phong / gauss: the lobe of the GGX width, e = k = 1 / w^2
-    FilterOptions ggx = kernelOf(FilterKernel::ggx);
-    ggx.roughness = 0.4;
-    const double w = filterKernelWidthRad(ggx);
+    // phong / gauss: the lobe of the GGX width, e = k = 1 / w^2, w the GGX
+    // lobe's half width at half maximum in the reflected direction, written
+    // out: D(h) = a^2 / (pi ((n.h)^2 (a^2 - 1) + 1)^2) halves where
+    // tan^2(theta_h) = a^2 (sqrt(2) - 1) (small angles), and the reflected
+    // direction turns twice as fast: w = 2 a sqrt(sqrt(2) - 1), a = p^2.
+    const double a = 0.4 * 0.4, w = 2.0 * a * std::sqrt(std::sqrt(2.0) - 1.0);
+    {
+        // the same half width found numerically from D itself (bisection)
+        double lo = 0, hi = 1;
+        auto D = [&](double t) { const double c = std::cos(t), d = c * c * (a * a - 1) + 1; return a * a / (d * d); };
+        for (int k = 0; k < 80; ++k) (D(0.5 * (lo + hi)) > 0.5 * D(0) ? lo : hi) = 0.5 * (lo + hi);
+        EXPECT_NEAR(2 * lo, w, 0.02 * w);  // small-angle form within 2% at a = 0.16
+    }
     EXPECT_NEAR(mipLevelOptions(kernelOf(FilterKernel::phong), 0.4).exponent, 1 / (w * w), 1e-9);
     EXPECT_NEAR(mipLevelOptions(kernelOf(FilterKernel::gauss), 0.4).sharpness, 1 / (w * w), 1e-9);
     EXPECT_EQ(parseMipMapping("filament"), MipMapping::filament);

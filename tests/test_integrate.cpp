@@ -669,12 +669,18 @@ TEST(Integrate, ClosedFormsCapProbe) {
 // coverage must be >= 90%. The mean |error| / stderr of an honest estimator
 // is ~0.8 (E|Z| for a normal Z); >= 0.3 rejects a stderr several times too
 // large, which would pass the coverage test trivially.
-TEST(Integrate, MonteCarloUnbiasedWithHonestErrors) {
+// A 20-degree cap of 5 in a sky of 0.1 (the Monte Carlo tests' probe).
+SynthParams capOnSky() {
     SynthParams p;
     p.direction = glm::normalize(dvec3(-0.4, 0.6, 0.7));
     p.halfAngleDeg = 20;
     p.radiance = {5, 5, 5};
     p.sky = {0.1, 0.1, 0.1};
+    return p;
+}
+
+TEST(Integrate, MonteCarloUnbiasedWithHonestErrors) {
+    const SynthParams p = capOnSky();
     const Image img = mustSynth(SynthKind::cap, p, Layout::latlong, 512);
     const PreparedProbe probe = mustPrepare(img, Layout::latlong);
     const double s2 = std::pow(std::sin(20 * kDeg), 2);
@@ -712,6 +718,42 @@ TEST(Integrate, MonteCarloUnbiasedWithHonestErrors) {
             EXPECT_GE(meanRatio, 0.3) << integrateMethodName(m) << " " << samplerKindName(s) << ": stderr too large";
         }
     }
+}
+
+// The MIS weights in closed form (Veach 1997, eqs. 9.4, 9.5), written out
+// here, and the two heuristics giving different (both unbiased) estimates:
+// swapping them is not invisible.
+TEST(Integrate, MisHeuristicsAreVeachsFormulas) {
+    const double pairs[][2] = {{1, 2}, {3, 1}, {0.25, 0.25}, {1e-3, 10}, {7, 0}};
+    for (const auto& ab : pairs) {
+        const double a = ab[0], b = ab[1];
+        EXPECT_DOUBLE_EQ(misWeight(MisHeuristic::balance, a, b), a / (a + b));
+        EXPECT_DOUBLE_EQ(misWeight(MisHeuristic::power, a, b), a * a / (a * a + b * b));
+        for (MisHeuristic h : {MisHeuristic::balance, MisHeuristic::power})
+            EXPECT_NEAR(misWeight(h, a, b) + misWeight(h, b, a), 1.0, 1e-15);
+    }
+    EXPECT_DOUBLE_EQ(misWeight(MisHeuristic::power, 1, 2), 0.2);
+    EXPECT_DOUBLE_EQ(misWeight(MisHeuristic::balance, 1, 2), 1.0 / 3.0);
+
+    const SynthParams p = capOnSky();
+    const Image img = mustSynth(SynthKind::cap, p, Layout::latlong, 256);
+    const PreparedProbe probe = mustPrepare(img, Layout::latlong);
+    const std::vector<dvec3> normals = fibonacciCone(p.direction, 65 * kDeg, 32);
+    std::vector<Query> qs;
+    for (size_t k = 0; k < normals.size(); ++k) qs.push_back({normals[k], viewAt(normals[k], 0.8, 0.7 * k)});
+    IntegrateOptions balance = methodOptions(IntegrateMethod::mis, 256, SamplerKind::random, 7);
+    balance.heuristic = MisHeuristic::balance;
+    IntegrateOptions power = balance;
+    power.heuristic = MisHeuristic::power;
+    const IntegrateRun rb = mustIntegrate(probe, ggx(0.4), balance, qs), rp = mustIntegrate(probe, ggx(0.4), power, qs);
+    int differ = 0;
+    for (size_t q = 0; q < qs.size(); ++q) {
+        differ += rb.results[q].value[0] != rp.results[q].value[0];
+        // both unbiased: within 5 standard errors of each other
+        const double se = std::hypot(rb.results[q].stderror[0], rp.results[q].stderror[0]);
+        EXPECT_LE(std::fabs(rb.results[q].value[0] - rp.results[q].value[0]), 5 * se) << "query " << q;
+    }
+    EXPECT_EQ(differ, static_cast<int>(qs.size()));
 }
 
 // ================================================================ 4. capIrradiance

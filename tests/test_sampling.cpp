@@ -467,6 +467,30 @@ TEST(Sampling, SobolStreamsDiffer) {
     EXPECT_NE(generatePoints2D(SamplerKind::sobol, 9, 0, 1)[0], generatePoints2D(SamplerKind::sobol, 10, 0, 1)[0]);
 }
 
+// The scrambles of the two dimensions (and of two streams) are independent
+// randomisations: over 4096 seeds, the first point's (x, y), and the x of
+// streams 0 and 1, fall in an 8 x 8 grid of cells uniformly (chi-square,
+// 63 degrees of freedom, p > 1e-4). One key shared by both dimensions
+// makes x and y agree in their first bit (the first column of both
+// generator matrices is 1): half the cells stay empty.
+TEST(Sampling, SobolScramblesOfDimensionsAndStreamsAreIndependent) {
+    const int seeds = 4096, g = 8;
+    std::vector<double> dims(g * g, 0.0), streams(g * g, 0.0);
+    for (int s = 0; s < seeds; ++s) {
+        const dvec2 a = generatePoints2D(SamplerKind::sobol, 1000 + s, 0, 1)[0];
+        const dvec2 b = generatePoints2D(SamplerKind::sobol, 1000 + s, 1, 1)[0];
+        dims[int(a.y * g) * g + int(a.x * g)] += 1;
+        streams[int(b.x * g) * g + int(a.x * g)] += 1;
+    }
+    for (const auto* counts : {&dims, &streams}) {
+        const double expected = double(seeds) / (g * g);
+        double chi2 = 0;
+        for (double c : *counts) chi2 += (c - expected) * (c - expected) / expected;
+        const double pValue = gammaQ(0.5 * (g * g - 1), 0.5 * chi2);
+        EXPECT_GT(pValue, 1e-4) << (counts == &dims ? "x against y" : "stream 0 against stream 1") << ": chi2 " << chi2;
+    }
+}
+
 TEST(Sampling, SobolUnbiasedAndLowVariance) {
     // f(x, y) = x y exp(x + y): exact integral (integral_0^1 x e^x dx)^2 = 1.
     auto f = [](const dvec2& p) { return p.x * p.y * std::exp(p.x + p.y); };

@@ -125,7 +125,9 @@ TEST(SHProject, Band2ProbeIsReproduced) {
 
 // The projection is the plain texel sum, whatever path computes it: an
 // exhaustive loop over texels here (shEvaluate at each centre, weights from
-// texelSolidAngle) agrees to 1e-6 relative (float inputs, double sums), on
+// texelSolidAngle) agrees per coefficient to 1e-10 of its own size (plus
+// 1e-13 of |L00| for coefficients that vanish by symmetry; the two sums
+// agree to ~5e-14, and a basis constant off by 5e-6 shows), on
 // the latlong fast path (order 2) and the general path (order 5), on
 // layouts with empty texels, and independently of the thread count.
 TEST(SHProject, EqualsExhaustiveTexelQuadrature) {
@@ -150,7 +152,8 @@ TEST(SHProject, EqualsExhaustiveTexelQuadrature) {
             const double scale = std::fabs(ref[0]) + std::fabs(ref[1]) + std::fabs(ref[2]);
             for (int k = 0; k < n; ++k)
                 for (int ch = 0; ch < 3; ++ch) {
-                    EXPECT_NEAR(s.coefficients[k][ch], ref[3 * k + ch], 1e-6 * scale) << layoutName(l) << " k=" << k;
+                    EXPECT_NEAR(s.coefficients[k][ch], ref[3 * k + ch], 1e-10 * std::fabs(ref[3 * k + ch]) + 1e-13 * scale)
+                        << layoutName(l) << " k=" << k;
                     EXPECT_EQ(s.coefficients[k][ch], serial.coefficients[k][ch]) << "thread-count dependence";
                 }
         }

@@ -671,7 +671,6 @@ Moments runTechnique(Technique t, const McSetup& s, const QueryCtx& q, const dve
                      int nOther) {
     Moments m;
     m.n = n;
-    const bool power = s.opt->heuristic == MisHeuristic::power;
     for (int k = 0; k < n; ++k) {
         double pdf = 0.0;
         const dvec3 l = techniqueSample(t, s, q, pts[k], pdf);
@@ -684,7 +683,7 @@ Moments runTechnique(Technique t, const McSetup& s, const QueryCtx& q, const dve
         double w = 1.0 / pdf;
         if (nOther > 0) {
             const double a = n * pdf, b = nOther * techniquePdf(other, s, q, l);
-            w = power ? (a * a / (a * a + b * b)) / pdf : (a / (a + b)) / pdf;
+            w = misWeight(s.opt->heuristic, a, b) / pdf;
         }
         w *= vis;
         for (int c = 0; c < 3; ++c) {

@@ -7,8 +7,8 @@
 // giving the bilinear reconstruction of L at w and the solid angle of one
 // source texel there (the local resolution, used to size footprints).
 // Seams: latlong wraps in longitude and continues across the poles (row -1 is
-// row 0 half a turn away); cube taps beyond a face edge are fetched from the
-// neighbouring face through their direction; disc layouts (sphere, angular,
+// row 0 half a turn away); cube taps beyond a face edge are the neighbouring
+// face's texel across it (GL's seamless rule; corners the mean of three); disc layouts (sphere, angular,
 // paraboloid) give zero weight to texels that do not touch the disc and
 // renormalise; octahedral folds across its edges (the point (-1-e, b) is
 // (-1+e, -b)).
@@ -141,19 +141,34 @@ struct CubeSampler {
         }
         return img->at(c.col * N + i, c.row * N + j);
     }
-    // A tap beyond the face edge: the bilinear value of the neighbouring face
-    // at the direction of the virtual texel centre (taps clamped to that face).
+    // The texel of the neighbouring face across an edge (GL's seamless cube
+    // rule, OpenGL 4.5 section 8.13.1): the point of the edge texel's row or
+    // column just past the edge lands on the neighbour's edge texel at the
+    // same place along the edge. Both sides of an edge then blend the same
+    // two texels, so the reconstruction is continuous across it.
+    const float* acrossEdge(int f, int i, int j) const {
+        const double a = i < 0 ? -1.0 - 1e-9 : i >= N ? 1.0 + 1e-9 : 2.0 * (i + 0.5) / N - 1.0;
+        const double b = j < 0 ? -1.0 - 1e-9 : j >= N ? 1.0 + 1e-9 : 2.0 * (j + 0.5) / N - 1.0;
+        double ga, gb;
+        const int g = dirToFace(faceToDir(f, a, b), ga, gb);
+        const int gi = std::clamp(floorToInt((ga + 1) * 0.5 * N), 0, N - 1);
+        const int gj = std::clamp(floorToInt((gb + 1) * 0.5 * N), 0, N - 1);
+        return texel(g, gi, gj);
+    }
+    // A tap beyond a face edge: the neighbour's texel across it; beyond a
+    // corner (both edges): the mean of the three texels meeting there (GL).
     void fetchAcross(int f, int i, int j, float* out) const {
-        dvec3 d = faceToDir(f, 2.0 * (i + 0.5) / N - 1.0, 2.0 * (j + 0.5) / N - 1.0);
-        double a, b;
-        int g = dirToFace(d, a, b);
-        double x = std::clamp((a + 1) * 0.5 * N - 0.5, 0.0, N - 1.0), y = std::clamp((b + 1) * 0.5 * N - 0.5, 0.0, N - 1.0);
-        int i0 = std::min(floorToInt(x), N - 2 < 0 ? 0 : N - 2), j0 = std::min(floorToInt(y), N - 2 < 0 ? 0 : N - 2);
-        int i1 = std::min(i0 + 1, N - 1), j1 = std::min(j0 + 1, N - 1);
-        double fx = x - i0, fy = y - j0;
-        const float* p[4] = {texel(g, i0, j0), texel(g, i1, j0), texel(g, i0, j1), texel(g, i1, j1)};
-        double wt[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
-        blend4(p, wt, out);
+        const bool outI = i < 0 || i >= N, outJ = j < 0 || j >= N;
+        const int ci = std::clamp(i, 0, N - 1), cj = std::clamp(j, 0, N - 1);
+        if (outI && outJ) {
+            const float* p0 = texel(f, ci, cj);
+            const float* p1 = acrossEdge(f, i, cj);
+            const float* p2 = acrossEdge(f, ci, j);
+            for (int c = 0; c < 3; ++c) out[c] = (p0[c] + p1[c] + p2[c]) * (1.0f / 3.0f);
+            return;
+        }
+        const float* p = acrossEdge(f, i, j);
+        for (int c = 0; c < 3; ++c) out[c] = p[c];
     }
     void sample(const dvec3& w, float* out, double& texelSr) const {
         double a, b;
@@ -236,10 +251,38 @@ struct DiscSampler {
             y = p.y;
             density = angularDensity(std::sqrt(x * x + y * y));
         } else {
-            bool back = dirToParaboloid(w, x, y);
-            offset = back ? D : 0;
-            density = paraboloidDensity(x * x + y * y);
+            // Within one rim texel of the equator (|z| < 2 / D: dz/dr = -1 at
+            // r = 1) both halves' reconstructions are blended, the front's
+            // weight going from 1 to 0 linearly in z: the value at z = 0 is
+            // then the same seen from either side, so the map is continuous
+            // across its seam (each half alone, its taps past the rim read
+            // from the other half, is continuous but not equal to the other).
+            const double band = 2.0 / D;
+            if (std::fabs(w.z) < band) {
+                float front[3], back[3];
+                halfSample(w, false, front);
+                halfSample(w, true, back);
+                const double s = 0.5 + 0.5 * w.z / band;
+                for (int c = 0; c < 3; ++c) out[c] = static_cast<float>(s * front[c] + (1.0 - s) * back[c]);
+            } else {
+                halfSample(w, w.z < 0, out);
+            }
+            dirToParaboloid(w, x, y);
+            texelSr = std::max(paraboloidDensity(x * x + y * y), 1e-3) * 4.0 / (double(D) * D);
+            return;
         }
+        reconstruct(x, y, offset, out);
+        // 4 / D^2 is the (x, y) area of one texel.
+        texelSr = std::max(density, 1e-3) * 4.0 / (double(D) * D);
+    }
+    // Paraboloid: the bilinear value of one half at w, also a little past its
+    // rim (the half's map extends smoothly beyond r = 1).
+    void halfSample(const dvec3& w, bool back, float* out) const {
+        const double d = back ? 1.0 - w.z : 1.0 + w.z;
+        reconstruct(back ? w.x / d : -w.x / d, w.y / d, back ? D : 0, out);
+    }
+    // The bilinear value at disc coordinates (x, y) of the disc at column offset.
+    void reconstruct(double x, double y, int offset, float* out) const {
         // disc coordinates -> texel coordinates within the disc's D x D square
         double tx = (x + 1) * 0.5 * D - 0.5, ty = (1 - y) * 0.5 * D - 0.5;
         int i0 = floorToInt(tx), j0 = floorToInt(ty);
@@ -276,8 +319,6 @@ struct DiscSampler {
             out[1] = q[1];
             out[2] = q[2];
         }
-        // 4 / D^2 is the (x, y) area of one texel.
-        texelSr = std::max(density, 1e-3) * 4.0 / (double(D) * D);
     }
 };
 

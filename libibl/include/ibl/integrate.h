@@ -133,6 +133,14 @@ bool isMonteCarlo(IntegrateMethod m);  // uniform, cosine, brdf, env, mis
 enum class MisHeuristic { balance, power };
 std::optional<MisHeuristic> parseMisHeuristic(std::string_view name);
 const char* misHeuristicName(MisHeuristic h);
+// The MIS weight of a sample of one technique (Veach 1997, eqs. 9.4, 9.5):
+// a = n_this pdf_this(l), b = n_other pdf_other(l); balance a / (a + b),
+// power (beta = 2) a^2 / (a^2 + b^2). The two techniques' weights at one
+// direction sum to 1. a + b > 0 is the caller's (a sample with pdf 0 is
+// never weighted).
+inline double misWeight(MisHeuristic h, double a, double b) {
+    return h == MisHeuristic::power ? a * a / (a * a + b * b) : a / (a + b);
+}
 
 enum class SunMode { automatic, on, off };  // "auto", "on", "off"
 std::optional<SunMode> parseSunMode(std::string_view name);
