@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <random>
 
 #include "ibl/convert.h"
@@ -391,6 +392,89 @@ TEST(Convert, BilinearIsContinuousAcrossEverySeam) {
         std::printf("  %-10s %5d seam crossings, max sample gap %.2g\n", layoutName(l), seams, worst);
         if (l != Layout::sphere && l != Layout::angular) EXPECT_GT(seams, 100) << layoutName(l);
         EXPECT_LT(worst, 1e-4) << layoutName(l);
+    }
+}
+
+// ---------------------------------------------------------------- exact copies
+
+bool bitEqual(const Image& a, const Image& b) {
+    return a.width == b.width && a.height == b.height && a.channels == b.channels &&
+           std::memcmp(a.pixels.data(), b.pixels.data(), a.pixels.size() * sizeof(float)) == 0;
+}
+
+// Transforms that map texels onto texels are copies, bit for bit: identity,
+// latlong yaws by multiples of 360 / W (a column shift) and the x mirror (a
+// column reversal), cube quarter turns and face permutations, the cube
+// arrangements among themselves, every convention preset (signed
+// permutations) there and back. The expected images are built here by
+// moving texels (not by the code under test). A yaw a thousandth of a
+// texel off is resampled (the detection is not loose).
+TEST(Convert, TexelToTexelTransformsAreExactCopies) {
+    const Image ll = randomLayoutImage(Layout::latlong, 21);  // 64 x 32
+    const int W = ll.width, H = ll.height;
+    auto conv = [](const Image& src, Layout from, Layout to, long long n, const dmat3& m) {
+        ConvertOptions o;
+        o.worldFromFile = m;
+        auto r = convert(src, from, to, n, o);
+        EXPECT_TRUE(r.ok());
+        return r.ok() ? r.value() : Image();
+    };
+    EXPECT_TRUE(bitEqual(conv(ll, Layout::latlong, Layout::latlong, W, dmat3(1.0)), ll)) << "identity";
+    for (int k : {1, 7, -5, 32}) {
+        // yaw 360 k / W: the content at column c moves to column c - k
+        Image want(W, H, 3);
+        for (int j = 0; j < H; ++j)
+            for (int i = 0; i < W; ++i)
+                for (int c = 0; c < 3; ++c) want.at(i, j)[c] = ll.at(((i + k) % W + W) % W, j)[c];
+        const Image got = conv(ll, Layout::latlong, Layout::latlong, W, rotationYawPitchRollDeg(360.0 * k / W, 0, 0));
+        EXPECT_TRUE(bitEqual(got, want)) << "yaw by " << k << " columns";
+    }
+    {
+        Image want(W, H, 3);
+        for (int j = 0; j < H; ++j)
+            for (int i = 0; i < W; ++i)
+                for (int c = 0; c < 3; ++c) want.at(i, j)[c] = ll.at(W - 1 - i, j)[c];
+        EXPECT_TRUE(bitEqual(conv(ll, Layout::latlong, Layout::latlong, W, mirrorMatrix("x").value()), want))
+            << "x mirror";
+    }
+    {
+        const Image off = conv(ll, Layout::latlong, Layout::latlong, W, rotationYawPitchRollDeg(360.0 * (1 + 1e-3) / W, 0, 0));
+        EXPECT_FALSE(bitEqual(off, conv(ll, Layout::latlong, Layout::latlong, W, rotationYawPitchRollDeg(360.0 / W, 0, 0))))
+            << "a yaw 1e-3 texels off was copied";
+    }
+    // cubes: arrangements among themselves and back, quarter turns and back
+    const Image vs = randomLayoutImage(Layout::vstrip, 22);  // 16^2 faces
+    for (Layout l : {Layout::faces, Layout::hstrip, Layout::hcross, Layout::vcross}) {
+        const Image there = conv(vs, Layout::vstrip, l, 16, dmat3(1.0));
+        Image back = conv(there, l, Layout::vstrip, 16, dmat3(1.0));
+        if (back.channels == 4) {
+            Image rgb(back.width, back.height, 3);
+            for (int j = 0; j < back.height; ++j)
+                for (int i = 0; i < back.width; ++i)
+                    for (int c = 0; c < 3; ++c) rgb.at(i, j)[c] = back.at(i, j)[c];
+            back = rgb;
+        }
+        EXPECT_TRUE(bitEqual(back, vs)) << "vstrip -> " << layoutName(l) << " -> vstrip";
+    }
+    for (const dvec3& ypr : {dvec3(90, 0, 0), dvec3(180, 0, 0), dvec3(0, 90, 0), dvec3(90, 90, -90), dvec3(0, 0, 270)}) {
+        const dmat3 R = rotationYawPitchRollDeg(ypr.x, ypr.y, ypr.z);
+        const Image turned = conv(vs, Layout::vstrip, Layout::vstrip, 16, R);
+        EXPECT_FALSE(bitEqual(turned, vs)) << ypr.x << " " << ypr.y << " " << ypr.z;
+        EXPECT_TRUE(bitEqual(conv(turned, Layout::vstrip, Layout::vstrip, 16, glm::transpose(R)), vs))
+            << "turn " << ypr.x << " " << ypr.y << " " << ypr.z << " and back";
+        // a quarter turn moves whole faces: each output face is some source face, turned
+        const Image once = conv(vs, Layout::vstrip, Layout::vstrip, 16, R);
+        EXPECT_TRUE(bitEqual(once, turned)) << "deterministic";
+    }
+    for (const Convention& c : conventions()) {
+        const Image there = conv(vs, Layout::vstrip, Layout::vstrip, 16, glm::transpose(c.worldFromFile));
+        EXPECT_TRUE(bitEqual(conv(there, Layout::vstrip, Layout::vstrip, 16, c.worldFromFile), vs)) << c.name;
+        if (c.cubeOnly) continue;
+        const Image lthere = conv(ll, Layout::latlong, Layout::latlong, W, glm::transpose(c.worldFromFile));
+        const Image lback = conv(lthere, Layout::latlong, Layout::latlong, W, c.worldFromFile);
+        // latlong: a copy when the preset keeps +Y up (a yaw or mirror), resampled otherwise
+        const dvec3 up = c.worldFromFile * dvec3(0, 1, 0);
+        if (std::fabs(up.y - 1.0) < 1e-12) EXPECT_TRUE(bitEqual(lback, ll)) << c.name << " (latlong)";
     }
 }
 

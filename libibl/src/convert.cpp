@@ -17,6 +17,7 @@
 // under 0.2%. Upsampling (texel smaller than a source texel) takes one
 // bilinear tap at the centre.
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -554,6 +555,60 @@ void sampleBilinear(const Image& src, Layout from, const dvec3& w, float* rgb) {
     withSampler(src, from, [&](const auto& s) { s.sample(w, rgb, sr); });
 }
 
+namespace {
+
+// Transforms that map texels onto texels (identity, latlong yaws by a
+// multiple of 360 / W and mirrors, cube face permutations and quarter turns,
+// the cube arrangements among themselves, signed-permutation conventions):
+// the two grids are congruent (one cube face size, or one layout and size)
+// and every output texel centre, taken to file directions, lands on a source
+// texel centre (within 1e-6 texels). Then the area average over each output
+// texel is the source texel itself: copied, bit for bit. Returns false (and
+// writes nothing) otherwise.
+bool copyIfTexelToTexel(const Image& src, Layout from, Image& dst, Layout to, const dmat3& fileFromWorld,
+                        const ExecOptions& exec) {
+    const bool cubes = isCubeLayout(from) && isCubeLayout(to);
+    if (cubes ? cubeFaceSize(from, src.width, src.height) != cubeFaceSize(to, dst.width, dst.height)
+              : (from != to || src.width != dst.width || src.height != dst.height))
+        return false;
+    const LayoutMap dm(to, dst.width, dst.height), sm(from, src.width, src.height);
+    const int W = dst.width, H = dst.height;
+    std::vector<std::int64_t> index(std::size_t(W) * H, -1);  // source pixel, -1 = empty output texel
+    std::atomic<bool> exact{true};
+    detail::parallelEachRow(H, exec, [&](int j) {
+        for (int i = 0; i < W && exact.load(std::memory_order_relaxed); ++i) {
+            dvec3 w;
+            if (!dm.texelDirection(i, j, w)) continue;
+            const dvec2 uv = sm.toUv(fileFromWorld * w);
+            const double x = uv.x * src.width - 0.5, y = uv.y * src.height - 0.5;
+            const double xi = std::round(x), yi = std::round(y);
+            if (std::fabs(x - xi) > 1e-6 || std::fabs(y - yi) > 1e-6 || xi < 0 || yi < 0 || xi >= src.width ||
+                yi >= src.height || !sm.texelValid(int(xi), int(yi))) {
+                exact.store(false, std::memory_order_relaxed);
+                return;
+            }
+            index[std::size_t(j) * W + i] = std::int64_t(yi) * src.width + std::int64_t(xi);
+        }
+    });
+    if (!exact) return false;
+    detail::parallelEachRow(H, exec, [&](int j) {
+        for (int i = 0; i < W; ++i) {
+            float* out = dst.at(i, j);
+            const std::int64_t k = index[std::size_t(j) * W + i];
+            if (k < 0) {
+                for (int c = 0; c < dst.channels; ++c) out[c] = 0.0f;
+                continue;
+            }
+            const float* in = src.pixels.data() + k * src.channels;
+            out[0] = in[0], out[1] = in[1], out[2] = in[2];
+            if (dst.channels > 3) out[3] = 1.0f;
+        }
+    });
+    return true;
+}
+
+}  // namespace
+
 Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const ConvertOptions& opt) {
     if (Status st = checkLayoutSize(from, src.width, src.height); !st) return st;
     if (Status st = checkLayoutSize(to, dst.width, dst.height); !st) return st;
@@ -573,6 +628,7 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
                 if (!std::isfinite(m[a][b]) || std::fabs(g[a][b] - (a == b ? 1.0 : 0.0)) > 1e-6)
                     return makeError("convert: worldFromFile must be a finite orthogonal matrix (a rotation or mirror)");
     }
+    if (copyIfTexelToTexel(src, from, dst, to, glm::transpose(opt.worldFromFile), opt.exec)) return okStatus();
     LayoutMap dm(to, dst.width, dst.height);
     // Only the latlong sampler reports texel coordinates, so only it reads the
     // mask; other sources treat every texel as hot (the careful path).

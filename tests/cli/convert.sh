@@ -63,4 +63,22 @@ expect_ok "$IBL" convert "g_%s.exr" g_back.exr --to latlong --size 128
 expect_same_integral lin.exr g_back.exr 1e-3
 expect_error 2 "f_px.exr" "$IBL" convert "f_%s.exr" "f_%s.exr" --to faces
 
+step "texel-to-texel transforms are copies (bit for bit: oiiotool --diff --fail 0)"
+expect_ok "$IBL" synth sunsky sky.exr --size 128
+expect_ok oiiotool sky.exr -d half -o sky_half.exr
+for src in sky.exr sky_half.exr; do
+    expect_ok "$IBL" convert "$src" same.exr --to latlong
+    expect_ok oiiotool "$src" same.exr --fail 0 --diff
+    grep -q PASS "$LOG/stdout" || die "$src --to latlong is not a copy"
+    expect_ok "$IBL" convert "$src" yawed.exr --to latlong --rotate 90,0,0
+    expect_ok "$IBL" convert yawed.exr back.exr --to latlong --rotate -90,0,0
+    expect_ok oiiotool "$src" back.exr --fail 0 --diff
+    grep -q PASS "$LOG/stdout" || die "$src yawed by 90 and back is not a copy"
+done
+expect_ok "$IBL" convert sky.exr cube.exr --to vstrip --size 32
+expect_ok "$IBL" convert cube.exr cross.exr --to hcross
+expect_ok "$IBL" convert cross.exr cube2.exr --to vstrip
+expect_ok oiiotool cube.exr cube2.exr --fail 0 --diff
+grep -q PASS "$LOG/stdout" || die "vstrip -> hcross -> vstrip is not a copy"
+
 finish
