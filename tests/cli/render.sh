@@ -158,10 +158,10 @@ step "GL against the reference: regression thresholds (twice the measured relMSE
 # background (alpha masks the comparison). Measured on the project VM:
 # irradiance map 1.2e-5, SH order 2 1.6e-3 (the sun rings in 9 coefficients),
 # pbr metal p = 0.5 6.8e-3 (the split sum under a sun), the same with
-# specular "fis" at 1024 samples 9.9e-4 (the split's error gone; what is
+# specular "fis" at 1024 samples 1.6e-3 (the split's error gone; what is
 # left is the sampling of a 0.27-degree sun by 1024 filtered taps).
 expect_ok "$IBL" synth sunsky sky.exr --size 256
-for case in "d_map 3e-5" "d_sh 3e-3" "pbr 1.5e-2" "pbr_fis 2e-3"; do
+for case in "d_map 3e-5" "d_sh 3e-3" "pbr 1.5e-2" "pbr_fis 3.3e-3"; do
     read -r mat limit <<<"$case"
     cat > "gvr_$mat.json" <<JSON
 {"probe": {"path": "sky.exr", "from": "latlong"},

@@ -23,11 +23,16 @@
 //   l_i = 2 (v.h_i) h_i - v,  pdf_i = D(h_i) (n.h_i) / (4 v.h_i)
 //   I ~ (1/N) sum over n.l_i > 0 of L_lod(l_i) F 4 V (n.l_i) (v.h_i) / (n.h_i)
 //   L_lod: the radiance cube's area-averaged mip chain (the library's
-//   products, no GL mipmap generation) at lod_i = 0.5 log2(O_s / O_p) + 1,
+//   products, no GL mipmap generation) at lod_i = 0.5 log2(O_s / O_p) + 0.5,
 //   O_s = 1 / (N pdf_i) the sample's solid angle, O_p = 4 pi / (6 N0^2)
 //   level 0's mean texel: each sample reads the radiance averaged over about
-//   its share of the lobe, so few samples give a smooth, slightly blurred
-//   estimate (that blur is the mode's bias; it falls as N grows).
+//   twice its share of the lobe, so few samples give a smooth, slightly
+//   blurred estimate (that blur is the mode's bias; it falls as N grows).
+//   The bias 0.5 (a footprint of 2 O_s) was measured against the reference
+//   (copper, p = 0.5, forest / sunrise / studio, relMSE at N = 64, 256,
+//   1024): +0 gives 3.1e-3 / 1.6e-3 / 5.8e-4 on forest but 1.2e-2 at 1024
+//   on sunrise's sun; +1 (Colbert & Krivanek's, Filament's) 1.1e-2 / 3.6e-3
+//   / 9.2e-4 and 1.1e-2; +0.5 4.9e-3 / 1.9e-3 / 5.2e-4 and 9.7e-3.
 // The diffuse and multiscatter terms are those above (FssEss from the table).
 // A white metal (F0 = 1) in a constant probe 1 gives FssEss + Fms Ems =
 // Ess + (1 - Ess) = 1 with multiscatter: the white furnace.
@@ -76,7 +81,7 @@ vec3 fisSpecular(vec3 n, vec3 v, float NoV, vec3 F0, float p) {
         if (NoL <= 0.0 || VoH <= 0.0) continue;
         float d = cosT * cosT * (a2 - 1.0) + 1.0;
         float pdf = a2 * cosT / (kPi * d * d * 4.0 * VoH);
-        float lod = clamp(0.5 * log2(invN / (pdf * uTexelSolidAngle)) + 1.0, 0.0, uRadianceMaxLod);
+        float lod = clamp(0.5 * log2(invN / (pdf * uTexelSolidAngle)) + 0.5, 0.0, uRadianceMaxLod);
         float vis = 0.5 / (NoV * sqrt(NoL * NoL * (1.0 - a2) + a2) + NoL * sqrt(visV));
         vec3 F = F0 + (1.0 - F0) * pow(1.0 - VoH, 5.0);
         sum += envCubeLod(uRadianceChain, l, lod) * F * (4.0 * vis * NoL * VoH / cosT);
