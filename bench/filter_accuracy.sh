@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Accuracy of the fast filter path per kernel and real probe: the --report
-# rms / max relative error against the exhaustive reference (32 random
-# texels), the path taken, and for phong / gauss the mean radiance of the
+# rms / max relative error against the exhaustive reference (every texel
+# up to 64^2 faces), the path taken, and for phong / gauss the mean radiance of the
 # filtered map against the probe's (luminance integrals from `ibl info`;
 # target within 0.5%). Prints a markdown table.
 #   bash bench/filter_accuracy.sh build/tools/ibl [scratch-dir] [size]

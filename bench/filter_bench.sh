@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Fast path against the reference path per kernel and parameter: the fast
-# path's time and its error measured by --report (32 random texels against
-# the exhaustive quadrature), next to the reference path's time on the same
+# path's time and its error measured by --report (every texel up to 64^2
+# faces, against the exhaustive quadrature), next to the reference path's time on the same
 # input and output, measured in the same run.
 #   bash bench/filter_bench.sh build/tools/ibl [scratch-dir] [size]
 # Input: forest.exr reduced to 512 x 256 (so the reference takes seconds,

@@ -211,11 +211,15 @@ TEST(FilterForest, PhongGaussSplitOnLargeOutputs) {
     }
 }
 
-// The report's RMS against an independent measurement: the irradiance of
-// every output texel computed here from the CONVENTIONS formula
-// (sum L max(0, n.w) Omega over all source texels, no normalisation).
-// Both are estimates of the same error from different texel sets, hence
-// the factor 2 (plus 1e-6 for float rounding when the error is tiny).
+// The report's RMS and max against an independent measurement: the
+// irradiance of every output texel computed here from the CONVENTIONS
+// formula, sum L max(0, n.w) Omega over all source texels, with the
+// report's discrete normalisation (times pi / sum max(0, n.w) Omega, the
+// weights' own integral). A 16^2 cube is measured at every texel, so both
+// are the rms and max over the same texels with the same reference: equal
+// to 1e-9 (double sums in another order; the former 32-texel sample was
+// held to a factor of 2). Without the normalisation the two differ by
+// ~1e-5 relative, the discretisation of the cosine's integral.
 TEST(FilterReport, RmsAgreesWithIndependentMeasurement) {
     Image src = forestSource();
     ASSERT_FALSE(src.empty());
@@ -224,32 +228,52 @@ TEST(FilterReport, RmsAgreesWithIndependentMeasurement) {
     ASSERT_TRUE(r.ok());
     ASSERT_TRUE(r->report.has_value());
     const FilterReport& rep = *r->report;
-    EXPECT_EQ(rep.directions, 32);
+    EXPECT_EQ(rep.directions, 6 * 16 * 16);
+    EXPECT_EQ(rep.sampling, "every texel");
     EXPECT_GT(rep.level, 0);  // irradiance uses a coarse level
     LayoutMap sm(Layout::latlong, src.width, src.height);
-    double sum2 = 0;
+    double sum2 = 0, indepMax = 0;
     int count = 0;
     eachTexel(r->image, Layout::vstrip, [&](const dvec3& n, const float* v) {
-        double e[3] = {0, 0, 0};
+        double e[3] = {0, 0, 0}, wsum = 0;
         for (int j = 0; j < src.height; ++j)
             for (int i = 0; i < src.width; ++i) {
                 dvec3 w;
                 sm.texelDirection(i, j, w);
-                double c = glm::dot(n, w);
+                double c = glm::dot(glm::normalize(n), glm::normalize(w));
                 if (c <= 0) continue;
                 double wt = c * sm.texelSolidAngle(i, j);
+                wsum += wt;
                 for (int ch = 0; ch < 3; ++ch) e[ch] += wt * src.at(i, j)[ch];
             }
+        for (double& x : e) x *= test::kPi / wsum;
         double d2 = 0, r2 = 0;
         for (int ch = 0; ch < 3; ++ch) d2 += (v[ch] - e[ch]) * (v[ch] - e[ch]), r2 += e[ch] * e[ch];
         sum2 += d2 / r2;
+        indepMax = std::max(indepMax, std::sqrt(d2 / r2));
         ++count;
     });
     const double indep = std::sqrt(sum2 / count);
+    EXPECT_NEAR(rep.maxRelError, indepMax, 1e-9) << "the report's max is the max over every texel";
     std::printf("%s\nindependent rms %.4g over %d texels\n", rep.toJson().c_str(), indep, count);
-    EXPECT_LE(rep.rmsRelError, 2 * indep + 1e-6);
-    EXPECT_GE(rep.rmsRelError, indep / 2 - 1e-6);
+    EXPECT_NEAR(rep.rmsRelError, indep, 1e-9);
     EXPECT_NE(rep.toJson().find("\"rms_rel_error\""), std::string::npos);
+}
+
+// A cap on a black sky (the reference is ~1e-9 where the fast path's
+// support ends and gives 0): relative to max(|reference|, 1e-4 of its rms)
+// those texels count their absolute error, not 100% (the report said rms
+// 35%, max 100% before the floor; measured now 0.2% and 1.1%).
+TEST(FilterReport, BlackSkyDoesNotCountAsFullError) {
+    SynthParams p = synthDefaults(SynthKind::cap);
+    p.sky = {0, 0, 0};
+    Image src = synthesize(SynthKind::cap, p, Layout::latlong, 128).value();
+    auto r = filterProbeMeasured(src, Layout::latlong, Layout::vstrip, 16, kernelOptions(FilterKernel::phong, 9.66, FilterMethod::fast), true);
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    std::printf("%s\n", r->report->toJson().c_str());
+    EXPECT_EQ(r->report->sampling, "every texel");
+    EXPECT_LT(r->report->rmsRelError, 5e-3);
+    EXPECT_LT(r->report->maxRelError, 2e-2);
 }
 
 // A 0.27-degree sun of 1e5 over a sky of 0.5: every output finite and

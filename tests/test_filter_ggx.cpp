@@ -61,7 +61,11 @@ TEST(FilterGgxFast, WithinOnePercentOfReference) {
         const FilterReport& rep = *r->report;
         std::printf("ggx p=%g %dx%d -> %d^2: %s\n", c.roughness, src.width, src.height, c.face, rep.toJson().c_str());
         EXPECT_EQ(rep.path, c.path) << c.roughness;
-        EXPECT_EQ(rep.directions, 48);
+        // every texel up to 64^2 faces; beyond, 48 random + a grid of >= 2048 + the hardest
+        if (c.face <= 64)
+            EXPECT_EQ(rep.directions, 6 * c.face * c.face);
+        else
+            EXPECT_GE(rep.directions, 2048);
         EXPECT_LE(rep.rmsRelError, 1e-2) << "p=" << c.roughness;
         int bad = 0;
         for (std::size_t k = 0; k < r->image.pixelCount() * r->image.channels; ++k)

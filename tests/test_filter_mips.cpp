@@ -146,7 +146,8 @@ TEST(FilterMips, ReportPerLevel) {
         const FilterReport& rep = *(*r)[l].report;
         EXPECT_EQ(rep.mipLevel, l);
         EXPECT_EQ(rep.roughness, mipRoughness(l, 3, MipMapping::filament));
-        EXPECT_EQ(rep.directions, 8);
+        const int face = 8 >> l;
+        EXPECT_EQ(rep.directions, 6 * face * face);  // small maps: every texel
         EXPECT_NE(rep.toJson().find("\"mip_level\": " + std::to_string(l)), std::string::npos);
     }
     EXPECT_EQ((*r)[0].report->path, "convert");

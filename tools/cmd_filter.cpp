@@ -4,8 +4,9 @@
 //  [--mips M [--mip-mapping linear|filament]]
 //  [--method fast|reference] [--report] [--format F] [--quiet]`:
 // a prefiltered probe (library: ibl/filter.h). --report prints one JSON line
-// on stdout measuring the result against the reference quadrature at 32
-// random output texels.
+// on stdout measuring the result against the reference quadrature where
+// its error is largest: every texel of maps up to 64^2 faces, else random,
+// stratified and hardest texels (FilterReport::sampling).
 // chrome (filter.h): the lights (luminance >= T x mean), blurred by the vMF
 // lobe of sharpness K (default 8: ~20 degrees), plus the horizon gradient
 // from --ground to --sky over +-DEG around the horizon.
@@ -274,7 +275,7 @@ Action setupFilter(CLI::App& sub) {
     sub.add_option("--size", a->size, "output size parameter (cube face edge, or width)")->type_name("N");
     sub.add_option("--method", a->method, "fast (default; pyramid level and support cone) or reference (exhaustive)")
         ->type_name("METHOD");
-    sub.add_flag("--report", a->report, "print a JSON line: error against the reference at 32 texels, time");
+    sub.add_flag("--report", a->report, "print a JSON line: error against the reference (every texel up to 64^2 faces; larger maps: random, stratified and the hardest texels): rms, max and where, max per channel relative to luminance, time");
     sub.add_option("--max-error", a->maxError,
                    "with --report: fail (exit 1, nothing written) when the rms relative error is above E")
         ->type_name("E");

@@ -234,35 +234,119 @@ FilterReport startReport(const FilterOptions& opt, const Plan& plan, double filt
     return rep;
 }
 
-// Relative RGB errors of img at `directions` random valid texels (fixed
-// seed) against ref(i, j, m, rgb); fills the error fields of rep.
-template <class RefFn>
-void measure(const Image& img, Layout to, int directions, FilterReport& rep, RefFn&& ref) {
-    const auto t1 = std::chrono::steady_clock::now();
-    LayoutMap outMap(to, img.width, img.height);
+// Where the report measures: every valid texel of maps up to
+// kReportEveryTexel texels (a 64^2-face cube); on larger maps, `directions`
+// random texels (fixed seed), a stratified grid of about kReportGrid texels,
+// and the texels where the result is hardest to get right: the brightest
+// (next to lights) and those of the largest relative step to a neighbour
+// (edges of bright regions, where the fast path's rings and split change).
+constexpr long long kReportEveryTexel = 6LL * 64 * 64;
+constexpr int kReportGrid = 2048;
+constexpr int kReportHardest = 128;
+
+std::vector<std::pair<int, int>> reportTexels(const Image& img, const LayoutMap& outMap, int directions,
+                                               std::string& sampling) {
+    std::vector<std::pair<int, int>> texels;
+    long long valid = 0;
+    // measurable: holds data and has a centre direction (a disc rim texel
+    // whose centre lies outside the disc has none)
+    auto measurable = [&](int i, int j) {
+        dvec3 m;
+        return outMap.texelValid(i, j) && outMap.texelDirection(i, j, m);
+    };
+    for (int j = 0; j < img.height; ++j)
+        for (int i = 0; i < img.width; ++i) valid += measurable(i, j);
+    if (valid <= kReportEveryTexel) {
+        sampling = "every texel";
+        for (int j = 0; j < img.height; ++j)
+            for (int i = 0; i < img.width; ++i)
+                if (measurable(i, j)) texels.push_back({i, j});
+        return texels;
+    }
+    sampling = "random, stratified and hardest texels";
     std::mt19937_64 rng(0x1b1f17e5ULL);
     std::uniform_int_distribution<int> ui(0, img.width - 1), uj(0, img.height - 1);
-    double sum2 = 0;
-    int got = 0;
-    for (int tries = 0; got < directions && tries < directions * 1000; ++tries) {
-        int i = ui(rng), j = uj(rng);
-        dvec3 m;
-        if (!outMap.texelValid(i, j) || !outMap.texelDirection(i, j, m)) continue;
-        double want[3];
-        ref(i, j, glm::normalize(m), want);
-        const float* p = img.at(i, j);
-        double dn = 0, rn = 0;
-        for (int c = 0; c < 3; ++c) {
-            dn += (p[c] - want[c]) * (p[c] - want[c]);
-            rn += want[c] * want[c];
-        }
-        const double rel = rn > 0 ? std::sqrt(dn / rn) : (dn > 0 ? 1.0 : 0.0);
-        sum2 += rel * rel;
-        rep.maxRelError = std::max(rep.maxRelError, rel);
-        ++got;
+    for (int got = 0, tries = 0; got < directions && tries < directions * 1000; ++tries) {
+        const int i = ui(rng), j = uj(rng);
+        if (measurable(i, j)) texels.push_back({i, j}), ++got;
     }
-    rep.directions = got;
-    rep.rmsRelError = got > 0 ? std::sqrt(sum2 / got) : 0.0;
+    const int stride = std::max(1, static_cast<int>(std::sqrt(double(valid) / kReportGrid)));
+    for (int j = stride / 2; j < img.height; j += stride)
+        for (int i = stride / 2; i < img.width; i += stride)
+            if (measurable(i, j)) texels.push_back({i, j});
+    // brightest and steepest texels of the result
+    auto lum = [&](int i, int j) { return detail::luminance(img.at(i, j)); };
+    std::vector<std::pair<double, int>> bright, steep;
+    for (int j = 0; j < img.height; ++j)
+        for (int i = 0; i < img.width; ++i) {
+            if (!measurable(i, j)) continue;
+            const double l = lum(i, j);
+            double step = 0;
+            if (i + 1 < img.width && outMap.texelValid(i + 1, j)) step = std::max(step, std::fabs(lum(i + 1, j) - l));
+            if (j + 1 < img.height && outMap.texelValid(i, j + 1)) step = std::max(step, std::fabs(lum(i, j + 1) - l));
+            const int k = j * img.width + i;
+            bright.push_back({l, k});
+            steep.push_back({step / std::max(l, 1e-30), k});
+        }
+    for (auto* v : {&bright, &steep}) {
+        const std::size_t n = std::min<std::size_t>(kReportHardest, v->size());
+        std::partial_sort(v->begin(), v->begin() + n, v->end(), std::greater<>());
+        for (std::size_t k = 0; k < n; ++k) texels.push_back({(*v)[k].second % img.width, (*v)[k].second / img.width});
+    }
+    std::sort(texels.begin(), texels.end());
+    texels.erase(std::unique(texels.begin(), texels.end()), texels.end());
+    return texels;
+}
+
+// Relative errors of img at the report's texels against ref(i, j, m, rgb)
+// (evaluated in parallel; ref must be thread-safe); fills the error fields
+// of rep. Relative to max(|ref|, floor) with floor = 1e-4 of the rms |ref|
+// over the measured texels: where the reference is ~0 (a black sky beside a
+// light, where the fast path's support ends) an absolute error of a
+// ten-thousandth of the map's level is not a 100% error. The per-channel
+// maximum is relative to the texel's luminance (same floor).
+template <class RefFn>
+void measure(const Image& img, Layout to, int directions, const ExecOptions& exec, FilterReport& rep, RefFn&& ref) {
+    const auto t1 = std::chrono::steady_clock::now();
+    const LayoutMap outMap(to, img.width, img.height);
+    const std::vector<std::pair<int, int>> texels = reportTexels(img, outMap, directions, rep.sampling);
+    const int n = static_cast<int>(texels.size());
+    std::vector<std::array<double, 3>> want(texels.size());
+    detail::parallelEachRow(n, exec, [&](int k) {
+        dvec3 m;
+        outMap.texelDirection(texels[k].first, texels[k].second, m);
+        ref(texels[k].first, texels[k].second, glm::normalize(m), want[k].data());
+    });
+    double norm2 = 0, lumSum = 0;
+    for (const auto& w : want) {
+        norm2 += w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
+        lumSum += std::fabs(detail::luminance(w.data()));
+    }
+    const double floorNorm = n > 0 ? 1e-4 * std::sqrt(norm2 / n) : 0.0;
+    const double floorLum = n > 0 ? 1e-4 * lumSum / n : 0.0;
+    double sum2 = 0;
+    for (int k = 0; k < n; ++k) {
+        const float* p = img.at(texels[k].first, texels[k].second);
+        const auto& w = want[k];
+        double dn = 0, rn = 0, dmax = 0;
+        for (int c = 0; c < 3; ++c) {
+            dn += (p[c] - w[c]) * (p[c] - w[c]);
+            rn += w[c] * w[c];
+            dmax = std::max(dmax, std::fabs(p[c] - w[c]));
+        }
+        const double denom = std::max(std::sqrt(rn), floorNorm);
+        const double rel = denom > 0 ? std::sqrt(dn) / denom : (dn > 0 ? 1.0 : 0.0);
+        const double lumW = std::max(std::fabs(detail::luminance(w.data())), floorLum);
+        const double relC = lumW > 0 ? dmax / lumW : (dmax > 0 ? 1.0 : 0.0);
+        sum2 += rel * rel;
+        if (rel > rep.maxRelError) {
+            rep.maxRelError = rel;
+            rep.maxAt = {texels[k].first, texels[k].second};
+        }
+        rep.maxChannelRelError = std::max(rep.maxChannelRelError, relC);
+    }
+    rep.directions = n;
+    rep.rmsRelError = n > 0 ? std::sqrt(sum2 / n) : 0.0;
     rep.referenceSeconds = seconds(t1);
 }
 
@@ -359,6 +443,10 @@ std::string FilterReport::toJson() const {
                   filterKernelName(kernel), rmsRelError, maxRelError, directions, seconds, filterMethodName(method),
                   path.c_str(), level, referenceSeconds, rings);
     std::string json = buf;
+    std::snprintf(buf, sizeof buf, ", \"max_channel_rel_error\": %.6g, \"max_at\": [%d, %d]", maxChannelRelError,
+                  maxAt.first, maxAt.second);
+    json += buf;
+    if (!sampling.empty()) json += ", \"sampling\": \"" + sampling + "\"";
     if (!reference.empty()) json += ", \"reference\": \"" + reference + "\"";
     if (mipLevel >= 0) {
         std::snprintf(buf, sizeof buf, ", \"mip_level\": %d, \"roughness\": %.9g, \"parameter\": \"%s\"", mipLevel,
@@ -533,7 +621,7 @@ Result<FilterResult> filterChrome(const Image& src, Layout from, Layout to, long
     const Level all = buildLevel(*lights, from, false, opt.exec);
     const std::vector<Ring> reference = referenceRings(all);
     const Kernel kern = makeKernel(blur);
-    measure(r.image, to, directions, rep, [&](int, int, const dvec3& m, double* ref) {
+    measure(r.image, to, directions, opt.exec, rep, [&](int, int, const dvec3& m, double* ref) {
         quadrature(reference, m, kern, ref);
         const std::array<double, 3> g = chromeHorizonRadiance(opt.chrome.horizon, m);
         for (int c = 0; c < 3; ++c) ref[c] += g[c];
@@ -570,7 +658,7 @@ Result<FilterResult> measuredImpl(const Image& src, Layout from, Layout to, long
         // the kernel is narrower than an output texel: its zero-width limit
         rep.reference = "area average (zero-width limit)";
         const int grid = areaAverageGrid(src, from, outMap);
-        measure(r.image, to, directions, rep, [&](int i, int j, const dvec3&, double* ref) {
+        measure(r.image, to, directions, opt.exec, rep, [&](int i, int j, const dvec3&, double* ref) {
             bilinearTexelAverage(src, from, outMap, i, j, grid, ref);
         });
         r.report = rep;
@@ -582,7 +670,7 @@ Result<FilterResult> measuredImpl(const Image& src, Layout from, Layout to, long
     const int sub = referenceSubsamples(filterKernelWidthRad(opt), meanTexelRad(outMap));
     rep.reference = sub == 1 ? "quadrature at texel centres" : "texel average of the quadrature, " +
                                                                    std::to_string(sub) + "x" + std::to_string(sub);
-    measure(r.image, to, directions, rep, [&](int i, int j, const dvec3& m, double* ref) {
+    measure(r.image, to, directions, opt.exec, rep, [&](int i, int j, const dvec3& m, double* ref) {
         if (sub == 1) quadrature(reference, m, kern, ref);
         else quadratureTexelAverage(reference, outMap, i, j, sub, kern, ref);
     });
@@ -676,7 +764,7 @@ Result<std::vector<FilterResult>> filterMipChainMeasured(const Image& src, Layou
                 rep.reference = "area average";
                 const LayoutMap outMap(to, r.image.width, r.image.height);
                 const int grid = areaAverageGrid(src, from, outMap);
-                measure(r.image, to, directions, rep, [&](int i, int j, const dvec3&, double* ref) {
+                measure(r.image, to, directions, opt.exec, rep, [&](int i, int j, const dvec3&, double* ref) {
                     bilinearTexelAverage(src, from, outMap, i, j, grid, ref);
                 });
                 r.report = rep;

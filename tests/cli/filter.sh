@@ -26,7 +26,9 @@ expect_ok "$IBL" filter c.exr ph.exr --kernel phong --exponent 16 --size 8 --rep
 [ "$(wc -l <"$LOG/stdout")" -eq 1 ] || die "report is not one line"
 rms=$(grep -o '"rms_rel_error": [-+0-9.eE]*' "$LOG/stdout" | sed 's/.*: //')
 near "$rms" 0 0 1e-5 || die "rms_rel_error $rms on a constant probe"
-grep -q '"directions": 32' "$LOG/stdout" || die "directions"
+grep -q '"directions": 384' "$LOG/stdout" || die "directions (an 8^2 cube: every one of its 384 texels)"
+grep -q '"sampling": "every texel"' "$LOG/stdout" || die "sampling"
+grep -q '"max_channel_rel_error"' "$LOG/stdout" || die "max_channel_rel_error"
 grep -q '"kernel": "phong"' "$LOG/stdout" || die "kernel"
 ok "report rms $rms"
 

@@ -95,6 +95,7 @@
 #include <array>
 #include <memory>
 #include <optional>
+#include <utility>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -185,9 +186,22 @@ struct FilterReport {
     FilterMethod method = FilterMethod::fast;
     std::string path;          // "quadrature" or "convert" (kernel narrower than an output texel)
     int level = 0;             // source pyramid level used by the quadrature
-    double rmsRelError = 0.0;  // over the sampled directions, |result - reference| / |reference| (RGB norms)
+    // Over the measured texels: |result - reference| / max(|reference|, floor)
+    // (RGB norms; floor = 1e-4 of the rms |reference| over them, so texels
+    // where the reference is ~0 do not count an absolute error of almost
+    // nothing as 100%), its rms and max, where the max is (texel i, j), and
+    // the largest channel error relative to the texel's luminance (same
+    // floor): a dark blue ground off by 25% in blue shows there.
+    double rmsRelError = 0.0;
     double maxRelError = 0.0;
+    std::pair<int, int> maxAt{0, 0};
+    double maxChannelRelError = 0.0;
     int directions = 0;        // output texels measured
+    // Which texels: "every texel" (maps up to 6 x 64^2 texels) or "random,
+    // stratified and hardest texels" (larger maps: `directions` random ones,
+    // a grid of ~2048, the 128 brightest and the 128 of largest relative
+    // step to a neighbour in the result).
+    std::string sampling;
     double seconds = 0.0;      // time of the filtering (not of the measurement)
     double referenceSeconds = 0.0;  // time of the reference at the measured texels
     int rings = 1;             // fast quadrature: rings of growing texel size (filter_quadrature.h)
@@ -217,7 +231,7 @@ struct FilterResult {
 // has empty texels (alpha 1 on texels with data).
 Result<Image> filterProbe(const Image& src, Layout from, Layout to, long long n, const FilterOptions& opt);
 // ... and with report = true also measures the result against the reference
-// quadrature at `directions` random output texels (fixed seed): its texel
+// quadrature at the report's texels (FilterReport::sampling): its texel
 // average as above (FilterReport::reference says which), and for path
 // convert the 16 x 16 to 128 x 128 area average of the bilinear source.
 Result<FilterResult> filterProbeMeasured(const Image& src, Layout from, Layout to, long long n,
