@@ -101,6 +101,12 @@ FileFormat outputFormat(const std::string& path, const std::string& formatOption
 
 bool isHalfFormat(FileFormat f) { return f == FileFormat::exrHalf; }
 
+double parseExposureOption(const std::string& text, FileFormat format) {
+    if (text.empty()) return 0.0;
+    if (format != FileFormat::png) usageError("--exposure applies only to PNG output");
+    return parseNumberOption("--exposure", text);
+}
+
 long long parseSizeOption(const std::string& option, const std::string& text) {
     std::string_view s = trim(text);
     long long n = 0;

@@ -99,6 +99,8 @@ ibl::FileFormat parseFormatOption(const std::string& text);
 // The format of an output: --format when given, else from the extension.
 ibl::FileFormat outputFormat(const std::string& path, const std::string& formatOption);
 bool isHalfFormat(ibl::FileFormat f);
+// --exposure EV (stops, display encoding): PNG outputs only; 0 when not given.
+double parseExposureOption(const std::string& text, ibl::FileFormat format);
 // A 64-bit size; accepts "512", "4000000000" and integral "4e9"; range is
 // left to layoutImageSize.
 long long parseSizeOption(const std::string& option, const std::string& text);

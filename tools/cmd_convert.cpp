@@ -18,6 +18,7 @@ struct ConvertArgs {
     std::string in, out, to, from, size, rotate, mirror, convention, format;
     std::string badPixels = "error";
     std::string colorspace = "sRGB";
+    bool colorspaceGiven = false;
     std::string exposure;
     bool quiet = false;
 };
@@ -40,10 +41,7 @@ ConvertPlan planConvert(const ConvertArgs& a) {
     p.to = parseLayoutOption("--to", a.to);
     if (!a.from.empty()) p.from = parseLayoutOption("--from", a.from);
     p.format = outputFormat(a.out, a.format);
-    if (!a.exposure.empty()) {
-        if (p.format != FileFormat::png) usageError("--exposure applies only to PNG output");
-        p.exposure = parseNumberOption("--exposure", a.exposure);
-    }
+    p.exposure = parseExposureOption(a.exposure, p.format);
     p.badPixels = parseBadPixelsOption(a.badPixels);
     if (!a.convention.empty()) p.convention = unwrap(findConvention(a.convention), kExitUsage, "--convention");
     if (!a.rotate.empty()) p.rotation = unwrap(parseRotation(a.rotate), kExitUsage, "--rotate");
@@ -93,6 +91,12 @@ int runConvert(const ConvertArgs& a) {
     ro.colorspace = a.colorspace;
     InputProbe in = readCheckedProbe(a.in, p.from, ro, p.badPixels, a.quiet);
     times.mark("read");
+    // --colorspace names the encoding of integer data: it must touch the input or the output
+    if (a.colorspaceGiven && !in.loaded.linearised && p.format != FileFormat::png)
+        usageError("--colorspace " + a.colorspace + " has no effect: it names the encoding of 8/16-bit integer "
+                   "files (an integer input, a PNG output), and " + a.in + " is " +
+                   std::to_string(in.loaded.bitsPerChannel) + "-bit " + in.loaded.format + ", " + a.out +
+                   " is not PNG (float outputs are linear Rec.709)");
     dmat3 worldFromFile = p.rotation * p.mirror * conventionMatrix(p, in);
 
     const Image& src = in.loaded.image;
@@ -138,8 +142,10 @@ Action setupConvert(CLI::App& sub) {
         ->type_name("FORMAT");
     addBadPixelsOption(sub, a->badPixels);
     sub.add_option("--colorspace", a->colorspace,
-                   "colour space of 8/16-bit integer files: linearises such inputs, encodes PNG output (default sRGB)")
-        ->type_name("NAME");
+                   "colour space of 8/16-bit integer files: linearises such inputs, encodes PNG output (default sRGB; "
+                   "an error when neither the input nor the output is such a file)")
+        ->type_name("NAME")
+        ->each([a](const std::string&) { a->colorspaceGiven = true; });
     sub.add_option("--exposure", a->exposure, "exposure in stops for PNG output")->type_name("EV");
     sub.add_flag("--quiet,-q", a->quiet, "no progress line and no notes (warnings about lost data stay)");
     return [a] { return runConvert(*a); };

@@ -40,7 +40,7 @@ namespace {
 struct FilterArgs {
     std::string in, out, kernel, to = "vstrip", from, size, method = "fast", format, mips, mipMapping;
     std::string exponent, sharpness, roughness, threshold, sky, ground, horizonWidth, maxError;
-    std::string badPixels = "error";
+    std::string badPixels = "error", exposure;
     bool report = false, quiet = false;
 };
 
@@ -96,7 +96,7 @@ void checkMaxError(const FilterArgs& a, const std::vector<const FilterReport*>& 
 }
 
 int runFilterChain(const FilterArgs& a, const FilterOptions& o, const MipArgs& mips, Layout to, FileFormat format,
-                   const std::optional<Layout>& from, const std::optional<long long>& size) {
+                   double exposure, const std::optional<Layout>& from, const std::optional<long long>& size) {
     PhaseTimes times("filter");
     InputProbe in = readCheckedProbe(a.in, from, ReadOptions{}, parseBadPixelsOption(a.badPixels), a.quiet);
     times.mark("read");
@@ -118,6 +118,7 @@ int runFilterChain(const FilterArgs& a, const FilterOptions& o, const MipArgs& m
 
     WriteOptions w;
     w.format = format;
+    w.exposure = exposure;
     w.metadata["ibl:source"] = a.in;
     w.metadata["ibl:sourceLayout"] = layoutName(in.layout);
     w.metadata["ibl:commandLine"] = commandLine();
@@ -215,10 +216,11 @@ int runFilter(const FilterArgs& a) {
         if (!(parseNumberOption("--max-error", a.maxError) >= 0)) usageError("--max-error must be >= 0");
     }
     const FileFormat format = outputFormat(a.out, a.format);
+    const double exposure = parseExposureOption(a.exposure, format);
     const MipArgs mips = parseMipArgs(a, o.kernel, to, format);
     if (mips.levels > 0) {
         checkOutputFolder(a.out, to, mips.levels);
-        return runFilterChain(a, o, mips, to, format, from, size);
+        return runFilterChain(a, o, mips, to, format, exposure, from, size);
     }
     Layout inGuess = from.value_or(hasFacePattern(a.in) ? Layout::faces : Layout::latlong);
     checkOutputFolder(a.out, to);
@@ -237,6 +239,7 @@ int runFilter(const FilterArgs& a) {
     out.path = a.out;
     out.layout = to;
     out.format = format;
+    out.exposure = exposure;
     out.quiet = a.quiet;
     out.metadata["ibl:source"] = a.in;
     out.metadata["ibl:sourceLayout"] = layoutName(in.layout);
@@ -279,6 +282,7 @@ Action setupFilter(CLI::App& sub) {
     sub.add_option("--max-error", a->maxError,
                    "with --report: fail (exit 1, nothing written) when the rms relative error is above E")
         ->type_name("E");
+    sub.add_option("--exposure", a->exposure, "exposure in stops for PNG output")->type_name("EV");
     sub.add_option("--format", a->format, "output format: exr, exr-half, hdr or png (default: from the extension)")
         ->type_name("FORMAT");
     sub.add_option("--mips", a->mips,

@@ -6,6 +6,7 @@
 // on stdout; --queries prints a CSV `r,g,b,stderr_r,stderr_g,stderr_b`, one
 // row per query in order. Notes (method detail, suns, timing) go to stderr.
 #include <algorithm>
+#include <initializer_list>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -28,8 +29,8 @@ namespace {
 
 struct IntegrateArgs {
     std::string probe, from, brdf = "lambert", method = "mis", sampler = "sobol", heuristic = "power", sun = "auto";
-    std::string albedo = "1", f0 = "0.04", normal, view, queries, badPixels = "error";
-    double exponent = 64.0, roughness = 0.3;
+    // BRDF parameters as given ("" = not given: the default, and no check)
+    std::string albedo, f0, exponent, roughness, normal, view, queries, badPixels = "error";
     long long samples = 256;
     std::uint64_t seed = 1;
     int shOrder = 8, prefilteredSize = 0, threads = 0;
@@ -66,10 +67,21 @@ int runIntegrate(const IntegrateArgs& a) {
     auto kind = parseBrdfKind(a.brdf);
     if (!kind) usageError("--brdf: unknown BRDF '" + a.brdf + "' (expected lambert, phong or ggx)");
     brdf.kind = *kind;
-    brdf.albedo = parseRgbOption("--albedo", a.albedo);
-    brdf.f0 = parseRgbOption("--f0", a.f0);
-    brdf.exponent = a.exponent;
-    brdf.roughness = a.roughness;
+    // a parameter of another BRDF is a usage error (it would be ignored)
+    auto applies = [&](const char* name, const std::string& text, std::initializer_list<BrdfKind> owners,
+                       const char* ownerNames) {
+        if (text.empty()) return false;
+        if (std::find(owners.begin(), owners.end(), brdf.kind) == owners.end())
+            usageError(std::string(name) + " applies only to --brdf " + ownerNames + " (not " + a.brdf + ")");
+        return true;
+    };
+    brdf.albedo = parseRgbOption("--albedo", applies("--albedo", a.albedo, {BrdfKind::lambert, BrdfKind::phong},
+                                                     "lambert or phong") ? a.albedo : "1");
+    brdf.f0 = parseRgbOption("--f0", applies("--f0", a.f0, {BrdfKind::ggx}, "ggx") ? a.f0 : "0.04");
+    brdf.exponent = applies("--exponent", a.exponent, {BrdfKind::phong}, "phong")
+                        ? parseNumberOption("--exponent", a.exponent) : 64.0;
+    brdf.roughness = applies("--roughness", a.roughness, {BrdfKind::ggx}, "ggx")
+                         ? parseNumberOption("--roughness", a.roughness) : 0.3;
     check(validateBrdf(brdf), kExitUsage);
     IntegrateOptions opt;
     auto method = parseIntegrateMethod(a.method);

@@ -19,7 +19,7 @@ using nlohmann::json;
 struct SynthArgs {
     std::string kind, out, to = "latlong", size = "512", format;
     std::string value, gradient, direction, halfAngle, radiance, sky, cells, sh;
-    std::string seed, count, sharpness, ground, horizonWidth;
+    std::string seed, count, sharpness, ground, horizonWidth, exposure;
     bool quiet = false;
 };
 
@@ -153,6 +153,7 @@ Metadata synthMetadata(const SynthArgs& a, SynthKind kind) {
     Metadata md;
     md["ibl:commandLine"] = commandLine();
     md["ibl:synth"] = synthKindName(kind);
+    if (kind == SynthKind::axes) md["ibl:synthAxes"] = kSynthAxesLegend;
     for (const KindOption& o : kindOptions())
         if (!(a.*o.field).empty()) md[std::string("ibl:synth") + (o.name + 1)] = a.*o.field;  // "ibl:synth-value"
     return md;
@@ -185,6 +186,7 @@ int runSynth(const SynthArgs& a) {
     long long n = parseSizeOption("--size", a.size);
     (void)unwrap(layoutImageSize(to, n), kExitUsage, "--size");
     FileFormat format = outputFormat(a.out, a.format);
+    const double exposure = parseExposureOption(a.exposure, format);
     checkOptionsApply(a, *kind);
     SynthParams params = synthParams(a, *kind);
     check(checkSynthParams(*kind, params), kExitUsage);
@@ -203,6 +205,7 @@ int runSynth(const SynthArgs& a) {
     out.path = a.out;
     out.layout = to;
     out.format = format;
+    out.exposure = exposure;
     out.metadata = synthMetadata(a, *kind);
     out.quiet = a.quiet;
     writeOutputProbe(img, out);
@@ -213,7 +216,10 @@ int runSynth(const SynthArgs& a) {
 
 Action setupSynth(CLI::App& sub) {
     auto a = std::make_shared<SynthArgs>();
-    sub.add_option("KIND", a->kind, "constant, linear, cap, sunsky, checker, sh, axes or chrome")->required();
+    sub.add_option("KIND", a->kind,
+                   std::string("constant, linear, cap, sunsky, checker, sh, axes or chrome (axes: ") +
+                       kSynthAxesLegend + ")")
+        ->required();
     sub.add_option("OUT", a->out, "output probe (a pattern with %s for --to faces)")->required();
     sub.add_option("--to", a->to, "layout (default latlong): " + layoutNameList())->type_name("LAYOUT");
     sub.add_option("--size", a->size, "cube face edge for cube layouts, image width otherwise (default 512)")
@@ -239,6 +245,7 @@ Action setupSynth(CLI::App& sub) {
     sub.add_option("--cells", a->cells, "checker: cells around the equator (default 256)")->type_name("N");
     sub.add_option("--sh", a->sh, "sh: coefficients, a JSON file or a comma list (grey or r,g,b each)")
         ->type_name("FILE|LIST");
+    sub.add_option("--exposure", a->exposure, "exposure in stops for PNG output")->type_name("EV");
     sub.add_option("--format", a->format, "output format: exr, exr-half, hdr or png (default: from the extension)")
         ->type_name("FORMAT");
     sub.add_flag("--quiet,-q", a->quiet, "no progress line and no notes");

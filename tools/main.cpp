@@ -1,6 +1,7 @@
 // ibl: the command line. A table of thin subcommands, one file each
 // (cmd_*.cpp); this file parses, dispatches and maps every failure to an exit
 // code and one line on stderr.
+#include <algorithm>
 #include <cstdio>
 #include <exception>
 #include <new>
@@ -10,6 +11,7 @@
 
 #include "cli_common.h"
 #include "ibl/io.h"
+#include "ibl/text.h"
 
 #ifndef IBL_VERSION
 #define IBL_VERSION "unknown"
@@ -51,7 +53,69 @@ struct Entry {
 
 // The name for messages: "ibl convert" once a subcommand was recognised.
 void nameFromParsed(const CLI::App& root) {
-    for (const CLI::App* sub : root.get_subcommands()) setCommandName("ibl " + sub->get_name());
+    std::string name = "ibl";
+    for (const CLI::App* app = &root;;) {
+        const CLI::App* next = nullptr;
+        for (const CLI::App* sub : app->get_subcommands())
+            if (sub->parsed()) next = sub;
+        if (!next) break;
+        name += " " + next->get_name();
+        app = next;
+    }
+    if (name != "ibl") setCommandName(name);
+}
+
+// The deepest subcommand the parser recognised ("bench render"), or root.
+const CLI::App* deepestParsed(const CLI::App& root) {
+    const CLI::App* app = &root;
+    for (bool found = true; found;) {
+        found = false;
+        for (const CLI::App* sub : app->get_subcommands())
+            if (sub->parsed()) {
+                app = sub;
+                found = true;
+                break;
+            }
+    }
+    return app;
+}
+
+// A parser error in the project's words. Extra arguments: the first one in
+// command-line order, an unknown option with the nearest known name (CLI11
+// lists extras in reverse and says "were not expected"); an option given
+// twice says so (CLI11: "At Most 1 required but received 2").
+std::string parseMessage(const CLI::App& root, const CLI::ParseError& e, int argc, char** argv) {
+    const CLI::App* app = deepestParsed(root);
+    // an unknown option explains the other errors it causes ("--out is required" after "--ot x")
+    {
+        const std::vector<std::string> extras = app->remaining();
+        std::vector<std::string> names;
+        for (const CLI::Option* o : app->get_options()) {
+            for (const std::string& l : o->get_lnames()) names.push_back("--" + l);
+            for (const std::string& sn : o->get_snames()) names.push_back("-" + sn);
+        }
+        const std::vector<std::string_view> views(names.begin(), names.end());
+        for (int k = 1; k < argc; ++k) {
+            const std::string token = argv[k];
+            if (std::find(extras.begin(), extras.end(), token) == extras.end()) continue;
+            if (token.size() > 1 && token[0] == '-') {
+                const std::string name = token.substr(0, token.find('='));
+                const auto near = nearestName(name, views);
+                return "unknown option '" + name + "'" + (near ? " (did you mean " + std::string(*near) + "?)" : "") +
+                       " (see --help)";
+            }
+            if (dynamic_cast<const CLI::ExtrasError*>(&e)) return "unexpected argument '" + token + "' (see --help)";
+        }
+    }
+    const std::string what = e.what();
+    if (dynamic_cast<const CLI::ArgumentMismatch*>(&e)) {
+        constexpr std::string_view kAtMost = ": At Most 1 required but received ";
+        const std::size_t at = what.find(kAtMost);
+        if (at != std::string::npos)
+            return what.substr(0, at) + ": given " + what.substr(at + kAtMost.size()) +
+                   " times (it takes one value; see --help)";
+    }
+    return what + " (see --help)";
 }
 
 // CLI11 reports an unknown first word only as "a subcommand is required".
@@ -86,7 +150,7 @@ int parseAndRun(int argc, char** argv) {
             flushStdout();
             return code;
         }
-        return fail(kExitUsage, std::string(e.what()) + " (see --help)");
+        return fail(kExitUsage, parseMessage(root, e, argc, argv));
     }
     nameFromParsed(root);
     for (const Entry& e : entries)

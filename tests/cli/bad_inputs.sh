@@ -74,6 +74,33 @@ expect_error 2 "--exposure" "$IBL" convert good.exr out.exr --to vstrip --exposu
 expect_error 2 "--cells" "$IBL" synth constant out.exr --cells 8
 expect_error 2 "%s" "$IBL" convert good.exr out.exr --to faces
 
+step "options that never pass silently (exit 2, one line in the project's words)"
+expect_error 2 "--roughness applies only to --brdf ggx" "$IBL" integrate good.exr --brdf lambert --roughness 0.3 --normal 0,1,0
+expect_error 2 "--exponent applies only to --brdf phong" "$IBL" integrate good.exr --brdf ggx --exponent 8 --normal 0,1,0
+expect_error 2 "--albedo applies only to --brdf lambert or phong" "$IBL" integrate good.exr --brdf ggx --albedo 0.5 --normal 0,1,0
+expect_error 2 "--f0 applies only to --brdf ggx" "$IBL" integrate good.exr --f0 0.5 --normal 0,1,0
+expect_error 2 "--colorspace ACEScg has no effect" "$IBL" convert good.exr out.exr --to vstrip --colorspace ACEScg
+expect_ok "$IBL" convert good.exr out.png --to vstrip --colorspace sRGB --quiet
+rm -f out.png
+expect_error 2 "unknown option '--sizee' (did you mean --size?)" "$IBL" convert good.exr out.exr --to vstrip --sizee 3
+expect_error 2 "unknown option '--frmes' (did you mean --frames?)" "$IBL" bench render --frmes 3
+expect_error 2 "ibl bench render: unknown option '--nosuch'" "$IBL" bench render --out x --nosuch
+expect_error 2 "--size: given 2 times" "$IBL" convert good.exr out.exr --to vstrip --size 8 --size 16
+expect_error 2 "unexpected argument 'extra.exr'" "$IBL" convert good.exr out.exr extra.exr --to vstrip
+expect_error 2 "--exposure applies only to PNG" "$IBL" filter good.exr out.exr --kernel ggx --size 8 --exposure 1
+expect_error 2 "--exposure applies only to PNG" "$IBL" synth constant out.exr --size 8 --exposure 1
+expect_ok "$IBL" filter good.exr f.png --kernel ggx --size 8 --exposure -1 --quiet
+expect_ok "$IBL" filter good.exr f0.png --kernel ggx --size 8 --quiet
+cmp -s f.png f0.png && die "filter --exposure -1 changed nothing in the PNG"
+ok "filter --exposure darkens its PNG"
+rm -f f.png f0.png
+expect_ok "$IBL" synth axes --help
+grep -q "+X red" "$LOG/stdout" || die "synth --help does not say which colour marks which axis"
+expect_ok "$IBL" synth axes axes.exr --size 32 --quiet
+expect_ok oiiotool --info -v axes.exr
+grep -q "ibl:synthAxes.*+X red" "$LOG/stdout" || die "the axes probe's metadata has no legend"
+rm -f axes.exr
+
 step "one bad-pixel policy: every subcommand that computes from a probe refuses NaN alike (exit 1)"
 oiiotool --pattern constant:color=nan,nan,nan 64x32 3 -d float -o allnan.exr || die "oiiotool could not make allnan.exr"
 nan_message="nan.exr: 3 NaN and 0 Inf values, first at pixel (12, 7); use --bad-pixels black|abs|box3"

@@ -52,6 +52,10 @@ namespace ibl {
 using Rgb = std::array<double, 3>;
 
 enum class SynthKind { constant, linear, cap, sunsky, checker, sh, axes, chrome };
+// Which colour marks which axis in the axes probe (for help texts and metadata).
+inline constexpr const char* kSynthAxesLegend =
+    "+X red (1,0,0), -X cyan (0,1,1), +Y green (0,1,0), -Y magenta (1,0,1), +Z blue (0,0,1), -Z yellow (1,1,0): "
+    "25-degree caps; a white 6-degree cap at normalize(1,2,3)";
 std::optional<SynthKind> parseSynthKind(std::string_view name);
 const char* synthKindName(SynthKind k);
 

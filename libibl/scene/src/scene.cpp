@@ -6,6 +6,7 @@
 // message, thrown inside this file only and turned into an ibl::Error at the
 // two entry points.
 #include "ibl/scene/scene.h"
+#include "ibl/text.h"
 
 #include <algorithm>
 #include <array>
@@ -174,31 +175,11 @@ std::string numberText(double v) {
     return ec == std::errc() ? std::string(buf, end) : std::to_string(v);
 }
 
-// Optimal-string-alignment distance (an adjacent swap counts as one edit).
-std::size_t editDistance(std::string_view a, std::string_view b) {
-    std::vector<std::vector<std::size_t>> d(a.size() + 1, std::vector<std::size_t>(b.size() + 1));
-    for (std::size_t i = 0; i <= a.size(); ++i) d[i][0] = i;
-    for (std::size_t j = 0; j <= b.size(); ++j) d[0][j] = j;
-    for (std::size_t i = 1; i <= a.size(); ++i)
-        for (std::size_t j = 1; j <= b.size(); ++j) {
-            std::size_t cost = a[i - 1] == b[j - 1] ? 0 : 1;
-            d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + cost});
-            if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1])
-                d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
-        }
-    return d[a.size()][b.size()];
-}
-
 // " (did you mean 'x'?)" for the nearest candidate within 2 edits (and
 // fewer edits than the word has characters), else "".
 std::string didYouMean(std::string_view word, const std::vector<std::string_view>& candidates) {
-    std::string_view best;
-    std::size_t bestD = 3;
-    for (std::string_view c : candidates) {
-        std::size_t dist = editDistance(word, c);
-        if (dist < bestD && dist < word.size()) best = c, bestD = dist;
-    }
-    return best.empty() ? "" : " (did you mean " + inQuotes(best) + "?)";
+    const auto best = nearestName(word, candidates);
+    return best ? " (did you mean " + inQuotes(*best) + "?)" : "";
 }
 
 // "a.b" for identifier-like keys, a["odd key"] otherwise.
