@@ -37,14 +37,15 @@ test-release: build
 	@cd $(BUILD) && ctest -j $(JOBS) --output-on-failure --timeout 600
 
 # The unit tests once more with AddressSanitizer + UndefinedBehaviorSanitizer
-# (Debug-free optimised build so it fits the time budget; slow sweeps excluded).
+# (Debug-free optimised build so it fits the time budget; slow sweeps
+# excluded), as $(JOBS) GoogleTest shards in parallel.
 test-asan: setup
 	@cmake -S . -B $(ASAN) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DIBL_SANITIZE=ON -DIBL_BUILD_BENCH=OFF $(CMAKE_FLAGS) >/dev/null
 	@cmake --build $(ASAN) -j $(JOBS) --target ibl_tests
 	@cd $(ASAN) && ASAN_OPTIONS=detect_leaks=1 \
 	  LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp \
 	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-	  ./tests/ibl_tests --gtest_brief=1 --gtest_filter='-$(ASAN_SKIP)'
+	  bash $(CURDIR)/scripts/run_shards.sh $(JOBS) ./tests/ibl_tests --gtest_brief=1 --gtest_filter='-$(ASAN_SKIP)'
 
 # The two 4096x2048 accuracy sweeps run in the Release pass only: under the
 # sanitizers they take minutes and add no code paths the other tests miss.

@@ -33,3 +33,7 @@ endforeach()
 add_test(NAME install.examples COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_examples.sh
   ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install-tmp)
 set_tests_properties(install.examples PROPERTIES TIMEOUT 600)
+
+# GoogleTest's header in every test file: compiled once (both the Release and
+# the sanitizer pass build these files).
+target_precompile_headers(ibl_tests PRIVATE <gtest/gtest.h> <vector> <string> <cmath> <functional>)

@@ -390,7 +390,9 @@ TEST(Convert, BilinearIsContinuousAcrossEverySeam) {
             }
         }
         std::printf("  %-10s %5d seam crossings, max sample gap %.2g\n", layoutName(l), seams, worst);
-        if (l != Layout::sphere && l != Layout::angular) EXPECT_GT(seams, 100) << layoutName(l);
+        if (l != Layout::sphere && l != Layout::angular) {
+            EXPECT_GT(seams, 100) << layoutName(l);
+        }
         EXPECT_LT(worst, 1e-4) << layoutName(l);
     }
 }
@@ -474,7 +476,9 @@ TEST(Convert, TexelToTexelTransformsAreExactCopies) {
         const Image lback = conv(lthere, Layout::latlong, Layout::latlong, W, c.worldFromFile);
         // latlong: a copy when the preset keeps +Y up (a yaw or mirror), resampled otherwise
         const dvec3 up = c.worldFromFile * dvec3(0, 1, 0);
-        if (std::fabs(up.y - 1.0) < 1e-12) EXPECT_TRUE(bitEqual(lback, ll)) << c.name << " (latlong)";
+        if (std::fabs(up.y - 1.0) < 1e-12) {
+            EXPECT_TRUE(bitEqual(lback, ll)) << c.name << " (latlong)";
+        }
     }
 }
 

@@ -467,12 +467,14 @@ TEST(Sampling, SobolStreamsDiffer) {
     EXPECT_NE(generatePoints2D(SamplerKind::sobol, 9, 0, 1)[0], generatePoints2D(SamplerKind::sobol, 10, 0, 1)[0]);
 }
 
-// The scrambles of the two dimensions (and of two streams) are independent
-// randomisations: over 4096 seeds, the first point's (x, y), and the x of
-// streams 0 and 1, fall in an 8 x 8 grid of cells uniformly (chi-square,
-// 63 degrees of freedom, p > 1e-4). One key shared by both dimensions
-// makes x and y agree in their first bit (the first column of both
-// generator matrices is 1): half the cells stay empty.
+// The two dimensions (and two streams) of a scrambled point are jointly
+// uniform over seeds: over 4096 seeds, the first point's (x, y), and the x
+// of streams 0 and 1, fall in an 8 x 8 grid of cells uniformly
+// (chi-square, 63 degrees of freedom, p > 1e-4); both dimensions drawn
+// from one sequence, or two streams keyed alike, fail it. (One Owen key
+// shared by the two dimensions passes: a nested scramble keeps the
+// one-point statistics of independent ones. Checked by planting it; a
+// test for that case is still to be written.)
 TEST(Sampling, SobolScramblesOfDimensionsAndStreamsAreIndependent) {
     const int seeds = 4096, g = 8;
     std::vector<double> dims(g * g, 0.0), streams(g * g, 0.0);
