@@ -25,6 +25,8 @@
 #include <map>
 #include <vector>
 
+#include "sobol_keys.h"
+
 #include "ibl/sampling.h"
 #include "test_util.h"
 
@@ -473,8 +475,7 @@ TEST(Sampling, SobolStreamsDiffer) {
 // (chi-square, 63 degrees of freedom, p > 1e-4); both dimensions drawn
 // from one sequence, or two streams keyed alike, fail it. (One Owen key
 // shared by the two dimensions passes: a nested scramble keeps the
-// one-point statistics of independent ones. Checked by planting it; a
-// test for that case is still to be written.)
+// one-point statistics of independent ones: the next test checks the keys.)
 TEST(Sampling, SobolScramblesOfDimensionsAndStreamsAreIndependent) {
     const int seeds = 4096, g = 8;
     std::vector<double> dims(g * g, 0.0), streams(g * g, 0.0);
@@ -491,6 +492,30 @@ TEST(Sampling, SobolScramblesOfDimensionsAndStreamsAreIndependent) {
         const double pValue = gammaQ(0.5 * (g * g - 1), 0.5 * chi2);
         EXPECT_GT(pValue, 1e-4) << (counts == &dims ? "x against y" : "stream 0 against stream 1") << ": chi2 " << chi2;
     }
+}
+
+// The scrambling keys of the index and of each dimension are independent:
+// over 20000 (seed, stream) pairs no two of a pair's keys are equal (a
+// chance of 3 in 2^32 each), and each bit of dim0 XOR dim1 (and of index
+// XOR dim0) is set in half the pairs, within 5 standard deviations
+// (0.5 +- 0.018). One key for both dimensions gives XOR 0 in every pair.
+TEST(Sampling, SobolKeysOfTheDimensionsAreIndependent) {
+    const int n = 20000;
+    int equal = 0;
+    int setBits[2][32] = {};
+    for (int s = 0; s < n; ++s) {
+        const detail::SobolKeys k = detail::sobolKeys(77 + s / 4, static_cast<std::uint32_t>(s % 4));
+        equal += (k.dim0 == k.dim1) + (k.index == k.dim0) + (k.index == k.dim1);
+        for (int b = 0; b < 32; ++b) {
+            setBits[0][b] += ((k.dim0 ^ k.dim1) >> b) & 1u;
+            setBits[1][b] += ((k.index ^ k.dim0) >> b) & 1u;
+        }
+    }
+    EXPECT_EQ(equal, 0);
+    const double sd = std::sqrt(0.25 / n);
+    for (int w = 0; w < 2; ++w)
+        for (int b = 0; b < 32; ++b)
+            EXPECT_NEAR(double(setBits[w][b]) / n, 0.5, 5 * sd) << (w == 0 ? "dim0 ^ dim1" : "index ^ dim0") << " bit " << b;
 }
 
 TEST(Sampling, SobolUnbiasedAndLowVariance) {

@@ -2,6 +2,7 @@
 // points, local frames, hemisphere and GGX samplers with their densities, and
 // the piecewise-constant environment distribution.
 #include "ibl/sampling.h"
+#include "sobol_keys.h"
 
 #include <algorithm>
 #include <bit>
@@ -81,20 +82,26 @@ inline std::uint32_t owenScramble(std::uint32_t x, std::uint32_t seed) {
     return reverseBits(laineKarras(reverseBits(x), seed));
 }
 
+}  // namespace
+
+detail::SobolKeys detail::sobolKeys(std::uint64_t seed, std::uint32_t stream) {
+    std::uint64_t state = keyState(seed, stream);
+    const std::uint64_t k0 = splitmix64(state), k1 = splitmix64(state);
+    return {static_cast<std::uint32_t>(k0), static_cast<std::uint32_t>(k0 >> 32), static_cast<std::uint32_t>(k1)};
+}
+
+namespace {
+
 // Scrambled 2-D Sobol (Burley 2020, section 4): the index is Owen-scrambled
 // too, which for the first 2^k indices selects a random aligned block of
 // 2^k sequence points in a random order (still a (0,k,2)-net), then each
 // dimension is Owen-scrambled with its own key.
 void sobolPoints(std::uint64_t seed, std::uint32_t stream, int n, dvec2* out) {
-    std::uint64_t state = keyState(seed, stream);
-    const std::uint64_t k0 = splitmix64(state), k1 = splitmix64(state);
-    const std::uint32_t indexKey = static_cast<std::uint32_t>(k0);
-    const std::uint32_t key0 = static_cast<std::uint32_t>(k0 >> 32);
-    const std::uint32_t key1 = static_cast<std::uint32_t>(k1);
+    const detail::SobolKeys keys = detail::sobolKeys(seed, stream);
     for (int k = 0; k < n; ++k) {
-        const std::uint32_t index = owenScramble(static_cast<std::uint32_t>(k), indexKey);
-        const std::uint32_t a = owenScramble(reverseBits(index), key0);  // van der Corput
-        const std::uint32_t b = owenScramble(sobolSecond(index), key1);
+        const std::uint32_t index = owenScramble(static_cast<std::uint32_t>(k), keys.index);
+        const std::uint32_t a = owenScramble(reverseBits(index), keys.dim0);  // van der Corput
+        const std::uint32_t b = owenScramble(sobolSecond(index), keys.dim1);
         out[k] = dvec2(a * 0x1p-32, b * 0x1p-32);
     }
 }
