@@ -101,6 +101,11 @@ FileFormat outputFormat(const std::string& path, const std::string& formatOption
 
 bool isHalfFormat(FileFormat f) { return f == FileFormat::exrHalf; }
 
+void addPartOption(CLI::App& sub, int& part) {
+    sub.add_option("--part", part, "part of a multi-part input to read, from 0 (default 0; a mip chain's level)")
+        ->type_name("N");
+}
+
 double parseExposureOption(const std::string& text, FileFormat format) {
     if (text.empty()) return 0.0;
     if (format != FileFormat::png) usageError("--exposure applies only to PNG output");

@@ -99,6 +99,8 @@ ibl::FileFormat parseFormatOption(const std::string& text);
 // The format of an output: --format when given, else from the extension.
 ibl::FileFormat outputFormat(const std::string& path, const std::string& formatOption);
 bool isHalfFormat(ibl::FileFormat f);
+// --part N: the part of a multi-part input to read (ReadOptions::part).
+void addPartOption(CLI::App& sub, int& part);
 // --exposure EV (stops, display encoding): PNG outputs only; 0 when not given.
 double parseExposureOption(const std::string& text, ibl::FileFormat format);
 // A 64-bit size; accepts "512", "4000000000" and integral "4e9"; range is

@@ -19,6 +19,7 @@ struct ConvertArgs {
     std::string badPixels = "error";
     std::string colorspace = "sRGB";
     bool colorspaceGiven = false;
+    int part = 0;
     std::string exposure;
     bool quiet = false;
 };
@@ -89,6 +90,7 @@ int runConvert(const ConvertArgs& a) {
 
     ReadOptions ro;
     ro.colorspace = a.colorspace;
+    ro.part = a.part;
     InputProbe in = readCheckedProbe(a.in, p.from, ro, p.badPixels, a.quiet);
     times.mark("read");
     // --colorspace names the encoding of integer data: it must touch the input or the output
@@ -141,6 +143,7 @@ Action setupConvert(CLI::App& sub) {
     sub.add_option("--format", a->format, "output format: exr, exr-half, hdr or png (default: from the extension)")
         ->type_name("FORMAT");
     addBadPixelsOption(sub, a->badPixels);
+    addPartOption(sub, a->part);
     sub.add_option("--colorspace", a->colorspace,
                    "colour space of 8/16-bit integer files: linearises such inputs, encodes PNG output (default sRGB; "
                    "an error when neither the input nor the output is such a file)")

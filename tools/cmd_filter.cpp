@@ -41,6 +41,7 @@ struct FilterArgs {
     std::string in, out, kernel, to = "vstrip", from, size, method = "fast", format, mips, mipMapping;
     std::string exponent, sharpness, roughness, threshold, sky, ground, horizonWidth, maxError;
     std::string badPixels = "error", exposure;
+    int part = 0;
     bool report = false, quiet = false;
 };
 
@@ -98,7 +99,7 @@ void checkMaxError(const FilterArgs& a, const std::vector<const FilterReport*>& 
 int runFilterChain(const FilterArgs& a, const FilterOptions& o, const MipArgs& mips, Layout to, FileFormat format,
                    double exposure, const std::optional<Layout>& from, const std::optional<long long>& size) {
     PhaseTimes times("filter");
-    InputProbe in = readCheckedProbe(a.in, from, ReadOptions{}, parseBadPixelsOption(a.badPixels), a.quiet);
+    InputProbe in = readCheckedProbe(a.in, from, ReadOptions{.part = a.part}, parseBadPixelsOption(a.badPixels), a.quiet);
     times.mark("read");
     const Image& src = in.loaded.image;
     const long long n = size.value_or(defaultSizeParameter(in.layout, src.width, src.height, to));
@@ -226,7 +227,7 @@ int runFilter(const FilterArgs& a) {
     checkOutputFolder(a.out, to);
     checkNotSameFile(a.in, inGuess, a.out, to);
 
-    InputProbe in = readCheckedProbe(a.in, from, ReadOptions{}, parseBadPixelsOption(a.badPixels), a.quiet);
+    InputProbe in = readCheckedProbe(a.in, from, ReadOptions{.part = a.part}, parseBadPixelsOption(a.badPixels), a.quiet);
     const Image& src = in.loaded.image;
     const long long n = size.value_or(defaultSizeParameter(in.layout, src.width, src.height, to));
     Progress progress("ibl filter: " + a.out, a.quiet);
@@ -293,6 +294,7 @@ Action setupFilter(CLI::App& sub) {
                    "roughness per level: linear (k / (M-1), default) or filament (cmgen: k / (M-1) = p (2 - p))")
         ->type_name("MAPPING");
     addBadPixelsOption(sub, a->badPixels);
+    addPartOption(sub, a->part);
     sub.add_flag("--quiet,-q", a->quiet, "no progress line and no notes");
     return [a] { return runFilter(*a); };
 }

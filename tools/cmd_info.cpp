@@ -19,6 +19,7 @@ constexpr double kDeg = 180.0 / kPi;
 
 struct InfoArgs {
     std::string in, from;
+    int part = 0;
     bool json = false;
 };
 
@@ -133,12 +134,28 @@ void printHuman(const InputProbe& in, const ProbeInfo& info) {
 int runInfo(const InfoArgs& a) {
     std::optional<Layout> from;
     if (!a.from.empty()) from = parseLayoutOption("--from", a.from);
-    InputProbe in = readInputProbe(a.in, from, ReadOptions{});
+    InputProbe in = readInputProbe(a.in, from, ReadOptions{.part = a.part});
     ProbeInfo info = analyzeProbe(in.loaded.image, in.layout);
-    if (a.json)
-        std::printf("%s\n", infoJson(in, info).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
-    else
+    // every part of a multi-part file (a mip chain): which one was analysed
+    std::vector<ImagePart> parts;
+    if (in.loaded.parts > 1) parts = unwrap(readImageParts(a.in), kExitFailure);
+    if (a.json) {
+        nlohmann::json j = infoJson(in, info);
+        if (!parts.empty()) {
+            j["part"] = in.loaded.part;
+            for (const ImagePart& p : parts)
+                j["parts"].push_back({{"name", p.name}, {"width", p.width}, {"height", p.height}, {"channels", p.channels}});
+        }
+        std::printf("%s\n", j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
+    } else {
+        if (!parts.empty()) {
+            std::printf("parts:        %zu (this is part %d; --part N describes another)\n", parts.size(), in.loaded.part);
+            for (std::size_t k = 0; k < parts.size(); ++k)
+                std::printf("  part %-3zu    %d x %d, %d channels%s%s\n", k, parts[k].width, parts[k].height,
+                            parts[k].channels, parts[k].name.empty() ? "" : ", ", parts[k].name.c_str());
+        }
         printHuman(in, info);
+    }
     return kExitOk;
 }
 
@@ -149,7 +166,8 @@ Action setupInfo(CLI::App& sub) {
     sub.add_option("IN", a->in, "probe file (a pattern with %s for --from faces)")->required();
     sub.add_option("--from", a->from, "layout (default: from the file's attributes, else its aspect ratio)")
         ->type_name("LAYOUT");
-    sub.add_flag("--json", a->json, "print one JSON object instead of text");
+    addPartOption(sub, a->part);
+    sub.add_flag("--json", a->json, "print one JSON object instead of text (with \"parts\" for multi-part files)");
     return [a] { return runInfo(*a); };
 }
 

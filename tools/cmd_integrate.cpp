@@ -31,6 +31,7 @@ struct IntegrateArgs {
     std::string probe, from, brdf = "lambert", method = "mis", sampler = "sobol", heuristic = "power", sun = "auto";
     // BRDF parameters as given ("" = not given: the default, and no check)
     std::string albedo, f0, exponent, roughness, normal, view, queries, badPixels = "error";
+    int part = 0;
     long long samples = 256;
     std::uint64_t seed = 1;
     int shOrder = 8, prefilteredSize = 0, threads = 0;
@@ -129,7 +130,7 @@ int runIntegrate(const IntegrateArgs& a) {
                                            kExitFailure);
     }
 
-    InputProbe in = readCheckedProbe(a.probe, from, ReadOptions{}, policy, a.quiet);
+    InputProbe in = readCheckedProbe(a.probe, from, ReadOptions{.part = a.part}, policy, a.quiet);
     PreparedProbe probe = unwrap(PreparedProbe::create(in.loaded.image, in.layout), kExitFailure, a.probe);
     Progress progress("ibl integrate: " + a.probe, a.quiet);
     opt.exec.progress = progress.callback();
@@ -219,6 +220,7 @@ Action setupIntegrate(CLI::App& sub) {
     sub.add_option("--queries", a->queries, "CSV of queries with the header nx,ny,nz,vx,vy,vz")->type_name("FILE");
     sub.add_flag("--json", a->json, "one query: print one JSON object");
     addBadPixelsOption(sub, a->badPixels);
+    addPartOption(sub, a->part);
     sub.add_option("--threads", a->threads, "worker threads (default 0 = all cores)")->type_name("N");
     sub.add_flag("--quiet,-q", a->quiet, "no progress and no notes on stderr");
     sub.footer(

@@ -28,7 +28,7 @@ namespace {
 
 struct ShArgs {
     std::string in, from, window = "none", format = "ours", frame = "world", badPixels = "error";
-    int order = 2;
+    int order = 2, part = 0;
     bool irradiance = false, json = false, quiet = false;
 };
 
@@ -81,7 +81,7 @@ int runSh(const ShArgs& a) {
     std::optional<Layout> from;
     if (!a.from.empty()) from = parseLayoutOption("--from", a.from);
     const BadPixelPolicy policy = parseBadPixelsOption(a.badPixels);
-    InputProbe in = readCheckedProbe(a.in, from, ReadOptions{}, policy, a.quiet);
+    InputProbe in = readCheckedProbe(a.in, from, ReadOptions{.part = a.part}, policy, a.quiet);
     Progress progress("ibl sh: " + a.in, a.quiet);
     ShProjection p = unwrap(shProject(in.loaded.image, in.layout, a.order, ExecOptions{0, progress.callback()}),
                             kExitFailure, a.in);
@@ -141,6 +141,7 @@ Action setupSh(CLI::App& sub) {
                    "world (default: three.js world axes are ours, both right-handed +Y up) or equirect (the frame three.js gives this image loaded as an equirectangular texture: Ry(90 deg))")
         ->type_name("FRAME");
     addBadPixelsOption(sub, a->badPixels);
+    addPartOption(sub, a->part);
     sub.add_flag("--quiet,-q", a->quiet, "no progress line and no notes");
     return [a] { return runSh(*a); };
 }

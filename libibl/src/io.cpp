@@ -207,7 +207,7 @@ bool readRunNative(OIIO::ImageInput& in, const ChannelRun& run, Image& img) {
     const int nch = run.chEnd - run.chBegin;
     const int y0 = spec.y, z0 = spec.z;
     if (spec.format == OIIO::TypeFloat && run.slot == 0 && nch == img.channels)
-        return in.read_native_scanlines(0, 0, y0, y0 + img.height, z0, run.chBegin, run.chEnd, img.pixels.data());
+        return in.read_native_scanlines(in.current_subimage(), 0, y0, y0 + img.height, z0, run.chBegin, run.chEnd, img.pixels.data());
     const std::size_t pixelBytes = spec.format.size() * nch;
     const std::size_t rowBytes = pixelBytes * img.width;
     const int rows = std::min(img.height, readChunkRows(rowBytes));
@@ -215,7 +215,7 @@ bool readRunNative(OIIO::ImageInput& in, const ChannelRun& run, Image& img) {
     const OIIO::stride_t xstride = img.channels * sizeof(float);
     for (int y = 0; y < img.height; y += rows) {
         const int y1 = std::min(img.height, y + rows);
-        if (!in.read_native_scanlines(0, 0, y0 + y, y0 + y1, z0, run.chBegin, run.chEnd, buffer.data()))
+        if (!in.read_native_scanlines(in.current_subimage(), 0, y0 + y, y0 + y1, z0, run.chBegin, run.chEnd, buffer.data()))
             return false;
         if (!OIIO::convert_image(nch, img.width, y1 - y, 1, buffer.data(), spec.format, pixelBytes, rowBytes,
                                  OIIO::AutoStride, img.row(y) + run.slot, OIIO::TypeFloat, xstride,
@@ -245,7 +245,7 @@ Status readPixels(const std::string& path, OIIO::ImageInput& in, const ChannelPl
             ++end;
         const ChannelRun run{wanted[k].first, wanted[end - 1].first + 1, wanted[k].second};
         const bool ok = native ? readRunNative(in, run, img)
-                               : in.read_image(0, 0, run.chBegin, run.chEnd, OIIO::TypeFloat,
+                               : in.read_image(in.current_subimage(), 0, run.chBegin, run.chEnd, OIIO::TypeFloat,
                                                img.pixels.data() + run.slot, xstride, xstride * img.width);
         if (!ok) {
             const std::string why = in.geterror();
@@ -269,11 +269,12 @@ Status readPixels(const std::string& path, OIIO::ImageInput& in, const ChannelPl
 // "textureformat" string, and a file may carry a stale textureformat next to
 // the real envmap (exrenvmap copies the input header: a cube with
 // textureformat "LatLong Environment"), so EXR headers are asked directly.
-std::optional<Layout> envmapLayout(const std::string& path, const OIIO::ImageSpec& spec, const std::string& format) {
+std::optional<Layout> envmapLayout(const std::string& path, const OIIO::ImageSpec& spec, const std::string& format,
+                                   int part) {
     if (format == "openexr") {
         try {
             Imf::MultiPartInputFile file(path.c_str());
-            const Imf::Header& header = file.header(0);
+            const Imf::Header& header = file.header(part);
             if (!Imf::hasEnvmap(header)) return std::nullopt;
             return Imf::envmap(header) == Imf::ENVMAP_CUBE ? Layout::vstrip : Layout::latlong;
         } catch (const std::exception&) {
@@ -292,7 +293,7 @@ void fillDescription(const std::string& path, const OIIO::ImageInput& in, Loaded
         if (p.type() == OIIO::TypeString) out.metadata[p.name().string()] = p.get_string();
     out.format = in.format_name();
     out.bitsPerChannel = spec.get_int_attribute("oiio:BitsPerSample", static_cast<int>(spec.format.size() * 8));
-    out.envmapLayout = envmapLayout(path, spec, out.format);
+    out.envmapLayout = envmapLayout(path, spec, out.format, in.current_subimage());
     out.iblLayout = parseLayout(spec.get_string_attribute("ibl:layout"));
 }
 
@@ -382,6 +383,8 @@ Status checkClaimedSize(const std::string& path, const OIIO::ImageInput& in, int
                                         " float channels)");
 }
 
+constexpr int kMaxParts = 1024;  // parts counted in a file (a mip chain has at most 31)
+
 Result<LoadedImage> readImageUnguarded(const std::string& path, const ReadOptions& opt) {
     if (auto s = checkReadable(path); !s) return s.error();
     // Before OpenEXR or libpng sees the header: they allocate each
@@ -394,6 +397,15 @@ Result<LoadedImage> readImageUnguarded(const std::string& path, const ReadOption
     config.attribute("oiio:UnassociatedAlpha", 1);
     auto in = OIIO::ImageInput::open(path, &config);
     if (!in) return fileError(path, "not a readable image file (" + OIIO::geterror() + ")");
+    // Multi-part files (a mip chain written by `ibl filter --mips`): the part asked for.
+    int parts = 1;
+    while (parts < kMaxParts && in->seek_subimage(parts, 0)) ++parts;
+    const int part = opt.part;
+    if (part < 0) return fileError(path, "part " + std::to_string(part) + " does not exist (parts count from 0)");
+    if (part >= parts)
+        return fileError(path, "has " + std::to_string(parts) + (parts == 1 ? " part" : " parts") + " (0.." +
+                                   std::to_string(parts - 1) + "), no part " + std::to_string(part));
+    if (!in->seek_subimage(part, 0)) return fileError(path, "cannot read part " + std::to_string(part));
     const OIIO::ImageSpec& spec = in->spec();
     if (auto s = checkSpec(path, spec); !s) return s.error();
     auto plan = planChannels(path, spec);
@@ -403,6 +415,8 @@ Result<LoadedImage> readImageUnguarded(const std::string& path, const ReadOption
     if (auto s = checkClaimedSize(path, *in, channels); !s) return s.error();
 
     LoadedImage out;
+    out.parts = parts;
+    out.part = part;
     out.image.allocateForOverwrite(spec.width, spec.height, channels);  // every value is read into it
     if (auto s = readPixels(path, *in, *plan, out.image); !s) return s.error();
     fillDescription(path, *in, out);
@@ -1113,6 +1127,21 @@ Status addProbeJobs(const std::string& path, const Image& img, Layout layout, co
 }  // namespace
 
 // ---- public API -------------------------------------------------------------
+
+Result<std::vector<ImagePart>> readImageParts(const std::string& path) {
+    if (auto s = checkReadable(path); !s) return s.error();
+    if (auto problem = detail::exrAttributeSizeProblem(path)) return fileError(path, *problem);
+    if (auto problem = detail::pngChunkSizeProblem(path)) return fileError(path, *problem);
+    auto in = OIIO::ImageInput::open(path);
+    if (!in) return fileError(path, "not a readable image file (" + OIIO::geterror() + ")");
+    std::vector<ImagePart> parts;
+    for (int k = 0; k < kMaxParts && in->seek_subimage(k, 0); ++k) {
+        const OIIO::ImageSpec& spec = in->spec();
+        parts.push_back({spec.get_string_attribute("oiio:subimagename"), spec.width, spec.height, spec.nchannels});
+    }
+    in->close();
+    return parts;
+}
 
 Result<LoadedImage> readImage(const std::string& path, const ReadOptions& opt) {
     ensureIoSetup();

@@ -79,4 +79,20 @@ read -r dx dy dz <<<"$(json_array "$(info_json cap_up.exr)" direction)"
 near "$dy" 1 1e-3 || die "roll 90 should move +X to +Y, got ($dx, $dy, $dz)"
 ok "roll 90 moves the cap from +X to +Y (read back from an hcross)"
 
+step "multi-part inputs: info lists every part, --part reads one, a missing part is an error"
+expect_ok "$IBL" synth sunsky parts_src.exr --size 64
+expect_ok "$IBL" filter parts_src.exr chain.exr --kernel ggx --size 16 --mips 4
+expect_ok "$IBL" info chain.exr
+grep -q "^parts: *4" "$LOG/stdout" || die "info does not list the 4 parts"
+grep -q "part 2 .*4 x 24" "$LOG/stdout" || die "info does not give part 2's size"
+grep -q "read part 0 of its 4 parts" "$LOG/stderr" || die "reading a multi-part file as part 0 passes without a word"
+expect_ok "$IBL" info chain.exr --part 2 --json
+grep -q '"part":2' "$LOG/stdout" || die "info --part 2 --json does not say which part"
+grep -q '"width":4' "$LOG/stdout" || die "info --part 2 did not read part 2"
+expect_ok "$IBL" convert chain.exr level2.exr --to vstrip --part 2
+expect_ok "$IBL" info level2.exr --json
+grep -q '"width":4' "$LOG/stdout" || die "convert --part 2 did not read part 2"
+rm -f level2.exr
+expect_error 1 "chain.exr: has 4 parts (0..3), no part 9" "$IBL" convert chain.exr out.exr --to vstrip --part 9
+
 finish

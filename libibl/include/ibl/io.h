@@ -61,6 +61,10 @@ inline constexpr const char* kConventionsVersion = "ibl-conventions-v1";
 
 struct ReadOptions {
     std::string colorspace = "sRGB";  // for 8/16-bit integer files
+    // Multi-part files (EXR parts, OpenImageIO subimages: a mip chain of
+    // `ibl filter --mips`): the part to read, 0 first. A part the file does
+    // not have is an error naming how many it has.
+    int part = 0;
 };
 
 struct LoadedImage {
@@ -71,7 +75,17 @@ struct LoadedImage {
     std::string format;                  // "openexr", "hdr", "png", ...
     int bitsPerChannel = 32;
     bool linearised = false;             // integer data went through OpenColorIO
+    int parts = 1;                       // parts in the file (counted up to 1024)
+    int part = 0;                        // the part read
 };
+
+// The parts of a file (EXR parts, OpenImageIO subimages), in order: name
+// ("" when unnamed), size and channel count. One for single-part files.
+struct ImagePart {
+    std::string name;
+    int width = 0, height = 0, channels = 0;
+};
+Result<std::vector<ImagePart>> readImageParts(const std::string& path);
 
 // Reads one image. Errors name the file: "in.exr: not an image file (...)".
 Result<LoadedImage> readImage(const std::string& path, const ReadOptions& opt = {});
