@@ -563,8 +563,8 @@ namespace {
 // the two grids are congruent (one cube face size, or one layout and size)
 // and every output texel centre, taken to file directions, lands on a source
 // texel centre (within 1e-6 texels). Then the area average over each output
-// texel is the source texel itself: copied, bit for bit. Returns false (and
-// writes nothing) otherwise.
+// texel is the source texel itself: copied, bit for bit. Returns false
+// otherwise, with dst partly written (the caller then resamples every texel).
 bool copyIfTexelToTexel(const Image& src, Layout from, Image& dst, Layout to, const dmat3& fileFromWorld,
                         const ExecOptions& exec) {
     const bool cubes = isCubeLayout(from) && isCubeLayout(to);
@@ -572,13 +572,17 @@ bool copyIfTexelToTexel(const Image& src, Layout from, Image& dst, Layout to, co
               : (from != to || src.width != dst.width || src.height != dst.height))
         return false;
     const LayoutMap dm(to, dst.width, dst.height), sm(from, src.width, src.height);
-    const int W = dst.width, H = dst.height;
-    std::vector<std::int64_t> index(std::size_t(W) * H, -1);  // source pixel, -1 = empty output texel
+    // One pass, writing as it checks: on the first texel that is not a copy
+    // it stops, and the caller's resampling overwrites every texel of dst.
     std::atomic<bool> exact{true};
-    detail::parallelEachRow(H, exec, [&](int j) {
-        for (int i = 0; i < W && exact.load(std::memory_order_relaxed); ++i) {
+    detail::parallelEachRow(dst.height, exec, [&](int j) {
+        for (int i = 0; i < dst.width && exact.load(std::memory_order_relaxed); ++i) {
+            float* out = dst.at(i, j);
             dvec3 w;
-            if (!dm.texelDirection(i, j, w)) continue;
+            if (!dm.texelDirection(i, j, w)) {
+                for (int c = 0; c < dst.channels; ++c) out[c] = 0.0f;
+                continue;
+            }
             const dvec2 uv = sm.toUv(fileFromWorld * w);
             const double x = uv.x * src.width - 0.5, y = uv.y * src.height - 0.5;
             const double xi = std::round(x), yi = std::round(y);
@@ -587,24 +591,12 @@ bool copyIfTexelToTexel(const Image& src, Layout from, Image& dst, Layout to, co
                 exact.store(false, std::memory_order_relaxed);
                 return;
             }
-            index[std::size_t(j) * W + i] = std::int64_t(yi) * src.width + std::int64_t(xi);
-        }
-    });
-    if (!exact) return false;
-    detail::parallelEachRow(H, exec, [&](int j) {
-        for (int i = 0; i < W; ++i) {
-            float* out = dst.at(i, j);
-            const std::int64_t k = index[std::size_t(j) * W + i];
-            if (k < 0) {
-                for (int c = 0; c < dst.channels; ++c) out[c] = 0.0f;
-                continue;
-            }
-            const float* in = src.pixels.data() + k * src.channels;
+            const float* in = src.at(int(xi), int(yi));
             out[0] = in[0], out[1] = in[1], out[2] = in[2];
             if (dst.channels > 3) out[3] = 1.0f;
         }
     });
-    return true;
+    return exact.load();
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 #include "ibl/convert.h"
 #include "ibl/sh.h"
 #include "parallel.h"
+#include "sampler.h"
 
 namespace ibl::scene {
 namespace {
@@ -238,19 +239,24 @@ Result<Product> computeOne(const PlannedProduct& p, const Image& probe, Layout l
             out.levels.push_back(std::move(r.value()));
             break;
         }
-        case ProductKind::radianceChain:
-            // Level k: the probe area-averaged over the texels of a (size >> k)
-            // cube, each level converted from the probe (exact box averages
-            // over the texels' solid angles, not 2x2 means of the level above).
-            for (int k = 0; k < p.levels; ++k) {
-                ConvertOptions co;
-                co.exec = exec;
-                co.exec.progress = nullptr;
-                auto r = convert(probe, layout, Layout::vstrip, std::max(1, p.size >> k), co);
-                if (!r) return r.error();
-                out.levels.push_back(std::move(r.value()));
-            }
+        case ProductKind::radianceChain: {
+            // Level 0: the probe area-averaged over the cube's texels; level
+            // k + 1 the solid-angle-weighted mean of the 2 x 2 texels of level
+            // k it covers (the library's pyramid: cube texels nest, so this is
+            // the probe's area average over the coarser texel, exactly).
+            ConvertOptions co;
+            co.exec = exec;
+            co.exec.progress = nullptr;
+            auto r = convert(probe, layout, Layout::vstrip, p.size, co);
+            if (!r) return r.error();
+            out.levels.push_back(std::move(r.value()));
+            const detail::Pyramid pyr = detail::buildPyramid(out.levels[0], Layout::vstrip, p.levels - 1, co.exec);
+            if (pyr.levels() != p.levels)
+                return makeError("radiance chain: " + std::to_string(p.size) + "^2 does not halve into " +
+                                 std::to_string(p.levels) + " levels");
+            for (int k = 1; k < pyr.levels(); ++k) out.levels.push_back(pyr.level(k));
             break;
+        }
         case ProductKind::sphereMap: {
             ConvertOptions co;
             co.worldFromFile = glm::transpose(sphereMapWorldFromFile(camera)) * worldFromFile;
