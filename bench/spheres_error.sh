@@ -34,7 +34,7 @@ scene=$dir/spheres_transparent.json
 sed -e '/"background"/,/}/c\  "background": "transparent",' "$root/scenes/spheres.json" > "$scene"
 grep -q '"background": "transparent"' "$scene" || { echo "spheres_error.sh: could not rewrite the background" >&2; exit 1; }
 
-field() { sed -n "s/.*\"$2\":\([0-9.e+-]*\).*/\1/p" <<< "$1"; }
+field() { grep -o "\"$2\":[-+0-9.eE]*" <<< "$1" | head -1 | cut -d: -f2; }
 t0=$(date +%s.%N)
 gl=$("$ibl" render "$scene" "$dir/gl.exr" --width "$width" --height "$height" --samples 1 --json --quiet)
 t1=$(date +%s.%N)
@@ -63,6 +63,9 @@ for k in 0 1 2 3 4 5 6; do
     out=$("$ibl" compare "$dir/gl_$m.exr" "$dir/ref_$m.exr" --json)
     relmse=$(field "$out" relmse)
     flip=$(field "$out" flip)
+    for v in "$relmse" "$flip"; do
+        [[ $v =~ ^[0-9.]+([eE][-+]?[0-9]+)?$ ]] || { echo "spheres_error.sh: $m: no number in ibl compare's output ('$v')" >&2; exit 2; }
+    done
     limit=$(awk -v r="$relmse" 'BEGIN { printf "%.2g", 2 * r }')
     printf "%-10s %-10s %-8.4f %s\n" "$m" "$(printf %.3e "$relmse")" "$flip" "$limit"
     report+="| $m | $(printf %.3e "$relmse") | $(printf %.4f "$flip") | $limit |\n"

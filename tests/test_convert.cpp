@@ -218,6 +218,7 @@ TEST(Convert, UpsamplingIsSeamless) {
     const Case cases[] = {{Layout::vstrip, 16, 0.2 / 16},    {Layout::vstrip, 32, 0.2 / 32},
                           {Layout::hcross, 16, 0.2 / 16},    {Layout::octahedral, 128, 0.01},
                           {Layout::latlong, 128, 0.01},      {Layout::paraboloid, 256, 0.01}};
+    double vstripWorst[2] = {0, 0};  // N = 16, 32
     for (const Case& c : cases) {
         Image src = make(c.from, c.n, f);
         auto out = convert(src, c.from, Layout::latlong, 512);
@@ -230,8 +231,12 @@ TEST(Convert, UpsamplingIsSeamless) {
                 m.texelDirection(i, j, w);
                 worst = std::max(worst, std::fabs(out->at(i, j)[0] - L(w)) / L(w));
             }
+        std::printf("  upsampled %s %d: worst %.4g (bound %.4g)\n", layoutName(c.from), c.n, worst, c.bound);
         EXPECT_LT(worst, c.bound) << layoutName(c.from) << " " << c.n;
+        if (c.from == Layout::vstrip) vstripWorst[c.n == 32] = worst;
     }
+    // the cube term is O(h): halving the texel halves it (measured 2.10)
+    EXPECT_NEAR(vstripWorst[0] / vstripWorst[1], 2.0, 0.3);
 }
 
 // worldFromFile: the content at file direction d appears at world M d.
@@ -408,9 +413,11 @@ bool bitEqual(const Image& a, const Image& b) {
 // latlong yaws by multiples of 360 / W (a column shift) and the x mirror (a
 // column reversal), cube quarter turns and face permutations, the cube
 // arrangements among themselves, every convention preset (signed
-// permutations) there and back. The expected images are built here by
-// moving texels (not by the code under test). A yaw a thousandth of a
-// texel off is resampled (the detection is not loose).
+// permutations) there and back. The latlong cases are checked against
+// images built here by moving texels (not by the code under test), the
+// cube cases by their round trips; latlong presets that tilt +Y are
+// resampled (not copies). A yaw a thousandth of a texel off is resampled
+// (the detection is not loose).
 TEST(Convert, TexelToTexelTransformsAreExactCopies) {
     const Image ll = randomLayoutImage(Layout::latlong, 21);  // 64 x 32
     const int W = ll.width, H = ll.height;
@@ -464,9 +471,6 @@ TEST(Convert, TexelToTexelTransformsAreExactCopies) {
         EXPECT_FALSE(bitEqual(turned, vs)) << ypr.x << " " << ypr.y << " " << ypr.z;
         EXPECT_TRUE(bitEqual(conv(turned, Layout::vstrip, Layout::vstrip, 16, glm::transpose(R)), vs))
             << "turn " << ypr.x << " " << ypr.y << " " << ypr.z << " and back";
-        // a quarter turn moves whole faces: each output face is some source face, turned
-        const Image once = conv(vs, Layout::vstrip, Layout::vstrip, 16, R);
-        EXPECT_TRUE(bitEqual(once, turned)) << "deterministic";
     }
     for (const Convention& c : conventions()) {
         const Image there = conv(vs, Layout::vstrip, Layout::vstrip, 16, glm::transpose(c.worldFromFile));
@@ -478,6 +482,8 @@ TEST(Convert, TexelToTexelTransformsAreExactCopies) {
         const dvec3 up = c.worldFromFile * dvec3(0, 1, 0);
         if (std::fabs(up.y - 1.0) < 1e-12) {
             EXPECT_TRUE(bitEqual(lback, ll)) << c.name << " (latlong)";
+        } else {
+            EXPECT_FALSE(bitEqual(lthere, ll)) << c.name << " (latlong, +Y tilted: resampled)";
         }
     }
 }

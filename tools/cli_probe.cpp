@@ -143,8 +143,8 @@ InputProbe readInputProbe(const std::string& path, std::optional<Layout> from, c
     in.path = path;
     in.loaded = readCaptured(path, [&] { return readProbe(path, from, opt); });
     if (in.loaded.image.empty()) inputError(path + ": the image is empty");
-    if (in.loaded.parts > 1)
-        warn(path + ": read part " + std::to_string(in.loaded.part) + " of its " + std::to_string(in.loaded.parts) +
+    if (in.loaded.parts.size() > 1)
+        warn(path + ": read part " + std::to_string(in.loaded.part) + " of its " + std::to_string(in.loaded.parts.size()) +
              " parts (a multi-part file such as a mip chain; --part N reads another, `ibl info` lists them)");
     in.layout = detectLayout(path, in.loaded, from, in.layoutSource);
     if (fromPattern) in.layoutSource = "file name pattern with %s";

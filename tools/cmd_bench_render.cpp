@@ -167,6 +167,8 @@ struct Plan {
     std::vector<int> cubeSizes;
     int size = 128, threads = 0, frames = 5;
     double targetError = 0.005;
+    std::string badPixels = "error";  // the probes' repair policy: part of the reference cache key
+    BadPixelPolicy badPixelPolicy = BadPixelPolicy::error;
 };
 
 Plan makePlan(const RenderBenchArgs& a) {
@@ -178,6 +180,8 @@ Plan makePlan(const RenderBenchArgs& a) {
     p.frames = a.frames;
     p.threads = a.threads;
     p.targetError = parseFractionOption("--target-error", a.targetError);
+    p.badPixels = a.badPixels;
+    p.badPixelPolicy = parseBadPixelsOption(a.badPixels);
     if (!a.probes.empty())
         p.probes = splitList(a.probes);
     else if (a.quick)
@@ -302,7 +306,8 @@ std::string cacheKey(const Plan& plan, const ProbeCase& p, const MaterialCase& m
     const auto mtime = fs::last_write_time(p.path, ec2).time_since_epoch().count();
     return "v" + std::to_string(kCacheVersion) + "|" + fs::absolute(p.path).string() + "|" +
            std::to_string(ec ? 0 : bytes) + "|" + std::to_string(ec2 ? 0 : mtime) + "|" + m.description + "|" + std::to_string(plan.size) + "|mis 256 " +
-           format("%.6g", plan.targetError);
+           format("%.6g", plan.targetError) +
+           (plan.badPixels == "error" ? std::string() : "|bad pixels " + plan.badPixels);  // keys before it: "error"
 }
 
 // The reference of (probe, material) from DIR/reference/ when its sidecar
@@ -656,7 +661,7 @@ int runBenchRender(const RenderBenchArgs& a) {
     std::vector<ProbeCase> probes;
     std::set<std::string> names;
     for (const std::string& spec : plan.probes) {
-        probes.push_back(loadProbe(spec, parseBadPixelsOption(a.badPixels), a.quiet));
+        probes.push_back(loadProbe(spec, plan.badPixelPolicy, a.quiet));
         ProbeCase& p = probes.back();
         const std::string base = p.name;
         for (int k = 2; names.count(p.name); ++k) p.name = base + "-" + std::to_string(k);

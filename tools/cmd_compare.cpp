@@ -239,10 +239,11 @@ void writeHeatmap(const CompareArgs& args, const ComparePlan& p, const CompareMa
             title = "HDR-FLIP, mean " + valueText(m.hdrflip);
             break;
         case HeatmapMetric::abs:
-            maxValue = p.heatmapMax.value_or(m.maxAbs > 0 ? m.maxAbs : 1.0);
+            maxValue = m.maxAbs > 0 ? m.maxAbs : 1.0;
             title = "max over channels of |A-B|, max " + valueText(m.maxAbs);
             break;
     }
+    if (p.heatmapMax) maxValue = *p.heatmapMax;  // every metric (FLIP's default top is 1)
     const Image img = heatmapImage(*values, maps.width, maps.height, maxValue, title, p.opt.coverage);
     WriteOptions w;
     w.metadata["ibl:commandLine"] = commandLine();

@@ -138,7 +138,7 @@ int runInfo(const InfoArgs& a) {
     ProbeInfo info = analyzeProbe(in.loaded.image, in.layout);
     // every part of a multi-part file (a mip chain): which one was analysed
     std::vector<ImagePart> parts;
-    if (in.loaded.parts > 1) parts = unwrap(readImageParts(a.in), kExitFailure);
+    if (in.loaded.parts.size() > 1) parts = in.loaded.parts;
     if (a.json) {
         nlohmann::json j = infoJson(in, info);
         if (!parts.empty()) {

@@ -51,20 +51,6 @@ struct Entry {
     Action action;
 };
 
-// The name for messages: "ibl convert" once a subcommand was recognised.
-void nameFromParsed(const CLI::App& root) {
-    std::string name = "ibl";
-    for (const CLI::App* app = &root;;) {
-        const CLI::App* next = nullptr;
-        for (const CLI::App* sub : app->get_subcommands())
-            if (sub->parsed()) next = sub;
-        if (!next) break;
-        name += " " + next->get_name();
-        app = next;
-    }
-    if (name != "ibl") setCommandName(name);
-}
-
 // The deepest subcommand the parser recognised ("bench render"), or root.
 const CLI::App* deepestParsed(const CLI::App& root) {
     const CLI::App* app = &root;
@@ -78,6 +64,14 @@ const CLI::App* deepestParsed(const CLI::App& root) {
             }
     }
     return app;
+}
+
+// The name for messages: "ibl bench render" once its subcommands were recognised.
+void nameFromParsed(const CLI::App& root) {
+    std::string name;
+    for (const CLI::App* app = deepestParsed(root); app && app != &root; app = app->get_parent())
+        name = " " + app->get_name() + name;
+    if (!name.empty()) setCommandName("ibl" + name);
 }
 
 // A parser error in the project's words. Extra arguments: the first one in

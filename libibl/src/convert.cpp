@@ -572,6 +572,7 @@ bool copyIfTexelToTexel(const Image& src, Layout from, Image& dst, Layout to, co
               : (from != to || src.width != dst.width || src.height != dst.height))
         return false;
     const LayoutMap dm(to, dst.width, dst.height), sm(from, src.width, src.height);
+    const bool identity = from == to && fileFromWorld == dmat3(1.0);
     // One pass, writing as it checks: on the first texel that is not a copy
     // it stops, and the caller's resampling overwrites every texel of dst.
     std::atomic<bool> exact{true};
@@ -580,7 +581,16 @@ bool copyIfTexelToTexel(const Image& src, Layout from, Image& dst, Layout to, co
             float* out = dst.at(i, j);
             dvec3 w;
             if (!dm.texelDirection(i, j, w)) {
-                for (int c = 0; c < dst.channels; ++c) out[c] = 0.0f;
+                // a disc's rim texel with data but its centre outside the disc:
+                // only the identity copies it (any other map resamples it)
+                if (dm.texelValid(i, j) && !identity) {
+                    exact.store(false, std::memory_order_relaxed);
+                    return;
+                }
+                const float* in = src.at(i, j);
+                const bool valid = dm.texelValid(i, j);
+                for (int c = 0; c < 3; ++c) out[c] = valid ? in[c] : 0.0f;
+                if (dst.channels > 3) out[3] = valid ? 1.0f : 0.0f;
                 continue;
             }
             const dvec2 uv = sm.toUv(fileFromWorld * w);
@@ -620,7 +630,14 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
                 if (!std::isfinite(m[a][b]) || std::fabs(g[a][b] - (a == b ? 1.0 : 0.0)) > 1e-6)
                     return makeError("convert: worldFromFile must be a finite orthogonal matrix (a rotation or mirror)");
     }
-    if (copyIfTexelToTexel(src, from, dst, to, glm::transpose(opt.worldFromFile), opt.exec)) return okStatus();
+    {
+        ExecOptions copyExec = opt.exec;
+        copyExec.progress = nullptr;  // a failed check hands over to the resampling's own progress
+        if (copyIfTexelToTexel(src, from, dst, to, glm::transpose(opt.worldFromFile), copyExec)) {
+            if (opt.exec.progress) opt.exec.progress(1.0);
+            return okStatus();
+        }
+    }
     LayoutMap dm(to, dst.width, dst.height);
     // Only the latlong sampler reports texel coordinates, so only it reads the
     // mask; other sources treat every texel as hot (the careful path).

@@ -304,7 +304,8 @@ std::vector<std::pair<int, int>> reportTexels(const Image& img, const LayoutMap&
 // over the measured texels: where the reference is ~0 (a black sky beside a
 // light, where the fast path's support ends) an absolute error of a
 // ten-thousandth of the map's level is not a 100% error. The per-channel
-// maximum is relative to the texel's luminance (same floor).
+// maximum is relative to the texel's luminance, floored at 1e-4 of the mean
+// luminance over the measured texels.
 template <class RefFn>
 void measure(const Image& img, Layout to, int directions, const ExecOptions& exec, FilterReport& rep, RefFn&& ref) {
     const auto t1 = std::chrono::steady_clock::now();
@@ -312,7 +313,9 @@ void measure(const Image& img, Layout to, int directions, const ExecOptions& exe
     const std::vector<std::pair<int, int>> texels = reportTexels(img, outMap, directions, rep.sampling);
     const int n = static_cast<int>(texels.size());
     std::vector<std::array<double, 3>> want(texels.size());
-    detail::parallelEachRow(n, exec, [&](int k) {
+    ExecOptions quiet = exec;
+    quiet.progress = nullptr;  // the filter's progress has already reached 1
+    detail::parallelEachRow(n, quiet, [&](int k) {
         dvec3 m;
         outMap.texelDirection(texels[k].first, texels[k].second, m);
         ref(texels[k].first, texels[k].second, glm::normalize(m), want[k].data());

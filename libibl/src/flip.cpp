@@ -308,10 +308,8 @@ std::vector<float> hdrFlipMap(const Image& test, const Image& reference, double 
     Image r, t;  // the exposed pair, two buffers for every exposure
     for (int k = 0; k < e.count; ++k) {
         const double c = e.count > 1 ? e.start + k * (e.stop - e.start) / (e.count - 1) : e.start;
-        r.pixels.assign(reference.pixels.begin(), reference.pixels.end());
-        t.pixels.assign(test.pixels.begin(), test.pixels.end());
-        r.width = t.width = reference.width, r.height = t.height = reference.height;
-        r.channels = t.channels = reference.channels;
+        r = reference;  // copy-assignment reuses the buffers' capacity
+        t = test;
         applyTonemap(r, Tonemap::aces, c);  // clamps to [0, 1]
         applyTonemap(t, Tonemap::aces, c);
         const std::vector<float> f = flipMap(t, r, ppd, exec);

@@ -398,8 +398,12 @@ Result<LoadedImage> readImageUnguarded(const std::string& path, const ReadOption
     auto in = OIIO::ImageInput::open(path, &config);
     if (!in) return fileError(path, "not a readable image file (" + OIIO::geterror() + ")");
     // Multi-part files (a mip chain written by `ibl filter --mips`): the part asked for.
-    int parts = 1;
-    while (parts < kMaxParts && in->seek_subimage(parts, 0)) ++parts;
+    std::vector<ImagePart> partList;
+    for (int k = 0; k < kMaxParts && in->seek_subimage(k, 0); ++k) {
+        const OIIO::ImageSpec& ps = in->spec();
+        partList.push_back({ps.get_string_attribute("oiio:subimagename"), ps.width, ps.height, ps.nchannels});
+    }
+    const int parts = static_cast<int>(partList.size());
     const int part = opt.part;
     if (part < 0) return fileError(path, "part " + std::to_string(part) + " does not exist (parts count from 0)");
     if (part >= parts)
@@ -415,7 +419,7 @@ Result<LoadedImage> readImageUnguarded(const std::string& path, const ReadOption
     if (auto s = checkClaimedSize(path, *in, channels); !s) return s.error();
 
     LoadedImage out;
-    out.parts = parts;
+    out.parts = std::move(partList);
     out.part = part;
     out.image.allocateForOverwrite(spec.width, spec.height, channels);  // every value is read into it
     if (auto s = readPixels(path, *in, *plan, out.image); !s) return s.error();
@@ -1127,21 +1131,6 @@ Status addProbeJobs(const std::string& path, const Image& img, Layout layout, co
 }  // namespace
 
 // ---- public API -------------------------------------------------------------
-
-Result<std::vector<ImagePart>> readImageParts(const std::string& path) {
-    if (auto s = checkReadable(path); !s) return s.error();
-    if (auto problem = detail::exrAttributeSizeProblem(path)) return fileError(path, *problem);
-    if (auto problem = detail::pngChunkSizeProblem(path)) return fileError(path, *problem);
-    auto in = OIIO::ImageInput::open(path);
-    if (!in) return fileError(path, "not a readable image file (" + OIIO::geterror() + ")");
-    std::vector<ImagePart> parts;
-    for (int k = 0; k < kMaxParts && in->seek_subimage(k, 0); ++k) {
-        const OIIO::ImageSpec& spec = in->spec();
-        parts.push_back({spec.get_string_attribute("oiio:subimagename"), spec.width, spec.height, spec.nchannels});
-    }
-    in->close();
-    return parts;
-}
 
 Result<LoadedImage> readImage(const std::string& path, const ReadOptions& opt) {
     ensureIoSetup();

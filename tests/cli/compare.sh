@@ -123,6 +123,11 @@ ok "flip.png with a legend (height $h)"
 expect_ok "$IBL" compare checker_blur.exr checker.exr --heatmap abs.png --heatmap-metric abs --heatmap-max 0.5
 expect_file abs.png
 ok "abs.png"
+expect_ok "$IBL" compare checker_blur.exr checker.exr --heatmap flip_top.png --heatmap-max 0.25
+expect_ok oiiotool --info -v flip_top.png
+grep -q "ibl:heatmap.*over \[0, 0.25\]" "$LOG/stdout" || die "--heatmap-max is ignored for the FLIP heatmap"
+cmp -s flip.png flip_top.png && die "--heatmap-max 0.25 drew the same FLIP heatmap"
+ok "--heatmap-max sets the top of the FLIP colour map"
 expect_error 2 "--heatmap-metric" "$IBL" compare lin.exr lin_cube.exr --probe --heatmap p.png --heatmap-metric flip
 expect_error 2 "checker.exr" "$IBL" compare checker_blur.exr checker.exr --heatmap checker.exr
 

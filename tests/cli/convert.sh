@@ -68,17 +68,19 @@ expect_ok "$IBL" synth sunsky sky.exr --size 128
 expect_ok oiiotool sky.exr -d half -o sky_half.exr
 for src in sky.exr sky_half.exr; do
     expect_ok "$IBL" convert "$src" same.exr --to latlong
-    expect_ok oiiotool "$src" same.exr --fail 0 --diff
-    grep -q PASS "$LOG/stdout" || die "$src --to latlong is not a copy"
+    expect_similar "$src" same.exr 0
     expect_ok "$IBL" convert "$src" yawed.exr --to latlong --rotate 90,0,0
     expect_ok "$IBL" convert yawed.exr back.exr --to latlong --rotate -90,0,0
-    expect_ok oiiotool "$src" back.exr --fail 0 --diff
-    grep -q PASS "$LOG/stdout" || die "$src yawed by 90 and back is not a copy"
+    expect_similar "$src" back.exr 0
 done
 expect_ok "$IBL" convert sky.exr cube.exr --to vstrip --size 32
 expect_ok "$IBL" convert cube.exr cross.exr --to hcross
 expect_ok "$IBL" convert cross.exr cube2.exr --to vstrip
-expect_ok oiiotool cube.exr cube2.exr --fail 0 --diff
-grep -q PASS "$LOG/stdout" || die "vstrip -> hcross -> vstrip is not a copy"
+expect_similar cube.exr cube2.exr 0
+for l in sphere angular paraboloid; do  # disc layouts: their rim texels (centre outside the disc) too
+    expect_ok "$IBL" synth sunsky "d_$l.exr" --to "$l" --size 64
+    expect_ok "$IBL" convert "d_$l.exr" "d2_$l.exr" --to "$l"
+    expect_similar "d_$l.exr" "d2_$l.exr" 0
+done
 
 finish

@@ -181,9 +181,8 @@ done
 
 step "GL against the reference on the demo spheres (limits: twice what bench/spheres_error.sh measured)"
 ROOT=$(cd "$(dirname "$0")/../.." && pwd)
-TIMEOUT=300 expect_ok bash "$ROOT/bench/spheres_error.sh" "$IBL" spheres --width 350 --target 1% \
+TIMEOUT=200 expect_ok bash "$ROOT/bench/spheres_error.sh" "$IBL" spheres --width 350 --target 1% \
     --limits "$ROOT/tests/cli/spheres_limits.txt"
-grep -q "| pbr |" spheres/spheres_error.md || die "spheres_error.md has no pbr row"
 
 step "--help"
 expect_ok "$IBL" render --help

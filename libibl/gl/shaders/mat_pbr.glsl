@@ -34,10 +34,14 @@
 //   on sunrise's sun; +1 (Colbert & Krivanek's, Filament's) 1.1e-2 / 3.6e-3
 //   / 9.2e-4 and 1.1e-2; +0.5 4.9e-3 / 1.9e-3 / 5.2e-4 and 9.7e-3.
 // The diffuse and multiscatter terms are those above (FssEss from the table).
+// A normal with n.v < 1e-4 is first bent towards v to n.v = 2e-4 (both
+// modes; the reference renderer's rule, reference.cpp bend).
 // A white metal (F0 = 1) in a constant probe 1 gives FssEss + Fms Ems =
 // Ess + (1 - Ess) = 1 with multiscatter: the white furnace.
+#ifndef IBL_PBR_FIS
 uniform samplerCube uGgxChain;
 uniform float uChainMaxLod;  // levels - 1
+#endif
 uniform sampler2D uDfg;
 uniform vec3 uBaseColor;
 uniform float uMetallic;
@@ -79,8 +83,10 @@ vec3 fisSpecular(vec3 n, vec3 v, float NoV, vec3 F0, float p) {
         vec3 l = 2.0 * VoH * h - v;
         float NoL = dot(n, l);
         if (NoL <= 0.0 || VoH <= 0.0) continue;
-        float d = cosT * cosT * (a2 - 1.0) + 1.0;
-        float pdf = a2 * cosT / (kPi * d * d * 4.0 * VoH);
+        // D(h) from u1 directly: (n.h)^2 (a^2 - 1) + 1 = a^2 / q, q = 1 + (a^2 - 1) u1,
+        // so D = q^2 / (pi a^2), without the cancellation of the first form at tiny a
+        float q = 1.0 + (a2 - 1.0) * u.x;
+        float pdf = q * q * cosT / (kPi * a2 * 4.0 * VoH);
         float lod = clamp(0.5 * log2(invN / (pdf * uTexelSolidAngle)) + 0.5, 0.0, uRadianceMaxLod);
         float vis = 0.5 / (NoV * sqrt(NoL * NoL * (1.0 - a2) + a2) + NoL * sqrt(visV));
         vec3 F = F0 + (1.0 - F0) * pow(1.0 - VoH, 5.0);
@@ -110,8 +116,11 @@ vec3 shade(Surface s) {
     }
 #endif
     p = clamp(p, 0.0, 1.0);
+    // a normal facing away from the viewer (interpolated or mapped normals at
+    // silhouettes) is bent towards v to n.v = 2e-4, as the reference does
+    float nv0 = dot(n, s.V);
+    if (nv0 < 1e-4) n = normalize(n + (2e-4 - nv0) * s.V);
     float NoV = clamp(dot(n, s.V), 1e-4, 1.0);
-    vec3 r = reflect(-s.V, n);
     vec2 ab = texture(uDfg, vec2(NoV, p)).rg;
     vec3 F0 = mix(vec3(0.04), base, metallic);
     vec3 cDiff = base * (1.0 - metallic);
@@ -120,7 +129,7 @@ vec3 shade(Surface s) {
 #ifdef IBL_PBR_FIS
     vec3 specSs = fisSpecular(n, s.V, NoV, F0, p);
 #else
-    vec3 specSs = FssEss * envCubeLod(uGgxChain, r, p * uChainMaxLod);
+    vec3 specSs = FssEss * envCubeLod(uGgxChain, reflect(-s.V, n), p * uChainMaxLod);
 #endif
     vec3 lo;
     if (uMultiscatter) {

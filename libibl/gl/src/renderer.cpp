@@ -272,9 +272,9 @@ struct Renderer::Impl {
         return okStatus();
     }
 
-    Status setPbrUniforms(const Program& p, const scene::Material* m, const GpuMesh& gm, const scene::Mesh& mesh,
-                          int meshMaterial) {
-        const bool fis = m && m->specular == scene::PbrSpecular::fis;
+    Status setPbrUniforms(ProgramKind kind, const Program& p, const scene::Material* m, const GpuMesh& gm,
+                          const scene::Mesh& mesh, int meshMaterial) {
+        const bool fis = kind == ProgramKind::pbrFis;  // programOf chose it from the material
         const ProductKey chainKey = fis ? ProductKey{ProductKind::radianceChain}
                                         : ProductKey{ProductKind::ggxChain, FilterKernel::ggx, 0, 0};
         auto chain = unitOf(chainKey);
@@ -370,7 +370,7 @@ struct Renderer::Impl {
                 return okStatus();
             }
             case ProgramKind::pbr:
-            case ProgramKind::pbrFis: return setPbrUniforms(p, m, gm, mesh, meshMaterial);
+            case ProgramKind::pbrFis: return setPbrUniforms(kind, p, m, gm, mesh, meshMaterial);
             case ProgramKind::flat: setVec3(p, "uColor", m->color); return okStatus();
         }
         return okStatus();

@@ -190,8 +190,9 @@ struct FilterReport {
     // (RGB norms; floor = 1e-4 of the rms |reference| over them, so texels
     // where the reference is ~0 do not count an absolute error of almost
     // nothing as 100%), its rms and max, where the max is (texel i, j), and
-    // the largest channel error relative to the texel's luminance (same
-    // floor): a dark blue ground off by 25% in blue shows there.
+    // the largest channel error relative to the texel's luminance (floored at
+    // 1e-4 of the mean luminance): a dark blue ground off by 25% in blue
+    // shows there.
     double rmsRelError = 0.0;
     double maxRelError = 0.0;
     std::pair<int, int> maxAt{0, 0};

@@ -67,6 +67,13 @@ struct ReadOptions {
     int part = 0;
 };
 
+// One part of a file (EXR parts, OpenImageIO subimages): name ("" when
+// unnamed), size and channel count.
+struct ImagePart {
+    std::string name;
+    int width = 0, height = 0, channels = 0;
+};
+
 struct LoadedImage {
     Image image;
     Metadata metadata;                   // string attributes of the file
@@ -75,17 +82,9 @@ struct LoadedImage {
     std::string format;                  // "openexr", "hdr", "png", ...
     int bitsPerChannel = 32;
     bool linearised = false;             // integer data went through OpenColorIO
-    int parts = 1;                       // parts in the file (counted up to 1024)
+    std::vector<ImagePart> parts;        // every part of the file, in order (up to 1024); one for most files
     int part = 0;                        // the part read
 };
-
-// The parts of a file (EXR parts, OpenImageIO subimages), in order: name
-// ("" when unnamed), size and channel count. One for single-part files.
-struct ImagePart {
-    std::string name;
-    int width = 0, height = 0, channels = 0;
-};
-Result<std::vector<ImagePart>> readImageParts(const std::string& path);
 
 // Reads one image. Errors name the file: "in.exr: not an image file (...)".
 Result<LoadedImage> readImage(const std::string& path, const ReadOptions& opt = {});

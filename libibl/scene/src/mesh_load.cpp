@@ -90,8 +90,6 @@ std::vector<dvec3> areaWeightedNormals(const std::vector<dvec3>& p, const std::v
     return n;
 }
 
-// The exact sRGB EOTF (IEC 61966-2-1): encoded [0, 1] -> linear.
-
 // ---------------------------------------------------------------------------
 // glTF
 

@@ -50,6 +50,14 @@ int evenAtLeast(int n, int minimum) { return std::max(minimum, n + (n & 1)); }
 
 }  // namespace
 
+std::optional<WorldSphere> analyticWorldSphere(const Mesh& mesh, const glm::dmat4& worldFromObject) {
+    if (!mesh.analyticSphere) return std::nullopt;
+    const double sx = glm::length(glm::dvec3(worldFromObject[0])), sy = glm::length(glm::dvec3(worldFromObject[1])),
+                 sz = glm::length(glm::dvec3(worldFromObject[2]));
+    if (!(std::abs(sx - sy) <= 1e-9 * sx && std::abs(sx - sz) <= 1e-9 * sx)) return std::nullopt;
+    return WorldSphere{glm::dvec3(worldFromObject[3]), *mesh.analyticSphere * sx};
+}
+
 // The UV sphere, parametrised as seen from outside: u = phi / (2 pi) to the
 // right (u = 0.5 faces +Z, 0.75 faces +X), v = theta / pi down from +Y:
 //   dir(u, v) = (-sin(theta) sin(phi), cos(theta), -sin(theta) cos(phi)).
@@ -72,14 +80,6 @@ int evenAtLeast(int n, int minimum) { return std::max(minimum, n + (n & 1)); }
 // At the poles each segment has its own pole vertex (u at the segment's
 // middle, so the tangent is defined) and one triangle: no degenerate
 // triangles.
-std::optional<WorldSphere> analyticWorldSphere(const Mesh& mesh, const glm::dmat4& worldFromObject) {
-    if (!mesh.analyticSphere) return std::nullopt;
-    const double sx = glm::length(glm::dvec3(worldFromObject[0])), sy = glm::length(glm::dvec3(worldFromObject[1])),
-                 sz = glm::length(glm::dvec3(worldFromObject[2]));
-    if (!(std::abs(sx - sy) <= 1e-9 * sx && std::abs(sx - sz) <= 1e-9 * sx)) return std::nullopt;
-    return WorldSphere{glm::dvec3(worldFromObject[3]), *mesh.analyticSphere * sx};
-}
-
 Mesh makeSphere(double radius, int segments) {
     assert(radius > 0);
     const int nu = evenAtLeast(segments, 8), nv = nu / 2;

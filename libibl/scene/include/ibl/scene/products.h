@@ -35,7 +35,7 @@ namespace ibl::scene {
 
 enum class ProductKind {
     radianceCube,    // the probe converted to a cube (mirror, background "probe")
-    radianceChain,   // the same with its mip chain, every level area-averaged (pbr "fis")
+    radianceChain,   // the same with its mip chain (the library's pyramid of it) (pbr "fis")
     sphereMap,       // mirror-ball map for the camera (spheremap)
     filteredCube,    // phong / gauss / ggx prefiltered cube (glossy, background "blurred")
     chromeCube,      // the chrome kernel's map (chrome)
