@@ -678,6 +678,7 @@ Moments runTechnique(Technique t, const McSetup& s, const QueryCtx& q, const dve
         const Rgb f = brdfEvalCos(*s.brdf, q.n, q.v, l);
         if (f[0] == 0.0 && f[1] == 0.0 && f[2] == 0.0) continue;
         const Rgb L = lookup(s, l);
+        if (L[0] == 0.0 && L[1] == 0.0 && L[2] == 0.0) continue;  // no light: no shadow ray either
         const double vis = s.opt->visibility ? s.opt->visibility(q.index, l) : 1.0;
         if (vis == 0.0) continue;
         double w = 1.0 / pdf;
