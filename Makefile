@@ -52,6 +52,8 @@ test-asan: setup
 ASAN_SKIP = Convert.EnergyKeptWithRealSizeSun:Convert.CheckerDoesNotAlias
 
 bench: build
+	@bash scripts/setup.sh bench
+	@bash bench/startup.sh $(BUILD)/tools/ibl
 	@$(BUILD)/bench/ibl_bench
 	@bash bench/compare_exrenvmap.sh $(BUILD)/tools/ibl $(BUILD)/bench-tmp
 	@$(BUILD)/tools/ibl bench integrate --quick --out $(BUILD)/bench-integrate

@@ -8,4 +8,4 @@ find_package(ibl CONFIG REQUIRED)
 add_executable(probe_to_cube probe_to_cube.cpp)
 target_link_libraries(probe_to_cube PRIVATE ibl::ibl)
 add_executable(sun_energy sun_energy.cpp)
-target_link_libraries(sun_energy PRIVATE ibl::ibl)
+target_link_libraries(sun_energy PRIVATE ibl::core)  # no I/O: the core library alone

@@ -1,10 +1,10 @@
 // Synthesizes a sun-and-sky probe in memory, converts it to every layout and
 // prints how much of the energy each conversion keeps. Exits 1 if any loses
-// more than 0.1%.
+// more than 0.1%. Built against ibl::core alone: no file, no OpenEXR.
 #include <cmath>
 #include <cstdio>
 
-#include <ibl/ibl.h>
+#include <ibl/core.h>
 
 int main() {
     auto probe = ibl::synthesize(ibl::SynthKind::sunsky, ibl::synthDefaults(ibl::SynthKind::sunsky),

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs the Debian packages ibl needs, only those missing. Idempotent and
 # quiet when everything is present. Run as root (or with sudo available).
-# `setup.sh fuzz` adds clang (libFuzzer) for `make fuzz`.
+# `setup.sh fuzz` adds clang (libFuzzer) for `make fuzz`; `setup.sh bench`
+# adds Filament's cmgen (libfilament-tools), the baseline of `make bench`.
 set -euo pipefail
 pkgs=(cmake g++ make pkg-config
       libopenimageio-dev openimageio-tools libopenexr-dev openexr libimath-dev
@@ -10,6 +11,7 @@ pkgs=(cmake g++ make pkg-config
       libtinygltf-dev libtinyobjloader-dev libembree-dev
       blender-data gnuplot-nox fonts-dejavu-core)
 [ "${1:-}" = fuzz ] && pkgs+=(clang)
+[ "${1:-}" = bench ] && pkgs+=(libfilament-tools)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

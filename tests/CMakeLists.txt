@@ -7,7 +7,10 @@ endif()
 add_executable(ibl_tests ${IBL_TEST_SOURCES})
 target_compile_options(ibl_tests PRIVATE ${IBL_WARNINGS})
 target_include_directories(ibl_tests PRIVATE ${PROJECT_SOURCE_DIR}/libibl/src)
-target_link_libraries(ibl_tests PRIVATE ibl::ibl ibl::scene ibl::reference GTest::gtest_main TBB::tbb nlohmann_json::nlohmann_json)
+# OpenImageIO: the tests' independent reader and writer of fixtures (the
+# library reads EXR without it).
+target_link_libraries(ibl_tests PRIVATE ibl::ibl ibl::scene ibl::reference GTest::gtest_main TBB::tbb nlohmann_json::nlohmann_json
+                      OpenImageIO::OpenImageIO Imath::Imath OpenEXR::OpenEXR)
 if(IBL_BUILD_GL)
   target_link_libraries(ibl_tests PRIVATE ibl::gl PkgConfig::OSMESA)
 endif()

@@ -244,7 +244,9 @@ void writeHeatmap(const CompareArgs& args, const ComparePlan& p, const CompareMa
             break;
     }
     if (p.heatmapMax) maxValue = *p.heatmapMax;  // every metric (FLIP's default top is 1)
-    const Image img = heatmapImage(*values, maps.width, maps.height, maxValue, title, p.opt.coverage);
+    std::vector<TextLabel> labels;
+    Image img = heatmapImage(*values, maps.width, maps.height, maxValue, title, p.opt.coverage, &labels);
+    drawLabels(img, labels);
     WriteOptions w;
     w.metadata["ibl:commandLine"] = commandLine();
     w.metadata["ibl:heatmap"] = title + ", colour map magma over [0, " + valueText(maxValue) + "]";

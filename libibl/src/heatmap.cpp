@@ -4,9 +4,6 @@
 #include <cstdio>
 #include <string>
 
-#include <OpenImageIO/imagebuf.h>
-#include <OpenImageIO/imagebufalgo.h>
-
 #include "ibl/compare.h"
 
 namespace ibl {
@@ -27,7 +24,6 @@ constexpr double kKnotIndex[17] = {0, 16, 32, 48, 64, 80, 96, 112, 128, 144, 160
 
 // Layout of the legend below the map, in pixels.
 constexpr int kMargin = 10, kBarHeight = 16, kTickLength = 5, kFontSize = 13, kMinWidth = 360;
-const char* const kFont = "DejaVuSans";  // fonts-dejavu-core; without it the legend has no labels
 
 void setDisplay(Image& img, int i, int j, const float srgb[3]) {
     float* p = img.at(i, j);
@@ -52,7 +48,7 @@ void magmaColor(double t, float rgb[3]) {
 }
 
 Image heatmapImage(const std::vector<float>& values, int width, int height, double maxValue,
-                   const std::string& title, const Coverage& coverage) {
+                   const std::string& title, const Coverage& coverage, std::vector<TextLabel>* labels) {
     const double scale = maxValue > 0.0 ? 1.0 / maxValue : 0.0;
     const int canvasW = std::max(width, kMinWidth);
     const int barTop = height + kMargin;
@@ -83,18 +79,13 @@ Image heatmapImage(const std::vector<float>& values, int width, int height, doub
         tickX.push_back(x);
         for (int j = barTop + kBarHeight; j < barTop + kBarHeight + kTickLength; ++j) setDisplay(img, x, j, black);
     }
-    // Labels (optional: a missing font leaves the bar and ticks).
-    OIIO::ImageBuf buf(OIIO::ImageSpec(canvasW, canvasH, 3, OIIO::TypeDesc::FLOAT), img.pixels.data());
-    const float ink[3] = {0.0f, 0.0f, 0.0f};
-    for (int t = 0; t <= 4; ++t) {
-        const auto align = t == 0 ? OIIO::ImageBufAlgo::TextAlignX::Left
-                           : t == 4 ? OIIO::ImageBufAlgo::TextAlignX::Right
-                                    : OIIO::ImageBufAlgo::TextAlignX::Center;
-        OIIO::ImageBufAlgo::render_text(buf, tickX[t], labelBase, tickText(maxValue * t / 4.0), kFontSize, kFont,
-                                        ink, align);
+    if (labels) {
+        for (int t = 0; t <= 4; ++t) {
+            const auto align = t == 0 ? TextLabel::Align::left : t == 4 ? TextLabel::Align::right : TextLabel::Align::center;
+            labels->push_back({tickX[t], labelBase, tickText(maxValue * t / 4.0), kFontSize, align});
+        }
+        labels->push_back({kMargin, labelBase + kFontSize + kMargin / 2, title, kFontSize, TextLabel::Align::left});
     }
-    OIIO::ImageBufAlgo::render_text(buf, kMargin, labelBase + kFontSize + kMargin / 2, title, kFontSize, kFont, ink);
-    (void)buf.geterror();  // a missing font is not an error of the heatmap
     return img;
 }
 

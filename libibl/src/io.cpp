@@ -1,22 +1,18 @@
-// Probe image I/O: OpenImageIO for files, OpenColorIO for integer data and
-// PNG encoding (see io.h for the contract).
-//
-// Reading goes straight from ImageInput into the Image float buffer (one
-// read per contiguous run of wanted channels; float scanline files with no
-// copy at all, other types through a ~4 MB chunk), so the peak is the image
-// plus one chunk (measured: +1.05x the image). Writing goes through
-// write_scanlines in chunks of rows: a half or 8-bit file needs only a
-// chunk-sized conversion buffer, never a second full-size copy.
+// Probe image I/O (see io.h for the contract): the checks before a read,
+// the memory budget, colour (OpenColorIO), temporary files and renames.
+// Files are turned into pixels and back by the codecs of codec.h: OpenEXR
+// (exr_codec.cpp) for EXR, the OpenImageIO plugin for every other format,
+// opened here on first use.
 //
 // Every file is written under a temporary name in the target folder and
 // renamed into place (rename() is atomic within one file system), so a
 // failure never leaves a partial file or clobbers an existing one. The
-// writers write through an IOProxy on our own descriptor, so every short
-// write (full disk, file size limit) is seen even where a plugin ignores
-// it (OpenImageIO's PNG writer does not check fclose); multi-part EXR files,
-// which OpenImageIO 2.4 writes by name, are read back instead.
+// codecs write through CheckedFd on our own descriptor, so every short
+// write (full disk, file size limit) is seen even where a format's library
+// ignores it.
 #include "ibl/io.h"
 
+#include <dlfcn.h>
 #include <fcntl.h>
 #include <limits.h>
 #include <signal.h>
@@ -40,25 +36,22 @@
 #include <random>
 #include <thread>
 
-#include <Imath/half.h>
-#include <OpenEXR/ImfEnvmap.h>
-#include <OpenEXR/ImfHeader.h>
-#include <OpenEXR/ImfMultiPartInputFile.h>
-#include <OpenEXR/ImfStandardAttributes.h>
-#include <OpenImageIO/filesystem.h>
-#include <OpenImageIO/imageio.h>
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_reduce.h>
-
+#include "codec.h"
 #include "color.h"
 #include "header_sizes.h"
 #include "ibl/memory.h"
+
+#ifndef IBL_OIIO_PLUGIN_BUILD_PATH
+#define IBL_OIIO_PLUGIN_BUILD_PATH ""
+#endif
+#ifndef IBL_OIIO_PLUGIN_INSTALL_PATH
+#define IBL_OIIO_PLUGIN_INSTALL_PATH ""
+#endif
 
 namespace ibl {
 namespace {
 
 namespace fs = std::filesystem;
-
 // ---- common helpers ---------------------------------------------------------
 
 // glibc serves allocations above its mmap threshold (128 KB at start) with
@@ -81,19 +74,13 @@ void warmUpAllocator() {
 #endif
 }
 
-// OpenImageIO's thread pool is process-wide. Use every core for pixel-format
-// conversion and OpenEXR's (de)compression; set once, before the first use.
+// Once per process, before the first read or write (no setting is changed).
 void ensureIoSetup() {
     static std::once_flag once;
-    std::call_once(once, [] {
-        const int n = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-        OIIO::attribute("threads", n);
-        OIIO::attribute("exr_threads", n);
-        warmUpAllocator();
-    });
+    std::call_once(once, [] { warmUpAllocator(); });
 }
 
-// Library messages are one line: OpenImageIO's may hold several.
+// Library messages are one line: OpenImageIO's and OpenEXR's may hold several.
 std::string oneLine(std::string s) {
     for (char& c : s)
         if (c == '\n' || c == '\r') c = ' ';
@@ -138,176 +125,6 @@ Status checkReadable(const std::string& path) {
     if (fs::file_size(path, ec) == 0 && !ec) return fileError(path, "empty file (0 bytes)");
     return okStatus();
 }
-
-// Which file channel goes to which Image channel: rgb[0..2] are the file
-// channels of R, G, B (the same channel three times for luminance), alpha
-// is -1 when there is none.
-struct ChannelPlan {
-    std::array<int, 3> rgb{-1, -1, -1};
-    int alpha = -1;
-    bool luminance() const { return rgb[0] == rgb[1] && rgb[1] == rgb[2]; }
-};
-
-// Index of the channel called `name` (case-insensitive); failing that, of a
-// layer channel "<layer>.name" (first layer wins).
-int findChannel(const OIIO::ImageSpec& spec, const std::string& name) {
-    for (int c = 0; c < spec.nchannels; ++c)
-        if (lower(std::string(spec.channel_name(c))) == name) return c;
-    for (int c = 0; c < spec.nchannels; ++c) {
-        const std::string n = lower(std::string(spec.channel_name(c)));
-        if (n.size() > name.size() && n.ends_with("." + name)) return c;
-    }
-    return -1;
-}
-
-Result<ChannelPlan> planChannels(const std::string& path, const OIIO::ImageSpec& spec) {
-    ChannelPlan plan;
-    const int r = findChannel(spec, "r"), g = findChannel(spec, "g"), b = findChannel(spec, "b");
-    plan.alpha = spec.alpha_channel >= 0 ? spec.alpha_channel : findChannel(spec, "a");
-    if (plan.alpha < 0) plan.alpha = findChannel(spec, "alpha");
-    if (r >= 0 && g >= 0 && b >= 0) {
-        plan.rgb = {r, g, b};
-    } else if (const int y = findChannel(spec, "y"); y >= 0) {
-        plan.rgb = {y, y, y};
-    } else if (spec.nchannels == 1 || (spec.nchannels == 2 && plan.alpha == 1)) {
-        // One channel of any name is grey; two are grey + alpha only when
-        // the second is the alpha (a pair like R, G is refused below rather
-        // than read as grey with G taken for alpha).
-        plan.rgb = {0, 0, 0};
-    } else {
-        std::string names;
-        for (int c = 0; c < spec.nchannels; ++c) names += (c ? ", " : "") + std::string(spec.channel_name(c));
-        return fileError(path, "no R, G, B or Y channels (channels: " + names +
-                                   "); one channel is read as grey, two as grey + alpha (A)");
-    }
-    if (plan.alpha == plan.rgb[0]) plan.alpha = -1;
-    return plan;
-}
-
-
-// One read of file channels [chBegin, chEnd) into img channels from `slot`.
-struct ChannelRun {
-    int chBegin = 0, chEnd = 0, slot = 0;
-};
-
-// Rows per native read: about 4 MB of native data, at least 256 rows (the
-// largest OpenEXR block, DWAB) so blocks are decoded once and in parallel.
-int readChunkRows(std::size_t nativeRowBytes) {
-    const std::size_t rows = (std::size_t(4) << 20) / std::max<std::size_t>(1, nativeRowBytes);
-    return static_cast<int>(std::clamp<std::size_t>(rows, 256, 1 << 20));
-}
-
-// Scanline files with one data format: read_native_scanlines straight into
-// img when the run is the whole float pixel, else chunk by chunk through a
-// small buffer converted with strides. (OpenImageIO 2.4's read_image and
-// read_scanlines decode into a temporary of up to 64 MB per call and copy:
-// twice the page faults and ~0.4 s more for a 4096 x 2048 float EXR.)
-bool readRunNative(OIIO::ImageInput& in, const ChannelRun& run, Image& img) {
-    const OIIO::ImageSpec& spec = in.spec();
-    const int nch = run.chEnd - run.chBegin;
-    const int y0 = spec.y, z0 = spec.z;
-    if (spec.format == OIIO::TypeFloat && run.slot == 0 && nch == img.channels)
-        return in.read_native_scanlines(in.current_subimage(), 0, y0, y0 + img.height, z0, run.chBegin, run.chEnd, img.pixels.data());
-    const std::size_t pixelBytes = spec.format.size() * nch;
-    const std::size_t rowBytes = pixelBytes * img.width;
-    const int rows = std::min(img.height, readChunkRows(rowBytes));
-    std::vector<std::byte> buffer(rowBytes * rows);
-    const OIIO::stride_t xstride = img.channels * sizeof(float);
-    for (int y = 0; y < img.height; y += rows) {
-        const int y1 = std::min(img.height, y + rows);
-        if (!in.read_native_scanlines(in.current_subimage(), 0, y0 + y, y0 + y1, z0, run.chBegin, run.chEnd, buffer.data()))
-            return false;
-        if (!OIIO::convert_image(nch, img.width, y1 - y, 1, buffer.data(), spec.format, pixelBytes, rowBytes,
-                                 OIIO::AutoStride, img.row(y) + run.slot, OIIO::TypeFloat, xstride,
-                                 xstride * img.width, OIIO::AutoStride))
-            return false;
-    }
-    return true;
-}
-
-// Reads the planned channels into img. Channels adjacent both in the file and
-// in img are read together (normally all of them in one run).
-Status readPixels(const std::string& path, OIIO::ImageInput& in, const ChannelPlan& plan, Image& img) {
-    std::vector<std::pair<int, int>> wanted;  // (file channel, img channel), by file channel
-    const int colourSlots = plan.luminance() ? 1 : 3;
-    for (int s = 0; s < colourSlots; ++s) wanted.emplace_back(plan.rgb[s], s);
-    if (plan.alpha >= 0) wanted.emplace_back(plan.alpha, 3);
-    std::sort(wanted.begin(), wanted.end());
-    const OIIO::ImageSpec& spec = in.spec();
-    // Tiled files and per-channel formats take OpenImageIO's general path.
-    const bool native = spec.tile_width == 0 && spec.channelformats.empty();
-    const OIIO::stride_t xstride = img.channels * sizeof(float);
-    if (in.has_error()) (void)in.geterror();  // start clean: messages below are about the pixels
-    for (std::size_t k = 0; k < wanted.size();) {
-        std::size_t end = k + 1;
-        while (end < wanted.size() && wanted[end].first == wanted[end - 1].first + 1 &&
-               wanted[end].second == wanted[end - 1].second + 1)
-            ++end;
-        const ChannelRun run{wanted[k].first, wanted[end - 1].first + 1, wanted[k].second};
-        const bool ok = native ? readRunNative(in, run, img)
-                               : in.read_image(in.current_subimage(), 0, run.chBegin, run.chEnd, OIIO::TypeFloat,
-                                               img.pixels.data() + run.slot, xstride, xstride * img.width);
-        if (!ok) {
-            const std::string why = in.geterror();
-            return fileError(path, "cannot read pixels (" + (why.empty() ? "file damaged or truncated" : why) + ")");
-        }
-        k = end;
-    }
-    // The JPEG and TIFF readers report a truncated file as success (libjpeg
-    // pads with grey, libtiff leaves rows unread) and only leave a message.
-    if (in.has_error()) return fileError(path, "damaged or truncated (" + in.geterror() + ")");
-    if (plan.luminance()) {
-        for (std::size_t p = 0, n = img.pixelCount(); p < n; ++p) {
-            float* px = img.pixels.data() + p * img.channels;
-            px[1] = px[2] = px[0];
-        }
-    }
-    return okStatus();
-}
-
-// The OpenEXR envmap attribute. OpenImageIO 2.4 reports it only through the
-// "textureformat" string, and a file may carry a stale textureformat next to
-// the real envmap (exrenvmap copies the input header: a cube with
-// textureformat "LatLong Environment"), so EXR headers are asked directly.
-std::optional<Layout> envmapLayout(const std::string& path, const OIIO::ImageSpec& spec, const std::string& format,
-                                   int part) {
-    if (format == "openexr") {
-        try {
-            Imf::MultiPartInputFile file(path.c_str());
-            const Imf::Header& header = file.header(part);
-            if (!Imf::hasEnvmap(header)) return std::nullopt;
-            return Imf::envmap(header) == Imf::ENVMAP_CUBE ? Layout::vstrip : Layout::latlong;
-        } catch (const std::exception&) {
-            // Fall back to what OpenImageIO saw (it already read the header).
-        }
-    }
-    const std::string tf = spec.get_string_attribute("textureformat");
-    if (tf == "LatLong Environment") return Layout::latlong;
-    if (tf == "CubeFace Environment") return Layout::vstrip;
-    return std::nullopt;
-}
-
-void fillDescription(const std::string& path, const OIIO::ImageInput& in, LoadedImage& out) {
-    const OIIO::ImageSpec& spec = in.spec();
-    for (const OIIO::ParamValue& p : spec.extra_attribs)
-        if (p.type() == OIIO::TypeString) out.metadata[p.name().string()] = p.get_string();
-    out.format = in.format_name();
-    out.bitsPerChannel = spec.get_int_attribute("oiio:BitsPerSample", static_cast<int>(spec.format.size() * 8));
-    out.envmapLayout = envmapLayout(path, spec, out.format, in.current_subimage());
-    out.iblLayout = parseLayout(spec.get_string_attribute("ibl:layout"));
-}
-
-Status checkSpec(const std::string& path, const OIIO::ImageSpec& spec) {
-    if (spec.deep) return fileError(path, "deep images are not supported");
-    if (spec.depth > 1) return fileError(path, "volume images are not supported");
-    if (spec.width <= 0 || spec.height <= 0) return fileError(path, "image has no pixels");
-    // The library's size limit (layout.h): 2^31 texels.
-    if (static_cast<long long>(spec.width) * spec.height > (1LL << 31))
-        return fileError(path, std::to_string(spec.width) + " x " + std::to_string(spec.height) +
-                                   " is larger than 2^31 texels");
-    return okStatus();
-}
-
 // The largest ratio of decoded (native) bytes to file bytes a format's
 // coder can reach, 0 when it has no useful bound (DWA, JPEG, LZW: a run of
 // constant blocks costs almost nothing). From the coders' limits: deflate
@@ -337,15 +154,13 @@ constexpr CoderBound kCoderBounds[] = {
 // size and the coder's largest ratio, and for EXR the offset table and chunk
 // headers (16 bytes per chunk) against the file size. A crafted 135 KB header
 // claiming 32768 x 16384 is refused here instead of committing 6.4 GB.
-Status checkClaimedSize(const std::string& path, const OIIO::ImageInput& in, int channels) {
-    const OIIO::ImageSpec& spec = in.spec();
+Status checkClaimedSize(const std::string& path, const detail::ClaimedSize& spec) {
     const std::string claim = std::to_string(spec.width) + " x " + std::to_string(spec.height);
     std::error_code ec;
     const double fileBytes = static_cast<double>(fs::file_size(path, ec));
     if (ec) return fileError(path, "cannot tell the file size (" + ec.message() + ")");
-    const std::string format = in.format_name();
-    std::string compression = lower(spec.get_string_attribute("compression"));
-    compression = compression.substr(0, compression.find(':'));  // "zip:4" -> "zip"
+    const std::string& format = spec.format;
+    std::string compression = spec.compression;
     if (format == "openexr" && compression.empty()) compression = "none";
     // Formats and coders the table does not name (JPEG, camera RAW, ...):
     // 2000:1, above every bound measured or derived above (fuzz_probe: a
@@ -359,7 +174,7 @@ Status checkClaimedSize(const std::string& path, const OIIO::ImageInput& in, int
         }
     static constexpr CoderBound kUnknownCoder{"", "", 2000.0, 0};
     const CoderBound& b = bound ? *bound : kUnknownCoder;
-    const double native = static_cast<double>(spec.image_bytes(true));
+    const double native = spec.nativeBytes;
     const std::string coder = compression == "none" ? std::string("uncompressed")
                               : compression.empty() ? format + "-coded"
                                                     : compression + "-compressed";
@@ -368,9 +183,9 @@ Status checkClaimedSize(const std::string& path, const OIIO::ImageInput& in, int
                                    coder + " data), more than a " + byteSizeText(fileBytes) +
                                    " file can hold; damaged or truncated");
     if (b.linesPerChunk > 0) {
-        const double chunks = spec.tile_width > 0
-                                  ? std::ceil(double(spec.width) / spec.tile_width) *
-                                        std::ceil(double(spec.height) / std::max(1, spec.tile_height))
+        const double chunks = spec.tileWidth > 0
+                                  ? std::ceil(double(spec.width) / spec.tileWidth) *
+                                        std::ceil(double(spec.height) / std::max(1, spec.tileHeight))
                                   : std::ceil(double(spec.height) / b.linesPerChunk);
         if (chunks * 16.0 > fileBytes)
             return fileError(path, "the header claims " + claim + " pixels in " +
@@ -378,12 +193,75 @@ Status checkClaimedSize(const std::string& path, const OIIO::ImageInput& in, int
                                        " chunks, whose offset table alone needs " + byteSizeText(chunks * 16.0) +
                                        ", more than the " + byteSizeText(fileBytes) + " file; damaged or truncated");
     }
-    const double decoded = double(spec.width) * double(spec.height) * channels * sizeof(float);
-    return checkAllocation(decoded, path + ": the " + claim + " image (" + std::to_string(channels) +
+    const double decoded = double(spec.width) * double(spec.height) * spec.channels * sizeof(float);
+    return checkAllocation(decoded, path + ": the " + claim + " image (" + std::to_string(spec.channels) +
                                         " float channels)");
 }
 
-constexpr int kMaxParts = 1024;  // parts counted in a file (a mip chain has at most 31)
+// The OpenImageIO plugin, opened once. Where it is looked for, in order:
+// $IBL_OIIO_PLUGIN; <folder of the running program>/../<libdir>/ibl (an
+// installed program); the build tree's copy; the install prefix's.
+struct PluginState {
+    const detail::OiioCodec* codec = nullptr;
+    std::string error;
+};
+
+std::vector<std::string> pluginCandidates() {
+    std::vector<std::string> out;
+    if (const char* env = std::getenv("IBL_OIIO_PLUGIN"); env && *env) {
+        out.emplace_back(env);
+        return out;
+    }
+    std::error_code ec;
+    const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+    if (!ec)
+        for (const char* lib : {"lib", "lib64", "lib/x86_64-linux-gnu"})
+            out.push_back((exe.parent_path().parent_path() / lib / "ibl" / "libibl_oiio.so").string());
+    if (*IBL_OIIO_PLUGIN_BUILD_PATH) out.emplace_back(IBL_OIIO_PLUGIN_BUILD_PATH);
+    if (*IBL_OIIO_PLUGIN_INSTALL_PATH) out.emplace_back(IBL_OIIO_PLUGIN_INSTALL_PATH);
+    return out;
+}
+
+PluginState loadPlugin() {
+    PluginState st;
+    std::string tried;
+    for (const std::string& path : pluginCandidates()) {
+        if (::access(path.c_str(), R_OK) != 0) {
+            tried += (tried.empty() ? "" : ", ") + path;
+            continue;
+        }
+        void* handle = ::dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+        if (!handle) {
+            const char* why = ::dlerror();
+            st.error = path + ": cannot load the OpenImageIO plugin (" + (why ? why : "unknown error") + ")";
+            return st;
+        }
+        using Entry = const detail::OiioCodec* (*)();
+        auto entry = reinterpret_cast<Entry>(::dlsym(handle, "ibl_oiio_codec"));
+        const detail::OiioCodec* codec = entry ? entry() : nullptr;
+        if (!codec || codec->abi != detail::kOiioCodecAbi) {
+            st.error = path + ": not the OpenImageIO plugin of this ibl (another version)";
+            return st;
+        }
+        st.codec = codec;  // never closed: its code may be running in another thread
+        return st;
+    }
+    st.error = "the OpenImageIO plugin libibl_oiio.so is not installed (looked for " + tried +
+               "; $IBL_OIIO_PLUGIN names it)";
+    return st;
+}
+
+}  // namespace
+
+Result<const detail::OiioCodec*> detail::oiioCodec() {
+    static const PluginState state = loadPlugin();
+    if (!state.codec) return makeError(state.error);
+    return state.codec;
+}
+
+namespace {
+
+const detail::CodecHost kHost{&checkClaimedSize};
 
 Result<LoadedImage> readImageUnguarded(const std::string& path, const ReadOptions& opt) {
     if (auto s = checkReadable(path); !s) return s.error();
@@ -391,43 +269,17 @@ Result<LoadedImage> readImageUnguarded(const std::string& path, const ReadOption
     // attribute or chunk at the size the file claims.
     if (auto problem = detail::exrAttributeSizeProblem(path)) return fileError(path, *problem);
     if (auto problem = detail::pngChunkSizeProblem(path)) return fileError(path, *problem);
-    // Keep colour and alpha as stored: OpenImageIO would otherwise
-    // premultiply PNG/TIFF colour by alpha (in the encoded space).
-    OIIO::ImageSpec config;
-    config.attribute("oiio:UnassociatedAlpha", 1);
-    auto in = OIIO::ImageInput::open(path, &config);
-    if (!in) return fileError(path, "not a readable image file (" + OIIO::geterror() + ")");
-    // Multi-part files (a mip chain written by `ibl filter --mips`): the part asked for.
-    std::vector<ImagePart> partList;
-    for (int k = 0; k < kMaxParts && in->seek_subimage(k, 0); ++k) {
-        const OIIO::ImageSpec& ps = in->spec();
-        partList.push_back({ps.get_string_attribute("oiio:subimagename"), ps.width, ps.height, ps.nchannels});
+    Result<detail::Decoded> decoded = makeError("");
+    if (detail::isExrFile(path)) {
+        decoded = detail::readExr(path, opt, kHost);
+    } else {
+        auto codec = detail::oiioCodec();
+        if (!codec) return fileError(path, "not an EXR file, and " + codec.error().message);
+        decoded = (*codec)->read(path, opt, kHost);
     }
-    const int parts = static_cast<int>(partList.size());
-    const int part = opt.part;
-    if (part < 0) return fileError(path, "part " + std::to_string(part) + " does not exist (parts count from 0)");
-    if (part >= parts)
-        return fileError(path, "has " + std::to_string(parts) + (parts == 1 ? " part" : " parts") + " (0.." +
-                                   std::to_string(parts - 1) + "), no part " + std::to_string(part));
-    if (!in->seek_subimage(part, 0)) return fileError(path, "cannot read part " + std::to_string(part));
-    const OIIO::ImageSpec& spec = in->spec();
-    if (auto s = checkSpec(path, spec); !s) return s.error();
-    auto plan = planChannels(path, spec);
-    if (!plan) return plan.error();
-
-    const int channels = plan->alpha >= 0 ? 4 : 3;
-    if (auto s = checkClaimedSize(path, *in, channels); !s) return s.error();
-
-    LoadedImage out;
-    out.parts = std::move(partList);
-    out.part = part;
-    out.image.allocateForOverwrite(spec.width, spec.height, channels);  // every value is read into it
-    if (auto s = readPixels(path, *in, *plan, out.image); !s) return s.error();
-    fillDescription(path, *in, out);
-    const bool integer = !spec.channelformat(plan->rgb[0]).is_floating_point();
-    in->close();
-
-    if (integer) {
+    if (!decoded) return decoded.error();
+    LoadedImage out = std::move(decoded->loaded);
+    if (decoded->integer) {
         // Integer data are display-encoded: decode to scene-linear.
         auto linearise = detail::ColorTransform::create(opt.colorspace, detail::sceneLinearColorspace());
         if (!linearise) return fileError(path, linearise.error().message);
@@ -439,44 +291,25 @@ Result<LoadedImage> readImageUnguarded(const std::string& path, const ReadOption
 
 // ---- writing: formats, folders, temporary files ------------------------------
 
-// A view of rows of an Image (a face of a vstrip is one: its rows are contiguous).
-struct ImageView {
-    int width = 0, height = 0, channels = 3;
-    const float* pixels = nullptr;
-    const float* row(int j) const { return pixels + static_cast<std::size_t>(j) * width * channels; }
-    std::size_t valueCount() const { return static_cast<std::size_t>(width) * height * channels; }
-};
+using detail::ImageView;
+using detail::WriteStats;
 
 // What a written file says about its layout (all from WriteOptions::layout).
 struct LayoutTags {
     std::string layout;         // "ibl:layout"; empty = no layout tags
     int faceSize = 0;           // "ibl:faceSize" for cube layouts
     std::string face;           // "ibl:face" for one file of a faces set
-    const char* envmap = nullptr;  // OpenImageIO textureformat -> OpenEXR envmap
+    const char* envmap = nullptr;  // OpenEXR's envmap attribute: "latlong", "cube" (EXR only)
 };
 
-// Raw sums behind WriteReport, so several files (faces) can be combined.
-struct WriteStats {
-    std::uint64_t halfOverflow = 0;
-    double removedAbs = 0.0, totalAbs = 0.0;
-    std::uint64_t ldrClipped = 0;
-    bool alphaDropped = false;
-    void add(const WriteStats& o) {
-        halfOverflow += o.halfOverflow;
-        removedAbs += o.removedAbs;
-        totalAbs += o.totalAbs;
-        ldrClipped += o.ldrClipped;
-        alphaDropped = alphaDropped || o.alphaDropped;
-    }
-    WriteReport report() const {
-        WriteReport r;
-        r.halfOverflow = halfOverflow;
-        r.clippedEnergyFraction = totalAbs > 0.0 ? removedAbs / totalAbs : 0.0;
-        r.ldrClipped = ldrClipped;
-        r.alphaDropped = alphaDropped;
-        return r;
-    }
-};
+WriteReport reportOf(const WriteStats& s) {
+    WriteReport r;
+    r.halfOverflow = s.halfOverflow;
+    r.clippedEnergyFraction = s.totalAbs > 0.0 ? s.removedAbs / s.totalAbs : 0.0;
+    r.ldrClipped = s.ldrClipped;
+    r.alphaDropped = s.alphaDropped;
+    return r;
+}
 
 Result<FileFormat> resolveFormat(const std::string& path, FileFormat requested) {
     if (requested != FileFormat::automatic) return requested;
@@ -488,13 +321,8 @@ Result<FileFormat> resolveFormat(const std::string& path, FileFormat requested) 
                                "' (use .exr, .hdr, .png or a format: exr, exr-half, hdr, png)");
 }
 
-const char* pluginName(FileFormat f) {
-    switch (f) {
-        case FileFormat::hdr: return "hdr";
-        case FileFormat::png: return "png";
-        default: return "openexr";
-    }
-}
+// The OpenImageIO writer of a format that is not EXR.
+const char* pluginName(FileFormat f) { return f == FileFormat::png ? "png" : "hdr"; }
 
 bool isExr(FileFormat f) { return f == FileFormat::exr || f == FileFormat::exrHalf; }
 
@@ -716,131 +544,19 @@ Result<TempFile> TempFile::create(const std::string& target) {
     return fileError(target, std::string("cannot create a file in its folder (") + std::strerror(lastErrno) + ")");
 }
 
-// The writers' output: positioned writes on the temporary's descriptor, every
-// failure recorded (OpenImageIO plugins do not all check theirs).
-class CheckedFileProxy final : public OIIO::Filesystem::IOProxy {
-public:
-    CheckedFileProxy(const std::string& name, int fd) : IOProxy(name, Write), fd_(fd) {}
-    const char* proxytype() const override { return "ibl-checked-file"; }
-    size_t write(const void* buf, size_t size) override {
-        const size_t n = pwrite(buf, size, m_pos);
-        m_pos += static_cast<int64_t>(n);
-        return n;
-    }
-    size_t pwrite(const void* buf, size_t size, int64_t offset) override {
-        const char* p = static_cast<const char*>(buf);
-        size_t done = 0;
-        while (done < size) {
-            const ssize_t w = ::pwrite(fd_, p + done, size - done, static_cast<off_t>(offset + done));
-            if (w < 0 && errno == EINTR) continue;
-            if (w <= 0) {
-                fail(w < 0 ? errno : EIO);
-                break;
-            }
-            done += static_cast<size_t>(w);
-        }
-        std::uint64_t e = end_.load();
-        const std::uint64_t reached = static_cast<std::uint64_t>(offset) + done;
-        while (reached > e && !end_.compare_exchange_weak(e, reached)) {}
-        return done;
-    }
-    size_t read(void* buf, size_t size) override {
-        const size_t n = pread(buf, size, m_pos);
-        m_pos += static_cast<int64_t>(n);
-        return n;
-    }
-    size_t pread(void* buf, size_t size, int64_t offset) override {
-        const ssize_t r = ::pread(fd_, buf, size, static_cast<off_t>(offset));
-        return r < 0 ? 0 : static_cast<size_t>(r);
-    }
-    size_t size() const override {
-        struct stat st {};
-        return ::fstat(fd_, &st) == 0 ? static_cast<size_t>(st.st_size) : 0;
-    }
-    int failure() const { return errno_.load(); }  // the first errno, 0 when every write succeeded
-    std::uint64_t bytesReached() const { return end_.load(); }
-
-private:
-    void fail(int e) {
-        int none = 0;
-        if (errno_.compare_exchange_strong(none, e)) error(std::strerror(e));  // once: error() is not thread-safe
-    }
-    int fd_;
-    std::atomic<int> errno_{0};
-    std::atomic<std::uint64_t> end_{0};
-};
-
 // ---- writing: pixels ---------------------------------------------------------
-
-// Rows per write_scanlines call: about 2 MB of output, a multiple of 32
-// (the largest lossless OpenEXR block, PIZ) so OpenEXR gets several whole
-// blocks to compress in parallel. Measured: 32 to 320 rows write at the same
-// speed; a whole-image call is slower (a full-size conversion buffer).
-int chunkRows(int bytesPerRow) { return std::max(32, (2 << 20) / std::max(1, bytesPerRow)) / 32 * 32; }
-
-// Float EXR and HDR: the Image rows are passed as they are (no copy).
-// xstride lets HDR skip an alpha channel it cannot store.
-Status writeFloatRows(OIIO::ImageOutput& out, const ImageView& v, int fileChannels) {
-    const OIIO::stride_t xstride = v.channels * sizeof(float);
-    const int rows = chunkRows(v.width * fileChannels * 4);
-    for (int y = 0; y < v.height; y += rows) {
-        const int y1 = std::min(v.height, y + rows);
-        if (!out.write_scanlines(y, y1, 0, OIIO::TypeFloat, v.row(y), xstride)) return makeError(out.geterror());
-    }
-    return okStatus();
-}
-
-// Half conversion of one chunk. Values beyond the largest half (65504) are
-// clamped to +-65504 instead of becoming inf, and counted with the |value|
-// they lose. NaN never reaches the file (inputs are validated upstream;
-// release builds write 0). Sums are double and the reduction deterministic.
-WriteStats toHalfClamped(const float* src, std::size_t count, Imath::half* dst) {
-    constexpr float kHalfMax = 65504.0f;
-    return tbb::parallel_deterministic_reduce(
-        tbb::blocked_range<std::size_t>(0, count, 1 << 16), WriteStats{},
-        [&](const tbb::blocked_range<std::size_t>& r, WriteStats s) {
-            for (std::size_t k = r.begin(); k != r.end(); ++k) {
-                float x = src[k];
-                assert(!std::isnan(x) && "NaN reached the half EXR writer");
-                if (std::isnan(x)) x = 0.0f;
-                const double ax = std::fabs(static_cast<double>(x));
-                s.totalAbs += ax;
-                if (ax > kHalfMax) {
-                    ++s.halfOverflow;
-                    s.removedAbs += ax - kHalfMax;
-                    x = std::copysign(kHalfMax, x);
-                }
-                dst[k] = Imath::half(x);
-            }
-            return s;
-        },
-        [](WriteStats a, const WriteStats& b) {
-            a.add(b);
-            return a;
-        });
-}
-
-Status writeHalfRows(OIIO::ImageOutput& out, const ImageView& v, WriteStats& stats) {
-    const int rows = chunkRows(v.width * v.channels * 2);
-    const std::size_t rowValues = static_cast<std::size_t>(v.width) * v.channels;
-    std::vector<Imath::half> buffer(rowValues * std::min(rows, v.height));
-    for (int y = 0; y < v.height; y += rows) {
-        const int y1 = std::min(v.height, y + rows);
-        stats.add(toHalfClamped(v.row(y), rowValues * (y1 - y), buffer.data()));
-        if (!out.write_scanlines(y, y1, 0, OIIO::TypeHalf, buffer.data())) return makeError(out.geterror());
-    }
-    return okStatus();
-}
 
 // PNG: scale by 2^exposure, encode scene-linear -> display through
 // OpenColorIO, count colour values outside [0, 1] (NaN counts), quantise.
-Status writePngRows(OIIO::ImageOutput& out, const ImageView& v, const detail::ColorTransform& encode,
-                    double exposure, WriteStats& stats) {
-    const int rows = chunkRows(v.width * v.channels);
+// Chunks of rows keep the float work buffer small; the bytes are a quarter
+// of the image's size.
+std::vector<std::uint8_t> encodePng(const ImageView& v, const detail::ColorTransform& encode, double exposure,
+                                    WriteStats& stats) {
+    const int rows = detail::chunkRows(v.width * v.channels);
     const std::size_t rowValues = static_cast<std::size_t>(v.width) * v.channels;
     const float scale = static_cast<float>(std::exp2(exposure));
     std::vector<float> work(rowValues * std::min(rows, v.height));
-    std::vector<std::uint8_t> bytes(work.size());
+    std::vector<std::uint8_t> bytes(v.valueCount());
     for (int y = 0; y < v.height; y += rows) {
         const int y1 = std::min(v.height, y + rows);
         const std::size_t n = rowValues * (y1 - y);
@@ -849,6 +565,7 @@ Status writePngRows(OIIO::ImageOutput& out, const ImageView& v, const detail::Co
             for (std::size_t k = 0; k < n; ++k)
                 if (v.channels == 3 || k % 4 != 3) work[k] *= scale;
         encode.apply(work.data(), n / v.channels, v.channels);
+        std::uint8_t* out = bytes.data() + rowValues * y;
         for (std::size_t k = 0; k < n; ++k) {
             float x = work[k];
             const bool alpha = v.channels == 4 && k % 4 == 3;
@@ -856,13 +573,11 @@ Status writePngRows(OIIO::ImageOutput& out, const ImageView& v, const detail::Co
                 if (!alpha) ++stats.ldrClipped;
                 x = x > 1.0f ? 1.0f : (x >= 0.0f ? x : 0.0f);  // NaN -> 0
             }
-            bytes[k] = static_cast<std::uint8_t>(std::lround(x * 255.0f));
+            out[k] = static_cast<std::uint8_t>(std::lround(x * 255.0f));
         }
-        if (!out.write_scanlines(y, y1, 0, OIIO::TypeUInt8, bytes.data())) return makeError(out.geterror());
     }
-    return okStatus();
+    return bytes;
 }
-
 // Attributes that describe a source file's encoding or our own layout tags:
 // read metadata carries them, but writing them back would override this
 // writer's choices (compression, envmap) or tag a converted probe with its
@@ -877,50 +592,6 @@ bool isReservedAttribute(const std::string& name) {
         if (name.starts_with(p)) return true;
     return false;
 }
-
-// Default EXR compressions (all lossless), measured on the project VM
-// (2 vCPUs, shared) writing a 1024 x 6144 RGB cube, wall s / MB:
-//            half: noisy        smooth     | float: noisy     smooth
-//   none     0.19 / 37.8   0.17 / 37.8     | 0.20 / 75.6   0.17 / 75.6
-//   rle      0.17 / 25.5   0.19 / 25.5     | 0.65 / 75.6   0.26 / 75.6
-//   zips     0.58 / 19.9   0.64 / 19.7     | 1.24 / 74.1   1.37 / 38.0
-//   zip      1.17 / 18.8   0.57 / 16.2     | 2.08 / 69.0   1.42 / 26.4
-//   piz      0.43 / 17.7   0.24 / 11.4     | 3.13 / 62.5   0.47 / 23.5
-//   (dwaa is lossy: 0.4-1.1 s, 2-7 MB; never a default)
-// ("noisy": 1% multiplicative noise, like a captured HDRI; "smooth": an
-// upsampled probe.) Half: PIZ is both the fastest real compressor and the
-// smallest file. Float: ZIP, the OpenEXR default every reader handles, and
-// its worst case (noisy mantissas, which no lossless coder shrinks much)
-// is 1.5x faster than PIZ's.
-constexpr const char* kFloatCompression = "zip";
-constexpr const char* kHalfCompression = "piz";
-
-OIIO::ImageSpec makeSpec(const ImageView& v, int fileChannels, FileFormat fmt, const WriteOptions& opt,
-                         const LayoutTags& tags) {
-    const OIIO::TypeDesc type = fmt == FileFormat::exrHalf ? OIIO::TypeHalf
-                                : fmt == FileFormat::png   ? OIIO::TypeUInt8
-                                                           : OIIO::TypeFloat;
-    OIIO::ImageSpec spec(v.width, v.height, fileChannels, type);
-    for (const auto& [key, value] : opt.metadata)
-        if (!isReservedAttribute(key)) spec.attribute(key, value);
-    if (!tags.layout.empty()) {
-        spec.attribute("ibl:layout", tags.layout);
-        spec.attribute("ibl:conventions", kConventionsVersion);
-        if (tags.faceSize > 0) spec.attribute("ibl:faceSize", std::to_string(tags.faceSize));
-        if (!tags.face.empty()) spec.attribute("ibl:face", tags.face);
-    }
-    if (isExr(fmt)) {
-        spec.attribute("compression", fmt == FileFormat::exrHalf ? kHalfCompression : kFloatCompression);
-        // OpenImageIO turns textureformat into OpenEXR's envmap attribute.
-        if (tags.envmap) spec.attribute("textureformat", tags.envmap);
-    }
-    if (fmt == FileFormat::png) {
-        spec.attribute("oiio:ColorSpace", opt.displayColorspace);
-        if (fileChannels == 4) spec.attribute("oiio:UnassociatedAlpha", 1);  // store alpha as is
-    }
-    return spec;
-}
-
 // One image of a file: a whole file, or one part of a multi-part EXR.
 struct Part {
     ImageView view;
@@ -930,82 +601,62 @@ struct Part {
     std::string name;  // part name (multi-part EXR)
 };
 
-// Reads back the headers and offset tables of a written multi-part EXR: all
-// `parts` there and complete (a lost write leaves offsets unset).
-Status checkExrParts(const std::string& file, int parts) {
-    try {
-        Imf::MultiPartInputFile in(file.c_str());
-        if (in.parts() != parts)
-            return makeError("the written file has " + std::to_string(in.parts()) + " parts, not " + std::to_string(parts));
-        for (int k = 0; k < parts; ++k)
-            if (!in.partComplete(k)) return makeError("the written file is incomplete (part " + std::to_string(k) + ")");
-    } catch (const std::exception& e) {
-        return makeError(std::string("the written file does not read back (") + e.what() + ")");
+// The string attributes a part's file gets: its metadata (less the reserved
+// names) and its layout tags.
+std::vector<std::pair<std::string, std::string>> attributesOf(const Part& p) {
+    std::vector<std::pair<std::string, std::string>> out;
+    for (const auto& [key, value] : p.opt.metadata)
+        if (!isReservedAttribute(key)) out.emplace_back(key, value);
+    if (!p.tags.layout.empty()) {
+        out.emplace_back("ibl:layout", p.tags.layout);
+        out.emplace_back("ibl:conventions", kConventionsVersion);
+        if (p.tags.faceSize > 0) out.emplace_back("ibl:faceSize", std::to_string(p.tags.faceSize));
+        if (!p.tags.face.empty()) out.emplace_back("ibl:face", p.tags.face);
     }
-    return okStatus();
+    return out;
 }
 
-// Writes the parts into the temporary file `tmp`; several parts make
-// a multi-part EXR (OpenEXR needs unique part names and one display window,
-// the first part's). Every write is checked (CheckedFileProxy), then the file
-// is flushed to disk and its size checked. Errors have no file name.
+// Writes the parts into the temporary file `tmp`; several parts make a
+// multi-part EXR (unique part names, one display window: the first part's).
+// Every write is checked (CheckedFd), then the file is flushed to disk and
+// its size checked. Errors have no file name.
 Status writePixels(TempFile& tmp, const std::vector<Part>& parts, FileFormat fmt,
                    const detail::ColorTransform* encode, WriteStats& stats) {
     // Radiance HDR has no alpha: the colour is written, the loss reported.
     auto fileChannels = [&](const Part& p) { return fmt == FileFormat::hdr ? 3 : p.view.channels; };
-    // The proxy outlives the writer: on an early return the ImageOutput's
-    // destructor still closes the file through it (ASan caught a write to a
-    // destroyed proxy when it was declared after `out`).
-    CheckedFileProxy proxy(tmp.path(), tmp.fd());
-    auto out = OIIO::ImageOutput::create(pluginName(fmt));
-    if (!out) return makeError("no OpenImageIO writer for " + std::string(pluginName(fmt)));
-    if (!out->supports("ioproxy")) return makeError("the OpenImageIO writer for " + std::string(pluginName(fmt)) +
-                                                    " cannot write through a checked file");
-    // Written problems come first: a short write makes the plugin fail with a
-    // vaguer message ("PNG library error"). Messages name the output, not the
-    // temporary (the caller prefixes the output's name).
-    auto failed = [&](std::string pluginError) {
-        if (proxy.failure()) return makeError(std::string("cannot write (") + std::strerror(proxy.failure()) + ")");
-        for (std::size_t at; (at = pluginError.find(tmp.path())) != std::string::npos;)
-            pluginError.replace(at, tmp.path().size(), "(its temporary file)");
-        return makeError(pluginError);
-    };
-    // OpenImageIO 2.4 writes a multi-part EXR by name (OpenEXR's own stream;
-    // the proxy is ignored): its write errors are OpenEXR's, and the file is
-    // read back below, so an unchecked last flush cannot pass unseen.
-    const bool proxied = parts.size() == 1;
-    if (proxied) out->set_ioproxy(&proxy);
-    std::vector<OIIO::ImageSpec> specs;
+    std::vector<detail::EncodePart> encoded;
     for (const Part& p : parts) {
         stats.alphaDropped = stats.alphaDropped || fileChannels(p) < p.view.channels;
-        specs.push_back(makeSpec(p.view, fileChannels(p), fmt, p.opt, p.tags));
-        if (parts.size() == 1) continue;
-        specs.back().attribute("oiio:subimagename", p.name);
-        specs.back().full_width = parts.front().view.width;
-        specs.back().full_height = parts.front().view.height;
+        detail::EncodePart e;
+        e.view = p.view;
+        e.fileChannels = fileChannels(p);
+        e.attributes = attributesOf(p);
+        e.envmap = p.tags.envmap;
+        e.name = p.name;
+        if (parts.size() > 1) {
+            e.fullWidth = parts.front().view.width;
+            e.fullHeight = parts.front().view.height;
+        }
+        encoded.push_back(std::move(e));
     }
-    const bool opened = parts.size() == 1 ? out->open(tmp.path(), specs.front())
-                                          : out->open(tmp.path(), static_cast<int>(specs.size()), specs.data());
-    if (!opened) return failed(out->geterror());
-    for (std::size_t k = 0; k < parts.size(); ++k) {
-        if (k > 0 && !out->open(tmp.path(), specs[k], OIIO::ImageOutput::AppendSubimage)) return failed(out->geterror());
-        const Part& p = parts[k];
-        Status s = fmt == FileFormat::exrHalf ? writeHalfRows(*out, p.view, stats)
-                   : fmt == FileFormat::png   ? writePngRows(*out, p.view, *encode, p.opt.exposure, stats)
-                                              : writeFloatRows(*out, p.view, fileChannels(p));
-        if (!s) return failed(s.error().message);
-        if (proxy.failure()) return failed({});
+    const WriteOptions& opt = parts.front().opt;
+    detail::CheckedFd fd(tmp.fd());
+    if (isExr(fmt)) {
+        if (auto s = detail::writeExr(fd, encoded, fmt == FileFormat::exrHalf, opt.threads, stats); !s) return s;
+    } else {
+        auto codec = detail::oiioCodec();
+        if (!codec) return codec.error();
+        std::vector<std::uint8_t> bytes;
+        if (fmt == FileFormat::png) {
+            bytes = encodePng(parts.front().view, *encode, opt.exposure, stats);
+            encoded.front().bytes = bytes.data();
+        }
+        if (auto s = (*codec)->write(fd, pluginName(fmt), encoded.front(), opt.displayColorspace, opt.threads); !s)
+            return s;
     }
-    if (!out->close()) return failed(out->geterror());
-    // OpenImageIO 2.4's EXR writer finishes environment-map files only when
-    // the ImageOutput is destroyed, so destroy it before checking the result.
-    out.reset();
-    if (proxy.failure()) return failed({});
-    if (proxied) return tmp.finish(proxy.bytesReached());
-    if (auto s = checkExrParts(tmp.path(), static_cast<int>(parts.size())); !s) return failed(s.error().message);
-    return tmp.finish(1);
+    if (fd.failure()) return makeError(std::string("cannot write (") + std::strerror(fd.failure()) + ")");
+    return tmp.finish(fd.bytesReached());
 }
-
 Status checkView(const std::string& path, const ImageView& v, std::size_t available) {
     if (v.width <= 0 || v.height <= 0) return fileError(path, "cannot write an empty image");
     if (v.channels != 3 && v.channels != 4)
@@ -1056,8 +707,8 @@ Result<LayoutTags> layoutTags(const std::string& path, const Image& img, std::op
     }
     if (auto s = checkLayoutSize(*layout, img.width, img.height); !s) return fileError(path, s.error().message);
     if (isCubeLayout(*layout)) tags.faceSize = cubeFaceSize(*layout, img.width, img.height);
-    if (*layout == Layout::latlong) tags.envmap = "LatLong Environment";
-    if (*layout == Layout::vstrip) tags.envmap = "CubeFace Environment";
+    if (*layout == Layout::latlong) tags.envmap = "latlong";
+    if (*layout == Layout::vstrip) tags.envmap = "cube";
     return tags;
 }
 
@@ -1095,7 +746,7 @@ Result<WriteReport> writeAll(const std::vector<FileJob>& jobs) {
                              " files were already replaced");
         }
     }
-    return stats.report();
+    return reportOf(stats);
 }
 
 // The six face files of a vstrip image (pattern with %s).
@@ -1280,6 +931,15 @@ Result<WriteReport> writeProbeMips(const std::string& path, const std::vector<Im
     } catch (const std::exception& e) {
         return fileError(path, std::string("cannot write (") + e.what() + ")");
     }
+}
+
+}  // namespace ibl
+
+namespace ibl {
+
+void drawLabels(Image& img, const std::vector<TextLabel>& labels) {
+    if (labels.empty()) return;
+    if (auto codec = detail::oiioCodec()) (*codec)->drawLabels(img, labels);
 }
 
 }  // namespace ibl

@@ -163,11 +163,12 @@ std::vector<float> hdrFlipMap(const Image& test, const Image& reference, double 
 // sampled at 17 knots and interpolated; t in [0, 1] -> sRGB-encoded RGB.
 void magmaColor(double t, float rgb[3]);
 // A colour-mapped image of `values` (width x height) over [0, maxValue],
-// with a legend bar below it (ticks at 0, 1/4 .. 1 of maxValue, labelled
-// when a font is found) and `title` below the labels. Returned linear (sRGB
-// decoded), ready for writeImage's display encoding. Uncovered pixels
-// (coverage 0) are drawn grey.
+// with a legend bar below it (ticks at 0, 1/4 .. 1 of maxValue) and room
+// for the tick labels and `title` below the bar, which are returned in
+// `labels` (when given) for drawLabels. Returned linear (sRGB decoded),
+// ready for writeImage's display encoding. Uncovered pixels (coverage 0)
+// are drawn grey.
 Image heatmapImage(const std::vector<float>& values, int width, int height, double maxValue,
-                   const std::string& title, const Coverage& coverage = {});
+                   const std::string& title, const Coverage& coverage = {}, std::vector<TextLabel>* labels = nullptr);
 
 }  // namespace ibl

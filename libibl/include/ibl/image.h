@@ -72,4 +72,15 @@ struct Image {
 // layout, command line...). Keys use the "ibl:" prefix when they are ours.
 using Metadata = std::map<std::string, std::string>;
 
+// A line of text to draw into an image: its anchor (x, the baseline y) in
+// pixels, its height in pixels and its horizontal alignment on x. ibl::core
+// says where text goes; ibl::io draws it (drawLabels, io.h: it needs fonts).
+struct TextLabel {
+    enum class Align { left, center, right };
+    int x = 0, y = 0;
+    std::string text;
+    int size = 13;
+    Align align = Align::left;
+};
+
 }  // namespace ibl

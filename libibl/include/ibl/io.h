@@ -1,4 +1,12 @@
-// Probe image I/O through OpenImageIO, colour through OpenColorIO.
+// Probe image I/O (ibl::io): OpenEXR through its own API, every other
+// format through OpenImageIO, colour through OpenColorIO.
+//
+// OpenImageIO is a plugin (libibl_oiio.so, installed in <libdir>/ibl, or
+// named by $IBL_OIIO_PLUGIN) opened the first time a file that is not EXR
+// is read or written, or text is drawn: a process that only reads and
+// writes EXR never loads it (its ~260 shared libraries cost 0.44 s of
+// start-up). Which codec reads a file is decided by its first bytes
+// (OpenEXR's magic number), not by its name.
 //
 // Reading: everything OpenImageIO reads. Float and half data are taken as
 // linear; 8/16-bit integer data are linearised from `colorspace` (default
@@ -65,6 +73,7 @@ struct ReadOptions {
     // `ibl filter --mips`): the part to read, 0 first. A part the file does
     // not have is an error naming how many it has.
     int part = 0;
+    int threads = 0;  // decoding threads, as ExecOptions::threads (0 = every core, 1 = serial)
 };
 
 // One part of a file (EXR parts, OpenImageIO subimages): name ("" when
@@ -103,6 +112,7 @@ struct WriteOptions {
     Metadata metadata;                          // written as string attributes
     std::optional<Layout> layout;               // sets ibl:layout, envmap, face size
                                                 // (faces: the file is one square face of a set)
+    int threads = 0;  // compression threads, as ExecOptions::threads (0 = every core, 1 = serial)
 };
 
 struct WriteReport {
@@ -149,5 +159,10 @@ Result<WriteReport> writeProbe(const std::string& path, const Image& img, Layout
 std::string mipLevelPath(const std::string& pattern, int level);
 Result<WriteReport> writeProbeMips(const std::string& path, const std::vector<Image>& levels, Layout layout,
                                    const WriteOptions& opt = {}, const std::vector<Metadata>& levelMetadata = {});
+
+// Draws text labels (heatmapImage's legend, compare.h) in black into a
+// linear RGB(A) image, with the DejaVu Sans font (fonts-dejavu-core);
+// without the font, or without the OpenImageIO plugin, nothing is drawn.
+void drawLabels(Image& img, const std::vector<TextLabel>& labels);
 
 }  // namespace ibl

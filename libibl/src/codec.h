@@ -1,0 +1,166 @@
+// The file codecs behind io.cpp (ibl::io), and the interface of the
+// OpenImageIO plugin.
+//
+// io.cpp owns everything that is not a file format: the checks before a
+// read, the memory budget, colour (OpenColorIO), temporary files, renames,
+// signals. A codec turns a file into pixels and pixels into bytes:
+//   * exr_codec.cpp: OpenEXR through its own API, linked into ibl::io;
+//   * io_oiio/oiio_codec.cpp: every other format through OpenImageIO, built
+//     as the plugin libibl_oiio.so and opened on first use (dlopen), so a
+//     process that reads and writes only EXR never loads OpenImageIO and
+//     its ~260 shared libraries (0.44 s of start-up on the project VM).
+// The plugin is built in this tree with the same compiler and headers; its
+// interface is C++ (std::string, Result) behind one extern "C" entry point
+// with an ABI number checked at load.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "ibl/compare.h"
+#include "ibl/error.h"
+#include "ibl/image.h"
+#include "ibl/io.h"
+
+namespace ibl::detail {
+
+// ---- reading ----------------------------------------------------------------
+
+// Which file channel goes to which Image channel: rgb[0..2] are the file
+// channels of R, G, B (the same channel three times for luminance), alpha
+// is -1 when there is none.
+struct ChannelPlan {
+    std::array<int, 3> rgb{-1, -1, -1};
+    int alpha = -1;
+    bool luminance() const { return rgb[0] == rgb[1] && rgb[1] == rgb[2]; }
+};
+
+// The channel plan of a file whose channels are `names` (in file order);
+// `alphaHint` is the format's own alpha channel (-1: none known). R, G, B by
+// name (case-insensitive; failing that "<layer>.r", first layer wins), else
+// Y, else one channel as grey, or two as grey + alpha when the other is the
+// alpha. Any other set is an error naming the channels.
+Result<ChannelPlan> planChannels(const std::string& path, const std::vector<std::string>& names, int alphaHint);
+
+// Parts listed in LoadedImage::parts (a mip chain has at most 31).
+inline constexpr int kMaxListedParts = 1024;
+// An error naming the file when `part` is not one of its `count` parts.
+Status checkPart(const std::string& path, int part, int count);
+
+// What a header claims, for the checks before any pixel buffer exists
+// (io.cpp, checkClaimedSize).
+struct ClaimedSize {
+    std::string format;       // "openexr", "png", "hdr", "tiff", ...
+    std::string compression;  // lower case, without a level ("zip:4" -> "zip"); "" = unknown
+    long long width = 0, height = 0;
+    double nativeBytes = 0.0;  // decoded bytes of every channel in the file's own types
+    int tileWidth = 0, tileHeight = 0;  // 0: scanline file
+    int channels = 3;          // float channels of the Image to allocate (3 or 4)
+};
+
+// Services of ibl::io the codecs call (the plugin has no copy of io.cpp's
+// state: the memory budget and the claimed-size rules live there).
+struct CodecHost {
+    Status (*checkClaimedSize)(const std::string& path, const ClaimedSize& claim);
+};
+
+// What a codec read: the image and its description; `integer` when the
+// colour channels are integer data (display-encoded: io.cpp linearises).
+struct Decoded {
+    LoadedImage loaded;
+    bool integer = false;
+};
+
+// ---- writing ----------------------------------------------------------------
+
+// A view of rows of an Image (a face of a vstrip is one: its rows are contiguous).
+struct ImageView {
+    int width = 0, height = 0, channels = 3;
+    const float* pixels = nullptr;
+    const float* row(int j) const { return pixels + static_cast<std::size_t>(j) * width * channels; }
+    std::size_t valueCount() const { return static_cast<std::size_t>(width) * height * channels; }
+};
+
+// Raw sums behind WriteReport, so several files (faces) can be combined.
+struct WriteStats {
+    std::uint64_t halfOverflow = 0;
+    double removedAbs = 0.0, totalAbs = 0.0;
+    std::uint64_t ldrClipped = 0;
+    bool alphaDropped = false;
+    void add(const WriteStats& o) {
+        halfOverflow += o.halfOverflow;
+        removedAbs += o.removedAbs;
+        totalAbs += o.totalAbs;
+        ldrClipped += o.ldrClipped;
+        alphaDropped = alphaDropped || o.alphaDropped;
+    }
+};
+
+// One image of a file as the codec writes it: a whole file, or one part of
+// a multi-part EXR.
+struct EncodePart {
+    ImageView view;        // float pixels (EXR, HDR)
+    int fileChannels = 3;  // channels stored (HDR drops alpha)
+    const std::uint8_t* bytes = nullptr;  // PNG: display-encoded values, view.channels per pixel
+    std::vector<std::pair<std::string, std::string>> attributes;  // string attributes, ibl tags included
+    const char* envmap = nullptr;  // EXR: "latlong" or "cube" (OpenEXR's envmap attribute)
+    std::string name;              // part name (multi-part EXR)
+    int fullWidth = 0, fullHeight = 0;  // display window (multi-part EXR: level 0's size)
+};
+
+// The bytes a codec writes go through this sink (codec_common.cpp, compiled
+// into ibl::io and into the plugin): positioned writes on the
+// temporary file's descriptor, every failure recorded (short writes from a
+// full disk or a file size limit), whatever the library underneath checks.
+class CheckedFd {
+public:
+    explicit CheckedFd(int fd) : fd_(fd) {}
+    // Writes all of buf at offset; false (and the errno kept) on failure.
+    bool pwrite(const void* buf, std::size_t size, std::uint64_t offset);
+    std::size_t pread(void* buf, std::size_t size, std::uint64_t offset) const;
+    std::uint64_t fileSize() const;
+    int failure() const { return errno_; }  // the first errno, 0 when every write succeeded
+    std::uint64_t bytesReached() const { return end_; }
+    int fd() const { return fd_; }
+
+private:
+    int fd_;
+    int errno_ = 0;
+    std::uint64_t end_ = 0;
+};
+
+// Rows per write call: about 2 MB of output, a multiple of 32 (the largest
+// lossless OpenEXR block, PIZ) so OpenEXR gets several whole blocks to
+// compress in parallel. Measured: 32 to 320 rows write at the same speed; a
+// whole-image call is slower (a full-size conversion buffer).
+inline int chunkRows(int bytesPerRow) { return std::max(32, (2 << 20) / std::max(1, bytesPerRow)) / 32 * 32; }
+
+// ---- the codecs -------------------------------------------------------------
+
+// OpenEXR (exr_codec.cpp). `threads` as ExecOptions::threads.
+bool isExrFile(const std::string& path);  // the file starts with OpenEXR's magic number
+Result<Decoded> readExr(const std::string& path, const ReadOptions& opt, const CodecHost& host);
+Status writeExr(CheckedFd& out, const std::vector<EncodePart>& parts, bool half, int threads, WriteStats& stats);
+
+// The OpenImageIO plugin's entry point returns this table.
+inline constexpr int kOiioCodecAbi = 1;
+struct OiioCodec {
+    int abi = kOiioCodecAbi;
+    Result<Decoded> (*read)(const std::string& path, const ReadOptions& opt, const CodecHost& host);
+    // format: "png" or "hdr"; one part.
+    Status (*write)(CheckedFd& out, const std::string& format, const EncodePart& part, const std::string& displayColorspace,
+                    int threads);
+    // Draws labels (black) into a linear RGB image; a missing font draws nothing.
+    void (*drawLabels)(Image& img, const std::vector<TextLabel>& labels);
+};
+
+// The plugin, opened on first use: an error naming the file tried when it
+// cannot be loaded.
+Result<const OiioCodec*> oiioCodec();
+
+}  // namespace ibl::detail
+
+extern "C" const ibl::detail::OiioCodec* ibl_oiio_codec();
