@@ -11,21 +11,23 @@ n=${3:-15}
 [ -x "$ibl" ] || { echo "no ibl binary at $ibl"; exit 1; }
 [ -s "$src" ] || { echo "no input $src"; exit 1; }
 
-# best LABEL CMD...: the fastest of n wall times (ms) and that run's minor faults.
+# best LABEL CMD...: the fastest of n wall times (bash's time, ms) and the
+# minor page faults of one run (/usr/bin/time, measured apart: its own fork
+# would count in the wall time).
 best() {
     local label=$1; shift
-    local bestms="" bestflt=0
+    local bestms="" TIMEFORMAT=%R
     for _ in $(seq "$n"); do
-        local t0 t1 ms flt
-        t0=$(date +%s%N)
-        /usr/bin/time -f "%R" -o /tmp/ibl_startup.$$ "$@" >/dev/null 2>&1 || true
-        t1=$(date +%s%N)
-        ms=$(( (t1 - t0) / 1000 ))
-        flt=$(tail -1 /tmp/ibl_startup.$$)
-        if [ -z "$bestms" ] || [ "$ms" -lt "$bestms" ]; then bestms=$ms; bestflt=$flt; fi
+        local s
+        s=$( { time "$@" >/dev/null 2>&1; } 2>&1 ) || true
+        local ms
+        ms=$(awk -v s="$s" 'BEGIN { printf "%d", s * 1000000 }')
+        if [ -z "$bestms" ] || [ "$ms" -lt "$bestms" ]; then bestms=$ms; fi
     done
-    rm -f /tmp/ibl_startup.$$
-    printf '  %-34s %8.1f ms  %6d page faults\n' "$label" "$(awk "BEGIN{print $bestms/1000}")" "$bestflt"
+    local flt
+    /usr/bin/time -f "%R" -o /tmp/ibl_startup.$$ "$@" >/dev/null 2>&1 || true
+    flt=$(tail -1 /tmp/ibl_startup.$$); rm -f /tmp/ibl_startup.$$
+    printf '  %-34s %8.1f ms  %6d page faults\n' "$label" "$(awk "BEGIN{print $bestms/1000}")" "$flt"
     eval "ms_${label//[^a-z]/_}=$bestms"
 }
 
