@@ -139,8 +139,12 @@ RowStats statsRow(const Image& img, const LayoutMap& map, int j) {
     r.min.fill(std::numeric_limits<double>::infinity());
     r.max.fill(-std::numeric_limits<double>::infinity());
     r.minPositiveLum = std::numeric_limits<double>::infinity();
+    // A latlong row shares one solid angle (computed once: sin per texel was
+    // a fifth of `ibl info`'s time).
+    const bool byRow = map.layout() == Layout::latlong;
+    const double rowSr = byRow ? map.texelSolidAngle(0, j) : 0.0;
     for (int i = 0; i < img.width; ++i) {
-        double sr = map.texelSolidAngle(i, j);
+        const double sr = byRow ? rowSr : map.texelSolidAngle(i, j);
         const float* p = img.at(i, j);
         if (!(sr > 0.0) || !finiteRgb(p)) continue;
         r.any = true;
