@@ -55,33 +55,50 @@ void BM_Convert(benchmark::State& state, Layout to, long long n, int threads) {
 }
 BENCHMARK_CAPTURE(BM_Convert, latlong4k_to_vstrip1024_1thread, Layout::vstrip, 1024, 1)
     ->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_Convert, latlong4k_to_vstrip1024, Layout::vstrip, 1024, 0)
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_Convert, latlong4k_to_vstrip128, Layout::vstrip, 128, 0)
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_Convert, latlong4k_to_vstrip32, Layout::vstrip, 32, 0)
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_Convert, latlong4k_to_latlong256, Layout::latlong, 256, 0)
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_Convert, latlong4k_to_octahedral512, Layout::octahedral, 512, 0)
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_Convert, latlong4k_to_sphere512, Layout::sphere, 512, 0)
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
+// Every output layout at three sizes from the 4096 x 2048 source: the size
+// of the same resolution (1024 faces, 4096 wide), a quarter of it and a
+// sixteenth (per axis).
+#define IBL_CONVERT_SIZES(name, layout, n)                                                                    \
+    BENCHMARK_CAPTURE(BM_Convert, latlong4k_to_##name##_full, layout, n, 0)->Unit(benchmark::kMillisecond)->UseRealTime(); \
+    BENCHMARK_CAPTURE(BM_Convert, latlong4k_to_##name##_quarter, layout, n / 4, 0)                           \
+        ->Unit(benchmark::kMillisecond)->UseRealTime();                                                       \
+    BENCHMARK_CAPTURE(BM_Convert, latlong4k_to_##name##_sixteenth, layout, n / 16, 0)                        \
+        ->Unit(benchmark::kMillisecond)->UseRealTime();
+IBL_CONVERT_SIZES(vstrip, Layout::vstrip, 1024)
+IBL_CONVERT_SIZES(hcross, Layout::hcross, 1024)
+IBL_CONVERT_SIZES(latlong, Layout::latlong, 4096)
+IBL_CONVERT_SIZES(octahedral, Layout::octahedral, 2048)
+IBL_CONVERT_SIZES(sphere, Layout::sphere, 2048)
+IBL_CONVERT_SIZES(angular, Layout::angular, 2048)
+IBL_CONVERT_SIZES(paraboloid, Layout::paraboloid, 4096)
+#undef IBL_CONVERT_SIZES
 
-// Prints the ratio of the main conversion to the memcpy baseline.
+// Prints each conversion's time over a memcpy of its own bytes (source +
+// output), at the bandwidth the baseline measured in the same run, against
+// the goals: 10x, and 5x for outputs of a quarter of the source's
+// resolution or less.
 class RatioReporter : public benchmark::ConsoleReporter {
 public:
     void ReportRuns(const std::vector<Run>& runs) override {
         ConsoleReporter::ReportRuns(runs);
         for (const Run& r : runs) {
-            double t = r.GetAdjustedRealTime();
+            double t = r.GetAdjustedRealTime();  // ms (Unit above)
             const std::string name = r.benchmark_name();
-            if (name.rfind("BM_MemcpyBaseline", 0) == 0) memcpyMs_ = t;
+            if (name.rfind("BM_MemcpyBaseline", 0) == 0) {
+                memcpyMs_ = t;
+                bytesPerMs_ = r.counters.count("bytes_per_second") ? r.counters.at("bytes_per_second") / 1e3 : 0.0;
+            }
             if (name.rfind("BM_ShMemcpyBaseline1k", 0) == 0) shMemcpyMs_ = t;
-            if (name.find("latlong4k_to_vstrip1024") != std::string::npos && memcpyMs_ > 0)
-                std::printf("  -> %s is %.1fx the memcpy of the same bytes (%.2f ms)\n", name.c_str(),
-                            t / memcpyMs_, memcpyMs_);
-            // the benchmarks run in milliseconds (Unit above)
+            if (name.rfind("BM_Convert/", 0) == 0 && bytesPerMs_ > 0 && r.counters.count("bytes_per_second")) {
+                // SetBytesProcessed gave the case's own bytes per iteration
+                const double bytes = r.counters.at("bytes_per_second") * t / 1e3;
+                const double ratio = t / (bytes / bytesPerMs_);
+                const bool small = name.find("quarter") != std::string::npos || name.find("sixteenth") != std::string::npos ||
+                                   name.find("vstrip128") != std::string::npos || name.find("vstrip32") != std::string::npos;
+                const double goal = small ? 5.0 : 10.0;
+                std::printf("  -> %-52s %6.1fx the memcpy of its source + output (goal %.0fx: %s)\n", name.c_str(), ratio,
+                            goal, ratio <= goal ? "met" : "NOT met");
+            }
             if (name.find("BM_ShProject/latlong1024x512_order2") != std::string::npos && shMemcpyMs_ > 0)
                 std::printf("  -> %s: %.2f ms (target < 5 ms: %s), %.1fx the memcpy of the probe (%.3f ms)\n",
                             name.c_str(), t, t < 5.0 ? "met" : "NOT met", t / shMemcpyMs_, shMemcpyMs_);
@@ -89,7 +106,7 @@ public:
     }
 
 private:
-    double memcpyMs_ = 0, shMemcpyMs_ = 0;
+    double memcpyMs_ = 0, shMemcpyMs_ = 0, bytesPerMs_ = 0;
 };
 
 }  // namespace

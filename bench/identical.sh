@@ -15,9 +15,13 @@ rm -rf "$dir"; mkdir -p "$dir/old" "$dir/new"
 
 jobs() {  # jobs IBL OUT: every command, outputs into OUT
     local ibl=$1 o=$2
-    for to in latlong vstrip hstrip hcross vcross sphere angular octahedral paraboloid; do
+    # (--size 128: every layout by the gather path; the latlong at 256, as a
+    # 128 latlong is an 8x downsample of the 1024 probe, which splats:
+    # convert_splat.h, its own tests in test_convert.cpp)
+    for to in vstrip hstrip hcross vcross sphere angular octahedral paraboloid; do
         "$ibl" convert "$src" "$o/conv_$to.exr" --to "$to" --size 128 --quiet
     done
+    "$ibl" convert "$src" "$o/conv_latlong.exr" --to latlong --size 256 --quiet
     "$ibl" convert "$src" "$o/face_%s.exr" --to faces --size 64 --quiet
     "$ibl" convert "$src" "$o/conv_half.exr" --to vstrip --size 64 --format exr-half --quiet
     "$ibl" convert "$src" "$o/conv.hdr" --to latlong --size 256 --quiet

@@ -20,7 +20,7 @@ target_include_directories(ibl_core
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(ibl_core PRIVATE ${IBL_WARNINGS})
 target_link_libraries(ibl_core PUBLIC glm::glm PRIVATE TBB::tbb)
-set_target_properties(ibl_core PROPERTIES PUBLIC_HEADER "${IBL_PUBLIC_HEADERS}" VERSION ${PROJECT_VERSION})
+set_target_properties(ibl_core PROPERTIES EXPORT_NAME core PUBLIC_HEADER "${IBL_PUBLIC_HEADERS}" VERSION ${PROJECT_VERSION})
 
 # The OpenImageIO plugin: a module opened with dlopen, never linked. It
 # takes ibl::core's stateless helpers (Image, layout names) as a copy of its
@@ -47,7 +47,7 @@ target_compile_definitions(ibl_io PRIVATE
   IBL_OIIO_PLUGIN_BUILD_PATH="$<TARGET_FILE:ibl_oiio>"
   IBL_OIIO_PLUGIN_INSTALL_PATH="${CMAKE_INSTALL_FULL_LIBDIR}/ibl/$<TARGET_FILE_NAME:ibl_oiio>")
 add_dependencies(ibl_io ibl_oiio)
-set_target_properties(ibl_io PROPERTIES PUBLIC_HEADER "${IBL_IO_PUBLIC_HEADERS}" VERSION ${PROJECT_VERSION})
+set_target_properties(ibl_io PROPERTIES EXPORT_NAME io PUBLIC_HEADER "${IBL_IO_PUBLIC_HEADERS}" VERSION ${PROJECT_VERSION})
 
 add_library(ibl INTERFACE)
 add_library(ibl::ibl ALIAS ibl)

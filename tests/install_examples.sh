@@ -18,6 +18,6 @@ test -x "$scratch/prefix/bin/ibl"
 # The installed ibl: EXR with no OpenImageIO; PNG through the installed plugin.
 test -s "$scratch/prefix/lib/ibl/libibl_oiio.so" || test -n "$(find "$scratch/prefix" -name libibl_oiio.so)"
 if ldd "$scratch/prefix/bin/ibl" | grep OpenImageIO; then echo "the installed ibl links OpenImageIO"; exit 1; fi
-"$scratch/prefix/bin/ibl" convert "$scratch/forest_cube.exr" "$scratch/forest_cube.png" --quiet
+"$scratch/prefix/bin/ibl" convert "$scratch/forest_cube.exr" "$scratch/forest_cube.png" --to vstrip --quiet
 test -s "$scratch/forest_cube.png"
 echo "install + examples: ok"

@@ -262,6 +262,62 @@ TEST(Convert, AppliesWorldFromFile) {
     EXPECT_NEAR(want.x, d.z, 1e-12);  // Ry(90) takes +Z to +X
 }
 
+// Strong downsampling (8x and more per axis, convert_splat.h) of a latlong
+// to a latlong a power of two smaller: every source texel lies in one output
+// texel, so each output texel is exactly the solid-angle-weighted mean of its
+// block of source texels (computed here directly, in double). Random texels
+// with a few hot ones (a sun in one texel), at 8x, 16x (level 0) and 64x
+// (pyramid level 2).
+TEST(Convert, StrongDownsampleOfNestedLatlongIsTheBlockMean) {
+    const int W = 1024, H = 512;
+    Image src(W, H, 3);
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    for (float& v : src.pixels) v = u(rng);
+    for (int k = 0; k < 20; ++k) src.at(int(u(rng) * W), int(u(rng) * H))[1] = 3e4f;
+    const LayoutMap sm(Layout::latlong, W, H);
+    for (int n : {128, 64, 16}) {
+        auto out = convert(src, Layout::latlong, Layout::latlong, n);
+        ASSERT_TRUE(out.ok()) << out.error().message;
+        const int f = W / n;
+        double worst = 0;
+        for (int j = 0; j < out->height; ++j)
+            for (int i = 0; i < out->width; ++i)
+                for (int c = 0; c < 3; ++c) {
+                    double sum = 0, wsum = 0;
+                    for (int b = j * f; b < (j + 1) * f; ++b)
+                        for (int a = i * f; a < (i + 1) * f; ++a) {
+                            const double sr = sm.texelSolidAngle(a, b);
+                            sum += sr * src.at(a, b)[c];
+                            wsum += sr;
+                        }
+                    const double want = sum / wsum;
+                    worst = std::max(worst, std::fabs(out->at(i, j)[c] - want) / want);
+                }
+        std::printf("  latlong %d -> %d: worst relative error against the block mean %.2e\n", W, n, worst);
+        EXPECT_LT(worst, 1e-5) << n;
+    }
+}
+
+// The splatting path's sums are cut into bands fixed by the sizes: the same
+// bits for any thread count.
+TEST(Convert, StrongDownsampleIsTheSameForAnyThreadCount) {
+    auto f = [](const dvec3& w, double* v) {
+        v[0] = 1 + w.x, v[1] = 1 + w.y * w.z, v[2] = glm::dot(w, dvec3(0, 1, 0)) > 0.999 ? 500.0 : 0.5;
+    };
+    Image src = make(Layout::latlong, 1024, f);
+    for (Layout to : {Layout::vstrip, Layout::latlong, Layout::octahedral}) {
+        ConvertOptions one, all;
+        one.exec.threads = 1;
+        all.exec.threads = 0;
+        const long long n = isCubeLayout(to) ? 16 : 64;
+        auto a = convert(src, Layout::latlong, to, n, one), b = convert(src, Layout::latlong, to, n, all);
+        ASSERT_TRUE(a.ok() && b.ok());
+        ASSERT_EQ(a->pixels.size(), b->pixels.size());
+        EXPECT_EQ(std::memcmp(a->pixels.data(), b->pixels.data(), a->pixels.size() * sizeof(float)), 0) << layoutName(to);
+    }
+}
+
 // Tiny outputs keep the energy of a probe with a hot texel: a 1x1
 // octahedral, a 1-texel cube face, a 2x1 latlong.
 TEST(Convert, TinyOutputsKeepEnergy) {

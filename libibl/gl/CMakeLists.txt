@@ -25,7 +25,7 @@ target_compile_options(ibl_gl PRIVATE ${IBL_WARNINGS})
 # its headers come from libosmesa6-dev.
 target_link_libraries(ibl_gl PUBLIC ibl::ibl ibl::scene PRIVATE TBB::tbb ${CMAKE_DL_LIBS})
 target_include_directories(ibl_gl PRIVATE ${OSMESA_INCLUDE_DIRS})
-set_target_properties(ibl_gl PROPERTIES PUBLIC_HEADER "${IBL_GL_PUBLIC_HEADERS}" VERSION ${PROJECT_VERSION})
+set_target_properties(ibl_gl PROPERTIES EXPORT_NAME gl PUBLIC_HEADER "${IBL_GL_PUBLIC_HEADERS}" VERSION ${PROJECT_VERSION})
 install(TARGETS ibl_gl EXPORT iblTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}

@@ -13,7 +13,7 @@ target_include_directories(ibl_reference
          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_options(ibl_reference PRIVATE ${IBL_WARNINGS})
 target_link_libraries(ibl_reference PUBLIC ibl::scene ibl::ibl glm::glm PRIVATE embree TBB::tbb)
-set_target_properties(ibl_reference PROPERTIES OUTPUT_NAME ibl_reference PUBLIC_HEADER "${IBL_REF_PUBLIC_HEADERS}"
+set_target_properties(ibl_reference PROPERTIES EXPORT_NAME reference OUTPUT_NAME ibl_reference PUBLIC_HEADER "${IBL_REF_PUBLIC_HEADERS}"
   VERSION ${PROJECT_VERSION})
 install(TARGETS ibl_reference EXPORT iblTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

@@ -18,7 +18,7 @@ target_compile_options(ibl_scene PRIVATE ${IBL_WARNINGS})
 target_link_libraries(ibl_scene
   PUBLIC ibl::ibl glm::glm
   PRIVATE TinyGLTF::TinyGLTF tinyobjloader::tinyobjloader nlohmann_json::nlohmann_json TBB::tbb)
-set_target_properties(ibl_scene PROPERTIES OUTPUT_NAME ibl_scene PUBLIC_HEADER "${IBL_SCENE_PUBLIC_HEADERS}"
+set_target_properties(ibl_scene PROPERTIES EXPORT_NAME scene OUTPUT_NAME ibl_scene PUBLIC_HEADER "${IBL_SCENE_PUBLIC_HEADERS}"
   VERSION ${PROJECT_VERSION})
 install(TARGETS ibl_scene EXPORT iblTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "ibl/convert.h"
+#include "convert_splat.h"
 #include "ibl/memory.h"
 #include "maps.h"
 #include "parallel.h"
@@ -491,9 +492,10 @@ void convertTexel(const std::vector<Sampler>& levels, const TexelJob& job, const
 // (bands of kTile rows across threads): a tile's source footprint is
 // compact, so taps hit the cache even where output rows sweep across source
 // rows (cube faces over a latlong's poles). cost: inner iterations per texel.
+// `only` (when given): the texels to convert (1), the others left as they are.
 template <class Sampler, class Centres>
 void convertTiles(const std::vector<Sampler>& levels, const TexelJob& job, const Centres& centres, Layout to,
-                  double cost, const ExecOptions& exec, Image& dst) {
+                  double cost, const ExecOptions& exec, Image& dst, const std::vector<std::uint8_t>* only = nullptr) {
     constexpr int kTile = 16;
     const int outC = dst.channels;
     const int bands = (dst.height + kTile - 1) / kTile;
@@ -506,11 +508,14 @@ void convertTiles(const std::vector<Sampler>& levels, const TexelJob& job, const
                     // Two passes over the row: all centres first (the inverse
                     // maps back to back), then the taps (their loads overlap):
                     // 1.3x faster than texel by texel.
+                    const std::uint8_t* mask = only ? only->data() + std::size_t(j) * dst.width : nullptr;
                     TexelCentre<Sampler> tc[kTile];
-                    for (int i = i0; i < i1; ++i) findCentre(levels[0], job, centres, i, j, tc[i - i0]);
+                    for (int i = i0; i < i1; ++i)
+                        if (!mask || mask[i]) findCentre(levels[0], job, centres, i, j, tc[i - i0]);
                     float* row = dst.row(j);
                     for (int i = i0; i < i1; ++i)
-                        convertTexel<Sampler, Centres>(levels, job, centres, tc[i - i0], to, i, j, row + i * outC, outC);
+                        if (!mask || mask[i])
+                            convertTexel<Sampler, Centres>(levels, job, centres, tc[i - i0], to, i, j, row + i * outC, outC);
                 }
             }
         }
@@ -651,20 +656,51 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
                  opt.singleTap,
                  opt.smoothSingleTap};
     double linearRatio = std::sqrt(double(src.pixelCount()) / double(dst.pixelCount()));
+    // Strong downsampling: splatted from the pyramid level of texels 1/16 to
+    // 1/32 of the output's (convert_splat.h); the texels the splat flags are
+    // gathered below.
+    const bool splat = linearRatio >= kSplatMinRatio && splatPairSupported(from, to);
+    const int splatLevel =
+        splat ? std::max(0, static_cast<int>(std::floor(std::log2(linearRatio / kSplatLevelRatio)))) : 0;
+    std::vector<std::uint8_t> gather;
     withSampler(src, from, [&](const auto& s0) {
         using S = std::decay_t<decltype(s0)>;
         // Pyramid levels only as deep as some output texel needs (none for
         // upsampling or mild downsampling: no extra memory then).
-        Pyramid pyr = buildPyramid(src, from, estimateMaxLevel(s0, job, to), opt.exec);
+        Pyramid pyr = buildPyramid(src, from, std::max(estimateMaxLevel(s0, job, to), splatLevel), opt.exec);
+        if (splat) {
+            const SplatSums sums = splatTexels(pyr.level(std::min(splatLevel, pyr.levels() - 1)), from, to, dst.width,
+                                               dst.height, opt.worldFromFile, opt.exec);
+            gather.assign(dst.pixelCount(), 0);
+            const bool disc = isDiscLayout(to);
+            for (int j = 0; j < dst.height; ++j)
+                for (int i = 0; i < dst.width; ++i) {
+                    float* out = dst.at(i, j);
+                    const double sr = dm.texelSolidAngle(i, j);
+                    const double* q = sums.at(i, j);
+                    if (!(sr > 0.0)) {
+                        for (int c = 0; c < dst.channels; ++c) out[c] = 0.0f;
+                    } else if ((disc && straddlesRim(to, dst.height, i, j)) || q[4] > 0.0 || q[3] < 0.75 * sr) {
+                        gather[std::size_t(j) * dst.width + i] = 1;
+                    } else {
+                        for (int c = 0; c < 3; ++c) out[c] = static_cast<float>(q[c] / q[3]);
+                        if (dst.channels == 4) out[3] = 1.0f;
+                    }
+                }
+        }
         std::vector<S> levels;
         for (int k = 0; k < pyr.levels(); ++k) levels.emplace_back(pyr.level(k), from);
         double cost = std::min(double(kLevelRatio * kLevelRatio * 4), linearRatio * linearRatio * 4) + 1;
+        ExecOptions gatherExec = opt.exec;
+        if (splat) gatherExec.progress = nullptr;  // the splat reported (the flagged texels are few)
+        const std::vector<std::uint8_t>* only = splat ? &gather : nullptr;
         // texel centres: cube layouts straight from the face table, others through LayoutMap
         if (isCubeLayout(to))
-            convertTiles(levels, job, CubeCentres(to, dst.width, dst.height), to, cost, opt.exec, dst);
+            convertTiles(levels, job, CubeCentres(to, dst.width, dst.height), to, cost, gatherExec, dst, only);
         else
-            convertTiles(levels, job, MapCentres{&dm, to}, to, cost, opt.exec, dst);
+            convertTiles(levels, job, MapCentres{&dm, to}, to, cost, gatherExec, dst, only);
     });
+    if (splat && opt.exec.progress) opt.exec.progress(1.0);
     return okStatus();
 }
 

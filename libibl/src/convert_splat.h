@@ -1,0 +1,83 @@
+// Strong downsampling by splatting (convert.cpp): the source is read once,
+// each source texel adding its radiance times its solid angle to the output
+// texels its footprint overlaps, instead of every output texel gathering a
+// grid of sub-samples (whose count grows with the output texel's area in
+// source texels).
+//
+// The estimate. An output texel T averages L over its solid angle:
+//     L_T = integral_T L dOmega / Omega_T.
+// With the source piecewise constant over its texels s (value L_s, solid
+// angle Omega_s), integral_T L dOmega = sum_s L_s |s n T|. The overlap
+// |s n T| is taken separably in T's image coordinates: s's footprint there
+// is a box of half-widths (hx, hy) around the image position of its centre
+// (hx = r_s / (2 l_x), r_s = sqrt(Omega_s) the source texel's angular size,
+// l_x the output texel's angular extent along x; latlong outputs use their
+// exact anisotropic extents 2 pi sin(theta) / W and pi / H, other layouts
+// the isotropic sqrt(Omega_T)), cut by T's edges into the fractions that
+// fall into T and into its neighbours. The sum is normalised by the same
+// weights (sum_s w_s), so a constant stays exact and energy is kept to the
+// footprint approximation. Latlong to latlong (no rotation) uses the source
+// texel's own anisotropic extents, aligned with the output's: nested grids
+// (a power of two apart) put every footprint in one texel, and the result
+// is the exact area average.
+// The error is that of the box footprint at T's boundary: second order in
+// r_s / l (a source texel straddling an edge is split by the distance of its
+// centre to the edge), so the source is read at the pyramid level whose
+// texels are 1/16 to 1/32 of the output texel (pyramid levels are exact
+// nested solid-angle means). A sun keeps its energy whatever its size: it
+// is never split among taps.
+//
+// What it cannot do is flagged for the caller's gather path: an output
+// texel a footprint wider than half the texel lands in (hx or hy > 1/2, the
+// downsampling is not strong there), one whose weights sum to less than 3/4
+// of its solid angle (rim slivers of disc layouts, seams), and by the
+// caller every rim texel of a disc layout.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "ibl/exec.h"
+#include "ibl/image.h"
+#include "ibl/layout.h"
+#include "ibl/orient.h"
+
+namespace ibl::detail {
+
+struct SplatSums {
+    int width = 0, height = 0;
+    // Per output texel: sum of w L (r, g, b), sum of w (sr), and the count of
+    // footprints too wide for the estimate (> 0: the texel must be gathered).
+    std::vector<double> sums;
+    static constexpr int kStride = 5;
+    const double* at(int i, int j) const { return sums.data() + (std::size_t(j) * width + i) * kStride; }
+};
+
+// The output grid's linear resolution over the source's at which splatting
+// is used: the output has at most 1 / kSplatMinRatio of the source's texels
+// per axis. Below 16 the source is splatted at level 0 with fewer than 16
+// texels per output texel, and the footprint model's boundary error grows
+// as 1 / ratio: at 5.7 (4096 latlong to a 512 octahedral) a sun's energy
+// moved by 0.11%, at 8 and above within 0.08% (Convert.EnergyKeptWithRealSizeSun).
+inline constexpr double kSplatMinRatio = 8.0;
+// Source pyramid level: the deepest whose texels stay at most
+// 1 / kSplatLevelRatio of the output texel (linear). At 16 a checker of
+// one-texel cells at that level stays within 1% of its contrast (4: 7%).
+inline constexpr double kSplatLevelRatio = 16.0;
+// Layouts whose texels the footprint model describes: a source of near-
+// isotropic texels (latlong, cube layouts) into an output whose texels are
+// near-isotropic or latlong (its anisotropy is modelled). Disc layouts
+// (sphere, angular, paraboloid) stretch their texels without bound towards
+// the rim, and octahedral sources fold: gathered instead.
+inline bool splatPairSupported(Layout from, Layout to) {
+    const bool src = from == Layout::latlong || isCubeLayout(from);
+    const bool dst = to == Layout::latlong || to == Layout::octahedral || isCubeLayout(to);
+    return src && dst;
+}
+
+// Splats every texel with data of `level` (a source of layout `from`, or one
+// of its pyramid levels) into a W x H grid of layout `to`. worldFromFile
+// takes the source's directions to the output's.
+SplatSums splatTexels(const Image& level, Layout from, Layout to, int W, int H, const dmat3& worldFromFile,
+                      const ExecOptions& exec);
+
+}  // namespace ibl::detail
