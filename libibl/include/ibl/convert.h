@@ -22,6 +22,15 @@
 //     mean are redone at the true source texel size (bounded budget).
 //   * Strong downsampling reads a source pyramid level (exact solid-angle
 //     2 x 2 averages) whose texels are ~1/16 of the output texel.
+//   * From 8x per axis (a latlong or cube source into a latlong, cube or
+//     octahedral output) the texels are splatted instead of gathered: each
+//     texel of that pyramid level adds its radiance times its solid angle to
+//     the output texels its footprint (a box of its angular size) overlaps,
+//     the sum normalised by the same weights. One pass over the level, and
+//     for nested grids (latlong to latlong a power of two smaller) the exact
+//     block mean. Texels the splat cannot estimate (a footprint wider than
+//     half the texel, rim slivers, low coverage) are gathered as above.
+//     Details and error: libibl/src/convert_splat.h.
 #pragma once
 #include "ibl/error.h"
 #include "ibl/exec.h"
