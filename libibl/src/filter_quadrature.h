@@ -1,6 +1,8 @@
 // Private: the quadrature of the prefilters (filter_quadrature.cpp), exhaustive (reference)
 // and over a pyramid level restricted to the kernel's support (fast). See
 // ibl/filter.h; the split GGX path is in filter_fast.h / filter_split.cpp.
+// The measured errors and times of each part, and of the alternatives to
+// its constants: docs/filtering.md.
 //
 // Fast path, the level rule. Level k of the source pyramid (sampler.h) is the
 // exact solid-angle box average of level 0, so it holds the same energy, and
@@ -12,15 +14,13 @@
 // lobe's curvature term, i.e. a relative error well under 1e-3 on smooth
 // probes; a light inside a texel is placed at its luminance centroid (see
 // LevelCache). (s/7 rather than s/8: the levels halve, and at GGX 0.75 the
-// s/8 rule fell just short of the next level; the chain's level 3 went from
-// 0.033 s to 0.008 s, rms 0.06% -> 0.10% on forest, 0.16% -> 0.24% studio.)
+// s/8 rule falls just short of the next level.)
 //
 // Cost. Texels are stored per level in structure-of-arrays (double), sorted
 // into cells and each cell into 2 x 2 sub-cells with bounding cones (a ring
-// visits the sub-cells its annulus meets: 2.9x fewer texels than cells
-// alone); every weight runs four texels at a time (cellSumsSelect: GCC
-// vector extensions, an AVX2 and a baseline clone; phong and gauss through
-// simd_math.h's exp and log).
+// visits the sub-cells its annulus meets); every weight runs four texels at
+// a time (cellSumsSelect: GCC vector extensions, an AVX2 and a baseline
+// clone; phong and gauss through simd_math.h's exp and log).
 // Support: texels whose weight is under supportCutoff (1e-6) of the peak are
 // skipped; they hold under 1e-6 * (4 pi / lobe solid angle) of the weight.
 //
@@ -33,14 +33,10 @@
 // theta / 8, up to the support angle. The rings partition the sphere
 // exactly (Ring: each boundary is tested at the coarser level's nodes) and
 // coarse texels are evaluated at their luminance centroids (LevelCache).
-// (First ring to 4 s: the same error on the Blender probes at 2.2x the
-// time for phong 64, 1.6x for ggx 0.3.) Each ring costs ~ pi (2^2 - 1) 8^2 ~ 600 texels, against
-// (support / h0)^2 for one level (p = 0.25 from a 1024 x 512 latlong to a
-// 32^2 cube: 19 s -> 1.6 s, relative RMS on forest.exr 9e-4 -> 7e-4).
-// Measured on forest.exr (32^2 cube): rms 7e-4 (ggx 0.25), 2e-3 (ggx 0.5,
-// 1), 2.5e-4 (phong 64), 3.7e-4 (gauss 100). Each level is stored once,
-// sorted into cells (a grid on each face of the cube around the centre) with
-// their bounding cones; a ring visits only the cells its annulus meets.
+// Each ring costs ~ pi (2^2 - 1) 8^2 ~ 600 texels, against (support / h0)^2
+// for one level. Each level is stored once, sorted into cells (a grid on
+// each face of the cube around the centre) with their bounding cones; a
+// ring visits only the cells its annulus meets.
 //
 // Split (ggx; phong and gauss on large outputs, filter.cpp). The rings still cost ~600 texels an octave at every output
 // texel, though the parts of the lobe beyond a few widths vary with m only on
@@ -51,11 +47,10 @@
 // A band split at R has a filtered function that varies on the scale R, so
 // it is computed on a cube of texels R/6 and read bilinearly: the error of
 // interpolating a C1 function with a jump in its second derivative is
-// ~ (h/R)^2 / 8 times that jump, measured 3e-3 at forest p = 0.5 (R/4:
-// 7e-3). The core needs the fine source only out to 2 widths. Cost per
-// output texel: the core (~pi (2 s / (s/4))^2 = 200 texels) plus one
-// bilinear read per part; forest chain level 1 (p = 0.25, 128^2 cube):
-// 8.8 s -> 1.2 s CPU. Runs of 8 texels of a row share their candidate cells.
+// ~ (h/R)^2 / 8 times that jump. The core needs the fine source only out to
+// 2 widths. Cost per output texel: the core (~pi (2 s / (s/4))^2 = 200
+// texels) plus one bilinear read per part. Runs of 8 texels of a row share
+// their candidate cells.
 //
 // Stability: on the rings, phong and gauss weights are computed relative to
 // the texel nearest to m (log-domain difference), so e = 1e5 or k = 1e6 do
@@ -218,7 +213,7 @@ double supportCos(const FilterOptions& o);
 // texel: that ancestor's node), the very test that level's own texels pass
 // as its inner one. (Testing each texel's own node instead leaves a band
 // ~ half a coarse texel wide along every ring boundary counted twice or
-// not at all: a light on it was up to 30% off.) ancestorMargin: the most
+// not at all: a light on it comes out up to 30% off.) ancestorMargin: the most
 // an ancestor's node lies from its descendants' (for cell culling).
 struct Ring {
     const Level* level;

@@ -1,5 +1,7 @@
 // Prefiltered probes: Phong, spherical-Gaussian and GGX lobes, and Lambertian
 // irradiance (CONVENTIONS.md, "Integrals" and "Filtering and resampling").
+// The measured accuracy and speed of each path, and the reasons for its
+// constants: docs/filtering.md.
 //
 // Common principles
 //   * Directions are file directions of the source (no reorientation).
@@ -13,9 +15,7 @@
 //     (convert.h), the texel's area average, the zero-width limit, with
 //     every texel wider than half a source texel averaged on 4 sub-samples
 //     per source texel (ConvertOptions singleTap, smoothSingleTap,
-//     oversample; ggx 0.05 from a 1024 x 512 probe: 0.11-0.25% rms from
-//     the area average at 128^2 and 256^2, where convert's defaults gave
-//     2-5% and 8.9%); a chain's level 0, p = 0, is plain conversion with
+//     oversample); a chain's level 0, p = 0, is plain conversion with
 //     convert's defaults: see below.
 //   * fast: the quadrature over the coarsest source-pyramid level whose
 //     largest texel is <= levelFraction (1/7) of the kernel width out to 2
@@ -24,24 +24,19 @@
 //     of the peak (see libibl/src/filter_quadrature.h for the error argument). A coarse texel
 //     is evaluated at its luminance centroid (exact for a light that is one
 //     texel, a sun), and the rings partition the sphere exactly (each
-//     boundary tested at the coarser level's nodes). Measured with --report
-//     (1024 x 512 Blender probes -> 64^2 cube, 32 texels, bench/
-//     filter_accuracy.sh): rms 1e-4 to 3e-3 for phong 64, gauss 100, ggx
-//     0.3 / 0.6 / 1 and irradiance on all eight probes (studio, a light of
-//     63% of the luminance in 0.03 sr: 1.1e-3 to 3e-3).
+//     boundary tested at the coarser level's nodes).
 //     Level-0 texels >= 50x the mean luminance (at most 8192, not for disc
 //     layouts) are also kept as entries of their own on the coarse levels
 //     of this path, so a light inside a coarse texel, or straddling the
 //     horizon of a wide lobe (the kink of max(0, m.w)), is summed texel by
-//     texel (test_filter_ggx.cpp: 0.01-0.04% rms on a lamp 1.5e5x the sky).
+//     texel (test_filter_ggx.cpp).
 //   * fast ggx (the split path), when 2 widths R0 = 2 s (s = kernel width)
 //     is <= 0.7 rad (phong and gauss too on outputs of more than 6 x 64^2
 //     quadratures from probes whose texels are <= s/2, with grids of R/10
-//     and levels of R/8: phong 64 at 256^2 15 s -> 2 s; filter.cpp
-//     splitPaysForPhongGauss): W is split at the angles
-//     R_0 < R_1 = 2 R_0 < ... (R_k <= 0.7 rad) into parts that sum to W
-//     exactly. With T_R(c) = W(c) for c <= cos R and W's tangent in c above
-//     (C1, smooth on the scale R):
+//     and levels of R/8: filter.cpp splitPaysForPhongGauss): W is split at
+//     the angles R_0 < R_1 = 2 R_0 < ... (R_k <= 0.7 rad) into parts that
+//     sum to W exactly. With T_R(c) = W(c) for c <= cos R and W's tangent in
+//     c above (C1, smooth on the scale R):
 //       core   W - T_{R0}, zero beyond R0: at every output texel, over the
 //              level of texels <= s/3;
 //       band k T_{R(k-1)} - T_{Rk}, zero beyond R_k, and the tail T_{Rlast}
@@ -53,27 +48,12 @@
 //     With texel averages (w < 2 h), the core and the bands with R < 4 h
 //     are averaged over the S x S sub-texels; wider bands vary too little
 //     across a texel (~ (h / R)^2 / 24 of their curvature) and are taken at
-//     the centre. (Before bands could be summed at the output texels, such
-//     outputs took the rings: ggx 0.125 at 128^2, 12 s; now 1.0 s, rms
-//     5e-4 forest, 3.1e-3 studio, 2.1e-3 night.)
+//     the centre.
 //     S = (core + bands + tail numerators) / (the same denominators), so a
 //     constant stays exact. GGX support: the angle 2 theta_h beyond which
 //     the lobe holds < 1e-4 of its mass (tan theta_h = alpha sqrt(1e4 - 1)),
 //     at most the hemisphere (supportCutoff is for phong and gauss; the
 //     GGX tail beyond a 1e-6 peak cutoff holds 1e-3 of the lobe).
-//     Measured, forest.exr 1024 x 512 -> 5-level chain 256 -> 16 (--report,
-//     32 directions): p = 0.25 rms 2.3e-3 (max 6.1e-3), p = 0.5 3.2e-3
-//     (8.2e-3) split; p = 0.75 6e-4, p = 1 1.1e-3 rings; studio 6.2e-3 /
-//     5.6e-3, night 3.5e-3 / 5.9e-3, sunrise 2.6e-3 / 5.5e-3, interior
-//     2.8e-3 / 4.1e-3 at levels 1-2. p = 0.05 (forest 128 x 64 -> 460^2,
-//     every band at the output texels, 2 x 2 averages): 3.1e-3. With R0 up
-//     to 1 rad, p = 0.6 on a 64^2 cube
-//     was 1.5e-2 (forest) and 1.2e-2 (courtyard): hence 0.7 rad.
-//     Tried and dropped: filtered importance sampling (Krivanek-Colbert,
-//     cmgen's scheme: NDF samples with n = v = m, each read at pyramid
-//     level 1/2 log2(Omega_sample / Omega_texel) + b): on the same chain
-//     rms 8-13% at 128 samples, 1-2% at 1024 (b = 0), its footprint blur
-//     cannot reach 1% at a cost below the quadrature's.
 //   * Quadrature: sum over source texels s of L_s W(m, w_s) Omega_s with exact
 //     texel solid angles Omega_s, accumulated in double, divided by
 //     sum W(m, w_s) Omega_s (a constant probe is returned exactly). Irradiance
@@ -168,10 +148,9 @@ struct FilterOptions {
 // half width at half maximum of D in the reflected direction, ~1.29 alpha),
 // irradiance 1, chrome as gauss.
 double filterKernelWidthRad(const FilterOptions& opt);
-// The smallest Phong exponent the fast method is accurate for (--report rms
-// relative error at 16^2-32^2 from a linear / cap probe: e = 1 0.02% /
-// 0.12%, 0.5 0.09% / 0.7%, 0.1 0.75% / 5.7%, 1e-3 41%): a lobe that wide is
-// near a hemisphere step, which the support cone and rings resolve poorly.
+// The smallest Phong exponent the fast method is accurate for (the --report
+// errors below it: docs/filtering.md): a lobe that wide is near a
+// hemisphere step, which the support cone and rings resolve poorly.
 // The CLI refuses a smaller --exponent with the fast method (a mip chain's
 // own phong levels are not checked: docs/ known gaps).
 inline constexpr double kPhongFastMinExponent = 1.0;
@@ -253,8 +232,9 @@ Result<FilterResult> filterProbeMeasured(const Image& src, Layout from, Layout t
 //             cmgen versions used p = t, i.e. linear.)
 // Level 0 has p = 0 and is plain conversion with convert.h's default
 // sampling (what `ibl convert` writes), with either method; its --report
-// measures against the area average (16 x 16 here; forest -> 256^2: 8.9% rms:
-// near 1:1 the single bilinear tap of a texel is not its area average). The kernel parameter of level k > 0 (mipLevelOptions):
+// measures against the area average (16 x 16 here; near 1:1 the single
+// bilinear tap of a texel is not its area average: docs/filtering.md).
+// The kernel parameter of level k > 0 (mipLevelOptions):
 //   ggx    roughness p_k;
 //   phong  exponent e = 1 / w^2 and gauss sharpness k = 1 / w^2, with w =
 //          filterKernelWidthRad of GGX at p_k: the lobe of the same angular
@@ -302,11 +282,8 @@ Status filterReferenceAt(const Image& src, Layout from, const dvec3& m, const Fi
 // (filterKernelWidthRad), its texels evaluated at their luminance centroids
 // (filter_fast.h): each coarse texel holds its texels' exact integral, and
 // the kernel's variation across it is what this leaves, for 4^level times
-// fewer terms. Measured against every texel (relative RGB norm, 24 random
-// directions, forest and sunrise; ggx 0.3 and 0.6, gauss 100, phong 64,
-// chrome): f = 1/16 within 1.6e-3 (chrome on sunrise; ggx 0.6 2.7e-4 to
-// 7.1e-4; the narrower kernels stay on level 0 there), f = 1/8 within
-// 2.5e-3, f = 1/4 within 4.6e-3.
+// fewer terms (its error against every texel for f = 1/16, 1/8, 1/4:
+// docs/filtering.md).
 class FilterReference {
 public:
     static Result<FilterReference> create(const Image& src, Layout from, const FilterOptions& opt,
