@@ -13,11 +13,9 @@ endfunction()
 
 ibl_fuzz_target(fuzz_probe ${IBL_FUZZ_CLI_SOURCES})
 target_link_libraries(fuzz_probe PRIVATE ibl::ibl CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb)
-target_compile_definitions(fuzz_probe PRIVATE IBL_VERSION="${PROJECT_VERSION}")
 
 ibl_fuzz_target(fuzz_queries ${IBL_FUZZ_CLI_SOURCES})
 target_link_libraries(fuzz_queries PRIVATE ibl::ibl CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb)
-target_compile_definitions(fuzz_queries PRIVATE IBL_VERSION="${PROJECT_VERSION}")
 
 ibl_fuzz_target(fuzz_scene)
 target_link_libraries(fuzz_scene PRIVATE ibl::scene ibl::ibl)

@@ -15,7 +15,7 @@ if(IBL_BUILD_GL)
   target_link_libraries(ibl_tests PRIVATE ibl::gl PkgConfig::OSMESA)
 endif()
 target_compile_definitions(ibl_tests PRIVATE
-  IBL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  IBL_PROBE_MANIFEST="${PROJECT_SOURCE_DIR}/probes/manifest.json"
   IBL_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
 # (no dependency on ibl_cli: the unit tests never run the CLI, so the ASan
 # pass builds the library and the tests only; the CLI scripts below need it)

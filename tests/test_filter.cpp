@@ -147,11 +147,11 @@ double relRms(const Image& a, const Image& b, Layout l) {
     return std::sqrt(d2 / r2);
 }
 
-const char* kForest = "/usr/share/blender/datafiles/studiolights/world/forest.exr";
-
+// Forest at 256 x 128; an empty image when the test is skipped (probe missing).
 Image forestSource() {
-    EXPECT_TRUE(std::filesystem::exists(kForest)) << kForest;
-    auto loaded = readImage(kForest);
+    const std::string forest = test::probePath("forest");
+    if (forest.empty()) return Image();
+    auto loaded = readImage(forest);
     EXPECT_TRUE(loaded.ok()) << (loaded.ok() ? "" : loaded.error().message);
     if (!loaded.ok()) return Image();
     auto small = convert(loaded->image, Layout::latlong, Layout::latlong, 256);
@@ -165,6 +165,7 @@ Image forestSource() {
 // kernel is 1) within 0.5%.
 TEST(FilterForest, FastMatchesReference) {
     Image src = forestSource();
+    if (IsSkipped()) return;
     ASSERT_FALSE(src.empty());
     const double srcMean = test::energy(src, Layout::latlong) / (4 * kPi);
     const std::pair<FilterKernel, double> cases[] = {
@@ -195,6 +196,7 @@ TEST(FilterForest, FastMatchesReference) {
 // the probe's.
 TEST(FilterForest, PhongGaussSplitOnLargeOutputs) {
     Image src = forestSource();
+    if (IsSkipped()) return;
     ASSERT_FALSE(src.empty());
     const double srcMean = test::energy(src, Layout::latlong) / (4 * kPi);
     const std::pair<FilterKernel, double> cases[] = {{FilterKernel::phong, 64}, {FilterKernel::gauss, 100}};
@@ -222,6 +224,7 @@ TEST(FilterForest, PhongGaussSplitOnLargeOutputs) {
 // ~1e-5 relative, the discretisation of the cosine's integral.
 TEST(FilterReport, RmsAgreesWithIndependentMeasurement) {
     Image src = forestSource();
+    if (IsSkipped()) return;
     ASSERT_FALSE(src.empty());
     FilterOptions o = kernelOptions(FilterKernel::irradiance, 0, FilterMethod::fast);
     auto r = filterProbeMeasured(src, Layout::latlong, Layout::vstrip, 16, o, true, 32);

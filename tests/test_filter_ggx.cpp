@@ -19,9 +19,11 @@
 namespace ibl {
 namespace {
 
+// Forest reduced to a latlong of this width; an empty image when the test
+// is skipped (probe missing).
 Image forestAt(int width) {
-    const char* forest = "/usr/share/blender/datafiles/studiolights/world/forest.exr";
-    EXPECT_TRUE(std::filesystem::exists(forest)) << forest;
+    const std::string forest = test::probePath("forest");
+    if (forest.empty()) return Image();
     auto loaded = readImage(forest);
     EXPECT_TRUE(loaded.ok());
     if (!loaded.ok()) return Image();
@@ -51,6 +53,7 @@ TEST(FilterGgxFast, WithinOnePercentOfReference) {
                           {0.05, 128, 32, "convert"}};
     for (const Case& c : cases) {
         Image src = forestAt(c.sourceWidth);
+        if (IsSkipped()) return;
         ASSERT_FALSE(src.empty());
         FilterOptions o;
         o.kernel = FilterKernel::ggx;

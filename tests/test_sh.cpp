@@ -17,11 +17,14 @@
 
 #include "ibl/orient.h"
 #include "ibl/sh.h"
+#include "test_util.h"
 
 using namespace ibl;
 
 namespace {
 constexpr double kPi = std::numbers::pi;
+using test::gaussLegendre;
+using test::legendreP;
 
 dvec3 randomDirection(std::mt19937_64& rng) {
     std::uniform_real_distribution<double> u(-1.0, 1.0), p(0.0, 2.0 * kPi);
@@ -44,28 +47,6 @@ std::vector<double> band2(const Band2& c, const dvec3& w) {
             c.c2 * x * z, c.c22 * (x * x - y * y)};
 }
 
-// n-point Gauss-Legendre nodes and weights on [-1, 1] (Newton on P_n).
-void gaussLegendre(int n, std::vector<double>& x, std::vector<double>& wt) {
-    x.assign(n, 0.0);
-    wt.assign(n, 0.0);
-    for (int i = 0; i < n; ++i) {
-        double t = std::cos(kPi * (i + 0.75) / (n + 0.5)), dp = 1.0;
-        for (int it = 0; it < 100; ++it) {
-            double p0 = 1.0, p1 = t;
-            for (int k = 2; k <= n; ++k) {
-                double p2 = ((2.0 * k - 1.0) * t * p1 - (k - 1.0) * p0) / k;
-                p0 = p1;
-                p1 = p2;
-            }
-            dp = n * (t * p1 - p0) / (t * t - 1.0);
-            double dt = p1 / dp;
-            t -= dt;
-            if (std::fabs(dt) < 1e-16) break;
-        }
-        x[i] = t;
-        wt[i] = 2.0 / ((1.0 - t * t) * dp * dp);
-    }
-}
 }  // namespace
 
 TEST(SH, CountAndIndex) {
@@ -131,16 +112,8 @@ TEST(SH, ZonalMatchesLegendreToOrder32) {
     for (double z : {-0.97, -0.3, 0.0, 0.41, 0.999}) {
         double s = std::sqrt(1 - z * z);
         std::vector<double> y = shEvaluate(order, {s * 0.6, s * 0.8, z});
-        double p0 = 1.0, p1 = z;
-        for (int l = 0; l <= order; ++l) {
-            double pl = l == 0 ? 1.0 : p1;
-            EXPECT_NEAR(y[shIndex(l, 0)], std::sqrt((2.0 * l + 1) / (4 * kPi)) * pl, 1e-12) << "l=" << l;
-            if (l >= 1) {
-                double p2 = ((2.0 * l + 1) * z * p1 - l * p0) / (l + 1);
-                p0 = p1;
-                p1 = p2;
-            }
-        }
+        for (int l = 0; l <= order; ++l)
+            EXPECT_NEAR(y[shIndex(l, 0)], std::sqrt((2.0 * l + 1) / (4 * kPi)) * legendreP(l, z), 1e-12) << "l=" << l;
     }
 }
 
@@ -171,17 +144,6 @@ TEST(SH, LambertCoefficients) {
 // ---------------------------------------------------------------- zonal kernels
 
 namespace {
-double legendreP(int l, double t) {
-    double p0 = 1.0, p1 = t;
-    if (l == 0) return 1.0;
-    for (int k = 1; k < l; ++k) {
-        double p2 = ((2.0 * k + 1.0) * t * p1 - k * p0) / (k + 1.0);
-        p0 = p1;
-        p1 = p2;
-    }
-    return p1;
-}
-
 // 2 pi integral_a^b K(t) P_l(t) dt by 200-point Gauss-Legendre on each of
 // the given sub-intervals (a kernel peaked at t = 1 gets a short last piece).
 double funkHecke(const std::function<double(double)>& K, int l, const std::vector<double>& cuts) {

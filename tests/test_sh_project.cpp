@@ -261,21 +261,11 @@ TEST(SHIrradiance, CapApproachesClosedForm) {
     p.direction = glm::normalize(dvec3(0.2, 1.0, 0.3));
     Image img = synthAt(SynthKind::cap, p, Layout::latlong, 0, 512);
     const double t = p.halfAngleDeg * kPi / 180.0, mu = std::cos(t);
-    auto legendre = [](int l, double x) {
-        double p0 = 1.0, p1 = x;
-        if (l == 0) return 1.0;
-        for (int k = 1; k < l; ++k) {
-            double p2 = ((2.0 * k + 1.0) * x * p1 - k * p0) / (k + 1.0);
-            p0 = p1;
-            p1 = p2;
-        }
-        return p1;
-    };
     double prevErr = 1e30;
     for (int order : {2, 4, 8}) {
         double tail = 0.0;
         for (int l = order + 1; l <= 400; ++l)
-            tail += std::fabs(shLambertA(l)) / 2.0 * std::fabs(legendre(l - 1, mu) - legendre(l + 1, mu));
+            tail += std::fabs(shLambertA(l)) / 2.0 * std::fabs(test::legendreP(l - 1, mu) - test::legendreP(l + 1, mu));
         ShProjection s = project(img, Layout::latlong, order);
         double worst = 0.0;
         for (int n = 0; n < 400; ++n) {
@@ -373,13 +363,13 @@ TEST(SHWindow, AutoDeringsAStrongSun) {
 // worlds, with window none and auto. Prints the table; asserts only that
 // everything is finite and that auto's irradiance is non-negative.
 TEST(SHReport, RealProbes) {
-    const std::filesystem::path dir = "/usr/share/blender/datafiles/studiolights/world";
-    if (!std::filesystem::is_directory(dir)) GTEST_SKIP() << dir << " is not installed";
     std::vector<std::filesystem::path> files;
-    for (const auto& e : std::filesystem::directory_iterator(dir))
-        if (e.path().extension() == ".exr") files.push_back(e.path());
-    std::sort(files.begin(), files.end());
-    ASSERT_FALSE(files.empty()) << "no .exr in " << dir;
+    for (const test::ManifestProbe& p : test::manifestProbes()) {
+        const std::string path = test::probePath(p.name);
+        if (path.empty()) return;
+        files.push_back(path);
+    }
+    ASSERT_FALSE(files.empty()) << "no real probes in " << IBL_PROBE_MANIFEST;
     const int nDirs = 100, order = 2;
     std::printf("  %-16s %-9s %9s | %8s %8s %10s | %8s %8s %10s\n", "probe", "auto", "width", "rms%", "max%",
                 "minE", "rms%", "max%", "minE");

@@ -1,17 +1,117 @@
-// Shared helpers for the unit tests: analytic images built directly (not
-// through the code under test) and exact integrals.
+// Shared helpers for the unit tests: the real probes of probes/manifest.json,
+// analytic images built directly (not through the code under test), exact
+// integrals and the quadrature oracles (Legendre polynomials, Gauss-Legendre).
 #pragma once
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <functional>
 #include <numbers>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "ibl/image.h"
 #include "ibl/layout.h"
 
+#ifndef IBL_PROBE_MANIFEST  // tests/CMakeLists.txt defines it
+#define IBL_PROBE_MANIFEST "probes/manifest.json"
+#endif
+
 namespace ibl::test {
 
 inline constexpr double kPi = std::numbers::pi;
+
+// ---------------------------------------------------------------- real probes
+
+struct ManifestProbe {
+    std::string name, path;
+};
+
+// The "real" probes of probes/manifest.json, in its order (empty when the
+// manifest cannot be read).
+inline const std::vector<ManifestProbe>& manifestProbes() {
+    static const std::vector<ManifestProbe> probes = [] {
+        std::vector<ManifestProbe> out;
+        std::ifstream in(IBL_PROBE_MANIFEST);
+        if (!in) return out;
+        const nlohmann::json doc = nlohmann::json::parse(in, nullptr, false);
+        if (doc.is_discarded() || !doc.contains("real")) return out;
+        for (const auto& p : doc["real"]) out.push_back({p.value("name", ""), p.value("path", "")});
+        return out;
+    }();
+    return probes;
+}
+
+inline void skipMissingProbe(const std::string& path) {
+    GTEST_SKIP() << path << " is missing (`make setup` installs it: blender-data, probes/manifest.json)";
+}
+
+// The path of the real probe `name` ("forest", "sunrise", ...) from
+// probes/manifest.json. One policy for a missing file, in every test: the
+// test is skipped (GTEST_SKIP, naming the file and `make setup`) and "" is
+// returned, so the caller ends the test:
+//     const std::string forest = test::probePath("forest");
+//     if (forest.empty()) return;
+// (after a helper that calls it: `if (IsSkipped()) return;`). A name the
+// manifest does not list is a test failure, also returning "".
+inline std::string probePath(std::string_view name) {
+    for (const ManifestProbe& p : manifestProbes())
+        if (p.name == name) {
+            if (std::filesystem::exists(p.path)) return p.path;
+            skipMissingProbe(p.path);
+            return {};
+        }
+    ADD_FAILURE() << "probe '" << name << "' is not listed in " << IBL_PROBE_MANIFEST;
+    return {};
+}
+
+// ---------------------------------------------------------------- quadrature oracles
+
+// The Legendre polynomial P_l(t) by the three-term recurrence
+// (k + 1) P_{k+1} = (2k + 1) t P_k - k P_{k-1}.
+inline double legendreP(int l, double t) {
+    double p0 = 1.0, p1 = t;
+    if (l == 0) return 1.0;
+    for (int k = 1; k < l; ++k) {
+        double p2 = ((2.0 * k + 1.0) * t * p1 - k * p0) / (k + 1.0);
+        p0 = p1;
+        p1 = p2;
+    }
+    return p1;
+}
+
+// n-point Gauss-Legendre nodes and weights on [-1, 1] (Newton on P_n, with
+// P_n' = n (t P_n - P_{n-1}) / (t^2 - 1); weights 2 / ((1 - t^2) P_n'^2)).
+inline void gaussLegendre(int n, std::vector<double>& x, std::vector<double>& wt) {
+    x.assign(n, 0.0);
+    wt.assign(n, 0.0);
+    for (int i = 0; i < n; ++i) {
+        double t = std::cos(kPi * (i + 0.75) / (n + 0.5)), dp = 1.0;
+        for (int it = 0; it < 100; ++it) {
+            double p0 = 1.0, p1 = t;
+            for (int k = 2; k <= n; ++k) {
+                double p2 = ((2.0 * k - 1.0) * t * p1 - (k - 1.0) * p0) / k;
+                p0 = p1;
+                p1 = p2;
+            }
+            dp = n * (t * p1 - p0) / (t * t - 1.0);
+            double dt = p1 / dp;
+            t -= dt;
+            if (std::fabs(dt) < 1e-16) break;
+        }
+        x[i] = t;
+        wt[i] = 2.0 / ((1.0 - t * t) * dp * dp);
+    }
+}
+
+// ---------------------------------------------------------------- analytic images
 
 using RadianceFn = std::function<void(const dvec3&, double*)>;
 
