@@ -1,6 +1,6 @@
-// Helpers shared by the benches of `ibl bench` (cmd_bench.cpp: integrate;
-// cmd_bench_render.cpp: render): number formatting, files written to a
-// temporary name and renamed into place, and the gnuplot run.
+// Helpers shared by the benches of `ibl bench` (cmd_bench_integrate.cpp,
+// cmd_bench_render.cpp): number formatting, files written to a temporary
+// name and renamed into place, option lists (the gnuplot run: bench_plot.cpp).
 #include "bench_common.h"
 
 #include <algorithm>
@@ -62,48 +62,10 @@ void writeTextFile(const fs::path& dir, const std::string& name, const std::stri
     renameIntoPlace(tmp, dir / name);
 }
 
-std::string gpQuote(const std::string& s) {  // a gnuplot single-quoted string
-    std::string q = "'";
-    for (char c : s) q += c == '\'' ? std::string("''") : std::string(1, c);
-    return q + "'";
-}
-
 std::string shellQuote(const std::string& s) {
     std::string q = "'";
     for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
     return q + "'";
-}
-
-void checkGnuplot() {
-    if (std::system("gnuplot -e 'set terminal pngcairo' </dev/null >/dev/null 2>&1") != 0)
-        inputError(
-            "gnuplot with the pngcairo terminal is needed for error_vs_time.png (Debian: apt-get install gnuplot-nox)");
-}
-
-// Runs gnuplot on the script (written to a hidden temporary file); the
-// script writes the PNG to DIR/.error_vs_time.png.tmp, renamed into place.
-void writePlot(const fs::path& dir, const std::string& script, const fs::path& tmp) {
-    const fs::path gp = dir / ".error_vs_time.gp.tmp", dst = dir / "error_vs_time.png";
-    std::error_code ec;
-    auto cleanUp = [&] {
-        fs::remove(gp, ec);
-        fs::remove(tmp, ec);
-    };
-    if (!writeWhole(gp, script)) inputError(gp.string() + ": cannot write the gnuplot script");
-    std::string output;
-    int status = -1;
-    if (FILE* pipe = ::popen(("gnuplot " + shellQuote(gp.string()) + " 2>&1").c_str(), "r")) {
-        char buf[512];
-        while (std::fgets(buf, sizeof buf, pipe)) output += buf;
-        status = ::pclose(pipe);
-    }
-    if (status != 0 || !fs::exists(tmp)) {
-        cleanUp();
-        const std::string first = output.substr(0, output.find('\n'));
-        inputError(dst.string() + ": gnuplot failed" + (first.empty() ? "" : ": " + first));
-    }
-    fs::remove(gp, ec);
-    renameIntoPlace(tmp, dst);
 }
 
 std::vector<std::string> splitList(const std::string& text) {

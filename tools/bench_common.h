@@ -1,4 +1,5 @@
-// Helpers shared by the benches of `ibl bench` (bench_common.cpp).
+// Helpers shared by the benches of `ibl bench` (bench_common.cpp; the
+// gnuplot side: bench_plot.h).
 #pragma once
 #include <chrono>
 #include <filesystem>
@@ -29,13 +30,7 @@ bool writeWhole(const std::filesystem::path& path, const std::string& text);
 void renameIntoPlace(const std::filesystem::path& tmp, const std::filesystem::path& dst);
 // Writes DIR/.NAME.tmp, then renames it to DIR/NAME.
 void writeTextFile(const std::filesystem::path& dir, const std::string& name, const std::string& text);
-std::string gpQuote(const std::string& s);     // a gnuplot single-quoted string
 std::string shellQuote(const std::string& s);  // a POSIX shell single-quoted string
-// An input error unless gnuplot with the pngcairo terminal runs.
-void checkGnuplot();
-// Runs gnuplot on `script` (which writes the PNG to `tmp`), then renames tmp
-// to DIR/error_vs_time.png.
-void writePlot(const std::filesystem::path& dir, const std::string& script, const std::filesystem::path& tmp);
 
 // "a, b,c" -> {"a", "b", "c"} (spaces around items trimmed, empty items dropped).
 std::vector<std::string> splitList(const std::string& text);
@@ -46,8 +41,9 @@ std::vector<int> parseCountList(const std::string& option, const std::string& te
 // be made or written.
 std::filesystem::path makeOutputFolder(const std::string& out);
 
-// `ibl bench render` (cmd_bench_render.cpp, with IBL_HAVE_GL): adds the
-// subcommand to `bench`; the action returns -1 when it was not the one parsed.
-std::function<int()> addBenchRender(CLI::App& bench);
+// The benches, each in its own file: adds the subcommand to `bench`; the
+// action returns -1 when it was not the one parsed.
+std::function<int()> addBenchIntegrate(CLI::App& bench);  // cmd_bench_integrate.cpp
+std::function<int()> addBenchRender(CLI::App& bench);     // cmd_bench_render.cpp, with IBL_HAVE_GL
 
 }  // namespace ibl::cli

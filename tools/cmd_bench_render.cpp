@@ -60,6 +60,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bench_common.h"
+#include "bench_plot.h"
 #include "cli_common.h"
 #include "cli_probe.h"
 #include "ibl/compare.h"
@@ -597,22 +598,16 @@ std::string summaryText(const std::vector<Row>& rows, const std::vector<RefRow>&
 const char* const kColours[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#7f7f7f"};
 
 std::string plotScript(const std::vector<Row>& rows, const Plan& plan, const std::string& png) {
-    const int cols = static_cast<int>(plan.materials.size()), nRows = 2;
-    const int panelW = 400, panelH = 320, gapX = 70, gapY = 95, left = 85, right = 220, top = 75, bottom = 60;
-    const int width = left + cols * panelW + (cols - 1) * gapX + right;
-    const int height = top + nRows * panelH + (nRows - 1) * gapY + bottom;
-    auto fx = [&](double px) { return format("%.4f", px / width); };
-    auto fy = [&](double px) { return format("%.4f", px / height); };
+    const int nRows = 2;  // frame time, setup time
+    PlotGrid grid;
+    grid.rows = nRows;
+    grid.cols = static_cast<int>(plan.materials.size());
+    grid.right = 220;
     std::ostringstream s;
-    s << "set terminal pngcairo size " << width << "," << height << " enhanced font 'DejaVu Sans,11' linewidth 1.5\n"
-      << "set output " << gpQuote(png) << "\n"
-      << "set logscale xy\nset format x '10^{%L}'\nset format y '10^{%L}'\n"
-      << "set grid xtics ytics lc rgb '#dddddd'\nset offsets graph 0.05, graph 0.05, graph 0.08, graph 0.08\n"
-      << "set multiplot layout " << nRows << "," << cols << " margins " << fx(left) << "," << fx(width - right)
-      << "," << fy(bottom) << "," << fy(height - top) << " spacing " << fx(gapX) << "," << fy(gapY) << " title "
-      << gpQuote("ibl bench render: GL relMSE against the reference (geometric mean over " +
-                 std::to_string(plan.probes.size()) + (plan.probes.size() == 1 ? " probe)" : " probes)"))
-      << " noenhanced\n";
+    s << plotPreamble(grid, png, 0.05, 0.08)
+      << multiplotLine(grid, "ibl bench render: GL relMSE against the reference (geometric mean over " +
+                                 std::to_string(plan.probes.size()) +
+                                 (plan.probes.size() == 1 ? " probe)" : " probes)"));
     int block = 0;
     for (int row = 0; row < nRows; ++row)
         for (const MaterialCase& mc : plan.materials) {
