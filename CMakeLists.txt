@@ -44,7 +44,9 @@ endif()
 # -Wno-psabi: GCC's note that 32-byte vector arguments changed ABI in GCC
 # 4.6, printed at every call of the always-inlined four-lane math of
 # libibl/src/simd_math.h (never called across an ABI boundary)
-set(IBL_WARNINGS -Wall -Wextra -Wno-psabi)
+# -Werror=switch: a switch over an enum lists every value (no default:), so
+# a new layout, kernel or method fails to compile where it is not handled
+set(IBL_WARNINGS -Wall -Wextra -Wno-psabi -Werror=switch)
 if(IBL_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)

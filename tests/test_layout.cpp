@@ -44,6 +44,24 @@ TEST(Layout, NamesParseBack) {
     EXPECT_FALSE(parseLayout("cubemapz").has_value());
 }
 
+TEST(Layout, TableAliasesAndList) {
+    EXPECT_EQ(parseLayout("equirect"), Layout::latlong);
+    EXPECT_EQ(parseLayout("latlon"), Layout::latlong);
+    EXPECT_EQ(parseLayout("cube"), Layout::vstrip);
+    EXPECT_EQ(parseLayout("chrome-ball"), Layout::sphere);
+    EXPECT_EQ(parseLayout("octa"), Layout::octahedral);
+    EXPECT_STREQ(layoutName(Layout::vstrip), "vstrip");  // an alias is never the name
+    EXPECT_EQ(layoutNameList(), "latlong, faces, vstrip, hstrip, hcross, vcross, sphere, angular, octahedral, paraboloid");
+    // the octahedral resolution is a literal (std::sqrt is not constexpr): the same double
+    EXPECT_EQ(layoutInfo(Layout::octahedral).resolution, std::sqrt(4.0 * kPi));
+    for (Layout l : kAllLayouts) {
+        const LayoutInfo& info = layoutInfo(l);
+        const ImageSize s = sizeOf(l, 8);
+        EXPECT_EQ(s.width * info.aspectHeight, s.height * info.aspectWidth) << info.name;
+        EXPECT_EQ(layoutSizeParameter(l, s.width, s.height), 8) << info.name;
+    }
+}
+
 TEST(Layout, KnownDirectionsLatlong) {
     expectDir(dirAt(Layout::latlong, 64, 32, 0.5, 0.5), {0, 0, 1});
     expectDir(dirAt(Layout::latlong, 64, 32, 0.25, 0.5), {1, 0, 0});

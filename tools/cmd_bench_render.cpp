@@ -246,7 +246,9 @@ std::vector<Mode> modesOf(const MaterialCase& mc, const Plan& plan) {
                 modes.push_back(m);
             }
             break;
-        default: break;
+        case scene::MaterialType::spheremap:
+        case scene::MaterialType::chrome:
+        case scene::MaterialType::flat: break;
     }
     return modes;
 }

@@ -202,7 +202,11 @@ void texelExtentsAnalytic(Layout to, int W, int H, int j, const dvec3& wc, doubl
             lenU = lenV = (2.0 / H) * 2.0 / (1.0 + r2 * 0.8);  // conformal scale 2 / (1 + r^2), slack for the texel
             return;
         }
-        default: {
+        case Layout::faces:
+        case Layout::vstrip:
+        case Layout::hstrip:
+        case Layout::hcross:
+        case Layout::vcross: {
             double a, b;
             dirToFace(wc, a, b);
             int N = cubeFaceSize(to, W, H);
@@ -517,32 +521,18 @@ void convertTiles(const std::vector<Sampler>& levels, const TexelJob& job, const
     });
 }
 
+// Radians per texel near the map's centre (LayoutInfo::resolution).
 double angularResolution(Layout l, int W, int H) {
-    switch (l) {
-        case Layout::latlong: return kTwoPi / W;
-        case Layout::sphere: return 4.0 / W;
-        case Layout::angular: return kTwoPi / W;
-        case Layout::octahedral: return std::sqrt(4.0 * kPi) / W;
-        case Layout::paraboloid: return 8.0 / W;
-        default: return (kPi / 2) / cubeFaceSize(l, W, H);
-    }
+    return layoutInfo(l).resolution / static_cast<double>(layoutSizeParameter(l, W, H));
 }
 
 }  // namespace
 
 long long defaultSizeParameter(Layout from, int width, int height, Layout to) {
     double res = angularResolution(from, width, height);
-    double n;
-    switch (to) {
-        case Layout::latlong: n = kTwoPi / res; break;
-        case Layout::sphere: n = 4.0 / res; break;
-        case Layout::angular: n = kTwoPi / res; break;
-        case Layout::octahedral: n = std::sqrt(4.0 * kPi) / res; break;
-        case Layout::paraboloid: n = 8.0 / res; break;
-        default: n = (kPi / 2) / res; break;
-    }
+    double n = layoutInfo(to).resolution / res;
     long long k = std::max(1LL, std::llround(n));
-    if ((to == Layout::latlong || to == Layout::paraboloid) && (k % 2)) ++k;
+    if (hasHalfHeight(to) && (k % 2)) ++k;
     return k;
 }
 

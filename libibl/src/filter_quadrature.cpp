@@ -200,7 +200,8 @@ Kernel::Tangent splitTangent(const Kernel& k, double splitRad) {
         }
         case FilterKernel::phong: t.slope = t.c > 0 ? k.e * t.w / t.c : 0.0; break;  // d/dc c^e
         case FilterKernel::irradiance: t.slope = t.c > 0 ? 1.0 : 0.0; break;          // d/dc max(c, 0)
-        default: t.slope = k.k * t.w; break;                                          // d/dc e^(k c)
+        case FilterKernel::gauss:
+        case FilterKernel::chrome: t.slope = k.k * t.w; break;  // d/dc e^(k c)
     }
     return t;
 }
@@ -364,7 +365,7 @@ double quadratureSums(std::span<const Ring> rings, const dvec3& m, const Kernel&
         case FilterKernel::irradiance: w.kind = 0, w.k4 = 1.0, w.h = 0.0; break;  // max(c, 0)
         case FilterKernel::gauss:
         case FilterKernel::chrome: w.kind = 1, w.k = kern.k, w.cRef = kern.cRef; break;
-        default: w.kind = 2, w.e = kern.e, w.logRef = kern.logRef; break;
+        case FilterKernel::phong: w.kind = 2, w.e = kern.e, w.logRef = kern.logRef; break;
     }
     if (kern.part != KernelPart::whole) {
         w.inC = kern.inner.c, w.inW = kern.inner.w, w.inS = kern.inner.slope;

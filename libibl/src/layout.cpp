@@ -11,16 +11,43 @@ namespace ibl {
 using namespace detail;
 
 namespace {
-constexpr const char* kNames[kLayoutCount] = {"latlong", "faces",  "vstrip",     "hstrip",    "hcross",
-                                              "vcross",  "sphere", "angular",    "octahedral", "paraboloid"};
 constexpr const char* kFaceNames[6] = {"px", "nx", "py", "ny", "pz", "nz"};
 // Largest image libibl creates: 2^30 texels (12 GiB as float RGB).
 constexpr long long kMaxTexels = 1LL << 30;
 
-const CubeGrid kVstrip{1, 6, {{{0, 0, false}, {0, 1, false}, {0, 2, false}, {0, 3, false}, {0, 4, false}, {0, 5, false}}}};
-const CubeGrid kHstrip{6, 1, {{{0, 0, false}, {1, 0, false}, {2, 0, false}, {3, 0, false}, {4, 0, false}, {5, 0, false}}}};
-const CubeGrid kHcross{4, 3, {{{0, 1, false}, {2, 1, false}, {1, 0, true}, {1, 2, true}, {1, 1, false}, {3, 1, false}}}};
-const CubeGrid kVcross{3, 4, {{{0, 1, false}, {2, 1, false}, {1, 0, true}, {1, 2, true}, {1, 1, false}, {1, 3, true}}}};
+constexpr CubeGrid kVstrip{1, 6, {{{0, 0, false}, {0, 1, false}, {0, 2, false}, {0, 3, false}, {0, 4, false}, {0, 5, false}}}};
+constexpr CubeGrid kHstrip{6, 1, {{{0, 0, false}, {1, 0, false}, {2, 0, false}, {3, 0, false}, {4, 0, false}, {5, 0, false}}}};
+constexpr CubeGrid kHcross{4, 3, {{{0, 1, false}, {2, 1, false}, {1, 0, true}, {1, 2, true}, {1, 1, false}, {3, 1, false}}}};
+constexpr CubeGrid kVcross{3, 4, {{{0, 1, false}, {2, 1, false}, {1, 0, true}, {1, 2, true}, {1, 1, false}, {1, 3, true}}}};
+
+// The grid of a cube layout; vstrip's for the other layouts (they have none).
+constexpr const CubeGrid& gridOf(Layout l) {
+    switch (l) {
+        case Layout::faces:
+        case Layout::vstrip: return kVstrip;
+        case Layout::hstrip: return kHstrip;
+        case Layout::hcross: return kHcross;
+        case Layout::vcross: return kVcross;
+        case Layout::latlong:
+        case Layout::sphere:
+        case Layout::angular:
+        case Layout::octahedral:
+        case Layout::paraboloid: return kVstrip;
+    }
+    return kVstrip;
+}
+
+// The table's aspect of a cube layout is its grid; other layouts are 1:1 or 2:1.
+constexpr bool aspectsMatchGrids() {
+    for (const LayoutInfo& row : kLayouts) {
+        const bool ok = row.family == LayoutFamily::cube
+                            ? row.aspectWidth == gridOf(row.layout).cols && row.aspectHeight == gridOf(row.layout).rows
+                            : row.aspectHeight == 1 && (row.aspectWidth == 1 || row.aspectWidth == 2);
+        if (!ok) return false;
+    }
+    return true;
+}
+static_assert(aspectsMatchGrids(), "kLayouts: a cube layout's aspect is its grid, other layouts are 1:1 or 2:1");
 
 // Face shown in grid cell (col, row), or -1 (a table built once per grid).
 struct CellTable {
@@ -38,35 +65,9 @@ int cellFace(const CubeGrid& g, int col, int row) {
 }
 }  // namespace
 
-const char* layoutName(Layout layout) { return kNames[static_cast<int>(layout)]; }
-
-std::optional<Layout> parseLayout(std::string_view name) {
-    for (int k = 0; k < kLayoutCount; ++k)
-        if (name == kNames[k]) return static_cast<Layout>(k);
-    if (name == "equirect" || name == "equirectangular" || name == "latlon") return Layout::latlong;
-    if (name == "cube") return Layout::vstrip;
-    if (name == "mirrorball" || name == "chrome-ball") return Layout::sphere;
-    if (name == "octa" || name == "octahedron") return Layout::octahedral;
-    return std::nullopt;
-}
-
-std::string layoutNameList() {
-    std::string s;
-    for (int k = 0; k < kLayoutCount; ++k) {
-        if (k) s += ", ";
-        s += kNames[k];
-    }
-    return s;
-}
-
-bool isCubeLayout(Layout l) {
-    return l == Layout::faces || l == Layout::vstrip || l == Layout::hstrip || l == Layout::hcross ||
-           l == Layout::vcross;
-}
-bool hasEmptyTexels(Layout l) {
-    return l == Layout::hcross || l == Layout::vcross || l == Layout::sphere || l == Layout::angular ||
-           l == Layout::paraboloid;
-}
+const char* layoutName(Layout layout) { return layoutInfo(layout).name; }
+std::optional<Layout> parseLayout(std::string_view name) { return parseEnum(kLayoutNames, name); }
+std::string layoutNameList() { return enumNameList(kLayoutNames); }
 
 const char* cubeFaceName(int face) { return kFaceNames[face]; }
 std::optional<dvec3> normalizeDirection(const dvec3& w) {
@@ -79,14 +80,7 @@ std::optional<dvec3> normalizeDirection(const dvec3& w) {
 dvec3 cubeFaceToDirection(int face, double a, double b) { return faceToDir(face, a, b); }
 int cubeDirectionToFace(const dvec3& w, double& a, double& b) { return dirToFace(w, a, b); }
 
-const CubeGrid& cubeGrid(Layout l) {
-    switch (l) {
-        case Layout::hstrip: return kHstrip;
-        case Layout::hcross: return kHcross;
-        case Layout::vcross: return kVcross;
-        default: return kVstrip;  // faces, vstrip
-    }
-}
+const CubeGrid& cubeGrid(Layout l) { return gridOf(l); }
 
 Result<ImageSize> layoutImageSize(Layout layout, long long n) {
     std::string what = isCubeLayout(layout) ? "cube face size" : "width";
@@ -98,7 +92,7 @@ Result<ImageSize> layoutImageSize(Layout layout, long long n) {
         const CubeGrid& g = cubeGrid(layout);
         w = n * g.cols;
         h = n * g.rows;
-    } else if (layout == Layout::latlong || layout == Layout::paraboloid) {
+    } else if (hasHalfHeight(layout)) {
         if (n % 2 != 0 || n < 2)
             return makeError("size " + std::to_string(n) + ": a " + layoutName(layout) +
                              " width must be even (height = width / 2)");
@@ -120,7 +114,7 @@ Status checkLayoutSize(Layout layout, int width, int height) {
         const CubeGrid& g = cubeGrid(layout);
         if (width % g.cols != 0 || height % g.rows != 0 || width / g.cols != height / g.rows)
             return bad("needs " + std::to_string(g.cols) + ":" + std::to_string(g.rows) + " square faces");
-    } else if (layout == Layout::latlong || layout == Layout::paraboloid) {
+    } else if (hasHalfHeight(layout)) {
         if (width != 2 * height) return bad("needs width = 2 x height");
     } else if (width != height) {
         return bad("needs a square image");
@@ -147,7 +141,11 @@ bool LayoutMap::toDirection(double u, double v, dvec3& w) const {
             double x = back ? 4 * u - 3 : 4 * u - 1;
             return paraboloidToDir(x, 1 - 2 * v, back, w);
         }
-        default: {
+        case Layout::faces:
+        case Layout::vstrip:
+        case Layout::hstrip:
+        case Layout::hcross:
+        case Layout::vcross: {
             const CubeGrid& g = cubeGrid(layout_);
             double cu = u * g.cols, cv = v * g.rows;
             int col = std::clamp(static_cast<int>(std::floor(cu)), 0, g.cols - 1);
@@ -163,6 +161,7 @@ bool LayoutMap::toDirection(double u, double v, dvec3& w) const {
             return true;
         }
     }
+    return false;  // not a Layout value
 }
 
 dvec2 LayoutMap::toUv(const dvec3& w) const {
@@ -182,7 +181,11 @@ dvec2 LayoutMap::toUv(const dvec3& w) const {
             bool back = dirToParaboloid(w, x, y);
             return {(x + 1) * 0.25 + (back ? 0.5 : 0.0), 0.5 * (1 - y)};
         }
-        default: {
+        case Layout::faces:
+        case Layout::vstrip:
+        case Layout::hstrip:
+        case Layout::hcross:
+        case Layout::vcross: {
             const CubeGrid& g = cubeGrid(layout_);
             double a, b;
             int f = dirToFace(w, a, b);
@@ -194,6 +197,7 @@ dvec2 LayoutMap::toUv(const dvec3& w) const {
             return {(g.cells[f].col + s) / g.cols, (g.cells[f].row + t) / g.rows};
         }
     }
+    return {};  // not a Layout value
 }
 
 double LayoutMap::jacobian(double u, double v) const {
@@ -212,7 +216,11 @@ double LayoutMap::jacobian(double u, double v) const {
             double x = u >= 0.5 ? 4 * u - 3 : 4 * u - 1, y = 1 - 2 * v, r2 = x * x + y * y;
             return r2 <= 1 ? 8.0 * paraboloidDensity(r2) : 0.0;
         }
-        default: {
+        case Layout::faces:
+        case Layout::vstrip:
+        case Layout::hstrip:
+        case Layout::hcross:
+        case Layout::vcross: {
             const CubeGrid& g = cubeGrid(layout_);
             double cu = u * g.cols, cv = v * g.rows;
             int col = std::clamp(static_cast<int>(std::floor(cu)), 0, g.cols - 1);
@@ -222,6 +230,7 @@ double LayoutMap::jacobian(double u, double v) const {
             return faceJacobian(a, b) * 4.0 * g.cols * g.rows;
         }
     }
+    return 0.0;  // not a Layout value
 }
 
 bool LayoutMap::texelDirection(int i, int j, dvec3& w) const {
@@ -247,7 +256,11 @@ double LayoutMap::texelSolidAngle(int i, int j) const {
             double y0 = 1 - 2.0 * (j + 1) / H, y1 = 1 - 2.0 * j / H;
             return discRectSolidAngle(x0, y0, x1, y1, paraboloidHOverR2, 1.0);
         }
-        default: {
+        case Layout::faces:
+        case Layout::vstrip:
+        case Layout::hstrip:
+        case Layout::hcross:
+        case Layout::vcross: {
             const CubeGrid& g = cubeGrid(layout_);
             int N = W / g.cols;
             int col = i / N, row = j / N;
@@ -259,6 +272,7 @@ double LayoutMap::texelSolidAngle(int i, int j) const {
             return faceRectSolidAngle(a0, b0, a1, b1);  // symmetric under the 180-degree cell rotation
         }
     }
+    return 0.0;  // not a Layout value
 }
 
 }  // namespace ibl

@@ -11,7 +11,7 @@
 namespace ibl::detail {
 
 // The layouts whose image is a disc (texels outside it hold no data).
-inline bool isDiscLayout(Layout l) { return l == Layout::sphere || l == Layout::angular || l == Layout::paraboloid; }
+constexpr bool isDiscLayout(Layout l) { return layoutInfo(l).family == LayoutFamily::disc; }
 
 // Rec.709 / sRGB primaries (D65) relative luminance Y: the one definition
 // every luminance weight, threshold and hot-texel test of libibl uses.

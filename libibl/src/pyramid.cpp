@@ -12,7 +12,7 @@ namespace {
 
 bool halves(Layout l, int W, int H) {
     if (isCubeLayout(l)) return cubeFaceSize(l, W, H) % 2 == 0 && cubeFaceSize(l, W, H) >= 2;
-    if (l == Layout::latlong || l == Layout::paraboloid) return H % 2 == 0 && H >= 2;
+    if (hasHalfHeight(l)) return H % 2 == 0 && H >= 2;
     return W % 2 == 0 && W >= 2;
 }
 
@@ -20,7 +20,7 @@ Image halve(const Image& src, Layout l, const ExecOptions& exec) {
     const int W = src.width / 2, H = src.height / 2;
     Image dst(W, H, src.channels);
     LayoutMap fine(l, src.width, src.height);
-    const bool disc = l == Layout::sphere || l == Layout::angular || l == Layout::paraboloid;
+    const bool disc = isDiscLayout(l);
     // latlong: a texel's solid angle depends on its row only
     std::vector<double> rowSr;
     if (l == Layout::latlong)

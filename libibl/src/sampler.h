@@ -355,8 +355,13 @@ auto withSampler(const Image& src, Layout from, Fn&& fn) {
         case Layout::angular: return fn(DiscSampler<1>(src, from));
         case Layout::paraboloid: return fn(DiscSampler<2>(src, from));
         case Layout::octahedral: return fn(OctaSampler(src, from));
-        default: return fn(CubeSampler(src, from));
+        case Layout::faces:
+        case Layout::vstrip:
+        case Layout::hstrip:
+        case Layout::hcross:
+        case Layout::vcross: break;
     }
+    return fn(CubeSampler(src, from));  // the cube layouts
 }
 
 // Hot blocks: blocks of kHotBlock x kHotBlock source texels holding a texel

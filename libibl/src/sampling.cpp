@@ -249,8 +249,16 @@ double jacobianAt(const LayoutMap& m, const dvec3& w, const dvec2& uv) {
             const double r = std::atan2(s, w.z) / kPi;
             return r > 1e-12 ? 4.0 * kPi * s / r : 4.0 * kPi * kPi;
         }
-        default: return m.jacobian(uv.x, uv.y);
+        case Layout::faces:
+        case Layout::vstrip:
+        case Layout::hstrip:
+        case Layout::hcross:
+        case Layout::vcross:
+        case Layout::sphere:
+        case Layout::octahedral:
+        case Layout::paraboloid: break;
     }
+    return m.jacobian(uv.x, uv.y);
 }
 
 // Density per solid angle of direction w inside texel (i, j) of probability p.

@@ -11,6 +11,7 @@
 // steradians (0 for texels with no data), which sums to 4*pi over an image.
 #pragma once
 #include <array>
+#include <numbers>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -19,6 +20,7 @@
 #include <glm/vec3.hpp>
 #include <glm/geometric.hpp>
 
+#include "ibl/enum_names.h"
 #include "ibl/error.h"
 
 namespace ibl {
@@ -38,17 +40,94 @@ enum class Layout : int {
     octahedral, // equal-area octahedral (Clarberg), square
     paraboloid, // dual paraboloid, 2N x N
 };
-inline constexpr int kLayoutCount = 10;
-inline constexpr std::array<Layout, kLayoutCount> kAllLayouts = {
-    Layout::latlong, Layout::faces,  Layout::vstrip,     Layout::hstrip,     Layout::hcross,
-    Layout::vcross,  Layout::sphere, Layout::angular,    Layout::octahedral, Layout::paraboloid};
+
+// Which map of CONVENTIONS.md a layout's image holds.
+enum class LayoutFamily { latlong, cube, disc, octahedral };
+
+// What is known of a layout, one row per layout in enum order (kLayouts):
+// the enum's list, names, parsing, image shapes and resolutions derive from
+// these rows. A new layout is a row here plus a case in every switch over
+// Layout (-Werror=switch names them).
+struct LayoutInfo {
+    Layout layout;
+    const char* name;
+    std::array<const char*, 3> aliases;  // other names parseLayout accepts (nullptr: none)
+    LayoutFamily family;
+    // Image width : height; for cube layouts the grid of faces, columns : rows.
+    // The size parameter n is the face edge of a cube layout, else the width.
+    int aspectWidth, aspectHeight;
+    bool emptyTexels;  // texels that hold no data (cross empty cells, outside discs)
+    // Angular resolution in radians per texel, times n: near the map's
+    // centre (latlong: along the equator; octahedral, equal-area: the square
+    // root of a texel's solid angle).
+    double resolution;
+};
+
+inline constexpr LayoutInfo kLayouts[] = {
+    {Layout::latlong, "latlong", {"equirect", "equirectangular", "latlon"}, LayoutFamily::latlong, 2, 1, false,
+     2.0 * std::numbers::pi},
+    {Layout::faces, "faces", {}, LayoutFamily::cube, 1, 6, false, std::numbers::pi / 2},
+    {Layout::vstrip, "vstrip", {"cube"}, LayoutFamily::cube, 1, 6, false, std::numbers::pi / 2},
+    {Layout::hstrip, "hstrip", {}, LayoutFamily::cube, 6, 1, false, std::numbers::pi / 2},
+    {Layout::hcross, "hcross", {}, LayoutFamily::cube, 4, 3, true, std::numbers::pi / 2},
+    {Layout::vcross, "vcross", {}, LayoutFamily::cube, 3, 4, true, std::numbers::pi / 2},
+    {Layout::sphere, "sphere", {"mirrorball", "chrome-ball"}, LayoutFamily::disc, 1, 1, true, 4.0},
+    {Layout::angular, "angular", {}, LayoutFamily::disc, 1, 1, true, 2.0 * std::numbers::pi},
+    // 0x1.c5bf891b4ef6ap+1 is std::sqrt(4.0 * pi) as a double (std::sqrt is not constexpr)
+    {Layout::octahedral, "octahedral", {"octa", "octahedron"}, LayoutFamily::octahedral, 1, 1, false,
+     0x1.c5bf891b4ef6ap+1},
+    {Layout::paraboloid, "paraboloid", {}, LayoutFamily::disc, 2, 1, true, 8.0},
+};
+inline constexpr int kLayoutCount = static_cast<int>(std::size(kLayouts));
+
+constexpr const LayoutInfo& layoutInfo(Layout layout) { return kLayouts[static_cast<int>(layout)]; }
+
+namespace detail {
+constexpr bool layoutRowsInEnumOrder() {
+    for (int k = 0; k < kLayoutCount; ++k)
+        if (static_cast<int>(kLayouts[k].layout) != k) return false;
+    return true;
+}
+constexpr std::size_t layoutNameCount() {
+    std::size_t n = 0;
+    for (const LayoutInfo& row : kLayouts) {
+        ++n;
+        for (const char* alias : row.aliases) n += alias ? 1 : 0;
+    }
+    return n;
+}
+}  // namespace detail
+static_assert(detail::layoutRowsInEnumOrder(), "kLayouts: one row per layout, in enum order");
+
+inline constexpr std::array<Layout, kLayoutCount> kAllLayouts = [] {
+    std::array<Layout, kLayoutCount> all{};
+    for (int k = 0; k < kLayoutCount; ++k) all[k] = kLayouts[k].layout;
+    return all;
+}();
+// Every name parseLayout accepts: each layout's name, then its aliases (not listed).
+inline constexpr auto kLayoutNames = [] {
+    std::array<EnumName<Layout>, detail::layoutNameCount()> names{};
+    std::size_t n = 0;
+    for (const LayoutInfo& row : kLayouts) {
+        names[n++] = {row.layout, row.name, true};
+        for (const char* alias : row.aliases)
+            if (alias) names[n++] = {row.layout, alias, false};
+    }
+    return names;
+}();
 
 const char* layoutName(Layout layout);
 std::optional<Layout> parseLayout(std::string_view name);
 std::string layoutNameList();  // "latlong, faces, ..." for messages
-bool isCubeLayout(Layout layout);
+constexpr bool isCubeLayout(Layout layout) { return layoutInfo(layout).family == LayoutFamily::cube; }
 // Layouts with texels that hold no data (cross empty cells, outside discs).
-bool hasEmptyTexels(Layout layout);
+constexpr bool hasEmptyTexels(Layout layout) { return layoutInfo(layout).emptyTexels; }
+// Layouts whose image is twice as wide as high and not a grid of faces
+// (latlong, paraboloid): their width is even, their height width / 2.
+constexpr bool hasHalfHeight(Layout layout) {
+    const LayoutInfo& info = layoutInfo(layout);
+    return info.family != LayoutFamily::cube && info.aspectWidth == 2 * info.aspectHeight;
+}
 
 // w / |w| without overflow or underflow in |w| (the components are scaled
 // by the largest magnitude first: (1e300, 1e300, 0) and (1e-320, 0, 0)
