@@ -84,7 +84,7 @@ Layout parseLayoutOption(const std::string& option, const std::string& text) {
 
 FileFormat parseFormatOption(const std::string& text) {
     auto f = parseFileFormat(text);
-    if (!f || *f == FileFormat::automatic) usageError("--format: unknown format '" + text + "' (expected exr, exr-half, hdr or png)");
+    if (!f || *f == FileFormat::automatic) usageError("--format: unknown format '" + text + "' (expected " + enumNameList(kFileFormatNames, ", ", " or ") + ")");
     return *f;
 }
 

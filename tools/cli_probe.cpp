@@ -180,7 +180,8 @@ void addBadPixelsOption(CLI::App& sub, std::string& policy) {
 
 BadPixelPolicy parseBadPixelsOption(const std::string& text) {
     auto policy = parseBadPixelPolicy(text);
-    if (!policy) usageError("--bad-pixels: unknown policy '" + text + "' (expected error, black, abs or box3)");
+    if (!policy) usageError("--bad-pixels: unknown policy '" + text + "' (expected " +
+                            enumNameList(kBadPixelPolicyNames, ", ", " or ") + ")");
     return *policy;
 }
 

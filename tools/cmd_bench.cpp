@@ -172,18 +172,20 @@ Plan makePlan(const BenchArgs& a) {
     if (p.brdfs.empty()) usageError("--brdfs: no BRDF given");
 
     std::vector<SamplerKind> samplers;
-    for (const std::string& s : splitList(a.samplers.empty() ? "random,sobol" : a.samplers)) {
+    for (const std::string& s : splitList(a.samplers.empty() ? enumNameList(kSamplerKindNames, ",") : a.samplers)) {
         auto kind = parseSamplerKind(s);
-        if (!kind) usageError("--samplers: unknown sampler '" + s + "' (expected random or sobol)");
+        if (!kind) usageError("--samplers: unknown sampler '" + s + "' (expected " + enumNameList(kSamplerKindNames, ", ", " or ") + ")");
         samplers.push_back(*kind);
     }
     if (samplers.empty()) usageError("--samplers: no sampler given");
-    const std::string methods = a.methods.empty() ? "uniform,cosine,brdf,env,mis,sh,prefiltered" : a.methods;
+    // every method but the reference, the oracle the others are measured against
+    const std::string methods =
+        a.methods.empty() ? enumNameList(kIntegrateMethodNames, ",", std::nullopt, IntegrateMethod::reference) : a.methods;
     for (const std::string& m : splitList(methods)) {
         auto method = parseIntegrateMethod(m);
         if (!method)
-            usageError("--methods: unknown method '" + m +
-                       "' (expected uniform, cosine, brdf, env, mis, sh or prefiltered)");
+            usageError("--methods: unknown method '" + m + "' (expected " +
+                       enumNameList(kIntegrateMethodNames, ", ", " or ", IntegrateMethod::reference) + ")");
         if (*method == IntegrateMethod::reference)
             usageError("--methods: reference is the oracle of the others, not a contender");
         std::vector<Curve> curves;

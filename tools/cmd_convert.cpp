@@ -140,7 +140,7 @@ Action setupConvert(CLI::App& sub) {
     sub.add_option("--mirror", a->mirror, "mirror the environment across the plane normal to AXIS (x, y or z)")
         ->type_name("AXIS");
     sub.add_option("--convention", a->convention, "the input's tool convention (a preset name)")->type_name("NAME");
-    sub.add_option("--format", a->format, "output format: exr, exr-half, hdr or png (default: from the extension)")
+    sub.add_option("--format", a->format, "output format: " + enumNameList(kFileFormatNames, ", ", " or ") + " (default: from the extension)")
         ->type_name("FORMAT");
     addBadPixelsOption(sub, a->badPixels);
     addPartOption(sub, a->part);

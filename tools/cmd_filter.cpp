@@ -62,7 +62,8 @@ MipArgs parseMipArgs(const FilterArgs& a, FilterKernel kernel, Layout to, FileFo
     m.levels = static_cast<int>(std::min<long long>(levels, 64));
     if (!a.mipMapping.empty()) {
         auto mapping = parseMipMapping(a.mipMapping);
-        if (!mapping) usageError("--mip-mapping: unknown mapping '" + a.mipMapping + "' (expected linear or filament)");
+        if (!mapping) usageError("--mip-mapping: unknown mapping '" + a.mipMapping + "' (expected " +
+                                 enumNameList(kMipMappingNames, ", ", " or ") + ")");
         m.mapping = *mapping;
     }
     if (kernel != FilterKernel::ggx && kernel != FilterKernel::phong && kernel != FilterKernel::gauss)
@@ -160,7 +161,7 @@ int runFilter(const FilterArgs& a) {
     if (!kernel)
         usageError("--kernel: unknown kernel '" + a.kernel + "' (expected phong, gauss, ggx, irradiance or chrome)");
     auto method = parseFilterMethod(a.method);
-    if (!method) usageError("--method: unknown method '" + a.method + "' (expected fast or reference)");
+    if (!method) usageError("--method: unknown method '" + a.method + "' (expected " + enumNameList(kFilterMethodNames, ", ", " or ") + ")");
     FilterOptions o;
     o.kernel = *kernel;
     o.method = *method;
@@ -284,7 +285,7 @@ Action setupFilter(CLI::App& sub) {
                    "with --report: fail (exit 1, nothing written) when the rms relative error is above E")
         ->type_name("E");
     sub.add_option("--exposure", a->exposure, "exposure in stops for PNG output")->type_name("EV");
-    sub.add_option("--format", a->format, "output format: exr, exr-half, hdr or png (default: from the extension)")
+    sub.add_option("--format", a->format, "output format: " + enumNameList(kFileFormatNames, ", ", " or ") + " (default: from the extension)")
         ->type_name("FORMAT");
     sub.add_option("--mips", a->mips,
                    "mip chain of M levels, level k of size N >> k (OUT with %d: a file per level; else a "

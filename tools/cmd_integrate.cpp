@@ -66,7 +66,7 @@ int runIntegrate(const IntegrateArgs& a) {
     // Everything the command line says is checked before the probe is read.
     Brdf brdf;
     auto kind = parseBrdfKind(a.brdf);
-    if (!kind) usageError("--brdf: unknown BRDF '" + a.brdf + "' (expected lambert, phong or ggx)");
+    if (!kind) usageError("--brdf: unknown BRDF '" + a.brdf + "' (expected " + enumNameList(kBrdfKindNames, ", ", " or ") + ")");
     brdf.kind = *kind;
     // a parameter of another BRDF is a usage error (it would be ignored)
     auto applies = [&](const char* name, const std::string& text, std::initializer_list<BrdfKind> owners,
@@ -88,19 +88,19 @@ int runIntegrate(const IntegrateArgs& a) {
     auto method = parseIntegrateMethod(a.method);
     if (!method)
         usageError("--method: unknown method '" + a.method +
-                   "' (expected reference, uniform, cosine, brdf, env, mis, sh or prefiltered)");
+                   "' (expected " + enumNameList(kIntegrateMethodNames, ", ", " or ") + ")");
     opt.method = *method;
     if (a.samples < 1 || a.samples > (1 << 26)) usageError("--samples: must be in [1, 67108864]");
     opt.samples = static_cast<int>(a.samples);
     opt.seed = a.seed;
     auto sampler = parseSamplerKind(a.sampler);
-    if (!sampler) usageError("--sampler: unknown sampler '" + a.sampler + "' (expected random or sobol)");
+    if (!sampler) usageError("--sampler: unknown sampler '" + a.sampler + "' (expected " + enumNameList(kSamplerKindNames, ", ", " or ") + ")");
     opt.sampler = *sampler;
     auto heuristic = parseMisHeuristic(a.heuristic);
-    if (!heuristic) usageError("--heuristic: '" + a.heuristic + "' (expected balance or power)");
+    if (!heuristic) usageError("--heuristic: '" + a.heuristic + "' (expected " + enumNameList(kMisHeuristicNames, ", ", " or ") + ")");
     opt.heuristic = *heuristic;
     auto sun = parseSunMode(a.sun);
-    if (!sun) usageError("--sun: '" + a.sun + "' (expected auto, on or off)");
+    if (!sun) usageError("--sun: '" + a.sun + "' (expected " + enumNameList(kSunModeNames, ", ", " or ") + ")");
     opt.sun = *sun;
     if (a.shOrder < 0 || a.shOrder > 32) usageError("--sh-order: must be in [0, 32]");
     opt.shOrder = a.shOrder;

@@ -150,7 +150,7 @@ reference::Options referenceOptions(const RenderArgs& a, const Aovs& aovs) {
     ro.maxSamples = a.maxSamples;
     ro.seed = a.seed;
     const auto sun = parseSunMode(a.sun);
-    if (!sun) usageError("--sun: '" + a.sun + "' is not auto, on or off");
+    if (!sun) usageError("--sun: '" + a.sun + "' is not " + enumNameList(kSunModeNames, ", ", " or "));
     ro.sun = *sun;
     if (!a.targetError.empty()) {
         ro.targetError = parseFractionOption("--target-error", a.targetError);
@@ -263,7 +263,7 @@ int runRender(const RenderArgs& a) {
                        (std::string_view(name) == "--samples" ? "16" : "16384") + "], not " + std::to_string(*v));
     if (a.repeat < 1 || a.repeat > 1000) usageError("--repeat must be in [1, 1000]");
     const auto tonemap = parseTonemap(a.tonemap);
-    if (!tonemap) usageError("--tonemap: unknown curve '" + a.tonemap + "' (expected none or aces)");
+    if (!tonemap) usageError("--tonemap: unknown curve '" + a.tonemap + "' (expected " + enumNameList(kTonemapNames, ", ", " or ") + ")");
     double exposure = 0.0;
     if (!a.exposure.empty()) exposure = parseNumberOption("--exposure", a.exposure);
     if ((!a.exposure.empty() || *tonemap != Tonemap::none) && format != FileFormat::png)

@@ -37,7 +37,7 @@ ShWindow parseWindowOption(const std::string& text) {
     const std::size_t colon = text.find(':');
     const std::string name = text.substr(0, colon);
     auto kind = parseShWindowKind(name);
-    if (!kind) usageError("--window: unknown window '" + name + "' (expected none, hanning, lanczos or auto)");
+    if (!kind) usageError("--window: unknown window '" + name + "' (expected " + enumNameList(kShWindowKindNames, ", ", " or ") + ")");
     ShWindow w{*kind, 0.0};
     if (colon != std::string::npos) {
         if (*kind != ShWindowKind::hanning && *kind != ShWindowKind::lanczos)

@@ -181,7 +181,7 @@ void checkOutputSize(SynthKind kind, Layout to, long long n) {
 int runSynth(const SynthArgs& a) {
     auto kind = parseSynthKind(a.kind);
     if (!kind)
-        usageError("unknown kind '" + a.kind + "' (expected constant, linear, cap, sunsky, checker, sh, axes or chrome)");
+        usageError("unknown kind '" + a.kind + "' (expected " + enumNameList(kSynthKindNames, ", ", " or ") + ")");
     Layout to = parseLayoutOption("--to", a.to);
     long long n = parseSizeOption("--size", a.size);
     (void)unwrap(layoutImageSize(to, n), kExitUsage, "--size");
@@ -217,8 +217,7 @@ int runSynth(const SynthArgs& a) {
 Action setupSynth(CLI::App& sub) {
     auto a = std::make_shared<SynthArgs>();
     sub.add_option("KIND", a->kind,
-                   std::string("constant, linear, cap, sunsky, checker, sh, axes or chrome (axes: ") +
-                       kSynthAxesLegend + ")")
+                   enumNameList(kSynthKindNames, ", ", " or ") + " (axes: " + kSynthAxesLegend + ")")
         ->required();
     sub.add_option("OUT", a->out, "output probe (a pattern with %s for --to faces)")->required();
     sub.add_option("--to", a->to, "layout (default latlong): " + layoutNameList())->type_name("LAYOUT");
@@ -246,7 +245,7 @@ Action setupSynth(CLI::App& sub) {
     sub.add_option("--sh", a->sh, "sh: coefficients, a JSON file or a comma list (grey or r,g,b each)")
         ->type_name("FILE|LIST");
     sub.add_option("--exposure", a->exposure, "exposure in stops for PNG output")->type_name("EV");
-    sub.add_option("--format", a->format, "output format: exr, exr-half, hdr or png (default: from the extension)")
+    sub.add_option("--format", a->format, "output format: " + enumNameList(kFileFormatNames, ", ", " or ") + " (default: from the extension)")
         ->type_name("FORMAT");
     sub.add_flag("--quiet,-q", a->quiet, "no progress line and no notes");
     return [a] { return runSynth(*a); };

@@ -23,7 +23,7 @@ namespace {
 const Subcommand kSubcommands[] = {
     {"convert", "convert a probe to another layout, orientation, size or file format", setupConvert},
     {"info", "describe a probe: layout, statistics, bad pixels, brightest region", setupInfo},
-    {"synth", "synthesize an analytic probe (constant, linear, cap, sunsky, checker, sh, axes)", setupSynth},
+    {"synth", "synthesize an analytic probe (constant, linear, cap, sunsky, checker, sh, axes, chrome)", setupSynth},
     {"sh", "spherical harmonics of a probe (JSON, three.js, shader forms)", setupSh},
     {"filter", "prefilter a probe: Phong, spherical Gaussian, GGX or irradiance", setupFilter},
     {"integrate", "outgoing radiance Lo(n, v) from the probe: reference, Monte Carlo, SH, split-sum", setupIntegrate},

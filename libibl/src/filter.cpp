@@ -396,12 +396,8 @@ const char* filterKernelName(FilterKernel k) {
     }
     return "?";
 }
-std::optional<FilterMethod> parseFilterMethod(std::string_view s) {
-    if (s == "fast") return FilterMethod::fast;
-    if (s == "reference") return FilterMethod::reference;
-    return std::nullopt;
-}
-const char* filterMethodName(FilterMethod m) { return m == FilterMethod::fast ? "fast" : "reference"; }
+std::optional<FilterMethod> parseFilterMethod(std::string_view s) { return parseEnum(kFilterMethodNames, s); }
+const char* filterMethodName(FilterMethod m) { return enumName(kFilterMethodNames, m); }
 
 double filterKernelWidthRad(const FilterOptions& o) {
     switch (o.kernel) {
@@ -691,12 +687,8 @@ Result<FilterResult> filterProbeMeasured(const Image& src, Layout from, Layout t
 
 // ---- mip chains -------------------------------------------------------------
 
-std::optional<MipMapping> parseMipMapping(std::string_view s) {
-    if (s == "linear") return MipMapping::linear;
-    if (s == "filament") return MipMapping::filament;
-    return std::nullopt;
-}
-const char* mipMappingName(MipMapping m) { return m == MipMapping::linear ? "linear" : "filament"; }
+std::optional<MipMapping> parseMipMapping(std::string_view s) { return parseEnum(kMipMappingNames, s); }
+const char* mipMappingName(MipMapping m) { return enumName(kMipMappingNames, m); }
 
 double mipRoughness(int level, int levels, MipMapping mapping) {
     if (levels <= 1 || level <= 0) return 0.0;

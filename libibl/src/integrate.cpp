@@ -32,51 +32,20 @@ using detail::kTwoPi;
 
 // ------------------------------------------------------------------ names
 std::optional<IntegrateMethod> parseIntegrateMethod(std::string_view name) {
-    for (IntegrateMethod m : kAllIntegrateMethods)
-        if (name == integrateMethodName(m)) return m;
-    return std::nullopt;
+    return parseEnum(kIntegrateMethodNames, name);
 }
-
-const char* integrateMethodName(IntegrateMethod m) {
-    switch (m) {
-        case IntegrateMethod::reference: return "reference";
-        case IntegrateMethod::uniform: return "uniform";
-        case IntegrateMethod::cosine: return "cosine";
-        case IntegrateMethod::brdf: return "brdf";
-        case IntegrateMethod::env: return "env";
-        case IntegrateMethod::mis: return "mis";
-        case IntegrateMethod::sh: return "sh";
-        case IntegrateMethod::prefiltered: return "prefiltered";
-    }
-    return "?";
-}
+const char* integrateMethodName(IntegrateMethod m) { return enumName(kIntegrateMethodNames, m); }
 
 bool isMonteCarlo(IntegrateMethod m) {
     return m == IntegrateMethod::uniform || m == IntegrateMethod::cosine || m == IntegrateMethod::brdf ||
            m == IntegrateMethod::env || m == IntegrateMethod::mis;
 }
 
-std::optional<MisHeuristic> parseMisHeuristic(std::string_view name) {
-    if (name == "balance") return MisHeuristic::balance;
-    if (name == "power") return MisHeuristic::power;
-    return std::nullopt;
-}
-const char* misHeuristicName(MisHeuristic h) { return h == MisHeuristic::balance ? "balance" : "power"; }
+std::optional<MisHeuristic> parseMisHeuristic(std::string_view name) { return parseEnum(kMisHeuristicNames, name); }
+const char* misHeuristicName(MisHeuristic h) { return enumName(kMisHeuristicNames, h); }
 
-std::optional<SunMode> parseSunMode(std::string_view name) {
-    if (name == "auto") return SunMode::automatic;
-    if (name == "on") return SunMode::on;
-    if (name == "off") return SunMode::off;
-    return std::nullopt;
-}
-const char* sunModeName(SunMode m) {
-    switch (m) {
-        case SunMode::automatic: return "auto";
-        case SunMode::on: return "on";
-        case SunMode::off: return "off";
-    }
-    return "?";
-}
+std::optional<SunMode> parseSunMode(std::string_view name) { return parseEnum(kSunModeNames, name); }
+const char* sunModeName(SunMode m) { return enumName(kSunModeNames, m); }
 
 bool sunEnabled(const IntegrateOptions& opt) {
     if (opt.method == IntegrateMethod::reference) return false;

@@ -26,21 +26,8 @@ std::string rgbText(const Rgb& c) {
 
 }  // namespace
 
-std::optional<BrdfKind> parseBrdfKind(std::string_view name) {
-    if (name == "lambert") return BrdfKind::lambert;
-    if (name == "phong") return BrdfKind::phong;
-    if (name == "ggx") return BrdfKind::ggx;
-    return std::nullopt;
-}
-
-const char* brdfKindName(BrdfKind kind) {
-    switch (kind) {
-        case BrdfKind::lambert: return "lambert";
-        case BrdfKind::phong: return "phong";
-        case BrdfKind::ggx: return "ggx";
-    }
-    return "?";
-}
+std::optional<BrdfKind> parseBrdfKind(std::string_view name) { return parseEnum(kBrdfKindNames, name); }
+const char* brdfKindName(BrdfKind kind) { return enumName(kBrdfKindNames, kind); }
 
 double Brdf::alpha() const { return std::max(kMinGgxAlpha, roughness * roughness); }
 

@@ -839,13 +839,7 @@ Result<LoadedImage> readProbe(const std::string& path, std::optional<Layout> lay
 }
 
 std::optional<FileFormat> parseFileFormat(std::string_view name) {
-    const std::string n = lower(std::string(name));
-    if (n == "exr") return FileFormat::exr;
-    if (n == "exr-half") return FileFormat::exrHalf;
-    if (n == "hdr") return FileFormat::hdr;
-    if (n == "png") return FileFormat::png;
-    if (n == "auto" || n == "automatic") return FileFormat::automatic;
-    return std::nullopt;
+    return parseEnum(kFileFormatNames, lower(std::string(name)));
 }
 
 Result<WriteReport> writeImage(const std::string& path, const Image& img, const WriteOptions& opt) {

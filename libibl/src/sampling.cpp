@@ -346,13 +346,8 @@ double Pcg32::next01() {
     return static_cast<double>((hi << 26) | lo) * 0x1p-53;
 }
 
-std::optional<SamplerKind> parseSamplerKind(std::string_view name) {
-    if (name == "random") return SamplerKind::random;
-    if (name == "sobol") return SamplerKind::sobol;
-    return std::nullopt;
-}
-
-const char* samplerKindName(SamplerKind kind) { return kind == SamplerKind::sobol ? "sobol" : "random"; }
+std::optional<SamplerKind> parseSamplerKind(std::string_view name) { return parseEnum(kSamplerKindNames, name); }
+const char* samplerKindName(SamplerKind kind) { return enumName(kSamplerKindNames, kind); }
 
 void generatePoints2D(SamplerKind kind, std::uint64_t seed, std::uint32_t stream, int n, dvec2* out) {
     if (n <= 0) return;

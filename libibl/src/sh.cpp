@@ -217,23 +217,8 @@ std::vector<double> shVmfZonal(double k, int order) {
 //   hanning  h_l = (1 + cos(pi l / w)) / 2,  lanczos  h_l = sin(pi l / w) / (pi l / w),
 // both h_0 = 1 and 0 for l >= w. w is the window's width in bands.
 
-std::optional<ShWindowKind> parseShWindowKind(std::string_view name) {
-    if (name == "none") return ShWindowKind::none;
-    if (name == "hanning") return ShWindowKind::hanning;
-    if (name == "lanczos") return ShWindowKind::lanczos;
-    if (name == "auto") return ShWindowKind::automatic;
-    return std::nullopt;
-}
-
-const char* shWindowName(ShWindowKind kind) {
-    switch (kind) {
-        case ShWindowKind::none: return "none";
-        case ShWindowKind::hanning: return "hanning";
-        case ShWindowKind::lanczos: return "lanczos";
-        case ShWindowKind::automatic: return "auto";
-    }
-    return "?";
-}
+std::optional<ShWindowKind> parseShWindowKind(std::string_view name) { return parseEnum(kShWindowKindNames, name); }
+const char* shWindowName(ShWindowKind kind) { return enumName(kShWindowKindNames, kind); }
 
 double shWindowFactor(const ShWindow& window, int order, int l) {
     const double w = window.width > 0.0 ? window.width : order + 1.0;

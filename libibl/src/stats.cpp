@@ -214,11 +214,7 @@ PixelScan scanPixels(const Image& img, const ExecOptions& exec) {
 }
 
 std::optional<BadPixelPolicy> parseBadPixelPolicy(std::string_view name) {
-    if (name == "error") return BadPixelPolicy::error;
-    if (name == "black") return BadPixelPolicy::black;
-    if (name == "abs") return BadPixelPolicy::abs;
-    if (name == "box3") return BadPixelPolicy::box3;
-    return std::nullopt;
+    return parseEnum(kBadPixelPolicyNames, name);
 }
 
 Status repairPixels(Image& img, BadPixelPolicy policy, const PixelScan& scan) {

@@ -78,8 +78,6 @@ constexpr double kConeSafety = 1.25;
 constexpr int kMinCapSamples = 8, kMaxSamples = 2048, kCheckerSamples = 16, kRimSamples = 16, kMaxRimSamples = 512;
 constexpr int kMaxUserSupersample = 1024;
 
-const char* const kKindNames[] = {"constant", "linear", "cap", "sunsky", "checker", "sh", "axes", "chrome"};
-
 dvec3 toVec(const Rgb& c) { return {c[0], c[1], c[2]}; }
 double dot3(const dvec3& a, const dvec3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
 double length3(const dvec3& a) { return std::sqrt(dot3(a, a)); }
@@ -636,13 +634,8 @@ Status checkParams(SynthKind kind, const SynthParams& p) {
 
 // ---- public -------------------------------------------------------------------
 
-std::optional<SynthKind> parseSynthKind(std::string_view name) {
-    for (int k = 0; k < int(std::size(kKindNames)); ++k)
-        if (name == kKindNames[k]) return static_cast<SynthKind>(k);
-    return std::nullopt;
-}
-
-const char* synthKindName(SynthKind k) { return kKindNames[static_cast<int>(k)]; }
+std::optional<SynthKind> parseSynthKind(std::string_view name) { return parseEnum(kSynthKindNames, name); }
+const char* synthKindName(SynthKind k) { return enumName(kSynthKindNames, k); }
 
 SynthParams synthDefaults(SynthKind kind) {
     SynthParams p;

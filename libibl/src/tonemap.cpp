@@ -7,23 +7,13 @@
 namespace ibl {
 
 namespace {
-struct TonemapRow {
-    Tonemap curve;
-    const char* name;
-};
-constexpr TonemapRow kTonemaps[] = {{Tonemap::none, "none"}, {Tonemap::aces, "aces"}};
-
 double aces(double x) {
     x *= 0.6;
     return std::clamp(x * (2.51 * x + 0.03) / (x * (2.43 * x + 0.59) + 0.14), 0.0, 1.0);
 }
 }  // namespace
 
-std::optional<Tonemap> parseTonemap(std::string_view name) {
-    for (const auto& r : kTonemaps)
-        if (name == r.name) return r.curve;
-    return std::nullopt;
-}
+std::optional<Tonemap> parseTonemap(std::string_view name) { return parseEnum(kTonemapNames, name); }
 
 double tonemapValue(Tonemap curve, double x) { return curve == Tonemap::aces ? aces(x) : x; }
 
@@ -37,11 +27,7 @@ double srgbDecode(double e) {
     return e <= 0.04045 ? e / 12.92 : std::pow((e + 0.055) / 1.055, 2.4);
 }
 
-const char* tonemapName(Tonemap t) {
-    for (const auto& r : kTonemaps)
-        if (r.curve == t) return r.name;
-    return "?";
-}
+const char* tonemapName(Tonemap t) { return enumName(kTonemapNames, t); }
 
 void applyTonemap(Image& img, Tonemap curve, double exposureStops) {
     const double scale = std::exp2(exposureStops);

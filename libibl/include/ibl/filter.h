@@ -100,6 +100,7 @@
 #include <string_view>
 #include <vector>
 
+#include "ibl/enum_names.h"
 #include "ibl/error.h"
 #include "ibl/exec.h"
 #include "ibl/image.h"
@@ -109,6 +110,8 @@ namespace ibl {
 
 enum class FilterKernel { phong, gauss, ggx, irradiance, chrome };
 enum class FilterMethod { fast, reference };
+inline constexpr auto kFilterMethodNames =
+    std::to_array<EnumName<FilterMethod>>({{FilterMethod::fast, "fast"}, {FilterMethod::reference, "reference"}});
 
 std::optional<FilterKernel> parseFilterKernel(std::string_view name);
 const char* filterKernelName(FilterKernel k);
@@ -261,6 +264,8 @@ Result<FilterResult> filterProbeMeasured(const Image& src, Layout from, Layout t
 //          width as the GGX lobe of the level (p = 1: e = k = 0.60);
 //   irradiance (and chrome) have no chain: an error.
 enum class MipMapping { linear, filament };
+inline constexpr auto kMipMappingNames =
+    std::to_array<EnumName<MipMapping>>({{MipMapping::linear, "linear"}, {MipMapping::filament, "filament"}});
 std::optional<MipMapping> parseMipMapping(std::string_view name);
 const char* mipMappingName(MipMapping m);
 double mipRoughness(int level, int levels, MipMapping mapping);

@@ -78,6 +78,7 @@
 #include <string_view>
 #include <vector>
 
+#include "ibl/enum_names.h"
 #include "ibl/error.h"
 #include "ibl/exec.h"
 #include "ibl/image.h"
@@ -90,6 +91,8 @@ using Rgb = std::array<double, 3>;  // the same type as sh.h / synth.h
 
 // ------------------------------------------------------------------ BRDFs
 enum class BrdfKind { lambert, phong, ggx };
+inline constexpr auto kBrdfKindNames = std::to_array<EnumName<BrdfKind>>(
+    {{BrdfKind::lambert, "lambert"}, {BrdfKind::phong, "phong"}, {BrdfKind::ggx, "ggx"}});
 std::optional<BrdfKind> parseBrdfKind(std::string_view name);
 const char* brdfKindName(BrdfKind kind);
 
@@ -123,14 +126,25 @@ Dfg dfgIntegrate(double nDotV, double roughness, int samples);
 
 // ------------------------------------------------------------------ options
 enum class IntegrateMethod { reference, uniform, cosine, brdf, env, mis, sh, prefiltered };
-inline constexpr std::array<IntegrateMethod, 8> kAllIntegrateMethods = {
-    IntegrateMethod::reference, IntegrateMethod::uniform, IntegrateMethod::cosine, IntegrateMethod::brdf,
-    IntegrateMethod::env,       IntegrateMethod::mis,     IntegrateMethod::sh,     IntegrateMethod::prefiltered};
+inline constexpr auto kIntegrateMethodNames = std::to_array<EnumName<IntegrateMethod>>({
+    {IntegrateMethod::reference, "reference"},
+    {IntegrateMethod::uniform, "uniform"},
+    {IntegrateMethod::cosine, "cosine"},
+    {IntegrateMethod::brdf, "brdf"},
+    {IntegrateMethod::env, "env"},
+    {IntegrateMethod::mis, "mis"},
+    {IntegrateMethod::sh, "sh"},
+    {IntegrateMethod::prefiltered, "prefiltered"},
+});
+inline constexpr auto kAllIntegrateMethods =
+    listedValues<listedCount(kIntegrateMethodNames)>(kIntegrateMethodNames);
 std::optional<IntegrateMethod> parseIntegrateMethod(std::string_view name);
 const char* integrateMethodName(IntegrateMethod m);
 bool isMonteCarlo(IntegrateMethod m);  // uniform, cosine, brdf, env, mis
 
 enum class MisHeuristic { balance, power };
+inline constexpr auto kMisHeuristicNames =
+    std::to_array<EnumName<MisHeuristic>>({{MisHeuristic::balance, "balance"}, {MisHeuristic::power, "power"}});
 std::optional<MisHeuristic> parseMisHeuristic(std::string_view name);
 const char* misHeuristicName(MisHeuristic h);
 // The MIS weight of a sample of one technique (Veach 1997, eqs. 9.4, 9.5):
@@ -142,7 +156,9 @@ inline double misWeight(MisHeuristic h, double a, double b) {
     return h == MisHeuristic::power ? a * a / (a * a + b * b) : a / (a + b);
 }
 
-enum class SunMode { automatic, on, off };  // "auto", "on", "off"
+enum class SunMode { automatic, on, off };
+inline constexpr auto kSunModeNames =
+    std::to_array<EnumName<SunMode>>({{SunMode::automatic, "auto"}, {SunMode::on, "on"}, {SunMode::off, "off"}});
 std::optional<SunMode> parseSunMode(std::string_view name);
 const char* sunModeName(SunMode m);
 

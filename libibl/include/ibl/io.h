@@ -59,6 +59,7 @@
 #include <string_view>
 #include <vector>
 
+#include "ibl/enum_names.h"
 #include "ibl/error.h"
 #include "ibl/image.h"
 #include "ibl/layout.h"
@@ -103,7 +104,16 @@ Result<LoadedImage> readImage(const std::string& path, const ReadOptions& opt = 
 Result<LoadedImage> readProbe(const std::string& path, std::optional<Layout> layoutHint, const ReadOptions& opt = {});
 
 enum class FileFormat { automatic, exr, exrHalf, hdr, png };
-std::optional<FileFormat> parseFileFormat(std::string_view name);
+// automatic (from the file name's extension) is what no --format gives: not listed.
+inline constexpr auto kFileFormatNames = std::to_array<EnumName<FileFormat>>({
+    {FileFormat::automatic, "auto", false},
+    {FileFormat::automatic, "automatic", false},
+    {FileFormat::exr, "exr"},
+    {FileFormat::exrHalf, "exr-half"},
+    {FileFormat::hdr, "hdr"},
+    {FileFormat::png, "png"},
+});
+std::optional<FileFormat> parseFileFormat(std::string_view name);  // any case
 
 struct WriteOptions {
     FileFormat format = FileFormat::automatic;  // automatic: from the extension (.exr = float)

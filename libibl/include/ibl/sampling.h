@@ -20,6 +20,7 @@
 #include <string_view>
 #include <vector>
 
+#include "ibl/enum_names.h"
 #include "ibl/error.h"
 #include "ibl/exec.h"
 #include "ibl/image.h"
@@ -46,7 +47,9 @@ private:
 //           dimension and of the index, keyed by (seed, stream): each key is
 //           an independent randomisation, unbiased by construction.
 enum class SamplerKind { random, sobol };
-std::optional<SamplerKind> parseSamplerKind(std::string_view name);  // "random", "sobol"
+inline constexpr auto kSamplerKindNames =
+    std::to_array<EnumName<SamplerKind>>({{SamplerKind::random, "random"}, {SamplerKind::sobol, "sobol"}});
+std::optional<SamplerKind> parseSamplerKind(std::string_view name);
 const char* samplerKindName(SamplerKind kind);
 
 // n points of the kind, keyed by (seed, stream); deterministic. Distinct

@@ -27,6 +27,7 @@
 
 #include <glm/mat3x3.hpp>
 
+#include "ibl/enum_names.h"
 #include "ibl/error.h"
 #include "ibl/exec.h"
 #include "ibl/image.h"
@@ -110,7 +111,13 @@ ShRgb shRotate(const ShRgb& c, int order, const glm::dmat3& R);
 // Smaller w is stronger; w = order + 1 keeps every band (the default).
 // auto searches the strength of both families (see shChooseWindow).
 enum class ShWindowKind { none, hanning, lanczos, automatic };
-std::optional<ShWindowKind> parseShWindowKind(std::string_view name);  // none, hanning, lanczos, auto
+inline constexpr auto kShWindowKindNames = std::to_array<EnumName<ShWindowKind>>({
+    {ShWindowKind::none, "none"},
+    {ShWindowKind::hanning, "hanning"},
+    {ShWindowKind::lanczos, "lanczos"},
+    {ShWindowKind::automatic, "auto"},
+});
+std::optional<ShWindowKind> parseShWindowKind(std::string_view name);
 const char* shWindowName(ShWindowKind kind);
 
 struct ShWindow {

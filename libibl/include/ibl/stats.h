@@ -6,6 +6,7 @@
 #include <string>
 #include <string_view>
 
+#include "ibl/enum_names.h"
 #include "ibl/error.h"
 #include "ibl/exec.h"
 #include "ibl/image.h"
@@ -37,6 +38,12 @@ enum class BadPixelPolicy {
     abs,    // negatives become |x|, NaN becomes 0, Inf becomes the largest finite value of the image
     box3,   // every bad value (NaN/Inf/negative) becomes the mean of the good values of its 3x3 neighbourhood
 };
+inline constexpr auto kBadPixelPolicyNames = std::to_array<EnumName<BadPixelPolicy>>({
+    {BadPixelPolicy::error, "error"},
+    {BadPixelPolicy::black, "black"},
+    {BadPixelPolicy::abs, "abs"},
+    {BadPixelPolicy::box3, "box3"},
+});
 std::optional<BadPixelPolicy> parseBadPixelPolicy(std::string_view name);
 // Applies the policy; scan must be scanPixels(img). For `error`, fails with
 // "N NaN and M Inf values, first at pixel (i, j)" when the image holds any;

@@ -42,6 +42,7 @@
 #include <string_view>
 #include <vector>
 
+#include "ibl/enum_names.h"
 #include "ibl/error.h"
 #include "ibl/exec.h"
 #include "ibl/image.h"
@@ -52,6 +53,16 @@ namespace ibl {
 using Rgb = std::array<double, 3>;
 
 enum class SynthKind { constant, linear, cap, sunsky, checker, sh, axes, chrome };
+inline constexpr auto kSynthKindNames = std::to_array<EnumName<SynthKind>>({
+    {SynthKind::constant, "constant"},
+    {SynthKind::linear, "linear"},
+    {SynthKind::cap, "cap"},
+    {SynthKind::sunsky, "sunsky"},
+    {SynthKind::checker, "checker"},
+    {SynthKind::sh, "sh"},
+    {SynthKind::axes, "axes"},
+    {SynthKind::chrome, "chrome"},
+});
 // Which colour marks which axis in the axes probe (for help texts and metadata).
 inline constexpr const char* kSynthAxesLegend =
     "+X red (1,0,0), -X cyan (0,1,1), +Y green (0,1,0), -Y magenta (1,0,1), +Z blue (0,0,1), -Z yellow (1,1,0): "

@@ -11,11 +11,13 @@
 #include <optional>
 #include <string_view>
 
+#include "ibl/enum_names.h"
 #include "ibl/image.h"
 
 namespace ibl {
 
 enum class Tonemap { none, aces };
+inline constexpr auto kTonemapNames = std::to_array<EnumName<Tonemap>>({{Tonemap::none, "none"}, {Tonemap::aces, "aces"}});
 std::optional<Tonemap> parseTonemap(std::string_view name);
 const char* tonemapName(Tonemap t);
 
