@@ -249,8 +249,16 @@ double jacobianAt(const LayoutMap& m, const dvec3& w, const dvec2& uv) {
             const double r = std::atan2(s, w.z) / kPi;
             return r > 1e-12 ? 4.0 * kPi * s / r : 4.0 * kPi * kPi;
         }
-        default: return m.jacobian(uv.x, uv.y);
+        case Layout::faces:
+        case Layout::vstrip:
+        case Layout::hstrip:
+        case Layout::hcross:
+        case Layout::vcross:
+        case Layout::sphere:
+        case Layout::octahedral:
+        case Layout::paraboloid: break;
     }
+    return m.jacobian(uv.x, uv.y);
 }
 
 // Density per solid angle of direction w inside texel (i, j) of probability p.
@@ -338,13 +346,8 @@ double Pcg32::next01() {
     return static_cast<double>((hi << 26) | lo) * 0x1p-53;
 }
 
-std::optional<SamplerKind> parseSamplerKind(std::string_view name) {
-    if (name == "random") return SamplerKind::random;
-    if (name == "sobol") return SamplerKind::sobol;
-    return std::nullopt;
-}
-
-const char* samplerKindName(SamplerKind kind) { return kind == SamplerKind::sobol ? "sobol" : "random"; }
+std::optional<SamplerKind> parseSamplerKind(std::string_view name) { return parseEnum(kSamplerKindNames, name); }
+const char* samplerKindName(SamplerKind kind) { return enumName(kSamplerKindNames, kind); }
 
 void generatePoints2D(SamplerKind kind, std::uint64_t seed, std::uint32_t stream, int n, dvec2* out) {
     if (n <= 0) return;
