@@ -418,6 +418,35 @@ TEST(FilterErrors, BadParameters) {
     EXPECT_FALSE(filterProbe(src, Layout::latlong, Layout::vstrip, -3, FilterOptions{}).ok());
 }
 
+// The kernel table: every name parses back to its row, and the lists and
+// ranges read as the CLI's messages print them.
+TEST(FilterKernelTable, NamesListsAndRanges) {
+    for (const FilterKernelRow& row : kFilterKernels) {
+        EXPECT_EQ(parseFilterKernel(row.name), row.kernel);
+        EXPECT_STREQ(filterKernelName(row.kernel), row.name);
+        EXPECT_EQ(&filterKernelRow(row.kernel), &row);
+        EXPECT_EQ(row.parameter == nullptr, *row.parameterText == 0) << row.name;
+    }
+    EXPECT_FALSE(parseFilterKernel("blur"));
+    EXPECT_EQ(filterKernelNameList(), "phong, gauss, ggx, irradiance or chrome");
+    EXPECT_EQ(filterKernelNameList([](const FilterKernelRow& r) { return r.weight == KernelWeight::exponential; }),
+              "gauss or chrome");
+    EXPECT_EQ(mipChainKernelList(), "ggx, phong or gauss");
+    const FilterKernelRow& ggx = filterKernelRow(FilterKernel::ggx);
+    EXPECT_EQ(filterParameterRangeText(ggx), "(0, 1]");
+    EXPECT_EQ(filterParameterRangeText(filterKernelRow(FilterKernel::phong)), "> 0");
+    EXPECT_TRUE(filterParameterInRange(ggx, 1.0));
+    EXPECT_FALSE(filterParameterInRange(ggx, 1.5));
+    EXPECT_FALSE(filterParameterInRange(filterKernelRow(FilterKernel::gauss), 0.0));
+    EXPECT_FALSE(filterParameterInRange(filterKernelRow(FilterKernel::gauss), std::nan("")));
+    FilterOptions o;
+    o.kernel = FilterKernel::gauss;
+    o.sharpness = 100;
+    EXPECT_EQ(filterParameterText(o), "k=100");
+    o.kernel = FilterKernel::irradiance;
+    EXPECT_EQ(filterParameterText(o), "");
+}
+
 }  // namespace
 }  // namespace ibl
 

@@ -45,6 +45,15 @@ struct FilterArgs {
     bool report = false, quiet = false;
 };
 
+// The kernel parameters' options, --exponent ...: each sets the parameter of
+// the kernels whose row names it (kFilterKernels' parameterText).
+struct ParameterOption {
+    const char* name;
+    std::string FilterArgs::*text;
+};
+constexpr ParameterOption kParameterOptions[] = {
+    {"exponent", &FilterArgs::exponent}, {"sharpness", &FilterArgs::sharpness}, {"roughness", &FilterArgs::roughness}};
+
 // --mips and --mip-mapping, checked before any work (the level count against
 // the size once the size is known).
 struct MipArgs {
@@ -65,13 +74,15 @@ MipArgs parseMipArgs(const FilterArgs& a, FilterKernel kernel, Layout to, FileFo
         if (!mapping) usageError("--mip-mapping: unknown mapping '" + a.mipMapping + "' (expected linear or filament)");
         m.mapping = *mapping;
     }
-    if (kernel != FilterKernel::ggx && kernel != FilterKernel::phong && kernel != FilterKernel::gauss)
-        usageError(std::string("--mips: kernel ") + filterKernelName(kernel) + " has no mip chain (ggx, phong or gauss)");
-    const std::pair<const char*, const std::string*> levelSet[] = {
-        {"--roughness", &a.roughness}, {"--exponent", &a.exponent}, {"--sharpness", &a.sharpness}};
-    for (const auto& [name, text] : levelSet)
-        if (!text->empty())
-            usageError(std::string(name) + " does not apply with --mips (--mip-mapping sets each level's parameter)");
+    const FilterKernelRow& row = filterKernelRow(kernel);
+    if (row.mip == KernelMip::none)
+        usageError(std::string("--mips: kernel ") + row.name + " has no mip chain (" + mipChainKernelList() + ")");
+    // only the kernel's own parameter option can be given here (runFilter
+    // refused the others)
+    for (const ParameterOption& p : kParameterOptions)
+        if (!(a.*p.text).empty())
+            usageError(std::string("--") + p.name +
+                       " does not apply with --mips (--mip-mapping sets each level's parameter)");
     const bool perLevel = a.out.find("%d") != std::string::npos;
     if (!perLevel && to == Layout::faces)
         usageError("--mips with --to faces needs OUT with %d (one set of six faces per level)");
@@ -157,36 +168,38 @@ int runFilterChain(const FilterArgs& a, const FilterOptions& o, const MipArgs& m
 
 int runFilter(const FilterArgs& a) {
     auto kernel = parseFilterKernel(a.kernel);
-    if (!kernel)
-        usageError("--kernel: unknown kernel '" + a.kernel + "' (expected phong, gauss, ggx, irradiance or chrome)");
+    if (!kernel) usageError("--kernel: unknown kernel '" + a.kernel + "' (expected " + filterKernelNameList() + ")");
     auto method = parseFilterMethod(a.method);
     if (!method) usageError("--method: unknown method '" + a.method + "' (expected fast or reference)");
     FilterOptions o;
     o.kernel = *kernel;
     o.method = *method;
-    // an option of one kernel (or two) given to another is a usage error
-    auto applies = [&](const char* name, const std::string& text, FilterKernel owner, FilterKernel also) {
+    const FilterKernelRow& row = filterKernelRow(o.kernel);
+    if (o.kernel == FilterKernel::chrome) o.sharpness = kChromeSharpness;
+    // a kernel's parameter option given to another kernel is a usage error
+    for (const ParameterOption& p : kParameterOptions) {
+        const std::string& text = a.*p.text;
+        if (text.empty()) continue;
+        const std::string option = std::string("--") + p.name;
+        auto owns = [&](const FilterKernelRow& r) { return std::string_view(r.parameterText) == p.name; };
+        if (!owns(row)) usageError(option + " applies only to --kernel " + filterKernelNameList(owns));
+        o.*row.parameter = parseNumberOption(option, text);
+    }
+    // so are the chrome options
+    auto chromeOption = [&](const char* name, const std::string& text) {
         if (text.empty()) return false;
-        if (*kernel != owner && *kernel != also)
-            usageError(std::string(name) + " applies only to --kernel " + filterKernelName(owner) +
-                       (also != owner ? std::string(" or ") + filterKernelName(also) : std::string()));
+        if (o.kernel != FilterKernel::chrome) usageError(std::string(name) + " applies only to --kernel chrome");
         return true;
     };
-    auto param = [&](const char* name, const std::string& text, FilterKernel owner, FilterKernel also,
-                     double& field) {
-        if (applies(name, text, owner, also)) field = parseNumberOption(name, text);
-    };
-    using K = FilterKernel;
-    if (o.kernel == K::chrome) o.sharpness = kChromeSharpness;
-    param("--exponent", a.exponent, K::phong, K::phong, o.exponent);
-    param("--sharpness", a.sharpness, K::gauss, K::chrome, o.sharpness);
-    param("--roughness", a.roughness, K::ggx, K::ggx, o.roughness);
-    param("--threshold", a.threshold, K::chrome, K::chrome, o.chrome.lightThreshold);
-    param("--horizon-width", a.horizonWidth, K::chrome, K::chrome, o.chrome.horizon.widthDeg);
-    if (applies("--sky", a.sky, K::chrome, K::chrome)) o.chrome.horizon.sky = parseRgbOption("--sky", a.sky);
-    if (applies("--ground", a.ground, K::chrome, K::chrome))
-        o.chrome.horizon.ground = parseRgbOption("--ground", a.ground);
-    if (o.kernel == FilterKernel::phong && !(o.exponent > 0)) usageError("--exponent must be > 0");
+    if (chromeOption("--threshold", a.threshold))
+        o.chrome.lightThreshold = parseNumberOption("--threshold", a.threshold);
+    if (chromeOption("--horizon-width", a.horizonWidth))
+        o.chrome.horizon.widthDeg = parseNumberOption("--horizon-width", a.horizonWidth);
+    if (chromeOption("--sky", a.sky)) o.chrome.horizon.sky = parseRgbOption("--sky", a.sky);
+    if (chromeOption("--ground", a.ground)) o.chrome.horizon.ground = parseRgbOption("--ground", a.ground);
+    if (row.parameter && !filterParameterInRange(row, o.*row.parameter))
+        usageError("--" + std::string(row.parameterText) + " must be " +
+                   (row.parameterMax == kUnboundedParameter ? "" : "in ") + filterParameterRangeText(row));
     if (o.kernel == FilterKernel::phong && o.method == FilterMethod::fast && o.exponent < kPhongFastMinExponent) {
         char buf[200];
         std::snprintf(buf, sizeof buf,
@@ -195,15 +208,12 @@ int runFilter(const FilterArgs& a) {
                       kPhongFastMinExponent);
         usageError("--exponent " + a.exponent + buf);
     }
-    if ((o.kernel == K::gauss || o.kernel == K::chrome) && !(o.sharpness > 0)) usageError("--sharpness must be > 0");
-    if (o.kernel == K::chrome && !(o.chrome.lightThreshold > 0)) usageError("--threshold must be > 0");
-    if (o.kernel == K::chrome && !(o.chrome.horizon.widthDeg > 0 && o.chrome.horizon.widthDeg <= 90))
+    if (o.kernel == FilterKernel::chrome && !(o.chrome.lightThreshold > 0)) usageError("--threshold must be > 0");
+    if (o.kernel == FilterKernel::chrome && !(o.chrome.horizon.widthDeg > 0 && o.chrome.horizon.widthDeg <= 90))
         usageError("--horizon-width must be in (0, 90] degrees");
     for (const auto& c : {o.chrome.horizon.sky, o.chrome.horizon.ground})
         for (double v : c)
             if (!(v >= 0)) usageError("--sky and --ground must be non-negative");
-    if (o.kernel == FilterKernel::ggx && !(o.roughness > 0 && o.roughness <= 1))
-        usageError("--roughness must be in (0, 1]");
     const Layout to = parseLayoutOption("--to", a.to);
     std::optional<Layout> from;
     if (!a.from.empty()) from = parseLayoutOption("--from", a.from);
@@ -246,7 +256,7 @@ int runFilter(const FilterArgs& a) {
     out.metadata["ibl:sourceLayout"] = layoutName(in.layout);
     out.metadata["ibl:commandLine"] = commandLine();
     out.metadata["ibl:filterKernel"] = filterKernelName(o.kernel);
-    out.metadata["ibl:filterParameter"] = o.kernel == FilterKernel::irradiance ? "none" : filterParameterText(o);
+    out.metadata["ibl:filterParameter"] = row.parameter ? filterParameterText(o) : "none";
     out.metadata["ibl:filterMethod"] = filterMethodName(o.method);
     writeOutputProbe(r.image, out);
     if (r.report) std::printf("%s\n", r.report->toJson().c_str());
@@ -259,7 +269,7 @@ Action setupFilter(CLI::App& sub) {
     auto a = std::make_shared<FilterArgs>();
     sub.add_option("IN", a->in, "input probe (a pattern with %s for --from faces)")->required();
     sub.add_option("OUT", a->out, "output probe")->required();
-    sub.add_option("--kernel", a->kernel, "phong, gauss, ggx, irradiance or chrome")->required()->type_name("KERNEL");
+    sub.add_option("--kernel", a->kernel, filterKernelNameList())->required()->type_name("KERNEL");
     sub.add_option("--exponent", a->exponent, "phong exponent e > 0 (default 64)")->type_name("E");
     sub.add_option("--sharpness", a->sharpness, "gauss (vMF) sharpness k > 0 (default 100; chrome: the blotch blur, "
                    "default 8)")->type_name("K");

@@ -30,34 +30,24 @@ using namespace fq;
 Status validate(const Image& src, Layout from, const FilterOptions& o) {
     if (src.empty() || src.channels < 3) return makeError("filter: empty source image");
     if (auto s = checkLayoutSize(from, src.width, src.height); !s) return s.error();
-    auto bad = [](const char* what, double v) {
+    auto bad = [](const std::string& what, double v) {
         char buf[160];
-        std::snprintf(buf, sizeof buf, "filter: %s %.9g is out of range", what, v);
+        std::snprintf(buf, sizeof buf, "filter: %s %.9g is out of range", what.c_str(), v);
         return makeError(buf);
     };
-    switch (o.kernel) {
-        case FilterKernel::phong:
-            if (!(o.exponent > 0 && std::isfinite(o.exponent))) return bad("exponent (> 0)", o.exponent);
-            break;
-        case FilterKernel::gauss:
-            if (!(o.sharpness > 0 && std::isfinite(o.sharpness))) return bad("sharpness (> 0)", o.sharpness);
-            break;
-        case FilterKernel::ggx:
-            if (!(o.roughness > 0 && o.roughness <= 1)) return bad("roughness (0, 1]", o.roughness);
-            break;
-        case FilterKernel::irradiance: break;
-        case FilterKernel::chrome: {
-            if (!(o.sharpness > 0 && std::isfinite(o.sharpness))) return bad("chrome blur sharpness (> 0)", o.sharpness);
-            const ChromeOptions& c = o.chrome;
-            if (!(c.lightThreshold > 0 && std::isfinite(c.lightThreshold)))
-                return bad("chrome light threshold (> 0)", c.lightThreshold);
-            if (!(c.horizon.widthDeg > 0 && c.horizon.widthDeg <= 90))
-                return bad("chrome horizon width (0, 90] degrees", c.horizon.widthDeg);
-            for (double v : {c.horizon.sky[0], c.horizon.sky[1], c.horizon.sky[2], c.horizon.ground[0],
-                             c.horizon.ground[1], c.horizon.ground[2]})
-                if (!(v >= 0 && std::isfinite(v))) return bad("chrome horizon colour value (>= 0)", v);
-            break;
-        }
+    const FilterKernelRow& row = filterKernelRow(o.kernel);
+    if (row.parameter && !filterParameterInRange(row, o.*row.parameter))
+        return bad(std::string(row.name) + " " + row.parameterText + " (" + filterParameterRangeText(row) + ")",
+                   o.*row.parameter);
+    if (o.kernel == FilterKernel::chrome) {
+        const ChromeOptions& c = o.chrome;
+        if (!(c.lightThreshold > 0 && std::isfinite(c.lightThreshold)))
+            return bad("chrome light threshold (> 0)", c.lightThreshold);
+        if (!(c.horizon.widthDeg > 0 && c.horizon.widthDeg <= 90))
+            return bad("chrome horizon width (0, 90] degrees", c.horizon.widthDeg);
+        for (double v : {c.horizon.sky[0], c.horizon.sky[1], c.horizon.sky[2], c.horizon.ground[0],
+                         c.horizon.ground[1], c.horizon.ground[2]})
+            if (!(v >= 0 && std::isfinite(v))) return bad("chrome horizon colour value (>= 0)", v);
     }
     if (!(o.levelFraction > 0)) return bad("levelFraction", o.levelFraction);
     // NaN/Inf texels are skipped; a source with nothing else would give an
@@ -142,7 +132,8 @@ void quadratureTexelAverage(const std::vector<Ring>& rings, const LayoutMap& out
 // <= 0.18% (studio and night the worst), phong 1000 3.2 s -> 2.4 s.
 constexpr double kSplitMinEvaluations = 6.0 * 64 * 64;
 bool splitPaysForPhongGauss(const Image& src, Layout from, const FilterOptions& o, double width, double outTexelRad) {
-    if (o.kernel != FilterKernel::phong && o.kernel != FilterKernel::gauss) return false;
+    const KernelWeight form = filterKernelRow(o.kernel).weight;
+    if (form != KernelWeight::power && form != KernelWeight::exponential) return false;
     const int sub = referenceSubsamples(width, outTexelRad);
     const double evaluations = 4.0 * kPiD / (outTexelRad * outTexelRad) * sub * sub;
     return evaluations > kSplitMinEvaluations && maxTexelRad(src, from) <= 0.5 * width;
@@ -184,7 +175,8 @@ Result<Image> filterImpl(const Image& src, Layout from, Layout to, long long n, 
         }
     }
     if (o.method == FilterMethod::fast && kCoreWidths * width <= kMaxSplitRad &&
-        (o.kernel == FilterKernel::ggx || splitPaysForPhongGauss(src, from, o, width, outTexelRad))) {
+        (filterKernelRow(o.kernel).weight == KernelWeight::ggx ||
+         splitPaysForPhongGauss(src, from, o, width, outTexelRad))) {
         std::optional<LevelCache> local;
         LevelCache& cache = shared ? *shared : local.emplace(src, from, o.exec);
         return filterSplit(cache, outMap, hasEmptyTexels(to) ? 4 : 3, o, width, outTexelRad,
@@ -379,22 +371,46 @@ void bilinearTexelAverage(const Image& src, Layout from, const LayoutMap& out, i
 }  // namespace
 
 std::optional<FilterKernel> parseFilterKernel(std::string_view s) {
-    if (s == "phong") return FilterKernel::phong;
-    if (s == "gauss") return FilterKernel::gauss;
-    if (s == "ggx") return FilterKernel::ggx;
-    if (s == "irradiance") return FilterKernel::irradiance;
-    if (s == "chrome") return FilterKernel::chrome;
+    for (const FilterKernelRow& row : kFilterKernels)
+        if (s == row.name) return row.kernel;
     return std::nullopt;
 }
-const char* filterKernelName(FilterKernel k) {
-    switch (k) {
-        case FilterKernel::phong: return "phong";
-        case FilterKernel::gauss: return "gauss";
-        case FilterKernel::ggx: return "ggx";
-        case FilterKernel::irradiance: return "irradiance";
-        case FilterKernel::chrome: return "chrome";
+const char* filterKernelName(FilterKernel k) { return filterKernelRow(k).name; }
+
+bool filterParameterInRange(const FilterKernelRow& row, double v) {
+    return v > 0 && std::isfinite(v) && v <= row.parameterMax;
+}
+std::string filterParameterRangeText(const FilterKernelRow& row) {
+    if (row.parameterMax == kUnboundedParameter) return "> 0";
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "(0, %g]", row.parameterMax);
+    return buf;
+}
+
+namespace {
+// "a", "a or b", "a, b or c"
+std::string joinNames(const std::vector<const char*>& names) {
+    std::string s;
+    for (std::size_t k = 0; k < names.size(); ++k) {
+        if (k > 0) s += k + 1 == names.size() ? " or " : ", ";
+        s += names[k];
     }
-    return "?";
+    return s;
+}
+}  // namespace
+
+std::string filterKernelNameList(const std::function<bool(const FilterKernelRow&)>& keep) {
+    std::vector<const char*> names;
+    for (const FilterKernelRow& row : kFilterKernels)
+        if (!keep || keep(row)) names.push_back(row.name);
+    return joinNames(names);
+}
+std::string mipChainKernelList() {
+    std::vector<const char*> names;
+    for (KernelMip mip : {KernelMip::roughness, KernelMip::matchedWidth})
+        for (const FilterKernelRow& row : kFilterKernels)
+            if (row.mip == mip) names.push_back(row.name);
+    return joinNames(names);
 }
 std::optional<FilterMethod> parseFilterMethod(std::string_view s) {
     if (s == "fast") return FilterMethod::fast;
@@ -404,37 +420,36 @@ std::optional<FilterMethod> parseFilterMethod(std::string_view s) {
 const char* filterMethodName(FilterMethod m) { return m == FilterMethod::fast ? "fast" : "reference"; }
 
 double filterKernelWidthRad(const FilterOptions& o) {
-    switch (o.kernel) {
-        case FilterKernel::phong: return 1.0 / std::sqrt(o.exponent);
-        case FilterKernel::gauss:
-        case FilterKernel::chrome: return 1.0 / std::sqrt(o.sharpness);
-        case FilterKernel::ggx: return 2.0 * o.roughness * o.roughness * std::sqrt(std::sqrt(2.0) - 1.0);
-        case FilterKernel::irradiance: return 1.0;
+    const FilterKernelRow& row = filterKernelRow(o.kernel);
+    switch (row.weight) {
+        case KernelWeight::power:
+        case KernelWeight::exponential: return 1.0 / std::sqrt(o.*row.parameter);
+        case KernelWeight::ggx: {
+            const double p = o.*row.parameter;
+            return 2.0 * p * p * std::sqrt(std::sqrt(2.0) - 1.0);
+        }
+        case KernelWeight::cosine: return 1.0;
     }
     return 1.0;
 }
 
 std::string filterParameterText(const FilterOptions& o) {
-    char buf[64] = "";
-    switch (o.kernel) {
-        case FilterKernel::phong: std::snprintf(buf, sizeof buf, "e=%.9g", o.exponent); break;
-        case FilterKernel::gauss: std::snprintf(buf, sizeof buf, "k=%.9g", o.sharpness); break;
-        case FilterKernel::ggx: std::snprintf(buf, sizeof buf, "p=%.9g", o.roughness); break;
-        case FilterKernel::irradiance: break;
-        case FilterKernel::chrome: {
-            const ChromeHorizon& h = o.chrome.horizon;
-            std::snprintf(buf, sizeof buf, "k=%.9g threshold=%.9g", o.sharpness, o.chrome.lightThreshold);
-            std::string text = buf;
-            if (h.sky != h.ground || h.sky != std::array<double, 3>{0, 0, 0}) {
-                char more[160];
-                std::snprintf(more, sizeof more, " sky=%g,%g,%g ground=%g,%g,%g width=%g", h.sky[0], h.sky[1], h.sky[2],
-                              h.ground[0], h.ground[1], h.ground[2], h.widthDeg);
-                text += more;
-            }
-            return text;
-        }
+    const FilterKernelRow& row = filterKernelRow(o.kernel);
+    if (!row.parameter) return "";
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%s=%.9g", row.parameterKey, o.*row.parameter);
+    std::string text = buf;
+    if (o.kernel != FilterKernel::chrome) return text;
+    const ChromeHorizon& h = o.chrome.horizon;
+    std::snprintf(buf, sizeof buf, " threshold=%.9g", o.chrome.lightThreshold);
+    text += buf;
+    if (h.sky != h.ground || h.sky != std::array<double, 3>{0, 0, 0}) {
+        char more[160];
+        std::snprintf(more, sizeof more, " sky=%g,%g,%g ground=%g,%g,%g width=%g", h.sky[0], h.sky[1], h.sky[2],
+                      h.ground[0], h.ground[1], h.ground[2], h.widthDeg);
+        text += more;
     }
-    return buf;
+    return text;
 }
 
 std::string FilterReport::toJson() const {
@@ -716,17 +731,20 @@ FilterOptions mipLevelOptions(const FilterOptions& opt, double roughness) {
     ggx.kernel = FilterKernel::ggx;
     ggx.roughness = roughness;
     const double w = filterKernelWidthRad(ggx);
-    if (o.kernel == FilterKernel::ggx) o.roughness = roughness;
-    if (o.kernel == FilterKernel::phong) o.exponent = 1.0 / (w * w);
-    if (o.kernel == FilterKernel::gauss) o.sharpness = 1.0 / (w * w);
+    const FilterKernelRow& row = filterKernelRow(o.kernel);
+    switch (row.mip) {
+        case KernelMip::none: break;
+        case KernelMip::roughness: o.*row.parameter = roughness; break;
+        case KernelMip::matchedWidth: o.*row.parameter = 1.0 / (w * w); break;
+    }
     return o;
 }
 
 Result<std::vector<FilterResult>> filterMipChainMeasured(const Image& src, Layout from, Layout to, long long n,
                                                          int levels, MipMapping mapping, const FilterOptions& opt,
                                                          bool report, int directions) {
-    if (opt.kernel != FilterKernel::ggx && opt.kernel != FilterKernel::phong && opt.kernel != FilterKernel::gauss)
-        return makeError(std::string("filter: a mip chain needs kernel ggx, phong or gauss, not ") +
+    if (filterKernelRow(opt.kernel).mip == KernelMip::none)
+        return makeError("filter: a mip chain needs kernel " + mipChainKernelList() + ", not " +
                          filterKernelName(opt.kernel));
     if (src.empty() || src.channels < 3) return makeError("filter: empty source image");
     if (n == 0) n = defaultSizeParameter(from, src.width, src.height, to);

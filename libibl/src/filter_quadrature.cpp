@@ -180,7 +180,7 @@ Level buildLevel(const Image& img, Layout layout, bool cells, const ExecOptions&
 
 Kernel makeKernel(const FilterOptions& o) {
     Kernel k;
-    k.kind = o.kernel;
+    k.weight = filterKernelRow(o.kernel).weight;
     k.e = o.exponent;
     k.k = o.sharpness;
     double alpha = o.roughness * o.roughness;
@@ -192,15 +192,15 @@ Kernel::Tangent splitTangent(const Kernel& k, double splitRad) {
     Kernel::Tangent t;
     t.c = std::cos(splitRad);
     t.w = k.whole(t.c);
-    switch (k.kind) {
-        case FilterKernel::ggx: {
+    switch (k.weight) {
+        case KernelWeight::ggx: {
             const double d = 0.5 * (1.0 + t.c) * (k.a2 - 1.0) + 1.0;
             t.slope = t.w * (1.0 / t.c - (k.a2 - 1.0) / d);
             break;
         }
-        case FilterKernel::phong: t.slope = t.c > 0 ? k.e * t.w / t.c : 0.0; break;  // d/dc c^e
-        case FilterKernel::irradiance: t.slope = t.c > 0 ? 1.0 : 0.0; break;          // d/dc max(c, 0)
-        default: t.slope = k.k * t.w; break;                                          // d/dc e^(k c)
+        case KernelWeight::power: t.slope = t.c > 0 ? k.e * t.w / t.c : 0.0; break;  // d/dc c^e
+        case KernelWeight::cosine: t.slope = t.c > 0 ? 1.0 : 0.0; break;            // d/dc max(c, 0)
+        case KernelWeight::exponential: t.slope = k.k * t.w; break;                  // d/dc e^(k c)
     }
     return t;
 }
@@ -214,8 +214,9 @@ Kernel splitKernel(const FilterOptions& o, double innerRad, double outerRad, Ker
 }
 
 double supportCos(const FilterOptions& o) {
-    if (o.kernel == FilterKernel::irradiance) return 0.0;
-    if (o.kernel == FilterKernel::ggx) {
+    const KernelWeight form = filterKernelRow(o.kernel).weight;
+    if (form == KernelWeight::cosine) return 0.0;
+    if (form == KernelWeight::ggx) {
         const double alpha = o.roughness * o.roughness;
         const double thetaH = std::atan(alpha * std::sqrt(1.0 / kGgxTailMass - 1.0));
         return std::max(0.0, std::cos(2.0 * thetaH));
@@ -224,7 +225,7 @@ double supportCos(const FilterOptions& o) {
     k.setRef(1.0);
     const double peak = k.whole(1.0), target = o.supportCutoff * peak;
     double lo = -1.0, hi = 1.0;
-    if (k.whole(0.0) >= target && o.kernel != FilterKernel::gauss) return 0.0;
+    if (k.whole(0.0) >= target && form != KernelWeight::exponential) return 0.0;
     if (k.whole(-1.0) >= target) return -1.0;
     for (int it = 0; it < 100; ++it) {
         double mid = 0.5 * (lo + hi);
@@ -243,22 +244,35 @@ void ringCells(const Ring& r, const dvec3& m, double spreadRad, std::vector<int>
             out.push_back(static_cast<int>(k));
 }
 
-__attribute__((target_clones("avx2", "default"))) void cellSumsSelect(
+namespace {
+
+using detail::v4d;
+using detail::v4l;
+using detail::vexp;
+using detail::vlog;
+
+// Helpers of the loop, always inlined (vexp, vlog too): others would be
+// compiled for the baseline target and not inlined into the AVX2 clone.
+__attribute__((always_inline)) inline v4d splat(double v) { return v4d{v, v, v, v}; }
+__attribute__((always_inline)) inline v4d load4(const double* p) {
+    v4d v;
+    std::memcpy(&v, p, sizeof v);
+    return v;
+}
+
+// The loop of cellSumsSelect for one weight form F (SelectWeight).
+template <KernelWeight F>
+__attribute__((always_inline)) inline void cellSumsOf(
     const SelectWeight& W, const double* X, const double* Y, const double* Z, const double* NX, const double* NY,
     const double* NZ, const double* SR, const double* R, const double* G, const double* B, const double* AX,
     const double* AY, const double* AZ, const Span* spans, std::size_t spanCount, double mx, double my, double mz,
     double cosInner, double cosOuter, double* acc) {
-    // helpers only always_inline (vexp, vlog): others would be compiled for
-    // the baseline target and not inlined into the AVX2 clone
-#define IBL_ALL(v) (v4d{(v), (v), (v), (v)})
-#define IBL_LOAD(p) (__extension__({ v4d v_; std::memcpy(&v_, (p), sizeof v_); v_; }))
-    const v4d vmx = IBL_ALL(mx), vmy = IBL_ALL(my), vmz = IBL_ALL(mz), ci = IBL_ALL(cosInner), co = IBL_ALL(cosOuter);
-    const v4d zero = IBL_ALL(0.0), one = IBL_ALL(1.0), k4 = IBL_ALL(W.k4), h = IBL_ALL(W.h), inC = IBL_ALL(W.inC);
-    const v4d inW = IBL_ALL(W.inW), inS = IBL_ALL(W.inS), outC = IBL_ALL(W.outC), outW = IBL_ALL(W.outW);
-    const v4d outS = IBL_ALL(W.outS), wa = IBL_ALL(W.a), wb = IBL_ALL(W.b), wd = IBL_ALL(W.d);
-    const v4d gk = IBL_ALL(W.k), cRef = IBL_ALL(W.cRef), pe = IBL_ALL(W.e), logRef = IBL_ALL(W.logRef);
-    const v4d tiny = IBL_ALL(1e-300);
-    const int kind = W.kind;
+    const v4d vmx = splat(mx), vmy = splat(my), vmz = splat(mz), ci = splat(cosInner), co = splat(cosOuter);
+    const v4d zero = splat(0.0), one = splat(1.0), k4 = splat(W.k4), h = splat(W.h), inC = splat(W.inC);
+    const v4d inW = splat(W.inW), inS = splat(W.inS), outC = splat(W.outC), outW = splat(W.outW);
+    const v4d outS = splat(W.outS), wa = splat(W.a), wb = splat(W.b), wd = splat(W.d);
+    const v4d gk = splat(W.k), cRef = splat(W.cRef), pe = splat(W.e), logRef = splat(W.logRef);
+    const v4d tiny = splat(1e-300);
     v4d s0 = zero, s1 = zero, s2 = zero, sd = zero;
     for (std::size_t k = 0; k < spanCount; ++k) {
         const std::size_t begin = spans[k].begin, end = spans[k].end;
@@ -266,20 +280,20 @@ __attribute__((target_clones("avx2", "default"))) void cellSumsSelect(
         for (std::size_t t = begin; t < end; t += 4) {
             const long long l = static_cast<long long>(t);
             const v4l lane = v4l{l, l + 1, l + 2, l + 3};
-            const v4d c = vmx * IBL_LOAD(X + t) + vmy * IBL_LOAD(Y + t) + vmz * IBL_LOAD(Z + t);
-            const v4d cm = NX ? vmx * IBL_LOAD(NX + t) + vmy * IBL_LOAD(NY + t) + vmz * IBL_LOAD(NZ + t) : c;
+            const v4d c = vmx * load4(X + t) + vmy * load4(Y + t) + vmz * load4(Z + t);
+            const v4d cm = NX ? vmx * load4(NX + t) + vmy * load4(NY + t) + vmz * load4(NZ + t) : c;
             v4l in = lane < v4l{e, e, e, e};
             if (AX) {
-                const v4d ca = vmx * IBL_LOAD(AX + t) + vmy * IBL_LOAD(AY + t) + vmz * IBL_LOAD(AZ + t);
+                const v4d ca = vmx * load4(AX + t) + vmy * load4(AY + t) + vmz * load4(AZ + t);
                 in &= (cm < ci) & (ca >= co);
             } else {
                 in &= (cm >= co) & (cm < ci);
             }
             v4d g;
-            if (kind == 0) {
+            if constexpr (F == KernelWeight::ggx || F == KernelWeight::cosine) {
                 const v4d dd = (one + c) * h + one;
                 g = k4 * (c > zero ? c : zero) / (dd * dd);
-            } else if (kind == 1) {
+            } else if constexpr (F == KernelWeight::exponential) {
                 g = vexp(gk * (c - cRef));
             } else {
                 const v4l pos = c > tiny;
@@ -289,16 +303,35 @@ __attribute__((target_clones("avx2", "default"))) void cellSumsSelect(
             const v4d ti = c <= inC ? g : inW + inS * (c - inC);
             const v4d to = c <= outC ? g : outW + outS * (c - outC);
             v4d w = wa * g + wb * ti + wd * to;
-            w = in ? w * IBL_LOAD(SR + t) : zero;
-            s0 += w * IBL_LOAD(R + t), s1 += w * IBL_LOAD(G + t), s2 += w * IBL_LOAD(B + t), sd += w;
+            w = in ? w * load4(SR + t) : zero;
+            s0 += w * load4(R + t), s1 += w * load4(G + t), s2 += w * load4(B + t), sd += w;
         }
     }
     acc[0] += (s0[0] + s0[1]) + (s0[2] + s0[3]);
     acc[1] += (s1[0] + s1[1]) + (s1[2] + s1[3]);
     acc[2] += (s2[0] + s2[1]) + (s2[2] + s2[3]);
     acc[3] += (sd[0] + sd[1]) + (sd[2] + sd[3]);
-#undef IBL_ALL
-#undef IBL_LOAD
+}
+
+}  // namespace
+
+__attribute__((target_clones("avx2", "default"))) void cellSumsSelect(
+    const SelectWeight& W, const double* X, const double* Y, const double* Z, const double* NX, const double* NY,
+    const double* NZ, const double* SR, const double* R, const double* G, const double* B, const double* AX,
+    const double* AY, const double* AZ, const Span* spans, std::size_t spanCount, double mx, double my, double mz,
+    double cosInner, double cosOuter, double* acc) {
+    switch (W.form) {
+        case KernelWeight::power:
+            return cellSumsOf<KernelWeight::power>(W, X, Y, Z, NX, NY, NZ, SR, R, G, B, AX, AY, AZ, spans, spanCount,
+                                                   mx, my, mz, cosInner, cosOuter, acc);
+        case KernelWeight::exponential:
+            return cellSumsOf<KernelWeight::exponential>(W, X, Y, Z, NX, NY, NZ, SR, R, G, B, AX, AY, AZ, spans,
+                                                         spanCount, mx, my, mz, cosInner, cosOuter, acc);
+        case KernelWeight::ggx:
+        case KernelWeight::cosine:
+            return cellSumsOf<KernelWeight::ggx>(W, X, Y, Z, NX, NY, NZ, SR, R, G, B, AX, AY, AZ, spans, spanCount, mx,
+                                                 my, mz, cosInner, cosOuter, acc);
+    }
 }
 
 void ringSums(const Ring& r, const dvec3& m, const SelectWeight& w, const std::vector<int>* cells, double* acc) {
@@ -359,12 +392,12 @@ double quadratureSums(std::span<const Ring> rings, const dvec3& m, const Kernel&
     // irradiance, k4 = 1 and h = 0, in closed form; gauss and phong through
     // vexp / vlog), and its split parts by the tangents' selects
     SelectWeight w;
-    switch (kern.kind) {
-        case FilterKernel::ggx: w.kind = 0, w.k4 = kern.a2 / (4.0 * kPiD), w.h = 0.5 * (kern.a2 - 1.0); break;
-        case FilterKernel::irradiance: w.kind = 0, w.k4 = 1.0, w.h = 0.0; break;  // max(c, 0)
-        case FilterKernel::gauss:
-        case FilterKernel::chrome: w.kind = 1, w.k = kern.k, w.cRef = kern.cRef; break;
-        default: w.kind = 2, w.e = kern.e, w.logRef = kern.logRef; break;
+    w.form = kern.weight;
+    switch (kern.weight) {
+        case KernelWeight::ggx: w.k4 = kern.a2 / (4.0 * kPiD), w.h = 0.5 * (kern.a2 - 1.0); break;
+        case KernelWeight::cosine: w.k4 = 1.0, w.h = 0.0; break;  // max(c, 0)
+        case KernelWeight::exponential: w.k = kern.k, w.cRef = kern.cRef; break;
+        case KernelWeight::power: w.e = kern.e, w.logRef = kern.logRef; break;
     }
     if (kern.part != KernelPart::whole) {
         w.inC = kern.inner.c, w.inW = kern.inner.w, w.inS = kern.inner.slope;
@@ -387,7 +420,7 @@ void quadrature(const std::vector<Ring>& rings, const dvec3& m, Kernel kern, dou
     }
     double num[3];
     const double den = quadratureSums(rings, m, kern, num);
-    const double scale = kern.kind == FilterKernel::irradiance ? kPiD : 1.0;
+    const double scale = kern.weight == KernelWeight::cosine ? kPiD : 1.0;
     for (int c = 0; c < 3; ++c) out[c] = den > 0 ? scale * num[c] / den : 0.0;
 }
 

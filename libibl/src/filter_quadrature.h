@@ -156,7 +156,7 @@ Level buildLevel(const Image& img, Layout layout, bool cells, const ExecOptions&
 enum class KernelPart { whole, core, band, tail };
 
 struct Kernel {
-    FilterKernel kind = FilterKernel::phong;
+    KernelWeight weight = KernelWeight::power;  // the form of the kernel's row (kFilterKernels)
     double e = 1, k = 1, a2 = 1;
     double cRef = 1.0, logRef = 0.0;
     // split at c = inner.c (and outer.c for a band; see splitKernel): tail =
@@ -167,24 +167,23 @@ struct Kernel {
     } inner, outer;
     void setRef(double c) {
         cRef = c;
-        logRef = kind == FilterKernel::phong && c > 0 ? std::log(c) : 0.0;
+        logRef = weight == KernelWeight::power && c > 0 ? std::log(c) : 0.0;
     }
     // the whole weight at c (the parts are evaluated by SelectWeight)
     double whole(double c) const {
-        switch (kind) {
-            case FilterKernel::phong: return c > 0 ? std::exp(e * (std::log(c) - logRef)) : 0.0;
-            case FilterKernel::gauss:
-            case FilterKernel::chrome: return std::exp(k * (c - cRef));
-            case FilterKernel::ggx: {
+        switch (weight) {
+            case KernelWeight::power: return c > 0 ? std::exp(e * (std::log(c) - logRef)) : 0.0;
+            case KernelWeight::exponential: return std::exp(k * (c - cRef));
+            case KernelWeight::ggx: {
                 if (c <= 0) return 0.0;
                 double nh2 = 0.5 * (1.0 + c), d = nh2 * (a2 - 1.0) + 1.0;
                 return a2 / (kPiD * d * d) * 0.25 * c;
             }
-            case FilterKernel::irradiance: return c > 0 ? c : 0.0;
+            case KernelWeight::cosine: return c > 0 ? c : 0.0;
         }
         return 0.0;
     }
-    bool needsRef() const { return kind != FilterKernel::ggx && kind != FilterKernel::irradiance; }
+    bool needsRef() const { return weight == KernelWeight::power || weight == KernelWeight::exponential; }
 };
 
 Kernel makeKernel(const FilterOptions& o);
@@ -312,18 +311,18 @@ void eachRingTexel(const Ring& r, const dvec3& m, Fn&& fn, const std::vector<int
 // texel of the first ring nearest to m.
 // The unnormalised sums: num[c] = sum L W sr, returns sum W sr.
 // cells: per ring, its ringCells around a nearby direction (or null).
-// The GGX parts and irradiance as one weight of c = m.w (selects, no
-// branches): with G = k4 max(c, 0) / ((1 + c) h + 1)^2,
+// Every weight and split part as one function of c = m.w (selects, no
+// branches per texel): with G the whole weight of the form,
+//   ggx, cosine  G = k4 max(c, 0) / ((1 + c) h + 1)^2 (cosine: k4 = 1, h = 0);
+//   exponential  G = exp(k (c - cRef));
+//   power        G = exp(e (log c - logRef)) for c > 0, else 0
+// (the last two relative to their reference texel, Kernel::setRef), and
 // Ti = G for c <= inC else inW + inS (c - inC), To likewise at outC,
 //     W = a G + b Ti + d To:
-// whole (1, 0, 0), core (1, -1, 0), band (0, 1, -1), tail (0, 1, 0);
-// irradiance is k4 = 1, h = 0 (G = max(c, 0)).
-// kind 1 is exp(k (c - cRef)) (gauss, chrome), kind 2 exp(e (log c -
-// logRef)) for c > 0, else 0 (phong): the whole kernels relative to their
-// reference texel (Kernel::setRef).
+// whole (1, 0, 0), core (1, -1, 0), band (0, 1, -1), tail (0, 1, 0).
 struct SelectWeight {
     double k4 = 1, h = 0, inC = 2, inW = 0, inS = 0, outC = 2, outW = 0, outS = 0, a = 1, b = 0, d = 0;
-    int kind = 0;
+    KernelWeight form = KernelWeight::ggx;
     double k = 0, cRef = 1, e = 1, logRef = 0;
 };
 
@@ -342,13 +341,8 @@ constexpr std::size_t kMaxSpans = 64;
 // spent more on filling and draining the pipeline than on the blocks).
 // Level arrays are padded with kPad zeros so the last block of a span
 // reads in bounds, its lanes past `end` masked off. AX: the ancestors
-// (Ring) or null.
-using detail::v4d;
-using detail::v4l;
-using detail::vexp;
-using detail::vlog;
-
-
+// (Ring) or null. The form is chosen once per call: each has its own
+// instance of the loop (cellSumsOf in filter_quadrature.cpp).
 __attribute__((target_clones("avx2", "default"))) void cellSumsSelect(
     const SelectWeight& W, const double* X, const double* Y, const double* Z, const double* NX, const double* NY,
     const double* NZ, const double* SR, const double* R, const double* G, const double* B, const double* AX,

@@ -30,7 +30,7 @@ std::vector<Ring> fastRingsAt(LevelCache& cache, double firstTexel, double first
 }
 
 bool vanishesBeyond(const FilterOptions& o, double support) {
-    return o.kernel != FilterKernel::gauss && o.kernel != FilterKernel::chrome && support >= 0.5 * kPiD - 1e-12;
+    return filterKernelRow(o.kernel).weight != KernelWeight::exponential && support >= 0.5 * kPiD - 1e-12;
 }
 
 std::vector<Ring> fastRings(LevelCache& cache, double width, double support, const FilterOptions& o) {
@@ -153,7 +153,7 @@ Image filterSplit(LevelCache& cache, const LayoutMap& outMap, int outChannels, c
     // more than 2 texels a face, then the tail T(R)
     // phong and gauss: finer grids and levels (their parts' interpolation
     // error is larger than ggx's at the same width; see filter_fast.h)
-    const bool ggx = o.kernel == FilterKernel::ggx;
+    const bool ggx = filterKernelRow(o.kernel).weight == KernelWeight::ggx;
     const double gridF = ggx ? kBandGridFraction : kPhongBandGridFraction;
     const double levF = ggx ? kBandLevelFraction : kPhongBandLevelFraction;
     while (2.0 * split <= std::min(kMaxSplitRad, support) && coarseFace(2.0 * split * gridF) > 2) {

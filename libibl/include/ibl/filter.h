@@ -93,6 +93,9 @@
 //   * Errors: a Result with a one-line message (bad parameters, sizes).
 #pragma once
 #include <array>
+#include <functional>
+#include <iterator>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <utility>
@@ -110,6 +113,7 @@ namespace ibl {
 enum class FilterKernel { phong, gauss, ggx, irradiance, chrome };
 enum class FilterMethod { fast, reference };
 
+// From kFilterKernels below: the row's name, and the kernel of a name.
 std::optional<FilterKernel> parseFilterKernel(std::string_view name);
 const char* filterKernelName(FilterKernel k);
 std::optional<FilterMethod> parseFilterMethod(std::string_view name);
@@ -161,6 +165,63 @@ struct FilterOptions {
     ChromeOptions chrome;  // kernel chrome (its blur sharpness is `sharpness`)
     ExecOptions exec;
 };
+
+// ---- the kernels: one row each
+//
+// The form of a kernel's weight in c = m.w ("Weights" above). It sets the
+// quadrature's evaluation, the angular width (filterKernelWidthRad) and the
+// support (filter_quadrature.h supportCos).
+enum class KernelWeight {
+    power,        // max(0, c)^e                     width 1/sqrt(e)
+    exponential,  // exp(k (c - 1))                  width 1/sqrt(k)
+    ggx,          // D(h) / 4 max(0, c)              width 2 alpha sqrt(sqrt(2) - 1)
+    cosine,       // max(0, c)                       width 1
+};
+// A kernel's parameter at mip level k > 0 of roughness p_k (mipLevelOptions):
+// none (no chain), the roughness itself, or the value of the same angular
+// width as GGX at p_k (1 / w^2 for a power or exponential weight).
+enum class KernelMip { none, roughness, matchedWidth };
+
+struct FilterKernelRow {
+    FilterKernel kernel;
+    const char* name;                  // --kernel, ibl:filterKernel
+    KernelWeight weight;
+    double FilterOptions::*parameter;  // its field, or null (no parameter)
+    const char* parameterText;         // the field's name: the CLI option --exponent ...; "" none
+    const char* parameterKey;          // filterParameterText's "e=64"
+    double parameterMax;               // valid parameters: (0, max], finite
+    KernelMip mip;
+};
+inline constexpr double kUnboundedParameter = std::numeric_limits<double>::infinity();
+inline constexpr FilterKernelRow kFilterKernels[] = {
+    {FilterKernel::phong, "phong", KernelWeight::power, &FilterOptions::exponent, "exponent", "e", kUnboundedParameter,
+     KernelMip::matchedWidth},
+    {FilterKernel::gauss, "gauss", KernelWeight::exponential, &FilterOptions::sharpness, "sharpness", "k",
+     kUnboundedParameter, KernelMip::matchedWidth},
+    {FilterKernel::ggx, "ggx", KernelWeight::ggx, &FilterOptions::roughness, "roughness", "p", 1.0,
+     KernelMip::roughness},
+    {FilterKernel::irradiance, "irradiance", KernelWeight::cosine, nullptr, "", "", kUnboundedParameter,
+     KernelMip::none},
+    // the blur of the lights (ChromeOptions has the rest)
+    {FilterKernel::chrome, "chrome", KernelWeight::exponential, &FilterOptions::sharpness, "sharpness", "k",
+     kUnboundedParameter, KernelMip::none},
+};
+static_assert([] {
+    for (std::size_t k = 0; k < std::size(kFilterKernels); ++k)
+        if (static_cast<std::size_t>(kFilterKernels[k].kernel) != k) return false;
+    return true;
+}(), "kFilterKernels: one row per FilterKernel, in the enum's order");
+constexpr const FilterKernelRow& filterKernelRow(FilterKernel k) { return kFilterKernels[static_cast<int>(k)]; }
+// Whether v is a valid parameter of the kernel: finite, in (0, parameterMax].
+bool filterParameterInRange(const FilterKernelRow& row, double v);
+// "> 0" or "(0, 1]": the row's range for messages.
+std::string filterParameterRangeText(const FilterKernelRow& row);
+// The names of the rows that `keep` accepts (every row by default), as
+// "a, b or c".
+std::string filterKernelNameList(const std::function<bool(const FilterKernelRow&)>& keep = {});
+// The kernels with a mip chain, the chain's own (roughness) first:
+// "ggx, phong or gauss".
+std::string mipChainKernelList();
 
 // The kernel's angular width in radians (the scale the fast path compares
 // texels against): phong 1/sqrt(e), gauss 1/sqrt(k) (the standard deviation
