@@ -11,6 +11,7 @@
 #include <map>
 #include <mutex>
 #include <numeric>
+#include <variant>
 #include <vector>
 
 #include <tbb/blocked_range.h>
@@ -583,12 +584,16 @@ Rgb capsContribution(const std::vector<SunCap>& caps, const std::vector<TexelTab
 // ------------------------------------------------------------------ Monte Carlo
 enum class Technique { uniform, cosine, brdf, env };
 
+// mis: samples / 2 brdf + the rest env, MIS-weighted; else every sample
+// from `technique`.
 struct McSetup {
     const Image* img = nullptr;
     const LayoutMap* map = nullptr;
     const EnvDistribution* env = nullptr;
     const Brdf* brdf = nullptr;
     const IntegrateOptions* opt = nullptr;
+    Technique technique = Technique::uniform;
+    bool mis = false;
 };
 
 inline Rgb lookup(const McSetup& s, const dvec3& w) {
@@ -718,21 +723,13 @@ McEstimate mcOnce(const McSetup& s, const QueryCtx& q, int samples, std::uint64_
             e.varOfMean[c] += m.varOfMean(c);
         }
     };
-    Technique single = Technique::uniform;
-    switch (opt.method) {
-        case IntegrateMethod::uniform: single = Technique::uniform; break;
-        case IntegrateMethod::cosine: single = Technique::cosine; break;
-        case IntegrateMethod::brdf: single = Technique::brdf; break;
-        case IntegrateMethod::env: single = Technique::env; break;
-        case IntegrateMethod::mis: {
-            const int nb = samples / 2, ne = samples - nb;
-            if (nb > 0) add(runTechnique(Technique::brdf, s, q, points(0, nb), nb, Technique::env, ne));
-            if (ne > 0) add(runTechnique(Technique::env, s, q, points(1, ne), ne, Technique::brdf, nb));
-            return e;
-        }
-        default: return e;
+    if (s.mis) {
+        const int nb = samples / 2, ne = samples - nb;
+        if (nb > 0) add(runTechnique(Technique::brdf, s, q, points(0, nb), nb, Technique::env, ne));
+        if (ne > 0) add(runTechnique(Technique::env, s, q, points(1, ne), ne, Technique::brdf, nb));
+        return e;
     }
-    add(runTechnique(single, s, q, points(0, samples), samples, single, 0));
+    add(runTechnique(s.technique, s, q, points(0, samples), samples, s.technique, 0));
     return e;
 }
 
@@ -810,10 +807,20 @@ FilterOptions prefilterOptions(const Brdf& b, const IntegrateOptions& opt) {
     return f;
 }
 
-}  // namespace
+// ------------------------------------------------------------------ strategies
+// Each method is a strategy: its setup builds the tables it needs (once per
+// call, inside the run's arena) and writes what it did into the run's
+// detail; the evaluator it returns integrates one query, const and
+// thread-safe. integrate chooses the strategy once (setupMethod) and runs
+// the query loop as a template on its type (runQueries under std::visit),
+// so no query or sample dispatches on the method again.
+struct MethodSetup {
+    PreparedProbe::Impl& P;
+    const Brdf& brdf;
+    const IntegrateOptions& opt;
+    bool sun;
+};
 
-// ------------------------------------------------------------------ integrate
-namespace {
 // The reference's texel table, estimated before it is built: every texel
 // counted (an upper bound of the non-zero ones).
 Status checkTexelTable(const PreparedProbe::Impl& P) {
@@ -825,8 +832,172 @@ Status checkTexelTable(const PreparedProbe::Impl& P) {
                                " bytes each)",
                            "a smaller probe lowers it (ibl convert --size N), or a method without the table");
 }
+
+struct ReferenceMethod {
+    const TexelTable* table;
+    const LayoutMap* map;
+    const Brdf* brdf;
+    QueryResult operator()(const QueryCtx& q) const {
+        QueryResult r;
+        r.value = referenceQuery(*table, *map, *brdf, q);
+        return r;
+    }
+};
+Result<ReferenceMethod> setupReference(const MethodSetup& s, std::string& detail) {
+    if (Status st = checkTexelTable(s.P); !st) return st.error();
+    s.P.ensureTable();
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "reference, %zu texels", s.P.table.size());
+    detail = buf;
+    return ReferenceMethod{&s.P.table, &s.P.map, &s.brdf};
+}
+
+struct McMethod {
+    McSetup mc;
+    QueryResult operator()(const QueryCtx& q) const { return mcQuery(mc, q, q.index); }
+};
+// mis: technique is ignored (brdf + env).
+McMethod setupMonteCarlo(const MethodSetup& s, Technique technique, bool mis, std::string& detail) {
+    const IntegrateOptions& opt = s.opt;
+    McMethod m;
+    m.mc.img = &s.P.lookupImage(s.sun);
+    m.mc.map = &s.P.map;
+    m.mc.brdf = &s.brdf;
+    m.mc.opt = &opt;
+    m.mc.technique = technique;
+    m.mc.mis = mis;
+    if (mis || technique == Technique::env) m.mc.env = &s.P.envDistribution(s.sun);
+    detail = integrateMethodName(opt.method);
+    if (mis) {
+        char buf[160];
+        std::snprintf(buf, sizeof buf, " %s, %d brdf + %d env", misHeuristicName(opt.heuristic), opt.samples / 2,
+                      opt.samples - opt.samples / 2);
+        detail += buf;
+    } else {
+        detail += ", " + std::to_string(opt.samples) + " samples";
+    }
+    detail += opt.sampler == SamplerKind::random
+                  ? ", random"
+                  : ", sobol x" + std::to_string(std::min(opt.replicates, opt.samples)) + " replicates";
+    return m;
+}
+
+// Lambert: the exact convolution of the truncated expansion at n; phong and
+// ggx: the zonal Phong lobe's convolution read at r (integrate.h, "sh").
+struct ShMethod {
+    std::shared_ptr<const ShRgb> c;  // convolved for phong and ggx
+    int order;
+    const Brdf* brdf;
+    QueryResult operator()(const QueryCtx& q) const {
+        QueryResult r;
+        if (brdf->kind == BrdfKind::lambert) {
+            const Rgb e = shEvaluateIrradiance(*c, order, q.n);
+            for (int k = 0; k < 3; ++k) r.value[k] = brdf->albedo[k] / kPi * std::max(0.0, e[k]);
+            return r;
+        }
+        Rgb p = shEvaluateRadiance(*c, order, q.r);
+        for (double& x : p) x = std::max(0.0, x);  // truncation rings below 0
+        if (brdf->kind == BrdfKind::phong) {
+            const double sc = phongScale(q);
+            for (int k = 0; k < 3; ++k) r.value[k] = brdf->albedo[k] * sc * p[k];
+        } else {
+            const Dfg d = dfgLookup(q.nv, brdf->roughness);
+            for (int k = 0; k < 3; ++k) r.value[k] = p[k] * (brdf->f0[k] * d.a + d.b);
+        }
+        return r;
+    }
+};
+ShMethod setupSh(const MethodSetup& s, std::string& detail) {
+    ShRgb c = *s.P.shCoefficients(s.opt.shOrder, s.sun, s.opt.exec);
+    if (s.brdf.kind != BrdfKind::lambert) {
+        const double e = s.brdf.kind == BrdfKind::phong ? s.brdf.exponent : ggxPhongExponent(s.brdf);
+        c = shConvolveZonal(c, s.opt.shOrder, shPhongZonal(e, s.opt.shOrder));
+    }
+    detail = "sh order " + std::to_string(s.opt.shOrder);
+    return ShMethod{std::make_shared<const ShRgb>(std::move(c)), s.opt.shOrder, &s.brdf};
+}
+
+// The prefiltered cube read bilinearly at n (lambert) or r, times the BRDF's
+// factor: rho / pi, rho (n.r) (phong), F0 A + B (ggx).
+struct PrefilteredMethod {
+    std::shared_ptr<const Image> cube;  // owns what sampler reads
+    detail::CubeSampler sampler;
+    const Brdf* brdf;
+    QueryResult operator()(const QueryCtx& q) const {
+        QueryResult r;
+        float px[3];
+        double sr;
+        sampler.sample(brdf->kind == BrdfKind::lambert ? q.n : q.r, px, sr);
+        for (int c = 0; c < 3; ++c) {
+            double v = px[c];
+            if (brdf->kind == BrdfKind::lambert) v *= brdf->albedo[c] / kPi;
+            if (brdf->kind == BrdfKind::phong) v *= brdf->albedo[c] * phongScale(q);
+            if (brdf->kind == BrdfKind::ggx) {
+                const Dfg d = dfgLookup(q.nv, brdf->roughness);
+                v *= brdf->f0[c] * d.a + d.b;
+            }
+            r.value[c] = v;
+        }
+        return r;
+    }
+};
+PrefilteredMethod setupPrefiltered(const MethodSetup& s, std::string& detail) {
+    const int face = prefilteredFace(s.brdf, s.opt);
+    const FilterOptions f = prefilterOptions(s.brdf, s.opt);
+    std::shared_ptr<const Image> cube = s.P.prefilteredCube(f, face, s.sun);
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "prefiltered %s %s cube %d", filterKernelName(f.kernel),
+                  filterParameterText(f).c_str(), face);
+    detail = buf;
+    const detail::CubeSampler sampler(*cube, Layout::vstrip);
+    return PrefilteredMethod{std::move(cube), sampler, &s.brdf};
+}
+
+using Strategy = std::variant<ReferenceMethod, McMethod, ShMethod, PrefilteredMethod>;
+
+// The one place a method is mapped to its strategy.
+Result<Strategy> setupMethod(const MethodSetup& s, std::string& detail) {
+    switch (s.opt.method) {
+        case IntegrateMethod::reference: {
+            Result<ReferenceMethod> r = setupReference(s, detail);
+            if (!r) return r.error();
+            return Strategy(std::move(r).value());
+        }
+        case IntegrateMethod::uniform: return Strategy(setupMonteCarlo(s, Technique::uniform, false, detail));
+        case IntegrateMethod::cosine: return Strategy(setupMonteCarlo(s, Technique::cosine, false, detail));
+        case IntegrateMethod::brdf: return Strategy(setupMonteCarlo(s, Technique::brdf, false, detail));
+        case IntegrateMethod::env: return Strategy(setupMonteCarlo(s, Technique::env, false, detail));
+        case IntegrateMethod::mis: return Strategy(setupMonteCarlo(s, Technique::brdf, true, detail));
+        case IntegrateMethod::sh: return Strategy(setupSh(s, detail));
+        case IntegrateMethod::prefiltered: return Strategy(setupPrefiltered(s, detail));
+    }
+    return makeError("unknown integration method");
+}
+
+// Every query through `method`, plus the caps (when sun handling is on),
+// threaded over queries.
+template <class Method>
+void runQueries(const Method& method, const std::vector<QueryCtx>& ctx, const PreparedProbe::Impl& P, bool sun,
+                const Brdf& brdf, const ExecOptions& exec, std::vector<QueryResult>& results) {
+    std::atomic<std::size_t> done{0};
+    using Range = tbb::blocked_range<std::size_t>;
+    tbb::parallel_for(Range(0, ctx.size(), 1), [&](const Range& rg) {
+        for (std::size_t k = rg.begin(); k < rg.end(); ++k) {
+            QueryResult r = method(ctx[k]);
+            if (sun) {
+                const Rgb cv = capsContribution(P.suns, P.sunTexels, brdf, ctx[k]);
+                for (int c = 0; c < 3; ++c) r.value[c] += cv[c];
+            }
+            results[k] = r;
+            const std::size_t d = done.fetch_add(1) + 1;
+            if (exec.progress) exec.progress(double(d) / ctx.size());
+        }
+    });
+}
+
 }  // namespace
 
+// ------------------------------------------------------------------ integrate
 Result<IntegrateRun> integrate(const PreparedProbe& probe, const Brdf& brdf, const IntegrateOptions& opt,
                                const std::vector<Query>& queries) {
     if (!probe.impl()) return makeError("probe not prepared");
@@ -854,140 +1025,30 @@ Result<IntegrateRun> integrate(const PreparedProbe& probe, const Brdf& brdf, con
     }
 
     PreparedProbe::Impl& P = *probe.impl();
-    if (opt.method == IntegrateMethod::reference)
-        if (Status s = checkTexelTable(P); !s) return s.error();
     IntegrateRun run;
     run.results.resize(queries.size());
     const bool sun = sunEnabled(opt);
+    Status status = okStatus();
     auto body = [&] {
-        // Setup: the tables this method needs.
         const auto t0 = Clock::now();
-        const std::vector<SunCap>* caps = nullptr;
         if (sun) {
             P.ensureSuns();
-            caps = &P.suns;
             run.suns = P.suns;
         }
-        McSetup mc;
-        mc.img = &P.lookupImage(sun);
-        mc.map = &P.map;
-        mc.brdf = &brdf;
-        mc.opt = &opt;
-        std::shared_ptr<const ShRgb> shc;
-        std::shared_ptr<const Image> cube;
-        char buf[160];
-        switch (opt.method) {
-            case IntegrateMethod::reference:
-                P.ensureTable();  // its size was checked before the body
-                std::snprintf(buf, sizeof buf, "reference, %zu texels", P.table.size());
-                run.detail = buf;
-                break;
-            case IntegrateMethod::env:
-            case IntegrateMethod::mis:
-                mc.env = &P.envDistribution(sun);
-                [[fallthrough]];
-            case IntegrateMethod::uniform:
-            case IntegrateMethod::cosine:
-            case IntegrateMethod::brdf: {
-                std::string d = integrateMethodName(opt.method);
-                if (opt.method == IntegrateMethod::mis) {
-                    std::snprintf(buf, sizeof buf, " %s, %d brdf + %d env", misHeuristicName(opt.heuristic),
-                                  opt.samples / 2, opt.samples - opt.samples / 2);
-                    d += buf;
-                } else {
-                    d += ", " + std::to_string(opt.samples) + " samples";
-                }
-                d += opt.sampler == SamplerKind::random
-                         ? ", random"
-                         : ", sobol x" + std::to_string(std::min(opt.replicates, opt.samples)) + " replicates";
-                run.detail = d;
-                break;
-            }
-            case IntegrateMethod::sh: {
-                shc = P.shCoefficients(opt.shOrder, sun, opt.exec);
-                ShRgb c = *shc;
-                if (brdf.kind != BrdfKind::lambert) {
-                    const double e = brdf.kind == BrdfKind::phong ? brdf.exponent : ggxPhongExponent(brdf);
-                    c = shConvolveZonal(c, opt.shOrder, shPhongZonal(e, opt.shOrder));
-                }
-                shc = std::make_shared<const ShRgb>(std::move(c));
-                run.detail = "sh order " + std::to_string(opt.shOrder);
-                break;
-            }
-            case IntegrateMethod::prefiltered: {
-                const int face = prefilteredFace(brdf, opt);
-                const FilterOptions f = prefilterOptions(brdf, opt);
-                cube = P.prefilteredCube(f, face, sun);
-                std::snprintf(buf, sizeof buf, "prefiltered %s %s cube %d", filterKernelName(f.kernel),
-                              filterParameterText(f).c_str(), face);
-                run.detail = buf;
-                break;
-            }
+        Result<Strategy> strategy = setupMethod({P, brdf, opt, sun}, run.detail);
+        if (!strategy) {
+            status = strategy.error();
+            return;
         }
         if (sun) {
+            char buf[64];
             std::snprintf(buf, sizeof buf, "; sun: %zu cap%s", P.suns.size(), P.suns.size() == 1 ? "" : "s");
             run.detail += buf;
         }
         run.setupSeconds = secondsSince(t0);
-
         const auto t1 = Clock::now();
-        std::optional<detail::CubeSampler> cubeSampler;
-        if (cube) cubeSampler.emplace(*cube, Layout::vstrip);
-        auto one = [&](std::size_t k) {
-            const QueryCtx& q = ctx[k];
-            QueryResult r;
-            switch (opt.method) {
-                case IntegrateMethod::reference: r.value = referenceQuery(P.table, P.map, brdf, q); break;
-                case IntegrateMethod::sh: {
-                    if (brdf.kind == BrdfKind::lambert) {
-                        const Rgb e = shEvaluateIrradiance(*shc, opt.shOrder, q.n);
-                        for (int c = 0; c < 3; ++c) r.value[c] = brdf.albedo[c] / kPi * std::max(0.0, e[c]);
-                    } else {
-                        Rgb p = shEvaluateRadiance(*shc, opt.shOrder, q.r);
-                        for (double& x : p) x = std::max(0.0, x);  // truncation rings below 0
-                        if (brdf.kind == BrdfKind::phong) {
-                            const double s = phongScale(q);
-                            for (int c = 0; c < 3; ++c) r.value[c] = brdf.albedo[c] * s * p[c];
-                        } else {
-                            const Dfg d = dfgLookup(q.nv, brdf.roughness);
-                            for (int c = 0; c < 3; ++c) r.value[c] = p[c] * (brdf.f0[c] * d.a + d.b);
-                        }
-                    }
-                    break;
-                }
-                case IntegrateMethod::prefiltered: {
-                    float px[3];
-                    double sr;
-                    cubeSampler->sample(brdf.kind == BrdfKind::lambert ? q.n : q.r, px, sr);
-                    for (int c = 0; c < 3; ++c) {
-                        double s = px[c];
-                        if (brdf.kind == BrdfKind::lambert) s *= brdf.albedo[c] / kPi;
-                        if (brdf.kind == BrdfKind::phong) s *= brdf.albedo[c] * phongScale(q);
-                        if (brdf.kind == BrdfKind::ggx) {
-                            const Dfg d = dfgLookup(q.nv, brdf.roughness);
-                            s *= brdf.f0[c] * d.a + d.b;
-                        }
-                        r.value[c] = s;
-                    }
-                    break;
-                }
-                default: r = mcQuery(mc, q, k); break;
-            }
-            if (caps) {
-                const Rgb cv = capsContribution(*caps, P.sunTexels, brdf, q);
-                for (int c = 0; c < 3; ++c) r.value[c] += cv[c];
-            }
-            run.results[k] = r;
-        };
-        std::atomic<std::size_t> done{0};
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, queries.size(), 1),
-                          [&](const tbb::blocked_range<std::size_t>& rg) {
-                              for (std::size_t k = rg.begin(); k < rg.end(); ++k) {
-                                  one(k);
-                                  const std::size_t d = done.fetch_add(1) + 1;
-                                  if (opt.exec.progress) opt.exec.progress(double(d) / queries.size());
-                              }
-                          });
+        std::visit([&](const auto& method) { runQueries(method, ctx, P, sun, brdf, opt.exec, run.results); },
+                   strategy.value());
         run.querySeconds = secondsSince(t1);
     };
     if (opt.exec.threads > 0) {
@@ -996,6 +1057,7 @@ Result<IntegrateRun> integrate(const PreparedProbe& probe, const Brdf& brdf, con
     } else {
         body();
     }
+    if (!status) return status.error();
     return run;
 }
 
