@@ -636,7 +636,8 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
     LayoutMap dm(to, dst.width, dst.height);
     // Only the latlong sampler reports texel coordinates, so only it reads the
     // mask; other sources treat every texel as hot (the careful path).
-    HotMask hotMask = from == Layout::latlong ? buildHotMask(src, kHotMaskRatio, true, opt.exec) : HotMask{};
+    // (built once it is known that some texel is gathered)
+    HotMask hotMask;
     TexelJob job{&dm,
                  &hotMask,
                  glm::transpose(opt.worldFromFile),
@@ -678,6 +679,8 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
                     }
                 }
         }
+        if (splat && std::find(gather.begin(), gather.end(), std::uint8_t(1)) == gather.end()) return;
+        if (from == Layout::latlong) hotMask = buildHotMask(src, kHotMaskRatio, true, opt.exec);
         std::vector<S> levels;
         for (int k = 0; k < pyr.levels(); ++k) levels.emplace_back(pyr.level(k), from);
         double cost = std::min(double(kLevelRatio * kLevelRatio * 4), linearRatio * linearRatio * 4) + 1;
