@@ -120,12 +120,7 @@ SplatSums splatTexels(const Image& level, Layout from, Layout to, int W, int H, 
                     if (!(sr > 0.0) || !sm.texelDirection(i, j, w)) continue;
                 }
                 if (rotate) w = worldFromFile * w;
-                // latlong outputs: dirToLatlong with the polynomial atan2
-                // (maps.h, within 2e-8 rad; atan2 and asin were half the time)
-                const dvec2 uv = to == Layout::latlong
-                                     ? dvec2(0.5 - fastAtan2(w.x, w.z) * (1.0 / kTwoPi),
-                                             0.5 - fastAtan2(w.y, std::sqrt(w.x * w.x + w.z * w.z)) * (1.0 / kPi))
-                                     : dm.toUv(w);
+                const dvec2 uv = dm.toUv(w);
                 const double x = uv.x * W, y = uv.y * H;
                 const int ti = std::clamp(static_cast<int>(x), 0, W - 1), tj = std::clamp(static_cast<int>(y), 0, H - 1);
                 const std::size_t t = std::size_t(tj) * W + ti;
