@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Outputs bit-identical between two ibl binaries (a refactoring's check):
 # runs the same commands with OLD and NEW on a Blender probe and compares
-# every output's pixels with idiff at zero tolerance (-fail 0 -warn 0), and
+# every output's pixels (every part) with oiiotool --diff at zero tolerance, and
 # its ibl:* metadata with oiiotool --info (the command line excepted).
 #   bash bench/identical.sh OLD_IBL NEW_IBL [scratch-dir]
 set -euo pipefail
@@ -41,16 +41,18 @@ jobs() {  # jobs IBL OUT: every command, outputs into OUT
 jobs "$old" "$dir/old"
 jobs "$new" "$dir/new"
 
-fail=0; n=0
+fail=0; n=0; nparts=0
 for a in "$dir"/old/*; do
     f=$(basename "$a"); b="$dir/new/$f"
     n=$((n + 1))
     if [ ! -s "$b" ]; then echo "MISSING $f"; fail=1; continue; fi
-    parts=1
-    case "$f" in ggx_chain.exr) parts=5 ;; esac
+    # every part (idiff compares the first subimage only)
+    parts=$(oiiotool --info "$a" 2>/dev/null | grep -oE '\([0-9]+ subimages\)' | grep -oE '[0-9]+' || true)
+    parts=${parts:-1}
+    nparts=$((nparts + parts))
     for ((p = 0; p < parts; p++)); do
-        if ! idiff -fail 0 -warn 0 -subimage $p "$a" "$b" >/dev/null 2>&1 && ! idiff -fail 0 -warn 0 "$a" "$b" >/dev/null 2>&1; then
-            echo "DIFFERENT $f (part $p)"; idiff -fail 0 "$a" "$b" | tail -4; fail=1
+        if ! oiiotool --fail 0 --warn 0 "$a" --subimage $p "$b" --subimage $p --diff >/dev/null 2>&1; then
+            echo "DIFFERENT $f (part $p of $parts)"; oiiotool "$a" --subimage $p "$b" --subimage $p --diff 2>&1 | tail -3; fail=1
         fi
     done
     meta() { oiiotool --info -v "$1" 2>/dev/null | grep -E '^ +ibl:' | grep -v -e commandLine -e 'ibl:timings' | sed 's#/old/#/X/#g; s#/new/#/X/#g' | sort; }
@@ -58,5 +60,5 @@ for a in "$dir"/old/*; do
         echo "METADATA $f"; diff <(meta "$a") <(meta "$b") | head -6; fail=1
     fi
 done
-[ $fail -eq 0 ] && echo "identical: $n outputs of $(basename "$old") and $(basename "$new"), pixels and ibl:* metadata"
+[ $fail -eq 0 ] && echo "identical: $n outputs ($nparts images) of $(basename "$old") and $(basename "$new"), pixels and ibl:* metadata"
 exit $fail

@@ -192,14 +192,19 @@ InputProbe readCheckedProbe(const std::string& path, std::optional<Layout> from,
     return in;
 }
 
-void writeOutputProbe(const Image& img, const OutputProbe& out) {
+namespace {
+
+WriteOptions writeOptionsOf(const OutputProbe& out) {
     WriteOptions w;
     w.format = out.format;
     w.exposure = out.exposure;
     w.displayColorspace = out.colorspace;
     w.metadata = out.metadata;
     w.layout = out.layout;
-    WriteReport report = unwrap(writeProbe(out.path, img, out.layout, w));
+    return w;
+}
+
+void warnAboutReport(const WriteReport& report, const OutputProbe& out) {
     if (report.halfOverflow > 0) {
         char share[64];
         std::snprintf(share, sizeof share, "%.3g%%", 100.0 * report.clippedEnergyFraction);
@@ -210,6 +215,17 @@ void writeOutputProbe(const Image& img, const OutputProbe& out) {
     if (report.ldrClipped > 0 && !out.quiet)
         warn(out.path + ": " + countText(report.ldrClipped, "values") +
              " outside [0, 1] after display encoding were clipped (use --exposure, or EXR/HDR to keep them)");
+}
+
+}  // namespace
+
+void writeOutputProbe(const Image& img, const OutputProbe& out) {
+    warnAboutReport(unwrap(writeProbe(out.path, img, out.layout, writeOptionsOf(out))), out);
+}
+
+void writeOutputProbeMips(const std::vector<Image>& levels, const OutputProbe& out,
+                          const std::vector<Metadata>& levelMetadata) {
+    warnAboutReport(unwrap(writeProbeMips(out.path, levels, out.layout, writeOptionsOf(out), levelMetadata)), out);
 }
 
 }  // namespace ibl::cli

@@ -59,8 +59,13 @@ struct OutputProbe {
     bool quiet = false;
 };
 
-// Writes through writeProbe (temp + rename) and warns about half overflow
-// and LDR clipping with numbers.
+// The CLI's one output path: writes through writeProbe (temp + rename) and
+// warns about half overflow and LDR clipping with numbers.
 void writeOutputProbe(const Image& img, const OutputProbe& out);
+// The same for a mip chain (writeProbeMips: one multi-part EXR, or a file
+// per level for a name with %d), level k getting out.metadata and
+// levelMetadata[k].
+void writeOutputProbeMips(const std::vector<Image>& levels, const OutputProbe& out,
+                          const std::vector<Metadata>& levelMetadata);
 
 }  // namespace ibl::cli

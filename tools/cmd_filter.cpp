@@ -108,6 +108,23 @@ void checkMaxError(const FilterArgs& a, const std::vector<const FilterReport*>& 
     }
 }
 
+// The output of both filter paths and the metadata they share.
+OutputProbe filterOutput(const FilterArgs& a, const FilterOptions& o, const InputProbe& in, Layout to, FileFormat format,
+                         double exposure) {
+    OutputProbe out;
+    out.path = a.out;
+    out.layout = to;
+    out.format = format;
+    out.exposure = exposure;
+    out.quiet = a.quiet;
+    out.metadata["ibl:source"] = a.in;
+    out.metadata["ibl:sourceLayout"] = layoutName(in.layout);
+    out.metadata["ibl:commandLine"] = commandLine();
+    out.metadata["ibl:filterKernel"] = filterKernelName(o.kernel);
+    out.metadata["ibl:filterMethod"] = filterMethodName(o.method);
+    return out;
+}
+
 int runFilterChain(const FilterArgs& a, const FilterOptions& o, const MipArgs& mips, Layout to, FileFormat format,
                    double exposure, const std::optional<Layout>& from, const std::optional<long long>& size) {
     PhaseTimes times("filter");
@@ -129,16 +146,9 @@ int runFilterChain(const FilterArgs& a, const FilterOptions& o, const MipArgs& m
     progress.finish();
     times.mark("filter");
 
-    WriteOptions w;
-    w.format = format;
-    w.exposure = exposure;
-    w.metadata["ibl:source"] = a.in;
-    w.metadata["ibl:sourceLayout"] = layoutName(in.layout);
-    w.metadata["ibl:commandLine"] = commandLine();
-    w.metadata["ibl:filterKernel"] = filterKernelName(o.kernel);
-    w.metadata["ibl:filterMethod"] = filterMethodName(o.method);
-    w.metadata["ibl:mipMapping"] = mipMappingName(mips.mapping);
-    w.metadata["ibl:mipLevels"] = std::to_string(mips.levels);
+    OutputProbe out = filterOutput(a, o, in, to, format, exposure);
+    out.metadata["ibl:mipMapping"] = mipMappingName(mips.mapping);
+    out.metadata["ibl:mipLevels"] = std::to_string(mips.levels);
     std::vector<Image> images;
     std::vector<Metadata> levelMetadata;
     for (int k = 0; k < mips.levels; ++k) {
@@ -157,11 +167,8 @@ int runFilterChain(const FilterArgs& a, const FilterOptions& o, const MipArgs& m
         for (const FilterResult& r : chain) reports.push_back(&*r.report);
         checkMaxError(a, reports);
     }
-    WriteReport report = unwrap(writeProbeMips(a.out, images, to, w, levelMetadata));
+    writeOutputProbeMips(images, out, levelMetadata);
     times.mark("write");
-    if (report.halfOverflow > 0)
-        warn(a.out + ": " + std::to_string(report.halfOverflow) +
-             " values above the half maximum 65504 were clamped; use --format exr for float");
     if (a.report)
         for (const FilterResult& r : chain) std::printf("%s\n", r.report->toJson().c_str());
     return kExitOk;
@@ -247,18 +254,8 @@ int runFilter(const FilterArgs& a) {
     progress.finish();
     if (r.report) checkMaxError(a, {&*r.report});
 
-    OutputProbe out;
-    out.path = a.out;
-    out.layout = to;
-    out.format = format;
-    out.exposure = exposure;
-    out.quiet = a.quiet;
-    out.metadata["ibl:source"] = a.in;
-    out.metadata["ibl:sourceLayout"] = layoutName(in.layout);
-    out.metadata["ibl:commandLine"] = commandLine();
-    out.metadata["ibl:filterKernel"] = filterKernelName(o.kernel);
+    OutputProbe out = filterOutput(a, o, in, to, format, exposure);
     out.metadata["ibl:filterParameter"] = row.parameter ? filterParameterText(o) : "none";
-    out.metadata["ibl:filterMethod"] = filterMethodName(o.method);
     writeOutputProbe(r.image, out);
     if (r.report) std::printf("%s\n", r.report->toJson().c_str());
     return kExitOk;
