@@ -24,19 +24,6 @@
 namespace ibl::detail {
 namespace {
 
-std::string oneLine(std::string s) {
-    for (char& c : s)
-        if (c == '\n' || c == '\r') c = ' ';
-    while (!s.empty() && s.back() == ' ') s.pop_back();
-    return s;
-}
-
-Error fileError(const std::string& path, const std::string& problem) { return makeError(path + ": " + oneLine(problem)); }
-
-std::string lower(std::string s) {
-    std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
-    return s;
-}
 
 // ---- reading ------------------------------------------------------------------
 
@@ -164,7 +151,7 @@ Result<Decoded> readOiio(const std::string& path, const ReadOptions& opt, const 
 
         ClaimedSize claim;
         claim.format = in->format_name();
-        std::string compression = lower(spec.get_string_attribute("compression"));
+        std::string compression = lowerCase(spec.get_string_attribute("compression"));
         claim.compression = compression.substr(0, compression.find(':'));  // "zip:4" -> "zip"
         claim.width = spec.width;
         claim.height = spec.height;

@@ -27,6 +27,15 @@
 
 namespace ibl::detail {
 
+// ---- messages ---------------------------------------------------------------
+
+// Library messages on one line (OpenImageIO's and OpenEXR's may hold
+// several), at most 300 characters; "unknown error" for an empty one.
+std::string oneLine(std::string s);
+// "path: problem", the problem on one line.
+Error fileError(const std::string& path, const std::string& problem);
+std::string lowerCase(std::string s);
+
 // ---- reading ----------------------------------------------------------------
 
 // Which file channel goes to which Image channel: rgb[0..2] are the file

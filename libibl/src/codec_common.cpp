@@ -10,20 +10,32 @@
 #include "codec.h"
 
 namespace ibl::detail {
-namespace {
 
-std::string lower(std::string s) {
+std::string oneLine(std::string s) {
+    for (char& c : s)
+        if (c == '\n' || c == '\r') c = ' ';
+    while (!s.empty() && s.back() == ' ') s.pop_back();
+    constexpr std::size_t kMax = 300;
+    if (s.size() > kMax) s = s.substr(0, kMax) + "...";
+    return s.empty() ? std::string("unknown error") : s;
+}
+
+Error fileError(const std::string& path, const std::string& problem) { return makeError(path + ": " + oneLine(problem)); }
+
+std::string lowerCase(std::string s) {
     std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
     return s;
 }
+
+namespace {
 
 // Index of the channel called `name` (case-insensitive); failing that, of a
 // layer channel "<layer>.name" (first layer wins).
 int findChannel(const std::vector<std::string>& names, const std::string& name) {
     for (std::size_t c = 0; c < names.size(); ++c)
-        if (lower(names[c]) == name) return static_cast<int>(c);
+        if (lowerCase(names[c]) == name) return static_cast<int>(c);
     for (std::size_t c = 0; c < names.size(); ++c) {
-        const std::string n = lower(names[c]);
+        const std::string n = lowerCase(names[c]);
         if (n.size() > name.size() && n.ends_with(name) && n[n.size() - name.size() - 1] == '.')
             return static_cast<int>(c);
     }
@@ -51,7 +63,7 @@ Result<ChannelPlan> planChannels(const std::string& path, const std::vector<std:
     } else {
         std::string list;
         for (int c = 0; c < count; ++c) list += (c ? ", " : "") + names[c];
-        return makeError(path + ": no R, G, B or Y channels (channels: " + list +
+        return fileError(path, "no R, G, B or Y channels (channels: " + list +
                          "); one channel is read as grey, two as grey + alpha (A)");
     }
     if (plan.alpha == plan.rgb[0]) plan.alpha = -1;

@@ -89,13 +89,6 @@ private:
 
 // ---- reading ------------------------------------------------------------------
 
-Error fileError(const std::string& path, const std::string& problem) {
-    std::string s = problem;
-    for (char& c : s)
-        if (c == '\n' || c == '\r') c = ' ';
-    return makeError(path + ": " + s);
-}
-
 const char* compressionName(Imf::Compression c) {
     switch (c) {
         case Imf::NO_COMPRESSION: return "none";

@@ -80,24 +80,9 @@ void ensureIoSetup() {
     std::call_once(once, [] { warmUpAllocator(); });
 }
 
-// Library messages are one line: OpenImageIO's and OpenEXR's may hold several.
-std::string oneLine(std::string s) {
-    for (char& c : s)
-        if (c == '\n' || c == '\r') c = ' ';
-    while (!s.empty() && s.back() == ' ') s.pop_back();
-    constexpr std::size_t kMax = 300;
-    if (s.size() > kMax) s = s.substr(0, kMax) + "...";
-    return s.empty() ? std::string("unknown error") : s;
-}
-
-Error fileError(const std::string& path, const std::string& problem) {
-    return makeError(path + ": " + oneLine(problem));
-}
-
-std::string lower(std::string s) {
-    std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
-    return s;
-}
+using detail::fileError;
+using detail::oneLine;
+using detail::lowerCase;
 
 // Replaces every "%s" of a faces pattern by the face name.
 std::string facePath(const std::string& pattern, int face) {
@@ -313,7 +298,7 @@ WriteReport reportOf(const WriteStats& s) {
 
 Result<FileFormat> resolveFormat(const std::string& path, FileFormat requested) {
     if (requested != FileFormat::automatic) return requested;
-    const std::string ext = lower(fs::path(path).extension().string());
+    const std::string ext = lowerCase(fs::path(path).extension().string());
     if (ext == ".exr") return FileFormat::exr;
     if (ext == ".hdr" || ext == ".rgbe" || ext == ".pic") return FileFormat::hdr;
     if (ext == ".png") return FileFormat::png;
@@ -839,7 +824,7 @@ Result<LoadedImage> readProbe(const std::string& path, std::optional<Layout> lay
 }
 
 std::optional<FileFormat> parseFileFormat(std::string_view name) {
-    return parseEnum(kFileFormatNames, lower(std::string(name)));
+    return parseEnum(kFileFormatNames, lowerCase(std::string(name)));
 }
 
 Result<WriteReport> writeImage(const std::string& path, const Image& img, const WriteOptions& opt) {
