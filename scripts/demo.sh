@@ -127,6 +127,17 @@ if "$IBL" render --help >/dev/null 2>&1; then
     oiiotool "$OUT/tiles/layouts.png" --ch R,G,B --pattern constant:color=0.12,0.12,0.12 ${W}x$((LH + 808)) 3 \
         --paste +0+0 "$OUT/tiles/r1.png" --ch R,G,B --swap --paste +0+$((LH + 4)) \
         "$OUT/tiles/r2.png" --ch R,G,B --swap --paste +0+$((LH + 308)) -o "$OUT/contact_sheet.png"
+    # The lecture's tricks: lights, shadows (map, planar, volumes), transparency.
+    echo "demo: lights, shadows and transparency (scenes/tricks.json)"
+    tricks_scene="$ROOT/scenes/tricks.json"
+    if [ "$PROBE" != /usr/share/blender/datafiles/studiolights/world/forest.exr ]; then
+        sed "s#/usr/share/blender/datafiles/studiolights/world/forest.exr#$(realpath "$PROBE")#" "$tricks_scene" \
+            > "$OUT/render/tricks.scene.json"
+        tricks_scene="$OUT/render/tricks.scene.json"
+    fi
+    tricks_font=""
+    [ $labels -eq 1 ] && tricks_font=$FONT
+    bash "$ROOT/scripts/tricks.sh" "$IBL" "$tricks_scene" "$OUT/tricks" "$tricks_font" || die "tricks failed"
 else
     echo "demo: this ibl has no GL front end (IBL_BUILD_GL=OFF): no renders"
     cp "$OUT/tiles/layouts.png" "$OUT/contact_sheet.png"
@@ -136,4 +147,5 @@ echo "demo: outputs"
 echo "  EXR (float):   $OUT/exr/ ($(ls "$OUT/exr" | wc -l) files)"
 echo "  PNG (sRGB):    $OUT/png/ ($(ls "$OUT/png" | wc -l) files)"
 [ -d "$OUT/render" ] && echo "  renders:       $OUT/render/ (EXR linear, PNG sRGB with ACES tone curve)"
+[ -f "$OUT/tricks/tricks_sheet.png" ] && echo "  tricks sheet:  $OUT/tricks/tricks_sheet.png (lights, shadows, transparency)"
 echo "  contact sheet: $OUT/contact_sheet.png"

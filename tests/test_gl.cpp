@@ -24,6 +24,7 @@
 #include "ibl/scene/products.h"
 #include "ibl/sh.h"
 #include "ibl/synth.h"
+#include "test_gl_context.h"
 #include "test_util.h"
 
 namespace ibl::test {
@@ -32,14 +33,7 @@ namespace {
 using scene::Material;
 using scene::MaterialType;
 
-gl::Context& context() {
-    static std::unique_ptr<gl::Context> ctx = [] {
-        auto c = gl::Context::create();
-        if (!c) ADD_FAILURE() << c.error().message;
-        return c ? std::move(c.value()) : nullptr;
-    }();
-    return *ctx;
-}
+gl::Context& context() { return glContext(); }
 
 // A smooth, coloured probe with a distinct value in every direction:
 // L(w) = a + b.w per channel (CONVENTIONS "Linear" probe), latlong.
@@ -130,17 +124,8 @@ Rendered render(const SceneCase& s) {
     rs.background = s.scene.background;
     rs.fileFromWorld = glm::transpose(s.worldFromFile);
     rs.aovs = s.aovs;
-    auto r = gl::Renderer::create(context(), rs, out.products, items);
-    if (!r) {
-        ADD_FAILURE() << r.error().message;
-        return out;
-    }
-    auto f = r.value()->render();
-    if (!f) {
-        ADD_FAILURE() << f.error().message;
-        return out;
-    }
-    out.frame = std::move(f.value());
+    out.frame = renderFrame(rs, out.products, items);
+    if (out.frame.color.empty()) return out;
     EXPECT_TRUE(context().errorLog().empty()) << context().errorLog().front();
     return out;
 }

@@ -86,6 +86,60 @@ json materialDoc(const json& material) {
     return d;
 }
 
+
+TEST_F(SceneFile, LightsAndTransparencyAreReadAndChecked) {
+    json d = minimal();
+    d["lights"] = json::parse(R"([{"type": "spot", "position": [0, 3, 0], "direction": [0, -2, 0],
+        "inner_angle": 10, "outer_angle": 20, "shadow": "map", "map_size": 512, "pcf": 5},
+        {"type": "point", "position": [1, 2, 3], "color": [1, 0.5, 0.2], "intensity": 7, "shadow": "volume"}])");
+    d["transparency"] = "oit";
+    d["materials"]["m"]["opacity"] = 0.25;
+    d["objects"][0]["cast_shadow"] = false;
+    const Scene s = mustParse(d);
+    ASSERT_EQ(s.lights.size(), 2u);
+    EXPECT_EQ(s.lights[0].type, LightType::spot);
+    EXPECT_EQ(s.lights[0].direction, dvec3(0, -1, 0));
+    EXPECT_EQ(s.lights[0].mapSize, 512);
+    EXPECT_EQ(s.lights[0].pcf, 5);
+    EXPECT_EQ(s.lights[1].shadow, ShadowTechnique::volume);
+    EXPECT_EQ(s.lights[1].intensity, 7.0);
+    EXPECT_EQ(s.transparency, TransparencyMode::oit);
+    EXPECT_EQ(s.materials.at("m").opacity, 0.25);
+    EXPECT_FALSE(s.objects[0].castShadow);
+    struct Bad {
+        const char* lights;
+        const char* expected;
+    };
+    const Bad bad[] = {
+        {R"([{"type": "sun"}])", "lights[0].type: unknown light type 'sun'"},
+        {R"([{"direction": [0, 1, 0]}])", "lights[0].type: required key missing"},
+        {R"([{"type": "point", "direction": [0, 1, 0]}])", "lights[0].direction: not a key of a 'point' light"},
+        {R"([{"type": "directional", "direction": [0, 0, 0]}])", "lights[0].direction: not a direction"},
+        {R"([{"type": "directional", "pcf": 3}])", "lights[0].pcf: only with \"shadow\": \"map\""},
+        {R"([{"type": "directional", "shadow": "map", "pcf": 4}])", "lights[0].pcf: 4 is even"},
+        {R"([{"type": "directional", "intensity": -1}])", "lights[0].intensity: -1 out of range"},
+        {R"([{"type": "spot", "inner_angle": 30, "outer_angle": 20}])",
+         "lights[0].inner_angle: 30 must be less than outer_angle"},
+        {R"([{"type": "spot", "outer_angle": 85, "shadow": "map"}])",
+         "lights[0].outer_angle: 85 is too wide for a spot's shadow map"},
+        {R"([{"type": "point", "shadow": "stencil"}])", "lights[0].shadow: unknown shadow technique 'stencil'"},
+        {R"([{"type": "point"}, {"type": "point"}, {"type": "point"}, {"type": "point"}, {"type": "point"}])",
+         "lights: 5 lights (at most 4)"},
+        {R"({"type": "point"})", "lights: expected an array of lights"},
+    };
+    for (const Bad& b : bad) {
+        json e = minimal();
+        e["lights"] = json::parse(b.lights);
+        expectError(e, b.expected);
+    }
+    json t = minimal();
+    t["transparency"] = "depth";
+    expectError(t, "transparency: unknown transparency mode 'depth'");
+    json o = minimal();
+    o["materials"]["m"]["opacity"] = 1.5;
+    expectError(o, "materials.m.opacity: 1.5 out of range");
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------- valid scenes
@@ -416,17 +470,17 @@ TEST_F(SceneFile, UnknownKeysWithSuggestions) {
 
 TEST_F(SceneFile, KeysOfAnotherTypeOrShape) {
     std::string msg = errorOf(materialDoc({{"type", "mirror"}, {"exponent", 8}}).dump());
-    EXPECT_EQ(msg, scene_ + ": materials.x.exponent: not a key of a 'mirror' material (keys: type, tint)");
+    EXPECT_EQ(msg, scene_ + ": materials.x.exponent: not a key of a 'mirror' material (keys: type, tint, opacity)");
     expectError(materialDoc({{"type", "glossy"}, {"kernel", "ggx"}, {"exponent", 8}}),
                 "materials.x.exponent: not a key of a 'glossy' material with kernel 'ggx' "
-                "(keys: type, tint, kernel, roughness)");
+                "(keys: type, tint, kernel, opacity, roughness)");
     expectError(materialDoc({{"type", "glossy"}, {"roughness", 0.5}, {"kernel", "phong"}}),
                 "materials.x.roughness: not a key of a 'glossy' material with kernel 'phong'");
     expectError(materialDoc({{"type", "diffuse"}, {"irradiance", "map"}, {"sh_order", 3}}),
                 "materials.x.sh_order: not a key of a 'diffuse' material with irradiance 'map'");
     expectError(materialDoc({{"type", "pbr"}, {"albedo", {1, 1, 1}}}),
                 "materials.x.albedo: not a key of a 'pbr' material with specular 'split_sum' (keys: type, "
-                "base_color, metallic, roughness, multiscatter, specular)");
+                "base_color, metallic, roughness, multiscatter, specular, opacity)");
     expectError(materialDoc({{"type", "pbr"}, {"fis_samples", 64}}),
                 "materials.x.fis_samples: not a key of a 'pbr' material with specular 'split_sum'");
     expectError(materialDoc({{"type", "flat"}, {"tint", {1, 1, 1}}}), "materials.x.tint: not a key of a 'flat' material");
@@ -434,7 +488,7 @@ TEST_F(SceneFile, KeysOfAnotherTypeOrShape) {
     json doc = minimal();
     doc["objects"][0] = {{"shape", "cube"}, {"radius", 1}, {"material", "m"}};
     expectError(doc, "objects[0].radius: not a key of a 'cube' object (keys: shape, position, rotate, scale, "
-                     "material, size)");
+                     "material, cast_shadow, size)");
     doc["objects"][0] = {{"shape", "sphere"}, {"path", "probe.exr"}, {"material", "m"}};
     expectError(doc, "objects[0].path: not a key of a 'sphere' object");
 }

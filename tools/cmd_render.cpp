@@ -37,7 +37,7 @@ struct RenderArgs {
     std::optional<int> width, height, samples;
     int repeat = 1;
     std::string exposure, tonemap = "none", aov;
-    bool json = false, quiet = false;
+    bool json = false, quiet = false, showVolumes = false;
     // --reference: the CPU ground truth (ibl::reference)
     bool reference = false;
     std::string method = "mis", targetError, sun = "auto", occlusion = "off", badPixels = "error";
@@ -320,11 +320,21 @@ int runRender(const RenderArgs& a) {
         it.cullBackFaces = o.shape == scene::ShapeKind::sphere || o.shape == scene::ShapeKind::cube ||
                            o.shape == scene::ShapeKind::torus ||
                            (o.shape == scene::ShapeKind::mesh && fs::path(o.meshPath).extension() != ".obj");
+        it.castShadow = o.castShadow;
+        it.receiverPlane = o.shape == scene::ShapeKind::plane;
         if (!it.material) meshMaterials = true;
         items.push_back(it);
     }
     times.mark("meshes");
     if (a.reference) {
+        // The reference draws the probe's light only: refuse what it would drop.
+        if (!sc.lights.empty())
+            inputError(sc.path + ": lights: the reference renderer (--reference) draws the probe's light only; "
+                       "remove the lights to compare against it");
+        for (const auto& [name, m] : sc.materials)
+            if (m.opacity < 1.0)
+                inputError(sc.path + ": materials." + name +
+                           ".opacity: the reference renderer (--reference) draws opaque surfaces only");
         std::vector<reference::Object> objects;
         for (const gl::DrawItem& it : items) objects.push_back({it.mesh, it.worldFromObject, it.material});
         return runReference(a, sc, in, worldFromFile, objects, ro, format, *tonemap, exposure, t0);
@@ -348,6 +358,13 @@ int runRender(const RenderArgs& a) {
     auto ctx = unwrap(gl::Context::create());
     auto setup = setupOf<gl::RenderSetup>(sc, worldFromFile);
     setup.aovs = aovs.any();
+    setup.lights = sc.lights;
+    setup.transparency = sc.transparency;
+    setup.showVolumes = a.showVolumes;
+    if (a.showVolumes &&
+        std::none_of(sc.lights.begin(), sc.lights.end(),
+                     [](const scene::Light& l) { return l.shadow == scene::ShadowTechnique::volume; }))
+        warn(sc.path + ": --show-volumes: no light has \"shadow\": \"volume\"; nothing to show");
     auto renderer = unwrap(gl::Renderer::create(*ctx, setup, products, items));
     times.mark("upload");
     std::vector<double> frameTimes;
@@ -371,6 +388,9 @@ int runRender(const RenderArgs& a) {
     std::string labels;
     for (const auto& p : products.items) labels += (labels.empty() ? "" : "; ") + p.plan.label();
     md["ibl:products"] = labels;
+    std::string passList;
+    for (const auto& p : renderer->passes()) passList += (passList.empty() ? "" : "; ") + p;
+    md["ibl:passes"] = passList;
     char tbuf[128];
     std::snprintf(tbuf, sizeof tbuf, "maps %.4f s, upload %.4f s, frame %.4f s", setupSeconds,
                   renderer->uploadSeconds(), frameSeconds);
@@ -436,6 +456,7 @@ int runRender(const RenderArgs& a) {
             maps.push_back(m);
         }
         j["maps"] = maps;
+        j["passes"] = renderer->passes();
         j["renderer"] = ctx->renderer();
         j["output"] = a.out;
         std::printf("%s\n", j.dump().c_str());
@@ -463,6 +484,8 @@ Action setupRender(CLI::App& sub) {
         ->type_name("LIST");
     sub.add_option("--repeat", a->repeat, "render N frames, report the median frame time (default 1)")
         ->type_name("N");
+    sub.add_flag("--show-volumes", a->showVolumes,
+                 "draw the shadow volumes of lights with \"shadow\": \"volume\" as a wireframe over the image");
     sub.add_flag("--json", a->json, "print one JSON line: sizes, triangles, timings, maps, GL renderer");
     sub.add_flag("--reference", a->reference,
                  "render the CPU ground truth instead of GL (Embree rays, exact integrals; also writes "

@@ -184,6 +184,26 @@ ROOT=$(cd "$(dirname "$0")/../.." && pwd)
 TIMEOUT=200 expect_ok bash "$ROOT/bench/spheres_error.sh" "$IBL" spheres --width 350 --target 1% \
     --limits "$ROOT/tests/cli/spheres_limits.txt"
 
+step "lights, shadows and transparency: the passes a frame draws, and what the reference refuses"
+LIGHTS=', "lights": [{"type": "directional", "direction": [0.3, -1, 0.2], "intensity": 2, "shadow": "map", "pcf": 1},
+                    {"type": "point", "position": [0, 3, 1], "intensity": 5, "shadow": "volume"}]'
+scene lit.json "$MATS" "$OBJS" "$LIGHTS"
+expect_ok "$IBL" render lit.json lit.exr --json --quiet
+grep -q '"passes":\["shadow map light 0 1024^2","objects (3)","shadow volume light 1' "$LOG/stdout" ||
+    die "lit.json's passes: $(grep -o '"passes":[^]]*]' "$LOG/stdout")"
+oiiotool --info -v lit.exr | grep -q 'ibl:passes' || die "lit.exr has no ibl:passes"
+expect_ok "$IBL" render good.json plain.exr --json --quiet
+grep -q '"passes":\["objects (3)","background","resolve 2x2"\]' "$LOG/stdout" ||
+    die "a scene without lights drew: $(grep -o '"passes":[^]]*]' "$LOG/stdout")"
+ok "shadow passes only where a light asks for them"
+expect_error 1 "lights: the reference renderer" "$IBL" render lit.json new.exr --reference
+scene veil.json '{"glass": {"type": "flat", "opacity": 0.5}}' '[{"shape": "sphere", "material": "glass"}]'
+expect_error 1 "materials.glass.opacity: the reference renderer" "$IBL" render veil.json new.exr --reference
+expect_ok "$IBL" render good.json new.exr --show-volumes --quiet
+expect_ok "$IBL" render good.json new.exr --show-volumes
+grep -q 'no light has "shadow": "volume"' "$LOG/stderr" || die "--show-volumes without volumes passed silently"
+rm -f new.exr
+
 step "--help"
 expect_ok "$IBL" render --help
 grep -q -- "--aov" "$LOG/stdout" || die "render --help does not list --aov"

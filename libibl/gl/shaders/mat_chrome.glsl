@@ -8,3 +8,6 @@ vec3 shade(Surface s) {
     vec3 r = reflect(-s.V, s.N);
     return uTint * envCube(uChrome, r);
 }
+
+// No direct term: a point light's reflection in a mirror (a delta BRDF) has no area.
+vec3 direct(Surface s, vec3 l, vec3 E) { return vec3(0.0); }

@@ -96,31 +96,67 @@ vec3 fisSpecular(vec3 n, vec3 v, float NoV, vec3 F0, float p) {
 }
 #endif
 
-vec3 shade(Surface s) {
-    vec3 base = uBaseColor;
-    float metallic = uMetallic, p = uRoughness;
+// The material's inputs at a fragment (textures applied, normal bent).
+struct PbrInputs {
+    vec3 base;
+    float metallic, p;
+    vec3 n;
+    float NoV;
+};
+PbrInputs pbrInputs(Surface s) {
+    PbrInputs q;
+    q.base = uBaseColor;
+    q.metallic = uMetallic;
+    q.p = uRoughness;
 #ifdef IBL_BASE_COLOR_TEX
-    base *= texture(uBaseColorTex, s.uv).rgb;
+    q.base *= texture(uBaseColorTex, s.uv).rgb;
 #endif
 #ifdef IBL_METAL_ROUGH_TEX
     vec4 mr = texture(uMetalRoughTex, s.uv);
-    p *= mr.g;
-    metallic *= mr.b;
+    q.p *= mr.g;
+    q.metallic *= mr.b;
 #endif
-    vec3 n = s.N;
+    q.n = s.N;
 #ifdef IBL_NORMAL_TEX
     if (s.T != vec3(0.0)) {
         vec3 t = texture(uNormalTex, s.uv).xyz * 2.0 - 1.0;
         t.xy *= uNormalScale;
-        n = normalize(mat3(s.T, s.B, s.N) * t);
+        q.n = normalize(mat3(s.T, s.B, s.N) * t);
     }
 #endif
-    p = clamp(p, 0.0, 1.0);
+    q.p = clamp(q.p, 0.0, 1.0);
     // a normal facing away from the viewer (interpolated or mapped normals at
     // silhouettes) is bent towards v to n.v = 2e-4, as the reference does
-    float nv0 = dot(n, s.V);
-    if (nv0 < 1e-4) n = normalize(n + (2e-4 - nv0) * s.V);
-    float NoV = clamp(dot(n, s.V), 1e-4, 1.0);
+    float nv0 = dot(q.n, s.V);
+    if (nv0 < 1e-4) q.n = normalize(q.n + (2e-4 - nv0) * s.V);
+    q.NoV = clamp(dot(q.n, s.V), 1e-4, 1.0);
+    return q;
+}
+
+// A light of irradiance E from l: the glTF 2.0 BRDF (Appendix B),
+//   f = (1 - F) c_diff / pi + F D V,  Lo = f E max(0, n.l),
+//   F = F0 + (1 - F0) (1 - v.h)^5, D GGX with alpha = max(p^2, 1e-3),
+//   V = 0.5 / (n.l sqrt((n.v)^2 (1 - a^2) + a^2) + n.v sqrt((n.l)^2 (1 - a^2) + a^2)).
+vec3 direct(Surface s, vec3 l, vec3 E) {
+    PbrInputs q = pbrInputs(s);
+    float NoL = dot(q.n, l);
+    if (NoL <= 0.0) return vec3(0.0);
+    vec3 h = normalize(l + s.V);
+    float NoH = max(dot(q.n, h), 0.0), VoH = max(dot(s.V, h), 0.0);
+    float a = max(q.p * q.p, 1e-3), a2 = a * a;
+    float dq = NoH * NoH * (a2 - 1.0) + 1.0;
+    float D = a2 / (3.14159265358979 * dq * dq);
+    float V = 0.5 / (NoL * sqrt(q.NoV * q.NoV * (1.0 - a2) + a2) + q.NoV * sqrt(NoL * NoL * (1.0 - a2) + a2));
+    vec3 F0 = mix(vec3(0.04), q.base, q.metallic);
+    vec3 F = F0 + (1.0 - F0) * pow(1.0 - VoH, 5.0);
+    vec3 cDiff = q.base * (1.0 - q.metallic);
+    return ((1.0 - F) * cDiff * (1.0 / 3.14159265358979) + F * D * V) * E * NoL;
+}
+
+vec3 shade(Surface s) {
+    PbrInputs q = pbrInputs(s);
+    vec3 base = q.base, n = q.n;
+    float metallic = q.metallic, p = q.p, NoV = q.NoV;
     vec2 ab = texture(uDfg, vec2(NoV, p)).rg;
     vec3 F0 = mix(vec3(0.04), base, metallic);
     vec3 cDiff = base * (1.0 - metallic);

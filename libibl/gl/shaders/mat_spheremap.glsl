@@ -18,3 +18,6 @@ vec3 shade(Surface s) {
     vec2 st = r.xy / max(m, 1e-12) + 0.5;
     return uTint * uProbeScale * texture(uSphereMap, vec2(st.x, 1.0 - st.y)).rgb;
 }
+
+// No direct term: a point light's reflection in a mirror (a delta BRDF) has no area.
+vec3 direct(Surface s, vec3 l, vec3 E) { return vec3(0.0); }

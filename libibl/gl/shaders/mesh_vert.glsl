@@ -12,6 +12,7 @@ uniform mat4 uViewProj;
 uniform mat4 uWorldFromObject;
 uniform mat3 uNormalWorldFromObject;  // inverse transpose of the upper 3x3
 
+invariant gl_Position;  // the same depth in every program: stencil passes redraw receivers with GL_LEQUAL
 out vec3 vWorldPos;
 out vec3 vNormal;
 #ifdef IBL_UV

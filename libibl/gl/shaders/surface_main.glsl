@@ -21,11 +21,27 @@ in vec4 vTangent;
 uniform mat4 uViewProj;
 uniform vec3 uCameraPos;
 uniform vec4 uSphere;  // world centre, radius (IBL_ANALYTIC_SPHERE)
+uniform bool uFarHit;  // the far root (a transparent sphere's back-face pass)
 uniform mat4 uView;
 
+uniform float uOpacity;  // the material's opacity k (1 for opaque objects)
+
+// Outputs. Opaque objects: colour (alpha 1), the AOVs, and the light of each
+// stencil-masked light (lights.glsl). Sorted transparent objects: colour with
+// alpha k, blended SRC_ALPHA, ONE_MINUS_SRC_ALPHA: C = k C_object + (1 - k) C_behind.
+// Order-independent (IBL_OIT): the weighted sums of oit_composite_frag.glsl,
+// with McGuire & Bavoil's depth weight (their eq. 10):
+//   w = k clamp(10 / (1e-5 + (z / 5)^2 + (z / 200)^6), 1e-2, 3e3), z the view depth.
 layout(location = 0) out vec4 outColor;
+#ifdef IBL_OIT
+layout(location = 1) out vec4 outReveal;
+#else
 layout(location = 1) out vec4 outNormalMask;  // world normal, coverage 1
 layout(location = 2) out vec4 outDepth;       // view-space depth (distance along the view axis)
+#endif
+#if defined(IBL_LIGHTS) && IBL_MASKED > 0
+layout(location = 3) out vec4 outMasked[IBL_MASKED];
+#endif
 
 void main() {
     Surface s;
@@ -39,7 +55,7 @@ void main() {
         vec3 q = oc - b * d;
         float h = uSphere.w * uSphere.w - dot(q, q);
         if (h < 0.0) discard;
-        float t = -b - sqrt(h);
+        float t = uFarHit ? -b + sqrt(h) : -b - sqrt(h);
         if (t < 0.0) t = -b + sqrt(h);  // the camera inside the sphere: its far side
         if (t < 0.0) discard;           // the sphere behind the camera
         s.P = uCameraPos + t * d;
@@ -66,7 +82,22 @@ void main() {
     s.T = vec3(0.0);
     s.B = vec3(0.0);
 #endif
-    outColor = vec4(shade(s), 1.0);
+    vec3 c = shade(s);
+#ifdef IBL_LIGHTS
+#if IBL_MASKED > 0
+    for (int i = 0; i < IBL_MASKED; ++i) outMasked[i] = vec4(lightTerm(i, s), 1.0);
+#endif
+    for (int i = IBL_MASKED; i < IBL_LIGHTS; ++i) c += lightTerm(i, s);
+#endif
+    float z = -(uView * vec4(s.P, 1.0)).z;
+#ifdef IBL_OIT
+    float zw = clamp(10.0 / (1e-5 + pow(z / 5.0, 2.0) + pow(z / 200.0, 6.0)), 1e-2, 3e3);
+    float w = uOpacity * zw;  // the paper's w(z, k), which holds k once more
+    outColor = vec4(c * uOpacity * w, uOpacity * w);
+    outReveal = vec4(uOpacity);
+#else
+    outColor = vec4(c, uOpacity);
     outNormalMask = vec4(s.N, 1.0);
-    outDepth = vec4(-(uView * vec4(s.P, 1.0)).z, 0.0, 0.0, 1.0);
+    outDepth = vec4(z, 0.0, 0.0, 1.0);
+#endif
 }

@@ -13,6 +13,7 @@
 
 #include "gl_api.h"
 #include "ibl/orient.h"
+#include "ibl/scene/shadows.h"
 #include "programs.h"
 
 namespace ibl::gl {
@@ -26,6 +27,14 @@ using scene::ProductKey;
 enum class ProgramKind { mirror, spheremap, glossy, chrome, diffuseSh, diffuseMap, pbr, pbrFis, flat };
 
 namespace {
+
+// The material's files, then the lights (its direct term), then the main.
+std::vector<std::string> fragmentFiles(ProgramKind k);
+std::vector<std::string> surfaceFiles(ProgramKind k) {
+    std::vector<std::string> f = fragmentFiles(k);
+    f.insert(f.end() - 1, "lights.glsl");
+    return f;
+}
 
 std::vector<std::string> fragmentFiles(ProgramKind k) {
     switch (k) {
@@ -84,6 +93,7 @@ struct GpuMesh {
 struct Target {
     GLuint fbo = 0;
     GLuint color = 0, normalMask = 0, depthAov = 0, depth = 0;
+    std::vector<GLuint> masked;  // the stencil-masked lights' targets (attachments 3 ..)
     int width = 0, height = 0;
 };
 
@@ -97,7 +107,7 @@ GLuint makeTarget2D(int w, int h, GLenum fmt) {
     return t;
 }
 
-Target makeTarget(int w, int h, bool aovs, bool withDepth) {
+Target makeTarget(int w, int h, bool aovs, bool withDepth, int maskedLights = 0, bool stencil = false) {
     Target t;
     t.width = w;
     t.height = h;
@@ -116,11 +126,22 @@ Target makeTarget(int w, int h, bool aovs, bool withDepth) {
         const GLenum bufs[1] = {GL_COLOR_ATTACHMENT0};
         glDrawBuffers(1, bufs);
     }
+    for (int k = 0; k < maskedLights; ++k) {
+        t.masked.push_back(makeTarget2D(w, h, GL_RGBA32F));
+        glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT3 + k, GL_TEXTURE_2D, t.masked.back(), 0);
+    }
+    if (maskedLights) {
+        GLenum bufs[8] = {GL_COLOR_ATTACHMENT0, GL_NONE, GL_NONE, GL_NONE, GL_NONE, GL_NONE, GL_NONE, GL_NONE};
+        if (aovs) bufs[1] = GL_COLOR_ATTACHMENT1, bufs[2] = GL_COLOR_ATTACHMENT2;
+        for (int k = 0; k < maskedLights; ++k) bufs[3 + k] = GL_COLOR_ATTACHMENT3 + k;
+        glDrawBuffers(3 + maskedLights, bufs);
+    }
     if (withDepth) {
         glGenRenderbuffers(1, &t.depth);
         glBindRenderbuffer(GL_RENDERBUFFER, t.depth);
-        glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT32F, w, h);
-        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, t.depth);
+        glRenderbufferStorage(GL_RENDERBUFFER, stencil ? GL_DEPTH32F_STENCIL8 : GL_DEPTH_COMPONENT32F, w, h);
+        glFramebufferRenderbuffer(GL_FRAMEBUFFER, stencil ? GL_DEPTH_STENCIL_ATTACHMENT : GL_DEPTH_ATTACHMENT,
+                                  GL_RENDERBUFFER, t.depth);
     }
     return t;
 }
@@ -128,6 +149,7 @@ Target makeTarget(int w, int h, bool aovs, bool withDepth) {
 void deleteTarget(Target& t) {
     GLuint tex[3] = {t.color, t.normalMask, t.depthAov};
     glDeleteTextures(3, tex);
+    if (!t.masked.empty()) glDeleteTextures(static_cast<GLsizei>(t.masked.size()), t.masked.data());
     if (t.depth) glDeleteRenderbuffers(1, &t.depth);
     if (t.fbo) glDeleteFramebuffers(1, &t.fbo);
     t = Target{};
@@ -174,6 +196,47 @@ WorldBox worldBox(const scene::Mesh& m, const glm::dmat4& M) {
     return w;
 }
 
+// The pass a surface program is built for.
+enum class SurfacePass { opaque, sorted, oit };
+
+struct ShadowMap {
+    GLuint fbo = 0, tex = 0, depth = 0;
+    int size = 0;
+    scene::ShadowMapFrame frame;
+    int unit = 0, slot = 0;  // texture unit; index in uShadow2D / uShadowCube
+};
+
+struct VolumeMesh {
+    GLuint vao = 0, vbo = 0;
+    GLsizei count = 0;  // vertices
+};
+
+VolumeMesh uploadPoints(const std::vector<glm::vec4>& v) {
+    VolumeMesh m;
+    m.count = static_cast<GLsizei>(v.size());
+    glGenVertexArrays(1, &m.vao);
+    glBindVertexArray(m.vao);
+    glGenBuffers(1, &m.vbo);
+    glBindBuffer(GL_ARRAY_BUFFER, m.vbo);
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(v.size() * sizeof(glm::vec4)), v.data(), GL_STATIC_DRAW);
+    glEnableVertexAttribArray(0);
+    glVertexAttribPointer(0, 4, GL_FLOAT, GL_FALSE, sizeof(glm::vec4), nullptr);
+    glBindVertexArray(0);
+    return m;
+}
+
+void deleteVolume(VolumeMesh& m) {
+    if (m.vbo) glDeleteBuffers(1, &m.vbo);
+    if (m.vao) glDeleteVertexArrays(1, &m.vao);
+    m = VolumeMesh{};
+}
+
+struct OitTarget {
+    GLuint fbo = 0, accum = 0, reveal = 0;
+};
+
+double opacityOf(const DrawItem& it) { return it.material ? it.material->opacity : 1.0; }
+
 }  // namespace
 
 
@@ -183,8 +246,8 @@ struct Renderer::Impl {
     const scene::Products* products = nullptr;
     std::vector<DrawItem> items;
     std::map<const scene::Mesh*, GpuMesh> meshes;
-    // (material, analytic sphere, glTF texture mask)
-    std::map<std::tuple<ProgramKind, bool, int>, Program> programs;
+    // (material, analytic sphere, glTF texture mask, pass)
+    std::map<std::tuple<ProgramKind, bool, int, SurfacePass>, Program> programs;
     Program background, resolve;
     bool hasBackground = false;
     std::map<int, GLuint> productTextures;  // product index -> texture
@@ -196,6 +259,68 @@ struct Renderer::Impl {
     glm::dmat4 view{1.0}, proj{1.0}, viewProj{1.0};
     std::size_t triangles = 0;
     double uploadSeconds = 0.0;
+
+    // Lights, the stencil-masked ones (planar, volume) first; lightIndex[i]
+    // is light i's index in the scene.
+    std::vector<scene::Light> lights;
+    std::vector<int> lightIndex;
+    int maskedLights = 0;
+    std::vector<std::optional<ShadowMap>> maps;  // per light
+    int maps2D = 0, mapsCube = 0;
+    std::vector<VolumeMesh> volumes, wireframes;  // per light (volume lights; wireframes with showVolumes)
+    std::vector<std::size_t> volumeTriangles;
+    std::map<const scene::Mesh*, scene::EdgeMesh> edgeMeshes;
+    Program depthProgram, stencilProgram, compositeProgram, oitProgram;
+    OitTarget oit;
+    int shadowUnit0 = 0, compositeUnit = 0;
+    std::vector<std::size_t> opaqueItems, transparentItems;
+    std::vector<std::string> passes;
+
+    std::string lightDefines(SurfacePass pass) const {
+        if (lights.empty()) return {};
+        const int masked = pass == SurfacePass::opaque ? maskedLights : 0;
+        return "#define IBL_LIGHTS " + std::to_string(lights.size()) + "\n#define IBL_MASKED " +
+               std::to_string(masked) + "\n#define IBL_MAPS_2D " + std::to_string(maps2D) +
+               "\n#define IBL_MAPS_CUBE " + std::to_string(mapsCube) + "\n";
+    }
+
+    void setLightUniforms(const Program& p) const {
+        const int n = static_cast<int>(lights.size());
+        if (!n) return;
+        std::vector<GLint> type(n), kind(n), slot(n);
+        std::vector<glm::vec3> pos(n), dir(n), e(n), param(n);
+        std::vector<glm::vec2> cone(n);
+        std::vector<glm::mat4> clip(n, glm::mat4(1.0f));
+        std::vector<GLint> units2D, unitsCube;
+        for (int i = 0; i < n; ++i) {
+            const scene::Light& l = lights[i];
+            type[i] = static_cast<GLint>(l.type);
+            pos[i] = glm::vec3(l.position);
+            dir[i] = glm::vec3(l.direction);
+            e[i] = glm::vec3(l.color[0], l.color[1], l.color[2]) * float(l.intensity);
+            const double co = std::cos(glm::radians(l.outerDeg)), ci = std::cos(glm::radians(l.innerDeg));
+            cone[i] = glm::vec2(float(co), float(1.0 / std::max(ci - co, 1e-9)));
+            if (maps[i]) {
+                const ShadowMap& m = *maps[i];
+                kind[i] = m.frame.cube ? 2 : 1;
+                slot[i] = m.slot;
+                clip[i] = glm::mat4(m.frame.clipFromWorld);
+                param[i] = glm::vec3(float(m.frame.texelAt1), float((l.pcf - 1) / 2), float(m.size));
+                (m.frame.cube ? unitsCube : units2D).push_back(m.unit);
+            }
+        }
+        glUniform1iv(p.uniform("uLightType"), n, type.data());
+        glUniform3fv(p.uniform("uLightPos"), n, glm::value_ptr(pos[0]));
+        glUniform3fv(p.uniform("uLightDir"), n, glm::value_ptr(dir[0]));
+        glUniform3fv(p.uniform("uLightE"), n, glm::value_ptr(e[0]));
+        glUniform2fv(p.uniform("uLightCone"), n, glm::value_ptr(cone[0]));
+        glUniform1iv(p.uniform("uShadowKind"), n, kind.data());
+        glUniform1iv(p.uniform("uShadowSlot"), n, slot.data());
+        glUniformMatrix4fv(p.uniform("uShadowClip"), n, GL_FALSE, glm::value_ptr(clip[0]));
+        glUniform3fv(p.uniform("uShadowParam"), n, glm::value_ptr(param[0]));
+        if (!units2D.empty()) glUniform1iv(p.uniform("uShadow2D"), GLsizei(units2D.size()), units2D.data());
+        if (!unitsCube.empty()) glUniform1iv(p.uniform("uShadowCube"), GLsizei(unitsCube.size()), unitsCube.data());
+    }
 
     int productIndex(const ProductKey& key) const {
         const scene::Product* p = products->find(key);
@@ -242,18 +367,20 @@ struct Renderer::Impl {
         return mask;
     }
 
-    Result<Program*> program(ProgramKind k, bool analytic, int texMask) {
-        auto it = programs.find({k, analytic, texMask});
+    Result<Program*> program(ProgramKind k, bool analytic, int texMask, SurfacePass pass) {
+        auto it = programs.find({k, analytic, texMask, pass});
         if (it != programs.end()) return &it->second;
         std::string defines = analytic ? "#define IBL_ANALYTIC_SPHERE 1\n" : "";
+        defines += lightDefines(pass);
+        if (pass == SurfacePass::oit) defines += "#define IBL_OIT 1\n";
         if (k == ProgramKind::pbrFis) defines += "#define IBL_PBR_FIS 1\n";
         for (int b = 0; b < 5; ++b)
             if (texMask & (1 << b)) defines += std::string("#define ") + kTextureDefines[b] + " 1\n";
         if (texMask) defines += "#define IBL_UV 1\n";
         if (texMask & 4) defines += "#define IBL_TANGENT 1\n";  // the normal map
-        auto p = detail::buildProgram({"mesh_vert.glsl"}, fragmentFiles(k), defines);
+        auto p = detail::buildProgram({"mesh_vert.glsl"}, surfaceFiles(k), defines);
         if (!p) return p.error();
-        return &programs.emplace(std::make_tuple(k, analytic, texMask), *p).first->second;
+        return &programs.emplace(std::make_tuple(k, analytic, texMask, pass), *p).first->second;
     }
 
     // The exact sphere when the mesh is a sphere's hull and the transform scales uniformly.
@@ -352,9 +479,24 @@ struct Renderer::Impl {
             case ProgramKind::spheremap:
                 setMat3(p, "uEyeFromWorld", glm::dmat3(view));
                 return bindTinted(p, {ProductKind::sphereMap}, "uSphereMap", m->tint);
-            case ProgramKind::glossy:
-                return bindTinted(p, {ProductKind::filteredCube, kernelOf(m->kernel), kernelParameter(*m), 0},
-                                  "uFiltered", m->tint);
+            case ProgramKind::glossy: {
+                // the lights' lobe (mat_glossy.glsl direct)
+                const double q = kernelParameter(*m);
+                const double kPi = 3.14159265358979323846;
+                double norm = 0.0, param = q;
+                switch (m->kernel) {
+                    case scene::GlossyKernel::phong: norm = (q + 1.0) / (2.0 * kPi); break;
+                    case scene::GlossyKernel::gauss: norm = q / (2.0 * kPi * -std::expm1(-2.0 * q)); break;
+                    case scene::GlossyKernel::ggx:
+                        norm = 1.0 / scene::ggxLobeIntegral(q);
+                        param = std::max(q * q, 1e-3);
+                        break;
+                }
+                glUniform1i(p.uniform("uKernel"), static_cast<GLint>(m->kernel));
+                glUniform1f(p.uniform("uKernelParam"), float(param));
+                glUniform1f(p.uniform("uKernelNorm"), float(norm));
+                return bindTinted(p, {ProductKind::filteredCube, kernelOf(m->kernel), q, 0}, "uFiltered", m->tint);
+            }
             case ProgramKind::chrome: return bindTinted(p, {ProductKind::chromeCube}, "uChrome", m->tint);
             case ProgramKind::diffuseSh:
                 setVec3(p, "uAlbedo", m->albedo);
@@ -375,6 +517,110 @@ struct Renderer::Impl {
         }
         return okStatus();
     }
+
+    // The scene's bounds (every object: the receivers of shadow maps).
+    scene::Bounds sceneBounds() const {
+        scene::Bounds b;
+        for (const DrawItem& it : items) b.add(scene::worldBounds(*it.mesh, it.worldFromObject));
+        return b;
+    }
+
+    Status setupLights() {
+        using scene::ShadowTechnique;
+        if (setup.lights.size() > static_cast<std::size_t>(scene::kMaxLights))
+            return makeError("renderer: " + std::to_string(setup.lights.size()) + " lights (at most " +
+                             std::to_string(scene::kMaxLights) + ")");
+        for (int pass = 0; pass < 2; ++pass)
+            for (std::size_t k = 0; k < setup.lights.size(); ++k) {
+                const ShadowTechnique t = setup.lights[k].shadow;
+                const bool masked = t == ShadowTechnique::planar || t == ShadowTechnique::volume;
+                if (masked != (pass == 0)) continue;
+                lights.push_back(setup.lights[k]);
+                lightIndex.push_back(static_cast<int>(k));
+                maskedLights += masked ? 1 : 0;
+            }
+        maps.resize(lights.size());
+        volumes.resize(lights.size());
+        wireframes.resize(lights.size());
+        volumeTriangles.assign(lights.size(), 0);
+        const scene::Bounds bounds = sceneBounds();
+        const double diagonal = bounds.empty() ? 1.0 : glm::length(bounds.hi - bounds.lo);
+        bool needStencil = setup.showVolumes;
+        for (std::size_t i = 0; i < lights.size(); ++i) {
+            const scene::Light& l = lights[i];
+            if (l.shadow == ShadowTechnique::map) {
+                ShadowMap m;
+                m.size = l.mapSize;
+                m.frame = scene::shadowMapFrame(l, bounds, m.size);
+                m.unit = shadowUnit0 + static_cast<int>(i);
+                m.slot = m.frame.cube ? mapsCube++ : maps2D++;
+                const GLenum target = m.frame.cube ? GL_TEXTURE_CUBE_MAP : GL_TEXTURE_2D;
+                glGenTextures(1, &m.tex);
+                glBindTexture(target, m.tex);
+                glTexStorage2D(target, 1, GL_R32F, m.size, m.size);
+                glTexParameteri(target, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+                glTexParameteri(target, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+                glTexParameteri(target, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+                glTexParameteri(target, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+                glGenRenderbuffers(1, &m.depth);
+                glBindRenderbuffer(GL_RENDERBUFFER, m.depth);
+                glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT32F, m.size, m.size);
+                glGenFramebuffers(1, &m.fbo);
+                glBindFramebuffer(GL_FRAMEBUFFER, m.fbo);
+                glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, m.depth);
+                glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0,
+                                       m.frame.cube ? GL_TEXTURE_CUBE_MAP_POSITIVE_X : GL_TEXTURE_2D, m.tex, 0);
+                if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+                    return makeError("renderer: light " + std::to_string(lightIndex[i]) +
+                                     ": the shadow map's framebuffer is incomplete");
+                maps[i] = m;
+            } else if (l.shadow == ShadowTechnique::volume) {
+                std::vector<glm::vec4> all, wire;
+                for (const DrawItem& it : items) {
+                    if (!it.castShadow) continue;
+                    auto e = edgeMeshes.find(it.mesh);
+                    if (e == edgeMeshes.end()) e = edgeMeshes.emplace(it.mesh, scene::buildEdgeMesh(*it.mesh)).first;
+                    const double own = glm::length(scene::worldBounds(*it.mesh, it.worldFromObject).hi -
+                                                   scene::worldBounds(*it.mesh, it.worldFromObject).lo);
+                    const scene::ShadowVolume v =
+                        scene::shadowVolume(*it.mesh, e->second, it.worldFromObject, l, 1e-3 * own);
+                    all.insert(all.end(), v.vertices.begin(), v.vertices.end());
+                    if (setup.showVolumes) {
+                        const scene::ShadowVolume w =
+                            scene::shadowVolume(*it.mesh, e->second, it.worldFromObject, l, 1e-3 * own, diagonal);
+                        wire.insert(wire.end(), w.vertices.begin(), w.vertices.end());
+                    }
+                }
+                volumes[i] = uploadPoints(all);
+                volumeTriangles[i] = all.size() / 3;
+                if (setup.showVolumes) wireframes[i] = uploadPoints(wire);
+            }
+            if (l.shadow == ShadowTechnique::planar || l.shadow == ShadowTechnique::volume) needStencil = true;
+        }
+        if (maps2D + mapsCube > 0) {
+            auto p = detail::buildProgram({"mesh_vert.glsl"}, {"shadow_depth_frag.glsl"});
+            if (!p) return p.error();
+            depthProgram = *p;
+        }
+        if (needStencil) {
+            auto p = detail::buildProgram({"volume_vert.glsl"}, {"stencil_frag.glsl"});
+            if (!p) return p.error();
+            stencilProgram = *p;
+        }
+        if (maskedLights) {
+            auto p = detail::buildProgram({"fullscreen_vert.glsl"}, {"light_composite_frag.glsl"});
+            if (!p) return p.error();
+            compositeProgram = *p;
+        }
+        return ctx->checkErrors("lights and shadows");
+    }
+
+    Status drawItems(const std::vector<std::size_t>& which, SurfacePass pass, GLenum cullFaces, bool farHit);
+    Status drawShadowMaps();
+    Status maskLight(std::size_t i);
+    Status drawTransparent();
+    Status drawWireframes();
+    void restoreDrawBuffers();
 
     void camera() {
         const auto& c = setup.camera;
@@ -451,9 +697,11 @@ Result<std::unique_ptr<Renderer>> Renderer::create(Context& ctx, const RenderSet
     }
     I.meshUnit0 = unit;
     I.resolveUnit0 = unit + 5;
+    I.shadowUnit0 = I.resolveUnit0 + 3;
+    I.compositeUnit = I.shadowUnit0 + scene::kMaxLights;
     GLint maxUnits = 0;
     glGetIntegerv(GL_MAX_COMBINED_TEXTURE_IMAGE_UNITS, &maxUnits);
-    if (I.resolveUnit0 + 3 > maxUnits)
+    if (I.compositeUnit + 2 > maxUnits)
         return makeError("renderer: " + std::to_string(products.items.size()) + " maps need more texture units than " +
                          "the GL's " + std::to_string(maxUnits));
     if (auto s = ctx.checkErrors("product upload"); !s) return s.error();
@@ -496,13 +744,27 @@ Result<std::unique_ptr<Renderer>> Renderer::create(Context& ctx, const RenderSet
     }
     if (auto s = ctx.checkErrors("mesh upload"); !s) return s.error();
 
+    // Lights and shadows (before the programs: their defines follow the lights).
+    if (auto s = I.setupLights(); !s) return s.error();
+
     // Programs the draws need.
-    for (const DrawItem& it : I.items) {
+    for (std::size_t k = 0; k < I.items.size(); ++k) {
+        const DrawItem& it = I.items[k];
+        const bool transparent = opacityOf(it) < 1.0;
+        (transparent ? I.transparentItems : I.opaqueItems).push_back(k);
+        const SurfacePass pass = !transparent ? SurfacePass::opaque
+                                 : setup.transparency == scene::TransparencyMode::oit ? SurfacePass::oit
+                                                                                      : SurfacePass::sorted;
         for (const scene::MeshPart& part : it.mesh->parts) {
             auto p = I.program(Impl::programOf(it.material), Impl::analyticSphere(it),
-                               Impl::textureMask(it.material, *it.mesh, part.material));
+                               Impl::textureMask(it.material, *it.mesh, part.material), pass);
             if (!p) return p.error();
         }
+    }
+    if (!I.transparentItems.empty() && setup.transparency == scene::TransparencyMode::oit) {
+        auto p = detail::buildProgram({"fullscreen_vert.glsl"}, {"oit_composite_frag.glsl"});
+        if (!p) return p.error();
+        I.oitProgram = *p;
     }
     I.hasBackground = setup.background.kind == scene::BackgroundKind::probe ||
                       setup.background.kind == scene::BackgroundKind::blurred;
@@ -516,9 +778,24 @@ Result<std::unique_ptr<Renderer>> Renderer::create(Context& ctx, const RenderSet
     I.resolve = *rp;
     glGenVertexArrays(1, &I.emptyVao);
 
-    I.ss = makeTarget(setup.width * setup.samples, setup.height * setup.samples, setup.aovs, true);
+    I.ss = makeTarget(setup.width * setup.samples, setup.height * setup.samples, setup.aovs, true, I.maskedLights,
+                      I.maskedLights > 0);
     if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
         return makeError("renderer: the supersampled framebuffer is incomplete");
+    if (I.oitProgram.id) {
+        glGenFramebuffers(1, &I.oit.fbo);
+        glBindFramebuffer(GL_FRAMEBUFFER, I.oit.fbo);
+        I.oit.accum = makeTarget2D(I.ss.width, I.ss.height, GL_RGBA32F);
+        I.oit.reveal = makeTarget2D(I.ss.width, I.ss.height, GL_R32F);
+        glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, I.oit.accum, 0);
+        glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_TEXTURE_2D, I.oit.reveal, 0);
+        glFramebufferRenderbuffer(GL_FRAMEBUFFER, I.maskedLights ? GL_DEPTH_STENCIL_ATTACHMENT : GL_DEPTH_ATTACHMENT,
+                                  GL_RENDERBUFFER, I.ss.depth);
+        const GLenum bufs[2] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
+        glDrawBuffers(2, bufs);
+        if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+            return makeError("renderer: the transparency framebuffer is incomplete");
+    }
     I.out = makeTarget(setup.width, setup.height, setup.aovs, false);
     if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
         return makeError("renderer: the output framebuffer is incomplete");
@@ -545,14 +822,344 @@ Renderer::~Renderer() {
     if (I.emptyVao) glDeleteVertexArrays(1, &I.emptyVao);
     deleteTarget(I.ss);
     deleteTarget(I.out);
+    for (auto& m : I.maps)
+        if (m) {
+            glDeleteFramebuffers(1, &m->fbo);
+            glDeleteTextures(1, &m->tex);
+            glDeleteRenderbuffers(1, &m->depth);
+        }
+    for (auto& v : I.volumes) deleteVolume(v);
+    for (auto& v : I.wireframes) deleteVolume(v);
+    for (const Program* p : {&I.depthProgram, &I.stencilProgram, &I.compositeProgram, &I.oitProgram})
+        if (p->id) glDeleteProgram(p->id);
+    if (I.oit.fbo) {
+        glDeleteFramebuffers(1, &I.oit.fbo);
+        GLuint t[2] = {I.oit.accum, I.oit.reveal};
+        glDeleteTextures(2, t);
+    }
 }
 
 std::size_t Renderer::triangles() const { return impl_->triangles; }
+const std::vector<std::string>& Renderer::passes() const { return impl_->passes; }
 double Renderer::uploadSeconds() const { return impl_->uploadSeconds; }
+
+// Draws items' parts with their programs. cull: 0 = the item's own rule,
+// GL_FRONT / GL_BACK = cull those faces (transparent objects: back faces,
+// then front faces); farHit: analytic spheres shade their far hit (the
+// back-face pass of a transparent sphere).
+Status Renderer::Impl::drawItems(const std::vector<std::size_t>& which, SurfacePass pass, GLenum cullFaces,
+                                 bool farHit) {
+    const RenderSetup& S = setup;
+    for (std::size_t k : which) {
+        const DrawItem& it = items[k];
+        const GpuMesh& gm = meshes.at(it.mesh);
+        const scene::Mesh& mesh = *it.mesh;
+        const ProgramKind kind = programOf(it.material);
+        const std::optional<scene::WorldSphere> sphere = scene::analyticWorldSphere(mesh, it.worldFromObject);
+        const bool analytic = sphere.has_value();
+        glBindVertexArray(gm.vao);
+        for (const scene::MeshPart& part : mesh.parts) {
+            auto pp = program(kind, analytic, textureMask(it.material, mesh, part.material), pass);
+            if (!pp) return pp.error();
+            const Program& p = **pp;
+            glUseProgram(p.id);
+            setMat4(p, "uViewProj", viewProj);
+            setMat4(p, "uView", view);
+            setMat4(p, "uWorldFromObject", it.worldFromObject);
+            setMat3(p, "uNormalWorldFromObject", glm::inverseTranspose(glm::dmat3(it.worldFromObject)));
+            setMat3(p, "uFileFromWorld", S.fileFromWorld);
+            glUniform1f(p.uniform("uProbeScale"), float(S.probeScale));
+            glUniform1f(p.uniform("uOpacity"), float(opacityOf(it)));
+            glUniform1i(p.uniform("uFarHit"), farHit ? 1 : 0);
+            glUniform3f(p.uniform("uCameraPos"), float(S.camera.position.x), float(S.camera.position.y),
+                        float(S.camera.position.z));
+            if (analytic)
+                glUniform4f(p.uniform("uSphere"), float(sphere->centre.x), float(sphere->centre.y),
+                            float(sphere->centre.z), float(sphere->radius));
+            setLightUniforms(p);
+            if (auto s = setMaterialUniforms(kind, p, it.material, gm, mesh, part.material); !s) return s;
+            bool cull = it.cullBackFaces && !analytic;
+            if (!it.material && part.material >= 0 && part.material < int(mesh.materials.size()) &&
+                mesh.materials[part.material].doubleSided)
+                cull = false;
+            if (cullFaces) {
+                glEnable(GL_CULL_FACE);
+                glCullFace(cullFaces);
+            } else if (cull) {
+                glEnable(GL_CULL_FACE);
+                glCullFace(GL_BACK);
+            } else {
+                glDisable(GL_CULL_FACE);
+            }
+            glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(part.indexCount), GL_UNSIGNED_INT,
+                           reinterpret_cast<const void*>(static_cast<std::uintptr_t>(part.firstIndex) * 4));
+        }
+    }
+    glDisable(GL_CULL_FACE);
+    glCullFace(GL_BACK);
+    return okStatus();
+}
+
+// Shadow maps: the casters' light-space distance from each light (all
+// faces drawn, so open meshes cast too), nearest kept by the depth test.
+Status Renderer::Impl::drawShadowMaps() {
+    for (std::size_t i = 0; i < lights.size(); ++i) {
+        if (!maps[i]) continue;
+        const ShadowMap& m = *maps[i];
+        const scene::Light& l = lights[i];
+        glBindFramebuffer(GL_FRAMEBUFFER, m.fbo);
+        glViewport(0, 0, m.size, m.size);
+        glUseProgram(depthProgram.id);
+        glUniform1i(depthProgram.uniform("uKind"), l.type == scene::LightType::directional ? 0 : 1);
+        glUniform3f(depthProgram.uniform("uLightPos"), float(l.position.x), float(l.position.y), float(l.position.z));
+        glUniform3f(depthProgram.uniform("uLightDir"), float(l.direction.x), float(l.direction.y),
+                    float(l.direction.z));
+        glEnable(GL_DEPTH_TEST);
+        glDepthFunc(GL_LESS);
+        glDepthMask(GL_TRUE);
+        glDisable(GL_CULL_FACE);
+        const int faces = m.frame.cube ? 6 : 1;
+        for (int f = 0; f < faces; ++f) {
+            if (m.frame.cube)
+                glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_CUBE_MAP_POSITIVE_X + f, m.tex,
+                                       0);
+            const float far[4] = {3.0e38f, 0, 0, 0};
+            glClearBufferfv(GL_COLOR, 0, far);
+            glClear(GL_DEPTH_BUFFER_BIT);
+            setMat4(depthProgram, "uViewProj", m.frame.cube ? m.frame.faceClipFromWorld[f] : m.frame.clipFromWorld);
+            for (const DrawItem& it : items) {
+                if (!it.castShadow) continue;
+                setMat4(depthProgram, "uWorldFromObject", it.worldFromObject);
+                glBindVertexArray(meshes.at(it.mesh).vao);
+                glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(it.mesh->indices.size()), GL_UNSIGNED_INT, nullptr);
+            }
+        }
+        char name[96];
+        std::snprintf(name, sizeof name, "shadow map light %d %d^2%s", lightIndex[i], m.size, faces == 6 ? " x6" : "");
+        passes.push_back(name);
+        if (auto s = ctx->checkErrors("shadow map"); !s) return s;
+    }
+    return okStatus();
+}
+
+// The stencil mask of masked light i (after the opaque objects; the depth
+// buffer holds what the camera sees). Planar: each receiver plane's visible
+// pixels are marked with its number (the plane redrawn with GL_LEQUAL:
+// invariant positions give the same depth), then every other caster,
+// projected onto that plane from the light, sets bit 7 of the pixels
+// marked with that number (once however many triangles overlap; no depth
+// test, so no z-fighting with the plane). Lit: bit 7 clear. Volume: z-fail counting (Carmack's
+// reverse; Everitt & Kilgard 2002): back faces of the volumes increment,
+// front faces decrement where they lie behind the visible surface; depth
+// clamping keeps the far caps at infinity; lit: stencil == 0.
+Status Renderer::Impl::maskLight(std::size_t i) {
+    const scene::Light& l = lights[i];
+    glClearStencil(0);
+    glStencilMask(0xFF);
+    glClear(GL_STENCIL_BUFFER_BIT);
+    glEnable(GL_STENCIL_TEST);
+    glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+    glDepthMask(GL_FALSE);
+    glDisable(GL_CULL_FACE);
+    const Program& p = stencilProgram;
+    glUseProgram(p.id);
+    setMat4(p, "uViewProj", viewProj);
+    const glm::vec4 off(0, 0, 0, 1);
+    glUniform4fv(p.uniform("uClip0"), 1, glm::value_ptr(off));
+    glUniform4fv(p.uniform("uClip1"), 1, glm::value_ptr(off));
+    char name[96];
+    if (l.shadow == scene::ShadowTechnique::planar) {
+        int receiver = 0, projected = 0;
+        for (std::size_t r = 0; r < items.size(); ++r) {
+            const DrawItem& rit = items[r];
+            if (!rit.receiverPlane || opacityOf(rit) < 1.0) continue;
+            const GLint id = 1 + (receiver++ % 127);
+            glEnable(GL_DEPTH_TEST);
+            glDepthFunc(GL_LEQUAL);
+            glStencilFunc(GL_ALWAYS, id, 0xFF);
+            glStencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);
+            setMat4(p, "uWorldFromObject", rit.worldFromObject);
+            setMat4(p, "uCasterWorld", rit.worldFromObject);
+            glBindVertexArray(meshes.at(rit.mesh).vao);
+            glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(rit.mesh->indices.size()), GL_UNSIGNED_INT, nullptr);
+            // the casters, flattened onto it
+            const glm::dvec4 plane = scene::worldPlane(rit.worldFromObject);
+            const glm::dmat4 flatten = scene::planarShadowMatrix(plane, l);
+            const scene::PlanarClip clip = scene::planarClip(plane, l);
+            const glm::vec4 c0(clip.side), c1(clip.light);
+            glUniform4fv(p.uniform("uClip0"), 1, glm::value_ptr(c0));
+            glUniform4fv(p.uniform("uClip1"), 1, glm::value_ptr(c1));
+            glEnable(GL_CLIP_DISTANCE0);
+            glEnable(GL_CLIP_DISTANCE1);
+            glDisable(GL_DEPTH_TEST);
+            // the test compares the low 7 bits with the id, the write sets bit 7 only
+            glStencilFunc(GL_EQUAL, id | 0x80, 0x7F);
+            glStencilMask(0x80);
+            glStencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);
+            for (std::size_t c = 0; c < items.size(); ++c) {
+                const DrawItem& cit = items[c];
+                if (c == r || !cit.castShadow) continue;
+                setMat4(p, "uWorldFromObject", flatten * cit.worldFromObject);
+                setMat4(p, "uCasterWorld", cit.worldFromObject);
+                glBindVertexArray(meshes.at(cit.mesh).vao);
+                glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(cit.mesh->indices.size()), GL_UNSIGNED_INT,
+                               nullptr);
+                ++projected;
+            }
+            glDisable(GL_CLIP_DISTANCE0);
+            glDisable(GL_CLIP_DISTANCE1);
+            glStencilMask(0xFF);
+            glUniform4fv(p.uniform("uClip0"), 1, glm::value_ptr(off));
+            glUniform4fv(p.uniform("uClip1"), 1, glm::value_ptr(off));
+        }
+        glStencilFunc(GL_EQUAL, 0, 0x80);  // lit: bit 7 clear
+        std::snprintf(name, sizeof name, "planar shadow light %d (%d receivers, %d projections)", lightIndex[i],
+                      receiver, projected);
+    } else {
+        const glm::dmat4 id(1.0);
+        setMat4(p, "uWorldFromObject", id);
+        setMat4(p, "uCasterWorld", id);
+        glEnable(GL_DEPTH_TEST);
+        glDepthFunc(GL_LESS);
+        glEnable(GL_DEPTH_CLAMP);
+        glStencilFunc(GL_ALWAYS, 0, 0xFF);
+        glStencilOpSeparate(GL_BACK, GL_KEEP, GL_INCR_WRAP, GL_KEEP);
+        glStencilOpSeparate(GL_FRONT, GL_KEEP, GL_DECR_WRAP, GL_KEEP);
+        glBindVertexArray(volumes[i].vao);
+        glDrawArrays(GL_TRIANGLES, 0, volumes[i].count);
+        glDisable(GL_DEPTH_CLAMP);
+        glStencilFunc(GL_EQUAL, 0, 0xFF);
+        std::snprintf(name, sizeof name, "shadow volume light %d (%zu triangles)", lightIndex[i], volumeTriangles[i]);
+    }
+    passes.push_back(name);
+    glStencilOp(GL_KEEP, GL_KEEP, GL_KEEP);
+    glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    // The light's own target added where the stencil test passes.
+    const GLenum bufs[1] = {GL_COLOR_ATTACHMENT0};
+    glDrawBuffers(1, bufs);
+    glDisable(GL_DEPTH_TEST);
+    glEnable(GL_BLEND);
+    glBlendFunc(GL_ONE, GL_ONE);
+    glUseProgram(compositeProgram.id);
+    glActiveTexture(GL_TEXTURE0 + compositeUnit);
+    glBindTexture(GL_TEXTURE_2D, ss.masked[i]);
+    glUniform1i(compositeProgram.uniform("uLight"), compositeUnit);
+    glBindVertexArray(emptyVao);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    glDisable(GL_BLEND);
+    glDisable(GL_STENCIL_TEST);
+    restoreDrawBuffers();
+    return ctx->checkErrors("stencil-masked light");
+}
+
+void Renderer::Impl::restoreDrawBuffers() {
+    GLenum bufs[8] = {GL_COLOR_ATTACHMENT0, GL_NONE, GL_NONE, GL_NONE, GL_NONE, GL_NONE, GL_NONE, GL_NONE};
+    if (setup.aovs) bufs[1] = GL_COLOR_ATTACHMENT1, bufs[2] = GL_COLOR_ATTACHMENT2;
+    for (int k = 0; k < maskedLights; ++k) bufs[3 + k] = GL_COLOR_ATTACHMENT3 + k;
+    glDrawBuffers(maskedLights ? 3 + maskedLights : setup.aovs ? 3 : 1, bufs);
+}
+
+// Transparent objects over the opaque image (depth test on, no depth
+// writes). Sorted: back to front by the view depth of their bounds' centre,
+// closed ones back faces first; blended C = k C_object + (1 - k) C_behind.
+// OIT: every transparent surface accumulated once in any order, then one
+// composite (oit_composite_frag.glsl).
+Status Renderer::Impl::drawTransparent() {
+    if (transparentItems.empty()) return okStatus();
+    const bool oitMode = setup.transparency == scene::TransparencyMode::oit;
+    std::vector<std::pair<double, std::size_t>> order;
+    for (std::size_t k : transparentItems) {
+        const scene::Bounds b = scene::worldBounds(*items[k].mesh, items[k].worldFromObject);
+        order.push_back({(view * glm::dvec4(0.5 * (b.lo + b.hi), 1.0)).z, k});  // more negative = farther
+    }
+    std::stable_sort(order.begin(), order.end());
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LESS);
+    glDepthMask(GL_FALSE);
+    glEnable(GL_BLEND);
+    if (oitMode) {
+        glBindFramebuffer(GL_FRAMEBUFFER, oit.fbo);
+        const float zero[4] = {0, 0, 0, 0}, one[4] = {1, 1, 1, 1};
+        glClearBufferfv(GL_COLOR, 0, zero);
+        glClearBufferfv(GL_COLOR, 1, one);
+        glBlendFunci(0, GL_ONE, GL_ONE);
+        glBlendFunci(1, GL_ZERO, GL_ONE_MINUS_SRC_COLOR);
+    } else {
+        const GLenum bufs[1] = {GL_COLOR_ATTACHMENT0};
+        glDrawBuffers(1, bufs);
+        glBlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+    }
+    const SurfacePass pass = oitMode ? SurfacePass::oit : SurfacePass::sorted;
+    for (const auto& [z, k] : order) {
+        const DrawItem& it = items[k];
+        const bool closed = it.cullBackFaces || scene::analyticWorldSphere(*it.mesh, it.worldFromObject).has_value();
+        if (closed) {
+            if (auto s = drawItems({k}, pass, GL_FRONT, true); !s) return s;
+            if (auto s = drawItems({k}, pass, GL_BACK, false); !s) return s;
+        } else if (auto s = drawItems({k}, pass, 0, false); !s) {
+            return s;
+        }
+    }
+    if (oitMode) {
+        glBindFramebuffer(GL_FRAMEBUFFER, ss.fbo);
+        const GLenum bufs[1] = {GL_COLOR_ATTACHMENT0};
+        glDrawBuffers(1, bufs);
+        glDisable(GL_DEPTH_TEST);
+        glBlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+        glUseProgram(oitProgram.id);
+        glActiveTexture(GL_TEXTURE0 + compositeUnit);
+        glBindTexture(GL_TEXTURE_2D, oit.accum);
+        glActiveTexture(GL_TEXTURE0 + compositeUnit + 1);
+        glBindTexture(GL_TEXTURE_2D, oit.reveal);
+        glUniform1i(oitProgram.uniform("uAccum"), compositeUnit);
+        glUniform1i(oitProgram.uniform("uReveal"), compositeUnit + 1);
+        glBindVertexArray(emptyVao);
+        glDrawArrays(GL_TRIANGLES, 0, 3);
+    }
+    glDisable(GL_BLEND);
+    glDepthMask(GL_TRUE);
+    restoreDrawBuffers();
+    passes.push_back(std::string(oitMode ? "transparent oit (" : "transparent sorted (") +
+                     std::to_string(transparentItems.size()) + " objects)");
+    return ctx->checkErrors(oitMode ? "transparent objects (oit)" : "transparent objects");
+}
+
+// The shadow volumes as lines (finite length), over the image.
+Status Renderer::Impl::drawWireframes() {
+    const Program& p = stencilProgram;
+    glUseProgram(p.id);
+    setMat4(p, "uViewProj", viewProj);
+    const glm::dmat4 id(1.0);
+    setMat4(p, "uWorldFromObject", id);
+    setMat4(p, "uCasterWorld", id);
+    const glm::vec4 off(0, 0, 0, 1), colour(1.0f, 0.55f, 0.1f, 1.0f);
+    glUniform4fv(p.uniform("uClip0"), 1, glm::value_ptr(off));
+    glUniform4fv(p.uniform("uClip1"), 1, glm::value_ptr(off));
+    glUniform4fv(p.uniform("uColor"), 1, glm::value_ptr(colour));
+    const GLenum bufs[1] = {GL_COLOR_ATTACHMENT0};
+    glDrawBuffers(1, bufs);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LEQUAL);
+    glDepthMask(GL_FALSE);
+    glPolygonMode(GL_FRONT_AND_BACK, GL_LINE);
+    bool any = false;
+    for (std::size_t i = 0; i < lights.size(); ++i) {
+        if (!wireframes[i].count) continue;
+        glBindVertexArray(wireframes[i].vao);
+        glDrawArrays(GL_TRIANGLES, 0, wireframes[i].count);
+        any = true;
+    }
+    glPolygonMode(GL_FRONT_AND_BACK, GL_FILL);
+    glDepthMask(GL_TRUE);
+    restoreDrawBuffers();
+    if (any) passes.push_back("shadow volume wireframes");
+    return ctx->checkErrors("shadow volume wireframes");
+}
 
 Result<Frame> Renderer::render() {
     Impl& I = *impl_;
     const RenderSetup& S = I.setup;
+    I.passes.clear();
     // Bind every product once.
     for (auto& [k, tex] : I.productTextures) {
         glActiveTexture(GL_TEXTURE0 + I.productUnits[k]);
@@ -560,8 +1167,15 @@ Result<Frame> Renderer::render() {
         glBindTexture(kind == ProductKind::sphereMap || kind == ProductKind::dfg ? GL_TEXTURE_2D : GL_TEXTURE_CUBE_MAP,
                       tex);
     }
+    if (auto s = I.drawShadowMaps(); !s) return s.error();
+    for (std::size_t i = 0; i < I.lights.size(); ++i) {
+        if (!I.maps[i]) continue;
+        glActiveTexture(GL_TEXTURE0 + I.maps[i]->unit);
+        glBindTexture(I.maps[i]->frame.cube ? GL_TEXTURE_CUBE_MAP : GL_TEXTURE_2D, I.maps[i]->tex);
+    }
     glBindFramebuffer(GL_FRAMEBUFFER, I.ss.fbo);
     glViewport(0, 0, I.ss.width, I.ss.height);
+    I.restoreDrawBuffers();
     const auto& bg = S.background;
     if (bg.kind == scene::BackgroundKind::color)
         glClearColor(float(bg.color[0]), float(bg.color[1]), float(bg.color[2]), 1.0f);
@@ -569,56 +1183,25 @@ Result<Frame> Renderer::render() {
         glClearColor(0, 0, 0, 0);
     glClearDepth(1.0);
     glDepthMask(GL_TRUE);
-    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-    if (S.aovs) {
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | (I.maskedLights ? GL_STENCIL_BUFFER_BIT : 0));
+    {
         const float zero[4] = {0, 0, 0, 0};
-        glClearBufferfv(GL_COLOR, 1, zero);
-        glClearBufferfv(GL_COLOR, 2, zero);
+        if (S.aovs) {
+            glClearBufferfv(GL_COLOR, 1, zero);
+            glClearBufferfv(GL_COLOR, 2, zero);
+        }
+        for (int k = 0; k < I.maskedLights; ++k) glClearBufferfv(GL_COLOR, 3 + k, zero);
     }
     if (auto s = I.ctx->checkErrors("clear"); !s) return s.error();
 
-    // Objects.
+    // Opaque objects.
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
-    const glm::dmat3 fileFromWorld = S.fileFromWorld;
-    for (const DrawItem& it : I.items) {
-        const GpuMesh& gm = I.meshes.at(it.mesh);
-        const scene::Mesh& mesh = *it.mesh;
-        const ProgramKind kind = Impl::programOf(it.material);
-        const std::optional<scene::WorldSphere> sphere = scene::analyticWorldSphere(mesh, it.worldFromObject);
-        const bool analytic = sphere.has_value();
-        glBindVertexArray(gm.vao);
-        for (const scene::MeshPart& part : mesh.parts) {
-            auto pp = I.program(kind, analytic, Impl::textureMask(it.material, mesh, part.material));
-            if (!pp) return pp.error();
-            const Program& p = **pp;
-            glUseProgram(p.id);
-            setMat4(p, "uViewProj", I.viewProj);
-            setMat4(p, "uView", I.view);
-            setMat4(p, "uWorldFromObject", it.worldFromObject);
-            setMat3(p, "uNormalWorldFromObject", glm::inverseTranspose(glm::dmat3(it.worldFromObject)));
-            setMat3(p, "uFileFromWorld", fileFromWorld);
-            glUniform1f(p.uniform("uProbeScale"), float(S.probeScale));
-            glUniform3f(p.uniform("uCameraPos"), float(S.camera.position.x), float(S.camera.position.y),
-                        float(S.camera.position.z));
-            if (analytic)
-                glUniform4f(p.uniform("uSphere"), float(sphere->centre.x), float(sphere->centre.y),
-                            float(sphere->centre.z), float(sphere->radius));
-            if (auto s = I.setMaterialUniforms(kind, p, it.material, gm, mesh, part.material); !s) return s.error();
-            bool cull = it.cullBackFaces && !analytic;
-            if (!it.material && part.material >= 0 && part.material < int(mesh.materials.size()) &&
-                mesh.materials[part.material].doubleSided)
-                cull = false;
-            if (cull)
-                glEnable(GL_CULL_FACE);
-            else
-                glDisable(GL_CULL_FACE);
-            glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(part.indexCount), GL_UNSIGNED_INT,
-                           reinterpret_cast<const void*>(static_cast<std::uintptr_t>(part.firstIndex) * 4));
-        }
-    }
-    glDisable(GL_CULL_FACE);
+    if (auto s = I.drawItems(I.opaqueItems, SurfacePass::opaque, 0, false); !s) return s.error();
+    I.passes.push_back("objects (" + std::to_string(I.opaqueItems.size()) + ")");
     if (auto s = I.ctx->checkErrors("objects"); !s) return s.error();
+    for (int i = 0; i < I.maskedLights; ++i)
+        if (auto s = I.maskLight(static_cast<std::size_t>(i)); !s) return s.error();
 
     // Background: at the far plane, only where no object is.
     if (I.hasBackground) {
@@ -628,21 +1211,29 @@ Result<Frame> Renderer::render() {
         auto u = I.unitOf(key);
         if (!u) return u.error();
         const Program& p = I.background;
+        const GLenum bufs[1] = {GL_COLOR_ATTACHMENT0};
+        glDrawBuffers(1, bufs);
         glUseProgram(p.id);
         glUniform1i(p.uniform("uBackground"), *u);
         setMat4(p, "uWorldFromClip", glm::inverse(I.viewProj));
-        setMat3(p, "uFileFromWorld", fileFromWorld);
+        setMat3(p, "uFileFromWorld", S.fileFromWorld);
         glUniform1f(p.uniform("uProbeScale"), float(S.probeScale));
         glUniform3f(p.uniform("uCameraPos"), float(S.camera.position.x), float(S.camera.position.y),
                     float(S.camera.position.z));
         glUniform2f(p.uniform("uViewport"), float(I.ss.width), float(I.ss.height));
+        glEnable(GL_DEPTH_TEST);
         glDepthFunc(GL_LEQUAL);
         glDepthMask(GL_FALSE);
         glBindVertexArray(I.emptyVao);
         glDrawArrays(GL_TRIANGLES, 0, 3);
         glDepthMask(GL_TRUE);
+        I.restoreDrawBuffers();
+        I.passes.push_back("background");
         if (auto s = I.ctx->checkErrors("background"); !s) return s.error();
     }
+    if (S.showVolumes)
+        if (auto s = I.drawWireframes(); !s) return s.error();
+    if (auto s = I.drawTransparent(); !s) return s.error();
     glDisable(GL_DEPTH_TEST);
 
     // Resolve: the box average of each pixel's S x S samples (with one
@@ -665,6 +1256,7 @@ Result<Frame> Renderer::render() {
         glUniform1i(I.resolve.uniform("uAovs"), S.aovs ? 1 : 0);
         glBindVertexArray(I.emptyVao);
         glDrawArrays(GL_TRIANGLES, 0, 3);
+        I.passes.push_back("resolve " + std::to_string(S.samples) + "x" + std::to_string(S.samples));
         if (auto s = I.ctx->checkErrors("resolve"); !s) return s.error();
     }
 

@@ -6,6 +6,7 @@
 // message, thrown inside this file only and turned into an ibl::Error at the
 // two entry points.
 #include "ibl/scene/scene.h"
+#include "ibl/enum_names.h"
 #include "ibl/text.h"
 
 #include <algorithm>
@@ -42,11 +43,12 @@ struct MaterialTypeRow {
     std::string_view name;
     Keys keys;  // every key of the type ("glossy" and "diffuse" add the key of their sub-choice)
 };
-constexpr std::string_view kTintKeys[] = {"type", "tint"};
-constexpr std::string_view kGlossyKeys[] = {"type", "tint", "kernel"};
-constexpr std::string_view kDiffuseKeys[] = {"type", "albedo", "irradiance"};
-constexpr std::string_view kPbrKeys[] = {"type", "base_color", "metallic", "roughness", "multiscatter", "specular"};
-constexpr std::string_view kFlatKeys[] = {"type", "color"};
+constexpr std::string_view kTintKeys[] = {"type", "tint", "opacity"};
+constexpr std::string_view kGlossyKeys[] = {"type", "tint", "kernel", "opacity"};
+constexpr std::string_view kDiffuseKeys[] = {"type", "albedo", "irradiance", "opacity"};
+constexpr std::string_view kPbrKeys[] = {"type",         "base_color", "metallic", "roughness",
+                                         "multiscatter", "specular",   "opacity"};
+constexpr std::string_view kFlatKeys[] = {"type", "color", "opacity"};
 constexpr std::array<MaterialTypeRow, kMaterialTypeCount> kMaterialTypes{{
     {MaterialType::mirror, "mirror", kTintKeys},
     {MaterialType::spheremap, "spheremap", kTintKeys},
@@ -92,7 +94,7 @@ struct ShapeRow {
     std::string_view name;
     Keys keys;  // the shape's own keys (besides kObjectKeys)
 };
-constexpr std::string_view kObjectKeys[] = {"shape", "position", "rotate", "scale", "material"};
+constexpr std::string_view kObjectKeys[] = {"shape", "position", "rotate", "scale", "material", "cast_shadow"};
 constexpr std::string_view kSphereKeys[] = {"radius"};
 constexpr std::string_view kTeapotKeys[] = {"subdivisions"};
 constexpr std::string_view kTorusKeys[] = {"major", "minor"};
@@ -119,8 +121,32 @@ static_assert(inEnumOrder(kIrradianceModes, &IrradianceModeRow::mode));
 static_assert(inEnumOrder(kPbrSpeculars, &PbrSpecularRow::mode));
 static_assert(inEnumOrder(kShapes, &ShapeRow::shape));
 
-constexpr std::string_view kTopKeys[] = {"version", "probe",     "camera",  "image",
-                                         "background", "materials", "objects"};
+constexpr auto kLightTypes = std::to_array<EnumName<LightType>>({
+    {LightType::directional, "directional"},
+    {LightType::point, "point"},
+    {LightType::spot, "spot"},
+});
+constexpr auto kShadowTechniques = std::to_array<EnumName<ShadowTechnique>>({
+    {ShadowTechnique::none, "none"},
+    {ShadowTechnique::planar, "planar"},
+    {ShadowTechnique::map, "map"},
+    {ShadowTechnique::volume, "volume"},
+});
+constexpr auto kTransparencyModes = std::to_array<EnumName<TransparencyMode>>({
+    {TransparencyMode::sorted, "sorted"},
+    {TransparencyMode::oit, "oit"},
+});
+static_assert(kLightTypes.size() == kLightTypeCount && kShadowTechniques.size() == kShadowTechniqueCount &&
+              kTransparencyModes.size() == kTransparencyModeCount);
+// A light's keys: common, then its type's.
+constexpr std::string_view kLightCommonKeys[] = {"type", "color", "intensity", "shadow", "map_size", "pcf"};
+constexpr std::string_view kDirectionalKeys[] = {"direction"};
+constexpr std::string_view kPointKeys[] = {"position"};
+constexpr std::string_view kSpotKeys[] = {"position", "direction", "inner_angle", "outer_angle"};
+constexpr Keys kLightTypeKeys[kLightTypeCount] = {kDirectionalKeys, kPointKeys, kSpotKeys};
+
+constexpr std::string_view kTopKeys[] = {"version",   "probe",   "camera", "image",       "background",
+                                         "materials", "objects", "lights", "transparency"};
 constexpr std::string_view kProbeKeys[] = {"path", "from", "convention", "rotate", "exposure"};
 constexpr std::string_view kCameraKeys[] = {"position", "target", "up", "fov_y"};
 constexpr std::string_view kImageKeys[] = {"width", "height", "samples"};
@@ -584,6 +610,7 @@ Material readMaterial(const Reader& r, const json& j, const std::string& name, c
             if (const json* v = r.find(j, "color")) m.color = r.rgb(*v, at("color"), kNonNegative);
             break;
     }
+    if (const json* v = r.find(j, "opacity")) m.opacity = r.number(*v, at("opacity"), kUnit);
     return m;
 }
 
@@ -666,6 +693,7 @@ Object readObject(const Reader& r, const json& j, const std::string& path,
             r.fail(at("scale"), std::string("expected a number or an array of 3 numbers, got ") + jsonTypeName(*v));
         }
     }
+    if (const json* v = r.find(j, "cast_shadow")) o.castShadow = r.boolean(*v, at("cast_shadow"));
     const json* mat = r.find(j, "material");
     if (!mat && o.shape != ShapeKind::mesh)
         r.fail(at("material"), "required key missing (only a mesh may use its file's own materials)");
@@ -682,6 +710,74 @@ Object readObject(const Reader& r, const json& j, const std::string& path,
         }
     }
     return o;
+}
+
+template <class E, std::size_t N>
+std::vector<std::string_view> tableNames(const std::array<EnumName<E>, N>& table) {
+    std::vector<std::string_view> v;
+    for (const auto& row : table)
+        if (row.listed) v.push_back(row.name);
+    return v;
+}
+
+template <class E, std::size_t N>
+E enumChoice(const Reader& r, const json& j, const std::string& path, const char* what,
+             const std::array<EnumName<E>, N>& table) {
+    return r.choice<E>(j, path, what, tableNames(table), [&](const std::string& s) { return parseEnum(table, s); });
+}
+
+std::vector<std::string_view> allLightKeys() {
+    std::vector<std::string_view> v(std::begin(kLightCommonKeys), std::end(kLightCommonKeys));
+    for (Keys keys : kLightTypeKeys)
+        for (std::string_view k : keys)
+            if (std::find(v.begin(), v.end(), k) == v.end()) v.push_back(k);
+    return v;
+}
+
+Light readLight(const Reader& r, const json& j, const std::string& path) {
+    r.object(j, path);
+    Light l;
+    auto at = [&](std::string_view key) { return keyPath(path, key); };
+    l.type = enumChoice(r, r.require(j, path, "type", " (one of " + enumNameList(kLightTypes) + ")"), at("type"),
+                        "light type", kLightTypes);
+    std::vector<std::string_view> keys(std::begin(kLightCommonKeys), std::end(kLightCommonKeys));
+    const Keys own = kLightTypeKeys[static_cast<std::size_t>(l.type)];
+    keys.insert(keys.end(), own.begin(), own.end());
+    if (const json* v = r.find(j, "shadow")) l.shadow = enumChoice(r, *v, at("shadow"), "shadow technique", kShadowTechniques);
+    // map_size and pcf belong to shadow maps only
+    if (l.shadow != ShadowTechnique::map)
+        for (const char* k : {"map_size", "pcf"})
+            if (r.find(j, k))
+                r.fail(at(k), std::string("only with \"shadow\": \"map\" (this light's shadow is ") +
+                                  inQuotes(shadowTechniqueName(l.shadow)) + ")");
+    r.checkVariantKeys(j, path, keys, allLightKeys(), "a " + inQuotes(lightTypeName(l.type)) + " light");
+    if (const json* v = r.find(j, "color")) l.color = r.rgb(*v, at("color"), kNonNegative);
+    if (const json* v = r.find(j, "intensity")) l.intensity = r.number(*v, at("intensity"), kNonNegative);
+    if (const json* v = r.find(j, "position")) l.position = r.vec3(*v, at("position"));
+    if (l.type != LightType::point) {
+        if (const json* v = r.find(j, "direction")) l.direction = r.vec3(*v, at("direction"));
+        const double len = glm::length(l.direction);
+        if (!(len > 0.0) || !std::isfinite(len)) r.fail(at("direction"), "not a direction (zero or too long)");
+        l.direction /= len;
+    }
+    if (l.type == LightType::spot) {
+        if (const json* v = r.find(j, "inner_angle")) l.innerDeg = r.number(*v, at("inner_angle"), Range{0.0, 90.0});
+        if (const json* v = r.find(j, "outer_angle"))
+            l.outerDeg = r.number(*v, at("outer_angle"), Range{0.0, 90.0, true, false});
+        if (!(l.innerDeg < l.outerDeg))
+            r.fail(at("inner_angle"), numberText(l.innerDeg) + " must be less than outer_angle (" +
+                                          numberText(l.outerDeg) + ")");
+        if (l.shadow == ShadowTechnique::map && l.outerDeg > 80.0)
+            r.fail(at("outer_angle"), numberText(l.outerDeg) +
+                                          " is too wide for a spot's shadow map (at most 80 degrees; a point "
+                                          "light's cube map covers every direction)");
+    }
+    if (const json* v = r.find(j, "map_size")) l.mapSize = r.integer(*v, at("map_size"), 16, 8192);
+    if (const json* v = r.find(j, "pcf")) {
+        l.pcf = r.integer(*v, at("pcf"), 1, 9);
+        if (l.pcf % 2 == 0) r.fail(at("pcf"), std::to_string(l.pcf) + " is even (the filter is centred: 1, 3, 5, 7 or 9)");
+    }
+    return l;
 }
 
 Scene readScene(const Reader& r, const json& root, const std::string& path) {
@@ -703,6 +799,14 @@ Scene readScene(const Reader& r, const json& root, const std::string& path) {
     if (objects.empty()) r.fail("objects", "empty (a scene needs at least one object)");
     for (std::size_t k = 0; k < objects.size(); ++k)
         s.objects.push_back(readObject(r, objects[k], indexPath("objects", k), s.materials));
+    if (const json* v = r.find(root, "lights")) {
+        r.expectType(*v, "lights", v->is_array(), "an array of lights");
+        if (v->size() > static_cast<std::size_t>(kMaxLights))
+            r.fail("lights", std::to_string(v->size()) + " lights (at most " + std::to_string(kMaxLights) + ")");
+        for (std::size_t k = 0; k < v->size(); ++k) s.lights.push_back(readLight(r, (*v)[k], indexPath("lights", k)));
+    }
+    if (const json* v = r.find(root, "transparency"))
+        s.transparency = enumChoice(r, *v, "transparency", "transparency mode", kTransparencyModes);
     return s;
 }
 
@@ -846,6 +950,17 @@ std::optional<PbrSpecular> parsePbrSpecular(std::string_view name) {
         if (row.name == name) return row.mode;
     return std::nullopt;
 }
+const char* lightTypeName(LightType t) { return enumName(kLightTypes, t); }
+std::optional<LightType> parseLightType(std::string_view name) { return parseEnum(kLightTypes, name); }
+const char* shadowTechniqueName(ShadowTechnique t) { return enumName(kShadowTechniques, t); }
+std::optional<ShadowTechnique> parseShadowTechnique(std::string_view name) {
+    return parseEnum(kShadowTechniques, name);
+}
+const char* transparencyModeName(TransparencyMode m) { return enumName(kTransparencyModes, m); }
+std::optional<TransparencyMode> parseTransparencyMode(std::string_view name) {
+    return parseEnum(kTransparencyModes, name);
+}
+
 const char* shapeKindName(ShapeKind k) { return kShapes[static_cast<std::size_t>(k)].name.data(); }
 std::optional<ShapeKind> parseShapeKind(std::string_view name) {
     for (const auto& row : kShapes)

@@ -11,6 +11,12 @@
 //   * The renderer draws; it computes no map. Each material's GLSL (in
 //     libibl/gl/shaders/mat_*.glsl) states the formula it evaluates.
 //   * Only the programs and products the scene uses are built and uploaded.
+//   * Lights (scene "lights") add their direct term in the objects pass;
+//     shadows: maps are drawn per frame from the light, planar shadows and
+//     shadow volumes mask a light's own target through the stencil buffer
+//     (docs/render.md "Lights and shadows"). Transparent objects (opacity
+//     < 1) come after the opaque ones and the background, sorted back to
+//     front or order-independent.
 //   * Errors: every pass checks GL errors (Context::checkErrors); the first
 //     one fails the call with a message naming the pass.
 #pragma once
@@ -35,6 +41,8 @@ struct DrawItem {
     glm::dmat4 worldFromObject{1.0};
     const scene::Material* material = nullptr;  // null: the mesh's own (glTF) materials
     bool cullBackFaces = true;                   // closed shapes; planes and double-sided meshes: false
+    bool castShadow = true;                      // the object's "cast_shadow"
+    bool receiverPlane = false;                  // a "plane" object: receives planar shadows
 };
 
 struct RenderSetup {
@@ -44,6 +52,9 @@ struct RenderSetup {
     glm::dmat3 fileFromWorld{1.0};  // transpose of the probe's worldFromFile
     double probeScale = 1.0;        // 2^probe.exposure
     bool aovs = false;              // also resolve and read normal, depth and mask
+    std::vector<scene::Light> lights;  // at most scene::kMaxLights
+    scene::TransparencyMode transparency = scene::TransparencyMode::sorted;
+    bool showVolumes = false;       // draw the shadow volumes as a wireframe (finite length) over the image
 };
 
 struct Frame {
@@ -68,6 +79,11 @@ public:
 
     std::size_t triangles() const;
     double uploadSeconds() const;
+    // The passes the last frame drew, in order ("objects", "shadow map
+    // light 0 1024^2", "shadow volume light 1 (N triangles)", "background",
+    // "transparent sorted (2 objects)", "resolve", ...): what a scene does
+    // not ask for is not drawn.
+    const std::vector<std::string>& passes() const;
 
     struct Impl;
 

@@ -131,6 +131,11 @@ struct Material {
     // flat: "color" [r, g, b] >= 0 (default [1, 1, 1]): Lo = color, unlit
     // (the raster baseline of the benchmarks)
     Rgb color{1, 1, 1};
+    // every type: "opacity" k in [0, 1] (default 1). Below 1 the object is
+    // drawn after the opaque ones, blended C = k C_object + (1 - k) C_behind
+    // (scene "transparency" says how: sorted back to front, or weighted
+    // blended order-independent).
+    double opacity = 1.0;
 };
 
 enum class ShapeKind { sphere, teapot, torus, plane, cube, mesh };
@@ -150,7 +155,50 @@ struct Object {
     dvec3 scale{1, 1, 1};                 // "scale": a number or [x, y, z], each > 0
     std::string material;                 // "material": a key of "materials"; required except
                                           // for meshes (then "" = the file's own materials)
+    bool castShadow = true;               // "cast_shadow": occludes the scene's lights (shadow != none)
 };
+
+// Lights besides the probe (docs/scene.md "lights"). Radiometry: E is the
+// irradiance the light gives a surface facing it, colour * intensity for a
+// directional light, colour * intensity / d^2 for point and spot lights (d
+// the distance; intensity is then a radiant intensity), times the spot's
+// cone factor; a material's direct term is its BRDF f: Lo = f(l, v) E
+// max(0, n.l) (the glossy kernels: Lo = tint K(r.l) E).
+enum class LightType { directional, point, spot };
+inline constexpr int kLightTypeCount = 3;
+const char* lightTypeName(LightType t);
+std::optional<LightType> parseLightType(std::string_view name);
+
+// How a light's shadows are drawn (docs/render.md "Shadows"): none, planar
+// projection onto the plane objects, a shadow map (depth from the light,
+// percentage-closer filtered), or stencil shadow volumes (z-fail).
+enum class ShadowTechnique { none, planar, map, volume };
+inline constexpr int kShadowTechniqueCount = 4;
+const char* shadowTechniqueName(ShadowTechnique t);
+std::optional<ShadowTechnique> parseShadowTechnique(std::string_view name);
+
+inline constexpr int kMaxLights = 4;
+
+struct Light {
+    LightType type = LightType::directional;  // "type", required
+    dvec3 direction{0, -1, 0};  // directional, spot: "direction" the light travels (unit once read; not zero)
+    dvec3 position{0, 0, 0};    // point, spot: "position"
+    Rgb color{1, 1, 1};         // "color" >= 0
+    double intensity = 1.0;     // "intensity" >= 0 (directional: irradiance; point, spot: radiant intensity)
+    // spot: "inner_angle" and "outer_angle", half-angles in degrees,
+    // 0 <= inner < outer <= 90 (defaults 0 and 30); the cone factor is
+    // glTF's KHR_lights_punctual: clamp((cos a - cos outer) / (cos inner - cos outer), 0, 1)^2
+    double innerDeg = 0.0, outerDeg = 30.0;
+    ShadowTechnique shadow = ShadowTechnique::none;  // "shadow"
+    int mapSize = 1024;  // map: "map_size", texels per side [16, 8192]
+    int pcf = 3;         // map: "pcf", percentage-closer filter taps per axis, odd in [1, 9] (1 = off)
+};
+
+// How transparent objects (opacity < 1) are composited.
+enum class TransparencyMode { sorted, oit };
+inline constexpr int kTransparencyModeCount = 2;
+const char* transparencyModeName(TransparencyMode m);
+std::optional<TransparencyMode> parseTransparencyMode(std::string_view name);
 
 struct Scene {
     std::string path;  // the scene file (as given)
@@ -161,6 +209,8 @@ struct Scene {
     Background background;
     std::map<std::string, Material> materials;
     std::vector<Object> objects;  // at least one
+    std::vector<Light> lights;    // "lights": at most kMaxLights
+    TransparencyMode transparency = TransparencyMode::sorted;  // "transparency"
 };
 
 // Reads and validates a scene file. Errors: "FILE: JSON.PATH: problem" (or

@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# The lecture's rasterization tricks on one scene (scenes/tricks.json: a
+# teapot and a steel sphere on a ground plane, the forest probe, a
+# directional light along the probe's brightest direction), one render per
+# step, each a variant of the scene file made with sed:
+#   1 environment map only (no light)      2 + a light with a shadow map
+#   3 planar shadows                       4 shadow volumes (+ wireframe)
+#   5 + a transparent sphere, sorted       6 the same, order-independent (OIT)
+# Usage: tricks.sh IBL SCENE OUT_DIR [FONT]; writes OUT_DIR/tricks_N_*.png
+# and OUT_DIR/tricks_sheet.png, prints each render's frame time.
+set -euo pipefail
+IBL=$1 SCENE=$2 OUT=$3 FONT=${4:-}
+mkdir -p "$OUT"
+die() { echo "tricks: $*" >&2; exit 1; }
+
+variant() {  # name, sed program, caption, extra flags
+    local name=$1 prog=$2 caption=$3
+    shift 3
+    local file="$OUT/tricks_$name.json"
+    sed -e "$prog" "$SCENE" > "$file"
+    local json
+    json=$("$IBL" render "$file" "$OUT/tricks_$name.png" --tonemap aces --quiet --json --repeat 3 "$@") ||
+        die "ibl render $file failed"
+    local frame
+    frame=$(printf '%s' "$json" | sed -n 's/.*"frame_seconds":\([0-9.e-]*\).*/\1/p')
+    printf "  %-26s frame %6.1f ms  %s\n" "$name" "$(awk -v s="$frame" 'BEGIN { print s * 1000 }')" \
+        "$OUT/tricks_$name.png"
+    local text=()
+    [ -n "$FONT" ] && text=(--text:x=10:y=26:size=20:color=1,1,1:font="$FONT" "$caption")
+    oiiotool "$OUT/tricks_$name.png" "${text[@]}" -o "$OUT/tile_$name.png"
+}
+
+no_veil='/"material": "veil"}/d'
+variant 1_environment "$no_veil; s/\"lights\": \[.*\]/\"lights\": []/" "1 environment map only"
+variant 2_shadow_map "$no_veil" "2 + sun light, shadow map (PCF 3x3)"
+variant 3_planar "$no_veil; s/\"shadow\": \"map\"/\"shadow\": \"planar\"/" "3 planar (projected) shadows"
+variant 4_volumes "$no_veil; s/\"shadow\": \"map\"/\"shadow\": \"volume\"/" "4 shadow volumes (z-fail), wireframe" \
+    --show-volumes
+variant 5_transparent "" "5 + transparent sphere (sorted)"
+variant 6_oit "s/\"version\": 1,/\"version\": 1, \"transparency\": \"oit\",/" "6 the same, weighted blended OIT"
+oiiotool "$OUT"/tile_1_*.png "$OUT"/tile_2_*.png "$OUT"/tile_3_*.png "$OUT"/tile_4_*.png "$OUT"/tile_5_*.png \
+    "$OUT"/tile_6_*.png --mosaic:pad=4 3x2 -o "$OUT/tricks_sheet.png"
+rm -f "$OUT"/tile_*.png
+echo "  sheet: $OUT/tricks_sheet.png"
