@@ -15,9 +15,11 @@
 #include <glm/trigonometric.hpp>
 
 #include "ibl/gl/renderer.h"
+#include "ibl/integrate.h"
 #include "ibl/scene/mesh.h"
 #include "ibl/scene/products.h"
 #include "ibl/scene/shadows.h"
+#include "ibl/synth.h"
 #include "test_gl_context.h"
 #include "test_util.h"
 
@@ -449,6 +451,89 @@ TEST(GlLights, PbrAndGlossyDirectTermsAreTheirFormulas) {
         EXPECT_GT(checked, 1000);
         EXPECT_LT(worst, 1e-3) << c.name;
     }
+}
+
+// ---------------------------------------------------------------- the sun as a light
+
+// "sun": "auto": a diffuse sphere lit by the probe without its sun (its
+// irradiance map) plus the sun as a directional light matches the
+// reference integrator on the whole probe (the library's exact texel
+// quadrature with the sun), pixel by pixel inside the silhouette.
+TEST(GlLights, SunAsALightMatchesTheWholeProbe) {
+    const SynthParams p = synthDefaults(SynthKind::sunsky);
+    auto probe = synthesize(SynthKind::sunsky, p, Layout::latlong, 256);
+    ASSERT_TRUE(probe) << probe.error().message;
+    auto prepared = PreparedProbe::create(probe.value(), Layout::latlong);
+    ASSERT_TRUE(prepared) << prepared.error().message;
+    const std::optional<SunSplit> split = splitSun(prepared.value());
+    ASSERT_TRUE(split.has_value());
+
+    scene::Scene sc;
+    sc.camera.position = {0, 0, 4};
+    sc.image = {64, 64, 1};
+    sc.background = {scene::BackgroundKind::color, 0.0, {0, 0, 0}};
+    Material m = diffuse(0.8);
+    m.name = "m";
+    m.irradiance = scene::IrradianceMode::map;
+    sc.materials["m"] = m;
+    scene::Object o;
+    o.material = "m";
+    sc.objects.push_back(o);
+    const scene::ProductPlan plan =
+        scene::planProducts(sc, {Layout::latlong, probe->width, probe->height}, false);
+    auto prods = scene::computeProducts(plan, probe.value(), Layout::latlong, dmat3(1.0), sc.camera, {},
+                                        &split->remainder);
+    ASSERT_TRUE(prods) << prods.error().message;
+    const scene::Mesh sphere = scene::makeSphere(1.0);
+    gl::DrawItem it;
+    it.mesh = &sphere;
+    it.material = &sc.materials.at("m");
+    gl::RenderSetup rs;
+    rs.camera = sc.camera;
+    rs.width = rs.height = 64;
+    rs.background = sc.background;
+    Light sun;
+    sun.type = LightType::directional;
+    sun.direction = -split->cap.direction;
+    sun.color = split->irradiance;
+    rs.lights = {sun};
+    const gl::Frame f = renderFrame(rs, prods.value(), {it});
+    ASSERT_FALSE(f.color.empty());
+
+    // the reference: Lo = albedo / pi E(n) on the whole probe, at each pixel's exact hit
+    std::vector<Query> queries;
+    std::vector<std::pair<int, int>> pixels;
+    for (int j = 0; j < 64; ++j)
+        for (int i = 0; i < 64; ++i) {
+            const Ray ray = pixelRay(sc.camera, 64, 64, i, j);
+            const double t = hitSphere(ray, dvec3(0.0), 1.0);
+            if (t < 0) continue;
+            const dvec3 n = glm::normalize(ray.o + t * ray.d);
+            if (glm::dot(n, -ray.d) < 0.2) continue;  // > 2 pixels inside the silhouette
+            queries.push_back({n, -ray.d});
+            pixels.push_back({i, j});
+        }
+    Brdf lambert;
+    lambert.albedo = {0.8, 0.8, 0.8};
+    IntegrateOptions io;
+    io.method = IntegrateMethod::reference;
+    auto ref = integrate(prepared.value(), lambert, io, queries);
+    ASSERT_TRUE(ref) << ref.error().message;
+    double sum2 = 0, worst = 0;
+    for (std::size_t k = 0; k < queries.size(); ++k) {
+        const float* g = f.color.at(pixels[k].first, pixels[k].second);
+        for (int c = 0; c < 3; ++c) {
+            const double r = ref->results[k].value[c];
+            const double e = (g[c] - r) / r;
+            sum2 += e * e;
+            worst = std::max(worst, std::abs(e));
+        }
+    }
+    const double rms = std::sqrt(sum2 / (3.0 * queries.size()));
+    std::printf("[ sun      ] probe without its sun + the sun as a light vs the whole probe: rms %.4f%%, max %.4f%%\n",
+                100 * rms, 100 * worst);
+    EXPECT_LT(rms, 0.01);
+    EXPECT_LT(worst, 0.02);
 }
 
 // ---------------------------------------------------------------- transparency

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "ibl/integrate.h"
+#include "ibl/io.h"
 #include "ibl/sh.h"
 #include "ibl/synth.h"
 #include "test_util.h"
@@ -975,6 +976,83 @@ TEST(Integrate, SunCapOnConstantSky) { checkSunProbe(SynthKind::cap); }
 // samples and 1.1% at 256, so a mis that spends 128 samples on the BRDF can
 // reach 2%.
 TEST(Integrate, SunCapOnSunsky) { checkSunProbe(SynthKind::sunsky); }
+
+// splitSun: the light carries exactly what the cap's texels held above the
+// fill, so remainder + light is the probe per channel; the fill is the sky
+// around the sun; a probe without a sun gives none.
+void expectSplitKeepsEnergy(const Image& img, const std::string& what) {
+    const PreparedProbe probe = mustPrepare(img, Layout::latlong);
+    const std::optional<SunSplit> split = splitSun(probe);
+    ASSERT_TRUE(split.has_value()) << what;
+    const LayoutMap map(Layout::latlong, img.width, img.height);
+    double before[3] = {0, 0, 0}, after[3] = {0, 0, 0};
+    for (int j = 0; j < img.height; ++j)
+        for (int i = 0; i < img.width; ++i) {
+            const double sr = map.texelSolidAngle(i, j);
+            for (int c = 0; c < 3; ++c) {
+                before[c] += std::max(0.0f, img.at(i, j)[c]) * sr;
+                after[c] += split->remainder.at(i, j)[c] * sr;
+            }
+        }
+    for (int c = 0; c < 3; ++c) {
+        EXPECT_NEAR(after[c] + split->irradiance[c], before[c], 2e-6 * before[c]) << what << " channel " << c;
+        EXPECT_GT(split->irradiance[c], 0.0) << what;
+    }
+    // no texel of the remainder near the cap is as hot as a sun (SunOptions:
+    // 100 x the mean luminance) any more
+    const SunCap& cap = split->cap;
+    double lumSr = 0, sr = 0;
+    for (int j = 0; j < img.height; ++j)
+        for (int i = 0; i < img.width; ++i) {
+            const float* q = img.at(i, j);
+            lumSr += (0.2126 * q[0] + 0.7152 * q[1] + 0.0722 * q[2]) * map.texelSolidAngle(i, j);
+            sr += map.texelSolidAngle(i, j);
+        }
+    int near = 0;
+    for (int j = 0; j < img.height; ++j)
+        for (int i = 0; i < img.width; ++i) {
+            dvec3 w;
+            if (!map.texelDirection(i, j, w) || glm::dot(w, cap.direction) < std::cos(2 * cap.halfAngle)) continue;
+            const float* q = split->remainder.at(i, j);
+            EXPECT_LE(0.2126 * q[0] + 0.7152 * q[1] + 0.0722 * q[2], 100.0 * lumSr / sr) << what << " " << i << "," << j;
+            ++near;
+        }
+    EXPECT_GT(near, 0) << what;
+}
+
+TEST(SplitSun, KeepsTheEnergyOnSunsky) {
+    SynthParams p = synthDefaults(SynthKind::sunsky);
+    auto img = synthesize(SynthKind::sunsky, p, Layout::latlong, 512);
+    ASSERT_TRUE(img) << img.error().message;
+    expectSplitKeepsEnergy(img.value(), "sunsky");
+    const std::optional<SunSplit> split = splitSun(mustPrepare(img.value(), Layout::latlong));
+    // the sun's energy: radiance x the disc's solid angle, less the sky the fill puts back
+    const double disc = 2 * kPi * (1 - std::cos(p.halfAngleDeg * kDeg));
+    EXPECT_NEAR(split->irradiance[0], p.radiance[0] * disc, 0.02 * p.radiance[0] * disc);
+    // the fill is the sky next to the sun (synthRadiance a degree away)
+    const dvec3 beside = glm::normalize(glm::normalize(p.direction) + dvec3(0, 0.02, 0));
+    const Rgb sky = synthRadiance(SynthKind::sunsky, p, beside);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(split->fill[c], sky[c], 0.05 * sky[c]);
+    const double dirErr = std::acos(std::min(1.0, glm::dot(split->cap.direction, glm::normalize(p.direction))));
+    EXPECT_LT(dirErr, 0.5 * kDeg);
+}
+
+TEST(SplitSun, KeepsTheEnergyOfRealProbes) {
+    for (const char* name : {"sunrise", "sunset", "city"}) {
+        const std::string path = test::probePath(name);
+        if (path.empty()) GTEST_SKIP() << "probe " << name << " not installed (scripts/setup.sh installs blender-data)";
+        auto img = readProbe(path, Layout::latlong);
+        ASSERT_TRUE(img) << img.error().message;
+        expectSplitKeepsEnergy(img->image, name);
+    }
+}
+
+TEST(SplitSun, NoneWithoutASun) {
+    const Image flat = test::pointSampled(Layout::latlong, 64, 32, [](const dvec3& w, double* v) {
+        v[0] = v[1] = v[2] = 1.0 + 0.5 * w.y;
+    });
+    EXPECT_FALSE(splitSun(mustPrepare(flat, Layout::latlong)).has_value());
+}
 
 // ================================================================ 6. extreme inputs
 bool allFinite(const Rgb& v) { return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); }

@@ -126,6 +126,12 @@ TEST_F(SceneFile, LightsAndTransparencyAreReadAndChecked) {
         {R"([{"type": "point"}, {"type": "point"}, {"type": "point"}, {"type": "point"}, {"type": "point"}])",
          "lights: 5 lights (at most 4)"},
         {R"({"type": "point"})", "lights: expected an array of lights"},
+        {R"([{"type": "directional", "sun": "auto", "intensity": 2}])",
+         "lights[0].intensity: not with \"sun\": \"auto\""},
+        {R"([{"type": "directional", "sun": "on"}])", "lights[0].sun: 'on' is not a sun mode"},
+        {R"([{"type": "point", "sun": "auto"}])", "lights[0].sun: not a key of a 'point' light"},
+        {R"([{"type": "directional", "sun": "auto"}, {"type": "directional", "sun": "auto"}])",
+         "lights[1].sun: a second \"sun\": \"auto\" light"},
     };
     for (const Bad& b : bad) {
         json e = minimal();

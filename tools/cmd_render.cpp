@@ -18,6 +18,7 @@
 #include "cli_probe.h"
 #include "ibl/gl/context.h"
 #include "ibl/gl/renderer.h"
+#include "ibl/integrate.h"
 #include "ibl/orient.h"
 #include "ibl/reference/reference.h"
 #include "ibl/scene/mesh.h"
@@ -301,6 +302,29 @@ int runRender(const RenderArgs& a) {
     }
     const dmat3 worldFromFile =
         rotationYawPitchRollDeg(sc.probe.rotateDeg.x, sc.probe.rotateDeg.y, sc.probe.rotateDeg.z) * conventionM;
+    // "sun": "auto": the probe's brightest cap becomes the light; the maps of
+    // the materials it lights are made from the probe without it.
+    std::optional<SunSplit> sun;
+    for (std::size_t k = 0; k < sc.lights.size(); ++k) {
+        scene::Light& l = sc.lights[k];
+        if (!l.sunAuto || a.reference) continue;
+        const PreparedProbe prepared = unwrap(PreparedProbe::create(in.loaded.image, in.layout), kExitFailure,
+                                              sc.probe.path);
+        sun = splitSun(prepared);
+        if (!sun)
+            inputError(sc.path + ": lights[" + std::to_string(k) + "].sun: " + sc.probe.path +
+                       " has no sun (no isolated cluster of texels over 100x the mean luminance within 3 degrees)");
+        l.direction = -glm::normalize(worldFromFile * sun->cap.direction);
+        const double scale = std::exp2(sc.probe.exposure);
+        l.color = {sun->irradiance[0] * scale, sun->irradiance[1] * scale, sun->irradiance[2] * scale};
+        l.intensity = 1.0;
+        if (!a.quiet && !a.json)
+            std::fprintf(stderr,
+                         "ibl render: sun: direction (%.4f, %.4f, %.4f) (world, the light travels the other way), "
+                         "irradiance (%.4g, %.4g, %.4g), %.2f%% of the probe's energy, %d texels\n",
+                         -l.direction.x, -l.direction.y, -l.direction.z, l.color[0], l.color[1], l.color[2],
+                         100.0 * sun->cap.energyFraction, sun->cap.texels);
+    }
     times.mark("probe");
 
     // Meshes and draws.
@@ -349,8 +373,9 @@ int runRender(const RenderArgs& a) {
     ExecOptions exec;
     exec.progress = progress.callback();
     const scene::Products products =
-        unwrap(scene::computeProducts(plan, probe, in.layout, worldFromFile, sc.camera, exec), kExitFailure,
-               sc.probe.path);
+        unwrap(scene::computeProducts(plan, probe, in.layout, worldFromFile, sc.camera, exec,
+                                      sun ? &sun->remainder : nullptr),
+               kExitFailure, sc.probe.path);
     progress.finish();
     const double setupSeconds = since(tMaps);
     times.mark("maps");
@@ -457,6 +482,13 @@ int runRender(const RenderArgs& a) {
         }
         j["maps"] = maps;
         j["passes"] = renderer->passes();
+        if (sun) {
+            const auto it = std::find_if(sc.lights.begin(), sc.lights.end(), [](const scene::Light& l) { return l.sunAuto; });
+            j["sun"] = {{"direction", {-it->direction.x, -it->direction.y, -it->direction.z}},
+                        {"irradiance", it->color},
+                        {"energy_fraction", sun->cap.energyFraction},
+                        {"texels", sun->cap.texels}};
+        }
         j["renderer"] = ctx->renderer();
         j["output"] = a.out;
         std::printf("%s\n", j.dump().c_str());

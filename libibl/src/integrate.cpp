@@ -106,6 +106,7 @@ struct PreparedProbe::Impl {
     std::once_flag sunOnce;
     std::vector<SunCap> suns;
     std::vector<TexelTable> sunTexels;  // the texels of each cap (glossy BRDFs sum them)
+    std::vector<std::vector<std::pair<int, int>>> sunTexelIj;  // the same texels' (i, j)
     Image remainder;  // clean with the cap texels set to 0
 
     std::once_flag envOnce[2];
@@ -281,16 +282,66 @@ void PreparedProbe::Impl::ensureSuns() {
             cap.energyFraction = lumSr / sumLum;
             suns.push_back(cap);
             TexelTable t;
+            std::vector<std::pair<int, int>> ij;
             for (std::size_t k : members) {
                 const Hot& h = hot[k];
+                ij.push_back({h.i, h.j});
                 float* p = remainder.at(h.i, h.j);
                 t.x.push_back(h.w.x), t.y.push_back(h.w.y), t.z.push_back(h.w.z);
                 t.r.push_back(p[0] * h.sr), t.g.push_back(p[1] * h.sr), t.b.push_back(p[2] * h.sr);
                 p[0] = p[1] = p[2] = 0.0f;
             }
             sunTexels.push_back(std::move(t));
+            sunTexelIj.push_back(std::move(ij));
         }
     });
+}
+
+std::optional<SunSplit> splitSun(const PreparedProbe& probe) {
+    PreparedProbe::Impl& I = *probe.impl();
+    I.ensureSuns();
+    if (I.suns.empty()) return std::nullopt;
+    SunSplit out;
+    out.cap = I.suns[0];
+    const auto& texels = I.sunTexelIj[0];
+    // in any cap: those texels are not surroundings
+    std::vector<char> inCap(static_cast<std::size_t>(I.width) * I.height, 0);
+    for (const auto& list : I.sunTexelIj)
+        for (const auto& [i, j] : list) inCap[static_cast<std::size_t>(j) * I.width + i] = 1;
+    double texelAngle = 0.0;
+    for (const auto& [i, j] : texels) texelAngle = std::max(texelAngle, std::sqrt(I.map.texelSolidAngle(i, j)));
+    const double reach = 2.0 * (out.cap.halfAngle + texelAngle);
+    const double cosReach = std::cos(std::min(reach, kPi));
+    double sum[3] = {0, 0, 0}, sumSr = 0.0;
+    for (int j = 0; j < I.height; ++j)
+        for (int i = 0; i < I.width; ++i) {
+            if (inCap[static_cast<std::size_t>(j) * I.width + i]) continue;
+            const double sr = I.map.texelSolidAngle(i, j);
+            dvec3 w;
+            if (sr <= 0.0 || !I.map.texelDirection(i, j, w) || glm::dot(w, out.cap.direction) < cosReach) continue;
+            const float* p = I.clean.at(i, j);
+            for (int c = 0; c < 3; ++c) sum[c] += p[c] * sr;
+            sumSr += sr;
+        }
+    // the fill never exceeds a cap texel (per channel), so every texel gives
+    // the light a non-negative part and remainder + light is the probe exactly
+    for (int c = 0; c < 3; ++c) {
+        out.fill[c] = sumSr > 0.0 ? sum[c] / sumSr : 0.0;
+        for (const auto& [i, j] : texels) out.fill[c] = std::min(out.fill[c], double(I.clean.at(i, j)[c]));
+        out.fill[c] = std::max(out.fill[c], 0.0);
+    }
+    out.remainder = I.clean;
+    double e[3] = {0, 0, 0};
+    for (const auto& [i, j] : texels) {
+        const double sr = I.map.texelSolidAngle(i, j);
+        float* p = out.remainder.at(i, j);
+        for (int c = 0; c < 3; ++c) {
+            e[c] += (double(p[c]) - out.fill[c]) * sr;
+            p[c] = static_cast<float>(out.fill[c]);
+        }
+    }
+    for (int c = 0; c < 3; ++c) out.irradiance[c] = std::max(0.0, e[c]);
+    return out;
 }
 
 const EnvDistribution& PreparedProbe::Impl::envDistribution(bool sun) {

@@ -199,6 +199,12 @@ ok "shadow passes only where a light asks for them"
 expect_error 1 "lights: the reference renderer" "$IBL" render lit.json new.exr --reference
 scene veil.json '{"glass": {"type": "flat", "opacity": 0.5}}' '[{"shape": "sphere", "material": "glass"}]'
 expect_error 1 "materials.glass.opacity: the reference renderer" "$IBL" render veil.json new.exr --reference
+scene nosun.json "$MATS" "$OBJS" ', "lights": [{"type": "directional", "sun": "auto"}]'
+expect_error 1 "probe.exr has no sun" "$IBL" render nosun.json new.exr
+sed 's/"probe.exr"/"sky.exr"/' nosun.json > sun.json
+expect_ok "$IBL" render sun.json sun.exr --json --quiet
+grep -q '"sun":{"direction":\[' "$LOG/stdout" || die "--json has no sun: $(head -c 300 "$LOG/stdout")"
+ok "the probe's sun as a light"
 expect_ok "$IBL" render good.json new.exr --show-volumes --quiet
 expect_ok "$IBL" render good.json new.exr --show-volumes
 grep -q 'no light has "shadow": "volume"' "$LOG/stderr" || die "--show-volumes without volumes passed silently"

@@ -249,6 +249,26 @@ private:
     std::shared_ptr<Impl> impl_;
 };
 
+// The brightest cap as a light, and the probe without it (for renderers
+// that draw the sun as a directional light, docs/render.md "sun auto"):
+// the cap's texels are replaced by `fill`, the solid-angle-weighted mean
+// radiance of their surroundings (the texels, in no cap, within
+// 2 (halfAngle + one texel's angular size) of the cap's centre), lowered per
+// channel to the cap's dimmest texel where that is less (a red sunset sun
+// in a blue sky), and the light carries what they held above it,
+//   irradiance = sum over the cap's texels of (L - fill) Omega >= 0,
+// so remainder + light holds the probe's energy exactly, per channel; it is
+// the irradiance the light gives a surface facing it. Directions are file directions.
+// nullopt when the probe has no cap (SunOptions: no isolated cluster of
+// texels brighter than threshold x the mean within maxHalfAngle).
+struct SunSplit {
+    Image remainder;  // the cleaned probe (integrate's copy) with the cap's texels set to fill
+    SunCap cap;
+    Rgb fill{0, 0, 0};
+    Rgb irradiance{0, 0, 0};
+};
+std::optional<SunSplit> splitSun(const PreparedProbe& probe);
+
 // ------------------------------------------------------------------ queries
 struct Query {
     dvec3 n{0, 1, 0};

@@ -302,15 +302,36 @@ Result<Product> computeOne(const PlannedProduct& p, const Image& probe, Layout l
 
 }  // namespace
 
+// The products of materials with a direct term (lights.glsl): made from the
+// probe without its sun when the sun is a light.
+bool litByLights(ProductKind k) {
+    switch (k) {
+        case ProductKind::filteredCube:
+        case ProductKind::ggxChain:
+        case ProductKind::radianceChain:
+        case ProductKind::irradianceCube:
+        case ProductKind::irradianceSh: return true;
+        case ProductKind::radianceCube:
+        case ProductKind::sphereMap:
+        case ProductKind::chromeCube:
+        case ProductKind::dfg: return false;
+    }
+    return false;
+}
+
 Result<Products> computeProducts(const ProductPlan& plan, const Image& probe, Layout layout,
-                                 const dmat3& worldFromFile, const Camera& camera, const ExecOptions& exec) {
+                                 const dmat3& worldFromFile, const Camera& camera, const ExecOptions& exec,
+                                 const Image* withoutSun) {
+    if (withoutSun && (withoutSun->width != probe.width || withoutSun->height != probe.height))
+        return makeError("computeProducts: the probe without its sun is not the probe's size");
     Products out;
     const int n = static_cast<int>(plan.products.size());
     for (int k = 0; k < n; ++k) {
         ExecOptions e = exec;
         if (exec.progress) e.progress = [&, k](double f) { exec.progress((k + f) / n); };
         const auto t0 = std::chrono::steady_clock::now();
-        auto r = computeOne(plan.products[k], probe, layout, worldFromFile, camera, e);
+        const Image& source = withoutSun && litByLights(plan.products[k].key.kind) ? *withoutSun : probe;
+        auto r = computeOne(plan.products[k], source, layout, worldFromFile, camera, e);
         if (!r) return makeError(plan.products[k].label() + ": " + r.error().message);
         r->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         out.items.push_back(std::move(r.value()));

@@ -140,7 +140,7 @@ static_assert(kLightTypes.size() == kLightTypeCount && kShadowTechniques.size() 
               kTransparencyModes.size() == kTransparencyModeCount);
 // A light's keys: common, then its type's.
 constexpr std::string_view kLightCommonKeys[] = {"type", "color", "intensity", "shadow", "map_size", "pcf"};
-constexpr std::string_view kDirectionalKeys[] = {"direction"};
+constexpr std::string_view kDirectionalKeys[] = {"direction", "sun"};
 constexpr std::string_view kPointKeys[] = {"position"};
 constexpr std::string_view kSpotKeys[] = {"position", "direction", "inner_angle", "outer_angle"};
 constexpr Keys kLightTypeKeys[kLightTypeCount] = {kDirectionalKeys, kPointKeys, kSpotKeys};
@@ -751,6 +751,13 @@ Light readLight(const Reader& r, const json& j, const std::string& path) {
                 r.fail(at(k), std::string("only with \"shadow\": \"map\" (this light's shadow is ") +
                                   inQuotes(shadowTechniqueName(l.shadow)) + ")");
     r.checkVariantKeys(j, path, keys, allLightKeys(), "a " + inQuotes(lightTypeName(l.type)) + " light");
+    if (const json* v = r.find(j, "sun")) {
+        const std::string mode = r.string(*v, at("sun"));
+        if (mode != "auto") r.fail(at("sun"), inQuotes(mode) + " is not a sun mode (the only one is 'auto')");
+        l.sunAuto = true;
+        for (const char* k : {"direction", "color", "intensity"})
+            if (r.find(j, k)) r.fail(at(k), "not with \"sun\": \"auto\" (the probe's sun gives it)");
+    }
     if (const json* v = r.find(j, "color")) l.color = r.rgb(*v, at("color"), kNonNegative);
     if (const json* v = r.find(j, "intensity")) l.intensity = r.number(*v, at("intensity"), kNonNegative);
     if (const json* v = r.find(j, "position")) l.position = r.vec3(*v, at("position"));
@@ -803,7 +810,12 @@ Scene readScene(const Reader& r, const json& root, const std::string& path) {
         r.expectType(*v, "lights", v->is_array(), "an array of lights");
         if (v->size() > static_cast<std::size_t>(kMaxLights))
             r.fail("lights", std::to_string(v->size()) + " lights (at most " + std::to_string(kMaxLights) + ")");
-        for (std::size_t k = 0; k < v->size(); ++k) s.lights.push_back(readLight(r, (*v)[k], indexPath("lights", k)));
+        for (std::size_t k = 0; k < v->size(); ++k) {
+            s.lights.push_back(readLight(r, (*v)[k], indexPath("lights", k)));
+            if (s.lights.back().sunAuto &&
+                std::count_if(s.lights.begin(), s.lights.end(), [](const Light& l) { return l.sunAuto; }) > 1)
+                r.fail(indexPath("lights", k) + ".sun", "a second \"sun\": \"auto\" light (the probe gives one)");
+        }
     }
     if (const json* v = r.find(root, "transparency"))
         s.transparency = enumChoice(r, *v, "transparency", "transparency mode", kTransparencyModes);

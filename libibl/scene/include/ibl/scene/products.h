@@ -105,7 +105,14 @@ dmat3 sphereMapWorldFromFile(const Camera& camera);
 // Computes every product of the plan from the probe (file directions;
 // worldFromFile only enters the sphere map, which is resampled for the
 // camera anyway). progress covers the whole plan.
+// withoutSun: when the scene draws the probe's sun as a light ("sun":
+// "auto"), the probe without it (splitSun's remainder, same layout and
+// size): the maps of materials with a direct term (filtered cubes, the GGX
+// and radiance chains, irradiance) are made from it, so the sun is not
+// counted twice; the radiance cube, sphere map and chrome map (mirror-like
+// materials, the background) keep the whole probe.
 Result<Products> computeProducts(const ProductPlan& plan, const Image& probe, Layout layout,
-                                 const dmat3& worldFromFile, const Camera& camera, const ExecOptions& exec);
+                                 const dmat3& worldFromFile, const Camera& camera, const ExecOptions& exec,
+                                 const Image* withoutSun = nullptr);
 
 }  // namespace ibl::scene

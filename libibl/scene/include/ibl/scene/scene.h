@@ -189,6 +189,11 @@ struct Light {
     // 0 <= inner < outer <= 90 (defaults 0 and 30); the cone factor is
     // glTF's KHR_lights_punctual: clamp((cos a - cos outer) / (cos inner - cos outer), 0, 1)^2
     double innerDeg = 0.0, outerDeg = 30.0;
+    // directional: "sun": "auto" takes direction, colour and irradiance from
+    // the probe's brightest cap (ibl/integrate.h splitSun), and the maps of
+    // the materials that light lights are made from the probe without it;
+    // "direction", "color" and "intensity" are then not allowed. At most one.
+    bool sunAuto = false;
     ShadowTechnique shadow = ShadowTechnique::none;  // "shadow"
     int mapSize = 1024;  // map: "map_size", texels per side [16, 8192]
     int pcf = 3;         // map: "pcf", percentage-closer filter taps per axis, odd in [1, 9] (1 = off)
