@@ -16,6 +16,7 @@
 
 #include "ibl/gl/renderer.h"
 #include "ibl/integrate.h"
+#include "ibl/reference/reference.h"
 #include "ibl/scene/mesh.h"
 #include "ibl/scene/products.h"
 #include "ibl/scene/shadows.h"
@@ -534,6 +535,59 @@ TEST(GlLights, SunAsALightMatchesTheWholeProbe) {
                 100 * rms, 100 * worst);
     EXPECT_LT(rms, 0.01);
     EXPECT_LT(worst, 0.02);
+}
+
+// ---------------------------------------------------------------- light maps
+
+// A cube's light map baked in a constant probe (radiance 1, cosine
+// sampling: E = pi exactly, the convex cube hides no sky from itself) and
+// drawn: every pixel of every face is albedo, the faces' edges included,
+// where bilinear reads reach into the gutters (undilated, they would be
+// black and the edges dark).
+TEST(GlLightmap, CubeHasNoSeams) {
+    const Image probe = pointSampled(Layout::latlong, 64, 32, [](const dvec3&, double* v) { v[0] = v[1] = v[2] = 1; });
+    const scene::Mesh cube = scene::makeCube(1.0);
+    reference::LightmapOptions lo;
+    lo.size = 48;
+    lo.method = IntegrateMethod::cosine;
+    lo.samples = 16;
+    auto map = reference::bakeLightmap({}, probe, Layout::latlong, {{&cube, glm::dmat4(1.0), nullptr}}, {}, 0, lo);
+    ASSERT_TRUE(map) << map.error().message;
+    EXPECT_EQ(map->charts, 6);
+    // E of a constant probe is pi in each chart's cell (its texels and gutters); the
+    // three cells of the 3 x 3 grid no chart uses are 0 but where the dilation reached
+    for (int j = 0; j < lo.size; ++j)
+        for (int i = 0; i < lo.size; ++i) {
+            const int cell = i / (lo.size / 3) + 3 * (j / (lo.size / 3));
+            const float v = map->irradiance.at(i, j)[0];
+            if (cell < 6 || v != 0.0f) ASSERT_NEAR(v, kPi, 1e-4) << i << "," << j;
+        }
+
+    scene::Scene sc;
+    sc.camera.position = {2.2, 1.7, 2.6};
+    sc.image = {96, 96, 1};
+    Material m = diffuse(0.7);
+    m.name = "m";
+    sc.materials["m"] = m;
+    gl::DrawItem it;
+    it.mesh = &cube;
+    it.material = &sc.materials.at("m");
+    it.lightmap = &map->irradiance;
+    gl::RenderSetup rs;
+    rs.camera = sc.camera;
+    rs.width = rs.height = 96;
+    rs.background = {scene::BackgroundKind::color, 0.0, {0, 0, 0}};
+    rs.aovs = true;
+    const gl::Frame f = renderFrame(rs, scene::Products{}, {it});
+    ASSERT_FALSE(f.color.empty());
+    int covered = 0;
+    for (int j = 0; j < 96; ++j)
+        for (int i = 0; i < 96; ++i) {
+            if (f.mask.at(i, j)[0] < 1.0f) continue;  // the silhouette's pixels blend with the background
+            ++covered;
+            for (int c = 0; c < 3; ++c) ASSERT_NEAR(f.color.at(i, j)[c], 0.7, 1e-4) << i << "," << j;
+        }
+    EXPECT_GT(covered, 2000);
 }
 
 // ---------------------------------------------------------------- transparency

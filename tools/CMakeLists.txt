@@ -1,6 +1,6 @@
 file(GLOB IBL_TOOL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 if(NOT IBL_BUILD_GL)
-  list(FILTER IBL_TOOL_SOURCES EXCLUDE REGEX "cmd_render\\.cpp$|cmd_bench_render\\.cpp$")
+  list(FILTER IBL_TOOL_SOURCES EXCLUDE REGEX "cmd_render\\.cpp$|cmd_bench_render\\.cpp$|cmd_lightmap\\.cpp$|scene_input\\.cpp$")
 endif()
 add_executable(ibl_cli ${IBL_TOOL_SOURCES})
 set_target_properties(ibl_cli PROPERTIES OUTPUT_NAME ibl)

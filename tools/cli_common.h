@@ -183,6 +183,7 @@ Action setupFilter(CLI::App& sub);
 Action setupIntegrate(CLI::App& sub);
 Action setupBench(CLI::App& sub);
 Action setupCompare(CLI::App& sub);
-Action setupRender(CLI::App& sub);  // with IBL_HAVE_GL (cmd_render.cpp)
+Action setupRender(CLI::App& sub);    // with IBL_HAVE_GL (cmd_render.cpp)
+Action setupLightmap(CLI::App& sub);  // with IBL_HAVE_GL (cmd_lightmap.cpp)
 
 }  // namespace ibl::cli

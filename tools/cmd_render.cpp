@@ -21,11 +21,13 @@
 #include "ibl/integrate.h"
 #include "ibl/orient.h"
 #include "ibl/reference/reference.h"
+#include "ibl/scene/lightmap.h"
 #include "ibl/scene/mesh.h"
 #include "ibl/scene/products.h"
 #include "ibl/scene/scene.h"
 #include "ibl/tonemap.h"
 #include "render_setup.h"
+#include "scene_input.h"
 
 namespace ibl::cli {
 namespace {
@@ -80,23 +82,6 @@ std::string aovPath(const std::string& out, const char* name) {
     return (p.parent_path() / (p.stem().string() + "." + name + ".exr")).string();
 }
 
-
-// The mesh of an object (built-in shapes tessellated, files loaded).
-scene::Mesh objectMesh(const scene::Scene& sc, const scene::Object& o, int index) {
-    switch (o.shape) {
-        case scene::ShapeKind::sphere: return scene::makeSphere(o.radius);
-        case scene::ShapeKind::teapot: return scene::makeTeapot(o.subdivisions);
-        case scene::ShapeKind::torus: return scene::makeTorus(o.major, o.minor);
-        case scene::ShapeKind::plane: return scene::makePlane(o.size);
-        case scene::ShapeKind::cube: return scene::makeCube(o.size);
-        case scene::ShapeKind::mesh: {
-            auto m = scene::loadMesh(o.meshPath);
-            if (!m) inputError(sc.path + ": objects[" + std::to_string(index) + "].path: " + m.error().message);
-            return std::move(m.value());
-        }
-    }
-    return {};
-}
 
 // The frame's colour as written: RGB unless the background is transparent
 // (RGBA, straight alpha for PNG), the PNG display curve applied.
@@ -283,53 +268,17 @@ int runRender(const RenderArgs& a) {
     if (a.samples) sc.image.samples = *a.samples;
     times.mark("scene");
 
-    // The probe, as `ibl convert` reads it; its errors name the scene and key.
-    InputProbe in;
-    try {
-        in = readCheckedProbe(sc.probe.path, sc.probe.from, ReadOptions{}, badPixels, a.quiet);
-    } catch (const CliError& e) {
-        throw CliError(e.exitCode(), sc.path + ": probe.path: " + e.what());
-    }
-    dmat3 conventionM(1.0);
-    if (!sc.probe.convention.empty()) {
-        const Convention c = unwrap(findConvention(sc.probe.convention), kExitFailure, sc.path + ": probe.convention");
-        if (isCubeLayout(in.layout))
-            applyCubeFaceOrder(in.loaded.image, in.layout, c);
-        else if (c.cubeOnly)
-            inputError(sc.path + ": probe.convention: " + c.name + " applies to cube layouts only, but " +
-                       sc.probe.path + " is " + layoutName(in.layout));
-        conventionM = c.worldFromFile;
-    }
-    const dmat3 worldFromFile =
-        rotationYawPitchRollDeg(sc.probe.rotateDeg.x, sc.probe.rotateDeg.y, sc.probe.rotateDeg.z) * conventionM;
-    // "sun": "auto": the probe's brightest cap becomes the light; the maps of
-    // the materials it lights are made from the probe without it.
+    SceneProbe sp = readSceneProbe(sc, badPixels, a.quiet);
+    InputProbe& in = sp.in;
+    const dmat3 worldFromFile = sp.worldFromFile;
     std::optional<SunSplit> sun;
-    for (std::size_t k = 0; k < sc.lights.size(); ++k) {
-        scene::Light& l = sc.lights[k];
-        if (!l.sunAuto || a.reference) continue;
-        const PreparedProbe prepared = unwrap(PreparedProbe::create(in.loaded.image, in.layout), kExitFailure,
-                                              sc.probe.path);
-        sun = splitSun(prepared);
-        if (!sun)
-            inputError(sc.path + ": lights[" + std::to_string(k) + "].sun: " + sc.probe.path +
-                       " has no sun (no isolated cluster of texels over 100x the mean luminance within 3 degrees)");
-        l.direction = -glm::normalize(worldFromFile * sun->cap.direction);
-        const double scale = std::exp2(sc.probe.exposure);
-        l.color = {sun->irradiance[0] * scale, sun->irradiance[1] * scale, sun->irradiance[2] * scale};
-        l.intensity = 1.0;
-        if (!a.quiet && !a.json)
-            std::fprintf(stderr,
-                         "ibl render: sun: direction (%.4f, %.4f, %.4f) (world, the light travels the other way), "
-                         "irradiance (%.4g, %.4g, %.4g), %.2f%% of the probe's energy, %d texels\n",
-                         -l.direction.x, -l.direction.y, -l.direction.z, l.color[0], l.color[1], l.color[2],
-                         100.0 * sun->cap.energyFraction, sun->cap.texels);
-    }
+    if (!a.reference) sun = applySunAuto(sc, sp, a.quiet || a.json);
     times.mark("probe");
 
     // Meshes and draws.
     std::vector<std::unique_ptr<scene::Mesh>> meshes;
     std::vector<gl::DrawItem> items;
+    std::vector<std::unique_ptr<Image>> lightmaps;
     bool meshMaterials = false;
     for (std::size_t k = 0; k < sc.objects.size(); ++k) {
         const scene::Object& o = sc.objects[k];
@@ -346,6 +295,28 @@ int runRender(const RenderArgs& a) {
                            (o.shape == scene::ShapeKind::mesh && fs::path(o.meshPath).extension() != ".obj");
         it.castShadow = o.castShadow;
         it.receiverPlane = o.shape == scene::ShapeKind::plane;
+        if (!o.lightmapPath.empty()) {
+            const std::string at = sc.path + ": objects[" + std::to_string(k) + "].lightmap: ";
+            auto lm = readImage(o.lightmapPath);
+            if (!lm) inputError(at + lm.error().message);
+            const Image& img = lm->image;
+            if (img.width != img.height || img.channels < 3)
+                inputError(at + o.lightmapPath + " is not a square RGB light map (" + std::to_string(img.width) + "x" +
+                           std::to_string(img.height) + ")");
+            const auto atlas = scene::lightmapAtlas(*meshes.back(), img.width);
+            if (!atlas) inputError(at + atlas.error().message);
+            const auto charts = lm->metadata.find("ibl:lightmapCharts");
+            if (charts == lm->metadata.end() || charts->second != std::to_string(atlas->charts))
+                inputError(at + o.lightmapPath + " was not baked for this object (" +
+                           (charts == lm->metadata.end() ? std::string("no ibl:lightmapCharts")
+                                                         : charts->second + " charts") +
+                           ", the object has " + std::to_string(atlas->charts) + "; bake it with ibl lightmap)");
+            Image rgb(img.width, img.height, 3);
+            for (std::size_t t = 0; t < img.pixelCount(); ++t)
+                for (int c = 0; c < 3; ++c) rgb.pixels[3 * t + c] = img.pixels[img.channels * t + c];
+            lightmaps.push_back(std::make_unique<Image>(std::move(rgb)));
+            it.lightmap = lightmaps.back().get();
+        }
         if (!it.material) meshMaterials = true;
         items.push_back(it);
     }

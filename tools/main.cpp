@@ -31,6 +31,7 @@ const Subcommand kSubcommands[] = {
     {"bench", "benchmarks: integrate (integrators), render (GL against the reference): error vs time", setupBench},
 #ifdef IBL_HAVE_GL
     {"render", "render a scene's objects lit by its probe (OpenGL front end, scene file)", setupRender},
+    {"lightmap", "bake light maps of a scene's diffuse objects (probe and lights, with occlusion)", setupLightmap},
 #endif
 };
 

@@ -210,6 +210,22 @@ expect_ok "$IBL" render good.json new.exr --show-volumes
 grep -q 'no light has "shadow": "volume"' "$LOG/stderr" || die "--show-volumes without volumes passed silently"
 rm -f new.exr
 
+step "ibl lightmap: bakes the diffuse objects, writes a scene that reads them"
+expect_ok "$IBL" lightmap lit.json maps --size 32 --samples 64 --json
+expect_file maps/lightmap_2.exr
+expect_file maps/lit.json
+grep -q '"object":2' "$LOG/stdout" || die "lightmap --json: $(head -c 300 "$LOG/stdout")"
+oiiotool --info -v maps/lightmap_2.exr | grep -q 'ibl:lightmapCharts: "1"' || die "lightmap_2.exr has no chart count"
+expect_ok "$IBL" render maps/lit.json lm.exr --json --quiet
+grep -q '"readers":\[[^]]*"white"' "$LOG/stdout" && die "the light-mapped material still reads a map"
+ok "the light-mapped scene renders without the diffuse maps"
+scene badlm.json "$MATS" '[{"shape": "cube", "material": "metal", "lightmap": "maps/lightmap_2.exr"}]'
+expect_error 1 "only an object with a 'diffuse' material reads a light map" "$IBL" render badlm.json new.exr
+scene otherlm.json "$MATS" '[{"shape": "cube", "material": "white", "lightmap": "maps/lightmap_2.exr"}]'
+expect_error 1 "was not baked for this object (1 charts, the object has 6" "$IBL" render otherlm.json new.exr
+expect_error 2 "--objects" "$IBL" lightmap lit.json maps2 --objects 0
+expect_ok "$IBL" lightmap --help
+
 step "--help"
 expect_ok "$IBL" render --help
 grep -q -- "--aov" "$LOG/stdout" || die "render --help does not list --aov"

@@ -29,6 +29,7 @@ struct Surface {
     vec3 N;    // unit shading normal (facing the viewer's side)
     vec3 V;    // unit direction towards the viewer
     vec2 uv;   // TEXCOORD_0 (glTF, v down)
+    vec2 uv1;  // light-map atlas coordinates (IBL_LIGHTMAP; 0 otherwise)
     vec3 T;    // unit tangent (0 when the mesh has none)
     vec3 B;    // unit bitangent
 };

@@ -7,6 +7,7 @@ layout(location = 0) in vec3 aPosition;
 layout(location = 1) in vec3 aNormal;
 layout(location = 2) in vec2 aUv;
 layout(location = 3) in vec4 aTangent;
+layout(location = 4) in vec2 aUv1;
 
 uniform mat4 uViewProj;
 uniform mat4 uWorldFromObject;
@@ -21,6 +22,9 @@ out vec2 vUv;
 #ifdef IBL_TANGENT
 out vec4 vTangent;
 #endif
+#ifdef IBL_LIGHTMAP
+out vec2 vUv1;
+#endif
 
 void main() {
     vec4 p = uWorldFromObject * vec4(aPosition, 1.0);
@@ -31,6 +35,9 @@ void main() {
 #endif
 #ifdef IBL_TANGENT
     vTangent = vec4(mat3(uWorldFromObject) * aTangent.xyz, aTangent.w);
+#endif
+#ifdef IBL_LIGHTMAP
+    vUv1 = aUv1;
 #endif
     gl_Position = uViewProj * p;
 }

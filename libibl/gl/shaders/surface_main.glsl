@@ -17,6 +17,9 @@ in vec2 vUv;
 #ifdef IBL_TANGENT
 in vec4 vTangent;
 #endif
+#ifdef IBL_LIGHTMAP
+in vec2 vUv1;
+#endif
 
 uniform mat4 uViewProj;
 uniform vec3 uCameraPos;
@@ -72,6 +75,11 @@ void main() {
     s.uv = vUv;
 #else
     s.uv = vec2(0.0);
+#endif
+#ifdef IBL_LIGHTMAP
+    s.uv1 = vUv1;
+#else
+    s.uv1 = vec2(0.0);
 #endif
 #ifdef IBL_TANGENT
     vec3 t = vTangent.xyz - s.N * dot(s.N, vTangent.xyz);

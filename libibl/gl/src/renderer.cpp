@@ -13,6 +13,7 @@
 
 #include "gl_api.h"
 #include "ibl/orient.h"
+#include "ibl/scene/lightmap.h"
 #include "ibl/scene/shadows.h"
 #include "programs.h"
 
@@ -24,7 +25,7 @@ using scene::ProductKind;
 using scene::ProductKey;
 
 // The shader program of a draw: the material's formula file(s).
-enum class ProgramKind { mirror, spheremap, glossy, chrome, diffuseSh, diffuseMap, pbr, pbrFis, flat };
+enum class ProgramKind { mirror, spheremap, glossy, chrome, diffuseSh, diffuseMap, pbr, pbrFis, flat, lightmap };
 
 namespace {
 
@@ -48,6 +49,7 @@ std::vector<std::string> fragmentFiles(ProgramKind k) {
         case ProgramKind::pbr:
         case ProgramKind::pbrFis: return {"common.glsl", "sh_irradiance.glsl", "mat_pbr.glsl", "surface_main.glsl"};
         case ProgramKind::flat: return {"common.glsl", "mat_flat.glsl", "surface_main.glsl"};
+        case ProgramKind::lightmap: return {"common.glsl", "mat_lightmap.glsl", "surface_main.glsl"};
     }
     return {};
 }
@@ -274,6 +276,7 @@ struct Renderer::Impl {
     OitTarget oit;
     int shadowUnit0 = 0, compositeUnit = 0;
     std::vector<std::size_t> opaqueItems, transparentItems;
+    std::map<const Image*, GLuint> lightmapTextures;
     std::vector<std::string> passes;
 
     std::string lightDefines(SurfacePass pass) const {
@@ -335,6 +338,9 @@ struct Renderer::Impl {
         return productUnits.at(k);
     }
 
+    static ProgramKind programOf(const DrawItem& it) {
+        return it.lightmap ? ProgramKind::lightmap : programOf(it.material);
+    }
     static ProgramKind programOf(const scene::Material* m) {
         if (!m) return ProgramKind::pbr;
         switch (m->type) {
@@ -374,6 +380,7 @@ struct Renderer::Impl {
         defines += lightDefines(pass);
         if (pass == SurfacePass::oit) defines += "#define IBL_OIT 1\n";
         if (k == ProgramKind::pbrFis) defines += "#define IBL_PBR_FIS 1\n";
+        if (k == ProgramKind::lightmap) defines += "#define IBL_LIGHTMAP 1\n";
         for (int b = 0; b < 5; ++b)
             if (texMask & (1 << b)) defines += std::string("#define ") + kTextureDefines[b] + " 1\n";
         if (texMask) defines += "#define IBL_UV 1\n";
@@ -514,6 +521,10 @@ struct Renderer::Impl {
             case ProgramKind::pbr:
             case ProgramKind::pbrFis: return setPbrUniforms(kind, p, m, gm, mesh, meshMaterial);
             case ProgramKind::flat: setVec3(p, "uColor", m->color); return okStatus();
+            case ProgramKind::lightmap:
+                setVec3(p, "uAlbedo", m->albedo);
+                glUniform1i(p.uniform("uLightmap"), compositeUnit + 2);
+                return okStatus();
         }
         return okStatus();
     }
@@ -701,7 +712,7 @@ Result<std::unique_ptr<Renderer>> Renderer::create(Context& ctx, const RenderSet
     I.compositeUnit = I.shadowUnit0 + scene::kMaxLights;
     GLint maxUnits = 0;
     glGetIntegerv(GL_MAX_COMBINED_TEXTURE_IMAGE_UNITS, &maxUnits);
-    if (I.compositeUnit + 2 > maxUnits)
+    if (I.compositeUnit + 3 > maxUnits)
         return makeError("renderer: " + std::to_string(products.items.size()) + " maps need more texture units than " +
                          "the GL's " + std::to_string(maxUnits));
     if (auto s = ctx.checkErrors("product upload"); !s) return s.error();
@@ -712,14 +723,27 @@ Result<std::unique_ptr<Renderer>> Renderer::create(Context& ctx, const RenderSet
         I.triangles += it.mesh->triangleCount();
         if (I.meshes.count(it.mesh)) continue;
         const scene::Mesh& m = *it.mesh;
-        std::vector<float> v(m.positions.size() * 12);
+        // the light-map atlas of the first item with a map (ibl/scene/lightmap.h)
+        std::vector<glm::vec2> uv1;
+        for (const DrawItem& other : I.items)
+            if (other.mesh == it.mesh && other.lightmap) {
+                if (other.lightmap->width != other.lightmap->height)
+                    return makeError("renderer: a light map is not square");
+                auto atlas = scene::lightmapAtlas(m, other.lightmap->width);
+                if (!atlas) return atlas.error();
+                uv1 = std::move(atlas->uv);
+                break;
+            }
+        constexpr int kStride = 14;
+        std::vector<float> v(m.positions.size() * kStride, 0.0f);
         for (std::size_t i = 0; i < m.positions.size(); ++i) {
-            float* d = &v[i * 12];
+            float* d = &v[i * kStride];
             d[0] = m.positions[i].x, d[1] = m.positions[i].y, d[2] = m.positions[i].z;
             d[3] = m.normals[i].x, d[4] = m.normals[i].y, d[5] = m.normals[i].z;
             if (!m.uv0.empty()) d[6] = m.uv0[i].x, d[7] = m.uv0[i].y;
             if (!m.tangents.empty())
                 d[8] = m.tangents[i].x, d[9] = m.tangents[i].y, d[10] = m.tangents[i].z, d[11] = m.tangents[i].w;
+            if (!uv1.empty()) d[12] = uv1[i].x, d[13] = uv1[i].y;
         }
         GpuMesh g;
         glGenVertexArrays(1, &g.vao);
@@ -731,9 +755,9 @@ Result<std::unique_ptr<Renderer>> Renderer::create(Context& ctx, const RenderSet
         glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.ebo);
         glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(m.indices.size() * sizeof(std::uint32_t)),
                      m.indices.data(), GL_STATIC_DRAW);
-        const GLsizei stride = 12 * sizeof(float);
-        const int sizes[4] = {3, 3, 2, 4}, offs[4] = {0, 3, 6, 8};
-        for (int a = 0; a < 4; ++a) {
+        const GLsizei stride = kStride * sizeof(float);
+        const int sizes[5] = {3, 3, 2, 4, 2}, offs[5] = {0, 3, 6, 8, 12};
+        for (int a = 0; a < 5; ++a) {
             glEnableVertexAttribArray(a);
             glVertexAttribPointer(a, sizes[a], GL_FLOAT, GL_FALSE, stride,
                                   reinterpret_cast<const void*>(static_cast<std::uintptr_t>(offs[a] * sizeof(float))));
@@ -742,6 +766,9 @@ Result<std::unique_ptr<Renderer>> Renderer::create(Context& ctx, const RenderSet
         for (const Image& t : m.textures) g.textures.push_back(detail::uploadTexture2D(t, true, true));
         I.meshes.emplace(it.mesh, g);
     }
+    for (const DrawItem& it : I.items)
+        if (it.lightmap && !I.lightmapTextures.count(it.lightmap))
+            I.lightmapTextures[it.lightmap] = detail::uploadTexture2D(*it.lightmap, false, false);
     if (auto s = ctx.checkErrors("mesh upload"); !s) return s.error();
 
     // Lights and shadows (before the programs: their defines follow the lights).
@@ -756,7 +783,7 @@ Result<std::unique_ptr<Renderer>> Renderer::create(Context& ctx, const RenderSet
                                  : setup.transparency == scene::TransparencyMode::oit ? SurfacePass::oit
                                                                                       : SurfacePass::sorted;
         for (const scene::MeshPart& part : it.mesh->parts) {
-            auto p = I.program(Impl::programOf(it.material), Impl::analyticSphere(it),
+            auto p = I.program(Impl::programOf(it), Impl::analyticSphere(it),
                                Impl::textureMask(it.material, *it.mesh, part.material), pass);
             if (!p) return p.error();
         }
@@ -816,6 +843,7 @@ Renderer::~Renderer() {
         if (!g.textures.empty()) glDeleteTextures(static_cast<GLsizei>(g.textures.size()), g.textures.data());
     }
     for (auto& [k, t] : I.productTextures) glDeleteTextures(1, &t);
+    for (auto& [k, t] : I.lightmapTextures) glDeleteTextures(1, &t);
     for (auto& [k, p] : I.programs) glDeleteProgram(p.id);
     if (I.background.id) glDeleteProgram(I.background.id);
     if (I.resolve.id) glDeleteProgram(I.resolve.id);
@@ -854,7 +882,11 @@ Status Renderer::Impl::drawItems(const std::vector<std::size_t>& which, SurfaceP
         const DrawItem& it = items[k];
         const GpuMesh& gm = meshes.at(it.mesh);
         const scene::Mesh& mesh = *it.mesh;
-        const ProgramKind kind = programOf(it.material);
+        const ProgramKind kind = programOf(it);
+        if (it.lightmap) {
+            glActiveTexture(GL_TEXTURE0 + compositeUnit + 2);
+            glBindTexture(GL_TEXTURE_2D, lightmapTextures.at(it.lightmap));
+        }
         const std::optional<scene::WorldSphere> sphere = scene::analyticWorldSphere(mesh, it.worldFromObject);
         const bool analytic = sphere.has_value();
         glBindVertexArray(gm.vao);

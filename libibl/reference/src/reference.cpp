@@ -10,11 +10,13 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <numbers>
 #include <optional>
 #include <tuple>
 
 #include <embree3/rtcore.h>
 #include <glm/geometric.hpp>
+#include <glm/trigonometric.hpp>
 #include <glm/mat3x3.hpp>
 #include <glm/matrix.hpp>
 #include <tbb/blocked_range.h>
@@ -22,6 +24,8 @@
 #include <tbb/task_arena.h>
 
 #include "ibl/convert.h"
+#include "ibl/scene/lightmap.h"
+#include "ibl/scene/shadows.h"
 #include "ibl/dfg.h"
 #include "ibl/filter.h"
 
@@ -136,6 +140,20 @@ Status buildScene(const std::vector<Object>& objects, EmbreeScene& es, std::vect
     rtcCommitScene(es.scene);
     if (rtcGetDeviceError(es.device) != RTC_ERROR_NONE) return makeError(es.error("scene build"));
     return okStatus();
+}
+
+// A shadow ray from o along unit d up to tmax.
+bool occludedWithin(const EmbreeScene& es, const dvec3& o, const dvec3& d, double tmax) {
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    RTCRay ray{};
+    ray.org_x = float(o.x), ray.org_y = float(o.y), ray.org_z = float(o.z);
+    ray.dir_x = float(d.x), ray.dir_y = float(d.y), ray.dir_z = float(d.z);
+    ray.tnear = 0.0f;
+    ray.tfar = std::isfinite(tmax) ? float(tmax) : std::numeric_limits<float>::infinity();
+    ray.mask = ~0u;
+    rtcOccluded1(es.scene, &ctx, &ray);
+    return ray.tfar < 0.0f;  // Embree sets tfar = -inf on a hit
 }
 
 // ---- surfaces ----------------------------------------------------------------
@@ -346,16 +364,7 @@ struct Renderer {
     }
 
     bool occluded(const dvec3& o, const dvec3& d) const {
-        RTCIntersectContext ctx;
-        rtcInitIntersectContext(&ctx);
-        RTCRay ray{};
-        ray.org_x = float(o.x), ray.org_y = float(o.y), ray.org_z = float(o.z);
-        ray.dir_x = float(d.x), ray.dir_y = float(d.y), ray.dir_z = float(d.z);
-        ray.tnear = 0.0f;
-        ray.tfar = std::numeric_limits<float>::infinity();
-        ray.mask = ~0u;
-        rtcOccluded1(es.scene, &ctx, &ray);
-        return ray.tfar < 0.0f;  // Embree sets tfar = -inf on a hit
+        return occludedWithin(es, o, d, std::numeric_limits<double>::infinity());
     }
 
     // n bent towards v until n.v >= 1e-4 (the pbr shader's clamp).
@@ -703,6 +712,101 @@ Result<Frame> render(const Setup& S, const Image& probe, Layout layout, const st
     st.detail += std::string("; embree ") + RTC_VERSION_STRING;
     st.seconds = since(t0);
     return fr;
+}
+
+namespace {
+
+// A light's irradiance at p on a surface facing it, and the unit direction
+// towards it with the distance (infinite for directional lights).
+Rgb lightIrradiance(const scene::Light& l, const dvec3& p, dvec3& toLight, double& dist) {
+    Rgb e{l.color[0] * l.intensity, l.color[1] * l.intensity, l.color[2] * l.intensity};
+    if (l.type == scene::LightType::directional) {
+        toLight = -l.direction;
+        dist = std::numeric_limits<double>::infinity();
+        return e;
+    }
+    const dvec3 d = l.position - p;
+    dist = glm::length(d);
+    toLight = d / std::max(dist, 1e-300);
+    double k = 1.0 / std::max(dist * dist, 1e-20);
+    if (l.type == scene::LightType::spot) {
+        const double co = std::cos(glm::radians(l.outerDeg)), ci = std::cos(glm::radians(l.innerDeg));
+        const double f = std::clamp((glm::dot(-toLight, l.direction) - co) / std::max(ci - co, 1e-9), 0.0, 1.0);
+        k *= f * f;
+    }
+    for (double& c : e) c *= k;
+    return e;
+}
+
+}  // namespace
+
+Result<Lightmap> bakeLightmap(const Setup& S, const Image& probe, Layout layout, const std::vector<Object>& objects,
+                              const std::vector<scene::Light>& lights, std::size_t target, const LightmapOptions& opt) {
+    const auto t0 = Clock::now();
+    if (target >= objects.size() || !objects[target].mesh) return makeError("light map: no such object");
+    if (!isMonteCarlo(opt.method)) return makeError("light map: the method must be a Monte Carlo one (shadow rays)");
+    if (opt.samples < 1) return makeError("light map: samples must be >= 1");
+    const Object& obj = objects[target];
+    auto atlas = scene::lightmapAtlas(*obj.mesh, opt.size);
+    if (!atlas) return atlas.error();
+    const std::vector<scene::LightmapTexel> texels = scene::lightmapTexels(*obj.mesh, *atlas, obj.worldFromObject);
+    EmbreeScene es;
+    std::vector<Geometry> geoms;
+    if (auto st = buildScene(objects, es, geoms); !st) return st.error();
+    auto prepared = PreparedProbe::create(probe, layout);
+    if (!prepared) return prepared.error();
+    const glm::dmat3 worldFromFile = glm::transpose(S.fileFromWorld);
+
+    std::vector<Query> queries(texels.size());
+    std::vector<dvec3> origins(texels.size());
+    for (std::size_t k = 0; k < texels.size(); ++k) {
+        queries[k] = {S.fileFromWorld * texels[k].n, S.fileFromWorld * texels[k].n};
+        origins[k] = texels[k].p + (1e-4 * std::max(1.0, glm::length(texels[k].p))) * texels[k].n;
+    }
+    IntegrateOptions io;
+    io.method = opt.method;
+    io.samples = opt.samples;
+    io.seed = opt.seed;
+    io.sun = SunMode::off;
+    io.replicates = 32;
+    io.exec = opt.exec;
+    io.visibility = [&](std::size_t k, const dvec3& l) {
+        return occludedWithin(es, origins[k], worldFromFile * l, std::numeric_limits<double>::infinity()) ? 0.0 : 1.0;
+    };
+    Brdf lambert;  // albedo 1: Lo = E / pi
+    auto run = integrate(prepared.value(), lambert, io, queries);
+    if (!run) return run.error();
+
+    Lightmap out;
+    out.irradiance.allocate(opt.size, opt.size, 3, 0.0f);
+    out.stderror.allocate(opt.size, opt.size, 3, 0.0f);
+    out.charts = atlas->charts;
+    out.texels = static_cast<int>(texels.size());
+    std::vector<char> covered(static_cast<std::size_t>(opt.size) * opt.size, 0);
+    for (std::size_t k = 0; k < texels.size(); ++k) {
+        const scene::LightmapTexel& t = texels[k];
+        Rgb e;
+        for (int c = 0; c < 3; ++c) e[c] = std::numbers::pi * S.probeScale * run->results[k].value[c];
+        for (const scene::Light& l : lights) {
+            dvec3 toLight;
+            double dist;
+            const Rgb el = lightIrradiance(l, t.p, toLight, dist);
+            const double cosT = glm::dot(t.n, toLight);
+            if (cosT <= 0.0 || (el[0] == 0 && el[1] == 0 && el[2] == 0)) continue;
+            if (l.shadow != scene::ShadowTechnique::none && occludedWithin(es, origins[k], toLight, dist)) continue;
+            for (int c = 0; c < 3; ++c) e[c] += el[c] * cosT;
+        }
+        float* d = out.irradiance.at(t.i, t.j);
+        float* se = out.stderror.at(t.i, t.j);
+        for (int c = 0; c < 3; ++c) {
+            d[c] = static_cast<float>(e[c]);
+            se[c] = static_cast<float>(std::numbers::pi * S.probeScale * run->results[k].stderror[c]);
+        }
+        covered[static_cast<std::size_t>(t.j) * opt.size + t.i] = 1;
+    }
+    scene::dilateLightmap(out.irradiance, covered, 2 * scene::kLightmapGutter);
+    out.seconds = since(t0);
+    return out;
 }
 
 }  // namespace ibl::reference

@@ -147,8 +147,10 @@ ProductPlan planProducts(const Scene& scene, const ProbeShape& probe, bool meshM
     };
     // Only materials some object draws are planned.
     std::vector<std::string> used;
+    // (an object drawn from its light map reads no product)
     for (const Object& o : scene.objects)
-        if (!o.material.empty() && std::find(used.begin(), used.end(), o.material) == used.end())
+        if (!o.material.empty() && o.lightmapPath.empty() &&
+            std::find(used.begin(), used.end(), o.material) == used.end())
             used.push_back(o.material);
     for (const std::string& name : used) {
         auto it = scene.materials.find(name);

@@ -94,7 +94,8 @@ struct ShapeRow {
     std::string_view name;
     Keys keys;  // the shape's own keys (besides kObjectKeys)
 };
-constexpr std::string_view kObjectKeys[] = {"shape", "position", "rotate", "scale", "material", "cast_shadow"};
+constexpr std::string_view kObjectKeys[] = {"shape",    "position",    "rotate",  "scale",
+                                            "material", "cast_shadow", "lightmap"};
 constexpr std::string_view kSphereKeys[] = {"radius"};
 constexpr std::string_view kTeapotKeys[] = {"subdivisions"};
 constexpr std::string_view kTorusKeys[] = {"major", "minor"};
@@ -708,6 +709,13 @@ Object readObject(const Reader& r, const json& j, const std::string& path,
                                         : names.empty() ? " (the scene has no materials)"
                                                         : " (materials: " + join(names) + ")"));
         }
+    }
+    if (const json* v = r.find(j, "lightmap")) {
+        o.lightmapPath = r.file(*v, at("lightmap"));
+        const Material* m = o.material.empty() ? nullptr : &materials.at(o.material);
+        if (!m || m->type != MaterialType::diffuse)
+            r.fail(at("lightmap"), "only an object with a 'diffuse' material reads a light map (this one's is " +
+                                       (m ? inQuotes(materialTypeName(m->type)) : std::string("the mesh's own")) + ")");
     }
     return o;
 }

@@ -43,6 +43,10 @@ struct DrawItem {
     bool cullBackFaces = true;                   // closed shapes; planes and double-sided meshes: false
     bool castShadow = true;                      // the object's "cast_shadow"
     bool receiverPlane = false;                  // a "plane" object: receives planar shadows
+    // A light map (baked irradiance E over the mesh's atlas, ibl/scene/
+    // lightmap.h; square): the object is drawn Lo = albedo E(uv1) / pi
+    // (material "diffuse"), the probe and the lights being in the map.
+    const Image* lightmap = nullptr;
 };
 
 struct RenderSetup {

@@ -138,6 +138,36 @@ struct Frame {
 Result<Frame> render(const Setup& setup, const Image& probe, Layout layout, const std::vector<Object>& objects,
                      const Options& opt);
 
+// ---------------------------------------------------------------- light maps
+// Baking a light map (docs/render.md "Light maps"): at each texel of the
+// target object's atlas (ibl/scene/lightmap.h), its world point p and
+// normal n, the irradiance
+//   E(p, n) = integral L(w) V(p, w) max(0, n.w) dw + sum over lights of E_l V_l(p) max(0, n.l)
+// (V: a shadow ray from p, offset 1e-4 max(1, |p|) along n, against every
+// object's triangles and exact spheres; E_l the light's irradiance at p, its
+// spot cone and 1/d^2 included, lights.glsl's formulas). The probe integral is
+// integrate.h's Monte Carlo estimate (lambert, albedo 1, times pi) with that
+// visibility and its standard error; the lights' terms are exact. Texels no
+// triangle covers are filled from their neighbours (dilateLightmap, 2 x the
+// gutter rings). Threads over texels; the same image for a seed at any
+// thread count.
+struct LightmapOptions {
+    int size = 64;                                 // texels per side
+    IntegrateMethod method = IntegrateMethod::mis; // a Monte Carlo method
+    int samples = 1024;                            // per texel
+    std::uint64_t seed = 1;
+    ExecOptions exec;
+};
+struct Lightmap {
+    Image irradiance;  // RGB E, linear, dilated
+    Image stderror;    // RGB, the standard error of E (0 in dilated texels)
+    int charts = 0;
+    int texels = 0;    // covered texels
+    double seconds = 0.0;
+};
+Result<Lightmap> bakeLightmap(const Setup& setup, const Image& probe, Layout layout, const std::vector<Object>& objects,
+                              const std::vector<scene::Light>& lights, std::size_t target, const LightmapOptions& opt);
+
 // The camera ray through image point (px, py) (pixels, from the top-left
 // corner): unit direction in world space; the origin is camera.position.
 glm::dvec3 cameraRay(const scene::Camera& camera, int width, int height, double px, double py);

@@ -156,6 +156,8 @@ struct Object {
     std::string material;                 // "material": a key of "materials"; required except
                                           // for meshes (then "" = the file's own materials)
     bool castShadow = true;               // "cast_shadow": occludes the scene's lights (shadow != none)
+    std::string lightmapPath;             // "lightmap": a light map (EXR) baked by `ibl lightmap`, resolved;
+                                          // "" = none; only for a "diffuse" material
 };
 
 // Lights besides the probe (docs/scene.md "lights"). Radiometry: E is the
