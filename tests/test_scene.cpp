@@ -144,6 +144,14 @@ TEST_F(SceneFile, LightsAndTransparencyAreReadAndChecked) {
     json o = minimal();
     o["materials"]["m"]["opacity"] = 1.5;
     expectError(o, "materials.m.opacity: 1.5 out of range");
+    json lm = minimal();
+    lm["materials"]["f"] = {{"type", "flat"}};
+    lm["objects"][0] = {{"shape", "sphere"}, {"material", "f"}, {"lightmap", "probe.exr"}};
+    expectError(lm, "objects[0].lightmap: only an object with a 'diffuse' material reads a light map (this one's is 'flat')");
+    lm["objects"][0]["material"] = "m";  // diffuse
+    EXPECT_EQ(mustParse(lm).objects[0].lightmapPath, path("probe.exr"));
+    lm["objects"][0]["lightmap"] = "missing.exr";
+    expectError(lm, "objects[0].lightmap: 'missing.exr' not found");
 }
 
 }  // namespace
@@ -494,7 +502,7 @@ TEST_F(SceneFile, KeysOfAnotherTypeOrShape) {
     json doc = minimal();
     doc["objects"][0] = {{"shape", "cube"}, {"radius", 1}, {"material", "m"}};
     expectError(doc, "objects[0].radius: not a key of a 'cube' object (keys: shape, position, rotate, scale, "
-                     "material, cast_shadow, size)");
+                     "material, cast_shadow, lightmap, size)");
     doc["objects"][0] = {{"shape", "sphere"}, {"path", "probe.exr"}, {"material", "m"}};
     expectError(doc, "objects[0].path: not a key of a 'sphere' object");
 }
