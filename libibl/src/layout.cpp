@@ -70,6 +70,7 @@ std::optional<Layout> parseLayout(std::string_view name) { return parseEnum(kLay
 std::string layoutNameList() { return enumNameList(kLayoutNames); }
 
 const char* cubeFaceName(int face) { return kFaceNames[face]; }
+int cubeFaceOfGlSlot(int glSlot) { return glSlot == 4 ? 5 : glSlot == 5 ? 4 : glSlot; }
 std::optional<dvec3> normalizeDirection(const dvec3& w) {
     const double m = std::max({std::fabs(w.x), std::fabs(w.y), std::fabs(w.z)});
     if (!(m > 0.0) || !std::isfinite(m)) return std::nullopt;

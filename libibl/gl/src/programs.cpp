@@ -3,6 +3,8 @@
 
 #include <cstring>
 
+#include "ibl/layout.h"
+
 namespace ibl::gl::detail {
 
 struct EmbeddedShader {
@@ -110,11 +112,10 @@ GLuint uploadCube(const std::vector<const Image*>& levels, bool nearest) {
     for (std::size_t k = 0; k < levels.size(); ++k) {
         const Image& img = *levels[k];
         const int n = img.width;
-        for (int face = 0; face < 6; ++face) {
-            // Our +Z (4) goes to GL's -Z slot (5) and our -Z (5) to +Z (4).
-            const int slot = face == 4 ? 5 : face == 5 ? 4 : face;
+        for (int slot = 0; slot < 6; ++slot) {
+            // Our +Z (4) goes to GL's -Z slot (5) and our -Z (5) to +Z (4) (layout.h).
             glTexSubImage2D(GL_TEXTURE_CUBE_MAP_POSITIVE_X + slot, static_cast<GLint>(k), 0, 0, n, n,
-                            img.channels == 4 ? GL_RGBA : GL_RGB, GL_FLOAT, img.row(face * n));
+                            img.channels == 4 ? GL_RGBA : GL_RGB, GL_FLOAT, img.row(cubeFaceOfGlSlot(slot) * n));
         }
     }
     const bool mips = levels.size() > 1;

@@ -141,6 +141,12 @@ const char* cubeFaceName(int face);  // "px", "nx", "py", "ny", "pz", "nz"
 dvec3 cubeFaceToDirection(int face, double a, double b);
 // Face and face-plane coordinates of a direction (|a|, |b| <= 1).
 int cubeDirectionToFace(const dvec3& w, double& a, double& b);
+// The GL / Vulkan / D3D cube-map convention (KTX, KTX 2 and DDS files, the
+// GL front end's textures): GL's face slot s (0..5: +X, -X, +Y, -Y, +Z, -Z
+// of GL) holds our face cubeFaceOfGlSlot(s) as it is (rows top to bottom,
+// unmirrored). Our +Z and -Z trade places, and GL samples our direction w
+// at (w.x, w.y, -w.z): GL's cube maps are left-handed (RenderMan's table).
+int cubeFaceOfGlSlot(int glSlot);
 
 // Placement of a face inside a cube layout image: grid cell (col, row) and
 // whether the cell shows the face rotated by 180 degrees (the crosses' +Y,
