@@ -3,7 +3,7 @@
 # ibl::io: files (OpenEXR through its own API; every other format through
 # the OpenImageIO plugin libibl_oiio.so, opened on first use) and colour
 # (OpenColorIO). ibl::ibl: both, the umbrella target.
-set(IBL_IO_SOURCES io.cpp color.cpp header_sizes.cpp exr_codec.cpp codec_common.cpp)
+set(IBL_IO_SOURCES io.cpp color.cpp header_sizes.cpp exr_codec.cpp gpu_codec.cpp codec_common.cpp)
 file(GLOB IBL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 file(GLOB IBL_PUBLIC_HEADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/include/ibl/*.h)
 file(GLOB IBL_PRIVATE_HEADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.h)
@@ -44,6 +44,7 @@ target_link_libraries(ibl_io
   PUBLIC ibl_core
   PRIVATE Imath::Imath OpenEXR::OpenEXR PkgConfig::OCIO TBB::tbb ${CMAKE_DL_LIBS})
 target_compile_definitions(ibl_io PRIVATE
+  IBL_VERSION="${PROJECT_VERSION}"
   IBL_OIIO_PLUGIN_BUILD_PATH="$<TARGET_FILE:ibl_oiio>"
   IBL_OIIO_PLUGIN_INSTALL_PATH="${CMAKE_INSTALL_FULL_LIBDIR}/ibl/$<TARGET_FILE_NAME:ibl_oiio>")
 add_dependencies(ibl_io ibl_oiio)

@@ -16,7 +16,8 @@ if(IBL_BUILD_GL)
 endif()
 target_compile_definitions(ibl_tests PRIVATE
   IBL_PROBE_MANIFEST="${PROJECT_SOURCE_DIR}/probes/manifest.json"
-  IBL_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
+  IBL_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
+  IBL_TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 # (no dependency on ibl_cli: the unit tests never run the CLI, so the ASan
 # pass builds the library and the tests only; the CLI scripts below need it)
 gtest_discover_tests(ibl_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

@@ -24,6 +24,7 @@
 #include "ibl/error.h"
 #include "ibl/image.h"
 #include "ibl/io.h"
+#include "ibl/pixel_format.h"
 
 namespace ibl::detail {
 
@@ -95,12 +96,15 @@ struct ImageView {
 
 // Raw sums behind WriteReport, so several files (faces) can be combined.
 struct WriteStats {
-    std::uint64_t halfOverflow = 0;
+    std::uint64_t halfOverflow = 0;     // values clamped to the format's largest (half, or a GPU texel format)
+    std::uint64_t negativeClamped = 0;  // negatives of an unsigned GPU texel format, clamped to 0
     double removedAbs = 0.0, totalAbs = 0.0;
     std::uint64_t ldrClipped = 0;
     bool alphaDropped = false;
+    double overflowLimit = 65504.0;  // the largest value of the format written
     void add(const WriteStats& o) {
         halfOverflow += o.halfOverflow;
+        negativeClamped += o.negativeClamped;
         removedAbs += o.removedAbs;
         totalAbs += o.totalAbs;
         ldrClipped += o.ldrClipped;
@@ -153,6 +157,12 @@ inline int chunkRows(int bytesPerRow) { return std::max(32, (2 << 20) / std::max
 bool isExrFile(const std::string& path);  // the file starts with OpenEXR's magic number
 Result<Decoded> readExr(const std::string& path, const ReadOptions& opt, const CodecHost& host);
 Status writeExr(CheckedFd& out, const std::vector<EncodePart>& parts, bool half, int threads, WriteStats& stats);
+
+// GPU containers (gpu_codec.cpp): one cube map with its mip chain, levels[k]
+// a vstrip of face size N >> k, in `format`; `keyValues` are written as
+// KTX key/value data (KTXwriter and KTXorientation added; DDS has none).
+Status writeGpuContainer(CheckedFd& out, FileFormat container, PixelFormat format, const std::vector<ImageView>& levels,
+                         std::vector<std::pair<std::string, std::string>> keyValues, WriteStats& stats);
 
 // The OpenImageIO plugin's entry point returns this table.
 inline constexpr int kOiioCodecAbi = 1;

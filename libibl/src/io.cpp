@@ -290,6 +290,8 @@ struct LayoutTags {
 WriteReport reportOf(const WriteStats& s) {
     WriteReport r;
     r.halfOverflow = s.halfOverflow;
+    r.overflowLimit = s.overflowLimit;
+    r.negativeClamped = s.negativeClamped;
     r.clippedEnergyFraction = s.totalAbs > 0.0 ? s.removedAbs / s.totalAbs : 0.0;
     r.ldrClipped = s.ldrClipped;
     r.alphaDropped = s.alphaDropped;
@@ -297,13 +299,20 @@ WriteReport reportOf(const WriteStats& s) {
 }
 
 Result<FileFormat> resolveFormat(const std::string& path, FileFormat requested) {
-    if (requested != FileFormat::automatic) return requested;
+    const std::optional<FileFormat> named = formatOfExtension(path);
+    const auto family = [](FileFormat f) { return f == FileFormat::exrHalf ? FileFormat::exr : f; };
+    if (requested != FileFormat::automatic) {
+        if (named && family(*named) != family(requested))
+            return fileError(path, std::string("the format ") + enumName(kFileFormatNames, requested) +
+                                       " contradicts the extension '" + fs::path(path).extension().string() +
+                                       "', which names " + enumName(kFileFormatNames, *named));
+        return requested;
+    }
+    if (named) return *named;
     const std::string ext = lowerCase(fs::path(path).extension().string());
-    if (ext == ".exr") return FileFormat::exr;
-    if (ext == ".hdr" || ext == ".rgbe" || ext == ".pic") return FileFormat::hdr;
-    if (ext == ".png") return FileFormat::png;
     return fileError(path, "cannot tell the output format from the extension '" + ext +
-                               "' (use .exr, .hdr, .png or a format: exr, exr-half, hdr, png)");
+                               "' (use .exr, .hdr, .png, .ktx, .ktx2, .dds or a format: " +
+                               enumNameList(kFileFormatNames) + ")");
 }
 
 // The OpenImageIO writer of a format that is not EXR.
@@ -601,6 +610,58 @@ std::vector<std::pair<std::string, std::string>> attributesOf(const Part& p) {
     return out;
 }
 
+// The key/value data of a GPU container: the attributes of level 0, where a
+// key whose value differs between levels is written per level as
+// "<key>[<k>]", and the container's own description of its cube.
+std::vector<std::pair<std::string, std::string>> containerKeyValues(const std::vector<Part>& parts) {
+    std::vector<std::vector<std::pair<std::string, std::string>>> levels;
+    for (const Part& p : parts) levels.push_back(attributesOf(p));
+    std::vector<std::pair<std::string, std::string>> out;
+    for (const auto& [key, value] : levels.front()) {
+        bool same = true;
+        for (const auto& level : levels)
+            same = same && std::find(level.begin(), level.end(), std::make_pair(key, value)) != level.end();
+        if (same) {
+            out.emplace_back(key, value);
+            continue;
+        }
+        for (std::size_t k = 0; k < levels.size(); ++k)
+            for (const auto& [lk, lv] : levels[k])
+                if (lk == key) out.emplace_back(key + "[" + std::to_string(k) + "]", lv);
+    }
+    const PixelFormatRow& row = pixelFormatRow(parts.front().opt.pixelFormat);
+    out.emplace_back("ibl:pixelFormat", std::string(enumName(kPixelFormatNames, row.format)) + " (" + row.description + ")");
+    out.emplace_back("ibl:cubeFaces", "GL/Vulkan order +X -X +Y -Y +Z -Z, each face as ibl's (rows top down); "
+                                      "the GL direction of ibl's direction (x, y, z) is (x, y, -z)");
+    out.emplace_back("ibl:faceSize", std::to_string(parts.front().view.width));
+    out.emplace_back("ibl:conventions", kConventionsVersion);
+    return out;
+}
+
+// Checks the levels of a GPU container: cube maps (vstrip levels), level k
+// of face size N >> k, a pixel format the container holds.
+Status checkContainer(const std::vector<Part>& parts, FileFormat fmt) {
+    const PixelFormat pf = parts.front().opt.pixelFormat;
+    if (fmt == FileFormat::dds && !pixelFormatRow(pf).dds)
+        return makeError(std::string("DDS holds rgba16f, rgba32f or r11g11b10f, not ") + enumName(kPixelFormatNames, pf) +
+                         " (use .ktx or .ktx2)");
+    const int n0 = parts.front().view.width;
+    for (std::size_t k = 0; k < parts.size(); ++k) {
+        const Part& p = parts[k];
+        if (p.opt.layout != Layout::vstrip)
+            return makeError(std::string("a ") + enumName(kFileFormatNames, fmt) +
+                             " file holds a cube map: write it from a vstrip (got " +
+                             (p.opt.layout ? layoutName(*p.opt.layout) : std::string("no layout")) + ")");
+        if (p.view.width != std::max(1, n0 >> k) || p.view.height != 6 * p.view.width)
+            return makeError("mip level " + std::to_string(k) + " has faces of " + std::to_string(p.view.width) +
+                             ", not " + std::to_string(std::max(1, n0 >> k)) + " (level 0's " + std::to_string(n0) +
+                             " halved " + std::to_string(k) + " times)");
+    }
+    if (parts.size() > 1 && (n0 >> (parts.size() - 1)) < 1)
+        return makeError(std::to_string(parts.size()) + " mip levels for faces of " + std::to_string(n0));
+    return okStatus();
+}
+
 // Writes the parts into the temporary file `tmp`; several parts make a
 // multi-part EXR (unique part names, one display window: the first part's).
 // Every write is checked (CheckedFd), then the file is flushed to disk and
@@ -626,7 +687,13 @@ Status writePixels(TempFile& tmp, const std::vector<Part>& parts, FileFormat fmt
     }
     const WriteOptions& opt = parts.front().opt;
     detail::CheckedFd fd(tmp.fd());
-    if (isExr(fmt)) {
+    if (isGpuContainer(fmt)) {
+        std::vector<ImageView> levels;
+        for (const Part& p : parts) levels.push_back(p.view);
+        stats.alphaDropped = levels.front().channels == 4 && !pixelFormatRow(opt.pixelFormat).hasAlpha;
+        if (auto s = detail::writeGpuContainer(fd, fmt, opt.pixelFormat, levels, containerKeyValues(parts), stats); !s)
+            return s;
+    } else if (isExr(fmt)) {
         if (auto s = detail::writeExr(fd, encoded, fmt == FileFormat::exrHalf, opt.threads, stats); !s) return s;
     } else {
         auto codec = detail::oiioCodec();
@@ -661,8 +728,13 @@ Result<TempFile> writeTemp(const std::string& path, std::vector<Part> parts, Wri
     if (!fmt) return fmt.error();
     if (opt.exposure != 0.0 && *fmt != FileFormat::png)
         return fileError(path, "exposure applies to PNG output only (HDR formats keep radiance as is)");
-    if (parts.size() > 1 && !isExr(*fmt))
-        return fileError(path, "only EXR holds several images (parts) in one file");
+    if (parts.size() > 1 && !isExr(*fmt) && !isGpuContainer(*fmt))
+        return fileError(path, "only EXR, KTX, KTX 2 and DDS hold several images (parts, mip levels) in one file");
+    if (isGpuContainer(*fmt)) {
+        if (auto s = checkContainer(parts, *fmt); !s) return fileError(path, s.error().message);
+        stats.overflowLimit = pixelFormatRow(opt.pixelFormat).largest;
+        for (Part& p : parts) p.tags.layout.clear();  // the file is not a vstrip: containerKeyValues describes it
+    }
     std::optional<detail::ColorTransform> encode;
     if (*fmt == FileFormat::png) {
         auto t = detail::ColorTransform::create(detail::sceneLinearColorspace(), opt.displayColorspace);
@@ -823,6 +895,19 @@ Result<LoadedImage> readProbe(const std::string& path, std::optional<Layout> lay
     return strip;
 }
 
+std::optional<FileFormat> formatOfExtension(const std::string& path) {
+    const std::string ext = lowerCase(fs::path(path).extension().string());
+    if (ext == ".exr") return FileFormat::exr;
+    if (ext == ".hdr" || ext == ".rgbe" || ext == ".pic") return FileFormat::hdr;
+    if (ext == ".png") return FileFormat::png;
+    if (ext == ".ktx") return FileFormat::ktx;
+    if (ext == ".ktx2") return FileFormat::ktx2;
+    if (ext == ".dds") return FileFormat::dds;
+    return std::nullopt;
+}
+
+bool isGpuContainer(FileFormat f) { return f == FileFormat::ktx || f == FileFormat::ktx2 || f == FileFormat::dds; }
+
 std::optional<FileFormat> parseFileFormat(std::string_view name) {
     return parseEnum(kFileFormatNames, lowerCase(std::string(name)));
 }
@@ -895,9 +980,9 @@ Result<WriteReport> writeProbeMips(const std::string& path, const std::vector<Im
             return fileError(path, "a faces mip chain needs a name with %d (one set of six faces per level)");
         auto fmt = resolveFormat(path, opt.format);
         if (!fmt) return fmt.error();
-        if (!isExr(*fmt))
-            return fileError(path, "one file holds a mip chain only as EXR (one part per level); use a name with %d "
-                                   "for one file per level");
+        if (!isExr(*fmt) && !isGpuContainer(*fmt))
+            return fileError(path, "one file holds a mip chain only as EXR (one part per level), KTX, KTX 2 or DDS; "
+                                   "use a name with %d for one file per level");
         FileJob job{path, {}};
         for (std::size_t k = 0; k < levels.size(); ++k) {
             auto tags = layoutTags(path, levels[k], layout);

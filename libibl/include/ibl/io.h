@@ -63,6 +63,7 @@
 #include "ibl/error.h"
 #include "ibl/image.h"
 #include "ibl/layout.h"
+#include "ibl/pixel_format.h"
 
 namespace ibl {
 
@@ -103,7 +104,14 @@ Result<LoadedImage> readImage(const std::string& path, const ReadOptions& opt = 
 // vstrip image.
 Result<LoadedImage> readProbe(const std::string& path, std::optional<Layout> layoutHint, const ReadOptions& opt = {});
 
-enum class FileFormat { automatic, exr, exrHalf, hdr, png };
+// ktx, ktx2 and dds are GPU containers: one cube map (written from a vstrip)
+// with its whole mip chain in one file, faces in the GL / Vulkan / D3D
+// order and orientation (layout.h, cubeFaceOfGlSlot), texels in
+// WriteOptions::pixelFormat (pixel_format.h; DDS: rgba16f, rgba32f or
+// r11g11b10f). KTX files carry the metadata as key/value data (KTXwriter,
+// KTXorientation, and each metadata key; a key whose value differs between
+// mip levels is written once per level as "<key>[<level>]"); DDS has none.
+enum class FileFormat { automatic, exr, exrHalf, hdr, png, ktx, ktx2, dds };
 // automatic (from the file name's extension) is what no --format gives: not listed.
 inline constexpr auto kFileFormatNames = std::to_array<EnumName<FileFormat>>({
     {FileFormat::automatic, "auto", false},
@@ -112,11 +120,20 @@ inline constexpr auto kFileFormatNames = std::to_array<EnumName<FileFormat>>({
     {FileFormat::exrHalf, "exr-half"},
     {FileFormat::hdr, "hdr"},
     {FileFormat::png, "png"},
+    {FileFormat::ktx, "ktx"},
+    {FileFormat::ktx2, "ktx2"},
+    {FileFormat::dds, "dds"},
 });
+// The format an output file name's extension names (.exr, .hdr/.rgbe/.pic,
+// .png, .ktx, .ktx2, .dds; any case), nullopt for another extension.
+std::optional<FileFormat> formatOfExtension(const std::string& path);
+bool isGpuContainer(FileFormat f);
 std::optional<FileFormat> parseFileFormat(std::string_view name);  // any case
 
 struct WriteOptions {
-    FileFormat format = FileFormat::automatic;  // automatic: from the extension (.exr = float)
+    FileFormat format = FileFormat::automatic;  // automatic: from the extension (.exr = float); a
+                                                // format the extension contradicts is an error
+    PixelFormat pixelFormat = PixelFormat::rgba16f;  // texels of ktx, ktx2 and dds (ignored otherwise)
     double exposure = 0.0;                      // stops, for PNG only
     std::string displayColorspace = "sRGB";     // PNG encoding
     Metadata metadata;                          // written as string attributes
@@ -126,7 +143,10 @@ struct WriteOptions {
 };
 
 struct WriteReport {
-    std::uint64_t halfOverflow = 0;     // values above 65504 clamped (half EXR)
+    std::uint64_t halfOverflow = 0;     // values above 65504 clamped (half EXR), or above the
+                                        // largest value of a GPU texel format (overflowLimit)
+    double overflowLimit = 65504.0;     // the largest value of the format written
+    std::uint64_t negativeClamped = 0;  // negatives clamped to 0 (unsigned GPU texel formats)
     double clippedEnergyFraction = 0.0; // share of the sum of |values| removed by clamping
     std::uint64_t ldrClipped = 0;       // PNG values outside [0, 1] after encoding
     bool alphaDropped = false;          // the format (HDR) cannot store the image's alpha
