@@ -90,13 +90,55 @@ FileFormat parseFormatOption(const std::string& text) {
 
 FileFormat outputFormat(const std::string& path, const std::string& formatOption) {
     if (path.empty()) usageError("OUT: the output file name is empty");
-    if (!formatOption.empty()) return parseFormatOption(formatOption);
-    std::string ext = extensionOf(path);
-    if (ext == ".exr") return FileFormat::exr;
-    if (ext == ".hdr") return FileFormat::hdr;
-    if (ext == ".png") return FileFormat::png;
-    usageError(path + ": cannot tell the output format from the extension '" + ext +
-               "' (use .exr, .hdr or .png, or give --format exr|exr-half|hdr|png)");
+    const std::optional<FileFormat> named = formatOfExtension(path);
+    if (!formatOption.empty()) {
+        const FileFormat f = parseFormatOption(formatOption);
+        const auto family = [](FileFormat x) { return x == FileFormat::exrHalf ? FileFormat::exr : x; };
+        if (named && family(*named) != family(f))
+            usageError(path + ": --format " + formatOption + " contradicts the extension '" + extensionOf(path) +
+                       "', which names " + enumName(kFileFormatNames, *named) + "; nothing written");
+        return f;
+    }
+    if (named) return *named;
+    usageError(path + ": cannot tell the output format from the extension '" + extensionOf(path) +
+               "' (use .exr, .hdr, .png, .ktx, .ktx2 or .dds, or give --format " +
+               enumNameList(kFileFormatNames, "|", "|") + ")");
+}
+
+Layout outputLayoutOption(const std::string& path, FileFormat format, const std::string& to,
+                          std::optional<Layout> fallback) {
+    if (isGpuContainer(format)) {
+        if (!to.empty() && parseLayoutOption("--to", to) != Layout::vstrip)
+            usageError(path + ": a " + enumName(kFileFormatNames, format) +
+                       " file holds a cube map in its own face order; --to " + to +
+                       " does not apply (leave --to out)");
+        return Layout::vstrip;
+    }
+    if (to.empty()) {
+        if (!fallback) usageError("--to is required (the output layout: " + layoutNameList() + ")");
+        return *fallback;
+    }
+    return parseLayoutOption("--to", to);
+}
+
+void addPixelFormatOption(CLI::App& sub, std::string& pixelFormat) {
+    sub.add_option("--pixel-format", pixelFormat,
+                   "texels of a .ktx, .ktx2 or .dds output: " + enumNameList(kPixelFormatNames, ", ", " or ") +
+                       " (default rgba16f; rgbm: value = rgb * a * 16, rgbd: value = rgb / a, up to 255; DDS: "
+                       "rgba16f, rgba32f or r11g11b10f)")
+        ->type_name("FORMAT");
+}
+
+PixelFormat parsePixelFormatOption(const std::string& text, FileFormat format) {
+    if (text.empty()) return PixelFormat::rgba16f;
+    auto f = parsePixelFormat(text);
+    if (!f) usageError("--pixel-format: unknown format '" + text + "' (expected " +
+                       enumNameList(kPixelFormatNames, ", ", " or ") + ")");
+    if (!isGpuContainer(format))
+        usageError("--pixel-format applies only to .ktx, .ktx2 and .dds outputs (EXR: --format exr|exr-half)");
+    if (format == FileFormat::dds && !pixelFormatRow(*f).dds)
+        usageError("--pixel-format " + text + ": DDS holds rgba16f, rgba32f or r11g11b10f (use .ktx or .ktx2)");
+    return *f;
 }
 
 bool isHalfFormat(FileFormat f) { return f == FileFormat::exrHalf; }

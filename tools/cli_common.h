@@ -99,6 +99,15 @@ ibl::FileFormat parseFormatOption(const std::string& text);
 // The format of an output: --format when given, else from the extension.
 ibl::FileFormat outputFormat(const std::string& path, const std::string& formatOption);
 bool isHalfFormat(ibl::FileFormat f);
+// The layout written to OUT: a GPU container (.ktx, .ktx2, .dds) holds a
+// cube map (vstrip) and --to may only repeat it; otherwise --to, or
+// `fallback` when it is not given (none: --to is required).
+ibl::Layout outputLayoutOption(const std::string& path, ibl::FileFormat format, const std::string& to,
+                               std::optional<ibl::Layout> fallback);
+// --pixel-format (the texels of a GPU container), the same on every
+// subcommand that writes probes; a usage error for another output.
+void addPixelFormatOption(CLI::App& sub, std::string& pixelFormat);
+ibl::PixelFormat parsePixelFormatOption(const std::string& text, ibl::FileFormat format);
 // --part N: the part of a multi-part input to read (ReadOptions::part).
 void addPartOption(CLI::App& sub, int& part);
 // --exposure EV (stops, display encoding): PNG outputs only; 0 when not given.

@@ -197,6 +197,7 @@ namespace {
 WriteOptions writeOptionsOf(const OutputProbe& out) {
     WriteOptions w;
     w.format = out.format;
+    w.pixelFormat = out.pixelFormat;
     w.exposure = out.exposure;
     w.displayColorspace = out.colorspace;
     w.metadata = out.metadata;
@@ -205,13 +206,23 @@ WriteOptions writeOptionsOf(const OutputProbe& out) {
 }
 
 void warnAboutReport(const WriteReport& report, const OutputProbe& out) {
-    if (report.halfOverflow > 0) {
-        char share[64];
-        std::snprintf(share, sizeof share, "%.3g%%", 100.0 * report.clippedEnergyFraction);
+    char share[64];
+    std::snprintf(share, sizeof share, "%.3g%%", 100.0 * report.clippedEnergyFraction);
+    const bool container = isGpuContainer(out.format);
+    if (report.halfOverflow > 0 && !container)
         warn(out.path + ": " + countText(report.halfOverflow, "values") +
              " above the half maximum 65504 were clamped, removing " + share +
              " of the energy; use --format exr for float");
+    if (report.halfOverflow > 0 && container) {
+        char limit[32];
+        std::snprintf(limit, sizeof limit, "%.9g", report.overflowLimit);
+        warn(out.path + ": " + countText(report.halfOverflow, "values") + " above the " +
+             enumName(kPixelFormatNames, out.pixelFormat) + " maximum " + limit + " were clamped, removing " + share +
+             " of the energy" + (out.pixelFormat == PixelFormat::rgba32f ? "" : "; use --pixel-format rgba32f for float"));
     }
+    if (report.negativeClamped > 0)
+        warn(out.path + ": " + countText(report.negativeClamped, "negative values") + " were clamped to 0 (" +
+             enumName(kPixelFormatNames, out.pixelFormat) + " is unsigned; --pixel-format rgba16f keeps them)");
     if (report.ldrClipped > 0 && !out.quiet)
         warn(out.path + ": " + countText(report.ldrClipped, "values") +
              " outside [0, 1] after display encoding were clipped (use --exposure, or EXR/HDR to keep them)");

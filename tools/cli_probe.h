@@ -53,6 +53,7 @@ struct OutputProbe {
     std::string path;
     Layout layout = Layout::latlong;
     FileFormat format = FileFormat::exr;
+    PixelFormat pixelFormat = PixelFormat::rgba16f;  // texels of a GPU container (.ktx, .ktx2, .dds)
     double exposure = 0.0;
     std::string colorspace = "sRGB";
     Metadata metadata;

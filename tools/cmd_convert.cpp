@@ -15,7 +15,7 @@ namespace ibl::cli {
 namespace {
 
 struct ConvertArgs {
-    std::string in, out, to, from, size, rotate, mirror, convention, format;
+    std::string in, out, to, from, size, rotate, mirror, convention, format, pixelFormat;
     std::string badPixels = "error";
     std::string colorspace = "sRGB";
     bool colorspaceGiven = false;
@@ -31,6 +31,7 @@ struct ConvertPlan {
     std::optional<Layout> from;
     std::optional<long long> size;
     FileFormat format = FileFormat::exr;
+    PixelFormat pixelFormat = PixelFormat::rgba16f;
     double exposure = 0.0;
     BadPixelPolicy badPixels = BadPixelPolicy::error;
     std::optional<Convention> convention;
@@ -39,9 +40,10 @@ struct ConvertPlan {
 
 ConvertPlan planConvert(const ConvertArgs& a) {
     ConvertPlan p;
-    p.to = parseLayoutOption("--to", a.to);
-    if (!a.from.empty()) p.from = parseLayoutOption("--from", a.from);
     p.format = outputFormat(a.out, a.format);
+    p.to = outputLayoutOption(a.out, p.format, a.to, std::nullopt);
+    p.pixelFormat = parsePixelFormatOption(a.pixelFormat, p.format);
+    if (!a.from.empty()) p.from = parseLayoutOption("--from", a.from);
     p.exposure = parseExposureOption(a.exposure, p.format);
     p.badPixels = parseBadPixelsOption(a.badPixels);
     if (!a.convention.empty()) p.convention = unwrap(findConvention(a.convention), kExitUsage, "--convention");
@@ -115,6 +117,7 @@ int runConvert(const ConvertArgs& a) {
     out.path = a.out;
     out.layout = p.to;
     out.format = p.format;
+    out.pixelFormat = p.pixelFormat;
     out.exposure = p.exposure;
     out.colorspace = a.colorspace;
     out.metadata = outputMetadata(a, in, worldFromFile);
@@ -130,7 +133,11 @@ Action setupConvert(CLI::App& sub) {
     auto a = std::make_shared<ConvertArgs>();
     sub.add_option("IN", a->in, "input probe (a pattern with %s for --from faces)")->required();
     sub.add_option("OUT", a->out, "output probe (a pattern with %s for --to faces)")->required();
-    sub.add_option("--to", a->to, "output layout: " + layoutNameList())->required()->type_name("LAYOUT");
+    sub.add_option("--to", a->to,
+                   "output layout: " + layoutNameList() +
+                       " (required, except for .ktx, .ktx2 and .dds outputs: a cube map in the container's own "
+                       "face order)")
+        ->type_name("LAYOUT");
     sub.add_option("--from", a->from, "input layout (default: from the file's attributes, else its aspect ratio)")
         ->type_name("LAYOUT");
     sub.add_option("--size", a->size,
@@ -142,6 +149,7 @@ Action setupConvert(CLI::App& sub) {
     sub.add_option("--convention", a->convention, "the input's tool convention (a preset name)")->type_name("NAME");
     sub.add_option("--format", a->format, "output format: " + enumNameList(kFileFormatNames, ", ", " or ") + " (default: from the extension)")
         ->type_name("FORMAT");
+    addPixelFormatOption(sub, a->pixelFormat);
     addBadPixelsOption(sub, a->badPixels);
     addPartOption(sub, a->part);
     sub.add_option("--colorspace", a->colorspace,

@@ -38,7 +38,7 @@ namespace ibl::cli {
 namespace {
 
 struct FilterArgs {
-    std::string in, out, kernel, to = "vstrip", from, size, method = "fast", format, mips, mipMapping;
+    std::string in, out, kernel, to, from, size, method = "fast", format, pixelFormat, mips, mipMapping;
     std::string exponent, sharpness, roughness, threshold, sky, ground, horizonWidth, maxError;
     std::string badPixels = "error", exposure;
     int part = 0;
@@ -87,8 +87,9 @@ MipArgs parseMipArgs(const FilterArgs& a, FilterKernel kernel, Layout to, FileFo
     const bool perLevel = a.out.find("%d") != std::string::npos;
     if (!perLevel && to == Layout::faces)
         usageError("--mips with --to faces needs OUT with %d (one set of six faces per level)");
-    if (!perLevel && format != FileFormat::exr && format != FileFormat::exrHalf)
-        usageError("--mips: one file holds a mip chain only as EXR; use OUT with %d for one file per level");
+    if (!perLevel && format != FileFormat::exr && format != FileFormat::exrHalf && !isGpuContainer(format))
+        usageError("--mips: one file holds a mip chain only as EXR, KTX, KTX 2 or DDS; use OUT with %d for one file "
+                   "per level");
     return m;
 }
 
@@ -115,6 +116,7 @@ OutputProbe filterOutput(const FilterArgs& a, const FilterOptions& o, const Inpu
     out.path = a.out;
     out.layout = to;
     out.format = format;
+    out.pixelFormat = parsePixelFormatOption(a.pixelFormat, format);
     out.exposure = exposure;
     out.quiet = a.quiet;
     out.metadata["ibl:source"] = a.in;
@@ -222,7 +224,10 @@ int runFilter(const FilterArgs& a) {
     for (const auto& c : {o.chrome.horizon.sky, o.chrome.horizon.ground})
         for (double v : c)
             if (!(v >= 0)) usageError("--sky and --ground must be non-negative");
-    const Layout to = parseLayoutOption("--to", a.to);
+
+    const FileFormat format = outputFormat(a.out, a.format);
+    (void)parsePixelFormatOption(a.pixelFormat, format);
+    const Layout to = outputLayoutOption(a.out, format, a.to, Layout::vstrip);
     std::optional<Layout> from;
     if (!a.from.empty()) from = parseLayoutOption("--from", a.from);
     std::optional<long long> size;
@@ -234,7 +239,6 @@ int runFilter(const FilterArgs& a) {
         if (!a.report) usageError("--max-error needs --report (the error is measured by the report)");
         if (!(parseNumberOption("--max-error", a.maxError) >= 0)) usageError("--max-error must be >= 0");
     }
-    const FileFormat format = outputFormat(a.out, a.format);
     const double exposure = parseExposureOption(a.exposure, format);
     const MipArgs mips = parseMipArgs(a, o.kernel, to, format);
     if (mips.levels > 0) {
@@ -281,7 +285,7 @@ Action setupFilter(CLI::App& sub) {
                    "chrome: half-width of the gradient band around the horizon, degrees (default 15)")
         ->type_name("DEG");
     sub.add_option("--roughness", a->roughness, "ggx perceptual roughness in (0, 1] (default 0.3)")->type_name("R");
-    sub.add_option("--to", a->to, "output layout (default vstrip): " + layoutNameList())->type_name("LAYOUT");
+    sub.add_option("--to", a->to, "output layout (default vstrip; .ktx, .ktx2 and .dds outputs are cube maps in the container's own face order): " + layoutNameList())->type_name("LAYOUT");
     sub.add_option("--from", a->from, "input layout (default: from the file's attributes, else its aspect ratio)")
         ->type_name("LAYOUT");
     sub.add_option("--size", a->size, "output size parameter (cube face edge, or width)")->type_name("N");
@@ -294,6 +298,7 @@ Action setupFilter(CLI::App& sub) {
     sub.add_option("--exposure", a->exposure, "exposure in stops for PNG output")->type_name("EV");
     sub.add_option("--format", a->format, "output format: " + enumNameList(kFileFormatNames, ", ", " or ") + " (default: from the extension)")
         ->type_name("FORMAT");
+    addPixelFormatOption(sub, a->pixelFormat);
     sub.add_option("--mips", a->mips,
                    "mip chain of M levels, level k of size N >> k (OUT with %d: a file per level; else a "
                    "multi-part EXR); --report prints a line per level")

@@ -17,7 +17,7 @@ namespace {
 using nlohmann::json;
 
 struct SynthArgs {
-    std::string kind, out, to = "latlong", size = "512", format;
+    std::string kind, out, to, size = "512", format, pixelFormat;
     std::string value, gradient, direction, halfAngle, radiance, sky, cells, sh;
     std::string seed, count, sharpness, ground, horizonWidth, exposure;
     bool quiet = false;
@@ -182,10 +182,11 @@ int runSynth(const SynthArgs& a) {
     auto kind = parseSynthKind(a.kind);
     if (!kind)
         usageError("unknown kind '" + a.kind + "' (expected " + enumNameList(kSynthKindNames, ", ", " or ") + ")");
-    Layout to = parseLayoutOption("--to", a.to);
+    FileFormat format = outputFormat(a.out, a.format);
+    Layout to = outputLayoutOption(a.out, format, a.to, Layout::latlong);
+    const PixelFormat pixelFormat = parsePixelFormatOption(a.pixelFormat, format);
     long long n = parseSizeOption("--size", a.size);
     (void)unwrap(layoutImageSize(to, n), kExitUsage, "--size");
-    FileFormat format = outputFormat(a.out, a.format);
     const double exposure = parseExposureOption(a.exposure, format);
     checkOptionsApply(a, *kind);
     SynthParams params = synthParams(a, *kind);
@@ -205,6 +206,7 @@ int runSynth(const SynthArgs& a) {
     out.path = a.out;
     out.layout = to;
     out.format = format;
+    out.pixelFormat = pixelFormat;
     out.exposure = exposure;
     out.metadata = synthMetadata(a, *kind);
     out.quiet = a.quiet;
@@ -247,6 +249,7 @@ Action setupSynth(CLI::App& sub) {
     sub.add_option("--exposure", a->exposure, "exposure in stops for PNG output")->type_name("EV");
     sub.add_option("--format", a->format, "output format: " + enumNameList(kFileFormatNames, ", ", " or ") + " (default: from the extension)")
         ->type_name("FORMAT");
+    addPixelFormatOption(sub, a->pixelFormat);
     sub.add_flag("--quiet,-q", a->quiet, "no progress line and no notes");
     return [a] { return runSynth(*a); };
 }

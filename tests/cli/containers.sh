@@ -1,0 +1,69 @@
+# GPU container outputs (issue 13): .ktx, .ktx2 and .dds imply a cube map
+# with its mip chain in one file; --pixel-format picks the texels; --format
+# contradicting the extension, --to another layout, and texel formats a
+# container cannot hold are one-line errors that write nothing. The
+# containers' contents are checked by their independent readers in
+# tests/test_gpu_containers.cpp; here the command lines.
+source "$(dirname "$0")/lib.sh"
+
+# u32le FILE OFFSET: the little-endian 32-bit word at OFFSET.
+u32le() { od -An -tu4 -j "$2" -N4 "$1" | tr -d ' '; }
+
+step "inputs"
+make_constant c.exr 64x32 0.5,0.25,2
+
+step "the extension picks the container and implies a cube map (no --to)"
+expect_ok "$IBL" convert c.exr cube.ktx2 --size 16 -q
+expect_file cube.ktx2
+[ "$(head -c 12 cube.ktx2 | od -An -tx1 | tr -d ' \n')" = "ab4b5458203230bb0d0a1a0a" ] || die "cube.ktx2: not a KTX 2 identifier"
+[ "$(u32le cube.ktx2 12)" = 97 ] || die "cube.ktx2: vkFormat $(u32le cube.ktx2 12), expected 97 (R16G16B16A16_SFLOAT, the default)"
+[ "$(u32le cube.ktx2 20)" = 16 ] || die "cube.ktx2: pixelWidth $(u32le cube.ktx2 20), expected 16"
+[ "$(u32le cube.ktx2 36)" = 6 ] || die "cube.ktx2: faceCount $(u32le cube.ktx2 36), expected 6"
+ok "cube.ktx2: KTX 2, RGBA16F, 16 x 16, six faces"
+grep -qa "ibl:source" cube.ktx2 || die "cube.ktx2: no ibl:source key"
+grep -qa "KTXwriter" cube.ktx2 || die "cube.ktx2: no KTXwriter key"
+ok "cube.ktx2: KTXwriter and ibl:source keys"
+expect_ok "$IBL" convert c.exr cube.ktx --size 8 --pixel-format rgb9e5 -q
+[ "$(u32le cube.ktx 28)" = $((0x8C3D)) ] || die "cube.ktx: glInternalFormat $(u32le cube.ktx 28), expected GL_RGB9_E5"
+ok "cube.ktx: GL_RGB9_E5"
+expect_ok "$IBL" convert c.exr cube.dds --size 8 --pixel-format r11g11b10f -q
+[ "$(head -c 4 cube.dds)" = "DDS " ] || die "cube.dds: no DDS magic"
+[ "$(u32le cube.dds 128)" = 26 ] || die "cube.dds: DXGI format $(u32le cube.dds 128), expected 26 (R11G11B10_FLOAT)"
+ok "cube.dds: DX10 R11G11B10_FLOAT"
+
+step "a GGX mip chain in one file"
+expect_ok "$IBL" filter c.exr ggx.ktx2 --kernel ggx --mips 5 --size 16 -q
+[ "$(u32le ggx.ktx2 40)" = 5 ] || die "ggx.ktx2: levelCount $(u32le ggx.ktx2 40), expected 5"
+grep -qa "ibl:roughness\[4\]" ggx.ktx2 || die "ggx.ktx2: no per-level roughness key"
+grep -qa "ibl:filterKernel" ggx.ktx2 || die "ggx.ktx2: no ibl:filterKernel key"
+ok "ggx.ktx2: 5 levels, ibl:roughness[k] per level, the kernel"
+expect_ok "$IBL" filter c.exr ggx.dds --kernel ggx --mips 3 --size 8 -q
+[ "$(u32le ggx.dds 28)" = 3 ] || die "ggx.dds: dwMipMapCount $(u32le ggx.dds 28), expected 3"
+ok "ggx.dds: 3 mip levels"
+
+step "clamping is reported as for half EXR"
+make_constant hot.exr 64x32 1e6,0.5,0.5
+expect_ok "$IBL" convert hot.exr hot.ktx2 --size 4 --pixel-format r11g11b10f -q
+grep -q "above the r11g11b10f maximum 65024 were clamped" "$LOG/stderr" || die "no clamping warning"
+ok "hot.ktx2: '$(head -n1 "$LOG/stderr")'"
+
+step "refusals: one line, non-zero exit, nothing written"
+expect_error 2 "contradicts the extension '.png'" "$IBL" convert c.exr out.png --to latlong --format exr
+expect_error 2 "contradicts the extension '.ktx2'" "$IBL" convert c.exr out.ktx2 --format exr
+expect_error 2 "contradicts the extension '.exr'" "$IBL" filter c.exr out.exr --kernel ggx --format ktx2
+expect_error 2 "contradicts the extension '.hdr'" "$IBL" synth constant out.hdr --format png
+expect_error 2 "--to latlong does not apply" "$IBL" convert c.exr out.ktx2 --to latlong
+expect_error 2 "DDS holds rgba16f, rgba32f or r11g11b10f" "$IBL" convert c.exr out.dds --pixel-format rgbm
+expect_error 2 "--pixel-format applies only to .ktx, .ktx2 and .dds" "$IBL" convert c.exr out.exr --to vstrip --pixel-format rgba16f
+expect_error 2 "unknown format 'rgb565'" "$IBL" filter c.exr out.ktx2 --kernel ggx --pixel-format rgb565
+expect_error 2 "--to is required" "$IBL" convert c.exr out.exr
+
+step "--help names the option on every subcommand that writes probes"
+for sub in convert filter synth; do
+    run "$IBL" "$sub" --help
+    grep -q -- "--pixel-format" "$LOG/stdout" || die "ibl $sub --help does not list --pixel-format"
+    grep -q "ktx2" "$LOG/stdout" || die "ibl $sub --help does not name ktx2"
+    ok "ibl $sub --help: --pixel-format, ktx2"
+done
+
+finish
