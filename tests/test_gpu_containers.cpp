@@ -11,10 +11,14 @@
 #include <iterator>
 #include <map>
 #include <numeric>
+#include <random>
+
+#include <glm/geometric.hpp>
 
 #include <nlohmann/json.hpp>
 
 #include "ibl/io.h"
+#include "ibl/layout.h"
 #include "ibl/pixel_format.h"
 #include "test_scratch.h"
 
@@ -238,6 +242,63 @@ TEST_F(GpuContainers, Ktx2LevelsEqualTheExrLevels) {
                     ASSERT_EQ(texels[(slot * n * n + t) * 4 + c], img.row(kOurFaceOfGlSlot[slot] * n)[t * img.channels + c])
                         << "level " << k << " slot " << slot << " texel " << t;
     }
+}
+
+// GL's cube-map face selection (OpenGL 4.6 core, table 8.19): the slot of
+// the major axis of d and the face coordinates (s, t) in [0, 1], t = 0 the
+// first row of the face's data.
+int glCubeLookup(const dvec3& d, double& s, double& t) {
+    const double ax = std::fabs(d.x), ay = std::fabs(d.y), az = std::fabs(d.z);
+    int slot;
+    double sc, tc, ma;
+    if (ax >= ay && ax >= az) {
+        slot = d.x > 0 ? 0 : 1, sc = d.x > 0 ? -d.z : d.z, tc = -d.y, ma = ax;
+    } else if (ay >= az) {
+        slot = d.y > 0 ? 2 : 3, sc = d.x, tc = d.y > 0 ? d.z : -d.z, ma = ay;
+    } else {
+        slot = d.z > 0 ? 4 : 5, sc = d.z > 0 ? d.x : -d.x, tc = -d.y, ma = az;
+    }
+    s = (sc / ma + 1) / 2;
+    t = (tc / ma + 1) / 2;
+    return slot;
+}
+
+TEST_F(GpuContainers, Ktx2SampledTheGlWayGivesOurTexel) {
+    // A GL application binds the file's faces to GL_TEXTURE_CUBE_MAP_POSITIVE_X
+    // + slot in file order and looks up our direction w at GL's (w.x, w.y,
+    // -w.z) (CONVENTIONS.md): the texel it selects by GL's table must be
+    // our texel at w. CPU-only: GL's selection rule written from its spec.
+    const std::string module = ktxParseModule();
+    if (!std::filesystem::exists(module) || std::system("node --version > /dev/null 2>&1") != 0)
+        GTEST_SKIP() << module << " or node is missing (`make setup` installs ktx-parse with npm)";
+    const std::vector<Image> chain = write("gl.ktx2", PixelFormat::rgba32f);
+    const std::string outDir = path("levels");
+    std::filesystem::create_directories(outDir);
+    const std::string cmd = "node " IBL_TESTS_DIR "/ktx2_dump.mjs '" + module + "' '" + path("gl.ktx2") + "' '" +
+                            outDir + "' > /dev/null";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    const std::vector<std::uint8_t> level = fileBytes(outDir + "/level0.bin");
+    const int n = 8;
+    ASSERT_EQ(level.size(), std::size_t(6 * n * n * 16));
+    std::mt19937 rng(19);
+    std::normal_distribution<double> g;
+    int checked = 0;
+    for (int k = 0; k < 5000; ++k) {
+        const dvec3 w = glm::normalize(dvec3(g(rng), g(rng), g(rng)));
+        double a, b, s, t;
+        const int face = cubeDirectionToFace(w, a, b);
+        const int slot = glCubeLookup(dvec3(w.x, w.y, -w.z), s, t);
+        const double ui = (a + 1) / 2 * n, vj = (b + 1) / 2 * n;
+        if (std::fabs(ui - std::round(ui)) < 1e-6 || std::fabs(vj - std::round(vj)) < 1e-6) continue;
+        const int i = std::min(n - 1, int(ui)), j = std::min(n - 1, int(vj));
+        const int col = std::min(n - 1, int(s * n)), row = std::min(n - 1, int(t * n));
+        float texel[4];
+        std::memcpy(texel, level.data() + ((std::size_t(slot) * n + row) * n + col) * 16, 16);
+        for (int c = 0; c < 4; ++c)
+            ASSERT_EQ(texel[c], chain[0].at(i, face * n + j)[c]) << "direction " << w.x << "," << w.y << "," << w.z;
+        ++checked;
+    }
+    EXPECT_GT(checked, 4900);
 }
 
 TEST_F(GpuContainers, Ktx1StructureFromTheSpecification) {
