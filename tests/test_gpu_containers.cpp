@@ -11,6 +11,7 @@
 #include <iterator>
 #include <map>
 #include <numeric>
+#include <optional>
 #include <random>
 
 #include <glm/geometric.hpp>
@@ -125,18 +126,28 @@ std::string ktxParseModule() {
     return "/usr/local/lib/ibl-node/node_modules/ktx-parse/dist/index.mjs";
 }
 
+// The command that dumps `file` with ktx-parse into `outDir` (created).
+std::string ktx2DumpCommand(const std::string& file, const std::string& outDir) {
+    std::filesystem::create_directories(outDir);
+    return "node " IBL_TESTS_DIR "/ktx2_dump.mjs '" + ktxParseModule() + "' '" + file + "' '" + outDir + "'";
+}
+
+// One policy for a missing reader: the test is skipped, naming what is
+// missing (`if (auto why = missingKtxParse()) GTEST_SKIP() << *why;`).
+std::optional<std::string> missingKtxParse() {
+    if (std::filesystem::exists(ktxParseModule()) && std::system("node --version > /dev/null 2>&1") == 0)
+        return std::nullopt;
+    return ktxParseModule() + " or node is missing (`make setup` installs ktx-parse with npm)";
+}
+
 TEST_F(GpuContainers, Ktx2ReadBackByKtxParse) {
-    const std::string module = ktxParseModule();
-    if (!std::filesystem::exists(module) || std::system("node --version > /dev/null 2>&1") != 0)
-        GTEST_SKIP() << module << " or node is missing (`make setup` installs ktx-parse with npm)";
+    if (auto why = missingKtxParse()) GTEST_SKIP() << *why;
     for (const FormatCase& fc : formatCases()) {
         const std::string name = enumName(kPixelFormatNames, fc.format);
         SCOPED_TRACE(name);
         const std::vector<Image> chain = write(name + ".ktx2", fc.format);
         const std::string outDir = path(name + "_levels");
-        std::filesystem::create_directories(outDir);
-        const std::string cmd = "node " IBL_TESTS_DIR "/ktx2_dump.mjs '" + module + "' '" + path(name + ".ktx2") + "' '" +
-                                outDir + "'";
+        const std::string cmd = ktx2DumpCommand(path(name + ".ktx2"), outDir);
         FILE* pipe = ::popen(cmd.c_str(), "r");
         ASSERT_NE(pipe, nullptr);
         std::string text;
@@ -216,15 +227,11 @@ TEST_F(GpuContainers, Ktx2LevelsEqualTheExrLevels) {
     // The same chain written as a float multi-part EXR and as an RGBA32F
     // KTX 2: ktx-parse's level k, face slot s, is the EXR part k's face
     // kOurFaceOfGlSlot[s], bit for bit.
-    const std::string module = ktxParseModule();
-    if (!std::filesystem::exists(module) || std::system("node --version > /dev/null 2>&1") != 0)
-        GTEST_SKIP() << module << " or node is missing (`make setup` installs ktx-parse with npm)";
+    if (auto why = missingKtxParse()) GTEST_SKIP() << *why;
     const std::vector<Image> chain = write("chain.ktx2", PixelFormat::rgba32f);
     ASSERT_TRUE(writeProbeMips(path("chain.exr"), chain, Layout::vstrip, {}));
     const std::string outDir = path("levels");
-    std::filesystem::create_directories(outDir);
-    const std::string cmd = "node " IBL_TESTS_DIR "/ktx2_dump.mjs '" + module + "' '" + path("chain.ktx2") + "' '" +
-                            outDir + "' > /dev/null";
+    const std::string cmd = ktx2DumpCommand(path("chain.ktx2"), outDir) + " > /dev/null";
     ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
     for (int k = 0; k < 3; ++k) {
         auto exr = readImage(path("chain.exr"), ReadOptions{.part = k});
@@ -268,14 +275,10 @@ TEST_F(GpuContainers, Ktx2SampledTheGlWayGivesOurTexel) {
     // + slot in file order and looks up our direction w at GL's (w.x, w.y,
     // -w.z) (CONVENTIONS.md): the texel it selects by GL's table must be
     // our texel at w. CPU-only: GL's selection rule written from its spec.
-    const std::string module = ktxParseModule();
-    if (!std::filesystem::exists(module) || std::system("node --version > /dev/null 2>&1") != 0)
-        GTEST_SKIP() << module << " or node is missing (`make setup` installs ktx-parse with npm)";
+    if (auto why = missingKtxParse()) GTEST_SKIP() << *why;
     const std::vector<Image> chain = write("gl.ktx2", PixelFormat::rgba32f);
     const std::string outDir = path("levels");
-    std::filesystem::create_directories(outDir);
-    const std::string cmd = "node " IBL_TESTS_DIR "/ktx2_dump.mjs '" + module + "' '" + path("gl.ktx2") + "' '" +
-                            outDir + "' > /dev/null";
+    const std::string cmd = ktx2DumpCommand(path("gl.ktx2"), outDir) + " > /dev/null";
     ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
     const std::vector<std::uint8_t> level = fileBytes(outDir + "/level0.bin");
     const int n = 8;
