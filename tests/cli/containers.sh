@@ -4,6 +4,7 @@
 # container cannot hold are one-line errors that write nothing. The
 # containers' contents are checked by their independent readers in
 # tests/test_gpu_containers.cpp; here the command lines.
+TESTS=$(cd "$(dirname "$0")/.." && pwd)  # before lib.sh changes folder
 source "$(dirname "$0")/lib.sh"
 
 # u32le FILE OFFSET: the little-endian 32-bit word at OFFSET.
@@ -40,6 +41,46 @@ ok "ggx.ktx2: 5 levels, ibl:roughness[k] per level, the kernel"
 expect_ok "$IBL" filter c.exr ggx.dds --kernel ggx --mips 3 --size 8 -q
 [ "$(u32le ggx.dds 28)" = 3 ] || die "ggx.dds: dwMipMapCount $(u32le ggx.dds 28), expected 3"
 ok "ggx.dds: 3 mip levels"
+
+step "every face of every level of the KTX 2 chain equals the EXR chain of the same command"
+KTX_PARSE=${IBL_KTX_PARSE:-/usr/local/lib/ibl-node/node_modules/ktx-parse/dist/index.mjs}
+if [ -f "$KTX_PARSE" ] && command -v node >/dev/null; then
+    oiiotool --pattern noise:type=uniform:min=0.5:max=2 64x32 3 -d float -o noisy.exr >/dev/null || die "oiiotool noise"
+    expect_ok "$IBL" filter noisy.exr chain.ktx2 --kernel ggx --mips 3 --size 16 -q
+    expect_ok "$IBL" filter noisy.exr chain.exr --kernel ggx --mips 3 --size 16 -q
+    mkdir -p levels
+    node "$TESTS/ktx2_dump.mjs" "$KTX_PARSE" chain.ktx2 levels >/dev/null || die "ktx-parse cannot read chain.ktx2"
+    # the mean RGB of each GL face slot of each level, decoding binary16 by its definition
+    node --input-type=module -e '
+      import { readFileSync } from "node:fs";
+      const half = (h) => { const e = (h >> 10) & 31, m = h & 1023, s = h >> 15 ? -1 : 1;
+        return s * (e ? Math.pow(2, e - 15) * (1 + m / 1024) : Math.pow(2, -14) * m / 1024); };
+      for (let k = 0; k < 3; ++k) {
+        const b = readFileSync(`levels/level${k}.bin`), n = 16 >> k;
+        for (let slot = 0; slot < 6; ++slot) {
+          const sum = [0, 0, 0];
+          for (let t = 0; t < n * n; ++t)
+            for (let c = 0; c < 3; ++c) sum[c] += half(b.readUInt16LE(((slot * n * n + t) * 4 + c) * 2));
+          console.log(k, slot, ...sum.map((x) => x / (n * n)));
+        }
+      }' >"$LOG/ktx_means" || die "node could not decode the levels"
+    ours=(0 1 2 3 5 4)  # GL slot -> our face: our +Z is GL's -Z
+    while read -r k slot r g b; do
+        n=$((16 >> k))
+        want=$(oiiotool chain.exr --subimage "$k" --cut "${n}x${n}+0+$((ours[slot] * n))" --printstats 2>/dev/null |
+            sed -n 's/.*Stats Avg: \([^ ]*\) \([^ ]*\) \([^ ]*\).*/\1 \2 \3/p')
+        [ -n "$want" ] || die "oiiotool could not read level $k of chain.exr"
+        read -r wr wg wb <<<"$want"
+        # binary16 keeps 2^-11 of each value; oiiotool prints 6 decimals
+        for pair in "$r $wr" "$g $wg" "$b $wb"; do
+            near $pair 1e-3 || die "level $k slot $slot: KTX 2 mean $pair (ktx2, exr) differ"
+        done
+    done <"$LOG/ktx_means"
+    [ "$(wc -l <"$LOG/ktx_means")" -eq 18 ] || die "expected 18 faces (3 levels x 6)"
+    ok "chain.ktx2: 3 levels x 6 faces equal chain.exr's faces in GL order (mean RGB within 1e-3)"
+else
+    echo "   skipped: $KTX_PARSE or node is missing (make setup installs ktx-parse with npm)"
+fi
 
 step "clamping is reported as for half EXR"
 make_constant hot.exr 64x32 1e6,0.5,0.5
