@@ -186,8 +186,23 @@ TEST_F(GpuContainers, Ktx2ReadBackByKtxParse) {
             EXPECT_EQ(dfd["samples"][0]["sampleLower"], 0xBF800000u);
             EXPECT_EQ(dfd["samples"][0]["sampleUpper"], 0x3F800000u);
         }
+        // (the values Khronos' dfdutils writes for these VkFormats: UNORM
+        // 0 .. 2^bits - 1; UFLOAT 0.0f .. 1.0f; E5B9G9R9's mantissas 0 .. 8448,
+        // its exponent samples bias 15 .. 31)
         if (fc.format == PixelFormat::rgbm) {
             EXPECT_EQ(dfd["samples"][0]["sampleUpper"], 255u);
+        }
+        if (fc.format == PixelFormat::r11g11b10f) {
+            EXPECT_EQ(dfd["samples"][2]["sampleLower"], 0u);
+            EXPECT_EQ(dfd["samples"][2]["sampleUpper"], 0x3F800000u);
+        }
+        if (fc.format == PixelFormat::rgb9e5) {
+            for (int k : {0, 2, 4}) {
+                EXPECT_EQ(dfd["samples"][k]["sampleLower"], 0u);
+                EXPECT_EQ(dfd["samples"][k]["sampleUpper"], 8448u);
+                EXPECT_EQ(dfd["samples"][k + 1]["sampleLower"], 15u);
+                EXPECT_EQ(dfd["samples"][k + 1]["sampleUpper"], 31u);
+            }
         }
         const auto& kv = j["keyValue"];
         EXPECT_EQ(std::string(kv["KTXwriter"]).rfind("ibl ", 0), 0u) << kv.dump();

@@ -113,10 +113,11 @@ std::vector<DfSample> dfSamples(PixelFormat f) {
                     {11, 11, kDfChannelG, kDfQualifierFloat, 0, kFloatOne},
                     {22, 10, kDfChannelB, kDfQualifierFloat, 0, kFloatOne}};
         case PixelFormat::rgb9e5:
-            // The Data Format Specification's shared-exponent form: each
-            // channel is a 9-bit mantissa sample (sampleUpper 8448 stands for
-            // 1.0 with the exponent's bias) followed by an EXPONENT sample of
-            // the shared bits 27-31 (bias 15 as sampleLower, 31 as sampleUpper).
+            // The Data Format Specification's shared-exponent form (as
+            // Khronos' dfdutils writes it for this VkFormat): each channel is
+            // a 9-bit mantissa sample (sampleUpper 8448) followed by an
+            // EXPONENT sample of the shared bits 27-31 (bias 15 as
+            // sampleLower, 31 as sampleUpper).
             return {{0, 9, kDfChannelR, 0, 0, 8448},  {27, 5, kDfChannelR, kDfQualifierExponent, 15, 31},
                     {9, 9, kDfChannelG, 0, 0, 8448},  {27, 5, kDfChannelG, kDfQualifierExponent, 15, 31},
                     {18, 9, kDfChannelB, 0, 0, 8448}, {27, 5, kDfChannelB, kDfQualifierExponent, 15, 31}};
