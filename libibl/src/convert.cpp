@@ -17,14 +17,15 @@
 // under 0.2%. Upsampling (texel smaller than a source texel) takes one
 // bilinear tap at the centre.
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <string>
 #include <type_traits>
 #include <vector>
 
 #include "ibl/convert.h"
+#include "convert_exact.h"
 #include "convert_splat.h"
 #include "ibl/memory.h"
 #include "maps.h"
@@ -550,61 +551,11 @@ void sampleBilinear(const Image& src, Layout from, const dvec3& w, float* rgb) {
     withSampler(src, from, [&](const auto& s) { s.sample(w, rgb, sr); });
 }
 
-namespace {
-
-// Transforms that map texels onto texels (identity, latlong yaws by a
-// multiple of 360 / W and mirrors, cube face permutations and quarter turns,
-// the cube arrangements among themselves, signed-permutation conventions):
-// the two grids are congruent (one cube face size, or one layout and size)
-// and every output texel centre, taken to file directions, lands on a source
-// texel centre (within 1e-6 texels). Then the area average over each output
-// texel is the source texel itself: copied, bit for bit. Returns false
-// otherwise, with dst partly written (the caller then resamples every texel).
-bool copyIfTexelToTexel(const Image& src, Layout from, Image& dst, Layout to, const dmat3& fileFromWorld,
-                        const ExecOptions& exec) {
-    const bool cubes = isCubeLayout(from) && isCubeLayout(to);
-    if (cubes ? cubeFaceSize(from, src.width, src.height) != cubeFaceSize(to, dst.width, dst.height)
-              : (from != to || src.width != dst.width || src.height != dst.height))
-        return false;
-    const LayoutMap dm(to, dst.width, dst.height), sm(from, src.width, src.height);
-    const bool identity = from == to && fileFromWorld == dmat3(1.0);
-    // One pass, writing as it checks: on the first texel that is not a copy
-    // it stops, and the caller's resampling overwrites every texel of dst.
-    std::atomic<bool> exact{true};
-    detail::parallelEachRow(dst.height, exec, [&](int j) {
-        for (int i = 0; i < dst.width && exact.load(std::memory_order_relaxed); ++i) {
-            float* out = dst.at(i, j);
-            dvec3 w;
-            if (!dm.texelDirection(i, j, w)) {
-                // a disc's rim texel with data but its centre outside the disc:
-                // only the identity copies it (any other map resamples it)
-                if (dm.texelValid(i, j) && !identity) {
-                    exact.store(false, std::memory_order_relaxed);
-                    return;
-                }
-                const float* in = src.at(i, j);
-                const bool valid = dm.texelValid(i, j);
-                for (int c = 0; c < 3; ++c) out[c] = valid ? in[c] : 0.0f;
-                if (dst.channels > 3) out[3] = valid ? 1.0f : 0.0f;
-                continue;
-            }
-            const dvec2 uv = sm.toUv(fileFromWorld * w);
-            const double x = uv.x * src.width - 0.5, y = uv.y * src.height - 0.5;
-            const double xi = std::round(x), yi = std::round(y);
-            if (std::fabs(x - xi) > 1e-6 || std::fabs(y - yi) > 1e-6 || xi < 0 || yi < 0 || xi >= src.width ||
-                yi >= src.height || !sm.texelValid(int(xi), int(yi))) {
-                exact.store(false, std::memory_order_relaxed);
-                return;
-            }
-            const float* in = src.at(int(xi), int(yi));
-            out[0] = in[0], out[1] = in[1], out[2] = in[2];
-            if (dst.channels > 3) out[3] = 1.0f;
-        }
-    });
-    return exact.load();
+bool isExactCopy(Layout from, int srcWidth, int srcHeight, Layout to, int dstWidth, int dstHeight,
+                 const dmat3& worldFromFile) {
+    return findTexelPermutation(from, srcWidth, srcHeight, to, dstWidth, dstHeight, glm::transpose(worldFromFile))
+        .has_value();
 }
-
-}  // namespace
 
 Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const ConvertOptions& opt) {
     if (Status st = checkLayoutSize(from, src.width, src.height); !st) return st;
@@ -625,13 +576,11 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
                 if (!std::isfinite(m[a][b]) || std::fabs(g[a][b] - (a == b ? 1.0 : 0.0)) > 1e-6)
                     return makeError("convert: worldFromFile must be a finite orthogonal matrix (a rotation or mirror)");
     }
-    {
-        ExecOptions copyExec = opt.exec;
-        copyExec.progress = nullptr;  // a failed check hands over to the resampling's own progress
-        if (copyIfTexelToTexel(src, from, dst, to, glm::transpose(opt.worldFromFile), copyExec)) {
-            if (opt.exec.progress) opt.exec.progress(1.0);
-            return okStatus();
-        }
+    // texel-to-texel maps are copies (convert_exact.h)
+    if (const std::optional<TexelPermutation> copy = findTexelPermutation(
+            from, src.width, src.height, to, dst.width, dst.height, glm::transpose(opt.worldFromFile))) {
+        copyTexelPermutation(*copy, src, dst, opt.exec);
+        return okStatus();
     }
     LayoutMap dm(to, dst.width, dst.height);
     // Only the latlong sampler reports texel coordinates, so only it reads the

@@ -31,6 +31,12 @@
 //     block mean. Texels the splat cannot estimate (a footprint wider than
 //     half the texel, rim slivers, low coverage) are gathered as above.
 //     Details and error: libibl/src/convert_splat.h.
+//   * Before any of this: when every output texel centre lands on a source
+//     texel centre (congruent grids; identity, latlong yaws by multiples of
+//     360 / W and mirrors, cube face permutations, quarter turns and
+//     arrangements, signed-permutation presets, their products), the box
+//     average of each output texel is a source texel, and the conversion is
+//     a copy, bit for bit (isExactCopy; libibl/src/convert_exact.h).
 #pragma once
 #include "ibl/error.h"
 #include "ibl/exec.h"
@@ -68,6 +74,13 @@ long long defaultSizeParameter(Layout from, int width, int height, Layout to);
 Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const ConvertOptions& opt = {});
 // By value: size parameter n (0 = defaultSizeParameter).
 Result<Image> convert(const Image& src, Layout from, Layout to, long long n = 0, const ConvertOptions& opt = {});
+
+// Whether converting a srcWidth x srcHeight image of layout `from` into a
+// dstWidth x dstHeight image of layout `to` with worldFromFile maps every
+// output texel onto a source texel: then convertInto copies the texels (RGB
+// bit for bit; alpha 1 where the output has data, 0 on empty texels).
+bool isExactCopy(Layout from, int srcWidth, int srcHeight, Layout to, int dstWidth, int dstHeight,
+                 const dmat3& worldFromFile);
 
 // Bilinear sample of the source probe at direction w (in file directions),
 // seamless as above: the reconstruction conversion uses. rgb must hold 3.
