@@ -68,8 +68,9 @@ dmat3 conventionMatrix(const ConvertPlan& p, InputProbe& in) {
 }
 
 
-Metadata outputMetadata(const ConvertArgs& a, const InputProbe& in, const dmat3& worldFromFile) {
+Metadata outputMetadata(const ConvertArgs& a, const InputProbe& in, const dmat3& worldFromFile, bool exactCopy) {
     Metadata md;
+    md["ibl:conversion"] = exactCopy ? "exact copy" : "resampled";
     md["ibl:source"] = a.in;
     md["ibl:sourceLayout"] = layoutName(in.layout);
     md["ibl:commandLine"] = commandLine();
@@ -103,6 +104,12 @@ int runConvert(const ConvertArgs& a) {
 
     const Image& src = in.loaded.image;
     long long n = p.size.value_or(defaultSizeParameter(in.layout, src.width, src.height, p.to));
+    const ImageSize outSize = unwrap(layoutImageSize(p.to, n), kExitUsage, "--size");
+    // texel-to-texel maps (identity, whole-column yaws, mirrors, cube turns and arrangements) are copies
+    const bool exactCopy = isExactCopy(in.layout, src.width, src.height, p.to, outSize.width, outSize.height, worldFromFile);
+    if (exactCopy && !a.quiet)
+        std::fprintf(stderr, "%s: %s: an exact copy (every output texel is a source texel: nothing resampled)\n",
+                     commandName().c_str(), a.out.c_str());
     ConvertOptions opt;
     opt.worldFromFile = worldFromFile;
     Progress progress("ibl convert: " + a.out, a.quiet);
@@ -117,7 +124,7 @@ int runConvert(const ConvertArgs& a) {
     out.format = p.format;
     out.exposure = p.exposure;
     out.colorspace = a.colorspace;
-    out.metadata = outputMetadata(a, in, worldFromFile);
+    out.metadata = outputMetadata(a, in, worldFromFile, exactCopy);
     out.quiet = a.quiet;
     writeOutputProbe(dst, out);
     times.mark("write");

@@ -66,17 +66,54 @@ expect_error 2 "f_px.exr" "$IBL" convert "f_%s.exr" "f_%s.exr" --to faces
 step "texel-to-texel transforms are copies (bit for bit: oiiotool --diff --fail 0)"
 expect_ok "$IBL" synth sunsky sky.exr --size 128
 expect_ok oiiotool sky.exr -d half -o sky_half.exr
+# exact_copy FILE: the output's metadata says the copy path was taken
+exact_copy() { grep -q '"ibl:conversion":"exact copy"' "$(info_json "$1")" || die "$1 was not an exact copy"; }
 for src in sky.exr sky_half.exr; do
-    expect_ok "$IBL" convert "$src" same.exr --to latlong
+    fmt=exr
+    [ "$src" = sky_half.exr ] && fmt=exr-half  # half in, half out: the same bytes
+    expect_ok "$IBL" convert "$src" same.exr --to latlong --format $fmt
+    grep -q "exact copy" "$LOG/stderr" || die "convert did not say 'exact copy': $(cat "$LOG/stderr")"
+    exact_copy same.exr
     expect_similar "$src" same.exr 0
-    expect_ok "$IBL" convert "$src" yawed.exr --to latlong --rotate 90,0,0
-    expect_ok "$IBL" convert yawed.exr back.exr --to latlong --rotate -90,0,0
+    # yaw 90 on a 128-wide latlong: out(x) = in(x + 32), oiiotool's circular shift by -32
+    expect_ok oiiotool "$src" --cshift -32+0 -o want_yaw.exr
+    expect_ok "$IBL" convert "$src" yawed.exr --to latlong --rotate 90,0,0 --format $fmt
+    exact_copy yawed.exr
+    expect_similar want_yaw.exr yawed.exr 0
+    expect_ok "$IBL" convert yawed.exr back.exr --to latlong --rotate -90,0,0 --format $fmt
     expect_similar "$src" back.exr 0
+    # mirrors: x flips left-right (oiiotool --flop), y top-bottom (--flip)
+    expect_ok oiiotool "$src" --flop -o want_x.exr
+    expect_ok "$IBL" convert "$src" mx.exr --to latlong --mirror x --format $fmt
+    expect_similar want_x.exr mx.exr 0
+    expect_ok oiiotool "$src" --flip -o want_y.exr
+    expect_ok "$IBL" convert "$src" my.exr --to latlong --mirror y --format $fmt
+    expect_similar want_y.exr my.exr 0
+    # cubes: vstrip -> hcross -> faces -> vstrip, and four quarter turns
+    expect_ok "$IBL" convert "$src" cube.exr --to vstrip --size 32 --format $fmt
+    expect_ok "$IBL" convert cube.exr cross.exr --to hcross --format $fmt
+    exact_copy cross.exr
+    expect_ok "$IBL" convert cross.exr "cf_%s.exr" --to faces --format $fmt
+    expect_ok "$IBL" convert "cf_%s.exr" cube2.exr --to vstrip --from faces --format $fmt
+    exact_copy cube2.exr
+    expect_similar cube.exr cube2.exr 0
+    cp cube.exr turn0.exr
+    for k in 1 2 3 4; do
+        expect_ok "$IBL" convert turn$((k - 1)).exr turn$k.exr --to vstrip --rotate 90,0,0 --format $fmt
+        exact_copy turn$k.exr
+    done
+    expect_similar cube.exr turn4.exr 0
+    # yaw 90 takes +Z to +X: the +X face (rows 0-31) is the +Z face (rows 128-159), unturned
+    expect_ok oiiotool turn1.exr --cut 32x32+0+0 -o turned_px.exr
+    expect_ok oiiotool cube.exr --cut 32x32+0+128 -o source_pz.exr
+    expect_similar source_pz.exr turned_px.exr 0
+    # a preset that is a signed permutation, on a cube (gltf: Ry(+90) and a face order) and back
+    expect_ok "$IBL" convert cube.exr gl.exr --to vstrip --convention gltf --format $fmt
+    exact_copy gl.exr
 done
-expect_ok "$IBL" convert sky.exr cube.exr --to vstrip --size 32
-expect_ok "$IBL" convert cube.exr cross.exr --to hcross
-expect_ok "$IBL" convert cross.exr cube2.exr --to vstrip
-expect_similar cube.exr cube2.exr 0
+expect_ok "$IBL" convert sky.exr yaw1.exr --to latlong --rotate 1,0,0
+grep -q '"ibl:conversion":"resampled"' "$(info_json yaw1.exr)" || die "yaw 1 on a 128-wide latlong was not resampled"
+ok "yaw 1 (0.36 columns) is resampled"
 for l in sphere angular paraboloid; do  # disc layouts: their rim texels (centre outside the disc) too
     expect_ok "$IBL" synth sunsky "d_$l.exr" --to "$l" --size 64
     expect_ok "$IBL" convert "d_$l.exr" "d2_$l.exr" --to "$l"
