@@ -9,6 +9,7 @@
 #include <random>
 
 #include "ibl/convert.h"
+#include "ibl/io.h"
 #include "ibl/orient.h"
 #include "maps.h"
 #include "sampler.h"
@@ -459,6 +460,90 @@ TEST(Convert, BilinearIsContinuousAcrossEverySeam) {
 }
 
 // Texel-to-texel transforms (exact copies): tests/test_convert_exact.cpp.
+
+// A sun's neighbourhood through near-1:1 conversions between layouts that do
+// not match: its peak texel, and the sun's energy (luminance above the sky
+// around it, times exact texel solid angles) in the 5 x 5 texels around the
+// peak against all of it (within 3 degrees of the sun; the sky level is the
+// mean over the 3-5 degree ring).
+struct SunFigures {
+    double peak = 0, near = 0, total = 0;
+};
+SunFigures sunFigures(const Image& img, Layout l, const dvec3& sunDir) {
+    const LayoutMap m(l, img.width, img.height);
+    int pi = 0, pj = 0;
+    SunFigures f;
+    const double cos3 = std::cos(3.0 * kPi / 180), cos5 = std::cos(5.0 * kPi / 180);
+    double ring = 0, ringSr = 0, disc = 0, discSr = 0;
+    for (int j = 0; j < img.height; ++j)
+        for (int i = 0; i < img.width; ++i) {
+            dvec3 w;
+            if (!m.texelDirection(i, j, w) || glm::dot(w, sunDir) < cos5) continue;
+            const double y = detail::luminance(img.at(i, j)), sr = m.texelSolidAngle(i, j);
+            if (glm::dot(w, sunDir) < cos3) {
+                ring += y * sr, ringSr += sr;
+                continue;
+            }
+            disc += y * sr, discSr += sr;
+            if (y > f.peak) f.peak = y, pi = i, pj = j;
+        }
+    const double sky = ring / ringSr;
+    f.total = disc - sky * discSr;
+    for (int j = pj - 2; j <= pj + 2; ++j)
+        for (int i = pi - 2; i <= pi + 2; ++i)  // (the sun is inside one face)
+            f.near += (detail::luminance(img.at(i, j)) - sky) * m.texelSolidAngle(i, j);
+    return f;
+}
+
+// sunrise (the strongest sun of the Blender probes: 32800, 53% of the
+// luminance in 1.5e-4 sr) and sunset, 1024 x 512 -> 256^2 vstrip (the
+// default size) -> 1024 x 512: the sun's energy is kept (CONVENTIONS:
+// conversion conserves energy; 1% allowed for the sky level's estimate) and
+// stays within 2 texels of the peak (90%, issue 15). The round trip's peak
+// drops to 0.58 (sunrise) and 0.43 (sunset) of the source's: the sun is a
+// texel or two, and each box average onto a grid that does not match
+// spreads it over the texels it straddles (the same with every texel
+// averaged: oversample 4, singleTap 0.5).
+TEST(Convert, NearOneToOneKeepsHotTexels) {
+    for (const char* name : {"sunrise", "sunset"}) {
+        const std::string path = probePath(name);
+        if (path.empty()) return;
+        Result<LoadedImage> in = readImage(path);
+        ASSERT_TRUE(in.ok());
+        const Image& src = in->image;
+        const LayoutMap sm(Layout::latlong, src.width, src.height);
+        std::size_t peakAt = 0;
+        for (std::size_t k = 0; k < src.pixelCount(); ++k)
+            if (detail::luminance(&src.pixels[3 * k]) > detail::luminance(&src.pixels[3 * peakAt])) peakAt = k;
+        dvec3 sun;
+        ASSERT_TRUE(sm.texelDirection(int(peakAt % src.width), int(peakAt / src.width), sun));
+        // near 1:1 upsampling (texels 0.5-1 source texels wide): one tap per
+        // texel gained 0.4-9% of the sun's energy before sun blocks were
+        // averaged (sunset at 320: +8.6%, sunrise +3.1%)
+        const double sunEnergy = sunFigures(src, Layout::latlong, sun).total;
+        for (int face : {320, 400}) {
+            Result<Image> up = convert(src, Layout::latlong, Layout::vstrip, face);
+            ASSERT_TRUE(up.ok());
+            const double e = sunFigures(*up, Layout::vstrip, sun).total / sunEnergy;
+            std::printf("  %s -> %d^2 vstrip: sun energy %.4f of the source's\n", name, face, e);
+            EXPECT_NEAR(e, 1.0, 1e-2) << name << " " << face;
+        }
+        Result<Image> cube = convert(src, Layout::latlong, Layout::vstrip, src.width / 4);
+        ASSERT_TRUE(cube.ok());
+        Result<Image> back = convert(*cube, Layout::vstrip, Layout::latlong, src.width);
+        ASSERT_TRUE(back.ok());
+        const SunFigures a = sunFigures(src, Layout::latlong, sun), b = sunFigures(*cube, Layout::vstrip, sun),
+                         c = sunFigures(*back, Layout::latlong, sun);
+        std::printf("  %s\n", name);
+        for (const auto& [what, f] : {std::pair{"source latlong", a}, {"256^2 vstrip", b}, {"back to latlong", c}}) {
+            std::printf("    %-16s peak %8.1f (%.3f of the source's), within 2 texels %.4f of the sun's energy "
+                        "(sun energy %.4f of the source's)\n",
+                        what, f.peak, f.peak / a.peak, f.near / f.total, f.total / a.total);
+            EXPECT_NEAR(f.total / a.total, 1.0, 1e-2) << name << " " << what;
+            EXPECT_GT(f.near / f.total, 0.9) << name << " " << what;
+        }
+    }
+}
 
 TEST(Convert, DefaultSizes) {
     EXPECT_EQ(defaultSizeParameter(Layout::latlong, 4096, 2048, Layout::vstrip), 1024);

@@ -44,6 +44,15 @@ constexpr double kRefineBudget = 65536.0;  // taps for one hot texel at most
 // block mean: a feature of up to 16 texels in an 8 x 8 block over a dark
 // background (a checker's 2:1 is not hot).
 constexpr double kHotMaskRatio = 4.0;
+// A sun block: its brightest texel over this many times the block mean (a
+// feature of up to 2 texels over a dark background; foliage against the sky
+// is hot, rarely a sun).
+constexpr double kSunMaskRatio = 24.0;
+// Upsampling texels wider than this many source texels over a sun block are
+// averaged, not tapped (see convertTexel).
+constexpr double kSunTapMax = 0.5;
+// Sub-samples over a sun block of a latlong are this many times denser.
+constexpr double kSunOversample = 2.0;
 // Downsampling reads the pyramid level whose texels are about 1/kLevelRatio
 // of the output texel (then sub-samples at 1/oversample of those).
 constexpr double kLevelRatio = 16.0;
@@ -104,6 +113,7 @@ double fullTexelSolidAngle(Layout to, int H, int i, int j) {
 struct TexelJob {
     const LayoutMap* dst;
     const HotMask* hot;
+    const HotMask* sun;  // blocks far hotter than hot (kSunMaskRatio)
     dmat3 fileFromWorld;
     bool rotate;
     double oversample;
@@ -402,9 +412,18 @@ void convertTexel(const std::vector<Sampler>& levels, const TexelJob& job, const
         // up to singleTap source texels (upsampling), or smoothSingleTap where
         // the source is smooth (no hot block): one bilinear tap
         const bool upsampling = lenMax <= job.singleTap * srcLenC;
-        if constexpr (requires { Sampler::kHasTexelCoords; })
+        bool oneTap = upsampling;
+        if constexpr (requires { Sampler::kHasTexelCoords; }) {
             if (!upsampling) hot = job.hot->at(sx, sy);  // only read when it decides
-        if (!rim && (upsampling || (!hot && lenMax <= job.smoothSingleTap * srcLenC))) {
+            // Near 1:1 over a sun, taps spaced at no fraction of a source
+            // texel miss the partition of unity: a one-texel sun gains up to
+            // 9% of its energy (sunset into a 320^2 cube). Averaged instead.
+            if (upsampling && lenMax > kSunTapMax * srcLenC && job.sun->at(sx, sy)) {
+                oneTap = false;
+                hot = true;
+            }
+        }
+        if (!rim && (oneTap || (!hot && lenMax <= job.smoothSingleTap * srcLenC))) {
             out[0] = rgb[0], out[1] = rgb[1], out[2] = rgb[2];
             if (outC == 4) out[3] = 1.0f;
             return;
@@ -434,11 +453,16 @@ void convertTexel(const std::vector<Sampler>& levels, const TexelJob& job, const
         return static_cast<int>(std::clamp(n, 1.0, double(job.maxSub)));
     };
     // Over a hot block of a latlong at level 0, sub-samples are sized by the
-    // true texel (polar wedges), not the floored footprint size.
+    // true texel (polar wedges), not the floored footprint size; over a sun
+    // block kSunOversample times denser: near 1:1 a texel the sun fills is
+    // not refined below (its largest tap is near its mean), and 2 taps per
+    // source texel at a spacing that is no fraction of it lose 1.2% of the
+    // sunrise probe's sun into a 256^2 cube (0.2% with 4).
     double countUnit = srcLen;
     if constexpr (requires { Sampler::kHasTexelCoords; })
         if (centre && hot && level == 0)
-            countUnit = std::max(1e-3 * srcLen, std::min(srcLen, s.minTexelLen(toFile(job, wc))));
+            countUnit = std::max(1e-3 * srcLen, std::min(srcLen, s.minTexelLen(toFile(job, wc)))) /
+                        (job.sun->at(tc.src.x, tc.src.y) ? kSunOversample : 1.0);
     auto count = [&](double len) { return srcSr > 0 ? countAt(len, countUnit) : 4; };
     int nu = count(lenU), nv = count(lenV);
     if (rim) {
@@ -586,9 +610,10 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
     // Only the latlong sampler reports texel coordinates, so only it reads the
     // mask; other sources treat every texel as hot (the careful path).
     // (built once it is known that some texel is gathered)
-    HotMask hotMask;
+    HotMask hotMask, sunMask;
     TexelJob job{&dm,
                  &hotMask,
+                 &sunMask,
                  glm::transpose(opt.worldFromFile),
                  opt.worldFromFile != dmat3(1.0),
                  opt.oversample,
@@ -629,7 +654,10 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
                 }
         }
         if (splat && std::find(gather.begin(), gather.end(), std::uint8_t(1)) == gather.end()) return;
-        if (from == Layout::latlong) hotMask = buildHotMask(src, kHotMaskRatio, true, opt.exec);
+        if (from == Layout::latlong) {
+            hotMask = buildHotMask(src, kHotMaskRatio, true, opt.exec);
+            sunMask = buildHotMask(src, kSunMaskRatio, true, opt.exec);
+        }
         std::vector<S> levels;
         for (int k = 0; k < pyr.levels(); ++k) levels.emplace_back(pyr.level(k), from);
         double cost = std::min(double(kLevelRatio * kLevelRatio * 4), linearRatio * linearRatio * 4) + 1;

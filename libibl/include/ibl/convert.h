@@ -19,7 +19,12 @@
 //     exceeds 4x the surrounding mean; polar latlong blocks are compared
 //     with a window ~1/cos(latitude) blocks wide). Texels over hot blocks
 //     take the sub-sample path, and those whose largest tap exceeds 8x their
-//     mean are redone at the true source texel size (bounded budget).
+//     mean are redone at the true source texel size (bounded budget). Over
+//     a "sun" block (peak over 24x the surrounding mean; latlong sources)
+//     texels from half a source texel wide are averaged too, on sub-samples
+//     twice as dense: near 1:1 one tap, or two per source texel, at a
+//     spacing that is no fraction of a texel gains or loses up to 9% of a
+//     one-texel sun's energy.
 //   * Strong downsampling reads a source pyramid level (exact solid-angle
 //     2 x 2 averages) whose texels are ~1/16 of the output texel.
 //   * From 8x per axis (a latlong or cube source into a latlong, cube or
@@ -51,7 +56,7 @@ struct ConvertOptions {
     double oversample = 2.0;   // sub-samples per source texel, per axis
     int maxSubsamples = 256;   // cap per axis per output texel
     // Up to singleTap source texels wide (in (0, 1]), an output texel takes
-    // one bilinear tap (its tent spans two source texels: no aliasing, and
+    // one bilinear tap (over a sun block only up to half a texel, see above) (its tent spans two source texels: no aliasing, and
     // taps at most a texel apart keep the energy); up to smoothSingleTap
     // (>= singleTap) over smooth source too (see above). The defaults, 1
     // and 2, trade a few percent of texel-scale detail for speed (near 1:1
