@@ -68,6 +68,12 @@ expect_ok "$IBL" synth sunsky sky.exr --size 128
 expect_ok oiiotool sky.exr -d half -o sky_half.exr
 # exact_copy FILE: the output's metadata says the copy path was taken
 exact_copy() { grep -q '"ibl:conversion":"exact copy"' "$(info_json "$1")" || die "$1 was not an exact copy"; }
+# same_values A B: every stored value printed alike (-0 is not 0 here, unlike --diff)
+same_values() {
+    cmp -s <(oiiotool --dumpdata "$1" | tail -n +2) <(oiiotool --dumpdata "$2" | tail -n +2) ||
+        die "$1 and $2 do not hold the same values"
+    ok "$1 and $2 hold the same values"
+}
 for src in sky.exr sky_half.exr; do
     fmt=exr
     [ "$src" = sky_half.exr ] && fmt=exr-half  # half in, half out: the same bytes
@@ -75,11 +81,13 @@ for src in sky.exr sky_half.exr; do
     grep -q "exact copy" "$LOG/stderr" || die "convert did not say 'exact copy': $(cat "$LOG/stderr")"
     exact_copy same.exr
     expect_similar "$src" same.exr 0
+    same_values "$src" same.exr
     # yaw 90 on a 128-wide latlong: out(x) = in(x + 32), oiiotool's circular shift by -32
     expect_ok oiiotool "$src" --cshift -32+0 -o want_yaw.exr
     expect_ok "$IBL" convert "$src" yawed.exr --to latlong --rotate 90,0,0 --format $fmt
     exact_copy yawed.exr
     expect_similar want_yaw.exr yawed.exr 0
+    same_values want_yaw.exr yawed.exr
     expect_ok "$IBL" convert yawed.exr back.exr --to latlong --rotate -90,0,0 --format $fmt
     expect_similar "$src" back.exr 0
     # mirrors: x flips left-right (oiiotool --flop), y top-bottom (--flip)
@@ -97,6 +105,7 @@ for src in sky.exr sky_half.exr; do
     expect_ok "$IBL" convert "cf_%s.exr" cube2.exr --to vstrip --from faces --format $fmt
     exact_copy cube2.exr
     expect_similar cube.exr cube2.exr 0
+    same_values cube.exr cube2.exr
     cp cube.exr turn0.exr
     for k in 1 2 3 4; do
         expect_ok "$IBL" convert turn$((k - 1)).exr turn$k.exr --to vstrip --rotate 90,0,0 --format $fmt
