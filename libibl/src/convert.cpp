@@ -17,14 +17,15 @@
 // under 0.2%. Upsampling (texel smaller than a source texel) takes one
 // bilinear tap at the centre.
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <string>
 #include <type_traits>
 #include <vector>
 
 #include "ibl/convert.h"
+#include "convert_exact.h"
 #include "convert_splat.h"
 #include "ibl/memory.h"
 #include "maps.h"
@@ -43,6 +44,15 @@ constexpr double kRefineBudget = 65536.0;  // taps for one hot texel at most
 // block mean: a feature of up to 16 texels in an 8 x 8 block over a dark
 // background (a checker's 2:1 is not hot).
 constexpr double kHotMaskRatio = 4.0;
+// A sun block: its brightest texel over this many times the block mean (a
+// feature of up to 2 texels over a dark background; foliage against the sky
+// is hot, rarely a sun).
+constexpr double kSunMaskRatio = 24.0;
+// Upsampling texels wider than this many source texels over a sun block are
+// averaged, not tapped (see convertTexel).
+constexpr double kSunTapMax = 0.5;
+// Sub-samples over a sun block of a latlong are this many times denser.
+constexpr double kSunOversample = 2.0;
 // Downsampling reads the pyramid level whose texels are about 1/kLevelRatio
 // of the output texel (then sub-samples at 1/oversample of those).
 constexpr double kLevelRatio = 16.0;
@@ -103,6 +113,7 @@ double fullTexelSolidAngle(Layout to, int H, int i, int j) {
 struct TexelJob {
     const LayoutMap* dst;
     const HotMask* hot;
+    const HotMask* sun;  // blocks far hotter than hot (kSunMaskRatio)
     dmat3 fileFromWorld;
     bool rotate;
     double oversample;
@@ -401,9 +412,18 @@ void convertTexel(const std::vector<Sampler>& levels, const TexelJob& job, const
         // up to singleTap source texels (upsampling), or smoothSingleTap where
         // the source is smooth (no hot block): one bilinear tap
         const bool upsampling = lenMax <= job.singleTap * srcLenC;
-        if constexpr (requires { Sampler::kHasTexelCoords; })
+        bool oneTap = upsampling;
+        if constexpr (requires { Sampler::kHasTexelCoords; }) {
             if (!upsampling) hot = job.hot->at(sx, sy);  // only read when it decides
-        if (!rim && (upsampling || (!hot && lenMax <= job.smoothSingleTap * srcLenC))) {
+            // Near 1:1 over a sun, taps spaced at no fraction of a source
+            // texel miss the partition of unity: a one-texel sun gains up to
+            // 9% of its energy (sunset into a 320^2 cube). Averaged instead.
+            if (upsampling && lenMax > kSunTapMax * srcLenC && job.sun->at(sx, sy)) {
+                oneTap = false;
+                hot = true;
+            }
+        }
+        if (!rim && (oneTap || (!hot && lenMax <= job.smoothSingleTap * srcLenC))) {
             out[0] = rgb[0], out[1] = rgb[1], out[2] = rgb[2];
             if (outC == 4) out[3] = 1.0f;
             return;
@@ -433,11 +453,16 @@ void convertTexel(const std::vector<Sampler>& levels, const TexelJob& job, const
         return static_cast<int>(std::clamp(n, 1.0, double(job.maxSub)));
     };
     // Over a hot block of a latlong at level 0, sub-samples are sized by the
-    // true texel (polar wedges), not the floored footprint size.
+    // true texel (polar wedges), not the floored footprint size; over a sun
+    // block kSunOversample times denser: near 1:1 a texel the sun fills is
+    // not refined below (its largest tap is near its mean), and 2 taps per
+    // source texel at a spacing that is no fraction of it lose 1.2% of the
+    // sunrise probe's sun into a 256^2 cube (0.2% with 4).
     double countUnit = srcLen;
     if constexpr (requires { Sampler::kHasTexelCoords; })
         if (centre && hot && level == 0)
-            countUnit = std::max(1e-3 * srcLen, std::min(srcLen, s.minTexelLen(toFile(job, wc))));
+            countUnit = std::max(1e-3 * srcLen, std::min(srcLen, s.minTexelLen(toFile(job, wc)))) /
+                        (job.sun->at(tc.src.x, tc.src.y) ? kSunOversample : 1.0);
     auto count = [&](double len) { return srcSr > 0 ? countAt(len, countUnit) : 4; };
     int nu = count(lenU), nv = count(lenV);
     if (rim) {
@@ -550,61 +575,11 @@ void sampleBilinear(const Image& src, Layout from, const dvec3& w, float* rgb) {
     withSampler(src, from, [&](const auto& s) { s.sample(w, rgb, sr); });
 }
 
-namespace {
-
-// Transforms that map texels onto texels (identity, latlong yaws by a
-// multiple of 360 / W and mirrors, cube face permutations and quarter turns,
-// the cube arrangements among themselves, signed-permutation conventions):
-// the two grids are congruent (one cube face size, or one layout and size)
-// and every output texel centre, taken to file directions, lands on a source
-// texel centre (within 1e-6 texels). Then the area average over each output
-// texel is the source texel itself: copied, bit for bit. Returns false
-// otherwise, with dst partly written (the caller then resamples every texel).
-bool copyIfTexelToTexel(const Image& src, Layout from, Image& dst, Layout to, const dmat3& fileFromWorld,
-                        const ExecOptions& exec) {
-    const bool cubes = isCubeLayout(from) && isCubeLayout(to);
-    if (cubes ? cubeFaceSize(from, src.width, src.height) != cubeFaceSize(to, dst.width, dst.height)
-              : (from != to || src.width != dst.width || src.height != dst.height))
-        return false;
-    const LayoutMap dm(to, dst.width, dst.height), sm(from, src.width, src.height);
-    const bool identity = from == to && fileFromWorld == dmat3(1.0);
-    // One pass, writing as it checks: on the first texel that is not a copy
-    // it stops, and the caller's resampling overwrites every texel of dst.
-    std::atomic<bool> exact{true};
-    detail::parallelEachRow(dst.height, exec, [&](int j) {
-        for (int i = 0; i < dst.width && exact.load(std::memory_order_relaxed); ++i) {
-            float* out = dst.at(i, j);
-            dvec3 w;
-            if (!dm.texelDirection(i, j, w)) {
-                // a disc's rim texel with data but its centre outside the disc:
-                // only the identity copies it (any other map resamples it)
-                if (dm.texelValid(i, j) && !identity) {
-                    exact.store(false, std::memory_order_relaxed);
-                    return;
-                }
-                const float* in = src.at(i, j);
-                const bool valid = dm.texelValid(i, j);
-                for (int c = 0; c < 3; ++c) out[c] = valid ? in[c] : 0.0f;
-                if (dst.channels > 3) out[3] = valid ? 1.0f : 0.0f;
-                continue;
-            }
-            const dvec2 uv = sm.toUv(fileFromWorld * w);
-            const double x = uv.x * src.width - 0.5, y = uv.y * src.height - 0.5;
-            const double xi = std::round(x), yi = std::round(y);
-            if (std::fabs(x - xi) > 1e-6 || std::fabs(y - yi) > 1e-6 || xi < 0 || yi < 0 || xi >= src.width ||
-                yi >= src.height || !sm.texelValid(int(xi), int(yi))) {
-                exact.store(false, std::memory_order_relaxed);
-                return;
-            }
-            const float* in = src.at(int(xi), int(yi));
-            out[0] = in[0], out[1] = in[1], out[2] = in[2];
-            if (dst.channels > 3) out[3] = 1.0f;
-        }
-    });
-    return exact.load();
+bool isExactCopy(Layout from, int srcWidth, int srcHeight, Layout to, int dstWidth, int dstHeight,
+                 const dmat3& worldFromFile) {
+    return findTexelPermutation(from, srcWidth, srcHeight, to, dstWidth, dstHeight, glm::transpose(worldFromFile))
+        .has_value();
 }
-
-}  // namespace
 
 Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const ConvertOptions& opt) {
     if (Status st = checkLayoutSize(from, src.width, src.height); !st) return st;
@@ -625,21 +600,20 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
                 if (!std::isfinite(m[a][b]) || std::fabs(g[a][b] - (a == b ? 1.0 : 0.0)) > 1e-6)
                     return makeError("convert: worldFromFile must be a finite orthogonal matrix (a rotation or mirror)");
     }
-    {
-        ExecOptions copyExec = opt.exec;
-        copyExec.progress = nullptr;  // a failed check hands over to the resampling's own progress
-        if (copyIfTexelToTexel(src, from, dst, to, glm::transpose(opt.worldFromFile), copyExec)) {
-            if (opt.exec.progress) opt.exec.progress(1.0);
-            return okStatus();
-        }
+    // texel-to-texel maps are copies (convert_exact.h)
+    if (const std::optional<TexelPermutation> copy = findTexelPermutation(
+            from, src.width, src.height, to, dst.width, dst.height, glm::transpose(opt.worldFromFile))) {
+        copyTexelPermutation(*copy, src, dst, opt.exec);
+        return okStatus();
     }
     LayoutMap dm(to, dst.width, dst.height);
     // Only the latlong sampler reports texel coordinates, so only it reads the
     // mask; other sources treat every texel as hot (the careful path).
     // (built once it is known that some texel is gathered)
-    HotMask hotMask;
+    HotMask hotMask, sunMask;
     TexelJob job{&dm,
                  &hotMask,
+                 &sunMask,
                  glm::transpose(opt.worldFromFile),
                  opt.worldFromFile != dmat3(1.0),
                  opt.oversample,
@@ -680,7 +654,10 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
                 }
         }
         if (splat && std::find(gather.begin(), gather.end(), std::uint8_t(1)) == gather.end()) return;
-        if (from == Layout::latlong) hotMask = buildHotMask(src, kHotMaskRatio, true, opt.exec);
+        if (from == Layout::latlong) {
+            hotMask = buildHotMask(src, kHotMaskRatio, true, opt.exec);
+            sunMask = buildHotMask(src, kSunMaskRatio, true, opt.exec);
+        }
         std::vector<S> levels;
         for (int k = 0; k < pyr.levels(); ++k) levels.emplace_back(pyr.level(k), from);
         double cost = std::min(double(kLevelRatio * kLevelRatio * 4), linearRatio * linearRatio * 4) + 1;
