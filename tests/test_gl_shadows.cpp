@@ -560,7 +560,9 @@ TEST(GlLightmap, CubeHasNoSeams) {
         for (int i = 0; i < lo.size; ++i) {
             const int cell = i / (lo.size / 3) + 3 * (j / (lo.size / 3));
             const float v = map->irradiance.at(i, j)[0];
-            if (cell < 6 || v != 0.0f) ASSERT_NEAR(v, kPi, 1e-4) << i << "," << j;
+            if (cell < 6 || v != 0.0f) {
+                ASSERT_NEAR(v, kPi, 1e-4) << i << "," << j;
+            }
         }
 
     scene::Scene sc;
