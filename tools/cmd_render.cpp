@@ -41,6 +41,7 @@ struct RenderArgs {
     int repeat = 1;
     std::string exposure, tonemap = "none", aov;
     bool json = false, quiet = false, showVolumes = false;
+    std::string lightmapFilter = "bilinear";
     // --reference: the CPU ground truth (ibl::reference)
     bool reference = false;
     std::string method = "mis", targetError, sun = "auto", occlusion = "off", badPixels = "error";
@@ -357,6 +358,11 @@ int runRender(const RenderArgs& a) {
     setup.lights = sc.lights;
     setup.transparency = sc.transparency;
     setup.showVolumes = a.showVolumes;
+    if (a.lightmapFilter != "bilinear" && a.lightmapFilter != "nearest")
+        usageError("--lightmap-filter: unknown filter '" + a.lightmapFilter + "' (expected bilinear or nearest)");
+    setup.lightmapNearest = a.lightmapFilter == "nearest";
+    if (setup.lightmapNearest && lightmaps.empty())
+        warn(sc.path + ": --lightmap-filter: no object has a light map; nothing to filter");
     if (a.showVolumes &&
         std::none_of(sc.lights.begin(), sc.lights.end(),
                      [](const scene::Light& l) { return l.shadow == scene::ShadowTechnique::volume; }))
@@ -487,6 +493,9 @@ Action setupRender(CLI::App& sub) {
         ->type_name("LIST");
     sub.add_option("--repeat", a->repeat, "render N frames, report the median frame time (default 1)")
         ->type_name("N");
+    sub.add_option("--lightmap-filter", a->lightmapFilter,
+                   "how light maps are read: bilinear (default) or nearest (the map's texels, unfiltered)")
+        ->type_name("FILTER");
     sub.add_flag("--show-volumes", a->showVolumes,
                  "draw the shadow volumes of lights with \"shadow\": \"volume\" as a wireframe over the image");
     sub.add_flag("--json", a->json, "print one JSON line: sizes, triangles, timings, maps, GL renderer");

@@ -223,6 +223,8 @@ scene badlm.json "$MATS" '[{"shape": "cube", "material": "metal", "lightmap": "m
 expect_error 1 "only an object with a 'diffuse' material reads a light map" "$IBL" render badlm.json new.exr
 scene otherlm.json "$MATS" '[{"shape": "cube", "material": "white", "lightmap": "maps/lightmap_2.exr"}]'
 expect_error 1 "was not baked for this object (1 charts, the object has 6" "$IBL" render otherlm.json new.exr
+expect_ok "$IBL" render maps/lit.json lm_nearest.exr --lightmap-filter nearest --quiet
+expect_error 2 "--lightmap-filter: unknown filter 'cubic'" "$IBL" render maps/lit.json new.exr --lightmap-filter cubic
 expect_error 2 "--objects" "$IBL" lightmap lit.json maps2 --objects 0
 expect_ok "$IBL" lightmap --help
 

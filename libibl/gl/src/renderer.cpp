@@ -769,6 +769,12 @@ Result<std::unique_ptr<Renderer>> Renderer::create(Context& ctx, const RenderSet
     for (const DrawItem& it : I.items)
         if (it.lightmap && !I.lightmapTextures.count(it.lightmap))
             I.lightmapTextures[it.lightmap] = detail::uploadTexture2D(*it.lightmap, false, false);
+    if (setup.lightmapNearest)
+        for (const auto& [img, tex] : I.lightmapTextures) {
+            glBindTexture(GL_TEXTURE_2D, tex);
+            glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+            glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+        }
     if (auto s = ctx.checkErrors("mesh upload"); !s) return s.error();
 
     // Lights and shadows (before the programs: their defines follow the lights).

@@ -59,6 +59,7 @@ struct RenderSetup {
     std::vector<scene::Light> lights;  // at most scene::kMaxLights
     scene::TransparencyMode transparency = scene::TransparencyMode::sorted;
     bool showVolumes = false;       // draw the shadow volumes as a wireframe (finite length) over the image
+    bool lightmapNearest = false;   // read light maps with GL_NEAREST (the unfiltered map, for figures)
 };
 
 struct Frame {
