@@ -93,7 +93,9 @@ FileFormat outputFormat(const std::string& path, const std::string& formatOption
     const std::optional<FileFormat> named = formatOfExtension(path);
     if (!formatOption.empty()) {
         const FileFormat f = parseFormatOption(formatOption);
-        const auto family = [](FileFormat x) { return x == FileFormat::exrHalf ? FileFormat::exr : x; };
+        const auto family = [](FileFormat x) {
+            return x == FileFormat::exrHalf ? FileFormat::exr : x == FileFormat::png16 ? FileFormat::png : x;
+        };
         if (named && family(*named) != family(f))
             usageError(path + ": --format " + formatOption + " contradicts the extension '" + extensionOf(path) +
                        "', which names " + enumName(kFileFormatNames, *named) + "; nothing written");

@@ -232,21 +232,25 @@ Status writeOiio(CheckedFd& fd, const std::string& format, const EncodePart& p, 
             return makeError(oneLine(why));
         };
         const bool png = format == "png";
-        OIIO::ImageSpec spec(p.view.width, p.view.height, p.fileChannels, png ? OIIO::TypeUInt8 : OIIO::TypeFloat);
+        const bool png16 = png && p.words != nullptr;  // linear data, 16 bits
+        const OIIO::TypeDesc pngType = png16 ? OIIO::TypeUInt16 : OIIO::TypeUInt8;
+        OIIO::ImageSpec spec(p.view.width, p.view.height, p.fileChannels, png ? pngType : OIIO::TypeFloat);
         for (const auto& [key, value] : p.attributes) spec.attribute(key, value);
         if (png) {
-            spec.attribute("oiio:ColorSpace", displayColorspace);
+            spec.attribute("oiio:ColorSpace", png16 ? std::string("Linear") : displayColorspace);
             if (p.fileChannels == 4) spec.attribute("oiio:UnassociatedAlpha", 1);  // store alpha as is
         }
         out->set_ioproxy(&proxy);
         if (!out->open("temporary file", spec)) return failed(out->geterror());
         const ImageView& v = p.view;
         if (png) {
-            const std::size_t rowBytes = static_cast<std::size_t>(v.width) * v.channels;
-            const int rows = chunkRows(static_cast<int>(rowBytes));
+            const std::size_t rowValues = static_cast<std::size_t>(v.width) * v.channels;
+            const int rows = chunkRows(static_cast<int>(rowValues * pngType.size()));
             for (int y = 0; y < v.height; y += rows) {
                 const int y1 = std::min(v.height, y + rows);
-                if (!out->write_scanlines(y, y1, 0, OIIO::TypeUInt8, p.bytes + rowBytes * y)) return failed(out->geterror());
+                const void* data = png16 ? static_cast<const void*>(p.words + rowValues * y)
+                                         : static_cast<const void*>(p.bytes + rowValues * y);
+                if (!out->write_scanlines(y, y1, 0, pngType, data)) return failed(out->geterror());
                 if (fd.failure()) return failed({});
             }
         } else {

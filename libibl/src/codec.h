@@ -118,6 +118,7 @@ struct EncodePart {
     ImageView view;        // float pixels (EXR, HDR)
     int fileChannels = 3;  // channels stored (HDR drops alpha)
     const std::uint8_t* bytes = nullptr;  // PNG: display-encoded values, view.channels per pixel
+    const std::uint16_t* words = nullptr; // 16-bit PNG (png16): linear values, view.channels per pixel
     std::vector<std::pair<std::string, std::string>> attributes;  // string attributes, ibl tags included
     const char* envmap = nullptr;  // EXR: "latlong" or "cube" (OpenEXR's envmap attribute)
     std::string name;              // part name (multi-part EXR)
@@ -159,17 +160,18 @@ Result<Decoded> readExr(const std::string& path, const ReadOptions& opt, const C
 Status writeExr(CheckedFd& out, const std::vector<EncodePart>& parts, bool half, int threads, WriteStats& stats);
 
 // GPU containers (gpu_codec.cpp): one cube map with its mip chain, levels[k]
-// a vstrip of face size N >> k, in `format`; `keyValues` are written as
+// a vstrip of face size N >> k, in `format`; or, when !cube, one 2D texture
+// of one level (levels[0], rows in memory order); `keyValues` are written as
 // KTX key/value data (KTXwriter and KTXorientation added; DDS has none).
 Status writeGpuContainer(CheckedFd& out, FileFormat container, PixelFormat format, const std::vector<ImageView>& levels,
-                         std::vector<std::pair<std::string, std::string>> keyValues, WriteStats& stats);
+                         std::vector<std::pair<std::string, std::string>> keyValues, WriteStats& stats, bool cube = true);
 
 // The OpenImageIO plugin's entry point returns this table.
-inline constexpr int kOiioCodecAbi = 1;
+inline constexpr int kOiioCodecAbi = 2;
 struct OiioCodec {
     int abi = kOiioCodecAbi;
     Result<Decoded> (*read)(const std::string& path, const ReadOptions& opt, const CodecHost& host);
-    // format: "png" or "hdr"; one part.
+    // format: "png" (8-bit `bytes`, or 16-bit linear `words` when set) or "hdr"; one part.
     Status (*write)(CheckedFd& out, const std::string& format, const EncodePart& part, const std::string& displayColorspace,
                     int threads);
     // Draws labels (black) into a linear RGB image; a missing font draws nothing.

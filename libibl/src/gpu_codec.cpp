@@ -19,6 +19,8 @@
 //   * DDS: "DDS " magic, DDS_HEADER with the cube-map caps (all six faces),
 //     the DX10 header (DXGI format, TEXTURE2D, TEXTURECUBE flag, one cube);
 //     data face-major: each face with its whole mip chain.
+// A 2D texture (a data table written without a layout) is the same file
+// with one face and one level: rows in memory order, the first row at t = 0.
 // Faces are in the GL / Vulkan / D3D order and orientation: slot s holds
 // our face cubeFaceOfGlSlot(s) as it is (layout.h), the mapping the GL
 // front end's cube upload is tested with.
@@ -69,17 +71,24 @@ private:
     std::vector<std::uint8_t> b_;
 };
 
-std::uint64_t faceBytes(const ImageView& level, const PixelFormatRow& row) {
-    return std::uint64_t(level.width) * level.width * row.bytesPerTexel;
+// The texture's shape: a cube map (6 faces, each level a vstrip) or one 2D image.
+struct Shape {
+    int faces = 6;
+    bool cube() const { return faces == 6; }
+    int height(const ImageView& level) const { return cube() ? level.width : level.height; }
+};
+
+std::uint64_t faceBytes(const ImageView& level, const PixelFormatRow& row, Shape shape) {
+    return std::uint64_t(level.width) * shape.height(level) * row.bytesPerTexel;
 }
 
-// Encodes GL slot `slot` of a vstrip level and writes it at `offset`.
-void writeFace(CheckedFd& out, const ImageView& level, int slot, const PixelFormatRow& row, std::uint64_t offset,
-               std::vector<std::uint8_t>& buffer, PackStats& stats) {
+// Encodes GL slot `slot` of a vstrip level (or the whole 2D image) and writes it at `offset`.
+void writeFace(CheckedFd& out, const ImageView& level, int slot, const PixelFormatRow& row, Shape shape,
+               std::uint64_t offset, std::vector<std::uint8_t>& buffer, PackStats& stats) {
     const int n = level.width;
-    buffer.resize(faceBytes(level, row));
-    packPixels(row.format, level.row(cubeFaceOfGlSlot(slot) * n), level.channels, std::size_t(n) * n, buffer.data(),
-               stats);
+    buffer.resize(faceBytes(level, row, shape));
+    const float* first = shape.cube() ? level.row(cubeFaceOfGlSlot(slot) * n) : level.row(0);
+    packPixels(row.format, first, level.channels, std::size_t(n) * shape.height(level), buffer.data(), stats);
     out.pwrite(buffer.data(), buffer.size(), offset);
 }
 
@@ -159,18 +168,18 @@ void appendKeyValues(Bytes& b, std::vector<std::pair<std::string, std::string>> 
     }
 }
 
-Status writeKtx2(CheckedFd& out, const std::vector<ImageView>& levels, const PixelFormatRow& row,
+Status writeKtx2(CheckedFd& out, const std::vector<ImageView>& levels, const PixelFormatRow& row, Shape shape,
                  const std::vector<std::pair<std::string, std::string>>& kv, PackStats& stats) {
     const std::uint32_t levelCount = static_cast<std::uint32_t>(levels.size());
     Bytes b;
     b.raw(kKtx2Identifier, sizeof kKtx2Identifier);
     b.u32(row.vkFormat);
     b.u32(row.typeSize);
-    b.u32(static_cast<std::uint32_t>(levels[0].width));  // pixelWidth
-    b.u32(static_cast<std::uint32_t>(levels[0].width));  // pixelHeight
-    b.u32(0);                                            // pixelDepth
-    b.u32(0);                                            // layerCount (not an array)
-    b.u32(6);                                            // faceCount
+    b.u32(static_cast<std::uint32_t>(levels[0].width));             // pixelWidth
+    b.u32(static_cast<std::uint32_t>(shape.height(levels[0])));     // pixelHeight
+    b.u32(0);                                                       // pixelDepth
+    b.u32(0);                                                       // layerCount (not an array)
+    b.u32(static_cast<std::uint32_t>(shape.faces));                 // faceCount
     b.u32(levelCount);
     b.u32(0);  // supercompressionScheme: none
     const std::size_t index = b.size();
@@ -195,7 +204,7 @@ Status writeKtx2(CheckedFd& out, const std::vector<ImageView>& levels, const Pix
     for (std::uint32_t k = levelCount; k-- > 0;) {
         at = (at + align - 1) / align * align;
         offsets[k] = at;
-        const std::uint64_t length = 6 * faceBytes(levels[k], row);
+        const std::uint64_t length = shape.faces * faceBytes(levels[k], row, shape);
         b.set64(levelIndex + 24 * k, at);
         b.set64(levelIndex + 24 * k + 8, length);
         b.set64(levelIndex + 24 * k + 16, length);  // uncompressedByteLength: no supercompression
@@ -204,14 +213,15 @@ Status writeKtx2(CheckedFd& out, const std::vector<ImageView>& levels, const Pix
     out.pwrite(b.data(), b.size(), 0);
     std::vector<std::uint8_t> buffer;
     for (std::uint32_t k = 0; k < levelCount; ++k)
-        for (int slot = 0; slot < 6; ++slot)
-            writeFace(out, levels[k], slot, row, offsets[k] + slot * faceBytes(levels[k], row), buffer, stats);
+        for (int slot = 0; slot < shape.faces; ++slot)
+            writeFace(out, levels[k], slot, row, shape, offsets[k] + slot * faceBytes(levels[k], row, shape), buffer,
+                      stats);
     return okStatus();
 }
 
 // ---- KTX 1 ----------------------------------------------------------------------
 
-Status writeKtx1(CheckedFd& out, const std::vector<ImageView>& levels, const PixelFormatRow& row,
+Status writeKtx1(CheckedFd& out, const std::vector<ImageView>& levels, const PixelFormatRow& row, Shape shape,
                  const std::vector<std::pair<std::string, std::string>>& kv, PackStats& stats) {
     Bytes kvd;
     appendKeyValues(kvd, kv);
@@ -224,10 +234,10 @@ Status writeKtx1(CheckedFd& out, const std::vector<ImageView>& levels, const Pix
     b.u32(row.glInternalFormat);
     b.u32(row.glFormat);  // glBaseInternalFormat
     b.u32(static_cast<std::uint32_t>(levels[0].width));
-    b.u32(static_cast<std::uint32_t>(levels[0].width));
+    b.u32(static_cast<std::uint32_t>(shape.height(levels[0])));
     b.u32(0);  // pixelDepth
     b.u32(0);  // numberOfArrayElements
-    b.u32(6);  // numberOfFaces
+    b.u32(static_cast<std::uint32_t>(shape.faces));  // numberOfFaces
     b.u32(static_cast<std::uint32_t>(levels.size()));
     b.u32(static_cast<std::uint32_t>(kvd.size()));
     b.raw(kvd.data(), kvd.size());
@@ -235,19 +245,20 @@ Status writeKtx1(CheckedFd& out, const std::vector<ImageView>& levels, const Pix
     std::uint64_t at = b.size();
     std::vector<std::uint8_t> buffer;
     for (const ImageView& level : levels) {
-        const std::uint64_t face = faceBytes(level, row);  // a multiple of 4: no cube or mip padding
+        const std::uint64_t face = faceBytes(level, row, shape);  // a multiple of 4: no cube or mip padding
         std::uint8_t imageSize[4];
         for (int k = 0; k < 4; ++k) imageSize[k] = static_cast<std::uint8_t>(face >> (8 * k));
         out.pwrite(imageSize, 4, at);
         at += 4;
-        for (int slot = 0; slot < 6; ++slot, at += face) writeFace(out, level, slot, row, at, buffer, stats);
+        for (int slot = 0; slot < shape.faces; ++slot, at += face) writeFace(out, level, slot, row, shape, at, buffer, stats);
     }
     return okStatus();
 }
 
 // ---- DDS ------------------------------------------------------------------------
 
-Status writeDds(CheckedFd& out, const std::vector<ImageView>& levels, const PixelFormatRow& row, PackStats& stats) {
+Status writeDds(CheckedFd& out, const std::vector<ImageView>& levels, const PixelFormatRow& row, Shape shape,
+                PackStats& stats) {
     constexpr std::uint32_t kCaps = 0x1, kHeight = 0x2, kWidth = 0x4, kPitch = 0x8, kPixelFormat = 0x1000,
                             kMipMapCount = 0x20000;
     constexpr std::uint32_t kFourCc = 0x4, kCapsComplex = 0x8, kCapsTexture = 0x1000, kCapsMipmap = 0x400000;
@@ -258,7 +269,7 @@ Status writeDds(CheckedFd& out, const std::vector<ImageView>& levels, const Pixe
     b.raw("DDS ", 4);
     b.u32(124);  // dwSize
     b.u32(kCaps | kHeight | kWidth | kPitch | kPixelFormat | (mips ? kMipMapCount : 0));
-    b.u32(n);                                                     // dwHeight
+    b.u32(static_cast<std::uint32_t>(shape.height(levels[0])));  // dwHeight
     b.u32(n);                                                     // dwWidth
     b.u32(n * static_cast<std::uint32_t>(row.bytesPerTexel));     // dwPitchOrLinearSize: row pitch
     b.u32(0);                                                     // dwDepth
@@ -268,24 +279,24 @@ Status writeDds(CheckedFd& out, const std::vector<ImageView>& levels, const Pixe
     b.u32(kFourCc);
     b.raw("DX10", 4);
     for (int k = 0; k < 5; ++k) b.u32(0);  // bit count and masks
-    b.u32(kCapsTexture | kCapsComplex | (mips ? kCapsMipmap : 0));
-    b.u32(kCubeAllFaces);  // dwCaps2
+    b.u32(kCapsTexture | (shape.cube() || mips ? kCapsComplex : 0) | (mips ? kCapsMipmap : 0));
+    b.u32(shape.cube() ? kCubeAllFaces : 0);  // dwCaps2
     b.u32(0);
     b.u32(0);
     b.u32(0);  // dwReserved2
     // DDS_HEADER_DXT10
     b.u32(row.dxgiFormat);
     b.u32(3);    // D3D10_RESOURCE_DIMENSION_TEXTURE2D
-    b.u32(0x4);  // DDS_RESOURCE_MISC_TEXTURECUBE
-    b.u32(1);    // arraySize: one cube
+    b.u32(shape.cube() ? 0x4 : 0);  // DDS_RESOURCE_MISC_TEXTURECUBE
+    b.u32(1);                       // arraySize: one cube or one image
     b.u32(0);    // miscFlags2: alpha mode unknown
     out.pwrite(b.data(), b.size(), 0);
     std::uint64_t at = b.size();
     std::vector<std::uint8_t> buffer;
-    for (int slot = 0; slot < 6; ++slot)
+    for (int slot = 0; slot < shape.faces; ++slot)
         for (const ImageView& level : levels) {
-            writeFace(out, level, slot, row, at, buffer, stats);
-            at += faceBytes(level, row);
+            writeFace(out, level, slot, row, shape, at, buffer, stats);
+            at += faceBytes(level, row, shape);
         }
     return okStatus();
 }
@@ -293,26 +304,28 @@ Status writeDds(CheckedFd& out, const std::vector<ImageView>& levels, const Pixe
 }  // namespace
 
 Status writeGpuContainer(CheckedFd& out, FileFormat container, PixelFormat format, const std::vector<ImageView>& levels,
-                         std::vector<std::pair<std::string, std::string>> keyValues, WriteStats& stats) {
+                         std::vector<std::pair<std::string, std::string>> keyValues, WriteStats& stats, bool cube) {
     const PixelFormatRow& row = pixelFormatRow(format);
+    const Shape shape{cube ? 6 : 1};
     PackStats pack;
     keyValues.emplace_back("KTXwriter", std::string("ibl ") + IBL_VERSION);
     Status s = okStatus();
     switch (container) {
         case FileFormat::ktx2:
             keyValues.emplace_back("KTXorientation", "rd");
-            s = writeKtx2(out, levels, row, keyValues, pack);
+            s = writeKtx2(out, levels, row, shape, keyValues, pack);
             break;
         case FileFormat::ktx:
             keyValues.emplace_back("KTXorientation", "S=r,T=d");
-            s = writeKtx1(out, levels, row, keyValues, pack);
+            s = writeKtx1(out, levels, row, shape, keyValues, pack);
             break;
-        case FileFormat::dds: s = writeDds(out, levels, row, pack); break;
+        case FileFormat::dds: s = writeDds(out, levels, row, shape, pack); break;
         case FileFormat::automatic:
         case FileFormat::exr:
         case FileFormat::exrHalf:
         case FileFormat::hdr:
-        case FileFormat::png: return makeError("not a GPU container format");
+        case FileFormat::png:
+        case FileFormat::png16: return makeError("not a GPU container format");
     }
     stats.halfOverflow += pack.overflow;
     stats.negativeClamped += pack.negative;

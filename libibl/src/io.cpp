@@ -300,7 +300,9 @@ WriteReport reportOf(const WriteStats& s) {
 
 Result<FileFormat> resolveFormat(const std::string& path, FileFormat requested) {
     const std::optional<FileFormat> named = formatOfExtension(path);
-    const auto family = [](FileFormat f) { return f == FileFormat::exrHalf ? FileFormat::exr : f; };
+    const auto family = [](FileFormat f) {
+        return f == FileFormat::exrHalf ? FileFormat::exr : f == FileFormat::png16 ? FileFormat::png : f;
+    };
     if (requested != FileFormat::automatic) {
         if (named && family(*named) != family(requested))
             return fileError(path, std::string("the format ") + enumName(kFileFormatNames, requested) +
@@ -316,7 +318,7 @@ Result<FileFormat> resolveFormat(const std::string& path, FileFormat requested) 
 }
 
 // The OpenImageIO writer of a format that is not EXR.
-const char* pluginName(FileFormat f) { return f == FileFormat::png ? "png" : "hdr"; }
+const char* pluginName(FileFormat f) { return f == FileFormat::png || f == FileFormat::png16 ? "png" : "hdr"; }
 
 bool isExr(FileFormat f) { return f == FileFormat::exr || f == FileFormat::exrHalf; }
 
@@ -572,6 +574,22 @@ std::vector<std::uint8_t> encodePng(const ImageView& v, const detail::ColorTrans
     }
     return bytes;
 }
+// png16: linear values to 16 bits, round(65535 x) of x clamped to [0, 1]
+// (NaN to 0); colour values outside [0, 1] are counted.
+std::vector<std::uint16_t> encodePng16(const ImageView& v, WriteStats& stats) {
+    std::vector<std::uint16_t> words(v.valueCount());
+    const float* in = v.row(0);
+    for (std::size_t k = 0; k < words.size(); ++k) {
+        float x = in[k];
+        const bool alpha = v.channels == 4 && k % 4 == 3;
+        if (!(x >= 0.0f && x <= 1.0f)) {
+            if (!alpha) ++stats.ldrClipped;
+            x = x > 1.0f ? 1.0f : (x >= 0.0f ? x : 0.0f);
+        }
+        words[k] = static_cast<std::uint16_t>(std::lround(x * 65535.0f));
+    }
+    return words;
+}
 // Attributes that describe a source file's encoding or our own layout tags:
 // read metadata carries them, but writing them back would override this
 // writer's choices (compression, envmap) or tag a converted probe with its
@@ -610,6 +628,9 @@ std::vector<std::pair<std::string, std::string>> attributesOf(const Part& p) {
     return out;
 }
 
+// A GPU container of one image written without a layout is a 2D texture.
+bool isTexture2d(const std::vector<Part>& parts) { return parts.size() == 1 && !parts.front().opt.layout; }
+
 // The key/value data of a GPU container: the attributes of level 0, where a
 // key whose value differs between levels is written per level as
 // "<key>[<k>]", and the container's own description of its cube.
@@ -631,6 +652,7 @@ std::vector<std::pair<std::string, std::string>> containerKeyValues(const std::v
     }
     const PixelFormatRow& row = pixelFormatRow(parts.front().opt.pixelFormat);
     out.emplace_back("ibl:pixelFormat", std::string(enumName(kPixelFormatNames, row.format)) + " (" + row.description + ")");
+    if (isTexture2d(parts)) return out;  // a data table: its own metadata describes it
     out.emplace_back("ibl:cubeFaces", "GL/Vulkan order +X -X +Y -Y +Z -Z, each face as ibl's (rows top down); "
                                       "the GL direction of ibl's direction (x, y, z) is (x, y, -z)");
     out.emplace_back("ibl:faceSize", std::to_string(parts.front().view.width));
@@ -639,12 +661,14 @@ std::vector<std::pair<std::string, std::string>> containerKeyValues(const std::v
 }
 
 // Checks the levels of a GPU container: cube maps (vstrip levels), level k
-// of face size N >> k, a pixel format the container holds.
+// of face size N >> k, a pixel format the container holds; or one image
+// without a layout, a 2D texture.
 Status checkContainer(const std::vector<Part>& parts, FileFormat fmt) {
     const PixelFormat pf = parts.front().opt.pixelFormat;
     if (fmt == FileFormat::dds && !pixelFormatRow(pf).dds)
         return makeError(std::string("DDS holds rgba16f, rgba32f or r11g11b10f, not ") + enumName(kPixelFormatNames, pf) +
                          " (use .ktx or .ktx2)");
+    if (isTexture2d(parts)) return okStatus();
     const int n0 = parts.front().view.width;
     for (std::size_t k = 0; k < parts.size(); ++k) {
         const Part& p = parts[k];
@@ -691,7 +715,9 @@ Status writePixels(TempFile& tmp, const std::vector<Part>& parts, FileFormat fmt
         std::vector<ImageView> levels;
         for (const Part& p : parts) levels.push_back(p.view);
         stats.alphaDropped = levels.front().channels == 4 && !pixelFormatRow(opt.pixelFormat).hasAlpha;
-        if (auto s = detail::writeGpuContainer(fd, fmt, opt.pixelFormat, levels, containerKeyValues(parts), stats); !s)
+        if (auto s = detail::writeGpuContainer(fd, fmt, opt.pixelFormat, levels, containerKeyValues(parts), stats,
+                                               !isTexture2d(parts));
+            !s)
             return s;
     } else if (isExr(fmt)) {
         if (auto s = detail::writeExr(fd, encoded, fmt == FileFormat::exrHalf, opt.threads, stats); !s) return s;
@@ -699,9 +725,14 @@ Status writePixels(TempFile& tmp, const std::vector<Part>& parts, FileFormat fmt
         auto codec = detail::oiioCodec();
         if (!codec) return codec.error();
         std::vector<std::uint8_t> bytes;
+        std::vector<std::uint16_t> words;
         if (fmt == FileFormat::png) {
             bytes = encodePng(parts.front().view, *encode, opt.exposure, stats);
             encoded.front().bytes = bytes.data();
+        }
+        if (fmt == FileFormat::png16) {
+            words = encodePng16(parts.front().view, stats);
+            encoded.front().words = words.data();
         }
         if (auto s = (*codec)->write(fd, pluginName(fmt), encoded.front(), opt.displayColorspace, opt.threads); !s)
             return s;
@@ -941,6 +972,19 @@ Result<WriteReport> writeProbe(const std::string& path, const Image& img, Layout
     } catch (const std::exception& e) {
         return fileError(path, std::string("cannot write (") + e.what() + ")");
     }
+}
+
+Status writeTextFile(const std::string& path, const std::string& text) {
+    if (path.empty()) return makeError(kEmptyOutputName);
+    auto target = outputTarget(path);
+    if (!target) return target.error();
+    auto tmp = TempFile::create(*target);
+    if (!tmp) return tmp.error();
+    detail::CheckedFd fd(tmp->fd());
+    fd.pwrite(text.data(), text.size(), 0);
+    if (fd.failure()) return fileError(path, std::string("cannot write (") + std::strerror(fd.failure()) + ")");
+    if (auto s = tmp->finish(fd.bytesReached()); !s) return fileError(path, s.error().message);
+    return tmp->renameTo(*target);
 }
 
 std::string mipLevelPath(const std::string& pattern, int level) {

@@ -111,7 +111,13 @@ Result<LoadedImage> readProbe(const std::string& path, std::optional<Layout> lay
 // r11g11b10f). KTX files carry the metadata as key/value data (KTXwriter,
 // KTXorientation, and each metadata key; a key whose value differs between
 // mip levels is written once per level as "<key>[<level>]"); DDS has none.
-enum class FileFormat { automatic, exr, exrHalf, hdr, png, ktx, ktx2, dds };
+// An image written without a layout (writeImage, WriteOptions::layout unset)
+// into ktx, ktx2 or dds is one 2D texture of one level instead (a data table
+// such as the DFG table: rows in memory order, first row at t = 0).
+// png16 is a 16-bit PNG of linear data (no display encoding, no exposure):
+// round(65535 x) of x clamped to [0, 1], values outside counted in
+// WriteReport::ldrClipped; for data textures, not pictures.
+enum class FileFormat { automatic, exr, exrHalf, hdr, png, png16, ktx, ktx2, dds };
 // automatic (from the file name's extension) is what no --format gives: not listed.
 inline constexpr auto kFileFormatNames = std::to_array<EnumName<FileFormat>>({
     {FileFormat::automatic, "auto", false},
@@ -120,6 +126,7 @@ inline constexpr auto kFileFormatNames = std::to_array<EnumName<FileFormat>>({
     {FileFormat::exrHalf, "exr-half"},
     {FileFormat::hdr, "hdr"},
     {FileFormat::png, "png"},
+    {FileFormat::png16, "png16"},
     {FileFormat::ktx, "ktx"},
     {FileFormat::ktx2, "ktx2"},
     {FileFormat::dds, "dds"},
@@ -189,6 +196,10 @@ Result<WriteReport> writeProbe(const std::string& path, const Image& img, Layout
 std::string mipLevelPath(const std::string& pattern, int level);
 Result<WriteReport> writeProbeMips(const std::string& path, const std::vector<Image>& levels, Layout layout,
                                    const WriteOptions& opt = {}, const std::vector<Metadata>& levelMetadata = {});
+
+// Writes `text` (a C header, a JSON file) to `path` like every output
+// above: a temporary name, every byte checked, fsync'ed, renamed into place.
+Status writeTextFile(const std::string& path, const std::string& text);
 
 // Draws text labels (heatmapImage's legend, compare.h) in black into a
 // linear RGB(A) image, with the DejaVu Sans font (fonts-dejavu-core);
