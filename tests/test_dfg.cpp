@@ -14,12 +14,22 @@
 #include <array>
 #include <climits>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <fstream>
+#include <initializer_list>
+#include <iterator>
 #include <limits>
 #include <numbers>
 #include <vector>
 
+#include <Imath/half.h>
+#include <OpenImageIO/imageio.h>
+
 #include "ibl/dfg.h"
+#include "ibl/io.h"
+#include "test_scratch.h"
 
 using namespace ibl;
 
@@ -325,4 +335,207 @@ TEST(DfgTable, SizeOutsideRangeIsRefused) {
     const Result<DfgTable> smallest = dfgTable(2);
     ASSERT_TRUE(smallest.ok());
     EXPECT_EQ(smallest->ab.size(), 8u);
+}
+
+// ---------------------------------------------------------------- engine forms (ibl dfg)
+// The files `ibl dfg` writes (dfgImage / dfgHeader through ibl::io), read
+// back by readers written here from the file specifications (OpenImageIO for
+// EXR and PNG; the KTX 1.1 and KTX 2.0 layouts by hand), compared with
+// dfgTable's floats exactly, and a few entries with the brute-force oracle.
+namespace {
+
+class DfgExport : public ibl::test::ScratchDirTest {
+protected:
+    DfgExport() : ScratchDirTest("dfg_export") {}
+    static const DfgTable& table() {
+        static const DfgTable t = dfgTable(16).value();
+        return t;
+    }
+};
+
+std::vector<unsigned char> fileBytes(const std::string& path) {
+    std::ifstream f(path, std::ios::binary);
+    return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+}
+std::uint32_t le32(const std::vector<unsigned char>& b, std::size_t at) {
+    return b.at(at) | b.at(at + 1) << 8 | b.at(at + 2) << 16 | std::uint32_t(b.at(at + 3)) << 24;
+}
+std::uint64_t le64(const std::vector<unsigned char>& b, std::size_t at) {
+    return le32(b, at) | std::uint64_t(le32(b, at + 4)) << 32;
+}
+// Header words of a file: (byte offset, expected little-endian value, name).
+struct Word {
+    std::size_t at;
+    std::uint32_t value;
+    const char* name;
+};
+void expectWords(const std::vector<unsigned char>& b, std::initializer_list<Word> words) {
+    for (const Word& w : words) EXPECT_EQ(le32(b, w.at), w.value) << w.name;
+}
+float f32(const std::vector<unsigned char>& b, std::size_t at) {
+    const std::uint32_t u = le32(b, at);
+    float f;
+    std::memcpy(&f, &u, 4);
+    return f;
+}
+
+// What texel (i, j) of the table must hold in each channel form.
+std::array<float, 2> expected(const DfgTable& t, int i, int j, bool multiscatter) {
+    const auto [a, b] = t.at(i, j);
+    return multiscatter ? std::array<float, 2>{b, a + b} : std::array<float, 2>{a, b};
+}
+
+}  // namespace
+
+TEST_F(DfgExport, ExrInBothRowOrdersHoldsTheTable) {
+    const DfgTable& t = table();
+    for (const bool filament : {false, true})
+        for (const bool ms : {false, true}) {
+            const std::string out = path(std::string("dfg") + (filament ? "_f" : "_g") + (ms ? "_ms" : "") + ".exr");
+            const Image img = dfgImage(t, ms ? DfgChannels::multiscatter : DfgChannels::scaleBias,
+                                       filament ? DfgRowOrder::filament : DfgRowOrder::gltf);
+            ASSERT_TRUE(writeImage(out, img));
+            auto in = OIIO::ImageInput::open(out);
+            ASSERT_TRUE(in) << out;
+            const OIIO::ImageSpec spec = in->spec();
+            ASSERT_EQ(spec.width, t.size);
+            ASSERT_EQ(spec.height, t.size);
+            ASSERT_EQ(spec.nchannels, 3);
+            std::vector<float> px(std::size_t(t.size) * t.size * 3);
+            ASSERT_TRUE(in->read_image(0, 0, 0, 3, OIIO::TypeFloat, px.data()));
+            for (int y = 0; y < t.size; ++y)
+                for (int i = 0; i < t.size; ++i) {
+                    const int j = filament ? t.size - 1 - y : y;  // the file's top row is p near 1 for Filament
+                    const auto e = expected(t, i, j, ms);
+                    const float* p = px.data() + 3 * (std::size_t(y) * t.size + i);
+                    ASSERT_EQ(p[0], e[0]) << out << " texel " << i << ", row " << y;
+                    ASSERT_EQ(p[1], e[1]) << out << " texel " << i << ", row " << y;
+                    ASSERT_EQ(p[2], 0.0f);
+                }
+        }
+}
+
+// Entries of the written file against the brute-force integral over l
+// (oracle above; same tolerance as AgreesWithBruteForceOverL plus float
+// rounding, 6e-8): the file's axes are the ones stated.
+TEST_F(DfgExport, WrittenEntriesMatchAnIndependentQuadrature) {
+    const DfgTable& t = table();
+    const std::string out = path("dfg.exr");
+    ASSERT_TRUE(writeImage(out, dfgImage(t, DfgChannels::scaleBias, DfgRowOrder::gltf)));
+    auto in = OIIO::ImageInput::open(out);
+    ASSERT_TRUE(in);
+    std::vector<float> px(std::size_t(t.size) * t.size * 3);
+    ASSERT_TRUE(in->read_image(0, 0, 0, 3, OIIO::TypeFloat, px.data()));
+    for (const auto [i, j] : {std::pair{0, 15}, {8, 8}, {15, 3}, {3, 12}, {15, 15}}) {
+        const double nv = (i + 0.5) / t.size, p = (j + 0.5) / t.size;
+        const auto m1 = bruteForce(nv, p, 512), m2 = bruteForce(nv, p, 1024);
+        for (int k = 0; k < 2; ++k) {
+            const double oracle = (4.0 * m2[k] - m1[k]) / 3.0;
+            EXPECT_NEAR(px[3 * (std::size_t(j) * t.size + i) + k], oracle, 1e-6 + 6e-8)
+                << (k ? "B" : "A") << " at column " << i << " (NoV " << nv << "), row " << j << " (p " << p << ")";
+        }
+    }
+}
+
+TEST_F(DfgExport, Png16HoldsTheTableIn16BitLinearSteps) {
+    const DfgTable& t = table();
+    const std::string out = path("dfg.png");
+    WriteOptions opt;
+    opt.format = FileFormat::png16;
+    auto r = writeImage(out, dfgImage(t, DfgChannels::scaleBias, DfgRowOrder::gltf), opt);
+    ASSERT_TRUE(r) << r.error().message;
+    EXPECT_EQ(r->ldrClipped, 0u);
+    auto in = OIIO::ImageInput::open(out);
+    ASSERT_TRUE(in);
+    ASSERT_EQ(in->spec().format, OIIO::TypeUInt16);
+    std::vector<std::uint16_t> px(std::size_t(t.size) * t.size * 3);
+    ASSERT_TRUE(in->read_image(0, 0, 0, 3, OIIO::TypeUInt16, px.data()));
+    for (int j = 0; j < t.size; ++j)
+        for (int i = 0; i < t.size; ++i)
+            for (int k = 0; k < 2; ++k)
+                ASSERT_EQ(px[3 * (std::size_t(j) * t.size + i) + k], std::lround(65535.0 * t.at(i, j)[k]))
+                    << "texel " << i << ", " << j;
+}
+
+// KTX 2.0 (Khronos spec, section 3): a 2D texture, faceCount 1, one level;
+// the level index at byte 80 points at the RGBA32F texels, row 0 first.
+TEST_F(DfgExport, Ktx2IsA2dTextureInGlOrder) {
+    const DfgTable& t = table();
+    const std::string out = path("dfg.ktx2");
+    WriteOptions opt;
+    opt.pixelFormat = PixelFormat::rgba32f;
+    ASSERT_TRUE(writeImage(out, dfgImage(t, DfgChannels::multiscatter, DfgRowOrder::gltf), opt));
+    const auto b = fileBytes(out);
+    ASSERT_GT(b.size(), 104u);
+    const std::uint32_t n = t.size;
+    expectWords(b, {{12, 109, "vkFormat R32G32B32A32_SFLOAT"}, {20, n, "pixelWidth"}, {24, n, "pixelHeight"},
+                    {36, 1, "faceCount"}, {40, 1, "levelCount"}});
+    const std::uint64_t offset = le64(b, 80), length = le64(b, 88);
+    ASSERT_EQ(length, std::uint64_t(t.size) * t.size * 16);
+    ASSERT_LE(offset + length, b.size());
+    for (int j = 0; j < t.size; ++j)
+        for (int i = 0; i < t.size; ++i) {
+            const std::size_t at = offset + 16 * (std::size_t(j) * t.size + i);
+            const auto e = expected(t, i, j, true);
+            ASSERT_EQ(f32(b, at), e[0]);
+            ASSERT_EQ(f32(b, at + 4), e[1]);
+            ASSERT_EQ(f32(b, at + 8), 0.0f);
+            ASSERT_EQ(f32(b, at + 12), 1.0f);
+        }
+}
+
+// KTX 1.1: 64-byte header, key/value data, then imageSize and the RGBA16F
+// texels (numberOfFaces 1: imageSize is the whole level).
+TEST_F(DfgExport, Ktx1IsA2dTextureOfHalves) {
+    const DfgTable& t = table();
+    const std::string out = path("dfg.ktx");
+    ASSERT_TRUE(writeImage(out, dfgImage(t, DfgChannels::scaleBias, DfgRowOrder::gltf)));
+    const auto b = fileBytes(out);
+    ASSERT_GT(b.size(), 68u);
+    const std::uint32_t n = t.size;
+    expectWords(b, {{28, 0x881A, "glInternalFormat GL_RGBA16F"}, {36, n, "pixelWidth"}, {40, n, "pixelHeight"},
+                    {52, 1, "numberOfFaces"}, {56, 1, "numberOfMipmapLevels"}});
+    const std::size_t data = 64 + le32(b, 60);
+    ASSERT_EQ(le32(b, data), std::uint32_t(t.size) * t.size * 8);
+    ASSERT_LE(data + 4 + std::size_t(t.size) * t.size * 8, b.size());
+    for (int j = 0; j < t.size; ++j)
+        for (int i = 0; i < t.size; ++i)
+            for (int k = 0; k < 2; ++k) {
+                const std::size_t at = data + 4 + 8 * (std::size_t(j) * t.size + i) + 2 * k;
+                const std::uint16_t bits = static_cast<std::uint16_t>(b[at] | b[at + 1] << 8);
+                ASSERT_EQ(bits, Imath::half(t.at(i, j)[k]).bits()) << "texel " << i << ", " << j;
+            }
+}
+
+// The header compiles with the system's C++ compiler and its floats are the
+// table's, bit for bit (printed as hexadecimal floats).
+TEST_F(DfgExport, HeaderCompilesAndHoldsTheTable) {
+    const DfgTable& t = table();
+    for (const bool ms : {false, true}) {
+        const std::string header = path(ms ? "dfg_ms.h" : "dfg.h");
+        ASSERT_TRUE(writeTextFile(header, dfgHeader(t, ms ? DfgChannels::multiscatter : DfgChannels::scaleBias,
+                                                    "the test")));
+        const std::string main = path("main.cpp"), exe = path("print_dfg"), printed = path("printed.txt");
+        {
+            std::ofstream f(main);
+            f << "#include <cstdio>\n#include \"" << header << "\"\n"
+              << "int main() { std::printf(\"%d\\n\", kIblDfgSize);\n"
+              << "  for (int k = 0; k < kIblDfgSize * kIblDfgSize * 2; ++k) std::printf(\"%a\\n\", kIblDfg[k]);\n"
+              << "  return sizeof kIblDfg == sizeof(float) * 2 * kIblDfgSize * kIblDfgSize ? 0 : 1; }\n";
+        }
+        const std::string cmd = "c++ -std=c++17 -Wall -Werror -o '" + exe + "' '" + main + "' && '" + exe + "' > '" +
+                                printed + "'";
+        ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+        std::ifstream in(printed);
+        int size = 0;
+        in >> size;
+        ASSERT_EQ(size, t.size);
+        for (int j = 0; j < t.size; ++j)
+            for (int i = 0; i < t.size; ++i)
+                for (int k = 0; k < 2; ++k) {
+                    std::string word;
+                    ASSERT_TRUE(in >> word);
+                    ASSERT_EQ(std::strtof(word.c_str(), nullptr), expected(t, i, j, ms)[k]) << "texel " << i << ", " << j;
+                }
+    }
 }

@@ -188,6 +188,7 @@ Action setupConvert(CLI::App& sub);
 Action setupInfo(CLI::App& sub);
 Action setupSynth(CLI::App& sub);
 Action setupSh(CLI::App& sub);
+Action setupDfg(CLI::App& sub);
 Action setupFilter(CLI::App& sub);
 Action setupIntegrate(CLI::App& sub);
 Action setupBench(CLI::App& sub);

@@ -25,6 +25,7 @@ const Subcommand kSubcommands[] = {
     {"info", "describe a probe: layout, statistics, bad pixels, brightest region", setupInfo},
     {"synth", "synthesize an analytic probe (constant, linear, cap, sunsky, checker, sh, axes, chrome)", setupSynth},
     {"sh", "spherical harmonics of a probe (JSON, three.js, shader forms)", setupSh},
+    {"dfg", "the split-sum DFG table of GGX as an image, KTX or C/C++ header (glTF, Filament layouts)", setupDfg},
     {"filter", "prefilter a probe: Phong, spherical Gaussian, GGX or irradiance", setupFilter},
     {"integrate", "outgoing radiance Lo(n, v) from the probe: reference, Monte Carlo, SH, split-sum", setupIntegrate},
     {"compare", "error metrics of an image or probe against a reference: RMSE, relMSE, PSNR, SSIM, FLIP", setupCompare},

@@ -25,8 +25,11 @@
 #include <cstddef>
 #include <vector>
 
+#include <string>
+
 #include "ibl/error.h"
 #include "ibl/exec.h"
+#include "ibl/image.h"
 
 namespace ibl {
 
@@ -62,5 +65,37 @@ struct DfgTable {
 // rows in parallel through exec (threads, progress); every texel is computed
 // alone, so the bytes do not depend on the thread count.
 Result<DfgTable> dfgTable(int size, const ExecOptions& exec = {});
+
+// ---------------------------------------------------------------- engine forms (ibl dfg)
+// The two channels a shader reads, ab = texture(dfg, vec2(NoV, p)).rg:
+//   scaleBias     R = A, G = B: F0 A + B = F0 * ab.r + ab.g (Karis 2013; the
+//                 glTF Sample Viewer's lut_ggx.png, `specularColor * brdf.x +
+//                 brdf.y`; Filament's cmgen --ibl-dfg, DFV).
+//   multiscatter  R = B, G = A + B (Filament's cmgen --ibl-dfg-multiscatter,
+//                 DFV_Multiscatter): F0 A + B = mix(ab.r, ab.g, F0) and the
+//                 single-scattering albedo E_ss = ab.g, the 1 / E_ss energy
+//                 compensation of Filament's shading (docs/dfg.md).
+enum class DfgChannels { scaleBias, multiscatter };
+// Row order of an image file of the table (the axes are always NoV on x,
+// left to right, and p on y):
+//   gltf      the first (top) row is p = 0.5 / size, as DfgTable: the glTF
+//             IBL Sampler's lut_ggx.png (rendered with row 0 at v = 0), what a
+//             loader that uploads the first row at t = 0 (GL, Vulkan, WebGL
+//             without UNPACK_FLIP_Y) samples at vec2(NoV, p).
+//   filament  the rows flipped, the top row is p = 1 - 0.5 / size: the image
+//             cmgen --ibl-dfg=out.exr|png writes (its row y holds
+//             p = (size - y + 0.5) / size, clamped to 1: its centres sit one
+//             texel above these). cmgen's .h/.inc output is in GL order, i.e.
+//             gltf's rows, and so are dfgHeader's.
+enum class DfgRowOrder { gltf, filament };
+// The table as an RGB image of size x size: R, G as `channels`, B = 0.
+Image dfgImage(const DfgTable& t, DfgChannels channels, DfgRowOrder order);
+// A C/C++ header holding the table in GL order: `static const int
+// kIblDfgSize` and `static const float kIblDfg[size * size * 2]`, texel (i, j)
+// at [2 (j size + i)], with a comment stating the layout, the axes, the
+// formula and the size; `generatedBy` (a command line) goes in the first
+// comment line. Values are printed with 9 significant digits and an f
+// suffix, so the compiled floats equal t.ab's (or A + B rounded to float).
+std::string dfgHeader(const DfgTable& t, DfgChannels channels, const std::string& generatedBy);
 
 }  // namespace ibl
