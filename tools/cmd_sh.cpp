@@ -1,5 +1,5 @@
 // `ibl sh IN --order L [--from LAYOUT] [--window W[:WIDTH]] [--irradiance]
-//  [--json] [--format ours|threejs|shader] [--threejs-frame world|equirect]`:
+//  [--json] [--format ours|threejs|three|shader|filament|unity] [--threejs-frame world|equirect]`:
 // spherical-harmonic coefficients of a probe (library: ibl/sh.h).
 //
 // Registration (the subcommand table of main.cpp): declare
@@ -19,6 +19,7 @@
 #include "cli_common.h"
 #include "cli_probe.h"
 #include "ibl/sh.h"
+#include "ibl/sh_engines.h"
 
 namespace ibl::cli {
 
@@ -70,11 +71,17 @@ void printTable(const ShRgb& c, int count, const char* what) {
 int runSh(const ShArgs& a) {
     if (a.order < 0 || a.order > kShMaxOrder)
         usageError("--order: " + std::to_string(a.order) + " is outside [0, " + std::to_string(kShMaxOrder) + "]");
-    if (a.format != "ours" && a.format != "threejs" && a.format != "shader")
-        usageError("--format: unknown form '" + a.format + "' (expected ours, threejs or shader)");
+    const std::string format = a.format == "three" ? "threejs" : a.format;  // three: the engine's name
+    if (format != "ours" && format != "threejs" && format != "shader" && format != "filament" && format != "unity")
+        usageError("--format: unknown form '" + a.format + "' (expected ours, threejs (or three), shader, filament or unity)");
+    if ((format == "filament" || format == "unity") && a.irradiance)
+        usageError("--irradiance with --format " + format + ": the " + format +
+                   " form is the irradiance divided by pi already; leave --irradiance out");
+    if (a.frame != "world" && format != "threejs")
+        usageError("--threejs-frame applies to --format threejs only");
     if (a.frame != "world" && a.frame != "equirect")
         usageError("--threejs-frame: '" + a.frame + "' (expected world or equirect)");
-    if (a.format == "threejs" && a.irradiance)
+    if (format == "threejs" && a.irradiance)
         usageError("--irradiance with --format threejs: three.js applies the Lambert factors itself "
                    "(getIrradianceAt); export radiance");
     const ShWindow requested = parseWindowOption(a.window);
@@ -92,16 +99,37 @@ int runSh(const ShArgs& a) {
     ShWindowChoice choice = shResolveWindow(p.coefficients, a.order, requested);
     if (requested.kind != ShWindowKind::none) reportWindow(choice, a.quiet);
     const ShRgb radiance = shApplyWindow(p.coefficients, a.order, choice.window);
-    if (a.format != "ours" && a.order > 2 && !a.quiet)
+    if (format != "ours" && a.order > 2 && !a.quiet)
         warn("--format " + a.format + " holds bands 0-2 only; bands 3-" + std::to_string(a.order) + " are dropped");
-    if (a.format == "ours") {
+    if (format == "filament") {
+        if (a.json) {
+            std::printf("%s\n", shToFilamentJson(radiance, a.order).c_str());
+        } else {
+            std::array<Rgb, 9> f = shToFilament(radiance, a.order);
+            printTable(ShRgb(f.begin(), f.end()), 9,
+                       "Filament (cmgen --sh-shader): E(n)/pi = f0 + f1 y + f2 z + f3 x + f4 yx + f5 yz + "
+                       "f6 (3z^2 - 1) + f7 zx + f8 (x^2 - y^2)");
+        }
+    } else if (format == "unity") {
+        if (a.json) {
+            std::printf("%s\n", shToUnityJson(radiance, a.order).c_str());
+        } else {
+            const UnitySh u = shToUnity(radiance, a.order);
+            std::printf("Unity shader constants (ShadeSH9 = E/pi; Unity axes: d = (-x, y, z) of ours)\n");
+            const std::pair<const char*, const std::array<double, 4>*> rows[] = {
+                {"unity_SHAr", &u.SHAr}, {"unity_SHAg", &u.SHAg}, {"unity_SHAb", &u.SHAb}, {"unity_SHBr", &u.SHBr},
+                {"unity_SHBg", &u.SHBg}, {"unity_SHBb", &u.SHBb}, {"unity_SHC", &u.SHC}};
+            for (const auto& [name, v] : rows)
+                std::printf("  %-10s %16.9g %16.9g %16.9g %16.9g\n", name, (*v)[0], (*v)[1], (*v)[2], (*v)[3]);
+        }
+    } else if (format == "ours") {
         const ShRgb out = a.irradiance ? shIrradiance(radiance, a.order) : radiance;
         if (a.json)
             std::printf("%s\n", shToJson(out, a.order).c_str());
         else
             printTable(out, shCount(a.order), a.irradiance ? "irradiance coefficients (A_l L_lm), basis real-orthonormal-yup-v1"
                                                            : "radiance coefficients L_lm, basis real-orthonormal-yup-v1");
-    } else if (a.format == "threejs") {
+    } else if (format == "threejs") {
         const ThreeJsFrame frame = a.frame == "world" ? ThreeJsFrame::world : ThreeJsFrame::equirect;
         if (a.json) {
             std::printf("%s\n", shToThreeJsJson(radiance, a.order, frame).c_str());
@@ -135,7 +163,9 @@ Action setupSh(CLI::App& sub) {
         ->type_name("W");
     sub.add_flag("--irradiance", a->irradiance, "output Lambertian irradiance (bands times A_l) instead of radiance");
     sub.add_flag("--json", a->json, "print JSON (CONVENTIONS form for --format ours)");
-    sub.add_option("--format", a->format, "ours (default), threejs (LightProbe / SphericalHarmonics3) or shader")
+    sub.add_option("--format", a->format,
+                   "ours (default), threejs or three (LightProbe / SphericalHarmonics3), shader, filament (cmgen "
+                   "--sh-shader: E/pi, Filament's constants) or unity (unity_SHAr..unity_SHC, Unity's left-handed axes)")
         ->type_name("FORM");
     sub.add_option("--threejs-frame", a->frame,
                    "world (default: three.js world axes are ours, both right-handed +Y up) or equirect (the frame three.js gives this image loaded as an equirectangular texture: Ry(90 deg))")

@@ -22,6 +22,7 @@
 // the sign convention of the CONVENTIONS table. Then
 //   Y_l0 = N_l^0,  Y_lm = sqrt(2) N_l^m C_m,  Y_l-m = sqrt(2) N_l^m S_m.
 #include "ibl/sh.h"
+#include "ibl/sh_engines.h"
 
 #include <algorithm>
 #include <cassert>
@@ -565,6 +566,69 @@ std::string shToShaderJson(const ShRgb& c, int order, bool irradiance, int inden
     j["evaluates"] = kShaderFormula;
     j["coefficients"] = rgbArray(s.data(), 9);
     j["glsl"] = kShaderGlsl;
+    return j.dump(indent);
+}
+
+}  // namespace ibl
+
+// ---------------------------------------------------------------- engine forms (sh_engines.h)
+
+namespace ibl {
+
+// From the shader form s (f = s0 + ... + s6 z^2 + ...): Filament keeps the
+// (3 z^2 - 1) polynomial, so f6 = s6 / 3 and f0 = s0 + s6 / 3; all over pi.
+std::array<Rgb, 9> shToFilament(const ShRgb& c, int order) {
+    std::array<Rgb, 9> f = shToShader(c, order, true);
+    for (int ch = 0; ch < 3; ++ch) {
+        f[6][ch] /= 3.0;
+        f[0][ch] += f[6][ch];
+        for (Rgb& v : f) v[ch] /= kPi;
+    }
+    return f;
+}
+
+std::string shToFilamentJson(const ShRgb& c, int order, int indent) {
+    const std::array<Rgb, 9> f = shToFilament(c, order);
+    ordered_json j;
+    j["format"] = "filament-sh-shader";
+    j["quantity"] = "irradiance / pi (cmgen --sh-shader; IndirectLight::Builder::irradiance(3, sh))";
+    j["evaluates"] = "E(n)/pi = f0 + f1*n.y + f2*n.z + f3*n.x + f4*n.y*n.x + f5*n.y*n.z + f6*(3*n.z*n.z - 1) "
+                     "+ f7*n.z*n.x + f8*(n.x*n.x - n.y*n.y), n a unit Filament world normal (right-handed, +Y up, "
+                     "the axes of ibl)";
+    j["coefficients"] = rgbArray(f.data(), 9);
+    return j.dump(indent);
+}
+
+glm::dmat3 unityFromOurs() { return glm::dmat3(-1, 0, 0, 0, 1, 0, 0, 0, 1); }
+
+UnitySh shToUnity(const ShRgb& c, int order) {
+    ShRgb nine(9, Rgb{0, 0, 0});
+    for (int k = 0; k < std::min(9, shCount(order)); ++k) nine[k] = c[k];
+    // Coefficients of L(M d) over Unity directions d (M is its own inverse).
+    const std::array<Rgb, 9> s = shToShader(shRotate(nine, 2, unityFromOurs()), 2, true);
+    UnitySh u{};
+    std::array<double, 4>* a[3] = {&u.SHAr, &u.SHAg, &u.SHAb};
+    std::array<double, 4>* b[3] = {&u.SHBr, &u.SHBg, &u.SHBb};
+    for (int ch = 0; ch < 3; ++ch) {
+        *a[ch] = {s[3][ch] / kPi, s[1][ch] / kPi, s[2][ch] / kPi, s[0][ch] / kPi};  // x, y, z, 1
+        *b[ch] = {s[4][ch] / kPi, s[5][ch] / kPi, s[6][ch] / kPi, s[7][ch] / kPi};  // xy, yz, zz, zx
+        u.SHC[ch] = s[8][ch] / kPi;                                                 // x^2 - y^2
+    }
+    u.SHC[3] = 1.0;
+    return u;
+}
+
+std::string shToUnityJson(const ShRgb& c, int order, int indent) {
+    const UnitySh u = shToUnity(c, order);
+    ordered_json j;
+    j["format"] = "unity-sh-constants";
+    j["evaluates"] = "ShadeSH9(d).r = dot(unity_SHAr, float4(d, 1)) + dot(unity_SHBr, d.xyzz * d.yzzx) + "
+                     "unity_SHC.r * (d.x*d.x - d.y*d.y) = E/pi (g, b alike)";
+    j["axes"] = "Unity world (left-handed, +Y up, +Z forward, +X right): d = (-x, y, z) of ibl's direction (x, y, z)";
+    const std::pair<const char*, const std::array<double, 4>*> rows[] = {
+        {"unity_SHAr", &u.SHAr}, {"unity_SHAg", &u.SHAg}, {"unity_SHAb", &u.SHAb}, {"unity_SHBr", &u.SHBr},
+        {"unity_SHBg", &u.SHBg}, {"unity_SHBb", &u.SHBb}, {"unity_SHC", &u.SHC}};
+    for (const auto& [name, v] : rows) j[name] = {(*v)[0], (*v)[1], (*v)[2], (*v)[3]};
     return j.dump(indent);
 }
 

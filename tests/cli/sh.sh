@@ -32,8 +32,31 @@ expect_ok "$IBL" sh c.exr --format shader --json
 ok "shader form"
 expect_ok "$IBL" sh --help
 
+step "engine forms of the constant 0.5 probe: E / pi = 0.5 in the constant term"
+# E = pi L for a constant L: Filament's f0 and Unity's SHA.w are E / pi = 0.5
+# (to the projection's 1e-4 on the non-constant bands, which feed f0 only
+# through f6's -1 for Filament: 0.5 exactly up to that).
+expect_ok "$IBL" sh c.exr --format filament --json
+f0=$(grep -o '"coefficients":\[\[[-+0-9.eE]*' "$LOG/stdout" | sed 's/.*\[\[//')
+near "$f0" 0.5 1e-3 || die "Filament f0 = $f0"
+ok "Filament f0 = $f0"
+expect_ok "$IBL" sh c.exr --format unity --json
+shaw=$(json_array "$LOG/stdout" unity_SHAr | awk '{ print $4 }')
+near "$shaw" 0.5 1e-3 || die "unity_SHAr.w = $shaw"
+near "$(json_array "$LOG/stdout" unity_SHC | awk '{ print $4 }')" 1 0 || die "unity_SHC.w is not 1"
+ok "unity_SHAr.w = $shaw, unity_SHC.w = 1"
+expect_ok "$IBL" sh c.exr --format three --json
+grep -q '"sh"' "$LOG/stdout" || die "--format three is not the three.js export"
+ok "--format three is the three.js export"
+expect_ok "$IBL" sh c.exr --format unity
+grep -q "unity_SHBb" "$LOG/stdout" || die "the Unity table has no unity_SHBb row"
+ok "Unity table"
+
 step "usage errors"
 expect_error 2 "window" "$IBL" sh c.exr --window bogus
 expect_error 2 "order" "$IBL" sh c.exr --order 99
+expect_error 2 "irradiance" "$IBL" sh c.exr --format unity --irradiance
+expect_error 2 "irradiance" "$IBL" sh c.exr --format filament --irradiance
+expect_error 2 "unknown form" "$IBL" sh c.exr --format gltf
 expect_error 1 "missing.exr" "$IBL" sh missing.exr
 finish
