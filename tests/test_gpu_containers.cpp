@@ -132,6 +132,18 @@ std::string ktx2DumpCommand(const std::string& file, const std::string& outDir) 
     return "node " IBL_TESTS_DIR "/ktx2_dump.mjs '" + ktxParseModule() + "' '" + file + "' '" + outDir + "'";
 }
 
+// Runs a ktx2DumpCommand and returns what it printed (its JSON), nullopt
+// when it failed.
+std::optional<std::string> runKtx2Dump(const std::string& cmd) {
+    FILE* pipe = ::popen(cmd.c_str(), "r");
+    if (!pipe) return std::nullopt;
+    std::string text;
+    char buf[4096];
+    for (std::size_t got; (got = std::fread(buf, 1, sizeof buf, pipe)) > 0;) text.append(buf, got);
+    if (::pclose(pipe) != 0) return std::nullopt;
+    return text;
+}
+
 // One policy for a missing reader: the test is skipped, naming what is
 // missing (`if (auto why = missingKtxParse()) GTEST_SKIP() << *why;`).
 std::optional<std::string> missingKtxParse() {
@@ -148,13 +160,9 @@ TEST_F(GpuContainers, Ktx2ReadBackByKtxParse) {
         const std::vector<Image> chain = write(name + ".ktx2", fc.format);
         const std::string outDir = path(name + "_levels");
         const std::string cmd = ktx2DumpCommand(path(name + ".ktx2"), outDir);
-        FILE* pipe = ::popen(cmd.c_str(), "r");
-        ASSERT_NE(pipe, nullptr);
-        std::string text;
-        char buf[4096];
-        for (std::size_t got; (got = std::fread(buf, 1, sizeof buf, pipe)) > 0;) text.append(buf, got);
-        ASSERT_EQ(::pclose(pipe), 0) << cmd << "\n" << text;
-        const nlohmann::json j = nlohmann::json::parse(text);
+        const std::optional<std::string> text = runKtx2Dump(cmd);
+        ASSERT_TRUE(text) << cmd;
+        const nlohmann::json j = nlohmann::json::parse(*text);
         EXPECT_EQ(j["vkFormat"], fc.vkFormat);
         EXPECT_EQ(j["typeSize"], fc.typeSize);
         EXPECT_EQ(j["pixelWidth"], 8);
@@ -283,6 +291,35 @@ int glCubeLookup(const dvec3& d, double& s, double& t) {
     s = (sc / ma + 1) / 2;
     t = (tc / ma + 1) / 2;
     return slot;
+}
+
+// An image written without a layout is one 2D texture (the DFG table of
+// `ibl dfg`): ktx-parse reads faceCount 1, the image's own height and one
+// level holding the texels row by row, first row first, alpha 1.
+TEST_F(GpuContainers, Ktx2TextureWithoutLayoutReadBackByKtxParse) {
+    if (auto why = missingKtxParse()) GTEST_SKIP() << *why;
+    Image img(5, 3, 3);
+    for (std::size_t k = 0; k < img.pixels.size(); ++k) img.pixels[k] = 0.25f * static_cast<float>(k);
+    WriteOptions opt;
+    opt.pixelFormat = PixelFormat::rgba32f;
+    ASSERT_TRUE(writeImage(path("table.ktx2"), img, opt));
+    const std::string outDir = path("table_levels");
+    const std::string cmd = ktx2DumpCommand(path("table.ktx2"), outDir);
+    const std::optional<std::string> text = runKtx2Dump(cmd);
+    ASSERT_TRUE(text) << cmd;
+    const nlohmann::json j = nlohmann::json::parse(*text);
+    EXPECT_EQ(j["pixelWidth"], 5);
+    EXPECT_EQ(j["pixelHeight"], 3);
+    EXPECT_EQ(j["faceCount"], 1);
+    EXPECT_EQ(j["levelCount"], 1);
+    const std::vector<std::uint8_t> level = fileBytes(outDir + "/level0.bin");
+    ASSERT_EQ(level.size(), std::size_t(5 * 3 * 16));
+    for (int p = 0; p < 15; ++p)
+        for (int c = 0; c < 4; ++c) {
+            float v;
+            std::memcpy(&v, level.data() + 16 * p + 4 * c, 4);
+            ASSERT_EQ(v, c < 3 ? img.pixels[3 * p + c] : 1.0f) << "texel " << p << " channel " << c;
+        }
 }
 
 TEST_F(GpuContainers, Ktx2SampledTheGlWayGivesOurTexel) {
