@@ -428,3 +428,54 @@ TEST(ConvertExact, WritesEveryTexelWithAnyThreadCount) {
         EXPECT_TRUE(bitEqual(dst, want)) << threads << " threads";
     }
 }
+
+// ---------------------------------------------------------------- output conventions
+
+// toConvention (writing for a tool) then reading back as --convention does
+// (applyCubeFaceOrder, then worldFromFile) gives the probe back bit for
+// bit, for every preset, on latlongs and every cube arrangement, float and
+// half values: both steps are texel copies at one size. Where the preset
+// is not ours the file differs from the probe (the write is not a no-op).
+// The geometry of the written files is checked against each tool's own
+// formula in test_orient.cpp (Orient.ToConvention*).
+TEST(ConvertExact, ToConventionRoundTripsEveryPreset) {
+    const std::pair<Layout, long long> cases[] = {{Layout::latlong, kW}, {Layout::vstrip, kN}, {Layout::hstrip, kN},
+                                                  {Layout::hcross, kN},  {Layout::vcross, kN}, {Layout::faces, kN}};
+    ASSERT_GE(conventions().size(), 10u);
+    for (const Convention& c : conventions())
+        for (auto [layout, n] : cases)
+            for (Values v : {Values::floats, Values::halves}) {
+                SCOPED_TRACE(c.name + " " + layoutName(layout) + (v == Values::halves ? " (half values)" : " (floats)"));
+                const Image src = randomImage(layout, n, 7, v);
+                bool exact = false;
+                Result<Image> file = toConvention(src, layout, c, {}, &exact);
+                if (c.cubeOnly && !isCubeLayout(layout)) {
+                    EXPECT_FALSE(file.ok());
+                    continue;
+                }
+                ASSERT_TRUE(file.ok()) << file.error().message;
+                EXPECT_TRUE(exact);
+                // the probe as our reader keeps it: data texels, alpha 1 on crosses, empty cells 0
+                const Image want = convertWith(src, layout, layout, n, dmat3(1.0));
+                if (!isIdentityConvention(c)) {
+                    EXPECT_FALSE(bitEqual(*file, want));
+                }
+                Image read = *file;
+                applyCubeFaceOrder(read, layout, c, FaceOrder::fileToOurs);
+                EXPECT_TRUE(isExactCopy(layout, read.width, read.height, layout, read.width, read.height, c.worldFromFile));
+                const Image back = convertWith(read, layout, layout, n, c.worldFromFile);
+                EXPECT_TRUE(bitEqual(back, want));
+                EXPECT_EQ(halfBits(back), halfBits(want));
+            }
+}
+
+// A latlong whose width is not a multiple of 4 cannot take a quarter yaw
+// (gltf, blender, unity) as a copy: toConvention says it resampled.
+TEST(ConvertExact, ToConventionSaysWhenItResamples) {
+    const Image src = randomImage(Layout::latlong, 30, 3, Values::floats);  // 30 x 15
+    bool exact = true;
+    ASSERT_TRUE(toConvention(src, Layout::latlong, findConvention("gltf").value(), {}, &exact).ok());
+    EXPECT_FALSE(exact);
+    ASSERT_TRUE(toConvention(src, Layout::latlong, findConvention("unreal").value(), {}, &exact).ok());
+    EXPECT_TRUE(exact);  // a half turn: 15 columns
+}

@@ -9,6 +9,7 @@
 // the tool's cube face table, after applyCubeFaceOrder.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <numbers>
@@ -16,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "ibl/convert.h"
 #include "ibl/layout.h"
 #include "ibl/orient.h"
 
@@ -447,4 +449,182 @@ TEST(Orient, OrientFacePointTable) {
     EXPECT_EQ(orientFacePoint(FaceOrient::antitranspose, p), dvec2(0.75, -0.25));
     // clockwise as displayed (b down): the top-left corner goes to the top-right
     EXPECT_EQ(orientFacePoint(FaceOrient::rotate90cw, {-1, -1}), dvec2(1, -1));
+}
+
+// ---------------------------------------------------------------------------
+// Output conventions (toConvention, `--to-convention`): a file written for a
+// tool, read with that tool's own formula, shows our environment. The probe
+// stores at each texel its own direction (from CONVENTIONS.md's formulas,
+// written here); in the written file, the texel the tool's formula picks
+// for a tool direction t must hold toOurs(t).
+namespace {
+
+// CONVENTIONS.md "cube": axis, right, down of our faces.
+dvec3 oursCubeFace(int f, double a, double b) {
+    static const dvec3 axis[6] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+    static const dvec3 right[6] = {{0, 0, 1}, {0, 0, -1}, {1, 0, 0}, {1, 0, 0}, {-1, 0, 0}, {1, 0, 0}};
+    static const dvec3 down[6] = {{0, -1, 0}, {0, -1, 0}, {0, 0, -1}, {0, 0, 1}, {0, -1, 0}, {0, -1, 0}};
+    return axis[f] + a * right[f] + b * down[f];
+}
+
+Image written(const Image& probe, Layout layout, const Convention& c) {
+    bool exact = false;
+    Result<Image> r = toConvention(probe, layout, c, {}, &exact);
+    EXPECT_TRUE(r.ok()) << (r.ok() ? "" : r.error().message);
+    EXPECT_TRUE(exact) << c.name;
+    return r.ok() ? std::move(r).value() : Image();
+}
+
+double angle(const dvec3& a, const dvec3& b) {
+    return std::acos(std::clamp(glm::dot(glm::normalize(a), glm::normalize(b)), -1.0, 1.0));
+}
+
+}  // namespace
+
+TEST(Orient, ToConventionLatlongFromEachToolsFormula) {
+    const int W = 64, H = 32;
+    Image probe(W, H, 3);
+    for (int j = 0; j < H; ++j)
+        for (int i = 0; i < W; ++i) {
+            const dvec3 w = oursLatlong((i + 0.5) / W, (j + 0.5) / H);
+            for (int k = 0; k < 3; ++k) probe.at(i, j)[k] = float(w[k]);
+        }
+    // The texel containing the tool's (u, v) is a copy of one of ours, whose
+    // centre is within half a texel of (u, v) in u and in v: at most
+    // hypot(pi/W, pi/(2H)) = 0.71 pi/H away; pi/H allows for that and float storage.
+    const double tol = kPi / H;
+    std::mt19937 rng(5);
+    std::normal_distribution<double> nd;
+    for (const ToolLatlong& tool : tools()) {
+        const Image file = written(probe, Layout::latlong, preset(tool.preset));
+        ASSERT_EQ(file.width, W);
+        auto check = [&](const dvec3& toolDir, const char* what) {
+            const dvec3 t = glm::normalize(toolDir);
+            const dvec2 uv = tool.uvOf(t);
+            const int i = ((int(std::floor(uv.x * W)) % W) + W) % W, j = std::clamp(int(std::floor(uv.y * H)), 0, H - 1);
+            const float* p = file.at(i, j);
+            EXPECT_LT(angle({p[0], p[1], p[2]}, tool.toOurs(t)), tol)
+                << tool.preset << " " << what << " t=" << t.x << "," << t.y << "," << t.z;
+        };
+        for (auto& [t, ours] : tool.landmarks) {
+            EXPECT_LT(dist(tool.toOurs(glm::normalize(t)), ours), 1e-12) << tool.preset;
+            check(t, "landmark");
+        }
+        for (int k = 0; k < 300; ++k) check({nd(rng), nd(rng), nd(rng)}, "random");
+    }
+}
+
+TEST(Orient, ToConventionCubeFromToolFaceTables) {
+    const int n = 4;
+    for (const ToolCube& tool : cubeTools()) {
+        const Convention c = preset(tool.preset);
+        for (Layout layout : {Layout::vstrip, Layout::faces, Layout::hstrip, Layout::hcross, Layout::vcross}) {
+            const Image probe = makeCube(layout, n, oursCubeFace);  // slot k = our face k here
+            const Image file = written(probe, layout, c);
+            const CubeGrid& g = cubeGrid(layout);
+            ASSERT_EQ(file.width, g.cols * n);
+            // slot k, texel (i, j) in table orientation: the tool shows slotDirOurs there
+            for (int k = 0; k < 6; ++k)
+                for (int j = 0; j < n; ++j)
+                    for (int i = 0; i < n; ++i) {
+                        const double a = 2 * (i + 0.5) / n - 1, b = 2 * (j + 0.5) / n - 1;
+                        const int ci = g.cells[k].rotated180 ? n - 1 - i : i, cj = g.cells[k].rotated180 ? n - 1 - j : j;
+                        const float* p = file.at(g.cells[k].col * n + ci, g.cells[k].row * n + cj);
+                        ASSERT_LT(dist(dvec3(p[0], p[1], p[2]), glm::normalize(tool.slotDirOurs(k, a, b))), 1e-6)
+                            << tool.preset << " " << layoutName(layout) << " slot " << k << " texel " << i << "," << j;
+                    }
+        }
+    }
+}
+
+// The landmarks docs/conventions.md names, in written files: three.js's px
+// image centre shows our -X (its CubeTexture reads world r at GL (-r.x, r.y,
+// r.z)); GL's px is the right-hand view, our -X; Unity's +Z slot (front) is
+// our +Z; Unreal's +Z slot (up) is our +Y; a glTF / Blender panorama's centre
+// is our +X, a Unity one's our -X, an Unreal one's our -Z.
+TEST(Orient, ToConventionDocumentedLandmarks) {
+    const int n = 3;  // odd: a texel at each face centre
+    const Image cube = makeCube(Layout::vstrip, n, oursCubeFace);
+    auto slotCentre = [&](const char* name, int slot) {
+        const Image f = written(cube, Layout::vstrip, preset(name));
+        const float* p = f.at(1, slot * n + 1);
+        return dvec3(p[0], p[1], p[2]);
+    };
+    EXPECT_LT(dist(slotCentre("gltf", 0), {-1, 0, 0}), 1e-6);
+    EXPECT_LT(dist(slotCentre("gl-cube", 0), {-1, 0, 0}), 1e-6);
+    EXPECT_LT(dist(slotCentre("dx-cube", 4), {0, 0, 1}), 1e-6);
+    EXPECT_LT(dist(slotCentre("unity", 4), {0, 0, 1}), 1e-6);
+    EXPECT_LT(dist(slotCentre("unreal", 4), {0, 1, 0}), 1e-6);
+    EXPECT_LT(dist(slotCentre("openexr", 0), {1, 0, 0}), 1e-6);
+
+    const int W = 8, H = 4;  // the centre is the corner of texels (3..4, 1..2): average their directions
+    Image ll(W, H, 3);
+    for (int j = 0; j < H; ++j)
+        for (int i = 0; i < W; ++i) {
+            const dvec3 w = oursLatlong((i + 0.5) / W, (j + 0.5) / H);
+            for (int k = 0; k < 3; ++k) ll.at(i, j)[k] = float(w[k]);
+        }
+    auto centre = [&](const char* name) {
+        const Image f = written(ll, Layout::latlong, preset(name));
+        dvec3 s(0);
+        for (int j : {1, 2})
+            for (int i : {3, 4}) s += dvec3(f.at(i, j)[0], f.at(i, j)[1], f.at(i, j)[2]);
+        return glm::normalize(s);
+    };
+    EXPECT_LT(dist(centre("gltf"), {1, 0, 0}), 1e-6);
+    EXPECT_LT(dist(centre("blender"), {1, 0, 0}), 1e-6);
+    EXPECT_LT(dist(centre("unity"), {-1, 0, 0}), 1e-6);
+    EXPECT_LT(dist(centre("unreal"), {0, 0, -1}), 1e-6);
+    EXPECT_LT(dist(centre("pbrt-v3"), {-1, 0, 0}), 1e-6);
+    EXPECT_LT(dist(centre("openexr"), {0, 0, 1}), 1e-6);
+}
+
+// rotationBetween: a rotation (orthonormal, det 1) taking a to b, about
+// cross(a, b) (the axis is fixed), by the angle between them (the smallest:
+// trace = 1 + 2 cos(angle)); opposite and equal directions included.
+TEST(Orient, RotationBetweenIsTheSmallestRotation) {
+    std::mt19937 rng(9);
+    std::normal_distribution<double> nd;
+    std::vector<std::pair<dvec3, dvec3>> cases = {{{1, 0, 0}, {0, 1, 0}}, {{0, 0, 1}, {0, 0, 1}},
+                                                  {{0, 0, 1}, {0, 0, -1}}, {{1, 2, 3}, {-1, -2, -3}},
+                                                  {{1, 0, 0}, {-1, 1e-9, 0}}};
+    for (int k = 0; k < 100; ++k) cases.push_back({{nd(rng), nd(rng), nd(rng)}, {nd(rng), nd(rng), nd(rng)}});
+    for (auto [a, b] : cases) {
+        const dmat3 r = rotationBetween(a, b);
+        const dvec3 na = glm::normalize(a), nb = glm::normalize(b);
+        EXPECT_LT(dist(r * na, nb), 1e-12);
+        EXPECT_LT(maxAbsDiff(glm::transpose(r) * r, dmat3(1.0)), 1e-12);
+        EXPECT_NEAR(det(r), 1.0, 1e-12);
+        const double angle = std::acos(std::clamp(glm::dot(na, nb), -1.0, 1.0));
+        EXPECT_NEAR(r[0][0] + r[1][1] + r[2][2], 1 + 2 * std::cos(angle), 1e-9);
+        const dvec3 axis = glm::cross(na, nb);
+        if (glm::length(axis) > 1e-6) {
+            EXPECT_LT(dist(r * axis, axis), 1e-12);
+        }
+    }
+    EXPECT_EQ(rotationBetween({0, 1, 0}, {0, 2, 0}), dmat3(1.0));
+}
+
+TEST(Orient, ParseDirection) {
+    auto ok = [](const char* text, dvec3 want) {
+        auto r = parseDirection(text);
+        ASSERT_TRUE(r.ok()) << text << ": " << r.error().message;
+        EXPECT_LT(dist(r.value(), want), 1e-12) << text;
+    };
+    ok("0,1,0", {0, 1, 0});
+    ok("0, 3, 4", {0, 0.6, 0.8});
+    ok("1e300,1e300,0", {std::sqrt(0.5), std::sqrt(0.5), 0});
+    // azimuth, elevation as `ibl info` prints them: 0 at +Z, 90 at +X; elevation 90 at +Y
+    ok("0,0", {0, 0, 1});
+    ok("90,0", {1, 0, 0});
+    ok("-90,0", {-1, 0, 0});
+    ok("+45,90", {0, 1, 0});
+    ok("180,-30", {0, -0.5, -std::sqrt(0.75)});
+    for (const char* bad : {"", "1", "1,2,3,4", "0,0,0", "a,b", "1,,2", "nan,0", "inf,0,0"}) {
+        auto r = parseDirection(bad);
+        EXPECT_FALSE(r.ok()) << bad;
+        if (!r.ok()) {
+            EXPECT_NE(r.error().message.find("expected x,y,z or azimuth,elevation"), std::string::npos);
+        }
+    }
 }

@@ -4,11 +4,14 @@
 #include <sys/mman.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <string>
 #include <vector>
 
 #include "cli_common.h"
+#include "ibl/convert.h"
 
 namespace ibl::cli {
 
@@ -193,6 +196,101 @@ InputProbe readCheckedProbe(const std::string& path, std::optional<Layout> from,
 }
 
 namespace {
+std::string conventionNameList() {
+    std::string list;
+    for (const Convention& c : conventions()) list += (list.empty() ? "" : ", ") + c.name;
+    return list;
+}
+}  // namespace
+
+void addConventionOption(CLI::App& sub, std::string& name) {
+    sub.add_option("--convention", name,
+                   "the input's tool convention: " + conventionNameList() +
+                       " (gl-cube and dx-cube: cube layouts only; docs/conventions.md)")
+        ->type_name("NAME");
+}
+
+void addToConventionOption(CLI::App& sub, std::string& name) {
+    sub.add_option("--to-convention", name,
+                   "write the output for a tool: " + conventionNameList() +
+                       " (cube faces in its order and turns, panoramas with its centre and up axis; read back "
+                       "with --convention NAME; gl-cube and dx-cube: cube layouts only)")
+        ->type_name("NAME");
+}
+
+std::optional<Convention> parseToConventionOption(const std::string& name, Layout to, FileFormat format) {
+    if (name.empty()) return std::nullopt;
+    Convention c = unwrap(findConvention(name), kExitUsage, "--to-convention");
+    if (isGpuContainer(format))
+        usageError("--to-convention " + c.name + ": a " + enumName(kFileFormatNames, format) +
+                   " output is always in the container's own face order (GL/Vulkan); write EXR for another tool's "
+                   "layout");
+    if (c.cubeOnly && !isCubeLayout(to))
+        usageError("--to-convention " + c.name + " applies to cube layouts only, not --to " + layoutName(to));
+    return c;
+}
+
+Image toOutputConvention(const Image& img, Layout layout, const Convention& c, const std::string& outPath, bool quiet) {
+    bool exact = false;
+    Image out = unwrap(toConvention(img, layout, c, {}, &exact), kExitFailure, outPath);
+    if (!exact && !quiet)
+        warn(outPath + ": --to-convention " + c.name + " resampled the " + std::to_string(img.width) + "x" +
+             std::to_string(img.height) + " " + layoutName(layout) +
+             " (its texels do not map onto texels; a latlong width that is a multiple of 4 is copied exactly)");
+    return out;
+}
+
+void addSunOptions(CLI::App& sub, std::string& sunTo, std::string& sunFrom) {
+    sub.add_option("--sun-to", sunTo,
+                   "rotate the environment so that its brightest region (as `ibl info` reports it; on convert after "
+                   "--convention, --mirror, --rotate) lands at this direction: x,y,z or azimuth,elevation in "
+                   "degrees (the rotation of smallest angle, applied last)")
+        ->type_name("DIR");
+    sub.add_option("--sun-from", sunFrom,
+                   "with --sun-to: move this direction (x,y,z or azimuth,elevation; on convert after --convention, "
+                   "--mirror, --rotate) instead of the brightest region")
+        ->type_name("DIR");
+}
+
+SunMove parseSunOptions(const std::string& sunTo, const std::string& sunFrom) {
+    SunMove m;
+    if (!sunTo.empty()) m.to = unwrap(parseDirection(sunTo), kExitUsage, "--sun-to");
+    if (!sunFrom.empty()) {
+        if (!m.to) usageError("--sun-from needs --sun-to (the direction it is moved to)");
+        m.from = unwrap(parseDirection(sunFrom), kExitUsage, "--sun-from");
+    }
+    return m;
+}
+
+dmat3 sunRotation(const SunMove& sun, const InputProbe& in, const dmat3& worldFromFile, bool quiet) {
+    if (!sun.to) return dmat3(1.0);
+    dvec3 from;
+    if (sun.from) {
+        from = *sun.from;
+    } else {
+        const ProbeInfo info = analyzeProbe(in.loaded.image, in.layout);
+        if (!(info.brightestSolidAngle > 0))
+            inputError(in.path + ": has no brightest region to move (no texel holds data); give --sun-from");
+        from = glm::normalize(worldFromFile * info.brightestDirection);
+    }
+    if (!quiet) {
+        constexpr double kDeg = 180.0 / 3.14159265358979323846;
+        const double deg = std::acos(std::clamp(glm::dot(from, *sun.to), -1.0, 1.0)) * kDeg;
+        char buf[200];
+        std::snprintf(buf, sizeof buf, "%s (%.4f, %.4f, %.4f) moved to (%.4f, %.4f, %.4f): a rotation of %.2f degrees",
+                      sun.from ? "--sun-from" : "brightest region", from.x, from.y, from.z, sun.to->x, sun.to->y,
+                      sun.to->z, deg);
+        std::fprintf(stderr, "%s: %s\n", commandName().c_str(), buf);
+    }
+    return rotationBetween(from, *sun.to);
+}
+
+void addSunMetadata(const std::string& sunTo, const std::string& sunFrom, Metadata& md) {
+    if (!sunTo.empty()) md["ibl:sunTo"] = sunTo;
+    if (!sunFrom.empty()) md["ibl:sunFrom"] = sunFrom;
+}
+
+namespace {
 
 WriteOptions writeOptionsOf(const OutputProbe& out) {
     WriteOptions w;
@@ -202,6 +300,10 @@ WriteOptions writeOptionsOf(const OutputProbe& out) {
     w.displayColorspace = out.colorspace;
     w.metadata = out.metadata;
     w.layout = out.layout;
+    if (out.toConvention) {
+        w.metadata["ibl:toConvention"] = out.toConvention->name;
+        w.envmapAttribute = isIdentityConvention(*out.toConvention);
+    }
     return w;
 }
 

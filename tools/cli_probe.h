@@ -9,6 +9,7 @@
 #include "ibl/image.h"
 #include "ibl/io.h"
 #include "ibl/layout.h"
+#include "ibl/orient.h"
 #include "ibl/stats.h"
 
 namespace ibl::cli {
@@ -49,6 +50,38 @@ BadPixelPolicy parseBadPixelsOption(const std::string& text);
 InputProbe readCheckedProbe(const std::string& path, std::optional<Layout> from, const ReadOptions& opt,
                             BadPixelPolicy policy, bool quiet);
 
+// --convention NAME (an input's tool) and --to-convention NAME (the output
+// laid out for a tool: faces in its order, orientation and naming,
+// panoramas with its centre and up axis; docs/conventions.md): the same
+// help, listing every preset, on every subcommand that has them.
+void addConventionOption(CLI::App& sub, std::string& name);
+void addToConventionOption(CLI::App& sub, std::string& name);
+// The --to-convention preset checked against the output (nullopt when not
+// given). Usage errors: an unknown name, a cube-only preset (gl-cube,
+// dx-cube) on another layout, a GPU container output (.ktx, .ktx2, .dds:
+// always in the container's own GL/Vulkan face order).
+std::optional<Convention> parseToConventionOption(const std::string& name, Layout to, FileFormat format);
+// img, in our convention, laid out for c (ibl::toConvention); a note (unless
+// quiet) when that is a resampling rather than a copy.
+Image toOutputConvention(const Image& img, Layout layout, const Convention& c, const std::string& outPath, bool quiet);
+
+// --sun-to DIR [--sun-from DIR] (convert, filter): rotate the environment
+// so that its brightest region (ProbeInfo::brightestDirection, what `ibl
+// info` reports), or --sun-from, lands at DIR, by the rotation of smallest
+// angle (rotationBetween). Directions as parseDirection reads them.
+struct SunMove {
+    std::optional<dvec3> to, from;
+};
+void addSunOptions(CLI::App& sub, std::string& sunTo, std::string& sunFrom);
+// Usage errors: a bad direction, --sun-from without --sun-to.
+SunMove parseSunOptions(const std::string& sunTo, const std::string& sunFrom);
+// The rotation, applied after worldFromFile (the input's convention, mirror
+// and rotation: the brightest region is found in the file and mapped by
+// it); the identity without --sun-to. A note on stderr unless quiet.
+dmat3 sunRotation(const SunMove& sun, const InputProbe& in, const dmat3& worldFromFile, bool quiet);
+// ibl:sunTo and ibl:sunFrom, as given.
+void addSunMetadata(const std::string& sunTo, const std::string& sunFrom, Metadata& md);
+
 struct OutputProbe {
     std::string path;
     Layout layout = Layout::latlong;
@@ -57,6 +90,10 @@ struct OutputProbe {
     double exposure = 0.0;
     std::string colorspace = "sRGB";
     Metadata metadata;
+    // The image is laid out for this convention (--to-convention): recorded
+    // as ibl:toConvention, and no OpenEXR envmap attribute unless the
+    // preset is ours (openexr, mitsuba).
+    std::optional<Convention> toConvention;
     bool quiet = false;
 };
 

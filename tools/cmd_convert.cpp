@@ -15,7 +15,7 @@ namespace ibl::cli {
 namespace {
 
 struct ConvertArgs {
-    std::string in, out, to, from, size, rotate, mirror, convention, format, pixelFormat;
+    std::string in, out, to, from, size, rotate, mirror, convention, toConvention, sunTo, sunFrom, format, pixelFormat;
     std::string badPixels = "error";
     std::string colorspace = "sRGB";
     bool colorspaceGiven = false;
@@ -34,8 +34,9 @@ struct ConvertPlan {
     PixelFormat pixelFormat = PixelFormat::rgba16f;
     double exposure = 0.0;
     BadPixelPolicy badPixels = BadPixelPolicy::error;
-    std::optional<Convention> convention;
+    std::optional<Convention> convention, toConvention;
     dmat3 rotation{1.0}, mirror{1.0};
+    SunMove sun;
 };
 
 ConvertPlan planConvert(const ConvertArgs& a) {
@@ -47,8 +48,10 @@ ConvertPlan planConvert(const ConvertArgs& a) {
     p.exposure = parseExposureOption(a.exposure, p.format);
     p.badPixels = parseBadPixelsOption(a.badPixels);
     if (!a.convention.empty()) p.convention = unwrap(findConvention(a.convention), kExitUsage, "--convention");
+    p.toConvention = parseToConventionOption(a.toConvention, p.to, p.format);
     if (!a.rotate.empty()) p.rotation = unwrap(parseRotation(a.rotate), kExitUsage, "--rotate");
     if (!a.mirror.empty()) p.mirror = unwrap(mirrorMatrix(a.mirror), kExitUsage, "--mirror");
+    p.sun = parseSunOptions(a.sunTo, a.sunFrom);
     if (!a.size.empty()) {
         p.size = parseSizeOption("--size", a.size);
         (void)unwrap(layoutImageSize(p.to, *p.size), kExitUsage, "--size");
@@ -68,7 +71,6 @@ dmat3 conventionMatrix(const ConvertPlan& p, InputProbe& in) {
     }
     return c.worldFromFile;
 }
-
 
 Metadata outputMetadata(const ConvertArgs& a, const InputProbe& in, const dmat3& worldFromFile, bool exactCopy) {
     Metadata md;
@@ -102,22 +104,27 @@ int runConvert(const ConvertArgs& a) {
                    "files (an integer input, a PNG output), and " + a.in + " is " +
                    std::to_string(in.loaded.bitsPerChannel) + "-bit " + in.loaded.format + ", " + a.out +
                    " is not PNG (float outputs are linear Rec.709)");
-    dmat3 worldFromFile = p.rotation * p.mirror * conventionMatrix(p, in);
+    const dmat3 convention = conventionMatrix(p, in);  // first: it reorders the faces of cube inputs
+    const dmat3 beforeSun = p.rotation * p.mirror * convention;
+    const dmat3 worldFromFile = sunRotation(p.sun, in, beforeSun, a.quiet) * beforeSun;
+    // an output for another tool: its file direction d holds our radiance from C_out d
+    const dmat3 outFromIn = p.toConvention ? fileFromWorld(*p.toConvention) * worldFromFile : worldFromFile;
 
     const Image& src = in.loaded.image;
     long long n = p.size.value_or(defaultSizeParameter(in.layout, src.width, src.height, p.to));
     const ImageSize outSize = unwrap(layoutImageSize(p.to, n), kExitUsage, "--size");
     // texel-to-texel maps (identity, whole-column yaws, mirrors, cube turns and arrangements) are copies
-    const bool exactCopy = isExactCopy(in.layout, src.width, src.height, p.to, outSize.width, outSize.height, worldFromFile);
+    const bool exactCopy = isExactCopy(in.layout, src.width, src.height, p.to, outSize.width, outSize.height, outFromIn);
     if (exactCopy && !a.quiet)
         std::fprintf(stderr, "%s: %s: an exact copy (every output texel is a source texel: nothing resampled)\n",
                      commandName().c_str(), a.out.c_str());
     ConvertOptions opt;
-    opt.worldFromFile = worldFromFile;
+    opt.worldFromFile = outFromIn;
     Progress progress("ibl convert: " + a.out, a.quiet);
     opt.exec.progress = progress.callback();
     Image dst = unwrap(convert(src, in.layout, p.to, n, opt), kExitFailure, a.in);
     progress.finish();
+    if (p.toConvention) applyCubeFaceOrder(dst, p.to, *p.toConvention, FaceOrder::oursToFile);
     times.mark("convert");
 
     OutputProbe out;
@@ -128,6 +135,8 @@ int runConvert(const ConvertArgs& a) {
     out.exposure = p.exposure;
     out.colorspace = a.colorspace;
     out.metadata = outputMetadata(a, in, worldFromFile, exactCopy);
+    out.toConvention = p.toConvention;
+    addSunMetadata(a.sunTo, a.sunFrom, out.metadata);
     out.quiet = a.quiet;
     writeOutputProbe(dst, out);
     times.mark("write");
@@ -151,9 +160,11 @@ Action setupConvert(CLI::App& sub) {
                    "cube face edge for cube layouts, image width otherwise (default: keeps the source resolution)")
         ->type_name("N");
     sub.add_option("--rotate", a->rotate, "rotate the environment: yaw,pitch,roll in degrees")->type_name("Y,P,R");
+    addSunOptions(sub, a->sunTo, a->sunFrom);
     sub.add_option("--mirror", a->mirror, "mirror the environment across the plane normal to AXIS (x, y or z)")
         ->type_name("AXIS");
-    sub.add_option("--convention", a->convention, "the input's tool convention (a preset name)")->type_name("NAME");
+    addConventionOption(sub, a->convention);
+    addToConventionOption(sub, a->toConvention);
     sub.add_option("--format", a->format, "output format: " + enumNameList(kFileFormatNames, ", ", " or ") + " (default: from the extension)")
         ->type_name("FORMAT");
     addPixelFormatOption(sub, a->pixelFormat);

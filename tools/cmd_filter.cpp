@@ -40,7 +40,7 @@ namespace {
 struct FilterArgs {
     std::string in, out, kernel, to, from, size, method = "fast", format, pixelFormat, mips, mipMapping;
     std::string exponent, sharpness, roughness, threshold, sky, ground, horizonWidth, maxError;
-    std::string badPixels = "error", exposure;
+    std::string badPixels = "error", exposure, toConvention, sunTo, sunFrom;
     int part = 0;
     bool report = false, quiet = false;
 };
@@ -109,6 +109,20 @@ void checkMaxError(const FilterArgs& a, const std::vector<const FilterReport*>& 
     }
 }
 
+// The input of both filter paths: read, checked, and turned by --sun-to
+// (resampled at its own layout and size; the filter's blur follows).
+InputProbe readFilterInput(const FilterArgs& a, const std::optional<Layout>& from) {
+    InputProbe in = readCheckedProbe(a.in, from, ReadOptions{.part = a.part}, parseBadPixelsOption(a.badPixels), a.quiet);
+    const SunMove sun = parseSunOptions(a.sunTo, a.sunFrom);
+    if (!sun.to) return in;
+    ConvertOptions c;
+    c.worldFromFile = sunRotation(sun, in, dmat3(1.0), a.quiet);
+    const Image& src = in.loaded.image;
+    in.loaded.image = unwrap(convert(src, in.layout, in.layout, defaultSizeParameter(in.layout, src.width, src.height, in.layout), c),
+                             kExitFailure, a.in);
+    return in;
+}
+
 // The output of both filter paths and the metadata they share.
 OutputProbe filterOutput(const FilterArgs& a, const FilterOptions& o, const InputProbe& in, Layout to, FileFormat format,
                          double exposure) {
@@ -124,13 +138,15 @@ OutputProbe filterOutput(const FilterArgs& a, const FilterOptions& o, const Inpu
     out.metadata["ibl:commandLine"] = commandLine();
     out.metadata["ibl:filterKernel"] = filterKernelName(o.kernel);
     out.metadata["ibl:filterMethod"] = filterMethodName(o.method);
+    addSunMetadata(a.sunTo, a.sunFrom, out.metadata);
     return out;
 }
 
 int runFilterChain(const FilterArgs& a, const FilterOptions& o, const MipArgs& mips, Layout to, FileFormat format,
-                   double exposure, const std::optional<Layout>& from, const std::optional<long long>& size) {
+                   double exposure, const std::optional<Layout>& from, const std::optional<long long>& size,
+                   const std::optional<Convention>& toConv) {
     PhaseTimes times("filter");
-    InputProbe in = readCheckedProbe(a.in, from, ReadOptions{.part = a.part}, parseBadPixelsOption(a.badPixels), a.quiet);
+    InputProbe in = readFilterInput(a, from);
     times.mark("read");
     const Image& src = in.loaded.image;
     const long long n = size.value_or(defaultSizeParameter(in.layout, src.width, src.height, to));
@@ -149,6 +165,7 @@ int runFilterChain(const FilterArgs& a, const FilterOptions& o, const MipArgs& m
     times.mark("filter");
 
     OutputProbe out = filterOutput(a, o, in, to, format, exposure);
+    out.toConvention = toConv;
     out.metadata["ibl:mipMapping"] = mipMappingName(mips.mapping);
     out.metadata["ibl:mipLevels"] = std::to_string(mips.levels);
     std::vector<Image> images;
@@ -162,7 +179,8 @@ int runFilterChain(const FilterArgs& a, const FilterOptions& o, const MipArgs& m
         md["ibl:roughness"] = text;
         md["ibl:filterParameter"] = p > 0 ? filterParameterText(mipLevelOptions(o, p)) : "none (conversion)";
         levelMetadata.push_back(md);
-        images.push_back(std::move(chain[k].image));
+        images.push_back(toConv ? toOutputConvention(chain[k].image, to, *toConv, mipLevelPath(a.out, k), a.quiet)
+                                : std::move(chain[k].image));
     }
     if (a.report) {
         std::vector<const FilterReport*> reports;
@@ -240,16 +258,18 @@ int runFilter(const FilterArgs& a) {
         if (!(parseNumberOption("--max-error", a.maxError) >= 0)) usageError("--max-error must be >= 0");
     }
     const double exposure = parseExposureOption(a.exposure, format);
+    const std::optional<Convention> toConv = parseToConventionOption(a.toConvention, to, format);
+    (void)parseSunOptions(a.sunTo, a.sunFrom);  // usage errors before any read
     const MipArgs mips = parseMipArgs(a, o.kernel, to, format);
     if (mips.levels > 0) {
         checkOutputFolder(a.out, to, mips.levels);
-        return runFilterChain(a, o, mips, to, format, exposure, from, size);
+        return runFilterChain(a, o, mips, to, format, exposure, from, size, toConv);
     }
     Layout inGuess = from.value_or(hasFacePattern(a.in) ? Layout::faces : Layout::latlong);
     checkOutputFolder(a.out, to);
     checkNotSameFile(a.in, inGuess, a.out, to);
 
-    InputProbe in = readCheckedProbe(a.in, from, ReadOptions{.part = a.part}, parseBadPixelsOption(a.badPixels), a.quiet);
+    InputProbe in = readFilterInput(a, from);
     const Image& src = in.loaded.image;
     const long long n = size.value_or(defaultSizeParameter(in.layout, src.width, src.height, to));
     Progress progress("ibl filter: " + a.out, a.quiet);
@@ -260,7 +280,8 @@ int runFilter(const FilterArgs& a) {
 
     OutputProbe out = filterOutput(a, o, in, to, format, exposure);
     out.metadata["ibl:filterParameter"] = row.parameter ? filterParameterText(o) : "none";
-    writeOutputProbe(r.image, out);
+    out.toConvention = toConv;
+    writeOutputProbe(toConv ? toOutputConvention(r.image, to, *toConv, a.out, a.quiet) : r.image, out);
     if (r.report) std::printf("%s\n", r.report->toJson().c_str());
     return kExitOk;
 }
@@ -306,6 +327,8 @@ Action setupFilter(CLI::App& sub) {
     sub.add_option("--mip-mapping", a->mipMapping,
                    "roughness per level: linear (k / (M-1), default) or filament (cmgen: k / (M-1) = p (2 - p))")
         ->type_name("MAPPING");
+    addToConventionOption(sub, a->toConvention);
+    addSunOptions(sub, a->sunTo, a->sunFrom);
     addBadPixelsOption(sub, a->badPixels);
     addPartOption(sub, a->part);
     sub.add_flag("--quiet,-q", a->quiet, "no progress line and no notes");

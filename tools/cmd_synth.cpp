@@ -19,7 +19,7 @@ using nlohmann::json;
 struct SynthArgs {
     std::string kind, out, to, size = "512", format, pixelFormat;
     std::string value, gradient, direction, halfAngle, radiance, sky, cells, sh;
-    std::string seed, count, sharpness, ground, horizonWidth, exposure;
+    std::string seed, count, sharpness, ground, horizonWidth, exposure, toConvention;
     bool quiet = false;
 };
 
@@ -188,6 +188,7 @@ int runSynth(const SynthArgs& a) {
     long long n = parseSizeOption("--size", a.size);
     (void)unwrap(layoutImageSize(to, n), kExitUsage, "--size");
     const double exposure = parseExposureOption(a.exposure, format);
+    const std::optional<Convention> toConv = parseToConventionOption(a.toConvention, to, format);
     checkOptionsApply(a, *kind);
     SynthParams params = synthParams(a, *kind);
     check(checkSynthParams(*kind, params), kExitUsage);
@@ -209,8 +210,9 @@ int runSynth(const SynthArgs& a) {
     out.pixelFormat = pixelFormat;
     out.exposure = exposure;
     out.metadata = synthMetadata(a, *kind);
+    out.toConvention = toConv;
     out.quiet = a.quiet;
-    writeOutputProbe(img, out);
+    writeOutputProbe(toConv ? toOutputConvention(img, to, *toConv, a.out, a.quiet) : img, out);
     return kExitOk;
 }
 
@@ -250,6 +252,7 @@ Action setupSynth(CLI::App& sub) {
     sub.add_option("--format", a->format, "output format: " + enumNameList(kFileFormatNames, ", ", " or ") + " (default: from the extension)")
         ->type_name("FORMAT");
     addPixelFormatOption(sub, a->pixelFormat);
+    addToConventionOption(sub, a->toConvention);
     sub.add_flag("--quiet,-q", a->quiet, "no progress line and no notes");
     return [a] { return runSynth(*a); };
 }

@@ -691,4 +691,22 @@ Result<Image> convert(const Image& src, Layout from, Layout to, long long n, con
     return dst;
 }
 
+Result<Image> toConvention(const Image& img, Layout layout, const Convention& c, const ExecOptions& exec,
+                           bool* exactCopy) {
+    if (Status st = checkLayoutSize(layout, img.width, img.height); !st) return st.error();
+    if (c.cubeOnly && !isCubeLayout(layout))
+        return makeError("convention " + c.name + " applies to cube layouts only, not " + layoutName(layout));
+    ConvertOptions opt;
+    opt.worldFromFile = fileFromWorld(c);
+    opt.exec = exec;
+    const long long n = defaultSizeParameter(layout, img.width, img.height, layout);
+    if (exactCopy) *exactCopy = isExactCopy(layout, img.width, img.height, layout, img.width, img.height, opt.worldFromFile);
+    Result<Image> out = convert(img, layout, layout, n, opt);
+    if (!out) return out;
+    if (out->width != img.width || out->height != img.height)
+        return makeError(std::string("toConvention: the ") + layoutName(layout) + " size changed");  // defaultSizeParameter keeps it
+    applyCubeFaceOrder(*out, layout, c, FaceOrder::oursToFile);
+    return out;
+}
+
 }  // namespace ibl

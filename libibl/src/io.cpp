@@ -746,7 +746,7 @@ Result<TempFile> writeTemp(const std::string& path, std::vector<Part> parts, Wri
     auto tmp = TempFile::create(*target);
     if (!tmp) return tmp.error();
     for (Part& p : parts)
-        if (!isExr(*fmt)) p.tags.envmap = nullptr;
+        if (!isExr(*fmt) || !p.opt.envmapAttribute) p.tags.envmap = nullptr;
     if (auto s = writePixels(*tmp, parts, *fmt, encode ? &*encode : nullptr, stats); !s)
         return fileError(path, s.error().message);  // tmp removed by its destructor
     return std::move(*tmp);

@@ -4,12 +4,17 @@
 // against the tool's own formula.
 #include "ibl/orient.h"
 
+#include <algorithm>
 #include <cassert>
 #include <charconv>
 #include <cmath>
 #include <cstring>
+#include <initializer_list>
 #include <string>
 #include <system_error>
+
+#include <glm/geometric.hpp>
+#include <glm/matrix.hpp>
 
 #include "maps.h"
 
@@ -173,29 +178,79 @@ Result<dmat3> mirrorMatrix(std::string_view axis) {
     return m;
 }
 
-Result<dmat3> parseRotation(std::string_view text) {
-    auto fail = [&](const std::string& why) {
-        return makeError("rotation \"" + std::string(text) + "\": " + why +
-                         " (expected yaw,pitch,roll: three finite numbers in degrees)");
-    };
-    double v[3];
+namespace {
+// Comma-separated finite numbers, as many as `counts` allows; the error says
+// what is wrong ("found 2 values", "value 3 \"x\" is not a number").
+Result<std::vector<double>> parseNumbers(std::string_view text, std::initializer_list<int> counts) {
+    std::vector<double> v;
     std::string_view rest = text;
-    for (int k = 0; k < 3; ++k) {
-        size_t comma = rest.find(',');
-        if (k < 2 && comma == std::string_view::npos)
-            return fail("found " + std::to_string(k + 1) + " value" + (k ? "s" : ""));
-        if (k == 2 && comma != std::string_view::npos) return fail("more than three values");
-        std::string_view item = trim(k < 2 ? rest.substr(0, comma) : rest);
-        if (item.empty()) return fail("value " + std::to_string(k + 1) + " is empty");
+    for (;;) {
+        const size_t comma = rest.find(',');
+        std::string_view item = trim(rest.substr(0, comma));
+        const std::string k = std::to_string(v.size() + 1);
+        if (item.empty()) return makeError("value " + k + " is empty");
         if (item.front() == '+') item.remove_prefix(1);  // from_chars rejects a leading '+'
         const char* end = item.data() + item.size();
-        auto [ptr, ec] = std::from_chars(item.data(), end, v[k]);
-        if (ec != std::errc() || ptr != end)
-            return fail("value " + std::to_string(k + 1) + " \"" + std::string(item) + "\" is not a number");
-        if (!std::isfinite(v[k])) return fail("value " + std::to_string(k + 1) + " is not finite");
-        if (k < 2) rest = rest.substr(comma + 1);
+        double x = 0;
+        auto [ptr, ec] = std::from_chars(item.data(), end, x);
+        if (ec != std::errc() || ptr != end) return makeError("value " + k + " \"" + std::string(item) + "\" is not a number");
+        if (!std::isfinite(x)) return makeError("value " + k + " is not finite");
+        v.push_back(x);
+        if (comma == std::string_view::npos) break;
+        rest = rest.substr(comma + 1);
     }
-    return rotationYawPitchRollDeg(v[0], v[1], v[2]);
+    for (int n : counts)
+        if (static_cast<int>(v.size()) == n) return v;
+    return makeError("found " + std::to_string(v.size()) + " value" + (v.size() == 1 ? "" : "s"));
+}
+}  // namespace
+
+Result<dmat3> parseRotation(std::string_view text) {
+    auto v = parseNumbers(text, {3});
+    if (!v)
+        return makeError("rotation \"" + std::string(text) + "\": " + v.error().message +
+                         " (expected yaw,pitch,roll: three finite numbers in degrees)");
+    return rotationYawPitchRollDeg((*v)[0], (*v)[1], (*v)[2]);
+}
+
+Result<dvec3> parseDirection(std::string_view text) {
+    auto fail = [&](const std::string& why) {
+        return makeError("direction \"" + std::string(text) + "\": " + why +
+                         " (expected x,y,z or azimuth,elevation in degrees)");
+    };
+    auto v = parseNumbers(text, {2, 3});
+    if (!v) return fail(v.error().message);
+    if (v->size() == 2) {
+        double sa, ca, se, ce;
+        sinCosDeg((*v)[0], sa, ca);
+        sinCosDeg((*v)[1], se, ce);
+        return dvec3(sa * ce, se, ca * ce);
+    }
+    dvec3 d((*v)[0], (*v)[1], (*v)[2]);
+    const double m = std::max({std::fabs(d.x), std::fabs(d.y), std::fabs(d.z)});
+    if (m == 0) return fail("a zero vector has no direction");
+    d /= m;  // no overflow in the length
+    return d / glm::length(d);
+}
+
+dmat3 rotationBetween(const dvec3& from, const dvec3& to) {
+    const dvec3 a = glm::normalize(from), b = glm::normalize(to);
+    const dvec3 v = glm::cross(a, b);
+    const double s = glm::length(v), c = glm::dot(a, b);
+    if (s < 1e-15 && c > 0) return dmat3(1.0);
+    dvec3 k;
+    if (s < 1e-15) {  // opposite: any perpendicular axis
+        const dvec3 e = std::fabs(a.x) <= std::fabs(a.y) && std::fabs(a.x) <= std::fabs(a.z) ? dvec3(1, 0, 0)
+                        : std::fabs(a.y) <= std::fabs(a.z)                                 ? dvec3(0, 1, 0)
+                                                                                           : dvec3(0, 0, 1);
+        k = glm::normalize(glm::cross(a, e));
+    } else {
+        k = v / s;
+    }
+    // Rodrigues: R = I + sin t K + (1 - cos t) K^2, K the cross-product matrix of k
+    const double t = std::atan2(s, c), st = std::sin(t), ct = std::cos(t);
+    const dmat3 K = fromRows(0, -k.z, k.y, k.z, 0, -k.x, -k.y, k.x, 0);
+    return dmat3(1.0) + st * K + (1 - ct) * (K * K);
 }
 
 const std::vector<Convention>& conventions() {
@@ -212,12 +267,23 @@ Result<Convention> findConvention(std::string_view name) {
     return makeError("unknown convention \"" + std::string(name) + "\" (known: " + list + ")");
 }
 
-void applyCubeFaceOrder(Image& img, Layout layout, const Convention& c) {
-    if (!isCubeLayout(layout)) return;
-    bool identity = true;
+namespace {
+bool hasIdentityFaceOrder(const Convention& c) {
     for (int k = 0; k < 6; ++k)
-        identity = identity && c.faceInSlot[k] == k && c.faceOrientInSlot[k] == FaceOrient::identity;
-    if (identity) return;
+        if (c.faceInSlot[k] != k || c.faceOrientInSlot[k] != FaceOrient::identity) return false;
+    return true;
+}
+}  // namespace
+
+dmat3 fileFromWorld(const Convention& c) { return glm::transpose(c.worldFromFile); }
+
+bool isIdentityConvention(const Convention& c) {
+    return c.worldFromFile == dmat3(1.0) && hasIdentityFaceOrder(c);
+}
+
+void applyCubeFaceOrder(Image& img, Layout layout, const Convention& c, FaceOrder order) {
+    if (!isCubeLayout(layout)) return;
+    if (hasIdentityFaceOrder(c)) return;
     assert(isPermutation(c.faceInSlot));
     if (!isPermutation(c.faceInSlot)) return;
     if (!checkLayoutSize(layout, img.width, img.height).ok()) return;
@@ -231,7 +297,7 @@ void applyCubeFaceOrder(Image& img, Layout layout, const Convention& c) {
         if (cell.rotated180) i = n - 1 - i, j = n - 1 - j;
         return im.at(cell.col * n + i, cell.row * n + j);
     };
-    Image src = img;  // slots are read from the copy, our faces written in place
+    Image src = img;  // read from the copy, written in place
     for (int k = 0; k < 6; ++k) {
         const int f = c.faceInSlot[k];
         const Turn t = turnOf(c.faceOrientInSlot[k]);
@@ -240,7 +306,10 @@ void applyCubeFaceOrder(Image& img, Layout layout, const Convention& c) {
                 // a <-> i and -a <-> n-1-i (texel centres are symmetric about 0)
                 int p = t.swap ? j : i, q = t.swap ? i : j;
                 int di = t.negA ? n - 1 - p : p, dj = t.negB ? n - 1 - q : q;
-                std::memcpy(texel(img, f, di, dj), texel(src, k, i, j), sizeof(float) * ch);
+                if (order == FaceOrder::fileToOurs)
+                    std::memcpy(texel(img, f, di, dj), texel(src, k, i, j), sizeof(float) * ch);
+                else
+                    std::memcpy(texel(img, k, i, j), texel(src, f, di, dj), sizeof(float) * ch);
             }
         }
     }

@@ -87,6 +87,16 @@ Result<Image> convert(const Image& src, Layout from, Layout to, long long n = 0,
 bool isExactCopy(Layout from, int srcWidth, int srcHeight, Layout to, int dstWidth, int dstHeight,
                  const dmat3& worldFromFile);
 
+// Our probe img (layout `layout`, any size) as a file of convention c holds
+// it: the same layout and size, converted with worldFromFile =
+// fileFromWorld(c) (a copy, bit for bit, whenever isExactCopy says so) and,
+// for cube layouts, our faces moved into c's slots (applyCubeFaceOrder,
+// oursToFile). Reading the result with convention c gives img back, bit for
+// bit when the copy is exact. An error for a cube-only convention (gl-cube,
+// dx-cube) on another layout. *exactCopy, when given, says whether it was a copy.
+Result<Image> toConvention(const Image& img, Layout layout, const Convention& c, const ExecOptions& exec = {},
+                           bool* exactCopy = nullptr);
+
 // Bilinear sample of the source probe at direction w (in file directions),
 // seamless as above: the reconstruction conversion uses. rgb must hold 3.
 void sampleBilinear(const Image& src, Layout from, const dvec3& w, float* rgb);

@@ -139,6 +139,8 @@ struct WriteOptions {
     Metadata metadata;                          // written as string attributes
     std::optional<Layout> layout;               // sets ibl:layout, envmap, face size
                                                 // (faces: the file is one square face of a set)
+    bool envmapAttribute = true;  // false: no OpenEXR envmap attribute (a file laid out for
+                                  // another tool's convention does not claim OpenEXR's)
     int threads = 0;  // compression threads, as ExecOptions::threads (0 = every core, 1 = serial)
 };
 

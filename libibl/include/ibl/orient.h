@@ -46,6 +46,17 @@ dmat3 rotationYawPitchRollDeg(double yawDeg, double pitchDeg, double rollDeg);
 Result<dmat3> mirrorMatrix(std::string_view axis);
 Result<dmat3> parseRotation(std::string_view yawPitchRoll);  // "yaw,pitch,roll"
 
+// The rotation of smallest angle taking direction `from` to `to` (finite,
+// non-zero, any length): about cross(from, to) by the angle between them;
+// the identity when they agree; when they are opposite, a half turn about
+// the axis perpendicular to `from` nearest to the coordinate axis `from` is
+// least aligned with.
+dmat3 rotationBetween(const dvec3& from, const dvec3& to);
+// A direction: "x,y,z" (finite, not all zero; normalised) or
+// "azimuth,elevation" in degrees as `ibl info` prints them (azimuth 0 at +Z,
+// 90 at +X; elevation 90 at +Y): (sin az cos el, sin el, cos az cos el).
+Result<dvec3> parseDirection(std::string_view text);
+
 struct Convention {
     std::string name;
     std::string description;  // one line: the tool, its axes and the mapping
@@ -60,13 +71,29 @@ struct Convention {
 const std::vector<Convention>& conventions();
 Result<Convention> findConvention(std::string_view name);
 
+// Which way applyCubeFaceOrder moves faces: fileToOurs when reading a file
+// of the convention (slot k becomes our face faceInSlot[k], turned by
+// faceOrientInSlot[k]), oursToFile when writing one (the exact inverse).
+enum class FaceOrder : unsigned char { fileToOurs, oursToFile };
+
 // Reorders the faces of a cube-layout image held in a file of convention c
-// into our face order (in place; a no-op for the identity order).
+// into our face order (in place; a no-op for the identity order), or with
+// oursToFile our faces into the convention's slots.
 // Slot k is the region cubeGrid(layout) gives face index k, read in table
 // orientation (un-turning the cross cells marked rotated180). Faces are
 // moved and turned texel for texel (exact). Non-cube layouts, sizes that do
 // not fit the layout and a faceInSlot that is not a permutation are left
 // unchanged (the last is asserted in debug builds).
-void applyCubeFaceOrder(Image& cubeImage, Layout layout, const Convention& c);
+void applyCubeFaceOrder(Image& cubeImage, Layout layout, const Convention& c,
+                        FaceOrder order = FaceOrder::fileToOurs);
+
+// The inverse of c.worldFromFile (a signed permutation: its transpose). A
+// file written for convention c holds, at file direction d, our radiance
+// from c.worldFromFile * d; converting our probe with worldFromFile =
+// fileFromWorld(c) and then applyCubeFaceOrder(..., oursToFile) makes it.
+dmat3 fileFromWorld(const Convention& c);
+// Whether a file of convention c is laid out exactly as ours (identity
+// matrix and face order: openexr, mitsuba).
+bool isIdentityConvention(const Convention& c);
 
 }  // namespace ibl
