@@ -189,8 +189,17 @@ BadPixelPolicy parseBadPixelsOption(const std::string& text) {
 }
 
 InputProbe readCheckedProbe(const std::string& path, std::optional<Layout> from, const ReadOptions& opt,
-                            BadPixelPolicy policy, bool quiet) {
+                            BadPixelPolicy policy, bool quiet, const Convention* readAs) {
     InputProbe in = readInputProbe(path, from, opt);
+    if (auto it = in.loaded.metadata.find("ibl:toConvention"); it != in.loaded.metadata.end()) {
+        const std::string& written = it->second;
+        auto c = findConvention(written);
+        const bool ours = c && isIdentityConvention(*c);
+        if (!ours && (readAs ? readAs->name != written : true))
+            warn(path + ": was written for " + written + " (ibl:toConvention) but is read " +
+                 (readAs ? "with --convention " + readAs->name : std::string("as ours")) + "; `ibl convert " + path +
+                 " OUT --convention " + written + "` gives the probe back");
+    }
     applyBadPixelPolicy(in, policy, quiet);
     return in;
 }

@@ -46,9 +46,12 @@ void applyBadPixelPolicy(InputProbe& in, BadPixelPolicy policy, bool quiet);
 void addBadPixelsOption(CLI::App& sub, std::string& policy);
 // A usage error (exit 2) for an unknown policy.
 BadPixelPolicy parseBadPixelsOption(const std::string& text);
-// readInputProbe, then applyBadPixelPolicy.
+// readInputProbe, then applyBadPixelPolicy. A file written for another
+// tool (ibl:toConvention, by --to-convention) and read otherwise than with
+// that preset (readAs: the --convention given, nullptr for ours) gets a
+// warning saying how to read it back.
 InputProbe readCheckedProbe(const std::string& path, std::optional<Layout> from, const ReadOptions& opt,
-                            BadPixelPolicy policy, bool quiet);
+                            BadPixelPolicy policy, bool quiet, const Convention* readAs = nullptr);
 
 // --convention NAME (an input's tool) and --to-convention NAME (the output
 // laid out for a tool: faces in its order, orientation and naming,

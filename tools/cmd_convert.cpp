@@ -96,7 +96,7 @@ int runConvert(const ConvertArgs& a) {
     ReadOptions ro;
     ro.colorspace = a.colorspace;
     ro.part = a.part;
-    InputProbe in = readCheckedProbe(a.in, p.from, ro, p.badPixels, a.quiet);
+    InputProbe in = readCheckedProbe(a.in, p.from, ro, p.badPixels, a.quiet, p.convention ? &*p.convention : nullptr);
     times.mark("read");
     // --colorspace names the encoding of integer data: it must touch the input or the output
     if (a.colorspaceGiven && !in.loaded.linearised && p.format != FileFormat::png)

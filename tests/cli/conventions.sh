@@ -123,6 +123,20 @@ landmark() {
     ok "$p $l: our ($cap) is held at file direction ($want)"
 }
 
+step "a file written for a tool and read otherwise says how to read it back"
+expect_ok "$IBL" convert to_gltf_float_vstrip.exr x_ours.exr --to vstrip
+grep -q "was written for gltf (ibl:toConvention) but is read as ours; .*--convention gltf" "$LOG/stderr" ||
+    die "no warning reading a gltf file as ours"
+expect_ok "$IBL" filter to_unity_float_vstrip.exr x_f.exr --kernel ggx --size 4 -q
+grep -q "was written for unity" "$LOG/stderr" || die "filter: no warning reading a unity file as ours"
+expect_ok "$IBL" convert to_gltf_float_vstrip.exr x_unity.exr --to vstrip --convention unity
+grep -q "is read with --convention unity" "$LOG/stderr" || die "no warning reading a gltf file as unity"
+expect_ok "$IBL" convert to_gltf_float_vstrip.exr x_gltf.exr --to vstrip --convention gltf
+grep -q "was written for" "$LOG/stderr" && die "a warning reading a gltf file with --convention gltf"
+expect_ok "$IBL" convert to_mitsuba_float_vstrip.exr x_m.exr --to vstrip
+grep -q "was written for" "$LOG/stderr" && die "a warning reading a mitsuba (our own) file as ours"
+ok "warned when read as another convention, quiet when read with its own or when it is ours"
+
 step "landmarks from docs/conventions.md (latlongs: file +Z is the image centre, +X is u = 0.25)"
 landmark openexr latlong 1,0,0 "1 0 0"   # OIIO's +X is at s = 0.25, as ours
 landmark mitsuba latlong 1,0,0 "1 0 0"   # a sun at Mitsuba +X is at u = 0.25
