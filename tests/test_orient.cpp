@@ -628,3 +628,31 @@ TEST(Orient, ParseDirection) {
         }
     }
 }
+
+// The GL front end and the GPU containers (KTX, KTX 2, DDS) upload our face
+// cubeFaceOfGlSlot(s) into GL slot s and sample our w at (x, y, -z); a
+// gl-cube file is sampled at (-x, y, z). The two differ by the half turn
+// about +Y taking (x, y, z) to (-x, y, -z): a probe turned by yaw 180 and
+// written for gl-cube has, slot for slot, the faces the GL upload uses, bit
+// for bit. So the GL front end's tests (GL sampling against the CPU) cover
+// what a GL renderer shows of a gl-cube file.
+TEST(Orient, GlCubeFileIsTheGlUploadAfterAHalfTurn) {
+    const int n = 5;
+    Image probe(n, 6 * n, 3);
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<float> u(0.0f, 10.0f);
+    for (float& v : probe.pixels) v = u(rng);
+    ConvertOptions yaw180;
+    yaw180.worldFromFile = rotationYawPitchRollDeg(180, 0, 0);
+    Result<Image> turned = convert(probe, Layout::vstrip, Layout::vstrip, n, yaw180);
+    ASSERT_TRUE(turned.ok());
+    const Image file = written(*turned, Layout::vstrip, preset("gl-cube"));
+    for (int s = 0; s < 6; ++s) {
+        const int f = cubeFaceOfGlSlot(s);
+        for (int j = 0; j < n; ++j)
+            for (int i = 0; i < n; ++i)
+                for (int c = 0; c < 3; ++c)
+                    ASSERT_EQ(file.at(i, s * n + j)[c], probe.at(i, f * n + j)[c])
+                        << "GL slot " << s << " (our face " << f << ") texel " << i << "," << j;
+    }
+}
