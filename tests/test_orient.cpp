@@ -142,6 +142,12 @@ std::vector<ToolLatlong> tools() {
                  unrealToOurs,
                  // image centre is UE -Y = our -Z; UE forward +X = our +X; UE up +Z = our +Y
                  {{{0, -1, 0}, {0, 0, -1}}, {{1, 0, 0}, {1, 0, 0}}, {{0, 0, 1}, {0, 1, 0}}}});
+    // "three" names three.js, whose equirectUv the gltf row above is
+    for (const ToolLatlong& tool : std::vector<ToolLatlong>(t))
+        if (tool.preset == "gltf") {
+            t.push_back(tool);
+            t.back().preset = "three";
+        }
     return t;
 }
 
@@ -175,10 +181,11 @@ std::vector<ToolCube> cubeTools() {
     t.push_back({"dx-cube", lh});
     // three.js CubeTexture: textureCube(envMap, vec3(flipEnvMap * r.x, r.yz)), flipEnvMap = -1:
     // world direction r samples g = (-r.x, r.y, r.z); three's world is ours.
-    t.push_back({"gltf", [](int k, double a, double b) {
-                     dvec3 g = glFaceDir(k, a, b);
-                     return dvec3(-g.x, g.y, g.z);
-                 }});
+    for (const char* name : {"gltf", "three"})
+        t.push_back({name, [](int k, double a, double b) {
+                         dvec3 g = glFaceDir(k, a, b);
+                         return dvec3(-g.x, g.y, g.z);
+                     }});
     // Unity: texCUBE with Unity world directions (D3D table), left-handed Y-up.
     t.push_back({"unity", lh});
     // Unreal: the D3D table sampled with UE world vectors (the long-lat import
@@ -283,7 +290,7 @@ TEST(Orient, ParseRotation) {
 }
 
 TEST(Orient, PresetsExistAndAreSignedPermutations) {
-    const std::vector<std::string> required = {"openexr", "mitsuba", "oiio-zup", "blender", "gltf",
+    const std::vector<std::string> required = {"openexr", "mitsuba", "oiio-zup", "blender", "gltf",   "three",
                                                "pbrt-v3", "unity",   "unreal",   "gl-cube", "dx-cube"};
     ASSERT_GE(conventions().size(), required.size());
     for (const std::string& n : required) {
@@ -320,7 +327,7 @@ TEST(Orient, PresetDeterminants) {
     // Mirrored tools (their u runs anticlockwise seen from above in a right-handed Z-up world).
     EXPECT_EQ(det(preset("oiio-zup").worldFromFile), -1.0);
     EXPECT_EQ(det(preset("pbrt-v3").worldFromFile), -1.0);
-    for (const char* n : {"openexr", "mitsuba", "blender", "gltf", "unity", "unreal", "gl-cube", "dx-cube"})
+    for (const char* n : {"openexr", "mitsuba", "blender", "gltf", "three", "unity", "unreal", "gl-cube", "dx-cube"})
         EXPECT_EQ(det(preset(n).worldFromFile), 1.0) << n;
 }
 

@@ -92,6 +92,12 @@ std::vector<Convention> makeConventions() {
                  "(-x,y,z); right-handed +Y up",
                  ry90, {5, 4, 2, 3, 1, 0},
                  {FO::identity, FO::identity, FO::rotate90cw, FO::rotate90ccw, FO::identity, FO::identity}, false});
+    // three.js is where the gltf preset's formulas come from: the same preset under its own name
+    assert(v.back().name == "gltf");
+    v.push_back(v.back());
+    v.back().name = "three";
+    v.back().description = "three.js (WebGLRenderer): equirectUv (centre +X) and CubeTexture sampled at (-x,y,z); "
+                           "the same as gltf";
     v.push_back({"pbrt-v3",
                  "pbrt-v3 infinite light, u=phi/2pi (atan2(y,x)), v=theta/pi, Z-up scene with Blender's axes "
                  "(x,y,z)->(x,z,-y); a mirror",

@@ -7,7 +7,7 @@
 # the file direction the documentation says the tool shows w at.
 source "$(dirname "$0")/lib.sh"
 
-PRESETS="openexr mitsuba oiio-zup blender gltf pbrt-v3 unity unreal gl-cube dx-cube"
+PRESETS="openexr mitsuba oiio-zup blender gltf three pbrt-v3 unity unreal gl-cube dx-cube"
 FACES="px nx py ny pz nz"
 
 step "--help lists every preset, on convert, filter and synth"
@@ -97,7 +97,7 @@ for p in $PRESETS; do
         fi
     done
 done
-ok "$rows round trips (10 presets x 6 layouts x float, half, less gl-cube and dx-cube on latlong) bit for bit"
+ok "$rows round trips (11 presets x 6 layouts x float, half, less gl-cube and dx-cube on latlong) bit for bit"
 
 step "metadata: ibl:toConvention, and no OpenEXR envmap attribute unless the preset is ours"
 oiiotool --info -v to_gltf_float_vstrip.exr | grep -q 'ibl:toConvention: "gltf"' || die "no ibl:toConvention = gltf"
@@ -156,6 +156,8 @@ step "landmarks: cube slots (read as ours, slot 0 is +X, slot 2 +Y, slot 4 +Z)"
 landmark gl-cube vstrip -1,0,0 "1 0 0"   # GL's +X face centre holds our -X
 landmark dx-cube vstrip 0,0,1 "0 0 1"    # pz (front) is our +Z
 landmark gltf vstrip -1,0,0 "1 0 0"      # three.js' px centre shows our -X
+landmark three vstrip -1,0,0 "1 0 0"
+landmark three latlong 1,0,0 "0 0 1"
 landmark unity vstrip -1,0,0 "1 0 0"     # Unity's +X slot is Unity +X = our -X
 landmark unity hcross 0,0,1 "0 0 1"      # Unity's +Z (front) slot is our +Z
 landmark unreal vstrip 0,1,0 "0 0 1"     # UE's +Z slot (up) is our +Y
