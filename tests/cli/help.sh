@@ -23,12 +23,12 @@ for s in $SUBCOMMANDS; do
     [ ! -s "$LOG/stderr" ] || die "ibl $s --help wrote to stderr"
 done
 expect_ok "$IBL" convert --help
-for opt in --to --from --size --rotate --mirror --convention --format --bad-pixels --colorspace --exposure --quiet; do
+for opt in --to --from --size --rotate --mirror --convention --to-convention --sun-to --sun-from --format --bad-pixels --colorspace --exposure --quiet; do
     grep -q -- "$opt" "$LOG/stdout" || die "ibl convert --help does not mention $opt"
 done
 ok "convert --help names all its options"
 expect_ok "$IBL" synth --help
-for opt in --to --size --value --gradient --direction --half-angle --radiance --sky --cells --sh --format; do
+for opt in --to --size --value --gradient --direction --half-angle --radiance --sky --cells --sh --format --to-convention --exposure; do
     grep -q -- "$opt" "$LOG/stdout" || die "ibl synth --help does not mention $opt"
 done
 ok "synth --help names all its options"
