@@ -144,7 +144,8 @@ PixelFormat parsePixelFormatOption(const std::string& text, FileFormat format) {
 bool isHalfFormat(FileFormat f) { return f == FileFormat::exrHalf; }
 
 void addPartOption(CLI::App& sub, int& part) {
-    sub.add_option("--part", part, "part of a multi-part input to read, from 0 (default 0; a mip chain's level)")
+    sub.add_option("--part,--level", part,
+                   "part of a multi-part input to read, from 0 (default 0; --level: the same, for a mip chain)")
         ->type_name("N");
 }
 

@@ -108,7 +108,7 @@ ibl::Layout outputLayoutOption(const std::string& path, ibl::FileFormat format, 
 // subcommand that writes probes; a usage error for another output.
 void addPixelFormatOption(CLI::App& sub, std::string& pixelFormat);
 ibl::PixelFormat parsePixelFormatOption(const std::string& text, ibl::FileFormat format);
-// --part N: the part of a multi-part input to read (ReadOptions::part).
+// --part N (alias --level N): the part of a multi-part input to read (ReadOptions::part).
 void addPartOption(CLI::App& sub, int& part);
 // --exposure EV (stops, display encoding): PNG outputs only; 0 when not given.
 double parseExposureOption(const std::string& text, ibl::FileFormat format);

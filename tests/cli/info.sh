@@ -93,6 +93,10 @@ expect_ok "$IBL" convert chain.exr level2.exr --to vstrip --part 2
 expect_ok "$IBL" info level2.exr --json
 grep -q '"width":4' "$LOG/stdout" || die "convert --part 2 did not read part 2"
 rm -f level2.exr
+expect_ok "$IBL" filter chain.exr level1.exr --kernel ggx --roughness 0.5 --level 1 --quiet
+expect_ok "$IBL" info level1.exr --json
+grep -q '"width":8' "$LOG/stdout" || die "filter --level 1 did not read level 1"
+rm -f level1.exr
 expect_error 1 "chain.exr: has 4 parts (0..3), no part 9" "$IBL" convert chain.exr out.exr --to vstrip --part 9
 
 finish
