@@ -52,7 +52,7 @@ TEST(EnumNames, ListsAndSeparators) {
     EXPECT_EQ(enumNameList(kMisHeuristicNames, ", ", " or "), "balance or power");
     EXPECT_EQ(enumNameList(kSamplerKindNames, ","), "random,sobol");
     // automatic is parsed but not offered
-    EXPECT_EQ(enumNameList(kFileFormatNames, ", ", " or "), "exr, exr-half, hdr, png, ktx, ktx2 or dds");
+    EXPECT_EQ(enumNameList(kFileFormatNames, ", ", " or "), "exr, exr-half, hdr, png, png16, ktx, ktx2 or dds");
     EXPECT_EQ(parseFileFormat("EXR-Half"), FileFormat::exrHalf);  // any case
     EXPECT_EQ(parseFileFormat("automatic"), FileFormat::automatic);
     EXPECT_EQ(enumNameList(kIntegrateMethodNames, ", ", " or ", IntegrateMethod::reference),
