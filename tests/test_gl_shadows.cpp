@@ -333,7 +333,6 @@ TEST(GlShadows, PcfGivesAPenumbraAndNoAcne) {
     l.mapSize = 256;
     const TestScene s = sphereOverPlane(l, 128);
     const Output o = render(s);
-    const Masks m = shadowMasks(s, o.frame);
     // the lit ground far from the shadow is fully lit: E cos / pi exactly
     const double full = 2.0 * std::abs(l.direction.y) / kPi;
     long partial = 0, acne = 0;
@@ -350,7 +349,6 @@ TEST(GlShadows, PcfGivesAPenumbraAndNoAcne) {
     });
     EXPECT_GT(partial, 20) << "PCF 5x5 gives a penumbra";
     EXPECT_EQ(acne, 0) << "lit ground shadowed by its own map";
-    (void)m;
 }
 
 // ---------------------------------------------------------------- direct terms

@@ -3,12 +3,10 @@
 // occlusion by the scene, at each texel of the object's atlas), writes one
 // EXR per object and a copy of the scene that reads them
 // (docs/render.md "Light maps").
-#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <memory>
-#include <sstream>
 
 #include <nlohmann/json.hpp>
 
@@ -62,7 +60,10 @@ int runLightmap(const LightmapArgs& a) {
     if (ec || !fs::is_directory(a.outDir)) inputError(a.outDir + ": cannot create the folder (" + ec.message() + ")");
 
     SceneProbe sp = readSceneProbe(sc, BadPixelPolicy::error, a.quiet);
-    applySunAuto(sc, sp, a.quiet || a.json);  // the sun as a light: its shadow is baked with the rest
+    // The sun as a light: its shadow is baked with the rest, and the probe's
+    // integral is taken over the probe without it (not counted twice).
+    const std::optional<SunSplit> sun = applySunAuto(sc, sp, a.quiet || a.json);
+    const Image& probe = sun ? sun->remainder : sp.in.loaded.image;
     std::vector<std::unique_ptr<scene::Mesh>> meshes;
     std::vector<reference::Object> objects;
     for (std::size_t k = 0; k < sc.objects.size(); ++k) {
@@ -87,7 +88,7 @@ int runLightmap(const LightmapArgs& a) {
         lo.exec.threads = a.threads;
         lo.exec.progress = progress.callback();
         const reference::Lightmap map = unwrap(
-            reference::bakeLightmap(setup, sp.in.loaded.image, sp.in.layout, objects, lights, k, lo), kExitFailure,
+            reference::bakeLightmap(setup, probe, sp.in.layout, objects, lights, k, lo), kExitFailure,
             a.scene + ": objects[" + std::to_string(k) + "]");
         progress.finish();
         double maxRel = 0.0, sumRel = 0.0;

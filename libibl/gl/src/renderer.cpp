@@ -171,32 +171,6 @@ GLuint uploadDfg(const DfgTable& t) {
     return tex;
 }
 
-// The world-space box enclosing a mesh: its object box's eight corners
-// transformed (conservative: it encloses the transformed mesh), one pass over
-// the positions.
-struct WorldBox {
-    glm::dvec3 lo{1e300}, hi{-1e300};
-    glm::dvec3 centre() const { return 0.5 * (lo + hi); }
-    double radius() const { return 0.5 * glm::length(hi - lo); }
-    double distanceTo(const glm::dvec3& p) const {  // 0 inside
-        return glm::length(glm::max(glm::max(lo - p, p - hi), glm::dvec3(0.0)));
-    }
-};
-WorldBox worldBox(const scene::Mesh& m, const glm::dmat4& M) {
-    glm::dvec3 lo(1e300), hi(-1e300);
-    for (const auto& p : m.positions) {
-        lo = glm::min(lo, glm::dvec3(p));
-        hi = glm::max(hi, glm::dvec3(p));
-    }
-    WorldBox w;
-    for (int k = 0; k < 8; ++k) {
-        const glm::dvec3 q((k & 1) ? hi.x : lo.x, (k & 2) ? hi.y : lo.y, (k & 4) ? hi.z : lo.z);
-        const glm::dvec3 t(M * glm::dvec4(q, 1.0));
-        w.lo = glm::min(w.lo, t);
-        w.hi = glm::max(w.hi, t);
-    }
-    return w;
-}
 
 // The pass a surface program is built for.
 enum class SurfacePass { opaque, sorted, oit };
@@ -277,6 +251,7 @@ struct Renderer::Impl {
     int shadowUnit0 = 0, compositeUnit = 0;
     std::vector<std::size_t> opaqueItems, transparentItems;
     std::map<const Image*, GLuint> lightmapTextures;
+    std::vector<scene::Bounds> itemBounds;  // each item's world box (worldBounds), once
     std::vector<std::string> passes;
 
     std::string lightDefines(SurfacePass pass) const {
@@ -287,31 +262,43 @@ struct Renderer::Impl {
                "\n#define IBL_MAPS_CUBE " + std::to_string(mapsCube) + "\n";
     }
 
-    void setLightUniforms(const Program& p) const {
-        const int n = static_cast<int>(lights.size());
-        if (!n) return;
-        std::vector<GLint> type(n), kind(n), slot(n);
-        std::vector<glm::vec3> pos(n), dir(n), e(n), param(n);
-        std::vector<glm::vec2> cone(n);
-        std::vector<glm::mat4> clip(n, glm::mat4(1.0f));
-        std::vector<GLint> units2D, unitsCube;
-        for (int i = 0; i < n; ++i) {
+    // The lights' uniform arrays (lights.glsl), filled once by setupLights.
+    struct LightUniforms {
+        std::vector<GLint> type, kind, slot, units2D, unitsCube;
+        std::vector<glm::vec3> pos, dir, e, param;
+        std::vector<glm::vec2> cone;
+        std::vector<glm::mat4> clip;
+    } lu;
+
+    void fillLightUniforms() {
+        const std::size_t n = lights.size();
+        lu.type.assign(n, 0), lu.kind.assign(n, 0), lu.slot.assign(n, 0);
+        lu.pos.assign(n, {}), lu.dir.assign(n, {}), lu.e.assign(n, {}), lu.param.assign(n, {});
+        lu.cone.assign(n, {});
+        lu.clip.assign(n, glm::mat4(1.0f));
+        for (std::size_t i = 0; i < n; ++i) {
             const scene::Light& l = lights[i];
-            type[i] = static_cast<GLint>(l.type);
-            pos[i] = glm::vec3(l.position);
-            dir[i] = glm::vec3(l.direction);
-            e[i] = glm::vec3(l.color[0], l.color[1], l.color[2]) * float(l.intensity);
+            lu.type[i] = static_cast<GLint>(l.type);
+            lu.pos[i] = glm::vec3(l.position);
+            lu.dir[i] = glm::vec3(l.direction);
+            lu.e[i] = glm::vec3(l.color[0], l.color[1], l.color[2]) * float(l.intensity);
             const double co = std::cos(glm::radians(l.outerDeg)), ci = std::cos(glm::radians(l.innerDeg));
-            cone[i] = glm::vec2(float(co), float(1.0 / std::max(ci - co, 1e-9)));
+            lu.cone[i] = glm::vec2(float(co), float(1.0 / std::max(ci - co, 1e-9)));
             if (maps[i]) {
                 const ShadowMap& m = *maps[i];
-                kind[i] = m.frame.cube ? 2 : 1;
-                slot[i] = m.slot;
-                clip[i] = glm::mat4(m.frame.clipFromWorld);
-                param[i] = glm::vec3(float(m.frame.texelAt1), float((l.pcf - 1) / 2), float(m.size));
-                (m.frame.cube ? unitsCube : units2D).push_back(m.unit);
+                lu.kind[i] = m.frame.cube ? 2 : 1;
+                lu.slot[i] = m.slot;
+                lu.clip[i] = glm::mat4(m.frame.clipFromWorld);
+                lu.param[i] = glm::vec3(float(m.frame.texelAt1), float((l.pcf - 1) / 2), float(m.size));
+                (m.frame.cube ? lu.unitsCube : lu.units2D).push_back(m.unit);
             }
         }
+    }
+
+    void setLightUniforms(const Program& p) const {
+        const GLsizei n = static_cast<GLsizei>(lights.size());
+        if (!n) return;
+        const auto& [type, kind, slot, units2D, unitsCube, pos, dir, e, param, cone, clip] = lu;
         glUniform1iv(p.uniform("uLightType"), n, type.data());
         glUniform3fv(p.uniform("uLightPos"), n, glm::value_ptr(pos[0]));
         glUniform3fv(p.uniform("uLightDir"), n, glm::value_ptr(dir[0]));
@@ -532,7 +519,7 @@ struct Renderer::Impl {
     // The scene's bounds (every object: the receivers of shadow maps).
     scene::Bounds sceneBounds() const {
         scene::Bounds b;
-        for (const DrawItem& it : items) b.add(scene::worldBounds(*it.mesh, it.worldFromObject));
+        for (const scene::Bounds& ib : itemBounds) b.add(ib);
         return b;
     }
 
@@ -587,12 +574,12 @@ struct Renderer::Impl {
                 maps[i] = m;
             } else if (l.shadow == ShadowTechnique::volume) {
                 std::vector<glm::vec4> all, wire;
-                for (const DrawItem& it : items) {
+                for (std::size_t k = 0; k < items.size(); ++k) {
+                    const DrawItem& it = items[k];
                     if (!it.castShadow) continue;
                     auto e = edgeMeshes.find(it.mesh);
                     if (e == edgeMeshes.end()) e = edgeMeshes.emplace(it.mesh, scene::buildEdgeMesh(*it.mesh)).first;
-                    const double own = glm::length(scene::worldBounds(*it.mesh, it.worldFromObject).hi -
-                                                   scene::worldBounds(*it.mesh, it.worldFromObject).lo);
+                    const double own = 2.0 * itemBounds[k].radius();
                     const scene::ShadowVolume v =
                         scene::shadowVolume(*it.mesh, e->second, it.worldFromObject, l, 1e-3 * own);
                     all.insert(all.end(), v.vertices.begin(), v.vertices.end());
@@ -623,6 +610,7 @@ struct Renderer::Impl {
             if (!p) return p.error();
             compositeProgram = *p;
         }
+        fillLightUniforms();
         return ctx->checkErrors("lights and shadows");
     }
 
@@ -644,8 +632,7 @@ struct Renderer::Impl {
         // at least 1e-3 of far (the camera inside a box): D32F then resolves
         // depth to ~1e-7 d^2 / near.
         double nearD = 1e300, farD = 0.0;
-        for (const DrawItem& it : items) {
-            const WorldBox box = worldBox(*it.mesh, it.worldFromObject);
+        for (const scene::Bounds& box : itemBounds) {
             farD = std::max(farD, -(view * glm::dvec4(box.centre(), 1.0)).z + box.radius());
             nearD = std::min(nearD, box.distanceTo(c.position));
         }
@@ -777,6 +764,7 @@ Result<std::unique_ptr<Renderer>> Renderer::create(Context& ctx, const RenderSet
         }
     if (auto s = ctx.checkErrors("mesh upload"); !s) return s.error();
 
+    for (const DrawItem& it : I.items) I.itemBounds.push_back(scene::worldBounds(*it.mesh, it.worldFromObject));
     // Lights and shadows (before the programs: their defines follow the lights).
     if (auto s = I.setupLights(); !s) return s.error();
 
@@ -1107,8 +1095,7 @@ Status Renderer::Impl::drawTransparent() {
     const bool oitMode = setup.transparency == scene::TransparencyMode::oit;
     std::vector<std::pair<double, std::size_t>> order;
     for (std::size_t k : transparentItems) {
-        const scene::Bounds b = scene::worldBounds(*items[k].mesh, items[k].worldFromObject);
-        order.push_back({(view * glm::dvec4(0.5 * (b.lo + b.hi), 1.0)).z, k});  // more negative = farther
+        order.push_back({(view * glm::dvec4(itemBounds[k].centre(), 1.0)).z, k});  // more negative = farther
     }
     std::stable_sort(order.begin(), order.end());
     glEnable(GL_DEPTH_TEST);

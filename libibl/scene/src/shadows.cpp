@@ -33,6 +33,11 @@ void Bounds::add(const Bounds& b) {
     add(b.hi);
 }
 
+double Bounds::radius() const { return 0.5 * glm::length(hi - lo); }
+double Bounds::distanceTo(const dvec3& p) const {
+    return glm::length(glm::max(glm::max(lo - p, p - hi), dvec3(0.0)));
+}
+
 Bounds worldBounds(const Mesh& m, const dmat4& M) {
     Bounds object;
     for (const auto& p : m.positions) object.add(dvec3(p));
@@ -163,13 +168,9 @@ EdgeMesh buildEdgeMesh(const Mesh& m) {
     // Closed: every directed welded edge a->b has exactly one b->a partner.
     std::unordered_map<std::uint64_t, int> directed;
     auto key = [](std::uint32_t a, std::uint32_t b) { return (std::uint64_t(a) << 32) | b; };
-    std::size_t degenerate = 0;
     for (std::size_t t = 0; t + 2 < m.indices.size(); t += 3) {
         const std::uint32_t v[3] = {e.weld[m.indices[t]], e.weld[m.indices[t + 1]], e.weld[m.indices[t + 2]]};
-        if (v[0] == v[1] || v[1] == v[2] || v[2] == v[0]) {
-            ++degenerate;
-            continue;
-        }
+        if (v[0] == v[1] || v[1] == v[2] || v[2] == v[0]) continue;  // degenerate once welded
         for (int k = 0; k < 3; ++k) ++directed[key(v[k], v[(k + 1) % 3])];
     }
     e.closed = !directed.empty();
@@ -181,7 +182,6 @@ EdgeMesh buildEdgeMesh(const Mesh& m) {
             break;
         }
     }
-    (void)degenerate;
     return e;
 }
 

@@ -34,6 +34,9 @@ struct Bounds {
     void add(const glm::dvec3& p);
     void add(const Bounds& b);
     glm::dvec3 corner(int k) const { return {(k & 1) ? hi.x : lo.x, (k & 2) ? hi.y : lo.y, (k & 4) ? hi.z : lo.z}; }
+    glm::dvec3 centre() const { return 0.5 * (lo + hi); }
+    double radius() const;                          // of the enclosing sphere about centre()
+    double distanceTo(const glm::dvec3& p) const;  // 0 inside
 };
 Bounds worldBounds(const Mesh& m, const glm::dmat4& worldFromObject);
 
