@@ -106,6 +106,8 @@ TEST(Convert, EnergyKeptWithRealSizeSun) {
         long long n;
     } targets[] = {{Layout::vstrip, 32}, {Layout::vstrip, 128}, {Layout::latlong, 256}, {Layout::sphere, 512},
                    {Layout::angular, 512}, {Layout::octahedral, 512}, {Layout::paraboloid, 512}, {Layout::hcross, 64},
+                   // a quarter of the source's resolution (splatted from level 0)
+                   {Layout::vstrip, 256}, {Layout::latlong, 1024},
                    // mild downsampling (1 to 2 source texels per output texel) and the default size
                    {Layout::vstrip, 1024}, {Layout::vstrip, 700}, {Layout::latlong, 2900}};
     for (dvec3 sun : {glm::normalize(dvec3(0.3, 0.5, 0.8)), glm::normalize(dvec3(1, 0.999, 0.2)),

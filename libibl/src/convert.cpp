@@ -620,11 +620,19 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
                  opt.maxSubsamples,
                  opt.singleTap,
                  opt.smoothSingleTap};
-    double linearRatio = std::sqrt(double(src.pixelCount()) / double(dst.pixelCount()));
+    // texels with data per axis (a cross's empty quarters are not output)
+    auto dataTexels = [](Layout l, const Image& im) {
+        if (isCubeLayout(l)) {
+            const double f = cubeFaceSize(l, im.width, im.height);
+            return 6.0 * f * f;
+        }
+        return double(im.pixelCount());
+    };
+    double linearRatio = std::sqrt(dataTexels(from, src) / dataTexels(to, dst));
     // Strong downsampling: splatted from the pyramid level of texels 1/16 to
     // 1/32 of the output's (convert_splat.h); the texels the splat flags are
     // gathered below.
-    const bool splat = linearRatio >= kSplatMinRatio && splatPairSupported(from, to);
+    const bool splat = linearRatio >= splatMinRatio(to) && splatPairSupported(from, to);
     const int splatLevel =
         splat ? std::max(0, static_cast<int>(std::floor(std::log2(linearRatio / kSplatLevelRatio)))) : 0;
     std::vector<std::uint8_t> gather;
@@ -634,8 +642,10 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
         // upsampling or mild downsampling: no extra memory then).
         Pyramid pyr = buildPyramid(src, from, std::max(estimateMaxLevel(s0, job, to), splatLevel), opt.exec);
         if (splat) {
-            const SplatSums sums = splatTexels(pyr.level(std::min(splatLevel, pyr.levels() - 1)), from, to, dst.width,
-                                               dst.height, opt.worldFromFile, opt.exec);
+            if (from == Layout::latlong) sunMask = buildHotMask(src, kSunMaskRatio, true, opt.exec);
+            const int level = std::min(splatLevel, pyr.levels() - 1);
+            const SplatSums sums = splatTexels(pyr.level(level), from, to, dst.width, dst.height, opt.worldFromFile,
+                                               &sunMask, 1 << level, opt.exec);
             gather.assign(dst.pixelCount(), 0);
             const bool disc = isDiscLayout(to);
             for (int j = 0; j < dst.height; ++j)
@@ -656,7 +666,7 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
         if (splat && std::find(gather.begin(), gather.end(), std::uint8_t(1)) == gather.end()) return;
         if (from == Layout::latlong) {
             hotMask = buildHotMask(src, kHotMaskRatio, true, opt.exec);
-            sunMask = buildHotMask(src, kSunMaskRatio, true, opt.exec);
+            if (!splat) sunMask = buildHotMask(src, kSunMaskRatio, true, opt.exec);
         }
         std::vector<S> levels;
         for (int k = 0; k < pyr.levels(); ++k) levels.emplace_back(pyr.level(k), from);

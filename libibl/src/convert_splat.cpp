@@ -44,6 +44,10 @@ struct Neighbours {
 // Splits a footprint [x - h, x + h] of texel column c = floor(x) into the
 // parts left of c, in c, right of c (fractions summing to 1); false when it
 // is wider than the texel (h > 1/2).
+// A footprint's part past an edge below this fraction is a rounding sliver
+// (nested grids put a footprint's edges on the texel's, up to rounding).
+constexpr double kSliver = 1e-9;
+
 bool splitFootprint(double x, double h, double& left, double& mid, double& right) {
     if (h > 0.5) return false;
     const double c = std::floor(x);
@@ -56,7 +60,7 @@ bool splitFootprint(double x, double h, double& left, double& mid, double& right
 }  // namespace
 
 SplatSums splatTexels(const Image& level, Layout from, Layout to, int W, int H, const dmat3& worldFromFile,
-                      const ExecOptions& exec) {
+                      const HotMask* sun, int levelScale, const ExecOptions& exec) {
     constexpr int S = SplatSums::kStride;
     SplatSums out;
     out.width = W;
@@ -66,6 +70,7 @@ SplatSums splatTexels(const Image& level, Layout from, Layout to, int W, int H, 
     const bool rotate = worldFromFile != dmat3(1.0);
     const bool latlongPair = from == Layout::latlong && to == Layout::latlong && !rotate;
     const Neighbours nb{to, W, H, isCubeLayout(to) ? cubeFaceSize(to, W, H) : 0};
+    const bool sunFlags = sun && sun->any && from == Layout::latlong && !latlongPair;
 
     // Output texels: solid angle (isotropic extent), and for latlong the
     // extent along v (pi / H) and the azimuthal one per radian of sin(theta).
@@ -120,7 +125,17 @@ SplatSums splatTexels(const Image& level, Layout from, Layout to, int W, int H, 
                     if (!(sr > 0.0) || !sm.texelDirection(i, j, w)) continue;
                 }
                 if (rotate) w = worldFromFile * w;
-                const dvec2 uv = dm.toUv(w);
+                // latlong outputs: the texel's own grid position (nested
+                // latlongs) or the polynomial atan2 (maps.h, 2e-8 rad: 1e-5
+                // of a 4096 texel); others through the layout's inverse map
+                dvec2 uv;
+                if (latlongPair)
+                    uv = dvec2((i + 0.5) / SW, (j + 0.5) / SH);
+                else if (to == Layout::latlong)
+                    uv = dvec2(0.5 - fastAtan2(w.x, w.z) / kTwoPi,
+                               0.5 - fastAtan2(w.y, std::sqrt(w.x * w.x + w.z * w.z)) / kPi);
+                else
+                    uv = dm.toUv(w);
                 const double x = uv.x * W, y = uv.y * H;
                 const int ti = std::clamp(static_cast<int>(x), 0, W - 1), tj = std::clamp(static_cast<int>(y), 0, H - 1);
                 const std::size_t t = std::size_t(tj) * W + ti;
@@ -139,6 +154,7 @@ SplatSums splatTexels(const Image& level, Layout from, Layout to, int W, int H, 
                     hx = hy = 0.5 * std::sqrt(sr / outSr[t]);
                 }
                 const float* p = row + std::size_t(i) * level.channels;
+                if (sunFlags && sun->at((i + 0.5) * levelScale, (j + 0.5) * levelScale)) sums[t * S + 4] += 1.0;
                 double fx[3], fy[3];
                 if (!splitFootprint(x, hx, fx[0], fx[1], fx[2]) || !splitFootprint(y, hy, fy[0], fy[1], fy[2])) {
                     double* q = sums.data() + t * S;  // too wide: kept here, and the texel flagged
@@ -158,8 +174,15 @@ SplatSums splatTexels(const Image& level, Layout from, Layout to, int W, int H, 
                     for (int di = -1; di <= 1; ++di) {
                         if (fx[di + 1] <= 0.0) continue;
                         long long n = (di == 0 && dj == 0) ? static_cast<long long>(t) : nb.index(ti, tj, di, dj);
-                        if (n < 0 || !(outSr[std::size_t(n)] > 0.0)) n = static_cast<long long>(t);
                         const double wgt = sr * fx[di + 1] * fy[dj + 1];
+                        if (n < 0 || !(outSr[std::size_t(n)] > 0.0)) {
+                            // past a cube face's edge or a pole: kept here, and
+                            // the texel flagged unless the part is a rounding
+                            // sliver (its neighbour there misses the part, and
+                            // is flagged by its own footprints)
+                            n = static_cast<long long>(t);
+                            if (fx[di + 1] * fy[dj + 1] > kSliver) sums[t * S + 4] += 1.0;
+                        }
                         double* q = sums.data() + std::size_t(n) * S;
                         for (int c = 0; c < 3; ++c) q[c] += wgt * p[c];
                         q[3] += wgt;

@@ -30,8 +30,13 @@
 // What it cannot do is flagged for the caller's gather path: an output
 // texel a footprint wider than half the texel lands in (hx or hy > 1/2, the
 // downsampling is not strong there), one whose weights sum to less than 3/4
-// of its solid angle (rim slivers of disc layouts, seams), and by the
-// caller every rim texel of a disc layout.
+// of its solid angle (rim slivers of disc layouts, seams), one a footprint
+// straddles out of across a cube face's edge or a latlong's pole (the part
+// past the edge would be misplaced: -0.46% of a sun's energy at a cube edge
+// at ratio 4.6), one a sun block's footprint lands in (a sun filling about
+// one output texel moves its energy by the footprint model's error, -0.18%
+// at ratio 4.6: gathered, the gather refines hot texels), and by the caller
+// every rim texel of a disc layout.
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -40,6 +45,7 @@
 #include "ibl/image.h"
 #include "ibl/layout.h"
 #include "ibl/orient.h"
+#include "sampler.h"
 
 namespace ibl::detail {
 
@@ -53,12 +59,17 @@ struct SplatSums {
 };
 
 // The output grid's linear resolution over the source's at which splatting
-// is used: the output has at most 1 / kSplatMinRatio of the source's texels
-// per axis. Below 16 the source is splatted at level 0 with fewer than 16
-// texels per output texel, and the footprint model's boundary error grows
-// as 1 / ratio: at 5.7 (4096 latlong to a 512 octahedral) a sun's energy
-// moved by 0.11%, at 8 and above within 0.08% (Convert.EnergyKeptWithRealSizeSun).
-inline constexpr double kSplatMinRatio = 8.0;
+// is used: the output has at most 1 / ratio of the source's texels per axis.
+// Below 16 the source is splatted at level 0 with fewer than 16 texels per
+// output texel, and the footprint model's boundary error grows as 1 / ratio.
+// Cube and latlong outputs (texels near-isotropic, or latlong's modelled
+// anisotropy) keep a sun's energy within 0.02% from 4 (a 4096 latlong to a
+// 256^2 cube or a 1024 latlong); the octahedral's sheared texels move it by
+// 0.11% at 5.7 (to a 512 octahedral) and within 0.08% from 8
+// (Convert.EnergyKeptWithRealSizeSun).
+inline constexpr double kSplatMinRatio = 4.0;
+inline constexpr double kSplatMinRatioOctahedral = 8.0;
+inline double splatMinRatio(Layout to) { return to == Layout::octahedral ? kSplatMinRatioOctahedral : kSplatMinRatio; }
 // Source pyramid level: the deepest whose texels stay at most
 // 1 / kSplatLevelRatio of the output texel (linear). At 16 a checker of
 // one-texel cells at that level stays within 1% of its contrast (4: 7%).
@@ -77,7 +88,11 @@ inline bool splatPairSupported(Layout from, Layout to) {
 // Splats every texel with data of `level` (a source of layout `from`, or one
 // of its pyramid levels) into a W x H grid of layout `to`. worldFromFile
 // takes the source's directions to the output's.
+// sun (a latlong source's sun-block mask at level 0, or null): output
+// texels a footprint from a sun block lands in are flagged, unless the pair
+// is latlong to latlong unrotated (nested grids: exact). levelScale: the
+// level's texel size in level-0 texels (2^level).
 SplatSums splatTexels(const Image& level, Layout from, Layout to, int W, int H, const dmat3& worldFromFile,
-                      const ExecOptions& exec);
+                      const HotMask* sun, int levelScale, const ExecOptions& exec);
 
 }  // namespace ibl::detail
