@@ -3,7 +3,7 @@
 # ibl::io: files (OpenEXR through its own API; every other format through
 # the OpenImageIO plugin libibl_oiio.so, opened on first use) and colour
 # (OpenColorIO). ibl::ibl: both, the umbrella target.
-set(IBL_IO_SOURCES io.cpp color.cpp header_sizes.cpp exr_codec.cpp gpu_codec.cpp codec_common.cpp)
+set(IBL_IO_SOURCES io.cpp color.cpp header_sizes.cpp exr_codec.cpp exr_mips.cpp gpu_codec.cpp gpu_read.cpp codec_common.cpp)
 file(GLOB IBL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 file(GLOB IBL_PUBLIC_HEADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/include/ibl/*.h)
 file(GLOB IBL_PRIVATE_HEADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.h)

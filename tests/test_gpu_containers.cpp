@@ -21,6 +21,7 @@
 #include "ibl/io.h"
 #include "ibl/layout.h"
 #include "ibl/pixel_format.h"
+#include "test_bytes.h"
 #include "test_scratch.h"
 
 #ifndef IBL_TESTS_DIR
@@ -29,6 +30,9 @@
 
 namespace ibl {
 namespace {
+
+using test::fileBytes;
+using test::u32;
 
 constexpr int kOurFaceOfGlSlot[6] = {0, 1, 2, 3, 5, 4};
 
@@ -49,15 +53,7 @@ std::vector<Image> testChain(int n, int levels) {
     return out;
 }
 
-std::vector<std::uint8_t> fileBytes(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
 
-std::uint32_t u32(const std::vector<std::uint8_t>& b, std::size_t at) {
-    return std::uint32_t(b.at(at)) | std::uint32_t(b.at(at + 1)) << 8 | std::uint32_t(b.at(at + 2)) << 16 |
-           std::uint32_t(b.at(at + 3)) << 24;
-}
 
 // Compares one face's texels (bytes of the file) with our face of the level:
 // the decoded file texel equals the codec's round trip of our texel.

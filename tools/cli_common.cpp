@@ -145,6 +145,25 @@ PixelFormat parsePixelFormatOption(const std::string& text, FileFormat format) {
 
 bool isHalfFormat(FileFormat f) { return f == FileFormat::exrHalf; }
 
+void addTiledOption(CLI::App& sub, bool& tiled) {
+    sub.add_flag("--tiled", tiled,
+                 "EXR: one tiled MIP-mapped file (OpenEXR MIPMAP_LEVELS, ROUND_DOWN, 64 x 64 tiles, envmap set; "
+                 "latlong or vstrip); levels below the chain (all but level 0 without --mips) are solid-angle "
+                 "averages");
+}
+
+void checkTiledOption(bool tiled, const std::string& out, FileFormat format, Layout to) {
+    if (!tiled) return;
+    if (format != FileFormat::exr && format != FileFormat::exrHalf)
+        usageError("--tiled applies only to EXR outputs (a tiled MIP-mapped EXR), not " +
+                   std::string(enumName(kFileFormatNames, format)));
+    if (to != Layout::latlong && to != Layout::vstrip)
+        usageError(std::string("--tiled: a tiled MIP-mapped EXR holds a latlong or a vstrip (OpenEXR's envmap latlong "
+                               "and cube), not ") + layoutName(to));
+    if (out.find("%d") != std::string::npos)
+        usageError("--tiled writes every level into one file: OUT takes no %d");
+}
+
 void addPartOption(CLI::App& sub, int& part) {
     sub.add_option("--part,--level", part,
                    "part of a multi-part input to read, from 0 (default 0; --level: the same, for a mip chain)")

@@ -108,6 +108,10 @@ ibl::Layout outputLayoutOption(const std::string& path, ibl::FileFormat format, 
 // subcommand that writes probes; a usage error for another output.
 void addPixelFormatOption(CLI::App& sub, std::string& pixelFormat);
 ibl::PixelFormat parsePixelFormatOption(const std::string& text, ibl::FileFormat format);
+// --tiled (WriteOptions::exrTiled): usage errors for a non-EXR output, a
+// layout other than latlong and vstrip, and an OUT with %d.
+void addTiledOption(CLI::App& sub, bool& tiled);
+void checkTiledOption(bool tiled, const std::string& out, ibl::FileFormat format, ibl::Layout to);
 // --part N (alias --level N): the part of a multi-part input to read (ReadOptions::part).
 void addPartOption(CLI::App& sub, int& part);
 // --exposure EV (stops, display encoding): PNG outputs only; 0 when not given.

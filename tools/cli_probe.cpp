@@ -110,6 +110,10 @@ Layout detectLayout(const std::string& path, const LoadedImage& img, std::option
     }
     if (img.iblLayout == Layout::faces && im.width == im.height)
         inputError(path + ": is one face of a faces probe; give the name pattern with %s (px nx py ny pz nz)");
+    if (img.gpuTexture && img.gpuTexture->faces == 6) {
+        how = img.gpuTexture->container + " cube map";
+        return attributeLayout(path, im, Layout::vstrip, how.c_str());
+    }
     if (img.iblLayout) {
         how = "ibl:layout attribute";
         return attributeLayout(path, im, *img.iblLayout, "ibl:layout attribute");
@@ -146,7 +150,10 @@ InputProbe readInputProbe(const std::string& path, std::optional<Layout> from, c
     in.path = path;
     in.loaded = readCaptured(path, [&] { return readProbe(path, from, opt); });
     if (in.loaded.image.empty()) inputError(path + ": the image is empty");
-    if (in.loaded.parts.size() > 1)
+    if (in.loaded.parts.size() > 1 && in.loaded.partsAreMipLevels)
+        warn(path + ": read mip level " + std::to_string(in.loaded.part) + " of its " +
+             std::to_string(in.loaded.parts.size()) + " levels (--level N reads another, `ibl info` lists them)");
+    else if (in.loaded.parts.size() > 1)
         warn(path + ": read part " + std::to_string(in.loaded.part) + " of its " + std::to_string(in.loaded.parts.size()) +
              " parts (a multi-part file such as a mip chain; --part N reads another, `ibl info` lists them)");
     in.layout = detectLayout(path, in.loaded, from, in.layoutSource);
@@ -309,6 +316,7 @@ WriteOptions writeOptionsOf(const OutputProbe& out) {
     w.displayColorspace = out.colorspace;
     w.metadata = out.metadata;
     w.layout = out.layout;
+    w.exrTiled = out.exrTiled;
     if (out.toConvention) {
         w.metadata["ibl:toConvention"] = out.toConvention->name;
         w.envmapAttribute = isIdentityConvention(*out.toConvention);

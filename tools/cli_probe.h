@@ -97,6 +97,7 @@ struct OutputProbe {
     // as ibl:toConvention, and no OpenEXR envmap attribute unless the
     // preset is ours (openexr, mitsuba).
     std::optional<Convention> toConvention;
+    bool exrTiled = false;  // --tiled: one tiled MIP-mapped EXR (WriteOptions::exrTiled)
     bool quiet = false;
 };
 

@@ -22,6 +22,7 @@ struct ConvertArgs {
     int part = 0;
     std::string exposure;
     bool quiet = false;
+    bool tiled = false;
 };
 
 // Everything the command line says, validated before any file is read, so a
@@ -37,6 +38,7 @@ struct ConvertPlan {
     std::optional<Convention> convention, toConvention;
     dmat3 rotation{1.0}, mirror{1.0};
     SunMove sun;
+    bool tiled = false;
 };
 
 ConvertPlan planConvert(const ConvertArgs& a) {
@@ -52,6 +54,8 @@ ConvertPlan planConvert(const ConvertArgs& a) {
     if (!a.rotate.empty()) p.rotation = unwrap(parseRotation(a.rotate), kExitUsage, "--rotate");
     if (!a.mirror.empty()) p.mirror = unwrap(mirrorMatrix(a.mirror), kExitUsage, "--mirror");
     p.sun = parseSunOptions(a.sunTo, a.sunFrom);
+    checkTiledOption(a.tiled, a.out, p.format, p.to);
+    p.tiled = a.tiled;
     if (!a.size.empty()) {
         p.size = parseSizeOption("--size", a.size);
         (void)unwrap(layoutImageSize(p.to, *p.size), kExitUsage, "--size");
@@ -136,6 +140,7 @@ int runConvert(const ConvertArgs& a) {
     out.colorspace = a.colorspace;
     out.metadata = outputMetadata(a, in, worldFromFile, exactCopy);
     out.toConvention = p.toConvention;
+    out.exrTiled = p.tiled;
     addSunMetadata(a.sunTo, a.sunFrom, out.metadata);
     out.quiet = a.quiet;
     writeOutputProbe(dst, out);
@@ -165,6 +170,7 @@ Action setupConvert(CLI::App& sub) {
         ->type_name("AXIS");
     addConventionOption(sub, a->convention);
     addToConventionOption(sub, a->toConvention);
+    addTiledOption(sub, a->tiled);
     sub.add_option("--format", a->format, "output format: " + enumNameList(kFileFormatNames, ", ", " or ") + " (default: from the extension)")
         ->type_name("FORMAT");
     addPixelFormatOption(sub, a->pixelFormat);

@@ -14,8 +14,9 @@
 // --mip-mapping (default linear; filter.h has the mappings and the phong /
 // gauss parameter of a level); --roughness, --exponent and --sharpness are
 // then refused (the chain sets them), and so are irradiance and chrome. OUT
-// with %d: one file per level; else one multi-part EXR, a part per level
-// (io.h says why not a tiled MIP-mapped EXR). Each level's metadata: the
+// with %d: one file per level; else one multi-part EXR, a part per level, or
+// with --tiled one tiled MIP-mapped EXR (io.h, WriteOptions::exrTiled: the
+// chain's levels, then averages down to 1 x 1). Each level's metadata: the
 // ibl:* keys of a single map plus ibl:mipLevel, ibl:mipLevels, ibl:roughness,
 // ibl:mipMapping. --report prints one JSON line per level (level 0 first),
 // each with "mip_level", "roughness" and "parameter".
@@ -42,7 +43,7 @@ struct FilterArgs {
     std::string exponent, sharpness, roughness, threshold, sky, ground, horizonWidth, maxError;
     std::string badPixels = "error", exposure, toConvention, sunTo, sunFrom;
     int part = 0;
-    bool report = false, quiet = false;
+    bool report = false, quiet = false, tiled = false;
 };
 
 // The kernel parameters' options, --exponent ...: each sets the parameter of
@@ -133,6 +134,7 @@ OutputProbe filterOutput(const FilterArgs& a, const FilterOptions& o, const Inpu
     out.pixelFormat = parsePixelFormatOption(a.pixelFormat, format);
     out.exposure = exposure;
     out.quiet = a.quiet;
+    out.exrTiled = a.tiled;
     out.metadata["ibl:source"] = a.in;
     out.metadata["ibl:sourceLayout"] = layoutName(in.layout);
     out.metadata["ibl:commandLine"] = commandLine();
@@ -260,6 +262,7 @@ int runFilter(const FilterArgs& a) {
     const double exposure = parseExposureOption(a.exposure, format);
     const std::optional<Convention> toConv = parseToConventionOption(a.toConvention, to, format);
     (void)parseSunOptions(a.sunTo, a.sunFrom);  // usage errors before any read
+    checkTiledOption(a.tiled, a.out, format, to);
     const MipArgs mips = parseMipArgs(a, o.kernel, to, format);
     if (mips.levels > 0) {
         checkOutputFolder(a.out, to, mips.levels);
@@ -322,12 +325,13 @@ Action setupFilter(CLI::App& sub) {
     addPixelFormatOption(sub, a->pixelFormat);
     sub.add_option("--mips", a->mips,
                    "mip chain of M levels, level k of size N >> k (OUT with %d: a file per level; else a "
-                   "multi-part EXR); --report prints a line per level")
+                   "multi-part EXR, or with --tiled a tiled MIP-mapped EXR); --report prints a line per level")
         ->type_name("M");
     sub.add_option("--mip-mapping", a->mipMapping,
                    "roughness per level: linear (k / (M-1), default) or filament (cmgen: k / (M-1) = p (2 - p))")
         ->type_name("MAPPING");
     addToConventionOption(sub, a->toConvention);
+    addTiledOption(sub, a->tiled);
     addSunOptions(sub, a->sunTo, a->sunFrom);
     addBadPixelsOption(sub, a->badPixels);
     addPartOption(sub, a->part);

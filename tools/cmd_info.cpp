@@ -1,4 +1,7 @@
-// `ibl info IN [--from LAYOUT] [--json]`: what a probe file holds.
+// `ibl info IN [--from LAYOUT] [--json]`: what a probe file holds; for a
+// GPU container (.ktx, .ktx2, .dds) also its container, texel format, face
+// size, faces, levels and key/value data; the levels of a tiled MIP-mapped
+// EXR or a container, the parts of a multi-part EXR.
 // Works on files with NaN/Inf (it reports them rather than refusing).
 #include <cmath>
 #include <cstdio>
@@ -90,6 +93,34 @@ ordered_json infoJson(const InputProbe& in, const ProbeInfo& info) {
     return j;
 }
 
+// What a GPU container says about its texture.
+ordered_json containerJson(const GpuTextureInfo& t) {
+    ordered_json j;
+    j["container"] = t.container;
+    j["pixelFormat"] = enumName(kPixelFormatNames, t.pixelFormat);
+    j["formatName"] = t.formatName;
+    j["width"] = t.width;
+    j["height"] = t.height;
+    j["faces"] = t.faces;
+    j["levels"] = t.levels;
+    ordered_json kv = ordered_json::object();
+    for (const auto& [key, value] : t.keyValues) kv[key] = value;
+    j["keyValues"] = kv;
+    return j;
+}
+
+void printContainer(const GpuTextureInfo& t) {
+    std::printf("container:     %s, %s (%s), %s %d x %d, %d mip level%s\n", t.container.c_str(), t.formatName.c_str(),
+                enumName(kPixelFormatNames, t.pixelFormat), t.faces == 6 ? "cube map of 6 faces" : "2D texture",
+                t.width, t.height, t.levels, t.levels == 1 ? "" : "s");
+    bool header = false;
+    for (const auto& [key, value] : t.keyValues) {
+        std::printf("%s%s = %s\n", header ? "               " : "key/value:     ", key.c_str(), value.c_str());
+        header = true;
+    }
+    if (!header) std::printf("key/value:     none (the container has no key/value data)\n");
+}
+
 void printChannels(const ProbeInfo& info) {
     static const char* kNames[3] = {"R", "G", "B"};
     std::printf("  %-8s %13s %13s %13s %13s\n", "channel", "min", "max", "mean", "integral");
@@ -139,20 +170,28 @@ int runInfo(const InfoArgs& a) {
     // every part of a multi-part file (a mip chain): which one was analysed
     std::vector<ImagePart> parts;
     if (in.loaded.parts.size() > 1) parts = in.loaded.parts;
+    // a tiled MIP-mapped EXR or a GPU container: the parts are its levels
+    const bool levels = in.loaded.partsAreMipLevels;
     if (a.json) {
-        nlohmann::json j = infoJson(in, info);
+        ordered_json j = infoJson(in, info);
+        if (in.loaded.gpuTexture) j["container"] = containerJson(*in.loaded.gpuTexture);
         if (!parts.empty()) {
-            j["part"] = in.loaded.part;
+            j[levels ? "level" : "part"] = in.loaded.part;
             for (const ImagePart& p : parts)
-                j["parts"].push_back({{"name", p.name}, {"width", p.width}, {"height", p.height}, {"channels", p.channels}});
+                j[levels ? "levels" : "parts"].push_back(
+                    {{"name", p.name}, {"width", p.width}, {"height", p.height}, {"channels", p.channels}});
         }
         std::printf("%s\n", j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
     } else {
+        if (in.loaded.gpuTexture) printContainer(*in.loaded.gpuTexture);
         if (!parts.empty()) {
-            std::printf("parts:        %zu (this is part %d; --part N describes another)\n", parts.size(), in.loaded.part);
+            const char* what = levels ? "level" : "part";
+            std::printf("%ss:%s       %zu (this is %s %d; --%s N describes another)\n", what, levels ? "" : " ",
+                        parts.size(), what, in.loaded.part, what);
             for (std::size_t k = 0; k < parts.size(); ++k)
-                std::printf("  part %-3zu    %d x %d, %d channels%s%s\n", k, parts[k].width, parts[k].height,
-                            parts[k].channels, parts[k].name.empty() ? "" : ", ", parts[k].name.c_str());
+                std::printf("  %s %-3zu%s   %d x %d, %d channels%s%s\n", what, k, levels ? "" : " ", parts[k].width,
+                            parts[k].height, parts[k].channels, parts[k].name.empty() ? "" : ", ",
+                            parts[k].name.c_str());
         }
         printHuman(in, info);
     }
@@ -167,7 +206,9 @@ Action setupInfo(CLI::App& sub) {
     sub.add_option("--from", a->from, "layout (default: from the file's attributes, else its aspect ratio)")
         ->type_name("LAYOUT");
     addPartOption(sub, a->part);
-    sub.add_flag("--json", a->json, "print one JSON object instead of text (with \"parts\" for multi-part files)");
+    sub.add_flag("--json", a->json,
+                 "print one JSON object instead of text (with \"parts\" for multi-part files, \"levels\" for tiled "
+                 "MIP-mapped EXRs and GPU containers, \"container\" for .ktx, .ktx2 and .dds)");
     return [a] { return runInfo(*a); };
 }
 

@@ -21,6 +21,7 @@ struct SynthArgs {
     std::string value, gradient, direction, halfAngle, radiance, sky, cells, sh;
     std::string seed, count, sharpness, ground, horizonWidth, exposure, toConvention;
     bool quiet = false;
+    bool tiled = false;
 };
 
 // Which kinds read which option: an option a kind ignores is a usage error
@@ -189,6 +190,7 @@ int runSynth(const SynthArgs& a) {
     (void)unwrap(layoutImageSize(to, n), kExitUsage, "--size");
     const double exposure = parseExposureOption(a.exposure, format);
     const std::optional<Convention> toConv = parseToConventionOption(a.toConvention, to, format);
+    checkTiledOption(a.tiled, a.out, format, to);
     checkOptionsApply(a, *kind);
     SynthParams params = synthParams(a, *kind);
     check(checkSynthParams(*kind, params), kExitUsage);
@@ -211,6 +213,7 @@ int runSynth(const SynthArgs& a) {
     out.exposure = exposure;
     out.metadata = synthMetadata(a, *kind);
     out.toConvention = toConv;
+    out.exrTiled = a.tiled;
     out.quiet = a.quiet;
     writeOutputProbe(toConv ? toOutputConvention(img, to, *toConv, a.out, a.quiet) : img, out);
     return kExitOk;
@@ -253,6 +256,7 @@ Action setupSynth(CLI::App& sub) {
         ->type_name("FORMAT");
     addPixelFormatOption(sub, a->pixelFormat);
     addToConventionOption(sub, a->toConvention);
+    addTiledOption(sub, a->tiled);
     sub.add_flag("--quiet,-q", a->quiet, "no progress line and no notes");
     return [a] { return runSynth(*a); };
 }

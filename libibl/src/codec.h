@@ -158,6 +158,23 @@ inline int chunkRows(int bytesPerRow) { return std::max(32, (2 << 20) / std::max
 bool isExrFile(const std::string& path);  // the file starts with OpenEXR's magic number
 Result<Decoded> readExr(const std::string& path, const ReadOptions& opt, const CodecHost& host);
 Status writeExr(CheckedFd& out, const std::vector<EncodePart>& parts, bool half, int threads, WriteStats& stats);
+// One single-part tiled file (kExrTileSize square tiles) with OpenEXR's MIP
+// levels (MIPMAP_LEVELS, ROUND_DOWN): levels[k] is level k, every level of
+// the pyramid given, each of OpenEXR's size for level 0's (an error
+// otherwise); the header (attributes, envmap) is levels[0]'s.
+inline constexpr int kExrTileSize = 64;
+Status writeExrTiled(CheckedFd& out, const std::vector<EncodePart>& levels, bool half, int threads, WriteStats& stats);
+
+// OpenEXR's ROUND_DOWN MIP pyramid of a width x height level 0 (exr_mips.cpp):
+// floor(log2(max(width, height))) + 1 levels, level k max(1, width >> k) x
+// max(1, height >> k).
+int exrMipLevelCount(int width, int height);
+std::pair<int, int> exrMipLevelSize(int width, int height, int level);
+// The levels after `last` (level `lastLevel` of the pyramid of a width0 x
+// height0 level 0, an image of `layout`) down to 1 x 1: each texel the
+// exact-solid-angle-weighted average of the texels of the level above it
+// covers, the weights carried down (exr_mips.cpp has the derivation).
+std::vector<Image> exrMipTail(const Image& last, Layout layout, int lastLevel, int width0, int height0);
 
 // GPU containers (gpu_codec.cpp): one cube map with its mip chain, levels[k]
 // a vstrip of face size N >> k, in `format`; or, when !cube, one 2D texture
@@ -165,6 +182,12 @@ Status writeExr(CheckedFd& out, const std::vector<EncodePart>& parts, bool half,
 // KTX key/value data (KTXwriter and KTXorientation added; DDS has none).
 Status writeGpuContainer(CheckedFd& out, FileFormat container, PixelFormat format, const std::vector<ImageView>& levels,
                          std::vector<std::pair<std::string, std::string>> keyValues, WriteStats& stats, bool cube = true);
+
+// Reading them (gpu_read.cpp): the file starts with the KTX 1.1 or KTX 2.0
+// identifier or "DDS "; ReadOptions::part is the mip level, decoded into a
+// vstrip (cube maps) or the 2D image, with LoadedImage::gpuTexture.
+bool isGpuContainerFile(const std::string& path);
+Result<Decoded> readGpuContainer(const std::string& path, const ReadOptions& opt, const CodecHost& host);
 
 // The OpenImageIO plugin's entry point returns this table.
 inline constexpr int kOiioCodecAbi = 2;

@@ -44,6 +44,8 @@
 #include <OpenEXR/ImfStringAttribute.h>
 #include <OpenEXR/ImfThreading.h>
 #include <OpenEXR/ImfTileDescriptionAttribute.h>
+#include <OpenEXR/ImfTiledInputPart.h>
+#include <OpenEXR/ImfTiledOutputFile.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_reduce.h>
 
@@ -108,6 +110,18 @@ const char* compressionName(Imf::Compression c) {
 
 int bytesOf(Imf::PixelType t) { return t == Imf::HALF ? 2 : 4; }
 
+int channelCount(const Imf::Header& h) {
+    int n = 0;
+    for (auto it = h.channels().begin(); it != h.channels().end(); ++it) ++n;
+    return n;
+}
+
+// A tiled file with OpenEXR's MIP levels (RIPMAP files are read at level 0).
+bool isMipMapped(const Imf::Header& h) {
+    return h.hasTileDescription() && (!h.hasType() || Imf::isTiled(h.type())) &&
+           h.tileDescription().mode == Imf::MIPMAP_LEVELS;
+}
+
 // Header attributes that describe the file, not the image: never metadata.
 bool isStructural(const std::string& name) { return name == "name" || name == "type"; }
 
@@ -133,19 +147,34 @@ Result<Decoded> readExr(const std::string& path, const ReadOptions& opt, const C
     Decoded d;
     LoadedImage& out = d.loaded;
     const int parts = file->parts();
-    for (int k = 0; k < parts && k < kMaxListedParts; ++k) {
+    // A single-part tiled MIP-mapped file: its levels are what `part` picks.
+    const bool mipLevels = parts == 1 && isMipMapped(file->header(0));
+    if (mipLevels) {
+        out.partsAreMipLevels = true;
+        try {
+            Imf::TiledInputPart tiled(*file, 0);
+            for (int k = 0; k < tiled.numLevels() && k < kMaxListedParts; ++k)
+                out.parts.push_back({"level" + std::to_string(k), tiled.levelWidth(k), tiled.levelHeight(k),
+                                     channelCount(file->header(0))});
+        } catch (const std::exception& e) {
+            return fileError(path, std::string("not a readable tiled image (") + e.what() + ")");
+        }
+    }
+    for (int k = 0; k < parts && k < kMaxListedParts && !mipLevels; ++k) {
         const Imf::Header& h = file->header(k);
         const Imath::Box2i dw = h.dataWindow();
-        int channels = 0;
-        for (auto it = h.channels().begin(); it != h.channels().end(); ++it) ++channels;
         out.parts.push_back({h.hasName() ? h.name() : std::string(), dw.max.x - dw.min.x + 1, dw.max.y - dw.min.y + 1,
-                             channels});
+                             channelCount(h)});
     }
     const int part = opt.part;
     if (auto s = checkPart(path, part, static_cast<int>(out.parts.size())); !s) return s.error();
-    const Imf::Header& header = file->header(part);
+    const Imf::Header& header = file->header(mipLevels ? 0 : part);
     if (header.hasType() && Imf::isDeepData(header.type())) return fileError(path, "deep images are not supported");
-    const Imath::Box2i dw = header.dataWindow();
+    Imath::Box2i dw = header.dataWindow();
+    if (mipLevels) {
+        const Imath::V2i size(out.parts[static_cast<std::size_t>(part)].width, out.parts[static_cast<std::size_t>(part)].height);
+        dw = Imath::Box2i(dw.min, dw.min + size - Imath::V2i(1, 1));  // OpenEXR's dataWindowForLevel
+    }
     const long long width = static_cast<long long>(dw.max.x) - dw.min.x + 1;
     const long long height = static_cast<long long>(dw.max.y) - dw.min.y + 1;
     if (width <= 0 || height <= 0) return fileError(path, "image has no pixels");
@@ -201,9 +230,15 @@ Result<Decoded> readExr(const std::string& path, const ReadOptions& opt, const C
     for (const auto& [c, slot] : wanted)
         fb.insert(names[c], Imf::Slice::Make(Imf::FLOAT, img.pixels.data() + slot, dw, xs, ys));
     try {
-        Imf::InputPart in(*file, part);
-        in.setFrameBuffer(fb);
-        in.readPixels(dw.min.y, dw.max.y);
+        if (mipLevels) {
+            Imf::TiledInputPart in(*file, 0);
+            in.setFrameBuffer(fb);
+            in.readTiles(0, in.numXTiles(part) - 1, 0, in.numYTiles(part) - 1, part);
+        } else {
+            Imf::InputPart in(*file, part);
+            in.setFrameBuffer(fb);
+            in.readPixels(dw.min.y, dw.max.y);
+        }
     } catch (const std::exception& e) {
         return fileError(path, std::string("cannot read pixels (") + e.what() + ")");
     }
@@ -226,6 +261,15 @@ Result<Decoded> readExr(const std::string& path, const ReadOptions& opt, const C
     for (auto it = header.begin(); it != header.end(); ++it) {
         const auto* s = dynamic_cast<const Imf::StringAttribute*>(&it.attribute());
         if (s && !isStructural(it.name())) out.metadata[it.name()] = s->value();
+    }
+    // One header for every level: a key whose value differs between levels
+    // is stored as "<key>[<level>]"; the level read also gets it as <key>.
+    if (mipLevels) {
+        const std::string suffix = "[" + std::to_string(part) + "]";
+        Metadata own;
+        for (const auto& [key, value] : out.metadata)
+            if (key.size() > suffix.size() && key.ends_with(suffix)) own[key.substr(0, key.size() - suffix.size())] = value;
+        for (auto& [key, value] : own) out.metadata[key] = std::move(value);
     }
     out.part = part;
     out.format = "openexr";
@@ -325,9 +369,12 @@ Imf::Header makeHeader(const EncodePart& p, bool half, bool multiPart) {
     return h;
 }
 
-// Writes one part's rows through `out` (OutputFile or OutputPart).
-template <typename Out>
-void writeRows(Out& out, const EncodePart& p, bool half, WriteStats& stats) {
+// Writes one image's rows through `out` (OutputFile, OutputPart or
+// TiledOutputFile) in chunks of `rows` rows: flush(y, n) hands rows
+// [y, y + n) to OpenEXR once the frame buffer holds them. Float rows are
+// slices of the view itself; half rows go through a chunk-sized buffer.
+template <typename Out, typename Flush>
+void writeRowChunks(Out& out, const EncodePart& p, bool half, int rows, WriteStats& stats, Flush flush) {
     const ImageView& v = p.view;
     const std::size_t xs = (half ? sizeof(Imath::half) : sizeof(float)) * v.channels;
     const std::size_t ys = xs * v.width;
@@ -336,11 +383,9 @@ void writeRows(Out& out, const EncodePart& p, bool half, WriteStats& stats) {
         for (int c = 0; c < p.fileChannels; ++c)
             fb.insert(kChannelNames[c], Imf::Slice::Make(Imf::FLOAT, v.pixels + c, Imath::V2i(0, 0), v.width, v.height, xs, ys));
         out.setFrameBuffer(fb);
-        const int rows = chunkRows(v.width * p.fileChannels * 4);
-        for (int y = 0; y < v.height; y += rows) out.writePixels(std::min(rows, v.height - y));
+        for (int y = 0; y < v.height; y += rows) flush(y, std::min(rows, v.height - y));
         return;
     }
-    const int rows = chunkRows(v.width * v.channels * 2);
     const std::size_t rowValues = static_cast<std::size_t>(v.width) * v.channels;
     std::vector<Imath::half> buffer(rowValues * std::min(rows, v.height));
     for (int y = 0; y < v.height; y += rows) {
@@ -350,8 +395,18 @@ void writeRows(Out& out, const EncodePart& p, bool half, WriteStats& stats) {
         for (int c = 0; c < p.fileChannels; ++c)
             fb.insert(kChannelNames[c], Imf::Slice::Make(Imf::HALF, buffer.data() + c, Imath::V2i(0, y), v.width, n, xs, ys));
         out.setFrameBuffer(fb);
-        out.writePixels(n);
+        flush(y, n);
     }
+}
+
+template <typename Out>
+void writeRows(Out& out, const EncodePart& p, bool half, WriteStats& stats) {
+    const int rows = chunkRows(p.view.width * (half ? p.view.channels * 2 : p.fileChannels * 4));
+    writeRowChunks(out, p, half, rows, stats, [&](int, int n) { out.writePixels(n); });
+}
+
+Status writeFailure(const CheckedFd& fd, const char* what) {
+    return makeError(std::string("cannot write (") + (fd.failure() ? std::strerror(fd.failure()) : what) + ")");
 }
 
 }  // namespace
@@ -375,10 +430,38 @@ Status writeExr(CheckedFd& fd, const std::vector<EncodePart>& parts, bool half, 
         }
         // The destructors above wrote the offset tables; their failures are in fd.
     } catch (const std::exception& e) {
-        if (fd.failure()) return makeError(std::string("cannot write (") + std::strerror(fd.failure()) + ")");
-        return makeError(std::string("cannot write (") + e.what() + ")");
+        return writeFailure(fd, e.what());
     }
-    if (fd.failure()) return makeError(std::string("cannot write (") + std::strerror(fd.failure()) + ")");
+    if (fd.failure()) return writeFailure(fd, "");
+    return okStatus();
+}
+
+Status writeExrTiled(CheckedFd& fd, const std::vector<EncodePart>& levels, bool half, int threads, WriteStats& stats) {
+    ScopedExrThreads pool(threads);
+    try {
+        FdOStream os(fd);
+        Imf::Header h = makeHeader(levels.front(), half, false);
+        h.setTileDescription(Imf::TileDescription(kExrTileSize, kExrTileSize, Imf::MIPMAP_LEVELS, Imf::ROUND_DOWN));
+        Imf::TiledOutputFile out(os, h, Imf::globalThreadCount());
+        if (out.numLevels() != static_cast<int>(levels.size()))
+            return makeError("OpenEXR's MIP pyramid has " + std::to_string(out.numLevels()) + " levels, not " +
+                             std::to_string(levels.size()));
+        for (int k = 0; k < out.numLevels(); ++k) {
+            const EncodePart& p = levels[static_cast<std::size_t>(k)];
+            if (p.view.width != out.levelWidth(k) || p.view.height != out.levelHeight(k))
+                return makeError("level " + std::to_string(k) + " is " + std::to_string(p.view.width) + " x " +
+                                 std::to_string(p.view.height) + ", OpenEXR's is " + std::to_string(out.levelWidth(k)) +
+                                 " x " + std::to_string(out.levelHeight(k)));
+            // whole rows of tiles per chunk
+            const int rows = (chunkRows(p.view.width * p.view.channels * 4) + kExrTileSize - 1) / kExrTileSize * kExrTileSize;
+            writeRowChunks(out, p, half, rows, stats, [&](int y, int n) {
+                out.writeTiles(0, out.numXTiles(k) - 1, y / kExrTileSize, (y + n - 1) / kExrTileSize, k);
+            });
+        }
+    } catch (const std::exception& e) {
+        return writeFailure(fd, e.what());
+    }
+    if (fd.failure()) return writeFailure(fd, "");
     return okStatus();
 }
 

@@ -32,6 +32,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <mutex>
 #include <random>
 #include <thread>
@@ -257,6 +258,8 @@ Result<LoadedImage> readImageUnguarded(const std::string& path, const ReadOption
     Result<detail::Decoded> decoded = makeError("");
     if (detail::isExrFile(path)) {
         decoded = detail::readExr(path, opt, kHost);
+    } else if (detail::isGpuContainerFile(path)) {
+        decoded = detail::readGpuContainer(path, opt, kHost);
     } else {
         auto codec = detail::oiioCodec();
         if (!codec) return fileError(path, "not an EXR file, and " + codec.error().message);
@@ -611,6 +614,7 @@ struct Part {
     WriteOptions opt;
     LayoutTags tags;
     std::string name;  // part name (multi-part EXR)
+    bool mipTail = false;  // a tiled EXR level beyond the chain given (exrMipTail): no metadata of its own
 };
 
 // The string attributes a part's file gets: its metadata (less the reserved
@@ -631,12 +635,14 @@ std::vector<std::pair<std::string, std::string>> attributesOf(const Part& p) {
 // A GPU container of one image written without a layout is a 2D texture.
 bool isTexture2d(const std::vector<Part>& parts) { return parts.size() == 1 && !parts.front().opt.layout; }
 
-// The key/value data of a GPU container: the attributes of level 0, where a
-// key whose value differs between levels is written per level as
-// "<key>[<k>]", and the container's own description of its cube.
-std::vector<std::pair<std::string, std::string>> containerKeyValues(const std::vector<Part>& parts) {
+// The attributes of the levels of one file with one header (a GPU
+// container, a tiled MIP-mapped EXR): level 0's, where a key whose value
+// differs between levels is written per level as "<key>[<k>]". Levels
+// beyond the chain (mipTail) have none of their own.
+std::vector<std::pair<std::string, std::string>> mergedLevelAttributes(const std::vector<Part>& parts) {
     std::vector<std::vector<std::pair<std::string, std::string>>> levels;
-    for (const Part& p : parts) levels.push_back(attributesOf(p));
+    for (const Part& p : parts)
+        if (!p.mipTail) levels.push_back(attributesOf(p));
     std::vector<std::pair<std::string, std::string>> out;
     for (const auto& [key, value] : levels.front()) {
         bool same = true;
@@ -650,6 +656,13 @@ std::vector<std::pair<std::string, std::string>> containerKeyValues(const std::v
             for (const auto& [lk, lv] : levels[k])
                 if (lk == key) out.emplace_back(key + "[" + std::to_string(k) + "]", lv);
     }
+    return out;
+}
+
+// The key/value data of a GPU container: the levels' attributes and the
+// container's own description of its cube.
+std::vector<std::pair<std::string, std::string>> containerKeyValues(const std::vector<Part>& parts) {
+    std::vector<std::pair<std::string, std::string>> out = mergedLevelAttributes(parts);
     const PixelFormatRow& row = pixelFormatRow(parts.front().opt.pixelFormat);
     out.emplace_back("ibl:pixelFormat", std::string(enumName(kPixelFormatNames, row.format)) + " (" + row.description + ")");
     if (isTexture2d(parts)) return out;  // a data table: its own metadata describes it
@@ -719,6 +732,15 @@ Status writePixels(TempFile& tmp, const std::vector<Part>& parts, FileFormat fmt
                                                !isTexture2d(parts));
             !s)
             return s;
+    } else if (isExr(fmt) && opt.exrTiled) {
+        encoded.front().attributes = mergedLevelAttributes(parts);
+        const std::size_t chain = std::count_if(parts.begin(), parts.end(), [](const Part& p) { return !p.mipTail; });
+        if (chain < parts.size())
+            encoded.front().attributes.emplace_back(
+                "ibl:mipTail", "levels " + std::to_string(chain) + " to " + std::to_string(parts.size() - 1) +
+                                   ": solid-angle averages of level " + std::to_string(chain - 1) +
+                                   " (OpenEXR's ROUND_DOWN MIP pyramid runs down to 1 x 1)");
+        if (auto s = detail::writeExrTiled(fd, encoded, fmt == FileFormat::exrHalf, opt.threads, stats); !s) return s;
     } else if (isExr(fmt)) {
         if (auto s = detail::writeExr(fd, encoded, fmt == FileFormat::exrHalf, opt.threads, stats); !s) return s;
     } else {
@@ -759,6 +781,8 @@ Result<TempFile> writeTemp(const std::string& path, std::vector<Part> parts, Wri
     if (!fmt) return fmt.error();
     if (opt.exposure != 0.0 && *fmt != FileFormat::png)
         return fileError(path, "exposure applies to PNG output only (HDR formats keep radiance as is)");
+    if (opt.exrTiled && !isExr(*fmt))
+        return fileError(path, std::string("tiled MIP-mapped output is EXR only, not ") + enumName(kFileFormatNames, *fmt));
     if (parts.size() > 1 && !isExr(*fmt) && !isGpuContainer(*fmt))
         return fileError(path, "only EXR, KTX, KTX 2 and DDS hold several images (parts, mip levels) in one file");
     if (isGpuContainer(*fmt)) {
@@ -807,6 +831,39 @@ struct FileJob {
     std::string path;
     std::vector<Part> parts;
 };
+
+// The parts of a tiled MIP-mapped EXR (WriteOptions::exrTiled): the chain's
+// levels, which must have OpenEXR's ROUND_DOWN sizes, then the levels
+// OpenEXR needs beyond them, computed into `tail` (which the parts view).
+Result<FileJob> tiledMipJob(const std::string& path, const std::vector<const Image*>& chain, Layout layout,
+                            const std::function<WriteOptions(std::size_t)>& optOf, std::vector<Image>& tail) {
+    if (layout != Layout::latlong && layout != Layout::vstrip)
+        return fileError(path, std::string("a tiled MIP-mapped EXR holds a latlong or a vstrip (OpenEXR's envmap "
+                                           "latlong and cube), not ") + layoutName(layout));
+    const int w0 = chain.front()->width, h0 = chain.front()->height;
+    const int count = detail::exrMipLevelCount(w0, h0);
+    if (static_cast<int>(chain.size()) > count)
+        return fileError(path, std::to_string(chain.size()) + " mip levels, but OpenEXR's pyramid of " +
+                                   std::to_string(w0) + " x " + std::to_string(h0) + " has " + std::to_string(count));
+    FileJob job{path, {}};
+    for (std::size_t k = 0; k < chain.size(); ++k) {
+        const Image& img = *chain[k];
+        const auto [w, h] = detail::exrMipLevelSize(w0, h0, static_cast<int>(k));
+        if (img.width != w || img.height != h)
+            return fileError(path, "mip level " + std::to_string(k) + " is " + std::to_string(img.width) + " x " +
+                                       std::to_string(img.height) + ", but OpenEXR's ROUND_DOWN level " +
+                                       std::to_string(k) + " of " + std::to_string(w0) + " x " + std::to_string(h0) +
+                                       " is " + std::to_string(w) + " x " + std::to_string(h) +
+                                       "; a tiled MIP-mapped EXR needs level sizes that halve exactly (a size "
+                                       "divisible by 2^" + std::to_string(chain.size() - 1) + ")");
+        auto tags = layoutTags(path, img, layout);
+        if (!tags) return tags.error();
+        job.parts.push_back({viewOf(img), img.pixels.size(), optOf(k), *tags, {}});
+    }
+    tail = detail::exrMipTail(*chain.back(), layout, static_cast<int>(chain.size()) - 1, w0, h0);
+    for (const Image& img : tail) job.parts.push_back({viewOf(img), img.pixels.size(), optOf(0), {}, {}, true});
+    return job;
+}
 
 // Writes every file to a temporary name, then renames them all into place:
 // all or nothing up to the renames.
@@ -947,6 +1004,13 @@ Result<WriteReport> writeImage(const std::string& path, const Image& img, const 
     if (path.empty()) return makeError(kEmptyOutputName);
     ensureIoSetup();
     try {
+        if (opt.exrTiled) {
+            if (!opt.layout) return fileError(path, "a tiled MIP-mapped EXR is written from a probe (a layout)");
+            std::vector<Image> tail;
+            auto job = tiledMipJob(path, {&img}, *opt.layout, [&](std::size_t) { return opt; }, tail);
+            if (!job) return job.error();
+            return writeAll({std::move(*job)});
+        }
         auto tags = layoutTags(path, img, opt.layout);
         if (!tags) return tags.error();
         return writeAll({FileJob{path, {Part{viewOf(img), img.pixels.size(), opt, *tags, {}}}}});
@@ -959,6 +1023,8 @@ Result<WriteReport> writeImage(const std::string& path, const Image& img, const 
 
 Result<WriteReport> writeProbe(const std::string& path, const Image& img, Layout layout, const WriteOptions& opt) {
     if (path.empty()) return makeError(kEmptyOutputName);
+    if (opt.exrTiled && layout == Layout::faces)
+        return fileError(path, "a tiled MIP-mapped EXR holds a latlong or a vstrip, not faces");
     if (layout != Layout::faces) {
         WriteOptions o = opt;
         o.layout = layout;
@@ -1014,6 +1080,8 @@ Result<WriteReport> writeProbeMips(const std::string& path, const std::vector<Im
         if (path.find('%') != std::string::npos)
             if (auto s = checkOutputPattern(path, layout == Layout::faces, true); !s) return s.error();
         std::vector<FileJob> jobs;
+        if (opt.exrTiled && path.find("%d") != std::string::npos)
+            return fileError(path, "a tiled MIP-mapped EXR holds every level in one file: no %d in its name");
         if (path.find("%d") != std::string::npos) {
             for (std::size_t k = 0; k < levels.size(); ++k)
                 if (auto s = addProbeJobs(mipLevelPath(path, static_cast<int>(k)), levels[k], layout, optOf(k), jobs); !s)
@@ -1027,6 +1095,14 @@ Result<WriteReport> writeProbeMips(const std::string& path, const std::vector<Im
         if (!isExr(*fmt) && !isGpuContainer(*fmt))
             return fileError(path, "one file holds a mip chain only as EXR (one part per level), KTX, KTX 2 or DDS; "
                                    "use a name with %d for one file per level");
+        if (opt.exrTiled) {
+            std::vector<const Image*> chain;
+            for (const Image& img : levels) chain.push_back(&img);
+            std::vector<Image> tail;
+            auto job = tiledMipJob(path, chain, layout, optOf, tail);
+            if (!job) return job.error();
+            return writeAll({std::move(*job)});
+        }
         FileJob job{path, {}};
         for (std::size_t k = 0; k < levels.size(); ++k) {
             auto tags = layoutTags(path, levels[k], layout);

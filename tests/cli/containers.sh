@@ -82,6 +82,65 @@ else
     echo "   skipped: $KTX_PARSE or node is missing (make setup installs ktx-parse with npm)"
 fi
 
+step "ibl info reads .ktx, .ktx2 and .dds: container, format, faces, levels, key/value data"
+expect_ok "$IBL" info ggx.ktx2
+grep -q "^container: *KTX 2.0, VK_FORMAT_R16G16B16A16_SFLOAT (rgba16f), cube map of 6 faces 16 x 16, 5 mip levels" "$LOG/stdout" ||
+    die "info ggx.ktx2: no container line"
+grep -q "KTXorientation = rd" "$LOG/stdout" || die "info ggx.ktx2: no KTXorientation"
+grep -q "ibl:roughness\[4\] = 1" "$LOG/stdout" || die "info ggx.ktx2: no ibl:roughness[4]"
+grep -q "^levels: *5 (this is level 0" "$LOG/stdout" || die "info ggx.ktx2: no level list"
+grep -q "level 2 .*4 x 24" "$LOG/stdout" || die "info ggx.ktx2: no size of level 2"
+grep -q "^layout: *vstrip (KTX 2.0 cube map)" "$LOG/stdout" || die "info ggx.ktx2: the layout is not the container's cube"
+ok "info ggx.ktx2: KTX 2.0, RGBA16F, 6 faces of 16, 5 levels, KTXorientation, ibl:roughness[4]"
+j=$(info_json ggx.ktx2 --level 3)
+grep -q '"container":{"container":"KTX 2.0","pixelFormat":"rgba16f","formatName":"VK_FORMAT_R16G16B16A16_SFLOAT","width":16,"height":16,"faces":6,"levels":5' "$j" ||
+    die "info --json ggx.ktx2: no container object"
+grep -q '"level":3' "$j" || die "info --json --level 3: which level is not said"
+grep -q '"width":2' "$j" || die "info --json --level 3 did not read level 3"
+grep -q '"ibl:roughness":"0.75"' "$j" || die "info --json --level 3: level 3's roughness is not its ibl:roughness"
+ok "info --json ggx.ktx2 --level 3: container object, level 3 (2 x 12), its roughness"
+expect_ok "$IBL" info cube.ktx
+grep -q "^container: *KTX 1.1, GL_RGB9_E5 (rgb9e5), cube map of 6 faces 8 x 8, 1 mip level$" "$LOG/stdout" || die "info cube.ktx: no container line"
+grep -q "KTXorientation = S=r,T=d" "$LOG/stdout" || die "info cube.ktx: no KTXorientation"
+ok "info cube.ktx: KTX 1.1, GL_RGB9_E5"
+expect_ok "$IBL" info ggx.dds
+grep -q "^container: *DDS (DX10), DXGI_FORMAT_R16G16B16A16_FLOAT (rgba16f), cube map of 6 faces 8 x 8, 3 mip levels" "$LOG/stdout" ||
+    die "info ggx.dds: no container line"
+grep -q "^key/value: *none" "$LOG/stdout" || die "info ggx.dds: DDS key/value data not said to be absent"
+ok "info ggx.dds: DDS (DX10), 3 levels, no key/value data"
+
+step "a container is a probe input: convert x.ktx2 y.exr gives the EXR back"
+oiiotool --pattern noise:type=uniform:min=0.5:max=2 64x32 3 -d float -o noisy_in.exr >/dev/null || die "oiiotool noise"
+expect_ok "$IBL" convert noisy_in.exr ref.exr --to vstrip --size 16 -q
+expect_ok "$IBL" convert ref.exr ref32.ktx2 --pixel-format rgba32f -q
+expect_ok "$IBL" convert ref32.ktx2 back.exr --to vstrip -q
+expect_similar back.exr ref.exr 0
+expect_ok "$IBL" convert ref.exr ref16.dds -q
+expect_ok "$IBL" convert ref16.dds back16.exr --to vstrip -q
+expect_similar back16.exr ref.exr 2e-3
+expect_ok "$IBL" convert ref.exr ref11.ktx --pixel-format r11g11b10f -q
+expect_ok "$IBL" convert ref11.ktx back11.exr --to vstrip -q
+expect_similar back11.exr ref.exr 4e-2
+expect_ok "$IBL" filter ggx.ktx2 lvl2.exr --kernel ggx --roughness 0.5 --to vstrip --level 2 -q
+expect_ok "$IBL" convert ggx.ktx2 lvl0.exr --to vstrip -q
+grep -q "read mip level 0 of its 5 levels" "$LOG/stderr" || die "reading level 0 of a chain passes without a word"
+ok "reading level 0 of a container chain warns, naming --level"
+
+step "truncated and corrupt containers: one line naming the file and the problem"
+head -c 60 ggx.ktx2 >short.ktx2
+expect_error 1 "short.ktx2: the KTX 2 header is truncated" "$IBL" info short.ktx2
+size=$(stat -c %s ggx.ktx2)
+head -c $((size - 10)) ggx.ktx2 >cut.ktx2
+expect_error 1 "cut.ktx2: level 0" "$IBL" info cut.ktx2
+cp ggx.ktx2 faces.ktx2
+printf '\005' | dd of=faces.ktx2 bs=1 seek=36 conv=notrunc status=none
+expect_error 1 "faces.ktx2: 5 faces (1 or 6 are read)" "$IBL" convert faces.ktx2 out.exr --to vstrip
+head -c 140 ggx.dds >short.dds
+expect_error 1 "short.dds: the DDS DX10 header is truncated" "$IBL" info short.dds
+size=$(stat -c %s cube.ktx)
+head -c $((size - 4)) cube.ktx >cut.ktx
+expect_error 1 "cut.ktx: level 0" "$IBL" info cut.ktx
+
 step "clamping is reported as for half EXR"
 make_constant hot.exr 64x32 1e6,0.5,0.5
 expect_ok "$IBL" convert hot.exr hot.ktx2 --size 4 --pixel-format r11g11b10f -q

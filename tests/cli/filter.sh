@@ -67,6 +67,43 @@ expect_ok "$IBL" synth cap sun.exr --direction 0.3,1,0.2 --half-angle 2 --radian
 expect_ok "$IBL" filter sun.exr sunchrome.exr --kernel chrome --size 16 --quiet
 expect_integral sunchrome.exr "$(awk 'BEGIN { p = atan2(0, -1); v = 2 * p * (1 - cos(2 * p / 180)) * 1000; printf "%.12g %.12g %.12g", v, v, v }')" 2e-2
 
+step "--tiled: one tiled MIP-mapped EXR whose levels are the multi-part chain's"
+oiiotool --pattern noise:type=uniform:min=0.5:max=2 64x32 3 -d float -o tnoise.exr >/dev/null || die "oiiotool noise"
+expect_ok "$IBL" filter tnoise.exr tiled.exr --kernel ggx --mips 3 --size 16 --tiled -q
+expect_ok "$IBL" filter tnoise.exr parts.exr --kernel ggx --mips 3 --size 16 -q
+run exrheader tiled.exr
+[ $RC -eq 0 ] || die "exrheader cannot read tiled.exr"
+grep -q "tiles (type tiledesc)" "$LOG/stdout" || die "exrheader: no tiledesc"
+grep -q "^    mip-map" "$LOG/stdout" || die "exrheader: the level mode is not mip-map"
+grep -q "level sizes rounded down" "$LOG/stdout" || die "exrheader: the rounding mode is not round down"
+grep -q "envmap (type envmap): cube-face map" "$LOG/stdout" || die "exrheader: no envmap cube"
+grep -q "ibl:mipTail" "$LOG/stdout" || die "exrheader: no ibl:mipTail"
+ok "exrheader tiled.exr: tiledesc mip-map round down, envmap cube, ibl:mipTail"
+for k in 0 1 2; do
+    timeout "$TIMEOUT" oiiotool tiled.exr --selectmip "$k" parts.exr --subimage "$k" --fail 0 --diff >"$LOG/stdout" 2>&1 ||
+        die "level $k of tiled.exr differs from part $k of parts.exr: $(grep -E 'Max error' "$LOG/stdout")"
+done
+ok "oiiotool: MIP levels 0..2 of tiled.exr = parts 0..2 of parts.exr (--fail 0)"
+j=$(info_json tiled.exr --level 4)
+grep -q '"level":4' "$j" || die "info --level 4 of tiled.exr: which level is not said"
+grep -q '"width":1,"height":6' "$j" || die "info --level 4 of tiled.exr: not the 1 x 6 level"
+expect_ok "$IBL" convert parts.exr part2.exr --to vstrip --part 2 -q
+expect_same_integral part2.exr tiled.exr 1e-5 --level 4
+expect_ok "$IBL" info tiled.exr --level 2
+grep -q "^levels: *7 (this is level 2" "$LOG/stdout" || die "info tiled.exr: no level list"
+grep -q "ibl:roughness = 1" "$LOG/stdout" || die "info tiled.exr --level 2: not level 2's roughness"
+ok "info tiled.exr: 7 levels, level 2's roughness, level 4 (1 x 6, the face means) keeps the integral"
+expect_ok "$IBL" convert tnoise.exr box.exr --to latlong --size 32 --tiled -q
+run exrheader box.exr
+grep -q "envmap (type envmap): latitude-longitude map" "$LOG/stdout" || die "exrheader box.exr: no envmap latlong"
+expect_same_integral box.exr box.exr 1e-5 --level 4
+ok "convert --tiled: a latlong pyramid whose 2 x 1 level keeps the integral of level 0"
+expect_error 1 "mip level 3 is 12 x 72, but OpenEXR's ROUND_DOWN level 3 of 100 x 600 is 12 x 75" \
+    "$IBL" filter tnoise.exr odd.exr --kernel ggx --mips 4 --size 100 --tiled -q
+expect_error 2 "--tiled applies only to EXR outputs" "$IBL" filter tnoise.exr t.ktx2 --kernel ggx --mips 3 --tiled
+expect_error 2 "--tiled: a tiled MIP-mapped EXR holds a latlong or a vstrip" "$IBL" convert tnoise.exr t.exr --to hcross --tiled
+expect_error 2 "--tiled writes every level into one file" "$IBL" filter tnoise.exr "t%d.exr" --kernel ggx --mips 3 --tiled
+
 step "usage errors"
 expect_error 2 "--threshold" "$IBL" filter c.exr m.exr --kernel ggx --threshold 4
 expect_error 2 "--threshold" "$IBL" filter c.exr m.exr --kernel chrome --threshold 0

@@ -57,6 +57,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "ibl/enum_names.h"
@@ -72,8 +73,9 @@ inline constexpr const char* kConventionsVersion = "ibl-conventions-v1";
 struct ReadOptions {
     std::string colorspace = "sRGB";  // for 8/16-bit integer files
     // Multi-part files (EXR parts, OpenImageIO subimages: a mip chain of
-    // `ibl filter --mips`): the part to read, 0 first. A part the file does
-    // not have is an error naming how many it has.
+    // `ibl filter --mips`): the part to read, 0 first; in a single-part
+    // tiled MIP-mapped EXR or a GPU container (ktx, ktx2, dds), the MIP
+    // level. A part the file does not have is an error naming how many it has.
     int part = 0;
     int threads = 0;  // decoding threads, as ExecOptions::threads (0 = every core, 1 = serial)
 };
@@ -83,6 +85,18 @@ struct ReadOptions {
 struct ImagePart {
     std::string name;
     int width = 0, height = 0, channels = 0;
+};
+
+// The description of a GPU container's texture (ktx, ktx2, dds).
+struct GpuTextureInfo {
+    std::string container;         // "KTX 1.1", "KTX 2.0", "DDS (DX10)"
+    PixelFormat pixelFormat = PixelFormat::rgba16f;
+    std::string formatName;        // the container's own name: "VK_FORMAT_R16G16B16A16_SFLOAT", ...
+    int width = 0, height = 0;     // level 0's face (cube) or image (2D) size
+    int faces = 1;                 // 6: a cube map, 1: a 2D texture
+    int levels = 1;
+    // key/value data in file order (KTX; DDS has none)
+    std::vector<std::pair<std::string, std::string>> keyValues;
 };
 
 struct LoadedImage {
@@ -95,6 +109,10 @@ struct LoadedImage {
     bool linearised = false;             // integer data went through OpenColorIO
     std::vector<ImagePart> parts;        // every part of the file, in order (up to 1024); one for most files
     int part = 0;                        // the part read
+    // parts are the MIP levels of one image (a tiled MIP-mapped EXR, a GPU
+    // container's mip chain), ReadOptions::part the level read
+    bool partsAreMipLevels = false;
+    std::optional<GpuTextureInfo> gpuTexture;  // what a KTX, KTX 2 or DDS file says about its texture
 };
 
 // Reads one image. Errors name the file: "in.exr: not an image file (...)".
@@ -149,6 +167,21 @@ struct WriteOptions {
     bool envmapAttribute = true;  // false: no OpenEXR envmap attribute (a file laid out for
                                   // another tool's convention does not claim OpenEXR's)
     int threads = 0;  // compression threads, as ExecOptions::threads (0 = every core, 1 = serial)
+    // EXR only: one single-part tiled file (64 x 64 tiles) with OpenEXR's MIP
+    // levels (MIPMAP_LEVELS, ROUND_DOWN: level k is max(1, W >> k) x
+    // max(1, H >> k), down to 1 x 1), for renderers that read one file per
+    // probe (exrenvmap -m). Layouts latlong and vstrip (OpenEXR's envmap
+    // latlong and cube) only. writeImage / writeProbe: level 0 is the image;
+    // writeProbeMips: levels 0..M-1 are the chain's, which must have
+    // OpenEXR's sizes (an error naming the first level that does not: a face
+    // size divisible by 2^(M-1) has them). The levels OpenEXR needs beyond
+    // (all when M = 1) are solid-angle averages of the last given level
+    // (each texel the exact-solid-angle-weighted mean of the texels it
+    // covers, the weights carried down), recorded in ibl:mipTail. Metadata
+    // is one header: a key whose value differs between the chain's levels
+    // is written per level as "<key>[<k>]" (readImage of level k gives it
+    // back as <key>).
+    bool exrTiled = false;
 };
 
 struct WriteReport {
@@ -187,11 +220,10 @@ Result<WriteReport> writeProbe(const std::string& path, const Image& img, Layout
 //   * `path` with "%d": one file per level, every "%d" replaced by the level
 //     number (and "%s" by the face names for `faces`).
 //   * otherwise one multi-part EXR, part k = level k (named "level<k>", its
-//     own header, so per-level metadata; display window = level 0's). Not a
-//     tiled MIP-mapped EXR: OpenEXR's MIP levels share one header and always
-//     run down to 1 x 1 (a chain stopping at N >> (M-1) is an incomplete
-//     file whose smaller tiles are missing), so they can carry neither the
-//     per-level roughness nor a chain of M levels. readImage reads part 0.
+//     own header, so per-level metadata; display window = level 0's);
+//     readImage reads part 0. With WriteOptions::exrTiled, one tiled
+//     MIP-mapped EXR instead (its levels run down to 1 x 1: those beyond the
+//     chain are averages of its last level; see exrTiled).
 // Everything is written to temporary names first and renamed at the end, as
 // writeProbe: a failure leaves no file behind.
 // The file name of level k of a "%d" pattern (every "%d" replaced by k).
