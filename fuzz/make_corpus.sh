@@ -35,6 +35,9 @@ probe 16x8 "" exr -d half --compression pxr24
 probe 16x8 "" exr -d half --compression b44
 probe 16x8 "" exr -d half --compression dwaa
 probe 16x8 "" exr --attrib envmap latlong
+# a tiled MIP-mapped EXR (readExr reads its levels as parts)
+oiiotool --pattern fill:topleft=0.1,0.2,0.3:topright=2,1,0.5 16x8 3 -d half --attrib envmap latlong \
+    -otex "$p/seed_mip.exr" 2>/dev/null
 probe 4x24 "" exr --attrib envmap cube
 probe 12x2 "" exr --attrib ibl:layout hstrip
 probe 4x4 "" exr --attrib ibl:layout faces

@@ -19,6 +19,8 @@
 #include <OpenEXR/ImfStandardAttributes.h>
 #include <OpenEXR/ImfStringAttribute.h>
 #include <OpenEXR/ImfTiledInputFile.h>
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imageio.h>
 
 #include "ibl/io.h"
@@ -249,6 +251,34 @@ TEST_F(ExrTiled, HalfLevelsAreTheHalfRoundingOfTheChain) {
         ASSERT_EQ(back.pixels.size(), chain[k].pixels.size());
         for (std::size_t p = 0; p < back.pixels.size(); ++p)
             ASSERT_EQ(back.pixels[p], float(Imath::half(chain[k].pixels[p]))) << "level " << k << " value " << p;
+    }
+}
+
+TEST_F(ExrTiled, ReadsTheLevelsOfAnotherWritersFile) {
+    // OpenImageIO's make_texture (maketx) writes a tiled MIP-mapped EXR;
+    // readImage of level k must give OpenImageIO's own miplevel k.
+    OIIO::ImageBuf src(OIIO::ImageSpec(32, 16, 3, OIIO::TypeDesc::FLOAT));
+    std::mt19937 rng(17);
+    std::uniform_real_distribution<float> u(0.0f, 3.0f);
+    for (int y = 0; y < 16; ++y)
+        for (int x = 0; x < 32; ++x) {
+            const float v[3] = {u(rng), u(rng), u(rng)};
+            src.setpixel(x, y, v);
+        }
+    OIIO::ImageSpec config;
+    config.attribute("maketx:filtername", "box");
+    ASSERT_TRUE(OIIO::ImageBufAlgo::make_texture(OIIO::ImageBufAlgo::MakeTxEnvLatl, src, path("tx.exr"), config))
+        << OIIO::geterror();
+    auto first = readImage(path("tx.exr"));
+    ASSERT_TRUE(first) << first.error().message;
+    ASSERT_TRUE(first->partsAreMipLevels);
+    ASSERT_EQ(first->parts.size(), 6u);
+    for (int k = 0; k < 6; ++k) {
+        auto level = readImage(path("tx.exr"), ReadOptions{.part = k});
+        ASSERT_TRUE(level) << level.error().message;
+        const Image oiio = readOiioLevel(path("tx.exr"), k);
+        ASSERT_EQ(oiio.channels, level->image.channels) << k;
+        expectBitIdentical(level->image, oiio, "maketx level " + std::to_string(k));
     }
 }
 
