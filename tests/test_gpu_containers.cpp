@@ -1,6 +1,7 @@
 // The GPU containers (KTX 2, KTX 1, DDS) read back by readers that share no
 // code with the writer: KTX 2 by the npm package ktx-parse under node
-// (tests/ktx2_dump.mjs), KTX 1 and DDS by the structural readers below,
+// (tests/ktx2_dump.mjs; and ktx-parse's writer, tests/ktx2_make.mjs, makes a
+// file for the library's reader), KTX 1 and DDS by the structural readers below,
 // written from the specifications. Every level of every face is decoded
 // and compared texel by texel with the in-memory level, faces in the GL
 // order: GL slot s holds our face kOurFaceOfGlSlot[s] (our +Z is GL's -Z),
@@ -350,6 +351,32 @@ TEST_F(GpuContainers, Ktx2SampledTheGlWayGivesOurTexel) {
         ++checked;
     }
     EXPECT_GT(checked, 4900);
+}
+
+TEST_F(GpuContainers, ReadsAKtx2WrittenByKtxParse) {
+    // The other direction: a cube written by ktx-parse's write()
+    // (tests/ktx2_make.mjs) read by readImage. GL slot s of level k must
+    // become our face kOurFaceOfGlSlot[s] of the vstrip, rows as they are.
+    if (auto why = missingKtxParse()) GTEST_SKIP() << *why;
+    const std::string cmd = "node " IBL_TESTS_DIR "/ktx2_make.mjs '" + ktxParseModule() + "' '" + path("made.ktx2") + "'";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    for (int k = 0; k < 2; ++k) {
+        auto r = readImage(path("made.ktx2"), ReadOptions{.part = k});
+        ASSERT_TRUE(r) << r.error().message;
+        const int n = 4 >> k;
+        ASSERT_EQ(r->image.width, n);
+        ASSERT_EQ(r->image.height, 6 * n);
+        ASSERT_EQ(r->image.channels, 4);
+        EXPECT_EQ(r->metadata["KTXorientation"], "rd");
+        for (int s = 0; s < 6; ++s)
+            for (int y = 0; y < n; ++y)
+                for (int x = 0; x < n; ++x) {
+                    const float* p = r->image.at(x, kOurFaceOfGlSlot[s] * n + y);
+                    const float want[4] = {1.0f + s + 0.125f * x, 2.0f + 0.0625f * y, 3.0f + 10.0f * k, 0.5f};
+                    for (int c = 0; c < 4; ++c)
+                        ASSERT_EQ(p[c], want[c]) << "level " << k << " slot " << s << " texel " << x << "," << y;
+                }
+    }
 }
 
 TEST_F(GpuContainers, Ktx1StructureFromTheSpecification) {
