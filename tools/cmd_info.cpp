@@ -162,10 +162,42 @@ void printHuman(const InputProbe& in, const ProbeInfo& info) {
     }
 }
 
+// A 2D texture in a GPU container (a data table such as `ibl dfg`'s) is no
+// probe: its container, size and key/value data are printed; nullopt when
+// the file is not one.
+std::optional<int> describeTexture(const InfoArgs& a) {
+    auto r = readImage(a.in, ReadOptions{.part = a.part});
+    if (!r || !r->gpuTexture || r->gpuTexture->faces != 1) return std::nullopt;
+    const GpuTextureInfo& t = *r->gpuTexture;
+    if (a.json) {
+        ordered_json j;
+        j["file"] = a.in;
+        j["format"] = r->format;
+        j["width"] = r->image.width;
+        j["height"] = r->image.height;
+        j["channels"] = r->image.channels;
+        j["layout"] = nullptr;
+        j["container"] = containerJson(t);
+        std::printf("%s\n", j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
+    } else {
+        printContainer(t);
+        std::printf("file:          %s (%s, %d channels; a 2D texture, not a probe: --from LAYOUT reads it as one)\n",
+                    a.in.c_str(), r->format.c_str(), r->image.channels);
+    }
+    return kExitOk;
+}
+
 int runInfo(const InfoArgs& a) {
     std::optional<Layout> from;
     if (!a.from.empty()) from = parseLayoutOption("--from", a.from);
-    InputProbe in = readInputProbe(a.in, from, ReadOptions{.part = a.part});
+    InputProbe in;
+    try {
+        in = readInputProbe(a.in, from, ReadOptions{.part = a.part});
+    } catch (const CliError&) {
+        if (!from)
+            if (auto done = describeTexture(a)) return *done;
+        throw;
+    }
     ProbeInfo info = analyzeProbe(in.loaded.image, in.layout);
     // every part of a multi-part file (a mip chain): which one was analysed
     std::vector<ImagePart> parts;

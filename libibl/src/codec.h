@@ -4,7 +4,10 @@
 // io.cpp owns everything that is not a file format: the checks before a
 // read, the memory budget, colour (OpenColorIO), temporary files, renames,
 // signals. A codec turns a file into pixels and pixels into bytes:
-//   * exr_codec.cpp: OpenEXR through its own API, linked into ibl::io;
+//   * exr_codec.cpp: OpenEXR through its own API, linked into ibl::io
+//     (exr_mips.cpp: the levels a tiled MIP-mapped EXR adds below a chain);
+//   * gpu_codec.cpp, gpu_read.cpp: KTX 1.1, KTX 2.0 and DDS, written and
+//     read by hand from their specifications;
 //   * io_oiio/oiio_codec.cpp: every other format through OpenImageIO, built
 //     as the plugin libibl_oiio.so and opened on first use (dlopen), so a
 //     process that reads and writes only EXR never loads OpenImageIO and

@@ -109,6 +109,14 @@ grep -q "^container: *DDS (DX10), DXGI_FORMAT_R16G16B16A16_FLOAT (rgba16f), cube
 grep -q "^key/value: *none" "$LOG/stdout" || die "info ggx.dds: DDS key/value data not said to be absent"
 ok "info ggx.dds: DDS (DX10), 3 levels, no key/value data"
 
+expect_ok "$IBL" dfg dfg.ktx2 --size 16
+expect_ok "$IBL" info dfg.ktx2
+grep -q "^container: *KTX 2.0, VK_FORMAT_R16G16B16A16_SFLOAT (rgba16f), 2D texture 16 x 16, 1 mip level" "$LOG/stdout" ||
+    die "info dfg.ktx2: no container line for the 2D texture"
+grep -q "a 2D texture, not a probe" "$LOG/stdout" || die "info dfg.ktx2: not said to be a 2D texture"
+grep -q "ibl:dfg" "$LOG/stdout" || die "info dfg.ktx2: no ibl:dfg key"
+ok "info dfg.ktx2: a 2D texture described (container, size, keys), not refused as an unknown layout"
+
 step "a container is a probe input: convert x.ktx2 y.exr gives the EXR back"
 oiiotool --pattern noise:type=uniform:min=0.5:max=2 64x32 3 -d float -o noisy_in.exr >/dev/null || die "oiiotool noise"
 expect_ok "$IBL" convert noisy_in.exr ref.exr --to vstrip --size 16 -q

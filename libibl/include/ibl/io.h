@@ -6,9 +6,13 @@
 // is read or written, or text is drawn: a process that only reads and
 // writes EXR never loads it (its ~260 shared libraries cost 0.44 s of
 // start-up). Which codec reads a file is decided by its first bytes
-// (OpenEXR's magic number), not by its name.
+// (OpenEXR's magic number; the KTX 1.1, KTX 2.0 identifiers and "DDS "),
+// not by its name.
 //
-// Reading: everything OpenImageIO reads. Float and half data are taken as
+// Reading: everything OpenImageIO reads; EXR (scanline, tiled, multi-part,
+// tiled MIP-mapped: ReadOptions::part is then the level) and the GPU
+// containers ktx, ktx2, dds of the texel formats written (pixel_format.h)
+// by our own codecs, without OpenImageIO. Float and half data are taken as
 // linear; 8/16-bit integer data are linearised from `colorspace` (default
 // "sRGB") through OpenColorIO ($OCIO when set, else a small config built in
 // code). RGB is taken by channel name (R, G, B), else Y (luminance,
