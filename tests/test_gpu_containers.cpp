@@ -1,6 +1,7 @@
 // The GPU containers (KTX 2, KTX 1, DDS) read back by readers that share no
 // code with the writer: KTX 2 by the npm package ktx-parse under node
-// (tests/ktx2_dump.mjs), KTX 1 and DDS by the structural readers below,
+// (tests/ktx2_dump.mjs; and ktx-parse's writer, tests/ktx2_make.mjs, makes a
+// file for the library's reader), KTX 1 and DDS by the structural readers below,
 // written from the specifications. Every level of every face is decoded
 // and compared texel by texel with the in-memory level, faces in the GL
 // order: GL slot s holds our face kOurFaceOfGlSlot[s] (our +Z is GL's -Z),
@@ -21,6 +22,7 @@
 #include "ibl/io.h"
 #include "ibl/layout.h"
 #include "ibl/pixel_format.h"
+#include "test_bytes.h"
 #include "test_scratch.h"
 
 #ifndef IBL_TESTS_DIR
@@ -29,6 +31,9 @@
 
 namespace ibl {
 namespace {
+
+using test::fileBytes;
+using test::u32;
 
 constexpr int kOurFaceOfGlSlot[6] = {0, 1, 2, 3, 5, 4};
 
@@ -49,15 +54,7 @@ std::vector<Image> testChain(int n, int levels) {
     return out;
 }
 
-std::vector<std::uint8_t> fileBytes(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
 
-std::uint32_t u32(const std::vector<std::uint8_t>& b, std::size_t at) {
-    return std::uint32_t(b.at(at)) | std::uint32_t(b.at(at + 1)) << 8 | std::uint32_t(b.at(at + 2)) << 16 |
-           std::uint32_t(b.at(at + 3)) << 24;
-}
 
 // Compares one face's texels (bytes of the file) with our face of the level:
 // the decoded file texel equals the codec's round trip of our texel.
@@ -354,6 +351,32 @@ TEST_F(GpuContainers, Ktx2SampledTheGlWayGivesOurTexel) {
         ++checked;
     }
     EXPECT_GT(checked, 4900);
+}
+
+TEST_F(GpuContainers, ReadsAKtx2WrittenByKtxParse) {
+    // The other direction: a cube written by ktx-parse's write()
+    // (tests/ktx2_make.mjs) read by readImage. GL slot s of level k must
+    // become our face kOurFaceOfGlSlot[s] of the vstrip, rows as they are.
+    if (auto why = missingKtxParse()) GTEST_SKIP() << *why;
+    const std::string cmd = "node " IBL_TESTS_DIR "/ktx2_make.mjs '" + ktxParseModule() + "' '" + path("made.ktx2") + "'";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    for (int k = 0; k < 2; ++k) {
+        auto r = readImage(path("made.ktx2"), ReadOptions{.part = k});
+        ASSERT_TRUE(r) << r.error().message;
+        const int n = 4 >> k;
+        ASSERT_EQ(r->image.width, n);
+        ASSERT_EQ(r->image.height, 6 * n);
+        ASSERT_EQ(r->image.channels, 4);
+        EXPECT_EQ(r->metadata["KTXorientation"], "rd");
+        for (int s = 0; s < 6; ++s)
+            for (int y = 0; y < n; ++y)
+                for (int x = 0; x < n; ++x) {
+                    const float* p = r->image.at(x, kOurFaceOfGlSlot[s] * n + y);
+                    const float want[4] = {1.0f + s + 0.125f * x, 2.0f + 0.0625f * y, 3.0f + 10.0f * k, 0.5f};
+                    for (int c = 0; c < 4; ++c)
+                        ASSERT_EQ(p[c], want[c]) << "level " << k << " slot " << s << " texel " << x << "," << y;
+                }
+    }
 }
 
 TEST_F(GpuContainers, Ktx1StructureFromTheSpecification) {
