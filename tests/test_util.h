@@ -4,7 +4,9 @@
 #pragma once
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -172,6 +174,90 @@ inline double texelAverage(const LayoutMap& m, int i, int j, int n, const std::f
             den += jw;
         }
     return den > 0 ? num / den : 0.0;
+}
+
+// ---------------------------------------------------------------- chi-square
+// Regularised upper incomplete gamma Q(a, x): series for x < a + 1, else the
+// continued fraction (modified Lentz).
+inline double gammaQ(double a, double x) {
+    if (!(x > 0)) return 1.0;
+    const double logPrefix = -x + a * std::log(x) - std::lgamma(a);
+    if (x < a + 1.0) {
+        double ap = a, term = 1.0 / a, sum = term;
+        for (int n = 0; n < 100000 && std::fabs(term) > std::fabs(sum) * 1e-16; ++n) {
+            ap += 1.0;
+            term *= x / ap;
+            sum += term;
+        }
+        return std::max(0.0, 1.0 - sum * std::exp(logPrefix));
+    }
+    const double tiny = 1e-300;
+    double b = x + 1.0 - a, c = 1.0 / tiny, d = 1.0 / b, h = d;
+    for (int i = 1; i < 100000; ++i) {
+        const double an = -i * (i - a);
+        b += 2.0;
+        d = an * d + b;
+        if (std::fabs(d) < tiny) d = tiny;
+        c = b + an / c;
+        if (std::fabs(c) < tiny) c = tiny;
+        d = 1.0 / d;
+        const double delta = d * c;
+        h *= delta;
+        if (std::fabs(delta - 1.0) < 1e-16) break;
+    }
+    return std::exp(logPrefix) * h;
+}
+
+struct ChiSquare {
+    double stat = 0.0;
+    int dof = 0;
+    double p = 0.0;
+    double forbidden = 0.0;  // samples in cells of zero expectation
+    std::string worst;       // cells off by more than 4 sigma
+};
+
+// Pearson's statistic of observed against expected counts: cells expected
+// under 5 pooled (into the smallest cell when the pool stays under 5).
+inline ChiSquare chiSquare(const std::vector<double>& expected, const std::vector<double>& observed) {
+    ChiSquare r;
+    std::vector<std::pair<double, double>> cells;
+    double poolE = 0.0, poolO = 0.0;
+    for (std::size_t k = 0; k < expected.size(); ++k) {
+        if (!(expected[k] > 0.0)) {
+            r.forbidden += observed[k];
+        } else if (expected[k] < 5.0) {
+            poolE += expected[k];
+            poolO += observed[k];
+        } else {
+            cells.emplace_back(expected[k], observed[k]);
+        }
+    }
+    if (poolE > 0.0) {
+        if (poolE >= 5.0 || cells.empty()) {
+            cells.emplace_back(poolE, poolO);
+        } else {
+            auto smallest = std::min_element(cells.begin(), cells.end());
+            smallest->first += poolE;
+            smallest->second += poolO;
+        }
+    }
+    for (auto [e, o] : cells) r.stat += (o - e) * (o - e) / e;
+    for (std::size_t k = 0; k < expected.size(); ++k) {  // the worst cells, for a failure message
+        const double e = expected[k], o = observed[k];
+        if (e > 0 && (o - e) * (o - e) / e > 16.0 && r.worst.size() < 400)
+            r.worst += " cell " + std::to_string(k) + ": " + std::to_string(o) + " vs " + std::to_string(e) + ";";
+    }
+    r.dof = static_cast<int>(cells.size()) - 1;
+    // one cell (a single-texel distribution): nothing to compare but the forbidden cells
+    r.p = r.forbidden > 0 ? 0.0 : r.dof < 1 ? 1.0 : gammaQ(0.5 * r.dof, 0.5 * r.stat);
+    return r;
+}
+
+// A fit passes when no sample fell where the density is 0 and p > minP.
+inline void expectFit(const char* name, const ChiSquare& c, double minP) {
+    std::printf("[ chi2     ] %-34s p = %.4f  (stat %.1f, dof %d)\n", name, c.p, c.stat, c.dof);
+    EXPECT_EQ(c.forbidden, 0.0) << name << ": samples where the density is 0";
+    EXPECT_GT(c.p, minP) << name << ": stat " << c.stat << " dof " << c.dof << ";" << c.worst;
 }
 
 }  // namespace ibl::test

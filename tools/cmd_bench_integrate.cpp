@@ -398,20 +398,22 @@ void benchProbe(const ProbeCase& probe, const Plan& plan, const std::vector<Quer
     base.seed = plan.seed;
     base.exec.threads = plan.threads;
 
-    // Warm-up: one query of every method that uses the shared probe builds
-    // its per-probe tables, so the timed calls measure the queries.
+    // Warm-up: one query of every method that uses the shared probe, for
+    // every BRDF (product's cell tables depend on the lobe width), builds its
+    // per-probe tables, so the timed calls measure the queries.
     ProbeSetup setup{probe.name, 0.0, probe.image.width, probe.image.height, probe.layout, probe.source};
     const std::vector<Query> one{queries.front()};
     std::vector<IntegrateMethod> warm{IntegrateMethod::reference};
     for (const Curve& c : plan.curves)
         if (isMonteCarlo(c.method)) warm.push_back(c.method);
-    for (IntegrateMethod m : warm) {
-        IntegrateOptions o = base;
-        o.method = m;
-        o.samples = 2;
-        setup.warmupSetupSeconds +=
-            unwrap(integrate(shared, plan.brdfs.front().brdf, o, one), kExitFailure, what).setupSeconds;
-    }
+    for (IntegrateMethod m : warm)
+        for (const BrdfCase& b : plan.brdfs) {
+            IntegrateOptions o = base;
+            o.method = m;
+            o.samples = 2;
+            setup.warmupSetupSeconds += unwrap(integrate(shared, b.brdf, o, one), kExitFailure, what).setupSeconds;
+            if (m == IntegrateMethod::reference) break;  // its table is the same for every BRDF
+        }
     results.setups.push_back(setup);
 
     Progress progress("ibl bench integrate: " + probe.name, quiet);
@@ -571,9 +573,11 @@ std::string summaryText(const Results& r, const Plan& plan, const std::vector<Pr
          "number of queries (calls under "
       << kMinTimedSeconds * 1e3 << " ms are repeated, up to " << kMaxRepeats << " times, and the median is taken), "
       << info.threads << " threads.\n";
-    s << "  - Monte Carlo methods (uniform, cosine, brdf, env, mis) and the reference share one PreparedProbe per "
-         "probe; a warm-up call built its per-probe tables (texel table, environment distribution, sun caps) "
-         "before timing, so their time is the queries alone; the warm-up setup is listed below.\n";
+    s << "  - Monte Carlo methods (uniform, cosine, brdf, env, mis, product) and the reference share one "
+         "PreparedProbe per probe; warm-up calls built its per-probe tables (texel table, environment "
+         "distribution, sun caps, product's cell tables for each BRDF's cell size) before timing, so their time "
+         "is the queries alone (product's per-query cell distribution included); the warm-up setup is listed "
+         "below.\n";
     s << "  - **sh and prefiltered include their setup**: each of their calls runs on a fresh PreparedProbe, so the "
          "SH projection or the prefiltered cube is built inside the timed call and amortised over the "
       << info.queries
@@ -581,10 +585,12 @@ std::string summaryText(const Results& r, const Plan& plan, const std::vector<Pr
          "time of the queries alone (query_seconds_per_query); with many more queries per table, their time per "
          "query tends to query_seconds_per_query.\n";
     s << "- **Settings** (column `samples` of results.csv): Monte Carlo methods, samples per query "
-      << listText(plan.samples) << " (mis: half brdf, half env); sh, the SH order " << listText(plan.shOrders)
+      << listText(plan.samples)
+      << " (mis: half brdf, half env; product: a quarter brdf, the rest product); sh, the SH order "
+      << listText(plan.shOrders)
       << "; prefiltered, the cube face edge " << listText(plan.cubeSizes)
       << ". Sampler random or sobol (Owen-scrambled) as separate methods `NAME/random`, `NAME/sobol`. Sun caps: "
-         "the integrate.h default (auto: on for env and mis).\n";
+         "the integrate.h default (auto: on for env, mis and product).\n";
     s << "- **Sweeps cut short**: a sweep stops when its next call is predicted to take over " << plan.callLimitSeconds
       << " s (--call-limit; the prediction is the last call times its growth from the call before, capped at "
          "the square of the ratio of the settings)";
@@ -637,7 +643,8 @@ struct CurveStyle {
 constexpr CurveStyle kCurveStyles[] = {
     {IntegrateMethod::uniform, "#7f7f7f", 7}, {IntegrateMethod::cosine, "#8c564b", 7},
     {IntegrateMethod::brdf, "#1f77b4", 7},    {IntegrateMethod::env, "#2ca02c", 7},
-    {IntegrateMethod::mis, "#d62728", 7},     {IntegrateMethod::sh, "#9467bd", 5},
+    {IntegrateMethod::mis, "#d62728", 7},     {IntegrateMethod::product, "#e377c2", 7},
+    {IntegrateMethod::sh, "#9467bd", 5},
     {IntegrateMethod::prefiltered, "#ff7f0e", 9},
 };
 

@@ -40,7 +40,7 @@ const char* integrateMethodName(IntegrateMethod m) { return enumName(kIntegrateM
 
 bool isMonteCarlo(IntegrateMethod m) {
     return m == IntegrateMethod::uniform || m == IntegrateMethod::cosine || m == IntegrateMethod::brdf ||
-           m == IntegrateMethod::env || m == IntegrateMethod::mis;
+           m == IntegrateMethod::env || m == IntegrateMethod::mis || m == IntegrateMethod::product;
 }
 
 std::optional<MisHeuristic> parseMisHeuristic(std::string_view name) { return parseEnum(kMisHeuristicNames, name); }
@@ -51,7 +51,9 @@ const char* sunModeName(SunMode m) { return enumName(kSunModeNames, m); }
 
 bool sunEnabled(const IntegrateOptions& opt) {
     if (opt.method == IntegrateMethod::reference) return false;
-    if (opt.sun == SunMode::automatic) return opt.method == IntegrateMethod::env || opt.method == IntegrateMethod::mis;
+    if (opt.sun == SunMode::automatic)
+        return opt.method == IntegrateMethod::env || opt.method == IntegrateMethod::mis ||
+               opt.method == IntegrateMethod::product;
     return opt.sun == SunMode::on;
 }
 
@@ -70,16 +72,10 @@ using detail::TexelTable;
 namespace {
 
 using detail::luminance;
+using detail::mix64;
 
 using Clock = std::chrono::steady_clock;
 double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
-std::uint64_t mix64(std::uint64_t z) {
-    z += 0x9e3779b97f4a7c15ULL;
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    return z ^ (z >> 31);
-}
 
 }  // namespace
 
@@ -104,6 +100,8 @@ struct PreparedProbe::Impl {
 
     std::once_flag envOnce[2];
     std::optional<EnvDistribution> env[2];
+    std::once_flag cellOnce[2][detail::kProductLevels];
+    std::optional<detail::CellLevel> cells[2][detail::kProductLevels];  // (sun, log2 B)
 
     std::mutex cacheMutex;
     std::map<std::pair<int, bool>, std::shared_ptr<const ShRgb>> sh;       // (order, sun)
@@ -117,6 +115,7 @@ struct PreparedProbe::Impl {
     void ensureTable();
     void ensureSuns();
     const EnvDistribution& envDistribution(bool sun);
+    const detail::CellLevel& cellLevel(bool sun, int log2Block, const ExecOptions& exec);
     std::shared_ptr<const ShRgb> shCoefficients(int order, bool sun, const ExecOptions& exec);
     std::shared_ptr<const Image> prefilteredCube(const FilterOptions& f, int face, bool sun);
 };
@@ -346,6 +345,14 @@ const EnvDistribution& PreparedProbe::Impl::envDistribution(bool sun) {
     return *env[k];
 }
 
+const detail::CellLevel& PreparedProbe::Impl::cellLevel(bool sun, int log2Block, const ExecOptions& exec) {
+    const int k = sun ? 1 : 0;
+    std::call_once(cellOnce[k][log2Block], [&] {
+        cells[k][log2Block].emplace(detail::buildCellLevel(envDistribution(sun), map, 1 << log2Block, exec));
+    });
+    return *cells[k][log2Block];
+}
+
 std::shared_ptr<const ShRgb> PreparedProbe::Impl::shCoefficients(int order, bool sun, const ExecOptions& exec) {
     {
         std::lock_guard<std::mutex> lock(cacheMutex);
@@ -395,6 +402,8 @@ using detail::makeCtx;
 using detail::QueryCtx;
 using detail::referenceQuery;
 using detail::referenceSum;
+using detail::McEstimate;
+using detail::Moments;
 
 // ------------------------------------------------------------------ caps
 // Lambert: the cap in closed form, clipped by the horizon (capIrradiance).
@@ -433,26 +442,14 @@ struct McSetup {
     bool mis = false;
 };
 
-inline Rgb lookup(const McSetup& s, const dvec3& w) {
-    const dvec2 uv = s.map->toUv(w);
-    const int W = s.img->width, H = s.img->height;
-    const int i = std::clamp(static_cast<int>(uv.x * W), 0, W - 1);
-    const int j = std::clamp(static_cast<int>(uv.y * H), 0, H - 1);
-    const float* p = s.img->at(i, j);
-    return {p[0], p[1], p[2]};
-}
+inline Rgb lookup(const McSetup& s, const dvec3& w) { return detail::texelValue(*s.img, *s.map, w); }
 
 double techniquePdf(Technique t, const McSetup& s, const QueryCtx& q, const dvec3& l) {
     switch (t) {
         case Technique::uniform: return uniformHemispherePdf(q.frame.toLocal(l));
         case Technique::cosine: return cosineHemispherePdf(q.frame.toLocal(l));
         case Technique::env: return s.env->pdf(l);
-        case Technique::brdf:
-            switch (s.brdf->kind) {
-                case BrdfKind::lambert: return cosineHemispherePdf(q.frame.toLocal(l));
-                case BrdfKind::phong: return phongLobePdf(q.rFrame.toLocal(l), s.brdf->exponent);
-                case BrdfKind::ggx: return ggxVndfPdf(q.vLocal, q.frame.toLocal(l), s.brdf->alpha());
-            }
+        case Technique::brdf: return detail::brdfPdf(*s.brdf, q, l);
     }
     return 0.0;
 }
@@ -475,40 +472,14 @@ dvec3 techniqueSample(Technique t, const McSetup& s, const QueryCtx& q, const dv
             pdf = e.pdf;
             return e.w;
         }
-        case Technique::brdf:
-            switch (s.brdf->kind) {
-                case BrdfKind::lambert: return techniqueSample(Technique::cosine, s, q, u, pdf);
-                case BrdfKind::phong: {
-                    const dvec3 l = samplePhongLobe(u, s.brdf->exponent);
-                    pdf = phongLobePdf(l, s.brdf->exponent);
-                    return q.rFrame.toWorld(l);
-                }
-                case BrdfKind::ggx: {
-                    const double a = s.brdf->alpha();
-                    const dvec3 h = sampleGgxVndf(q.vLocal, u, a);
-                    const dvec3 l = 2.0 * glm::dot(q.vLocal, h) * h - q.vLocal;
-                    pdf = ggxVndfPdf(q.vLocal, l, a);
-                    return q.frame.toWorld(l);
-                }
-            }
+        case Technique::brdf: return detail::sampleBrdf(*s.brdf, q, u, pdf);
     }
     pdf = 0.0;
     return q.n;
 }
 
-// Mean and variance of the mean of one technique's samples, each weighted by
-// the MIS weight against `other` (count nOther; 0 = no MIS).
-struct Moments {
-    double sum[3] = {0, 0, 0}, sq[3] = {0, 0, 0};
-    int n = 0;
-    double mean(int c) const { return n > 0 ? sum[c] / n : 0.0; }
-    double varOfMean(int c) const {
-        if (n < 2) return std::numeric_limits<double>::quiet_NaN();  // unknown, not 0
-        const double m = sum[c] / n;
-        return std::max(0.0, (sq[c] - n * m * m) / (double(n) * (n - 1)));
-    }
-};
-
+// One technique's samples, each weighted by the MIS weight against `other`
+// (count nOther; 0 = no MIS).
 Moments runTechnique(Technique t, const McSetup& s, const QueryCtx& q, const dvec2* pts, int n, Technique other,
                      int nOther) {
     Moments m;
@@ -529,78 +500,30 @@ Moments runTechnique(Technique t, const McSetup& s, const QueryCtx& q, const dve
             w = misWeight(s.opt->heuristic, a, b) / pdf;
         }
         w *= vis;
-        for (int c = 0; c < 3; ++c) {
-            const double y = L[c] * f[c] * w;
-            m.sum[c] += y;
-            m.sq[c] += y * y;
-        }
+        m.add({L[0] * f[0] * w, L[1] * f[1] * w, L[2] * f[2] * w});
     }
     return m;
 }
-
-struct McEstimate {
-    Rgb value{0, 0, 0};
-    Rgb varOfMean{0, 0, 0};
-};
 
 // One estimate with `samples` points (one replicate).
 McEstimate mcOnce(const McSetup& s, const QueryCtx& q, int samples, std::uint64_t streamBase,
                   std::vector<dvec2>& buf) {
     const IntegrateOptions& opt = *s.opt;
     McEstimate e;
-    auto points = [&](std::uint32_t tech, int n) {
-        buf.resize(static_cast<std::size_t>(std::max(n, 1)));
-        generatePoints2D(opt.sampler, opt.seed, static_cast<std::uint32_t>(mix64(streamBase * 4 + tech)), n,
-                         buf.data());
-        return buf.data();
-    };
-    auto add = [&](const Moments& m) {
-        for (int c = 0; c < 3; ++c) {
-            e.value[c] += m.mean(c);
-            e.varOfMean[c] += m.varOfMean(c);
-        }
-    };
     if (s.mis) {
         const int nb = samples / 2, ne = samples - nb;
-        if (nb > 0) add(runTechnique(Technique::brdf, s, q, points(0, nb), nb, Technique::env, ne));
-        if (ne > 0) add(runTechnique(Technique::env, s, q, points(1, ne), ne, Technique::brdf, nb));
+        if (nb > 0) e.add(runTechnique(Technique::brdf, s, q, detail::techniquePoints(opt, streamBase, 0, nb, buf), nb, Technique::env, ne));
+        if (ne > 0) e.add(runTechnique(Technique::env, s, q, detail::techniquePoints(opt, streamBase, 1, ne, buf), ne, Technique::brdf, nb));
         return e;
     }
-    add(runTechnique(s.technique, s, q, points(0, samples), samples, s.technique, 0));
+    e.add(runTechnique(s.technique, s, q, detail::techniquePoints(opt, streamBase, 0, samples, buf), samples, s.technique, 0));
     return e;
 }
 
 QueryResult mcQuery(const McSetup& s, const QueryCtx& q, std::size_t queryIndex) {
-    const IntegrateOptions& opt = *s.opt;
     thread_local std::vector<dvec2> buf;
-    QueryResult r;
-    const std::uint64_t base = mix64(queryIndex) * 64;
-    if (opt.sampler == SamplerKind::random) {
-        const McEstimate e = mcOnce(s, q, opt.samples, base, buf);
-        for (int c = 0; c < 3; ++c) {
-            r.value[c] = e.value[c];
-            r.stderror[c] = std::sqrt(e.varOfMean[c]);
-        }
-        return r;
-    }
-    // Randomised QMC: R independently scrambled replicates.
-    const int R = std::min(opt.replicates, opt.samples);
-    double sum[3] = {0, 0, 0}, sq[3] = {0, 0, 0};
-    for (int k = 0; k < R; ++k) {
-        const int n = opt.samples / R + (k < opt.samples % R ? 1 : 0);
-        const McEstimate e = mcOnce(s, q, n, base + 1 + k, buf);
-        for (int c = 0; c < 3; ++c) {
-            sum[c] += e.value[c];
-            sq[c] += e.value[c] * e.value[c];
-        }
-    }
-    for (int c = 0; c < 3; ++c) {
-        const double m = sum[c] / R;
-        r.value[c] = m;
-        r.stderror[c] = R > 1 ? std::sqrt(std::max(0.0, (sq[c] - R * m * m) / (double(R) * (R - 1))))
-                              : std::numeric_limits<double>::quiet_NaN();  // one replicate: unknown
-    }
-    return r;
+    return detail::replicatedEstimate(*s.opt, queryIndex,
+                                      [&](int n, std::uint64_t base) { return mcOnce(s, q, n, base, buf); });
 }
 
 // ------------------------------------------------------------------ sh and prefiltered
@@ -693,6 +616,13 @@ struct McMethod {
     McSetup mc;
     QueryResult operator()(const QueryCtx& q) const { return mcQuery(mc, q, q.index); }
 };
+// ", random" or ", sobol xR replicates": the end of a Monte Carlo run's detail.
+std::string samplerDetail(const IntegrateOptions& opt) {
+    return opt.sampler == SamplerKind::random
+               ? ", random"
+               : ", sobol x" + std::to_string(std::min(opt.replicates, opt.samples)) + " replicates";
+}
+
 // mis: technique is ignored (brdf + env).
 McMethod setupMonteCarlo(const MethodSetup& s, Technique technique, bool mis, std::string& detail) {
     const IntegrateOptions& opt = s.opt;
@@ -713,9 +643,26 @@ McMethod setupMonteCarlo(const MethodSetup& s, Technique technique, bool mis, st
     } else {
         detail += ", " + std::to_string(opt.samples) + " samples";
     }
-    detail += opt.sampler == SamplerKind::random
-                  ? ", random"
-                  : ", sobol x" + std::to_string(std::min(opt.replicates, opt.samples)) + " replicates";
+    detail += samplerDetail(opt);
+    return m;
+}
+
+// Product sampling MIS-combined with BRDF sampling (integrate_product.cpp).
+struct ProductMethod {
+    detail::ProductInputs in;
+    QueryResult operator()(const QueryCtx& q) const { return detail::productQuery(in, q); }
+};
+ProductMethod setupProduct(const MethodSetup& s, std::string& detail) {
+    const IntegrateOptions& opt = s.opt;
+    ProductMethod m;
+    const int level = detail::productLevel(s.brdf, s.P.width, s.P.height);
+    m.in = {&s.P.lookupImage(s.sun), &s.P.map, &s.P.envDistribution(s.sun), &s.P.cellLevel(s.sun, level, opt.exec),
+            &s.P.cellLevel(s.sun, detail::kProductCoarseLog2, opt.exec), &s.brdf, &opt};
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "product %s, %d samples (1/4 brdf), cells %dx%d texels", misHeuristicName(opt.heuristic),
+                  opt.samples, 1 << level, 1 << level);
+    detail = buf;
+    detail += samplerDetail(opt);
     return m;
 }
 
@@ -790,7 +737,7 @@ PrefilteredMethod setupPrefiltered(const MethodSetup& s, std::string& detail) {
     return PrefilteredMethod{std::move(cube), sampler, &s.brdf};
 }
 
-using Strategy = std::variant<ReferenceMethod, McMethod, ShMethod, PrefilteredMethod>;
+using Strategy = std::variant<ReferenceMethod, McMethod, ProductMethod, ShMethod, PrefilteredMethod>;
 
 // The one place a method is mapped to its strategy.
 Result<Strategy> setupMethod(const MethodSetup& s, std::string& detail) {
@@ -805,6 +752,7 @@ Result<Strategy> setupMethod(const MethodSetup& s, std::string& detail) {
         case IntegrateMethod::brdf: return Strategy(setupMonteCarlo(s, Technique::brdf, false, detail));
         case IntegrateMethod::env: return Strategy(setupMonteCarlo(s, Technique::env, false, detail));
         case IntegrateMethod::mis: return Strategy(setupMonteCarlo(s, Technique::brdf, true, detail));
+        case IntegrateMethod::product: return Strategy(setupProduct(s, detail));
         case IntegrateMethod::sh: return Strategy(setupSh(s, detail));
         case IntegrateMethod::prefiltered: return Strategy(setupPrefiltered(s, detail));
     }

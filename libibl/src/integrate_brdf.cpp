@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "ibl/integrate.h"
+#include "integrate_internal.h"
 #include "maps.h"
 #include "parallel.h"
 
@@ -87,6 +88,44 @@ Rgb brdfEvalCos(const Brdf& b, const dvec3& n, const dvec3& v, const dvec3& l) {
     }
     return {0, 0, 0};
 }
+
+// ------------------------------------------------------------------ BRDF sampling
+namespace detail {
+
+dvec3 sampleBrdf(const Brdf& b, const QueryCtx& q, const dvec2& u, double& pdf) {
+    switch (b.kind) {
+        case BrdfKind::lambert: {
+            const dvec3 l = sampleCosineHemisphere(u);
+            pdf = cosineHemispherePdf(l);
+            return q.frame.toWorld(l);
+        }
+        case BrdfKind::phong: {
+            const dvec3 l = samplePhongLobe(u, b.exponent);
+            pdf = phongLobePdf(l, b.exponent);
+            return q.rFrame.toWorld(l);
+        }
+        case BrdfKind::ggx: {
+            const double a = b.alpha();
+            const dvec3 h = sampleGgxVndf(q.vLocal, u, a);
+            const dvec3 l = 2.0 * glm::dot(q.vLocal, h) * h - q.vLocal;
+            pdf = ggxVndfPdf(q.vLocal, l, a);
+            return q.frame.toWorld(l);
+        }
+    }
+    pdf = 0.0;
+    return q.n;
+}
+
+double brdfPdf(const Brdf& b, const QueryCtx& q, const dvec3& l) {
+    switch (b.kind) {
+        case BrdfKind::lambert: return cosineHemispherePdf(q.frame.toLocal(l));
+        case BrdfKind::phong: return phongLobePdf(q.rFrame.toLocal(l), b.exponent);
+        case BrdfKind::ggx: return ggxVndfPdf(q.vLocal, q.frame.toLocal(l), b.alpha());
+    }
+    return 0.0;
+}
+
+}  // namespace detail
 
 // ------------------------------------------------------------------ DFG
 // A and B by VNDF sampling: with h drawn from the visible normals of v and

@@ -606,33 +606,48 @@ Result<EnvDistribution> EnvDistribution::build(const Image& img, Layout layout, 
 }
 
 EnvDistribution::Sample EnvDistribution::sample(const dvec2& u) const {
-    Sample s;
     const std::size_t stride = static_cast<std::size_t>(width_) + 1;
     double fv = 0.5, fu = 0.5;
-    s.j = searchCdf(rowCdf_.data(), rowProb_.data(), height_, clampUnit(u.x), fv);
-    const std::size_t row = static_cast<std::size_t>(s.j);
-    s.i = searchCdf(colCdf_.data() + stride * row, colProb_.data() + row * width_, width_, clampUnit(u.y), fu);
+    const int j = searchCdf(rowCdf_.data(), rowProb_.data(), height_, clampUnit(u.x), fv);
+    const std::size_t row = static_cast<std::size_t>(j);
+    const int i = searchCdf(colCdf_.data() + stride * row, colProb_.data() + row * width_, width_, clampUnit(u.y), fu);
+    return sampleInTexel(i, j, {fu, fv}, texelProbability(i, j));
+}
 
-    dvec2 uv((s.i + fu) / width_, (s.j + fv) / height_);
+EnvDistribution::Sample EnvDistribution::sampleInTexel(int i, int j, const dvec2& f, double p) const {
+    Sample s;
+    s.i = i;
+    s.j = j;
+    dvec2 uv((i + f.x) / width_, (j + f.y) / height_);
     if (isDiscLayout(map_.layout())) {
-        const DiscRect r = discRect(map_.layout(), width_, height_, s.i, s.j);
-        if (r.rim) uv = sampleRimTexel(map_.layout(), r, fu, fv);
+        const DiscRect r = discRect(map_.layout(), width_, height_, i, j);
+        if (r.rim) uv = sampleRimTexel(map_.layout(), r, f.x, f.y);
     }
     if (!map_.toDirection(uv.x, uv.y, s.w)) {
         s.pdf = 0.0;  // not reached for texels with data; a zero-weight sample if it were
         return s;
     }
-    s.pdf = texelDensity(map_, texelProbability(s.i, s.j), s.i, s.j, s.w, uv);
+    s.pdf = texelDensity(map_, p, i, j, s.w, uv);
     return s;
 }
 
+std::optional<EnvDistribution::Located> EnvDistribution::locate(const dvec3& wIn) const {
+    if (!std::isfinite(wIn.x) || !std::isfinite(wIn.y) || !std::isfinite(wIn.z)) return std::nullopt;
+    Located at;
+    at.w = detail::normalizeSafe(wIn);
+    at.uv = map_.toUv(at.w);
+    at.i = std::clamp(static_cast<int>(std::floor(at.uv.x * width_)), 0, width_ - 1);
+    at.j = std::clamp(static_cast<int>(std::floor(at.uv.y * height_)), 0, height_ - 1);
+    return at;
+}
+
+double EnvDistribution::densityAt(const Located& at, double p) const {
+    return texelDensity(map_, p, at.i, at.j, at.w, at.uv);
+}
+
 double EnvDistribution::pdf(const dvec3& wIn) const {
-    if (!std::isfinite(wIn.x) || !std::isfinite(wIn.y) || !std::isfinite(wIn.z)) return 0.0;
-    const dvec3 w = detail::normalizeSafe(wIn);
-    const dvec2 uv = map_.toUv(w);
-    const int i = std::clamp(static_cast<int>(std::floor(uv.x * width_)), 0, width_ - 1);
-    const int j = std::clamp(static_cast<int>(std::floor(uv.y * height_)), 0, height_ - 1);
-    return texelDensity(map_, texelProbability(i, j), i, j, w, uv);
+    const std::optional<Located> at = locate(wIn);
+    return at ? densityAt(*at, texelProbability(at->i, at->j)) : 0.0;
 }
 
 double EnvDistribution::texelProbability(int i, int j) const {

@@ -40,6 +40,15 @@
 //       env          environment importance sampling (EnvDistribution).
 //       mis          samples/2 brdf + samples/2 env, multi-sample MIS with
 //                    the balance or power (beta = 2) heuristic (Veach 1997).
+//       product      product importance sampling of BRDF x environment,
+//                    MIS-combined (heuristic) with BRDF sampling: samples/4
+//                    brdf, the rest drawn from the environment distribution
+//                    reweighted per cell of B x B texels by f cos at the
+//                    cell's mean direction (B a power of two <= 32 from the
+//                    lobe width; cells out of the lobe's cone weigh 0, the
+//                    BRDF samples cover them). Per-probe cell tables are
+//                    built once per B; each query builds its cell
+//                    distribution once for all its replicates.
 //       sh           order-`shOrder` SH of the probe: lambert is the exact
 //                    Lambert convolution of the truncated expansion;
 //                    phong and ggx are zonal approximations around r (the
@@ -54,7 +63,7 @@
 //   * Samplers: sobol (default: Owen-scrambled, sampling.h) or random
 //     (independent).
 //     Standard error: random, the sample standard deviation over sqrt(N)
-//     (for mis, the two techniques' variances added); sobol, the spread of
+//     (for mis and product, the two techniques' variances added); sobol, the spread of
 //     R = min(replicates, N) independently scrambled replicates of N/R points each
 //     (the only honest error estimate for randomised QMC). Too few points
 //     for an estimate (random: a technique with one sample; sobol: one
@@ -65,7 +74,7 @@
 //     cap clipped by the horizon of n (Snyder 1996); phong and ggx by the
 //     reference sum over the cap's own texels (a glossy lobe can be narrower
 //     than the cap, where a uniform cap would misplace the light). auto =
-//     on for env and mis; on = every method but reference.
+//     on for env, mis and product; on = every method but reference.
 //   * Errors: Result with a one-line message: view below the horizon (names
 //     the query index), bad parameters, empty probe.
 #pragma once
@@ -125,7 +134,7 @@ Dfg dfgLookup(double nDotV, double roughness);
 Dfg dfgIntegrate(double nDotV, double roughness, int samples);
 
 // ------------------------------------------------------------------ options
-enum class IntegrateMethod { reference, uniform, cosine, brdf, env, mis, sh, prefiltered };
+enum class IntegrateMethod { reference, uniform, cosine, brdf, env, mis, product, sh, prefiltered };
 inline constexpr auto kIntegrateMethodNames = std::to_array<EnumName<IntegrateMethod>>({
     {IntegrateMethod::reference, "reference"},
     {IntegrateMethod::uniform, "uniform"},
@@ -133,6 +142,7 @@ inline constexpr auto kIntegrateMethodNames = std::to_array<EnumName<IntegrateMe
     {IntegrateMethod::brdf, "brdf"},
     {IntegrateMethod::env, "env"},
     {IntegrateMethod::mis, "mis"},
+    {IntegrateMethod::product, "product"},
     {IntegrateMethod::sh, "sh"},
     {IntegrateMethod::prefiltered, "prefiltered"},
 });
@@ -140,7 +150,7 @@ inline constexpr auto kAllIntegrateMethods =
     listedValues<listedCount(kIntegrateMethodNames)>(kIntegrateMethodNames);
 std::optional<IntegrateMethod> parseIntegrateMethod(std::string_view name);
 const char* integrateMethodName(IntegrateMethod m);
-bool isMonteCarlo(IntegrateMethod m);  // uniform, cosine, brdf, env, mis
+bool isMonteCarlo(IntegrateMethod m);  // uniform, cosine, brdf, env, mis, product
 
 enum class MisHeuristic { balance, power };
 inline constexpr auto kMisHeuristicNames =

@@ -135,6 +135,20 @@ public:
     };
     Sample sample(const dvec2& u) const;
     double pdf(const dvec3& w) const;
+    // The building blocks of sample() and pdf() for another distribution
+    // over the same texels (a product of this one with a BRDF): the point
+    // sample() places in texel (i, j) for f in [0, 1)^2 (uniform over the
+    // texel's in-data (u, v) area), with the density per solid angle of a
+    // distribution that chooses the texel with probability p; and the texel
+    // of a direction with that density. Sample::pdf 0: no data there.
+    Sample sampleInTexel(int i, int j, const dvec2& f, double p) const;
+    struct Located {
+        dvec3 w{0, 0, 1};  // normalised
+        dvec2 uv{0, 0};
+        int i = 0, j = 0;
+    };
+    std::optional<Located> locate(const dvec3& w) const;  // nullopt for a non-finite w
+    double densityAt(const Located& at, double p) const;
     // Probability of choosing texel (i, j).
     double texelProbability(int i, int j) const;
     double totalWeight() const { return total_; }
