@@ -69,16 +69,18 @@ void checkProductSampler(const Fixture& fx, const Brdf& brdf, const Query& query
     for (int k = 0; k < kChiSamples; ++k) {
         const double a = rng.next01();
         double pdf = 0.0;
-        const dvec3 w = dist.sample({a, rng.next01()}, pdf);
+        int si = -1, sj = -1;
+        const dvec3 w = dist.sample({a, rng.next01()}, pdf, si, sj);
         ASSERT_TRUE(pdf > 0.0 && std::isfinite(pdf)) << "sample " << k;
         const dvec2 uv = fx.map.toUv(w);
         const int i = std::clamp(int(uv.x * W), 0, W - 1), j = std::clamp(int(uv.y * H), 0, H - 1);
+        if (i != si || j != sj) ++badTexel;
         observed[std::size_t(j) * W + i] += 1;
         if (fx.img.at(i, j)[0] == 0.0f) ++badTexel;
         if (!(std::fabs(dist.pdf(w) - pdf) <= 1e-9 * pdf)) ++badPdf;
     }
     EXPECT_EQ(badPdf, 0) << "pdf(w) differs from the sample's pdf";
-    EXPECT_EQ(badTexel, 0) << "samples in black texels (probability 0)";
+    EXPECT_EQ(badTexel, 0) << "samples in black texels (probability 0) or not in the texel reported";
     constexpr int kSub = 4;
     double total = 0.0;
     for (int j = 0; j < H; ++j)
@@ -106,6 +108,40 @@ Brdf ggx(double p) {
     b.kind = BrdfKind::ggx;
     b.roughness = p;
     return b;
+}
+
+// The cell weight's evaluator (ScalarLobe) is f cos: per channel against
+// the oracle of this file's sibling, brdfEvalCos (itself tested against
+// test_integrate.cpp's own BRDFs), and its scalar the mean over RGB.
+TEST(ProductSampler, ScalarLobeIsBrdfEvalCos) {
+    Pcg32 rng(3);
+    Brdf phong;
+    phong.kind = BrdfKind::phong;
+    phong.exponent = 37.0;
+    phong.albedo = {0.2, 0.5, 0.9};
+    Brdf lambert;
+    lambert.albedo = {0.9, 0.4, 0.1};
+    Brdf metal = ggx(0.25);
+    metal.f0 = {0.95, 0.64, 0.54};
+    int checked = 0;
+    for (const Brdf& b : {lambert, phong, ggx(0.0), ggx(0.1), metal, ggx(1.0)})
+        for (int k = 0; k < 2000; ++k) {
+            auto dir = [&] {
+                const double z = 2.0 * rng.next01() - 1.0, phi = 2.0 * kPi * rng.next01(), s = std::sqrt(1 - z * z);
+                return dvec3(s * std::cos(phi), s * std::sin(phi), z);
+            };
+            const dvec3 n = dir(), v0 = dir(), l = dir();
+            const dvec3 v = glm::dot(n, v0) > 0.05 ? v0 : glm::normalize(v0 + 2.0 * n);
+            if (!(glm::dot(n, v) > 0.01)) continue;
+            const detail::QueryCtx q = detail::makeCtx({n, v});
+            const detail::ScalarLobe f(b, q);
+            const Rgb want = brdfEvalCos(b, q.n, q.v, l), got = f.rgb(l);
+            for (int c = 0; c < 3; ++c)
+                EXPECT_NEAR(got[c], want[c], 1e-9 * std::max(1.0, want[c])) << brdfDescription(b) << " sample " << k;
+            EXPECT_NEAR(f(l), (got[0] + got[1] + got[2]) / 3.0, 1e-12 * std::max(1.0, f(l)));
+            ++checked;
+        }
+    EXPECT_GT(checked, 10000);
 }
 
 TEST(ProductSampler, ChiSquareAndDensity) {

@@ -22,12 +22,16 @@
 //     warm-up call built before timing; sh and prefiltered run on a fresh
 //     PreparedProbe, so building their table (SH projection, prefiltered
 //     cube) is inside the timed call: amortised over the Q queries.
+//   * cpu_seconds_per_query = the process CPU time (every thread) of the
+//     same call / Q, the median over the same repeats; divided by the
+//     threads, the wall time with the cores to itself.
 //   * A sweep (one method, one BRDF, one probe) stops when the next call is
 //     predicted to take over --call-limit seconds (predictNextCall); the
 //     settings left out are listed.
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -279,6 +283,7 @@ struct Measurement {
     std::string probe, brdf, curve;
     int setting = 0;  // samples; sh: the order; prefiltered: the cube face edge
     double secondsPerQuery = 0.0, relRms = 0.0, setupSeconds = 0.0, querySecondsPerQuery = 0.0;
+    double cpuSecondsPerQuery = 0.0;  // process CPU time (every thread) per query
 };
 
 struct ReferenceTiming {
@@ -322,8 +327,17 @@ bool anyNonZero(const std::vector<QueryResult>& results) {
     return std::any_of(results.begin(), results.end(), [](const QueryResult& r) { return norm2(r.value) > 0.0; });
 }
 
+// CPU time of the process, every thread (unlike the wall clock, it does not
+// grow when other processes share the cores).
+double processCpuSeconds() {
+    timespec t{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
 struct Timed {
     IntegrateRun run;
+    double cpuSecondsPerCall = 0.0;  // the median over the calls
     double secondsPerCall = 0.0;  // the median over the calls
     double setupSeconds = 0.0;    // tables built, summed over the calls
     double querySeconds = 0.0;    // IntegrateRun::querySeconds, the median over the calls
@@ -334,11 +348,13 @@ struct Timed {
 Timed timedIntegrate(const PreparedProbe& probe, const Brdf& brdf, const IntegrateOptions& o,
                      const std::vector<Query>& queries, bool repeat, const std::string& what) {
     Timed t;
-    std::vector<double> wall, query;
+    std::vector<double> wall, query, cpu;
     double total = 0.0;
     do {
         const Clock::time_point t0 = Clock::now();
+        const double c0 = processCpuSeconds();
         IntegrateRun run = unwrap(integrate(probe, brdf, o, queries), kExitFailure, what);
+        cpu.push_back(processCpuSeconds() - c0);
         wall.push_back(secondsSince(t0));
         total += wall.back();
         query.push_back(run.querySeconds);
@@ -346,6 +362,7 @@ Timed timedIntegrate(const PreparedProbe& probe, const Brdf& brdf, const Integra
         if (wall.size() == 1) t.run = std::move(run);
     } while (repeat && total < kMinTimedSeconds && static_cast<int>(wall.size()) < kMaxRepeats);
     t.secondsPerCall = median(wall);
+    t.cpuSecondsPerCall = median(cpu);
     t.querySeconds = median(query);
     return t;
 }
@@ -435,7 +452,7 @@ void benchProbe(const ProbeCase& probe, const Plan& plan, const std::vector<Quer
                 const double q = static_cast<double>(queries.size());
                 results.rows.push_back({probe.name, b.name, c.name(), settings[k], t.secondsPerCall / q,
                                         relativeRms(t.run.results, ref.run.results), t.setupSeconds,
-                                        t.querySeconds / q});
+                                        t.querySeconds / q, t.cpuSecondsPerCall / q});
                 progress.update(++done / total);
                 const double next = predictNextCall(settings, k, t.secondsPerCall, previousCall);
                 previousCall = t.secondsPerCall;
@@ -458,11 +475,12 @@ void benchProbe(const ProbeCase& probe, const Plan& plan, const std::vector<Quer
 // ------------------------------------------------------------------ outputs
 
 std::string csvText(const Results& r) {
-    std::string s = "probe,brdf,method,samples,seconds_per_query,rel_rms_error,setup_seconds,query_seconds_per_query\n";
+    std::string s = "probe,brdf,method,samples,seconds_per_query,rel_rms_error,setup_seconds,query_seconds_per_query,"
+                    "cpu_seconds_per_query\n";
     for (const Measurement& m : r.rows)
         s += m.probe + "," + m.brdf + "," + m.curve + "," + std::to_string(m.setting) + "," +
              format("%.6g", m.secondsPerQuery) + "," + format("%.6g", m.relRms) + "," + format("%.6g", m.setupSeconds) +
-             "," + format("%.6g", m.querySecondsPerQuery) + "\n";
+             "," + format("%.6g", m.querySecondsPerQuery) + "," + format("%.6g", m.cpuSecondsPerQuery) + "\n";
     return s;
 }
 
@@ -512,18 +530,23 @@ std::string summaryText(const Results& r, const Plan& plan, const std::vector<Pr
     s << "## Fastest method to 1% and 2% relative RMS error\n\n";
     s << "Per probe and BRDF: the cheapest point (method and setting) whose error, and the error of every "
          "larger setting of the same method, is at most the target; time is seconds per query as in "
-         "results.csv; `-` when no method gets there. `reference` is the oracle's own time per query.\n\n";
-    s << "| probe | brdf | reference | fastest to 1% | time | fastest to 2% | time |\n";
-    s << "|---|---|---|---|---|---|---|\n";
+         "results.csv; `-` when no method gets there. `reference` is the oracle's own time per query. "
+         "cpu/T is the process CPU time per query over the T = "
+      << info.threads
+      << " threads (cpu_seconds_per_query / T): the wall time the call would take with the cores to itself "
+         "(when other processes share them, the wall clock grows and this does not).\n\n";
+    s << "| probe | brdf | reference | fastest to 1% | time | cpu/T | fastest to 2% | time | cpu/T |\n";
+    s << "|---|---|---|---|---|---|---|---|---|\n";
     for (const ReferenceTiming& ref : r.references) {
         s << "| " << ref.probe << " | " << ref.brdf << " | " << humanSeconds(ref.secondsPerQuery);
         for (double target : kTargets) {
             const Measurement* m = fastestTo(r, ref.probe, ref.brdf, target);
             if (m)
                 s << " | " << m->curve << " " << settingText(*m) << " (" << format("%.2g", m->relRms * 100) << "%) | "
-                  << humanSeconds(m->secondsPerQuery);
+                  << humanSeconds(m->secondsPerQuery) << " | "
+                  << humanSeconds(m->cpuSecondsPerQuery / std::max(1, info.threads));
             else
-                s << " | - | -";
+                s << " | - | - | -";
         }
         s << " |\n";
     }

@@ -28,7 +28,7 @@ Action setupIntegrate(CLI::App& sub);
 namespace {
 
 struct IntegrateArgs {
-    std::string probe, from, brdf = "lambert", method = "mis", sampler = "sobol", heuristic = "power", sun = "auto";
+    std::string probe, from, brdf = "lambert", method = "product", sampler = "sobol", heuristic = "power", sun = "auto";
     // BRDF parameters as given ("" = not given: the default, and no check)
     std::string albedo, f0, exponent, roughness, normal, view, queries, badPixels = "error";
     int part = 0;
@@ -199,15 +199,17 @@ Action setupIntegrate(CLI::App& sub) {
         ->type_name("P");
     sub.add_option("--f0", a->f0, "ggx Schlick F0, r,g,b or grey (default 0.04)")->type_name("RGB");
     sub.add_option("--method", a->method,
-                   "reference, uniform, cosine, brdf, env, mis (default), sh or prefiltered")
+                   "reference, uniform, cosine, brdf, env, mis, product (default: BRDF x environment product "
+                   "sampling with BRDF sampling, MIS-weighted), sh or prefiltered")
         ->type_name("M");
     sub.add_option("--samples", a->samples, "Monte Carlo samples per query (default 256)")->type_name("N");
     sub.add_option("--seed", a->seed, "seed of the sample points (default 1)")->type_name("S");
     sub.add_option("--sampler", a->sampler, "sobol (default: Owen-scrambled, error from 8 replicates) or random")
         ->type_name("S");
-    sub.add_option("--heuristic", a->heuristic, "mis weights: power (default) or balance")->type_name("H");
+    sub.add_option("--heuristic", a->heuristic, "mis and product weights: power (default) or balance")
+        ->type_name("H");
     sub.add_option("--sun", a->sun,
-                   "sun handling: auto (default: on for env and mis), on or off; suns become cap lights "
+                   "sun handling: auto (default: on for env, mis and product), on or off; suns become cap lights "
                    "integrated without noise")
         ->type_name("MODE");
     sub.add_option("--sh-order", a->shOrder, "sh method: SH order (default 8)")->type_name("L");
@@ -228,7 +230,7 @@ Action setupIntegrate(CLI::App& sub) {
         "  ibl integrate forest.exr --brdf lambert --method reference --normal 0,1,0\n"
         "  ibl integrate sunrise.exr --brdf ggx --roughness 0.3 --method mis --samples 256 --normal 0,1,0 "
         "--view 0.6,0.8,0 --json\n"
-        "  ibl integrate probe.exr --brdf ggx --method mis --sampler sobol --queries q.csv > lo.csv");
+        "  ibl integrate probe.exr --brdf ggx --roughness 0.1 --samples 1024 --queries q.csv > lo.csv");
     return [a] { return runIntegrate(*a); };
 }
 

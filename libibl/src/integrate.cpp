@@ -659,8 +659,9 @@ ProductMethod setupProduct(const MethodSetup& s, std::string& detail) {
     m.in = {&s.P.lookupImage(s.sun), &s.P.map, &s.P.envDistribution(s.sun), &s.P.cellLevel(s.sun, level, opt.exec),
             &s.P.cellLevel(s.sun, detail::kProductCoarseLog2, opt.exec), &s.brdf, &opt};
     char buf[160];
-    std::snprintf(buf, sizeof buf, "product %s, %d samples (1/4 brdf), cells %dx%d texels", misHeuristicName(opt.heuristic),
-                  opt.samples, 1 << level, 1 << level);
+    std::snprintf(buf, sizeof buf, "product %s, %d samples (%.0f%% brdf), cells %dx%d and %dx%d texels",
+                  misHeuristicName(opt.heuristic), opt.samples, 100.0 * detail::kProductBrdfShare, 1 << level,
+                  1 << level, 1 << detail::kProductCoarseLog2, 1 << detail::kProductCoarseLog2);
     detail = buf;
     detail += samplerDetail(opt);
     return m;

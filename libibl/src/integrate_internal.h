@@ -155,6 +155,10 @@ inline const dvec2* techniquePoints(const IntegrateOptions& opt, std::uint64_t s
 // texels the Monte Carlo part sees.
 inline constexpr int kProductCoarseLog2 = 5;  // the coarse cells, 32 x 32 texels, cull the fine ones
 inline constexpr int kProductLevels = kProductCoarseLog2 + 1;  // B = 1 .. 32
+inline constexpr double kProductBrdfShare = 0.15;  // of an estimate's points, for BRDF sampling
+// The defensive floor (Hesterberg 1995): every cell reaching above the
+// horizon gets P_c times this fraction of the mean g above the horizon.
+inline constexpr double kProductDefensive = 0.03;
 struct CellLevel {
     int block = 1;       // B
     int cw = 0, ch = 0;  // cells across and down
@@ -200,10 +204,15 @@ struct ScalarLobe {
     dvec3 n{0, 0, 1}, r{0, 0, 1};
     Frame frame;
     dvec3 vLocal{0, 0, 1};
-    double scale = 0.0;  // lambert rho/pi; phong rho (e+2)/(2 pi); ggx 1/(4 n.v)
-    double exponent = 0.0, a2 = 0.0, lambdaV = 0.0, f0 = 0.0;
+    double scale = 0.0;  // lambert 1/pi; phong (e+2)/(2 pi); ggx 1/(4 n.v)
+    double exponent = 0.0, a2 = 0.0, lambdaV = 0.0;
+    Rgb tint{0, 0, 0};   // lambert and phong rho, ggx F0
+    double meanTint = 0.0;
     ScalarLobe(const Brdf& b, const QueryCtx& q);
-    double operator()(const dvec3& l) const {
+    // f cos without its colour: f cos = base (tint) for lambert and phong,
+    // base (F0 + (1 - F0) s) for ggx, s = (1 - v.h)^5 (0 for the others).
+    double base(const dvec3& l, double& s) const {
+        s = 0.0;
         const double nl = glm::dot(n, l);
         if (!(nl > 0.0)) return 0.0;
         switch (kind) {
@@ -215,17 +224,29 @@ struct ScalarLobe {
             case BrdfKind::ggx: {
                 const dvec3 ll = frame.toLocal(l), h = vLocal + ll;
                 const double xy2 = h.x * h.x + h.y * h.y, z2 = h.z * h.z, d = xy2 + a2 * z2;
-                if (!(h.z > 0.0) || !(d > 0.0)) return 0.0;
+                if (!(h.z > 0.0) || !(d > 0.0) || !(ll.z > 0.0)) return 0.0;
                 const double q = (xy2 + z2) / d;
-                const double D = a2 * q * q / kPi;
                 const double t2 = (ll.x * ll.x + ll.y * ll.y) / (ll.z * ll.z) * a2;
                 const double lambdaL = t2 / (2.0 * (1.0 + std::sqrt(1.0 + t2)));
                 const double vh = std::clamp(glm::dot(vLocal, h) / std::sqrt(xy2 + z2), 0.0, 1.0);
                 const double c = 1.0 - vh, c2 = c * c;
-                return scale * D / (1.0 + lambdaV + lambdaL) * (f0 + (1.0 - f0) * c2 * c2 * c);
+                s = c2 * c2 * c;
+                return scale * a2 * q * q / kPi / (1.0 + lambdaV + lambdaL);
             }
         }
         return 0.0;
+    }
+    double operator()(const dvec3& l) const {  // g: the mean over RGB
+        double s;
+        const double k = base(l, s);
+        return kind == BrdfKind::ggx ? k * (meanTint + (1.0 - meanTint) * s) : k * meanTint;
+    }
+    Rgb rgb(const dvec3& l) const {  // = brdfEvalCos
+        double s;
+        const double k = base(l, s);
+        if (kind != BrdfKind::ggx) return {k * tint[0], k * tint[1], k * tint[2]};
+        return {k * (tint[0] + (1.0 - tint[0]) * s), k * (tint[1] + (1.0 - tint[1]) * s),
+                k * (tint[2] + (1.0 - tint[2]) * s)};
     }
 };
 
@@ -239,12 +260,15 @@ struct ProductBuffers {
     std::vector<double> cdf;      // their running sums of weights
     std::vector<double> weights;  // their weights (construction: g_c)
     std::vector<char> reach;      // construction: the cell reaches above the horizon
+    std::vector<double> coarse;   // per coarse cell: its entry's weight, 0 without one, -1 when split
 };
 class ProductDistribution {
 public:
     ProductDistribution(const ProductInputs& in, const QueryCtx& q, ProductBuffers& buffers);
     double total() const { return total_; }  // 0: the technique is empty (no sample())
-    dvec3 sample(const dvec2& u, double& pdf) const;  // pdf 0: no sample
+    // pdf 0: no sample; (i, j) receives the texel
+    dvec3 sample(const dvec2& u, double& pdf, int& i, int& j) const;
+    double pdf(const EnvDistribution::Located& at) const;
     double pdf(const dvec3& l) const;
 
 private:
@@ -260,6 +284,7 @@ private:
     const std::vector<int>& cells_;
     const std::vector<double>& cdf_;
     const std::vector<double>& weights_;
+    const std::vector<double>& coarseWeight_;
     double total_ = 0.0;
 };
 

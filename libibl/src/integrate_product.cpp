@@ -32,10 +32,11 @@
 // A query whose lobe sees no environment mass (sum_c = 0) or an estimate of
 // one point uses BRDF sampling alone (w_b = 1).
 //
-// B: the largest power of two with B texels <= lobe width / 4 (texel
+// B: the largest power of two with B texels <= lobe width / 8 (texel
 // angle sqrt(4 pi / (W H)); width pi/2 lambert, 1/sqrt(e + 1) phong, 2.6
-// alpha ggx), in [1, 32], and at least the B that keeps the cells under
-// 2^19. The lobe's cone (where the fine cells are): lambert the hemisphere
+// alpha ggx), in [1, 16], and at least the B that keeps the cells under
+// 2^19. The shares (kProductBrdfShare, kProductDefensive) and the divisor 8
+// were chosen on forest and interior at 1024 samples (docs/performance.md). The lobe's cone (where the fine cells are): lambert the hemisphere
 // of n; phong the angle from r where (r.l)^e = 1e-3; ggx 2 atan(6 alpha) +
 // 0.05 around r (D falls to ~1e-3 of its peak at tan(theta_h) = 5.5 alpha).
 #include <algorithm>
@@ -52,8 +53,6 @@ namespace ibl::detail {
 namespace {
 
 constexpr int kMaxProductCells = 1 << 19;
-constexpr double kBrdfShare = 0.25;  // of the points, for BRDF sampling
-constexpr double kDefensive = 0.1;   // the floor's share of the weights above the horizon
 
 // A cone around dir holding every texel centre of the cell, widened by the
 // largest texel's sqrt(Omega) (a texel reaches about that far past its centre).
@@ -123,10 +122,11 @@ int productLevel(const Brdf& brdf, int width, int height) {
         case BrdfKind::phong: lobe = 1.0 / std::sqrt(brdf.exponent + 1.0); break;
         case BrdfKind::ggx: lobe = 2.6 * brdf.alpha(); break;
     }
+    const int maxLevel = kProductCoarseLog2 - 1;  // the fine cells are finer than the coarse ones
     int k = 0;
-    while (k < kProductCoarseLog2 && double(2 << k) * texel <= lobe / 4.0) ++k;
+    while (k < maxLevel && double(2 << k) * texel <= lobe / 8.0) ++k;
     auto cells = [&](int b) { return double((width + (1 << b) - 1) >> b) * ((height + (1 << b) - 1) >> b); };
-    while (k < kProductCoarseLog2 && cells(k) > kMaxProductCells) ++k;
+    while (k < maxLevel && cells(k) > kMaxProductCells) ++k;
     return k;
 }
 
@@ -153,14 +153,14 @@ LobeCone lobeCone(const Brdf& b, const QueryCtx& q) {
 
 ScalarLobe::ScalarLobe(const Brdf& b, const QueryCtx& q)
     : kind(b.kind), n(q.n), r(q.r), frame(q.frame), vLocal(q.vLocal), exponent(b.exponent) {
-    const double rho = (b.albedo[0] + b.albedo[1] + b.albedo[2]) / 3.0;
+    tint = b.kind == BrdfKind::ggx ? b.f0 : b.albedo;
+    meanTint = (tint[0] + tint[1] + tint[2]) / 3.0;
     switch (b.kind) {
-        case BrdfKind::lambert: scale = rho / kPi; break;
-        case BrdfKind::phong: scale = rho * (b.exponent + 2.0) / kTwoPi; break;
+        case BrdfKind::lambert: scale = 1.0 / kPi; break;
+        case BrdfKind::phong: scale = (b.exponent + 2.0) / kTwoPi; break;
         case BrdfKind::ggx:
             a2 = b.alpha() * b.alpha();
             lambdaV = ggxLambda(q.vLocal, b.alpha());
-            f0 = (b.f0[0] + b.f0[1] + b.f0[2]) / 3.0;
             scale = 1.0 / (4.0 * q.nv);
             break;
     }
@@ -174,11 +174,12 @@ ScalarLobe::ScalarLobe(const Brdf& b, const QueryCtx& q)
 // the weights.
 ProductDistribution::ProductDistribution(const ProductInputs& in, const QueryCtx& q, ProductBuffers& buf)
     : in_(in), q_(q), lobe_(lobeCone(*in.brdf, q)), g_(*in.brdf, q), cells_(buf.cells), cdf_(buf.cdf),
-      weights_(buf.weights) {
+      weights_(buf.weights), coarseWeight_(buf.coarse) {
     buf.cells.clear();
     buf.weights.clear();
     buf.reach.clear();
     const CellLevel& C = *in.coarse;
+    buf.coarse.assign(C.prob.size(), 0.0);
     const CellLevel& F = *in.fine;
     const int per = C.block / F.block;
     double sumG = 0.0, sumMass = 0.0;
@@ -200,13 +201,14 @@ ProductDistribution::ProductDistribution(const ProductInputs& in, const QueryCtx
                 add(-(c + 1), C, c, true);
                 continue;
             }
+            buf.coarse[c] = -1.0;
             for (int fj = cj * per; fj < std::min(F.ch, (cj + 1) * per); ++fj)
                 for (int fi = ci * per; fi < std::min(F.cw, (ci + 1) * per); ++fi) {
                     const int f = fj * F.cw + fi;
                     if (F.prob[f] > 0.0) add(f, F, f, false);
                 }
         }
-    floor_ = sumMass > 0.0 ? kDefensive * sumG / sumMass : 0.0;
+    floor_ = sumMass > 0.0 ? kProductDefensive * sumG / sumMass : 0.0;
     buf.cdf.resize(buf.cells.size());
     double sum = 0.0;
     std::size_t out = 0;
@@ -217,6 +219,7 @@ ProductDistribution::ProductDistribution(const ProductInputs& in, const QueryCtx
         const double w = L.prob[c] * (buf.weights[k] + (buf.reach[k] ? floor_ : 0.0));  // = weight(L, c, e < 0)
         if (!(w > 0.0)) continue;
         sum += w;
+        if (e < 0) buf.coarse[c] = w;
         buf.cells[out] = e;
         buf.weights[out] = w;
         buf.cdf[out++] = sum;
@@ -261,7 +264,7 @@ double ProductDistribution::weight(const CellLevel& L, int c, bool coarse) const
     return L.prob[c] * (cellG(L, c, coarse) + (aboveHorizon(L, c) ? floor_ : 0.0));
 }
 
-dvec3 ProductDistribution::sample(const dvec2& u, double& pdf) const {
+dvec3 ProductDistribution::sample(const dvec2& u, double& pdf, int& i, int& j) const {
     const double tx = std::clamp(u.x, 0.0, 1.0) * total_;
     std::size_t k = static_cast<std::size_t>(std::upper_bound(cdf_.begin(), cdf_.end(), tx) - cdf_.begin());
     k = std::min(k, cells_.size() - 1);
@@ -274,7 +277,7 @@ dvec3 ProductDistribution::sample(const dvec2& u, double& pdf) const {
     // the row: by its part of the cell's mass
     const int j0 = cj * B, j1 = std::min(H, j0 + B);
     double t = ux * L.prob[c], run = 0.0;
-    int j = -1;
+    j = -1;
     for (int r = j0; r < j1; ++r) {
         const double p = L.rowProb[static_cast<std::size_t>(r) * L.cw + ci];
         if (!(p > 0.0)) continue;
@@ -288,7 +291,7 @@ dvec3 ProductDistribution::sample(const dvec2& u, double& pdf) const {
     const int i0 = ci * B, i1 = std::min(W, i0 + B);
     t = std::clamp(u.y, 0.0, 1.0) * pj;
     run = 0.0;
-    int i = -1;
+    i = -1;
     for (int col = i0; col < i1; ++col) {
         const double p = in_.env->texelProbability(col, j);
         if (!(p > 0.0)) continue;
@@ -304,39 +307,43 @@ dvec3 ProductDistribution::sample(const dvec2& u, double& pdf) const {
 }
 
 // 0 in the cells it never picks.
-double ProductDistribution::pdf(const dvec3& l) const {
+double ProductDistribution::pdf(const EnvDistribution::Located& at) const {
     if (!(total_ > 0.0)) return 0.0;
-    const std::optional<EnvDistribution::Located> at = in_.env->locate(l);
-    if (!at) return 0.0;
-    const int c = in_.coarse->cellOf(at->i, at->j);
-    const bool fine = split(c);
-    const CellLevel& L = fine ? *in_.fine : *in_.coarse;
-    const int e = fine ? in_.fine->cellOf(at->i, at->j) : c;
-    const double w = weight(L, e, !fine);
+    const int c = in_.coarse->cellOf(at.i, at.j);
+    const double wc = coarseWeight_[c];
+    const CellLevel& L = wc < 0.0 ? *in_.fine : *in_.coarse;
+    const int e = wc < 0.0 ? in_.fine->cellOf(at.i, at.j) : c;
+    const double w = wc < 0.0 ? weight(L, e, false) : wc;
     if (!(w > 0.0)) return 0.0;
-    return in_.env->densityAt(*at, w / total_ * in_.env->texelProbability(at->i, at->j) / L.prob[e]);
+    return in_.env->densityAt(at, w / total_ * in_.env->texelProbability(at.i, at.j) / L.prob[e]);
+}
+
+double ProductDistribution::pdf(const dvec3& l) const {
+    const std::optional<EnvDistribution::Located> at = in_.env->locate(l);
+    return at ? pdf(*at) : 0.0;
 }
 
 namespace {
 
-// One estimate with n points: n_b = max(1, n / 4) BRDF points (all n when
+// One estimate with n points: n_b = max(1, round(n kProductBrdfShare)) BRDF points (all n when
 // the product technique is empty or n = 1), the rest product points.
-McEstimate productOnce(const ProductInputs& in, const QueryCtx& q, const ProductDistribution& dist, int n,
-                       std::uint64_t streamBase, std::vector<dvec2>& buf) {
+McEstimate productOnce(const ProductInputs& in, const QueryCtx& q, const ProductDistribution& dist,
+                       const ScalarLobe& f, int n, std::uint64_t streamBase, std::vector<dvec2>& buf) {
     const IntegrateOptions& opt = *in.opt;
-    int nb = std::max(1, static_cast<int>(std::lround(n * kBrdfShare)));
+    int nb = std::max(1, static_cast<int>(std::lround(n * kProductBrdfShare)));
     if (!(dist.total() > 0.0) || n < 2) nb = n;
     const int np = n - nb;
-    auto shade = [&](const dvec3& l, double pdf, double otherPdf, int nThis, int nOther, Moments& m) {
+    // one sample: f cos L / pdf times its MIS weight (texel (i, j) holds L)
+    auto shade = [&](const dvec3& l, int i, int j, double pdf, double otherPdf, int nThis, int nOther, Moments& m) {
         if (!(pdf > 0.0) || !std::isfinite(pdf)) return;
-        const Rgb f = brdfEvalCos(*in.brdf, q.n, q.v, l);
-        if (f[0] == 0.0 && f[1] == 0.0 && f[2] == 0.0) return;
-        const Rgb L = texelValue(*in.img, *in.map, l);
-        if (L[0] == 0.0 && L[1] == 0.0 && L[2] == 0.0) return;  // no light: no shadow ray either
+        const Rgb fc = f.rgb(l);
+        if (fc[0] == 0.0 && fc[1] == 0.0 && fc[2] == 0.0) return;
+        const float* L = in.img->at(i, j);
+        if (L[0] == 0.0f && L[1] == 0.0f && L[2] == 0.0f) return;  // no light: no shadow ray either
         const double vis = opt.visibility ? opt.visibility(q.index, l) : 1.0;
         if (vis == 0.0) return;
         const double w = (nOther > 0 ? misWeight(opt.heuristic, nThis * pdf, nOther * otherPdf) : 1.0) / pdf * vis;
-        m.add({L[0] * f[0] * w, L[1] * f[1] * w, L[2] * f[2] * w});
+        m.add({L[0] * fc[0] * w, L[1] * fc[1] * w, L[2] * fc[2] * w});
     };
     McEstimate e;
     Moments mb, mp;
@@ -346,15 +353,18 @@ McEstimate productOnce(const ProductInputs& in, const QueryCtx& q, const Product
     for (int k = 0; k < nb; ++k) {
         double pdf = 0.0;
         const dvec3 l = sampleBrdf(*in.brdf, q, pts[k], pdf);
-        shade(l, pdf, np > 0 ? dist.pdf(l) : 0.0, nb, np, mb);
+        const std::optional<EnvDistribution::Located> at = in.env->locate(l);
+        if (!at) continue;
+        shade(at->w, at->i, at->j, pdf, np > 0 ? dist.pdf(*at) : 0.0, nb, np, mb);
     }
     e.add(mb);
     if (np == 0) return e;
     pts = techniquePoints(opt, streamBase, 1, np, buf);
     for (int k = 0; k < np; ++k) {
         double pdf = 0.0;
-        const dvec3 l = dist.sample(pts[k], pdf);
-        shade(l, pdf, pdf > 0.0 ? brdfPdf(*in.brdf, q, l) : 0.0, np, nb, mp);
+        int i = 0, j = 0;
+        const dvec3 l = dist.sample(pts[k], pdf, i, j);
+        shade(l, i, j, pdf, pdf > 0.0 ? brdfPdf(*in.brdf, q, l) : 0.0, np, nb, mp);
     }
     e.add(mp);
     return e;
@@ -366,8 +376,9 @@ QueryResult productQuery(const ProductInputs& in, const QueryCtx& q) {
     thread_local std::vector<dvec2> buf;
     thread_local ProductBuffers buffers;
     const ProductDistribution dist(in, q, buffers);
+    const ScalarLobe f(*in.brdf, q);
     return replicatedEstimate(*in.opt, q.index,
-                              [&](int n, std::uint64_t base) { return productOnce(in, q, dist, n, base, buf); });
+                              [&](int n, std::uint64_t base) { return productOnce(in, q, dist, f, n, base, buf); });
 }
 
 }  // namespace ibl::detail

@@ -27,9 +27,9 @@ case "$header" in
 esac
 ok "header: $header"
 
-# 2 BRDFs x (5 MC methods x 2 samplers x 2 sample counts + sh + prefiltered)
+# 2 BRDFs x (6 MC methods x 2 samplers x 2 sample counts + sh + prefiltered)
 rows=$(($(wc -l <"$csv") - 1))
-[ "$rows" -eq 44 ] || die "results.csv has $rows rows (expected 44)"
+[ "$rows" -eq 52 ] || die "results.csv has $rows rows (expected 52)"
 bad=$(awk -F, 'NR > 1 {
     num = "^[-+]?([0-9]+[.]?[0-9]*|[.][0-9]+)([eE][-+]?[0-9]+)?$";
     if (NF < 6 || $1 != "lin" || ($2 != "lambert" && $2 != "ggx:0.3") || $4 !~ /^[0-9]+$/ || $4 < 1 ||
@@ -37,7 +37,7 @@ bad=$(awk -F, 'NR > 1 {
 [ -z "$bad" ] || die "bad rows in results.csv: $bad"
 ok "$rows rows, every number parses (seconds > 0, error >= 0)"
 for m in uniform/random uniform/sobol cosine/random cosine/sobol brdf/random brdf/sobol env/random env/sobol \
-    mis/random mis/sobol sh prefiltered; do
+    mis/random mis/sobol product/random product/sobol sh prefiltered; do
     n=$(awk -F, -v m="$m" 'NR > 1 && $3 == m' "$csv" | wc -l)
     want=4
     [ "$m" = sh ] || [ "$m" = prefiltered ] && want=2

@@ -8,7 +8,7 @@ step "white furnace: constant 0.5, lambert albedo 0.8 -> Lo = 0.4 by every metho
 expect_ok "$IBL" synth constant c.exr --value 0.5 --size 128 --quiet
 # reference: exact up to the midpoint rule of max(0, n.w) over 128x64 texels
 # (O(h^2) ~ 1e-4); MC: within 4 standard errors plus that.
-for m in reference uniform cosine brdf env mis sh prefiltered; do
+for m in reference uniform cosine brdf env mis product sh prefiltered; do
     expect_ok "$IBL" integrate c.exr --brdf lambert --albedo 0.8 --method $m --samples 1024 --normal 0.3,1,0.2 --json --quiet
     v=$(json_array "$LOG/stdout" value | awk '{print $1}')
     s=$(json_array "$LOG/stdout" stderr | awk '{print $1}')
@@ -16,6 +16,11 @@ for m in reference uniform cosine brdf env mis sh prefiltered; do
     near "$v" 0.4 0 "$tol" || die "$m: Lo = $v (stderr $s), want 0.4"
     ok "$m: Lo = $v (stderr $s)"
 done
+
+step "the default method is product"
+expect_ok "$IBL" integrate c.exr --brdf ggx --normal 0,1,0 --json --quiet
+grep -q '"method":"product"' "$LOG/stdout" || die "default method: $(cat "$LOG/stdout")"
+ok "no --method: product"
 
 step "cap light: 20-degree cap of 5 at +Y over black, lambert, n = +Y: Lo = 5 sin^2(20 deg)"
 expect_ok "$IBL" synth cap cap.exr --direction 0,1,0 --half-angle 20 --radiance 5 --sky 0 --size 512 --quiet

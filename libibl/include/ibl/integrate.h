@@ -41,13 +41,13 @@
 //       mis          samples/2 brdf + samples/2 env, multi-sample MIS with
 //                    the balance or power (beta = 2) heuristic (Veach 1997).
 //       product      product importance sampling of BRDF x environment,
-//                    MIS-combined (heuristic) with BRDF sampling: samples/4
-//                    brdf, the rest drawn from the environment distribution
-//                    reweighted per cell of B x B texels by f cos at the
-//                    cell's mean direction (B a power of two <= 32 from the
-//                    lobe width; cells out of the lobe's cone weigh 0, the
-//                    BRDF samples cover them). Per-probe cell tables are
-//                    built once per B; each query builds its cell
+//                    MIS-combined (heuristic) with BRDF sampling: 15% of
+//                    the points brdf, the rest drawn from the environment
+//                    distribution reweighted per cell by f cos (cells of
+//                    32 x 32 texels, split into B x B cells, B a power of
+//                    two <= 16 from the lobe width, where the lobe is), with
+//                    a defensive floor above the horizon. Per-probe cell
+//                    tables are built once per B; each query builds its cell
 //                    distribution once for all its replicates.
 //       sh           order-`shOrder` SH of the probe: lambert is the exact
 //                    Lambert convolution of the truncated expansion;
@@ -184,7 +184,7 @@ struct SunOptions {
 };
 
 struct IntegrateOptions {
-    IntegrateMethod method = IntegrateMethod::mis;
+    IntegrateMethod method = IntegrateMethod::product;  // the lowest error at equal time on the bench probes
     int samples = 256;                 // MC: samples per query (>= 1)
     std::uint64_t seed = 1;
     SamplerKind sampler = SamplerKind::sobol;  // lower error at equal time in every bench case but a few
