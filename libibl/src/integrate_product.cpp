@@ -9,9 +9,10 @@
 // of two levels of the texel grid, coarse cells of 32 x 32 texels, split
 // into fine cells of B x B texels where the lobe is (the coarse cells that
 // the lobe's cone reaches); then
-//   cell c:         Q_c = P_c g(d_c) / sum_c' P_c' g(d_c'),  P_c = sum_{s in c} P_s,
-//                   g = the mean over RGB of f cos at the cell's probability-
-//                   weighted mean direction d_c
+//   cell c:         Q_c proportional to P_c (g_c + phi_c),  P_c = sum_{s in c} P_s,
+//                   g = the mean over RGB of f cos, g_c its value at the
+//                   cell's probability-weighted mean direction d_c and
+//                   phi_c the defensive floor (both below)
 //   texel s in c:   P_s / P_c (rows of the cell by their mass, then columns)
 //   point in s:     as EnvDistribution (sampleInTexel)
 // so the density per solid angle of l in texel s of cell c is the env's
@@ -21,11 +22,15 @@
 // constant: the variance left is the BRDF's variation inside cells and the
 // colour of L.
 //
-// Q_c is 0 for cells whose mean direction has f cos = 0 though part of them
-// has not (at the horizon), so the product technique alone does not cover
-// the integrand; BRDF sampling does (its density is > 0 wherever f cos > 0),
-// and the two are combined by multi-sample MIS (Veach 1997, eq. 9.3): with
-// n_p product and n_b BRDF points,
+// g_c (fine cells: g at d_c; coarse cells: the largest of g at d_c and at
+// the points of the cell's cone nearest the lobe's axis and nearest n) can
+// undersell part of a cell, so every cell reaching above the horizon also
+// gets a defensive floor phi_c = kProductDefensive g-bar (g-bar the P-weighted
+// mean g above the horizon; Hesterberg 1995). Cells wholly below the
+// horizon weigh 0, so the product technique alone does not cover the
+// integrand everywhere; BRDF sampling does (its density is > 0 wherever
+// f cos > 0), and the two are combined by multi-sample MIS (Veach 1997,
+// eq. 9.3): with n_p product and n_b BRDF points,
 //   Lo ~ sum_t 1/n_t sum_i w_t(l_ti) f cos L / p_t(l_ti),
 //   w_t = misWeight(n_t p_t, n_o p_o),
 // unbiased because w_p + w_b = 1 wherever f cos L != 0 and p_b > 0 there.
@@ -35,10 +40,13 @@
 // B: the largest power of two with B texels <= lobe width / 8 (texel
 // angle sqrt(4 pi / (W H)); width pi/2 lambert, 1/sqrt(e + 1) phong, 2.6
 // alpha ggx), in [1, 16], and at least the B that keeps the cells under
-// 2^19. The shares (kProductBrdfShare, kProductDefensive) and the divisor 8
-// were chosen on forest and interior at 1024 samples (docs/performance.md). The lobe's cone (where the fine cells are): lambert the hemisphere
-// of n; phong the angle from r where (r.l)^e = 1e-3; ggx 2 atan(6 alpha) +
-// 0.05 around r (D falls to ~1e-3 of its peak at tan(theta_h) = 5.5 alpha).
+// 2^19. The lobe's cone (where the fine cells are): lambert the hemisphere
+// of n; phong the angle from r where (r.l)^e = 1e-2; ggx 2 atan(4 alpha) +
+// 0.02 around r (D falls to 1/289 of its peak at tan(theta_h) = 4 alpha);
+// beyond it the coarse cells carry the lobe's tail. The shares
+// (kProductBrdfShare, kProductDefensive), the divisor 8 and the cones were
+// chosen on forest, interior and courtyard at 512-1024 samples
+// (docs/performance.md).
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -138,11 +146,11 @@ LobeCone lobeCone(const Brdf& b, const QueryCtx& q) {
         case BrdfKind::lambert: break;
         case BrdfKind::phong:
             lobe.axis = q.r;
-            theta = b.exponent > 0.0 ? safeAcos(std::exp(std::log(1e-3) / b.exponent)) : kPi / 2;
+            theta = b.exponent > 0.0 ? safeAcos(std::exp(std::log(1e-2) / b.exponent)) : kPi / 2;
             break;
         case BrdfKind::ggx:
             lobe.axis = q.r;
-            theta = 2.0 * std::atan(6.0 * b.alpha()) + 0.05;
+            theta = 2.0 * std::atan(4.0 * b.alpha()) + 0.02;
             break;
     }
     theta = std::min(theta, kPi);
