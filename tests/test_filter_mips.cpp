@@ -48,6 +48,11 @@ TEST(FilterMips, RoughnessPerMapping) {
             EXPECT_NEAR(p * (2 - p), t, 1e-12) << M << " " << k;
             EXPECT_GE(p, 0.0);
             EXPECT_LE(p, 1.0);
+            // Unity's forward map, perceptualRoughnessToMipmapLevel / LOD_STEPS
+            const double u = mipRoughness(k, M, MipMapping::unity);
+            EXPECT_NEAR(u * (1.7 - 0.7 * u), t, 1e-12) << M << " " << k;
+            EXPECT_GE(u, 0.0);
+            EXPECT_LE(u, 1.0);
         }
     EXPECT_NEAR(mipRoughness(2, 5, MipMapping::filament), 1 - std::sqrt(0.5), 1e-12);
     EXPECT_EQ(mipRoughness(0, 1, MipMapping::linear), 0.0);

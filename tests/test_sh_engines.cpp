@@ -7,6 +7,12 @@
 //   Unity     ShadeSH9 (UnityCG.cginc): SHEvalLinearL0L1 + SHEvalLinearL2,
 //             dot(SHAr, (n, 1)) + dot(SHBr, n.xyzz * n.yzzx) + SHC.r (x^2 - y^2)
 //             at Unity's world normal                                = E / pi
+//   glTF      EXT_lights_image_based as Babylon.js reads it
+//             (EXT_lights_image_based.ts: SphericalHarmonics.FromArray,
+//             scaleInPlace(intensity), convertIrradianceToLambertianRadiance
+//             = 1/pi; sphericalPolynomial.ts SH3ylmBasisConstants with the
+//             Condon-Shortley signs and SH3ylmBasisTrigonometricTerms):
+//             sum g_k B_k(n)                                        = E
 // against the library's irradiance of the same probe, E(w) / pi with Unity's
 // d = (-w.x, w.y, w.z), and against the closed form of a linear probe
 // (CONVENTIONS.md: E(n) = pi a + (2 pi / 3) b.n).
@@ -32,6 +38,20 @@ constexpr double kPi = std::numbers::pi;
 dvec3 fibonacciDirection(int k, int n) {
     const double z = 1.0 - (2.0 * k + 1.0) / n, r = std::sqrt(1.0 - z * z), phi = k * kPi * (3.0 - std::sqrt(5.0));
     return {r * std::cos(phi), r * std::sin(phi), z};
+}
+
+// Babylon.js' basis B_k(n) = SH3ylmBasisConstants[k] * SH3ylmBasisTrigonometricTerms[k](n),
+// written from its source, not from ours.
+Rgb babylonIrradiance(const std::array<Rgb, 9>& g, const dvec3& n) {
+    const double c[9] = {std::sqrt(1 / (4 * kPi)),   -std::sqrt(3 / (4 * kPi)),  std::sqrt(3 / (4 * kPi)),
+                         -std::sqrt(3 / (4 * kPi)),  std::sqrt(15 / (4 * kPi)),  -std::sqrt(15 / (4 * kPi)),
+                         std::sqrt(5 / (16 * kPi)),  -std::sqrt(15 / (4 * kPi)), std::sqrt(15 / (16 * kPi))};
+    const double t[9] = {1.0,       n.y,       n.z, n.x, n.x * n.y, n.y * n.z, 3.0 * n.z * n.z - 1.0,
+                         n.x * n.z, n.x * n.x - n.y * n.y};
+    Rgb r{0, 0, 0};
+    for (int k = 0; k < 9; ++k)
+        for (int ch = 0; ch < 3; ++ch) r[ch] += g[k][ch] * c[k] * t[k];
+    return r;
 }
 
 Rgb filamentIrradiance(const std::array<Rgb, 9>& sh, const dvec3& n) {
@@ -66,6 +86,19 @@ ShRgb smoothProbeSh() {
     for (int k = 0; k < 9; ++k)
         for (int ch = 0; ch < 3; ++ch) p.sh[k][ch] = k == 0 ? 2.0 + 0.5 * ch : u(rng);
     const Image img = synthesize(SynthKind::sh, p, Layout::latlong, 256).value();
+    return shProject(img, Layout::latlong, 2).value().coefficients;
+}
+
+// L = a + b.w with b along our +X (Unity's -X), and its projected SH.
+SynthParams linearProbe() {
+    SynthParams p = synthDefaults(SynthKind::linear);
+    p.value = {1.0, 1.0, 1.0};
+    p.gradient = {0.5, 0.25, 0.1};
+    p.direction = {1, 0, 0};
+    return p;
+}
+ShRgb linearProbeSh(const SynthParams& p) {
+    const Image img = synthesize(SynthKind::linear, p, Layout::latlong, 512).value();
     return shProject(img, Layout::latlong, 2).value().coefficients;
 }
 
@@ -108,12 +141,8 @@ TEST(ShEngines, UnityShadeSH9GivesIrradianceOverPiInUnityAxes) {
 // is synthesized (texel averages) and projected: the SH of a linear function
 // is exact to the midpoint rule, O(1e-5) at 512 x 256.
 TEST(ShEngines, UnityAndFilamentOnALinearProbeMatchTheClosedForm) {
-    SynthParams p = synthDefaults(SynthKind::linear);
-    p.value = {1.0, 1.0, 1.0};
-    p.gradient = {0.5, 0.25, 0.1};
-    p.direction = {1, 0, 0};
-    const Image img = synthesize(SynthKind::linear, p, Layout::latlong, 512).value();
-    const ShRgb c = shProject(img, Layout::latlong, 2).value().coefficients;
+    const SynthParams p = linearProbe();
+    const ShRgb c = linearProbeSh(p);
     const UnitySh u = shToUnity(c, 2);
     const std::array<Rgb, 9> f = shToFilament(c, 2);
     for (int k = 0; k < 50; ++k) {
@@ -123,4 +152,39 @@ TEST(ShEngines, UnityAndFilamentOnALinearProbeMatchTheClosedForm) {
         expectRelNear(shadeSH9(u, d), want, 1e-4, "unity", k);
         expectRelNear(filamentIrradiance(f, w), want, 1e-4, "filament", k);
     }
+}
+
+// glTF: Babylon.js' evaluation of irradianceCoefficients at 50 normals is
+// the library's irradiance of the same SH (glTF's axes are ours).
+TEST(ShEngines, GltfIrradianceCoefficientsEvaluateToIrradianceInBabylonsBasis) {
+    const ShRgb c = smoothProbeSh();
+    const std::array<Rgb, 9> g = shToGltf(c, 2);
+    for (int k = 0; k < 50; ++k) {
+        const dvec3 n = fibonacciDirection(k, 50);
+        expectRelNear(babylonIrradiance(g, n), shEvaluateIrradiance(c, 2, n), 1e-9, "gltf", k);
+    }
+    const nlohmann::json j = nlohmann::json::parse(shToGltfJson(c, 2));
+    ASSERT_EQ(j["irradianceCoefficients"].size(), 9u);
+    EXPECT_EQ(j["irradianceCoefficients"][3][2].get<double>(), g[3][2]);
+}
+
+// The closed forms: a linear probe along +X (E = pi a + (2 pi / 3) b.n, at
+// 60 normals, 1e-4 as for the other engines) and a constant probe
+// (E = pi c: only g0 = pi c sqrt(4 pi), every other coefficient zero).
+TEST(ShEngines, GltfOnLinearAndConstantProbesMatchTheClosedForm) {
+    const SynthParams p = linearProbe();
+    const std::array<Rgb, 9> g = shToGltf(linearProbeSh(p), 2);
+    for (int k = 0; k < 60; ++k) {
+        const dvec3 n = fibonacciDirection(k, 60);
+        Rgb want{};
+        for (int ch = 0; ch < 3; ++ch) want[ch] = kPi * p.value[ch] + (2.0 * kPi / 3.0) * p.gradient[ch] * n.x;
+        expectRelNear(babylonIrradiance(g, n), want, 1e-4, "gltf linear", k);
+    }
+    // +X gradient: Babylon's l11 term is -sqrt(3/(4pi)) x, so its coefficient is negative
+    EXPECT_LT(g[3][0], 0.0);
+    ShRgb constant(9, Rgb{0, 0, 0});
+    constant[0] = {2.0 * std::sqrt(4 * kPi), 0, 0};  // L = 2: L00 = sqrt(4 pi) L
+    const std::array<Rgb, 9> gc = shToGltf(constant, 2);
+    EXPECT_NEAR(gc[0][0], kPi * 2.0 * std::sqrt(4 * kPi), 1e-12);
+    EXPECT_NEAR(babylonIrradiance(gc, {0, 1, 0})[0], 2.0 * kPi, 1e-12);
 }

@@ -325,7 +325,8 @@ Action setupFilter(CLI::App& sub) {
                    "multi-part EXR); --report prints a line per level")
         ->type_name("M");
     sub.add_option("--mip-mapping", a->mipMapping,
-                   "roughness per level: linear (k / (M-1), default) or filament (cmgen: k / (M-1) = p (2 - p))")
+                   "roughness per level: linear (k / (M-1), default), filament (cmgen: k / (M-1) = p (2 - p)) or unity "
+                   "(k / (M-1) = p (1.7 - 0.7 p))")
         ->type_name("MAPPING");
     addToConventionOption(sub, a->toConvention);
     addSunOptions(sub, a->sunTo, a->sunFrom);

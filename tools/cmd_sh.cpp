@@ -1,5 +1,5 @@
 // `ibl sh IN --order L [--from LAYOUT] [--window W[:WIDTH]] [--irradiance]
-//  [--json] [--format ours|threejs|three|shader|filament|unity] [--threejs-frame world|equirect]`:
+//  [--json] [--format ours|threejs|three|shader|filament|unity|gltf] [--threejs-frame world|equirect]`:
 // spherical-harmonic coefficients of a probe (library: ibl/sh.h).
 //
 // Registration (the subcommand table of main.cpp): declare
@@ -72,8 +72,13 @@ int runSh(const ShArgs& a) {
     if (a.order < 0 || a.order > kShMaxOrder)
         usageError("--order: " + std::to_string(a.order) + " is outside [0, " + std::to_string(kShMaxOrder) + "]");
     const std::string format = a.format == "three" ? "threejs" : a.format;  // three: the engine's name
-    if (format != "ours" && format != "threejs" && format != "shader" && format != "filament" && format != "unity")
-        usageError("--format: unknown form '" + a.format + "' (expected ours, threejs (or three), shader, filament or unity)");
+    if (format != "ours" && format != "threejs" && format != "shader" && format != "filament" && format != "unity" &&
+        format != "gltf")
+        usageError("--format: unknown form '" + a.format +
+                   "' (expected ours, threejs (or three), shader, filament, unity or gltf)");
+    if (format == "gltf" && a.irradiance)
+        usageError("--irradiance with --format gltf: irradianceCoefficients are the irradiance already; leave "
+                   "--irradiance out");
     if ((format == "filament" || format == "unity") && a.irradiance)
         usageError("--irradiance with --format " + format + ": the " + format +
                    " form is the irradiance divided by pi already; leave --irradiance out");
@@ -122,6 +127,15 @@ int runSh(const ShArgs& a) {
             for (const auto& [name, v] : rows)
                 std::printf("  %-10s %16.9g %16.9g %16.9g %16.9g\n", name, (*v)[0], (*v)[1], (*v)[2], (*v)[3]);
         }
+    } else if (format == "gltf") {
+        if (a.json) {
+            std::printf("%s\n", shToGltfJson(radiance, a.order).c_str());
+        } else {
+            std::array<Rgb, 9> g = shToGltf(radiance, a.order);
+            printTable(ShRgb(g.begin(), g.end()), 9,
+                       "glTF EXT_lights_image_based irradianceCoefficients (irradiance E_lm, Babylon.js' signed basis; "
+                       "diffuse = intensity E(n) / pi)");
+        }
     } else if (format == "ours") {
         const ShRgb out = a.irradiance ? shIrradiance(radiance, a.order) : radiance;
         if (a.json)
@@ -165,7 +179,9 @@ Action setupSh(CLI::App& sub) {
     sub.add_flag("--json", a->json, "print JSON (CONVENTIONS form for --format ours)");
     sub.add_option("--format", a->format,
                    "ours (default), threejs or three (LightProbe / SphericalHarmonics3), shader, filament (cmgen "
-                   "--sh-shader: E/pi, Filament's constants) or unity (unity_SHAr..unity_SHC, Unity's left-handed axes)")
+                   "--sh-shader: E/pi, Filament's constants), unity (unity_SHAr..unity_SHC, Unity's left-handed "
+                   "axes) or gltf (EXT_lights_image_based irradianceCoefficients: irradiance in Babylon.js' signed "
+                   "basis)")
         ->type_name("FORM");
     sub.add_option("--threejs-frame", a->frame,
                    "world (default: three.js world axes are ours, both right-handed +Y up) or equirect (the frame three.js gives this image loaded as an equirectangular texture: Ry(90 deg))")

@@ -708,7 +708,12 @@ const char* mipMappingName(MipMapping m) { return enumName(kMipMappingNames, m);
 double mipRoughness(int level, int levels, MipMapping mapping) {
     if (levels <= 1 || level <= 0) return 0.0;
     const double t = std::min(1.0, static_cast<double>(level) / (levels - 1));
-    return mapping == MipMapping::linear ? t : 1.0 - std::sqrt(1.0 - t);
+    switch (mapping) {
+        case MipMapping::linear: return t;
+        case MipMapping::filament: return 1.0 - std::sqrt(1.0 - t);
+        case MipMapping::unity: return std::min(1.0, (1.7 - std::sqrt(1.7 * 1.7 - 2.8 * t)) / 1.4);
+    }
+    return t;
 }
 
 int maxMipLevels(Layout to, long long n) {

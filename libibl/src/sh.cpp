@@ -632,4 +632,30 @@ std::string shToUnityJson(const ShRgb& c, int order, int indent) {
     return j.dump(indent);
 }
 
+// Irradiance E_lm = A_l L_lm, with the sign of Babylon's basis on the odd-m
+// terms of bands 1 and 2 (sh_engines.h).
+std::array<Rgb, 9> shToGltf(const ShRgb& c, int order) {
+    ShRgb nine(9, Rgb{0, 0, 0});
+    for (int k = 0; k < std::min(9, shCount(order)); ++k) nine[k] = c[k];
+    const ShRgb e = shIrradiance(nine, 2);
+    constexpr double kSign[9] = {1, -1, 1, -1, 1, -1, 1, -1, 1};
+    std::array<Rgb, 9> g{};
+    for (int k = 0; k < 9; ++k)
+        for (int ch = 0; ch < 3; ++ch) g[k][ch] = kSign[k] * e[k][ch];
+    return g;
+}
+
+std::string shToGltfJson(const ShRgb& c, int order, int indent) {
+    const std::array<Rgb, 9> g = shToGltf(c, order);
+    ordered_json j;
+    j["format"] = "gltf-EXT_lights_image_based";
+    j["quantity"] = "irradiance E_lm (Babylon.js: diffuse = intensity * E(n) / pi)";
+    j["evaluates"] = "E(n) = g0/(2 sqrt(pi)) - g1 sqrt(3/(4pi)) y + g2 sqrt(3/(4pi)) z - g3 sqrt(3/(4pi)) x "
+                     "+ g4 sqrt(15/(4pi)) x y - g5 sqrt(15/(4pi)) y z + g6 sqrt(5/(16pi)) (3 z^2 - 1) "
+                     "- g7 sqrt(15/(4pi)) x z + g8 sqrt(15/(16pi)) (x^2 - y^2), n = (x, y, z) a unit glTF world "
+                     "normal (right-handed, +Y up, the axes of ibl)";
+    j["irradianceCoefficients"] = rgbArray(g.data(), 9);
+    return j.dump(indent);
+}
+
 }  // namespace ibl

@@ -294,6 +294,10 @@ Result<FilterResult> filterProbeMeasured(const Image& src, Layout from, Layout t
 //             with a = 2, b = -1), the inverse of the renderer's
 //             perceptualRoughnessToLod: lod / (M - 1) = p (2 - p). (Older
 //             cmgen versions used p = t, i.e. linear.)
+//   unity     p = (1.7 - sqrt(1.7^2 - 2.8 t)) / 1.4: the inverse of Unity's
+//             perceptualRoughnessToMipmapLevel (UnityImageBasedLighting.cginc:
+//             mip = p (1.7 - 0.7 p) UNITY_SPECCUBE_LOD_STEPS, 6 steps: 7
+//             levels), so t = p (1.7 - 0.7 p).
 // Level 0 has p = 0 and is plain conversion with convert.h's default
 // sampling (what `ibl convert` writes), with either method; its --report
 // measures against the area average (16 x 16 here; near 1:1 the single
@@ -304,9 +308,9 @@ Result<FilterResult> filterProbeMeasured(const Image& src, Layout from, Layout t
 //          filterKernelWidthRad of GGX at p_k: the lobe of the same angular
 //          width as the GGX lobe of the level (p = 1: e = k = 0.60);
 //   irradiance (and chrome) have no chain: an error.
-enum class MipMapping { linear, filament };
-inline constexpr auto kMipMappingNames =
-    std::to_array<EnumName<MipMapping>>({{MipMapping::linear, "linear"}, {MipMapping::filament, "filament"}});
+enum class MipMapping { linear, filament, unity };
+inline constexpr auto kMipMappingNames = std::to_array<EnumName<MipMapping>>(
+    {{MipMapping::linear, "linear"}, {MipMapping::filament, "filament"}, {MipMapping::unity, "unity"}});
 std::optional<MipMapping> parseMipMapping(std::string_view name);
 const char* mipMappingName(MipMapping m);
 double mipRoughness(int level, int levels, MipMapping mapping);

@@ -51,4 +51,28 @@ UnitySh shToUnity(const ShRgb& c, int order);
 //  "unity_SHAr": [x, y, z, w], ..., "unity_SHC": [r, g, b, 1]}
 std::string shToUnityJson(const ShRgb& c, int order, int indent = -1);
 
+// glTF EXT_lights_image_based `irradianceCoefficients` (9 x 3). The
+// extension's README only says "spherical harmonic coefficients for
+// irradiance up to l=2"; the implementation that ships it, Babylon.js
+// (loaders/glTF/2.0/Extensions/EXT_lights_image_based.ts), reads the array
+// with SphericalHarmonics.FromArray, scales it by `intensity`, divides it by
+// pi (convertIrradianceToLambertianRadiance) and evaluates Babylon's basis
+// (Maths/sphericalPolynomial.ts: SH3ylmBasisConstants, which carry the
+// Condon-Shortley sign on l1_1, l11, l2_1 and l21), so the array is the
+// irradiance E_lm = A_l L_lm in that signed orthonormal basis:
+//   E(n) = sum_k g_k B_k(n),
+//   B = 1/(2 sqrt(pi)), -sqrt(3/(4pi)) y, sqrt(3/(4pi)) z, -sqrt(3/(4pi)) x,
+//       sqrt(15/(4pi)) x y, -sqrt(15/(4pi)) y z, sqrt(5/(16pi)) (3 z^2 - 1),
+//       -sqrt(15/(4pi)) x z, sqrt(15/(16pi)) (x^2 - y^2),
+// and the renderer's diffuse light is intensity E(n) / pi. So g_k = s_k A_l
+// L_lm with s_k = -1 for k = 1, 3, 5, 7 (ours has no Condon-Shortley
+// phase), in glTF's world axes, which are ours (right-handed, +Y up; light
+// `rotation` identity). Babylon's default left-handed scene mirrors the
+// glTF root by x -> -x, cube maps and SH alike; a right-handed Babylon scene
+// (useRightHandedSystem) evaluates at glTF normals as written.
+std::array<Rgb, 9> shToGltf(const ShRgb& c, int order);
+// {"format": "gltf-EXT_lights_image_based", "evaluates": ...,
+//  "irradianceCoefficients": [[r,g,b] x 9]}
+std::string shToGltfJson(const ShRgb& c, int order, int indent = -1);
+
 }  // namespace ibl
