@@ -3,13 +3,15 @@
 # ibl::io: files (OpenEXR through its own API; every other format through
 # the OpenImageIO plugin libibl_oiio.so, opened on first use) and colour
 # (OpenColorIO). ibl::ibl: both, the umbrella target.
-set(IBL_IO_SOURCES io.cpp color.cpp header_sizes.cpp exr_codec.cpp gpu_codec.cpp codec_common.cpp)
+# bake.cpp: the engine recipes of `ibl bake` name file formats and write options (io.h)
+set(IBL_IO_SOURCES io.cpp color.cpp header_sizes.cpp exr_codec.cpp gpu_codec.cpp codec_common.cpp bake.cpp)
 file(GLOB IBL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 file(GLOB IBL_PUBLIC_HEADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/include/ibl/*.h)
 file(GLOB IBL_PRIVATE_HEADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.h)
 list(TRANSFORM IBL_IO_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/src/)
 list(REMOVE_ITEM IBL_SOURCES ${IBL_IO_SOURCES})
-set(IBL_IO_PUBLIC_HEADERS ${CMAKE_CURRENT_SOURCE_DIR}/include/ibl/io.h ${CMAKE_CURRENT_SOURCE_DIR}/include/ibl/ibl.h)
+set(IBL_IO_PUBLIC_HEADERS ${CMAKE_CURRENT_SOURCE_DIR}/include/ibl/io.h ${CMAKE_CURRENT_SOURCE_DIR}/include/ibl/ibl.h
+                          ${CMAKE_CURRENT_SOURCE_DIR}/include/ibl/bake.h)
 list(REMOVE_ITEM IBL_PUBLIC_HEADERS ${IBL_IO_PUBLIC_HEADERS})
 
 add_library(ibl_core ${IBL_SOURCES} ${IBL_PUBLIC_HEADERS} ${IBL_PRIVATE_HEADERS})

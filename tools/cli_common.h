@@ -190,6 +190,7 @@ Action setupSynth(CLI::App& sub);
 Action setupSh(CLI::App& sub);
 Action setupDfg(CLI::App& sub);
 Action setupFilter(CLI::App& sub);
+Action setupBake(CLI::App& sub);
 Action setupIntegrate(CLI::App& sub);
 Action setupBench(CLI::App& sub);
 Action setupCompare(CLI::App& sub);

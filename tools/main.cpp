@@ -27,6 +27,7 @@ const Subcommand kSubcommands[] = {
     {"sh", "spherical harmonics of a probe (JSON, three.js, shader forms)", setupSh},
     {"dfg", "the split-sum DFG table of GGX as an image, KTX or C/C++ header (glTF, Filament layouts)", setupDfg},
     {"filter", "prefilter a probe: Phong, spherical Gaussian, GGX or irradiance", setupFilter},
+    {"bake", "everything a renderer needs for a probe: filament, three, gltf, unity or generic (and batches)", setupBake},
     {"integrate", "outgoing radiance Lo(n, v) from the probe: reference, Monte Carlo, SH, split-sum", setupIntegrate},
     {"compare", "error metrics of an image or probe against a reference: RMSE, relMSE, PSNR, SSIM, FLIP", setupCompare},
     {"bench", "benchmarks: integrate (integrators), render (GL against the reference): error vs time", setupBench},

@@ -51,12 +51,15 @@ ok "--format three is the three.js export"
 expect_ok "$IBL" sh c.exr --format unity
 grep -q "unity_SHBb" "$LOG/stdout" || die "the Unity table has no unity_SHBb row"
 ok "Unity table"
+expect_ok "$IBL" sh c.exr --format gltf
+grep -q "irradianceCoefficients" "$LOG/stdout" || die "the glTF table does not name irradianceCoefficients"
+ok "glTF table (tests/cli/bake.sh checks its numbers)"
 
 step "usage errors"
 expect_error 2 "window" "$IBL" sh c.exr --window bogus
 expect_error 2 "order" "$IBL" sh c.exr --order 99
 expect_error 2 "irradiance" "$IBL" sh c.exr --format unity --irradiance
 expect_error 2 "irradiance" "$IBL" sh c.exr --format filament --irradiance
-expect_error 2 "unknown form" "$IBL" sh c.exr --format gltf
+expect_error 2 "unknown form" "$IBL" sh c.exr --format babylon
 expect_error 1 "missing.exr" "$IBL" sh missing.exr
 finish
