@@ -51,13 +51,20 @@ expect_manifest_matches fil
 step "three: KTX 2 RGBA16F cube read by ktx-parse, LightProbe SH"
 expect_ok "$IBL" bake in.exr --for three thr --skybox-size 16 -q
 KTX_PARSE=${IBL_KTX_PARSE:-/usr/local/lib/ibl-node/node_modules/ktx-parse/dist/index.mjs}
-[ -f "$KTX_PARSE" ] || die "ktx-parse is missing ($KTX_PARSE; scripts/setup.sh installs it)"
-mkdir -p thr_levels
-node "$TESTS/ktx2_dump.mjs" "$KTX_PARSE" thr/skybox.ktx2 thr_levels >"$LOG/ktx.json" || die "ktx-parse cannot read thr/skybox.ktx2"
-[ "$(json_number "$LOG/ktx.json" vkFormat)" = 97 ] && [ "$(json_number "$LOG/ktx.json" pixelWidth)" = 16 ] &&
-    [ "$(json_number "$LOG/ktx.json" faceCount)" = 6 ] && [ "$(json_number "$LOG/ktx.json" levelCount)" = 1 ] ||
-    die "thr/skybox.ktx2: $(head -c 200 "$LOG/ktx.json")"
-ok "skybox.ktx2: R16G16B16A16_SFLOAT, 16 x 16, 6 faces, 1 level (ktx-parse)"
+if [ -f "$KTX_PARSE" ]; then
+    mkdir -p thr_levels
+    node "$TESTS/ktx2_dump.mjs" "$KTX_PARSE" thr/skybox.ktx2 thr_levels >"$LOG/ktx.json" || die "ktx-parse cannot read thr/skybox.ktx2"
+    [ "$(json_number "$LOG/ktx.json" vkFormat)" = 97 ] && [ "$(json_number "$LOG/ktx.json" pixelWidth)" = 16 ] &&
+        [ "$(json_number "$LOG/ktx.json" faceCount)" = 6 ] && [ "$(json_number "$LOG/ktx.json" levelCount)" = 1 ] ||
+        die "thr/skybox.ktx2: $(head -c 200 "$LOG/ktx.json")"
+    ok "skybox.ktx2: R16G16B16A16_SFLOAT, 16 x 16, 6 faces, 1 level (ktx-parse)"
+else
+    echo "   SKIPPED: ktx-parse is missing ($KTX_PARSE; make setup installs it): the KTX 2 read-back"
+    # the header by the specification instead
+    [ "$(u32le thr/skybox.ktx2 12)" = 97 ] && [ "$(u32le thr/skybox.ktx2 20)" = 16 ] && [ "$(u32le thr/skybox.ktx2 36)" = 6 ] ||
+        die "thr/skybox.ktx2: not an RGBA16F 16 x 16 cube"
+    ok "skybox.ktx2 header: vkFormat 97, 16, 6 faces"
+fi
 [ "$(json_eval thr/sh.json "m.type + ' ' + m.sh.length")" = "LightProbe 27" ] || die "thr/sh.json is not a LightProbe of 27 numbers"
 expect_manifest_matches thr
 
