@@ -137,6 +137,16 @@ expect_error 2 "--for" "$IBL" bake in.exr --for opengl x
 expect_error 2 "power of two" "$IBL" bake in.exr --for generic x --size 100
 expect_error 2 "--only and --jobs apply with --manifest" "$IBL" bake in.exr --for gltf x --only 1
 
+step "a bake that fails part way leaves no manifest (a batch redoes it)"
+expect_ok "$IBL" bake c.exr --for generic g2 --size 4 --skybox-size 4 --irradiance-size 4 --dfg-size 4 -q
+[ -s g2/manifest.json ] || die "g2: no manifest"
+rm g2/dfg.exr && mkdir g2/dfg.exr  # the last image product cannot be written
+run "$IBL" bake c.exr --for generic g2 --size 4 --skybox-size 4 --irradiance-size 4 --dfg-size 4 -q
+[ $RC -eq 1 ] && [ "$(wc -l <"$LOG/stderr")" -eq 1 ] && grep -q "dfg.exr" "$LOG/stderr" ||
+    die "exit $RC, stderr: $(cat "$LOG/stderr")"
+[ ! -e g2/manifest.json ] || die "g2: the earlier manifest survived a failed rebake"
+ok "exit 1, one line naming g2/dfg.exr, the earlier manifest removed"
+
 step "sh --format gltf (the same coefficients as the document)"
 expect_ok "$IBL" sh c.exr --format gltf --json
 g0sh=$(grep -o '"irradianceCoefficients":\[\[[-+0-9.eE]*' "$LOG/stdout" | sed 's/.*\[//')
