@@ -328,7 +328,8 @@ Action setupFilter(CLI::App& sub) {
                    "multi-part EXR, or with --tiled a tiled MIP-mapped EXR); --report prints a line per level")
         ->type_name("M");
     sub.add_option("--mip-mapping", a->mipMapping,
-                   "roughness per level: linear (k / (M-1), default) or filament (cmgen: k / (M-1) = p (2 - p))")
+                   "roughness per level: linear (k / (M-1), default), filament (cmgen: k / (M-1) = p (2 - p)) or unity "
+                   "(k / (M-1) = p (1.7 - 0.7 p))")
         ->type_name("MAPPING");
     addToConventionOption(sub, a->toConvention);
     addTiledOption(sub, a->tiled);
