@@ -426,7 +426,7 @@ TEST_F(DfgExport, WrittenEntriesMatchAnIndependentQuadrature) {
     ASSERT_TRUE(in);
     std::vector<float> px(std::size_t(t.size) * t.size * 3);
     ASSERT_TRUE(in->read_image(0, 0, 0, 3, OIIO::TypeFloat, px.data()));
-    for (const auto [i, j] : {std::pair{0, 15}, {8, 8}, {15, 3}, {3, 12}, {15, 15}}) {
+    for (const auto& [i, j] : {std::pair{0, 15}, {8, 8}, {15, 3}, {3, 12}, {15, 15}}) {
         const double nv = (i + 0.5) / t.size, p = (j + 0.5) / t.size;
         const auto m1 = bruteForce(nv, p, 512), m2 = bruteForce(nv, p, 1024);
         for (int k = 0; k < 2; ++k) {
