@@ -56,7 +56,7 @@ TEST(EnumNames, ListsAndSeparators) {
     EXPECT_EQ(parseFileFormat("EXR-Half"), FileFormat::exrHalf);  // any case
     EXPECT_EQ(parseFileFormat("automatic"), FileFormat::automatic);
     EXPECT_EQ(enumNameList(kIntegrateMethodNames, ", ", " or ", IntegrateMethod::reference),
-              "uniform, cosine, brdf, env, mis, sh or prefiltered");
+              "uniform, cosine, brdf, env, mis, product, sh or prefiltered");
     EXPECT_FALSE(parseEnum(kTonemapNames, "filmic").has_value());
     EXPECT_STREQ(enumName(kTonemapNames, static_cast<Tonemap>(7)), "?");
 }

@@ -35,6 +35,20 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
+// The methods --reference takes: the exhaustive quadrature and the Monte
+// Carlo methods, in the enum's order ("reference, uniform, ... or product").
+std::string referenceMethodList(std::string_view last = " or ") {
+    std::string s;
+    std::vector<const char*> names;
+    for (IntegrateMethod m : kAllIntegrateMethods)
+        if (m == IntegrateMethod::reference || isMonteCarlo(m)) names.push_back(integrateMethodName(m));
+    for (std::size_t k = 0; k < names.size(); ++k) {
+        if (k) s += k + 1 == names.size() ? last : std::string_view(", ");
+        s += names[k];
+    }
+    return s;
+}
+
 struct RenderArgs {
     std::string scene, out;
     std::optional<int> width, height, samples;
@@ -128,7 +142,7 @@ reference::Options referenceOptions(const RenderArgs& a, const Aovs& aovs) {
     if (a.repeat != 1) usageError("--repeat: not with --reference");
     const auto m = parseIntegrateMethod(a.method);
     if (!m || (*m != IntegrateMethod::reference && !isMonteCarlo(*m)))
-        usageError("--method: '" + a.method + "' is not reference, uniform, cosine, brdf, env or mis");
+        usageError("--method: '" + a.method + "' is not " + referenceMethodList());
     ro.method = *m;
     if (a.mcSamples < 1 || a.mcSamples > (1 << 20)) usageError("--mc-samples must be in [1, 1048576]");
     if (a.maxSamples < a.mcSamples || a.maxSamples > (1 << 24))
@@ -503,8 +517,8 @@ Action setupRender(CLI::App& sub) {
                  "render the CPU ground truth instead of GL (Embree rays, exact integrals; also writes "
                  "OUT.stderr.exr, the per-pixel standard error)");
     sub.add_option("--method", a->method,
-                   "--reference: reference (exhaustive quadrature, slow, exact) or a Monte Carlo method: mis "
-                   "(default), env, brdf, cosine, uniform")
+                   "--reference: " + referenceMethodList(", ") +
+                       " (reference: the exhaustive quadrature, slow, exact; the others Monte Carlo; default mis)")
         ->type_name("M");
     sub.add_option("--mc-samples", a->mcSamples,
                    "--reference: Monte Carlo samples per integral in the first round (default 256); --samples "
