@@ -7,6 +7,7 @@
 // there). Measured by the report at 48 random texels.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -187,6 +188,147 @@ TEST(FilterCompactLight, FastMatchesIndependentQuadratureEveryTexel) {
         EXPECT_LE(rms, 2e-3) << filterKernelName(c.k) << " " << c.param;
         EXPECT_LE(worst, 1e-2) << filterKernelName(c.k) << " " << c.param;
         EXPECT_LE(worstStraddle, 1e-2);
+    }
+}
+
+
+// ---- the worst texel (issue 15 section 2) ----------------------------------
+//
+// The fast path's largest error, not its average: at a texel, the largest
+// channel error relative to the texel's luminance (FilterReport's
+// max_channel_rel_error) against an exhaustive sum written here, over every
+// source texel with its exact solid angle and weightOf's GGX weight. Goal:
+// <= 2% (the split's coarse parts read their lights bilinearly from a grid;
+// a light near a texel's horizon or a lamp a lobe's tail away came out 3-6%
+// off, up to 25% in a dark texel's blue).
+struct BruteForce {
+    const Image& src;
+    std::vector<dvec3> dirs;
+    std::vector<double> sr;
+    explicit BruteForce(const Image& s) : src(s) {
+        LayoutMap sm(Layout::latlong, s.width, s.height);
+        dirs.resize(std::size_t(s.width) * s.height), sr.resize(dirs.size());
+        for (int j = 0; j < s.height; ++j)
+            for (int i = 0; i < s.width; ++i) {
+                const std::size_t t = std::size_t(j) * s.width + i;
+                sm.texelDirection(i, j, dirs[t]);
+                dirs[t] = glm::normalize(dirs[t]);
+                sr[t] = sm.texelSolidAngle(i, j);
+            }
+    }
+    // sum L W Omega / sum W Omega at m (ggx: weightOf's form, alpha^2 hoisted)
+    void at(const dvec3& m, FilterKernel k, double param, double* rgb) const {
+        double num[3] = {0, 0, 0}, den = 0;
+        const double a2 = std::pow(param, 4);
+        for (std::size_t t = 0; t < dirs.size(); ++t) {
+            const double c = glm::dot(m, dirs[t]);
+            if (c <= 0) continue;
+            double w;
+            if (k == FilterKernel::ggx) {
+                const double d = 0.5 * (1 + c) * (a2 - 1) + 1;
+                w = a2 / (d * d) * c * sr[t];
+            } else {
+                w = weightOf(k, c, param) * sr[t];
+            }
+            if (w == 0) continue;
+            const float* p = src.pixels.data() + std::size_t(src.channels) * t;
+            for (int c = 0; c < 3; ++c) num[c] += w * p[c];
+            den += w;
+        }
+        for (int c = 0; c < 3; ++c) rgb[c] = num[c] / den;
+    }
+};
+
+double luminanceOf(const double* rgb) { return 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2]; }
+
+// The largest channel error of texel (i, j) of out (vstrip) relative to the
+// reference's luminance.
+double channelErrorAt(const Image& out, int i, int j, const BruteForce& ref, FilterKernel k, double param,
+                      double* want = nullptr) {
+    LayoutMap om(Layout::vstrip, out.width, out.height);
+    dvec3 m;
+    EXPECT_TRUE(om.texelDirection(i, j, m));
+    double rgb[3];
+    ref.at(glm::normalize(m), k, param, rgb);
+    double worst = 0;
+    for (int c = 0; c < 3; ++c) worst = std::max(worst, std::fabs(out.at(i, j)[c] - rgb[c]));
+    if (want) std::copy_n(rgb, 3, want);
+    return worst / luminanceOf(rgb);
+}
+
+TEST(FilterWorstTexel, IssueTexelsWithinTwoPercent) {
+    // ggx 0.5 at 32^2 from the full 1024 x 512 probes: studio's +Y face
+    // centre (its lamp 48 degrees away, in the lobe's tail) and sunrise's dark
+    // ground at (15, 114) (the sun near that texel's horizon): 3.2% and 6.6%
+    // before the lights of the coarse parts were summed at every texel
+    struct Texel { const char* probe; int i, j; };
+    const Texel texels[] = {{"studio", 16, 80}, {"studio", 15, 79}, {"sunrise", 15, 114}};
+    for (const Texel& t : texels) {
+        const std::string path = test::probePath(t.probe);
+        if (path.empty()) return;
+        auto loaded = readImage(path);
+        ASSERT_TRUE(loaded.ok()) << loaded.error().message;
+        const Image& src = loaded->image;
+        ASSERT_EQ(src.width, 1024);
+        FilterOptions o;
+        o.kernel = FilterKernel::ggx;
+        o.roughness = 0.5;
+        auto r = filterProbe(src, Layout::latlong, Layout::vstrip, 32, o);
+        ASSERT_TRUE(r.ok()) << r.error().message;
+        const BruteForce ref(src);
+        double want[3];
+        const double err = channelErrorAt(*r, t.i, t.j, ref, FilterKernel::ggx, 0.5, want);
+        std::printf("%s (%d, %d): fast %.4g %.4g %.4g, exhaustive %.4g %.4g %.4g: %.3g of the luminance\n", t.probe,
+                    t.i, t.j, r->at(t.i, t.j)[0], r->at(t.i, t.j)[1], r->at(t.i, t.j)[2], want[0], want[1], want[2],
+                    err);
+        EXPECT_LE(err, 0.02) << t.probe << " (" << t.i << ", " << t.j << ")";
+    }
+}
+
+TEST(FilterWorstTexel, SmallBrightCapBesideDarkGround) {
+    // A dim sky over a darker ground and a cap of 1.5 degrees 3 degrees
+    // above the horizon, 1e5 times the ground: the sun of a sunrise. Every
+    // texel of ggx 0.5 at 32^2 (the split, its tail on a coarse grid) and
+    // ggx 0.25 at 64^2 (core, bands and tail) against the exhaustive sum:
+    // max channel error <= 2% of the luminance, rms <= 0.5%.
+    const int W = 256, H = 128;
+    Image src(W, H, 3);
+    LayoutMap sm(Layout::latlong, W, H);
+    const double elev = 3.0 * test::kPi / 180, az = 0.6;
+    const dvec3 sun(std::sin(az) * std::cos(elev), std::sin(elev), std::cos(az) * std::cos(elev));
+    int capTexels = 0;
+    for (int j = 0; j < H; ++j)
+        for (int i = 0; i < W; ++i) {
+            dvec3 w;
+            sm.texelDirection(i, j, w);
+            w = glm::normalize(w);
+            float* p = src.at(i, j);
+            if (w.y < 0) p[0] = 0.012f, p[1] = 0.010f, p[2] = 0.002f;  // ground
+            else p[0] = 0.05f + 0.05f * float(w.y), p[1] = 0.07f + 0.05f * float(w.y), p[2] = 0.1f + 0.1f * float(w.y);
+            if (glm::dot(w, sun) > std::cos(1.5 * test::kPi / 180)) p[0] = p[1] = 1000.0f, p[2] = 800.0f, ++capTexels;
+        }
+    ASSERT_GE(capTexels, 2);
+    const BruteForce ref(src);
+    for (auto [roughness, face] : {std::pair{0.5, 32}, std::pair{0.25, 64}}) {
+        FilterOptions o;
+        o.kernel = FilterKernel::ggx;
+        o.roughness = roughness;
+        auto r = filterProbeMeasured(src, Layout::latlong, Layout::vstrip, face, o, false);
+        ASSERT_TRUE(r.ok()) << r.error().message;
+        const Image& out = r->image;
+        double worst = 0, sum2 = 0;
+        int count = 0, wi = 0, wj = 0;
+        for (int j = 0; j < out.height; ++j)
+            for (int i = 0; i < out.width; ++i) {
+                const double e = channelErrorAt(out, i, j, ref, FilterKernel::ggx, roughness);
+                sum2 += e * e, ++count;
+                if (e > worst) worst = e, wi = i, wj = j;
+            }
+        const double rms = std::sqrt(sum2 / count);
+        std::printf("ggx %g at %d^2: rms %.3g, max %.3g at (%d, %d), of the luminance per channel\n", roughness, face,
+                    rms, worst, wi, wj);
+        EXPECT_LE(worst, 0.02) << roughness;
+        EXPECT_LE(rms, 0.005) << roughness;
     }
 }
 

@@ -73,6 +73,14 @@ ConvertOptions zeroWidthConvertOptions(const ExecOptions& exec) {
     return co;
 }
 
+// The fast path converts (the zero-width limit, the texel's area average)
+// a lobe narrower than this many mean output texels, and filters wider ones
+// with texel averages (referenceSubsamples). At a lobe ~1 texel wide the
+// zero-width limit is no longer close: a chain's p = 0.25 at 16^2 (0.89
+// texels) was 27% of a texel's luminance off next to sunrise's sun, since
+// the lobe spreads the sun over its neighbours and the area average does not.
+constexpr double kConvertBelowTexels = 0.75;
+
 // The texel average the report measures against (CONVENTIONS.md: a texel
 // holds the filtered function averaged over it): the centre value when the
 // kernel is at least 2 mean output texels wide (the average then differs
@@ -168,8 +176,9 @@ Result<Image> filterImpl(const Image& src, Layout from, Layout to, long long n, 
     const double width = filterKernelWidthRad(o);
     const double outTexelRad = meanTexelRad(outMap);
     if (o.method == FilterMethod::fast) {
-        // kernel narrower than the output texel (mean angular size): area average
-        if (width < outTexelRad) {
+        // kernel narrower than kConvertBelowTexels output texels (mean
+        // angular size): the area average
+        if (width < kConvertBelowTexels * outTexelRad) {
             plan.path = "convert";
             return convert(src, from, to, n, zeroWidthConvertOptions(o.exec));
         }

@@ -32,6 +32,9 @@ struct Plan {
 constexpr double kFirstRingWidths = 2.0;
 constexpr double kRingTexelFraction = 1.0 / 8.0;
 
+// The entries of a level (LevelCache::pick).
+enum class Entries { plain, lights, darkLights };
+
 // The source pyramid and its Levels, built on first use (the rings point into it).
 //
 // Quadrature nodes of coarse levels: a texel of level k >= 1 stands for its
@@ -53,7 +56,8 @@ struct LevelCache {
     detail::Pyramid pyr;
     std::vector<double> texelRad;  // largest texel of each level
     std::vector<Level> levels;
-    std::vector<Level> lit;  // the same with light entries, built on first use
+    std::vector<Level> lit;   // the same with light entries, built on first use
+    std::vector<Level> dark;  // with light entries of value 0 (Entries::darkLights)
     std::vector<std::vector<dvec3>> centroids;  // per level >= 1 (index k - 1), built on first use
     std::vector<std::vector<dvec3>> nodeCache;  // per level, built on first use
     LevelCache(const Image& s, Layout f, const ExecOptions& e)
@@ -62,27 +66,72 @@ struct LevelCache {
         texelRad.assign(std::size_t(pyr.levels()), -1.0);
         levels.resize(texelRad.size());
         lit.resize(texelRad.size());
+        dark.resize(texelRad.size());
         centroids.resize(texelRad.size() > 0 ? texelRad.size() - 1 : 0);
     }
-    // the coarsest level whose texels are at most `texel` (level 0 if none);
-    // withLights: with light entries (LightSplit; level 0 is its own)
-    const Level* pick(double texel, bool withLights = false) {
+    // the coarsest level whose texels are at most `texel` (level 0 if none),
+    // its texels as they are (plain), with light entries (lights; LightSplit,
+    // level 0 is its own), or with light entries of value 0 (darkLights:
+    // every level, level 0's lights zeroed; buildLevel)
+    const Level* pick(double texel, Entries entries = Entries::plain) {
         std::size_t k = 0;
         while (k + 1 < texelRad.size() && texelRadOf(k + 1) <= texel) ++k;
-        const bool split = withLights && k > 0;
-        std::vector<Level>& set = split ? lit : levels;
+        if (entries == Entries::lights && k == 0) entries = Entries::plain;
+        std::vector<Level>& set = entries == Entries::plain ? levels : entries == Entries::lights ? lit : dark;
         if (set[k].size() == 0) {
-            const LightSplit lights = split ? lightsAt(int(k)) : LightSplit{};
+            const LightSplit lights = entries == Entries::plain ? LightSplit{} : lightsAt(int(k));
             set[k] = buildLevel(pyr.level(static_cast<int>(k)), from, true, *exec,
-                                k > 0 ? &centroidsOf(int(k)) : nullptr, &lights);
+                                k > 0 ? &centroidsOf(int(k)) : nullptr, &lights, entries == Entries::darkLights);
             set[k].pyramidLevel = static_cast<int>(k);
         }
         return &set[k];
     }
+    // The light texels alone (findLights): what the dark levels leave out,
+    // merged per texel of the coarsest pyramid level whose texels are at
+    // most `mergeTexel` into one entry with their solid angle and energy at
+    // their luminance centroid (as a coarse texel's node, see above). A
+    // merged entry's weight errs by ~ (rho / R)^2 / 8 of the part's
+    // curvature term (rho <= mergeTexel / 2, R its split radius) and is
+    // exact for a weight linear in c, the lobe's side of its horizon kink.
+    // Built per level on first use; empty when the probe has no lights.
+    const Level& lightLevel(double mergeTexel) {
+        if (!lightsFound) findLights();
+        std::size_t k = 0;
+        while (k + 1 < texelRad.size() && texelRadOf(k + 1) <= mergeTexel) ++k;
+        auto [it, fresh] = lightOnly.try_emplace(int(k));
+        if (!fresh || lights.empty()) return it->second;
+        const int W0 = src->width, Wk = pyr.level(int(k)).width;
+        struct Sum {
+            double sr = 0, e[3] = {0, 0, 0};
+            dvec3 moment{0.0}, area{0.0};
+        };
+        std::map<int, Sum> byTexel;  // level-k image index -> its lights' sums
+        for (std::size_t q = 0; q < lights.size(); ++q) {
+            const LightTexel& l = lights[q];
+            Sum& s = byTexel[(lightAt[q] / W0 >> k) * Wk + (lightAt[q] % W0 >> k)];
+            s.sr += l.sr;
+            for (int c = 0; c < 3; ++c) s.e[c] += double(l.rgb[c]) * l.sr;
+            s.moment += (std::max(0.0, detail::luminance(l.rgb)) * l.sr) * l.w;
+            s.area += l.sr * l.w;
+        }
+        std::vector<LightTexel> merged;
+        std::vector<int> index;
+        for (const auto& [q, s] : byTexel) {
+            const dvec3 node = glm::length(s.moment) > 0 ? s.moment : s.area;
+            if (!(s.sr > 0) || !(glm::length(node) > 0)) continue;
+            LightTexel l{glm::normalize(node), s.sr, {}};
+            for (int c = 0; c < 3; ++c) l.rgb[c] = static_cast<float>(s.e[c] / s.sr);
+            merged.push_back(l);
+            index.push_back(q);
+        }
+        it->second = buildLightLevel(merged, index, Wk, *exec);
+        return it->second;
+    }
+    std::map<int, Level> lightOnly;  // per merge level
     int indexOf(const Level* lv) const { return lv->pyramidLevel; }
     // the cache's own (mutable) copy of a level it handed out
     Level& own(const Level* lv) {
-        for (std::vector<Level>* set : {&levels, &lit})
+        for (std::vector<Level>* set : {&levels, &lit, &dark})
             if (lv >= set->data() && lv < set->data() + set->size()) return (*set)[std::size_t(lv - set->data())];
         return levels.front();  // not reached: every ring level comes from pick
     }
@@ -271,9 +320,9 @@ struct LevelCache {
 // Rings: the first, [0, firstOuter], over the level of firstTexel, then
 // doubling radii over levels of kRingTexelFraction of the inner radius.
 // openEnd: the weight is exactly 0 beyond `support` (Ring::testOuter).
-// lights: over levels with light entries (LevelCache::lightsAt).
+// entries: the levels' entries (LevelCache::pick).
 std::vector<Ring> fastRingsAt(LevelCache& cache, double firstTexel, double firstOuter, double support,
-                              bool openEnd = false, bool lights = false);
+                              bool openEnd = false, Entries entries = Entries::plain);
 
 // Whether the kernel's weight is exactly 0 beyond its support angle: the
 // max(0, c) kernels when the support is the hemisphere.
@@ -290,6 +339,9 @@ constexpr double kCoreLevelFraction = 1.0 / 3.0;
 constexpr double kBandGridFraction = 1.0 / 6.0;
 constexpr double kBandLevelFraction = 1.0 / 4.0;
 constexpr double kMaxSplitRad = 0.7;
+// The lights of the coarse parts are merged per pyramid texel of at most
+// this fraction of the first coarse part's split radius (LevelCache::lightLevel).
+constexpr double kLightMergeFraction = 1.0 / 16.0;
 // The same for phong and gauss (filter.cpp splitPaysForPhongGauss): at R/6
 // and R/4, phong 16 at 128^2 was 1.76% rms on studio, phong 64 0.79% on
 // night; at R/10 and R/8 0.51% and 0.22% (0.4% studio) for 1.3-1.9x time.

@@ -37,13 +37,31 @@ double maxTexelRad(const Image& img, Layout layout) {
     return std::sqrt(maxSr);
 }
 
+namespace {
+
+// One quadrature entry of a level before sorting: w its membership node, wn
+// its weight node, key its (sub-)cell.
+struct Entry {
+    int key;
+    dvec3 w;
+    double sr;
+    float p[3];
+    int index;
+    dvec3 wn;
+};
+
+// The entries (in rows, merged in row order) sorted into a Level's cells.
+Level sortedLevel(std::vector<std::vector<Entry>>& rows, bool cells, int width, bool separateNodes,
+                  const ExecOptions& quiet);
+
+}  // namespace
+
 Level buildLevel(const Image& img, Layout layout, bool cells, const ExecOptions& exec,
-                 const std::vector<dvec3>* centroids, const LightSplit* lights) {
+                 const std::vector<dvec3>* centroids, const LightSplit* lights, bool darkLights) {
     LayoutMap map(layout, img.width, img.height);
     ExecOptions quiet = exec;
     quiet.progress = nullptr;
-    // w: membership node, wn: weight node
-    struct T { int key; dvec3 w; double sr; float p[3]; int index; dvec3 wn; };
+    using T = Entry;
     const bool split = lights && !lights->byTexel.empty();
     // latlong directions are separable: per-column sin / cos of the
     // longitude, per-row of the latitude (maps.h latlongToDir)
@@ -81,17 +99,19 @@ Level buildLevel(const Image& img, Layout layout, bool cells, const ExecOptions&
             }
             // the lights, then the rest: energy E = p sr less theirs, at the
             // centroid of the rest (the texel's moment less theirs)
+            // (level 0: the texel is its one light, no rest)
             double e[3] = {p[0] * sr, p[1] * sr, p[2] * sr}, restSr = sr;
-            dvec3 moment = glm::length((*centroids)[std::size_t(index)]) > 0 ? (*centroids)[std::size_t(index)]
-                                                                                : dvec3(0.0);
+            const dvec3 texelMoment = centroids ? (*centroids)[std::size_t(index)] : dvec3(0.0);
+            dvec3 moment = glm::length(texelMoment) > 0 ? texelMoment : dvec3(0.0);
             for (const LightTexel& l : *mine) {
-                ts.push_back({0, w, l.sr, {l.rgb[0], l.rgb[1], l.rgb[2]}, index, l.w});
+                if (darkLights) ts.push_back({0, w, l.sr, {0, 0, 0}, index, l.w});
+                else ts.push_back({0, w, l.sr, {l.rgb[0], l.rgb[1], l.rgb[2]}, index, l.w});
                 for (int c = 0; c < 3; ++c) e[c] -= double(l.rgb[c]) * l.sr;
                 restSr -= l.sr;
                 moment -= (std::max(0.0, detail::luminance(l.rgb)) * l.sr) * l.w;
             }
             if (!(restSr > 1e-9 * sr)) continue;
-            const dvec3 wn = glm::length(moment) > 1e-12 * glm::length((*centroids)[std::size_t(index)])
+            const dvec3 wn = glm::length(moment) > 1e-12 * glm::length(texelMoment)
                                  ? glm::normalize(moment)
                                  : w;
             T rest{0, w, restSr, {0, 0, 0}, index, wn};
@@ -99,6 +119,26 @@ Level buildLevel(const Image& img, Layout layout, bool cells, const ExecOptions&
             ts.push_back(rest);
         }
     });
+    return sortedLevel(rows, cells, img.width, split, quiet);
+}
+
+Level buildLightLevel(const std::vector<LightTexel>& lights, const std::vector<int>& index, int width,
+                      const ExecOptions& exec) {
+    ExecOptions quiet = exec;
+    quiet.progress = nullptr;
+    std::vector<std::vector<Entry>> rows(1);
+    for (std::size_t q = 0; q < lights.size(); ++q) {
+        const LightTexel& l = lights[q];
+        rows[0].push_back({0, l.w, l.sr, {l.rgb[0], l.rgb[1], l.rgb[2]}, index[q], l.w});
+    }
+    return sortedLevel(rows, false, width, false, quiet);
+}
+
+namespace {
+
+Level sortedLevel(std::vector<std::vector<Entry>>& rows, bool cells, int width, bool split,
+                  const ExecOptions& quiet) {
+    using T = Entry;
     std::size_t total = 0;
     for (const std::vector<T>& r : rows) total += r.size();
     // ~kTexelsPerCell texels a cell, at most 32 x 32 cells a face
@@ -114,13 +154,13 @@ Level buildLevel(const Image& img, Layout layout, bool cells, const ExecOptions&
     if (split)
         for (auto* v : {&lv.nx, &lv.ny, &lv.nz}) v->assign(lv.stride(), 0.0);
     lv.index.resize(total);
-    lv.width = img.width;
+    lv.width = width;
     std::vector<int> keys(total, 0);  // in sorted order
     // row j's first texel in sorted order (grid 0: rows in order)
     std::vector<std::size_t> start;
     if (grid > 0) {
         const int g2 = 2 * grid;
-        detail::parallelEachRow(img.height, quiet, [&](int j) {
+        detail::parallelEachRow(static_cast<int>(rows.size()), quiet, [&](int j) {
             for (T& t : rows[std::size_t(j)]) {
                 const int sub = cellOf(t.w, g2), face = sub / (g2 * g2);
                 const int row = (sub / g2) % g2, col = sub % g2;
@@ -177,6 +217,8 @@ Level buildLevel(const Image& img, Layout layout, bool cells, const ExecOptions&
     }
     return lv;
 }
+
+}  // namespace
 
 Kernel makeKernel(const FilterOptions& o) {
     Kernel k;

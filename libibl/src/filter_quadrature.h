@@ -142,8 +142,19 @@ struct LightSplit {
     std::map<int, std::vector<LightTexel>> byTexel;  // image index at the level -> its lights
 };
 
+// darkLights: the light entries hold value 0 (their solid angle and nodes
+// kept, so a quadrature's denominator is unchanged): the split's coarse
+// parts, whose lights are summed at each output texel instead (filterSplit).
+// On level 0 (centroids null) a light's split is the texel itself.
 Level buildLevel(const Image& img, Layout layout, bool cells, const ExecOptions& exec,
-                 const std::vector<dvec3>* centroids = nullptr, const LightSplit* lights = nullptr);
+                 const std::vector<dvec3>* centroids = nullptr, const LightSplit* lights = nullptr,
+                 bool darkLights = false);
+
+// The light texels alone as a level, one cell (they are few, and a lobe's
+// support holds most of them: culling cost more than it saved); index[q]
+// the image index of lights[q], width the image's.
+Level buildLightLevel(const std::vector<LightTexel>& lights, const std::vector<int>& index, int width,
+                      const ExecOptions& exec);
 
 // Weight as a function of c = m.w, relative to its value at cRef (phong,
 // gauss) so narrow lobes do not underflow; the rings' callers pass cRef =

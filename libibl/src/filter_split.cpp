@@ -9,14 +9,14 @@ double seconds(std::chrono::steady_clock::time_point t0) {
 }
 
 std::vector<Ring> fastRingsAt(LevelCache& cache, double firstTexel, double firstOuter, double support,
-                              bool openEnd, bool lights) {
+                              bool openEnd, Entries entries) {
     std::vector<Ring> rings;
     double inner = 0.0, outer = std::min(support, firstOuter);
-    rings.push_back({cache.pick(firstTexel, lights), 0.0, outer});
+    rings.push_back({cache.pick(firstTexel, entries), 0.0, outer});
     while (outer < support) {
         inner = outer;
         outer = std::min(support, 2.0 * inner);
-        const Level* lv = cache.pick(std::max(firstTexel, kRingTexelFraction * inner), lights);
+        const Level* lv = cache.pick(std::max(firstTexel, kRingTexelFraction * inner), entries);
         if (lv == rings.back().level) rings.back().outer = outer;
         else rings.push_back({lv, inner, outer});
     }
@@ -35,7 +35,7 @@ bool vanishesBeyond(const FilterOptions& o, double support) {
 
 std::vector<Ring> fastRings(LevelCache& cache, double width, double support, const FilterOptions& o) {
     return fastRingsAt(cache, o.levelFraction * width, kFirstRingWidths * width, support, vanishesBeyond(o, support),
-                       true);
+                       Entries::lights);
 }
 
 namespace {
@@ -126,6 +126,7 @@ Image filterSplit(LevelCache& cache, const LayoutMap& outMap, int outChannels, c
         Kernel kern;
         std::size_t first, count;
         bool average;  // texel average (sub x sub)
+        bool numeratorOnly = false;  // the lights of the coarse parts (their denominator is in the grids)
     };
     std::vector<Ring> perTexel = fastRingsAt(cache, kCoreLevelFraction * width, split, std::min(split, support));
     std::vector<NearPart> nearParts{{splitKernel(o, split, split, KernelPart::core), 0, perTexel.size(), sub > 1}};
@@ -138,11 +139,22 @@ Image filterSplit(LevelCache& cache, const LayoutMap& outMap, int outChannels, c
     // parts over the levels with light entries (LevelCache::lightsAt: ggx 0.2
     // at 32^2 on studio 0.65% -> 0.35% rms; on the coarse grids they made
     // the bands worse, and the core gains nothing)
+    // coarse parts over the levels whose lights hold 0 (Entries::darkLights),
+    // the lights' share of them summed at each output texel: the parts from
+    // the first coarse one on telescope to the tail at its inner split,
+    // T_Rc, so that one kernel over the light texels, exact at every texel
+    // (the lights' weights vary on the scale of their own distance from m,
+    // and the horizon kink of max(0, m.w) crosses a light: the grids'
+    // bilinear read of them erred by up to 6% of a dark texel's luminance,
+    // sunrise ggx 0.5 at 32^2)
+    double firstCoarse = -1.0;  // Rc, rad
     auto add = [&](double t, double fo, double sup, const Kernel& kern, double radius, double spacing) {
         const bool coarse = spacing >= 2.0 * outTexelRad;
-        const std::vector<Ring> rings = fastRingsAt(cache, t, fo, sup, false, !coarse);
+        const std::vector<Ring> rings =
+            fastRingsAt(cache, t, fo, sup, false, coarse ? Entries::darkLights : Entries::lights);
         plan.rings += static_cast<int>(rings.size());
         if (coarse) {
+            if (firstCoarse < 0) firstCoarse = radius;
             parts.push_back(coarseSums(rings, kern, coarseFace(spacing), o.exec));
             return;
         }
@@ -163,6 +175,13 @@ Image filterSplit(LevelCache& cache, const LayoutMap& outMap, int outChannels, c
     }
     add(split * levF, split, support, splitKernel(o, split, split, KernelPart::tail),
         split, split * gridF);
+    if (const Level& lights = cache.lightLevel(kLightMergeFraction * firstCoarse);
+        firstCoarse > 0 && lights.size() > 0) {
+        NearPart np{splitKernel(o, firstCoarse, firstCoarse, KernelPart::tail), perTexel.size(), 1, false, true};
+        nearParts.push_back(np);
+        perTexel.push_back({&lights, 0.0, support});
+        ++plan.rings;
+    }
     const bool averaging = sub > 1;
     Image dst(outMap.width(), outMap.height(), outChannels);
     detail::parallelEachRow(dst.height, o.exec, [&](int j) {
@@ -174,7 +193,8 @@ Image filterSplit(LevelCache& cache, const LayoutMap& outMap, int outChannels, c
                 const std::vector<int>* c = cells ? cells + np.first : nullptr;
                 double num[3];
                 if (!np.average) {
-                    sums[3] += quadratureSums(rings, m, np.kern, num, c);
+                    const double den = quadratureSums(rings, m, np.kern, num, c);
+                    if (!np.numeratorOnly) sums[3] += den;
                     for (int k = 0; k < 3; ++k) sums[k] += num[k];
                     continue;
                 }
