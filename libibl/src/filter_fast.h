@@ -339,6 +339,12 @@ constexpr double kCoreLevelFraction = 1.0 / 3.0;
 constexpr double kBandGridFraction = 1.0 / 6.0;
 constexpr double kBandLevelFraction = 1.0 / 4.0;
 constexpr double kMaxSplitRad = 0.7;
+// A part goes on a coarse cube when its grid spacing is at least this many
+// mean output texels, else it is summed at the output texels: at 2, the
+// bilinear read of the tail (GGX 0.5 at 32^2, 2.4 texels) put courtyard's
+// +Y centre 2.8% of its luminance off (its sky's edges are not lights);
+// at 3 it is summed there, 1.5%. A 256 chain's levels 1-2 are at 4.7.
+constexpr double kCoarseMinOutputTexels = 3.0;
 // The lights of the coarse parts are merged per pyramid texel of at most
 // this fraction of the first coarse part's split radius (LevelCache::lightLevel).
 constexpr double kLightMergeFraction = 1.0 / 16.0;
@@ -354,10 +360,11 @@ constexpr double kPhongBandLevelFraction = 1.0 / 8.0;
 // studio 0.62% / 0.56%, night 0.35% / 0.59%, sunrise 0.26% / 0.55%.)
 
 // The split (see the top of filter_quadrature.h). A band whose grid (R / 6)
-// would be finer than 2 output texels is cheaper at the output texels themselves, so
-// it is summed there ("near" parts, with the core); the rest on coarse
-// grids. sub > 1: the output texels hold texel averages (sub x sub
-// sub-samples, referenceSubsamples) of the core and of the near bands
+// would be finer than kCoarseMinOutputTexels output texels is cheaper at
+// the output texels themselves, so it is summed there ("near" parts, with
+// the core); the rest on coarse grids. sub > 1: the output texels hold
+// texel averages (sub x sub sub-samples, referenceSubsamples) of the core
+// and of the near bands
 // narrower than 4 output texels; wider parts vary too slowly across a
 // texel to need them (the centre errs by ~ (h / R)^2 / 24 of the part's
 // curvature, R >= 4 h: < 0.3%; at 2 h the rms error of ggx 0.125 at 128^2

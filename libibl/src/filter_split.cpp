@@ -149,7 +149,7 @@ Image filterSplit(LevelCache& cache, const LayoutMap& outMap, int outChannels, c
     // sunrise ggx 0.5 at 32^2)
     double firstCoarse = -1.0;  // Rc, rad
     auto add = [&](double t, double fo, double sup, const Kernel& kern, double radius, double spacing) {
-        const bool coarse = spacing >= 2.0 * outTexelRad;
+        const bool coarse = spacing >= kCoarseMinOutputTexels * outTexelRad;
         const std::vector<Ring> rings =
             fastRingsAt(cache, t, fo, sup, false, coarse ? Entries::darkLights : Entries::lights);
         plan.rings += static_cast<int>(rings.size());
