@@ -48,8 +48,13 @@
 // it is computed on a cube of texels R/6 and read bilinearly: the error of
 // interpolating a C1 function with a jump in its second derivative is
 // ~ (h/R)^2 / 8 times that jump. The core needs the fine source only out to
-// 2 widths. Cost per output texel: the core (~pi (2 s / (s/4))^2 = 200
-// texels) plus one bilinear read per part. Runs of 8 texels of a row share
+// 2 widths. A light is not smooth on the scale R where a part's weight is
+// not (the tangent's C1 seam at R, the max(0, c) kink at the horizon), so the
+// coarse parts hold none: they sum over levels whose light entries hold 0,
+// and the lights' share of them (the parts from the first coarse split Rc on
+// telescope to T_Rc) is summed at each output texel, exact there.
+// Cost per output texel: the core (~pi (2 s / (s/4))^2 = 200
+// texels) plus one bilinear read per part and the merged lights. Runs of 8 texels of a row share
 // their candidate cells.
 //
 // Stability: on the rings, phong and gauss weights are computed relative to
@@ -142,8 +147,19 @@ struct LightSplit {
     std::map<int, std::vector<LightTexel>> byTexel;  // image index at the level -> its lights
 };
 
+// darkLights: the light entries hold value 0 (their solid angle and nodes
+// kept, so a quadrature's denominator is unchanged): the split's coarse
+// parts, whose lights are summed at each output texel instead (filterSplit).
+// On level 0 (centroids null) a light's split is the texel itself.
 Level buildLevel(const Image& img, Layout layout, bool cells, const ExecOptions& exec,
-                 const std::vector<dvec3>* centroids = nullptr, const LightSplit* lights = nullptr);
+                 const std::vector<dvec3>* centroids = nullptr, const LightSplit* lights = nullptr,
+                 bool darkLights = false);
+
+// The light texels alone as a level, one cell (they are few, and a lobe's
+// support holds most of them: culling cost more than it saved); index[q]
+// the image index of lights[q], width the image's.
+Level buildLightLevel(const std::vector<LightTexel>& lights, const std::vector<int>& index, int width,
+                      const ExecOptions& exec);
 
 // Weight as a function of c = m.w, relative to its value at cRef (phong,
 // gauss) so narrow lobes do not underflow; the rings' callers pass cRef =
