@@ -1,6 +1,7 @@
 // `ibl compare A B`: error metrics of a test image A against a reference B
 // (compare.h), as a table or one JSON object, an optional heatmap, and
 // --fail-above limits for an exit status (like idiff).
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -11,6 +12,7 @@
 #include "cli_common.h"
 #include "cli_probe.h"
 #include "ibl/compare.h"
+#include "ibl/enum_names.h"
 
 namespace ibl::cli {
 namespace {
@@ -54,12 +56,8 @@ std::string metricKeys(bool largerIsWorseOnly) {
 }
 
 enum class HeatmapMetric { flip, hdrflip, abs };
-struct HeatmapRow {
-    HeatmapMetric metric;
-    const char* name;
-};
-constexpr HeatmapRow kHeatmapMetrics[] = {
-    {HeatmapMetric::flip, "flip"}, {HeatmapMetric::hdrflip, "hdrflip"}, {HeatmapMetric::abs, "abs"}};
+constexpr auto kHeatmapMetricNames = std::to_array<EnumName<HeatmapMetric>>(
+    {{HeatmapMetric::flip, "flip"}, {HeatmapMetric::hdrflip, "hdrflip"}, {HeatmapMetric::abs, "abs"}});
 
 struct CompareArgs {
     std::string a, b, mask = "auto", fromA, fromB, heatmap, heatmapMetric, heatmapMax;
@@ -105,9 +103,9 @@ ComparePlan planCompare(const CompareArgs& a) {
     }
     if (!a.heatmap.empty()) {
         const std::string name = a.heatmapMetric.empty() ? (a.probe ? "abs" : "flip") : a.heatmapMetric;
-        for (const HeatmapRow& r : kHeatmapMetrics)
-            if (name == r.name) p.heatmap = r.metric;
-        if (!p.heatmap) usageError("--heatmap-metric: '" + name + "' is not one of flip, hdrflip, abs");
+        p.heatmap = parseEnum(kHeatmapMetricNames, name);
+        if (!p.heatmap)
+            usageError("--heatmap-metric: '" + name + "' is not one of " + enumNameList(kHeatmapMetricNames));
         if (a.probe && *p.heatmap != HeatmapMetric::abs)
             usageError("--heatmap-metric " + name + ": FLIP is not computed with --probe (use abs)");
         if (!a.heatmapMax.empty()) {
@@ -318,7 +316,7 @@ Action setupCompare(CLI::App& sub) {
         ->type_name("OUT.png");
     sub.add_option("--heatmap-metric", a->heatmapMetric,
                    "flip (LDR-FLIP, default for images), hdrflip, or abs (max |A-B|, default for --probe)")
-        ->type_name("flip|hdrflip|abs");
+        ->type_name(enumNameList(kHeatmapMetricNames, "|"));
     sub.add_option("--heatmap-max", a->heatmapMax, "value at the top of the colour map (abs: default max |A-B|)")
         ->type_name("X");
     sub.add_option("--threshold", a->threshold, "over_threshold counts pixels with max |A-B| > T (default 0.01)")
