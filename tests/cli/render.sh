@@ -227,6 +227,27 @@ expect_ok "$IBL" render maps/lit.json lm_nearest.exr --lightmap-filter nearest -
 expect_error 2 "--lightmap-filter: unknown filter 'cubic'" "$IBL" render maps/lit.json new.exr --lightmap-filter cubic
 expect_error 2 "--objects" "$IBL" lightmap lit.json maps2 --objects 0
 expect_ok "$IBL" lightmap --help
+# An unoccluded upward plane's irradiance is pi Lo of a white Lambertian
+# surface facing up: the reference quadrature's, with the sun as a light
+# ("sun": "auto": the light plus the probe without its sun) and without.
+cat > lmplane.json <<JSON
+{"probe": {"path": "sky.exr", "from": "latlong"},
+ "camera": {"position": [0, 3, 4], "target": [0, 0, 0], "fov_y": 30},
+ "image": {"width": 48, "height": 32, "samples": 1},
+ "materials": {"white": {"type": "diffuse", "albedo": [1, 1, 1]}},
+ "objects": [{"shape": "plane", "size": 2, "material": "white"}]}
+JSON
+sed 's/"objects"/"lights": [{"type": "directional", "sun": "auto"}], "objects"/' lmplane.json > lmsun.json
+expect_ok "$IBL" integrate sky.exr --brdf lambert --method reference --normal 0,1,0 --json --quiet
+want=$(grep -o '"value":\[[^]]*\]' "$LOG/stdout" | tr -d '"value:[]')
+for s in lmplane lmsun; do
+    expect_ok "$IBL" lightmap $s.json lm_$s --size 16 --samples 256 --quiet
+    got=$(oiiotool --stats lm_$s/lightmap_0.exr | awk '/Stats Avg/ {print $3","$4","$5}')
+    awk -v g="$got" -v w="$want" 'BEGIN { split(g, a, ","); split(w, b, ",");
+        for (c = 1; c <= 3; ++c) { e = a[c] / (3.14159265358979 * b[c]) - 1; if (e < -0.01 || e > 0.01) exit 1 } }' ||
+        die "$s: plane irradiance $got, want pi x ($want)"
+done
+ok "a light-mapped plane's irradiance is pi Lo of the reference, with the sun as a light and without"
 
 step "--help"
 expect_ok "$IBL" render --help
