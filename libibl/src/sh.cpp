@@ -601,9 +601,18 @@ std::string shToFilamentJson(const ShRgb& c, int order, int indent) {
 
 glm::dmat3 unityFromOurs() { return glm::dmat3(-1, 0, 0, 0, 1, 0, 0, 0, 1); }
 
-UnitySh shToUnity(const ShRgb& c, int order) {
+// Bands 0..2 of c (zeros where c's order is below 2): the engines' forms
+// take exactly nine coefficients.
+namespace {
+ShRgb firstNine(const ShRgb& c, int order) {
     ShRgb nine(9, Rgb{0, 0, 0});
     for (int k = 0; k < std::min(9, shCount(order)); ++k) nine[k] = c[k];
+    return nine;
+}
+}  // namespace
+
+UnitySh shToUnity(const ShRgb& c, int order) {
+    const ShRgb nine = firstNine(c, order);
     // Coefficients of L(M d) over Unity directions d (M is its own inverse).
     const std::array<Rgb, 9> s = shToShader(shRotate(nine, 2, unityFromOurs()), 2, true);
     UnitySh u{};
@@ -635,9 +644,7 @@ std::string shToUnityJson(const ShRgb& c, int order, int indent) {
 // Irradiance E_lm = A_l L_lm, with the sign of Babylon's basis on the odd-m
 // terms of bands 1 and 2 (sh_engines.h).
 std::array<Rgb, 9> shToGltf(const ShRgb& c, int order) {
-    ShRgb nine(9, Rgb{0, 0, 0});
-    for (int k = 0; k < std::min(9, shCount(order)); ++k) nine[k] = c[k];
-    const ShRgb e = shIrradiance(nine, 2);
+    const ShRgb e = shIrradiance(firstNine(c, order), 2);
     constexpr double kSign[9] = {1, -1, 1, -1, 1, -1, 1, -1, 1};
     std::array<Rgb, 9> g{};
     for (int k = 0; k < 9; ++k)
