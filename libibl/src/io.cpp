@@ -503,7 +503,7 @@ public:
     }
 
 private:
-    TempFile(std::string p, int fd) : path_(std::move(p)), fd_(fd), slot_(registerTemp(path_)) {}
+    TempFile(std::string p, int fd, int slot) : path_(std::move(p)), fd_(fd), slot_(slot) {}
     void closeFd() {
         if (fd_ >= 0) ::close(std::exchange(fd_, -1));
     }
@@ -530,14 +530,20 @@ Result<TempFile> TempFile::create(const std::string& target) {
         std::string name(1, '.');
         name.append(p.filename().string()).append(".tmp.").append(std::to_string(::getpid())).append(".").append(suffix);
         const fs::path tmp = folderOf(p) / name;
+        // Listed for the signal handler before the file exists: a signal
+        // between open() and the listing would otherwise leave the file
+        // behind (seen in CI). A signal before open() unlinks a name that
+        // carries our pid, so it can only be ours or a dead process's.
+        const int slot = registerTemp(tmp.string());
         // O_EXCL: never reuse another writer's file. Mode 0666 & ~umask, like
         // any new file (mkstemp would force 0600 on the final output).
         const int fd = ::open(tmp.c_str(), O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
         if (fd >= 0) {
             ::flock(fd, LOCK_EX | LOCK_NB);  // ours, just created: marks it owned (io.h)
-            return TempFile(tmp.string(), fd);
+            return TempFile(tmp.string(), fd, slot);
         }
         lastErrno = errno;
+        unregisterTemp(slot);
         if (lastErrno != EEXIST) break;
     }
     return fileError(target, std::string("cannot create a file in its folder (") + std::strerror(lastErrno) + ")");
