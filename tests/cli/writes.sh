@@ -125,8 +125,14 @@ for sig in INT TERM HUP; do
         kill -s $sig $pid 2>/dev/null
         wait $pid
         RC=$?
-        [ $RC -eq 0 ] || break
-        # the write won the race: try a larger image
+        # the write won the race (finished, or renamed into place just before
+        # the signal: then the file is whole): try a larger image
+        if [ $RC -ne 0 ] && [ ! -e "slow_$sig.png" ]; then break; fi
+        if [ -e "slow_$sig.png" ]; then
+            timeout "$TIMEOUT" oiiotool "slow_$sig.png" --printstats >/dev/null 2>&1 ||
+                die "slow_$sig.png is there after SIG$sig but is not a whole PNG"
+            no_temps
+        fi
         rm -f "slow_$sig.png"
         [ $size -lt 8192 ] || die "could not signal ibl during a write (it finished first at size $size)"
         size=$((size * 2))
