@@ -332,5 +332,36 @@ TEST(FilterWorstTexel, SmallBrightCapBesideDarkGround) {
     }
 }
 
+TEST(FilterWorstTexel, DarkRoofBesideABrightSkyOpening) {
+    // courtyard at 128^2, p = 0.5 (ggx 0.5, phong at the chain's matched
+    // exponent 1 / w^2 = 9.656): the +Y face texel (75, 315) sees the dark
+    // roof in its core and the sky opening (bright, extended, under the
+    // light threshold) in the parts read from the coarse grids. With
+    // bilinear reads of those grids it was 2.4% (ggx) and 3.5% (phong) of
+    // its luminance off; the parts' functions are smooth enough for a cubic
+    // read (filter_split.cpp PartGrid).
+    const std::string path = test::probePath("courtyard");
+    if (path.empty()) return;
+    auto loaded = readImage(path);
+    ASSERT_TRUE(loaded.ok()) << loaded.error().message;
+    const Image& src = loaded->image;
+    const BruteForce ref(src);
+    for (auto [kernel, param] : {std::pair{FilterKernel::ggx, 0.5}, std::pair{FilterKernel::phong, 9.656}}) {
+        FilterOptions o;
+        o.kernel = kernel;
+        (kernel == FilterKernel::ggx ? o.roughness : o.exponent) = param;
+        auto r = filterProbe(src, Layout::latlong, Layout::vstrip, 128, o);
+        ASSERT_TRUE(r.ok()) << r.error().message;
+        for (auto [i, j] : {std::pair{75, 315}, std::pair{74, 315}, std::pair{75, 316}}) {
+            double want[3];
+            const double err = channelErrorAt(*r, i, j, ref, kernel, param, want);
+            std::printf("%s %g (%d, %d): fast %.4g %.4g %.4g, exhaustive %.4g %.4g %.4g: %.3g of the luminance\n",
+                        kernel == FilterKernel::ggx ? "ggx" : "phong", param, i, j, r->at(i, j)[0],
+                        r->at(i, j)[1], r->at(i, j)[2], want[0], want[1], want[2], err);
+            EXPECT_LE(err, 0.02) << param << " (" << i << ", " << j << ")";
+        }
+    }
+}
+
 }  // namespace
 }  // namespace ibl

@@ -45,16 +45,19 @@
 //     W = (W - T_R0) + sum_k (T_R(k-1) - T_Rk) + T_Rlast,
 // each part zero beyond its outer split, convex W keeps every part >= 0.
 // A band split at R has a filtered function that varies on the scale R, so
-// it is computed on a cube of texels R/6 and read bilinearly: the error of
-// interpolating a C1 function with a jump in its second derivative is
-// ~ (h/R)^2 / 8 times that jump. The core needs the fine source only out to
-// 2 widths. A light is not smooth on the scale R where a part's weight is
+// it is computed on a cube of texels R/6 and read with Catmull-Rom weights
+// (4 x 4 taps): the part's weight is C1 with jumps in its second derivative
+// at the split radii, so over a bounded L (no lights, below) the filtered
+// function is C2 with a bounded third derivative, which the cubic read
+// follows to ~ (h/R)^3 (filter_split.cpp PartGrid; bilinear erred by
+// ~ (h/R)^2 / 8 times the second derivative). The core needs the fine
+// source only out to 2 widths. A light is not smooth on the scale R where a part's weight is
 // not (the tangent's C1 seam at R, the max(0, c) kink at the horizon), so the
 // coarse parts hold none: they sum over levels whose light entries hold 0,
 // and the lights' share of them (the parts from the first coarse split Rc on
 // telescope to T_Rc) is summed at each output texel, exact there.
 // Cost per output texel: the core (~pi (2 s / (s/4))^2 = 200
-// texels) plus one bilinear read per part and the merged lights. Runs of 8 texels of a row share
+// texels) plus one 4 x 4 read per part and the merged lights. Runs of 8 texels of a row share
 // their candidate cells.
 //
 // Stability: on the rings, phong and gauss weights are computed relative to

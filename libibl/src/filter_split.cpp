@@ -42,26 +42,52 @@ namespace {
 
 // One smooth part of the split: its sums (r, g, b numerators and the
 // denominator) on a cube of face nc, stored by face (dirToFace's index and
-// plane coordinates) with a one-texel border on every side that holds the
+// plane coordinates) with a two-texel border on every side that holds the
 // bilinear value across the face edge (what CubeSampler::fetchAcross
-// returns), so a bilinear read is one face lookup for all parts and four
-// taps, never an edge case.
+// returns), so a read is one face lookup for all parts and 4 x 4 taps,
+// never an edge case.
+//
+// The read is Catmull-Rom (cubic convolution, weights summing to 1, exact at
+// the nodes), not bilinear: a part's filtered function is C2 with a bounded
+// third derivative (its kernel is C1 with jumps in the second derivative at
+// the split radii, and the convolution with any bounded L adds one order),
+// so the cubic errs by ~h^3 times the third derivative where bilinear erred
+// by ~h^2 / 8 times the second. Next to a bright extended region that is
+// not a light (courtyard's sky seen from its dark +Y roof, ggx / phong /
+// gauss p = 0.5 at 128^2) the bilinear read put a texel 2.4-3.5% of its
+// luminance off.
 struct PartGrid {
+    static constexpr int kBorder = 2;
     int n = 0;
-    std::vector<float> v;  // [face][n + 2 rows][n + 2 columns][4]
-    float* at(int f, int i, int j) { return &v[((std::size_t(f) * (n + 2) + (j + 1)) * (n + 2) + (i + 1)) * 4]; }
-    const float* at(int f, int i, int j) const {
-        return &v[((std::size_t(f) * (n + 2) + (j + 1)) * (n + 2) + (i + 1)) * 4];
+    std::vector<float> v;  // [face][n + 4 rows][n + 4 columns][4]
+    std::size_t offset(int f, int i, int j) const {
+        const std::size_t side = std::size_t(n) + 2 * kBorder;
+        return ((std::size_t(f) * side + std::size_t(j + kBorder)) * side + std::size_t(i + kBorder)) * 4;
     }
-    // acc[0..3] += the bilinear value at face-plane point (a, b) of face f
+    float* at(int f, int i, int j) { return &v[offset(f, i, j)]; }
+    const float* at(int f, int i, int j) const { return &v[offset(f, i, j)]; }
+    static void catmullRom(double t, double* w) {
+        const double t2 = t * t, t3 = t2 * t;
+        w[0] = 0.5 * (-t3 + 2.0 * t2 - t);
+        w[1] = 0.5 * (3.0 * t3 - 5.0 * t2 + 2.0);
+        w[2] = 0.5 * (-3.0 * t3 + 4.0 * t2 + t);
+        w[3] = 0.5 * (t3 - t2);
+    }
+    // acc[0..3] += the cubic value at face-plane point (a, b) of face f
     void read(int f, double a, double b, double* acc) const {
         const double x = (a + 1.0) * 0.5 * n - 0.5, y = (b + 1.0) * 0.5 * n - 0.5;
         const int i0 = std::clamp(detail::floorToInt(x), -1, n - 1), j0 = std::clamp(detail::floorToInt(y), -1, n - 1);
-        const double fx = x - i0, fy = y - j0;
-        const float* p0 = at(f, i0, j0);
-        const float* p1 = p0 + std::size_t(n + 2) * 4;  // the row below
-        const double w00 = (1 - fx) * (1 - fy), w10 = fx * (1 - fy), w01 = (1 - fx) * fy, w11 = fx * fy;
-        for (int c = 0; c < 4; ++c) acc[c] += w00 * p0[c] + w10 * p0[4 + c] + w01 * p1[c] + w11 * p1[4 + c];
+        double wx[4], wy[4];
+        catmullRom(x - i0, wx);
+        catmullRom(y - j0, wy);
+        const std::size_t rowStride = (std::size_t(n) + 2 * kBorder) * 4;
+        const float* p = at(f, i0 - 1, j0 - 1);
+        for (int r = 0; r < 4; ++r, p += rowStride) {
+            double row[4] = {0, 0, 0, 0};
+            for (int k = 0; k < 4; ++k)
+                for (int c = 0; c < 4; ++c) row[c] += wx[k] * p[4 * k + c];
+            for (int c = 0; c < 4; ++c) acc[c] += wy[r] * row[c];
+        }
     }
 };
 
@@ -86,10 +112,11 @@ PartGrid coarseSums(const std::vector<Ring>& rings, const Kernel& kern, int nc, 
     const detail::CubeSampler cs(sums, Layout::vstrip);
     PartGrid grid;
     grid.n = nc;
-    grid.v.assign(std::size_t(6) * (nc + 2) * (nc + 2) * 4, 0.0f);
+    constexpr int B = PartGrid::kBorder;
+    grid.v.assign(std::size_t(6) * (nc + 2 * B) * (nc + 2 * B) * 4, 0.0f);
     for (int f = 0; f < 6; ++f)
-        for (int j = -1; j <= nc; ++j)
-            for (int i = -1; i <= nc; ++i) {
+        for (int j = -B; j < nc + B; ++j)
+            for (int i = -B; i < nc + B; ++i) {
                 float* out = grid.at(f, i, j);
                 if (i >= 0 && i < nc && j >= 0 && j < nc) {
                     std::memcpy(out, cs.texel(f, i, j), 4 * sizeof(float));

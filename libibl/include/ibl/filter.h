@@ -42,7 +42,7 @@
 //       band k T_{R(k-1)} - T_{Rk}, zero beyond R_k, and the tail T_{Rlast}
 //              (out to the support): each over the level of texels <= R/4
 //              (then the rings), on a cube of texels R/6 (R its inner
-//              split) read bilinearly (seamless) at each texel when R/6 >=
+//              split) read by Catmull-Rom (seamless) at each texel when R/6 >=
 //              2 output texels, else summed at each output texel like the
 //              core (a grid finer than the output would cost more).
 //     With texel averages (w < 2 h), the core and the bands with R < 4 h
