@@ -279,6 +279,59 @@ TEST(FilterReport, BlackSkyDoesNotCountAsFullError) {
     EXPECT_LT(r->report->maxRelError, 2e-2);
 }
 
+// Wide Phong lobes (a 5-level chain's last level, e = 0.60, and e = 0.5 and
+// 1) next to a small bright cap near the horizon of many output texels:
+// every texel of the fast path against the exhaustive reference, max
+// channel error <= 2% of the texel's luminance, rms <= 0.5% (issue 15's
+// goal). max(0, c)^e is steep at the horizon, so a coarse texel straddling
+// it must not be dropped by a support cutoff just inside it (the cap's
+// light entries with it): that left 4-8% at these texels.
+TEST(FilterWorstTexel, WidePhongCapNearHorizon) {
+    const int W = 128, H = 64;
+    Image src(W, H, 3);
+    LayoutMap sm(Layout::latlong, W, H);
+    // a cap of 4 degrees at 10 degrees elevation, 2000 times the sky
+    const double elev = 10.0 * kPi / 180, az = 0.4;
+    const dvec3 cap(std::sin(az) * std::cos(elev), std::sin(elev), std::cos(az) * std::cos(elev));
+    int capTexels = 0;
+    for (int j = 0; j < H; ++j)
+        for (int i = 0; i < W; ++i) {
+            dvec3 w;
+            ASSERT_TRUE(sm.texelDirection(i, j, w));
+            w = glm::normalize(w);
+            float* p = src.at(i, j);
+            if (w.y < 0) p[0] = 0.02f, p[1] = 0.015f, p[2] = 0.01f;  // ground
+            else p[0] = 0.1f, p[1] = 0.15f + 0.1f * float(w.y), p[2] = 0.3f + 0.2f * float(w.y);
+            if (glm::dot(w, cap) > std::cos(4.0 * kPi / 180)) p[0] = 400.0f, p[1] = 360.0f, p[2] = 300.0f, ++capTexels;
+        }
+    ASSERT_GE(capTexels, 4);
+    for (auto [e, face] : {std::pair{0.6, 16}, std::pair{0.6, 32}, std::pair{0.5, 16}, std::pair{1.0, 16}}) {
+        const Image fast = mustFilter(src, Layout::latlong, Layout::vstrip, face,
+                                      kernelOptions(FilterKernel::phong, e, FilterMethod::fast));
+        const Image ref = mustFilter(src, Layout::latlong, Layout::vstrip, face,
+                                     kernelOptions(FilterKernel::phong, e, FilterMethod::reference));
+        ASSERT_EQ(fast.pixels.size(), ref.pixels.size());
+        double worst = 0, sum2 = 0;
+        int count = 0;
+        for (int j = 0; j < ref.height; ++j)
+            for (int i = 0; i < ref.width; ++i) {
+                const float *a = fast.at(i, j), *b = ref.at(i, j);
+                const double lum = 0.2126 * b[0] + 0.7152 * b[1] + 0.0722 * b[2];
+                ASSERT_GT(lum, 0);
+                double d2 = 0, r2 = 0;
+                for (int c = 0; c < 3; ++c) {
+                    worst = std::max(worst, std::fabs(double(a[c]) - b[c]) / lum);
+                    d2 += (double(a[c]) - b[c]) * (double(a[c]) - b[c]), r2 += double(b[c]) * b[c];
+                }
+                sum2 += d2 / r2, ++count;
+            }
+        const double rms = std::sqrt(sum2 / count);
+        std::printf("phong %g at %d^2: rms %.3g, max channel %.3g of the luminance\n", e, face, rms, worst);
+        EXPECT_LE(worst, 0.02) << "e " << e << " face " << face;
+        EXPECT_LE(rms, 0.005) << "e " << e << " face " << face;
+    }
+}
+
 // A 0.27-degree sun of 1e5 over a sky of 0.5: every output finite and
 // non-negative, for lobes far narrower than a source texel and for wide ones.
 TEST(FilterStiff, SunOverSkyFiniteNonNegative) {

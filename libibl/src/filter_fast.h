@@ -160,9 +160,23 @@ struct LevelCache {
     }
     // Links ring r to the next ring's level (see Ring).
     void linkAncestor(Ring& r, const Level* next) {
-        const int k = indexOf(r.level), kn = indexOf(next);
-        if (kn <= k) return;
-        Level& lv = own(r.level);
+        if (indexOf(next) <= indexOf(r.level)) return;
+        r.ancestor = ancestorNodes(r.level, indexOf(next));
+        // a descendant's node and its ancestor's lie within the ancestor texel
+        r.ancestorMargin = 2.0 * texelRadOf(std::size_t(indexOf(next))) + 1e-9;
+    }
+    // Links the horizon band r to the coarser level of the ring before it
+    // (Ring::ancestorInner).
+    void linkInnerAncestor(Ring& r, const Level* before) {
+        r.ancestor = ancestorNodes(r.level, indexOf(before));
+        r.ancestorInner = true;
+        r.innerMargin = 2.0 * texelRadOf(std::size_t(indexOf(before))) + 1e-9;
+    }
+    // The node of each texel's ancestor at pyramid level kn (x, y, z arrays
+    // of the level's stride), built on first use.
+    const double* ancestorNodes(const Level* level, int kn) {
+        const int k = indexOf(level);
+        Level& lv = own(level);
         std::vector<double>& a = lv.ancestors[kn];
         if (a.empty()) {
             const std::vector<dvec3>& up = nodes(kn);
@@ -175,9 +189,7 @@ struct LevelCache {
                 a[t] = w.x, a[st + t] = w.y, a[2 * st + t] = w.z;
             }
         }
-        r.ancestor = a.data();
-        // a descendant's node and its ancestor's lie within the ancestor texel
-        r.ancestorMargin = 2.0 * texelRadOf(std::size_t(kn)) + 1e-9;
+        return a.data();
     }
     // Light texels: level-0 texels of luminance >= kLightRatio times the
     // probe's mean (at most kMaxLights, the brightest), each kept as its own
@@ -320,9 +332,24 @@ struct LevelCache {
 // Rings: the first, [0, firstOuter], over the level of firstTexel, then
 // doubling radii over levels of kRingTexelFraction of the inner radius.
 // openEnd: the weight is exactly 0 beyond `support` (Ring::testOuter).
-// entries: the levels' entries (LevelCache::pick).
+// entries: the levels' entries (LevelCache::pick). horizonTexel > 0 (an open
+// end at the hemisphere, horizonBandTexel): when the last ring's texels are
+// larger, its texels whose node lies within one of its texels of the
+// horizon are replaced by their descendants on the level of horizonTexel,
+// a last ring of its own (Ring::ancestorInner).
 std::vector<Ring> fastRingsAt(LevelCache& cache, double firstTexel, double firstOuter, double support,
-                              bool openEnd = false, Entries entries = Entries::plain);
+                              bool openEnd = false, Entries entries = Entries::plain, double horizonTexel = 0.0);
+
+// The horizon band of a power weight max(0, c)^e whose support is the
+// hemisphere. The midpoint rule over a texel of size h that straddles the
+// horizon misplaces the weight there: the texel's mean weight is
+// ~ (h/2)^e / (2 (1 + e)) of the peak where its centre has 0, and the
+// ~ 2 pi / h texels along the horizon hold ~ (h/2)^(1 + e) of the lobe's
+// integral 2 pi / (1 + e) (steep at small e: infinite slope at c = 0). The
+// band's texels keep it under kHorizonWeight: h = 2 kHorizonWeight^(1 / (1
+// + e)); 0 (no band) for other kernels and supports.
+constexpr double kHorizonWeight = 3e-3;
+double horizonBandTexel(const FilterOptions& o, double support);
 
 // Whether the kernel's weight is exactly 0 beyond its support angle: the
 // max(0, c) kernels when the support is the hemisphere.

@@ -273,13 +273,16 @@ double supportCos(const FilterOptions& o) {
         double mid = 0.5 * (lo + hi);
         (k.whole(mid) >= target ? hi : lo) = mid;
     }
+    // a power weight's cutoff this close to the horizon: the hemisphere
+    // (kPowerHemisphereCos)
+    if (form == KernelWeight::power && lo < kPowerHemisphereCos) return 0.0;
     return lo;
 }
 
 void ringCells(const Ring& r, const dvec3& m, double spreadRad, std::vector<int>& out) {
     out.clear();
     const Level& lv = *r.level;
-    const Annulus wide(std::max(0.0, r.inner - spreadRad), r.outer + spreadRad + r.ancestorMargin);
+    const Annulus wide(std::max(0.0, r.inner - r.innerMargin - spreadRad), r.outer + spreadRad + r.ancestorMargin);
     for (std::size_t k = 0; k < lv.cells.size(); ++k)
         if (lv.cells.size() == 1 ||
             !wide.outside(lv.cells[k], m))
@@ -307,8 +310,8 @@ template <KernelWeight F>
 __attribute__((always_inline)) inline void cellSumsOf(
     const SelectWeight& W, const double* X, const double* Y, const double* Z, const double* NX, const double* NY,
     const double* NZ, const double* SR, const double* R, const double* G, const double* B, const double* AX,
-    const double* AY, const double* AZ, const Span* spans, std::size_t spanCount, double mx, double my, double mz,
-    double cosInner, double cosOuter, double* acc) {
+    const double* AY, const double* AZ, bool ancestorInner, const Span* spans, std::size_t spanCount, double mx,
+    double my, double mz, double cosInner, double cosOuter, double* acc) {
     const v4d vmx = splat(mx), vmy = splat(my), vmz = splat(mz), ci = splat(cosInner), co = splat(cosOuter);
     const v4d zero = splat(0.0), one = splat(1.0), k4 = splat(W.k4), h = splat(W.h), inC = splat(W.inC);
     const v4d inW = splat(W.inW), inS = splat(W.inS), outC = splat(W.outC), outW = splat(W.outW);
@@ -327,7 +330,7 @@ __attribute__((always_inline)) inline void cellSumsOf(
             v4l in = lane < v4l{e, e, e, e};
             if (AX) {
                 const v4d ca = vmx * load4(AX + t) + vmy * load4(AY + t) + vmz * load4(AZ + t);
-                in &= (cm < ci) & (ca >= co);
+                in &= ancestorInner ? (ca < ci) & (cm >= co) : (cm < ci) & (ca >= co);
             } else {
                 in &= (cm >= co) & (cm < ci);
             }
@@ -360,19 +363,20 @@ __attribute__((always_inline)) inline void cellSumsOf(
 __attribute__((target_clones("avx2", "default"))) void cellSumsSelect(
     const SelectWeight& W, const double* X, const double* Y, const double* Z, const double* NX, const double* NY,
     const double* NZ, const double* SR, const double* R, const double* G, const double* B, const double* AX,
-    const double* AY, const double* AZ, const Span* spans, std::size_t spanCount, double mx, double my, double mz,
-    double cosInner, double cosOuter, double* acc) {
+    const double* AY, const double* AZ, bool ancestorInner, const Span* spans, std::size_t spanCount, double mx,
+    double my, double mz, double cosInner, double cosOuter, double* acc) {
     switch (W.form) {
         case KernelWeight::power:
-            return cellSumsOf<KernelWeight::power>(W, X, Y, Z, NX, NY, NZ, SR, R, G, B, AX, AY, AZ, spans, spanCount,
-                                                   mx, my, mz, cosInner, cosOuter, acc);
+            return cellSumsOf<KernelWeight::power>(W, X, Y, Z, NX, NY, NZ, SR, R, G, B, AX, AY, AZ, ancestorInner,
+                                                   spans, spanCount, mx, my, mz, cosInner, cosOuter, acc);
         case KernelWeight::exponential:
-            return cellSumsOf<KernelWeight::exponential>(W, X, Y, Z, NX, NY, NZ, SR, R, G, B, AX, AY, AZ, spans,
-                                                         spanCount, mx, my, mz, cosInner, cosOuter, acc);
+            return cellSumsOf<KernelWeight::exponential>(W, X, Y, Z, NX, NY, NZ, SR, R, G, B, AX, AY, AZ,
+                                                         ancestorInner, spans, spanCount, mx, my, mz, cosInner,
+                                                         cosOuter, acc);
         case KernelWeight::ggx:
         case KernelWeight::cosine:
-            return cellSumsOf<KernelWeight::ggx>(W, X, Y, Z, NX, NY, NZ, SR, R, G, B, AX, AY, AZ, spans, spanCount, mx,
-                                                 my, mz, cosInner, cosOuter, acc);
+            return cellSumsOf<KernelWeight::ggx>(W, X, Y, Z, NX, NY, NZ, SR, R, G, B, AX, AY, AZ, ancestorInner, spans,
+                                                 spanCount, mx, my, mz, cosInner, cosOuter, acc);
     }
 }
 
@@ -394,8 +398,8 @@ void ringSums(const Ring& r, const dvec3& m, const SelectWeight& w, const std::v
     auto flush = [&] {
         if (spanCount == 0) return;
         cellSumsSelect(w, X, Y, Z, NX, NY, NZ, lv.sr.data(), lv.r.data(), lv.g.data(), lv.b.data(), A,
-                       A ? A + st : nullptr, A ? A + 2 * st : nullptr, spans, spanCount, m.x, m.y, m.z, cosInner,
-                       cosOuter, acc);
+                       A ? A + st : nullptr, A ? A + 2 * st : nullptr, r.ancestorInner, spans, spanCount, m.x, m.y,
+                       m.z, cosInner, cosOuter, acc);
         spanCount = 0;
     };
     auto visitRange = [&](const Level::Cell& cell) {

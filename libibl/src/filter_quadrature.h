@@ -217,7 +217,17 @@ Kernel splitKernel(const FilterOptions& o, double innerRad, double outerRad, Ker
 // 1 - u = alpha^2 / (alpha^2 + tan^2 theta_h) beyond theta_h (the weight
 // D/4 (n.l) has at most that), kGgxTailMass = 1e-4 of it: tan theta_h =
 // alpha sqrt(1/kGgxTailMass - 1), theta = 2 theta_h, at most the hemisphere.
+// phong: when its cutoff c0 = supportCutoff^(1/e) lies under
+// kPowerHemisphereCos (e < 3 at 1e-6) the support is the hemisphere, c = 0,
+// where max(0, c)^e is exactly 0, so the last ring tests no outer bound
+// (fastRingsAt's openEnd). Tested at c0, a coarse texel straddling the
+// cutoff also straddles the horizon: its node beyond c0 drops it, and its
+// light entries with it, though its part inside weighs up to ~ (c0 + 2 h)^e
+// of the peak (h its size, ~0.1 rad on the last ring: 20% at e = 1, 4% at
+// e = 2, 1% at e = 3). The hemisphere adds under 1% of the support's solid
+// angle there (docs/filtering.md has the errors before and after).
 constexpr double kGgxTailMass = 1e-4;
+constexpr double kPowerHemisphereCos = 0.01;
 double supportCos(const FilterOptions& o);
 
 // One ring of the quadrature: the texels of `level` whose node (centre or
@@ -240,6 +250,14 @@ struct Ring {
     // coarse texel whose membership node lies just beyond still counts its
     // light entries inside (cells are still culled, ancestorMargin wider)
     bool testOuter = true;
+    // A ring on a finer level than the ring before it (the horizon band,
+    // fastRingsAt): `ancestor` holds each texel's ancestor at that ring's
+    // level and tests the inner bound instead (the very test that ring's
+    // texels pass as their outer one), the texel's own node the outer;
+    // innerMargin widens the cell culling inwards as ancestorMargin does
+    // outwards.
+    bool ancestorInner = false;
+    double innerMargin = 0.0;
 };
 
 // Whether cell may hold texel centres at an angle in (inner, outer] from m:
@@ -259,13 +277,15 @@ struct Annulus {
         return inner > cell.radius && cd >= cosInner * cell.cosRadius + sinInner * cell.sinRadius;
     }
 };
-// A ring's culling annulus (its outer bound widened by ancestorMargin) and
-// its per-texel bounds: cosOuter -2 when the ring tests no outer bound.
+// A ring's culling annulus (its outer bound widened by ancestorMargin, its
+// inner narrowed by innerMargin) and its per-texel bounds: cosInner 2 for
+// the first ring, cosOuter -2 when the ring tests no outer bound.
 struct RingBounds {
     Annulus cull;
     double cosInner, cosOuter;
     explicit RingBounds(const Ring& r)
-        : cull(r.inner, r.outer + r.ancestorMargin), cosInner(cull.cosInner),
+        : cull(std::max(0.0, r.inner - r.innerMargin), r.outer + r.ancestorMargin),
+          cosInner(r.inner > 0 ? std::cos(r.inner) : 2.0),
           cosOuter(r.outer >= kPiD || !r.testOuter ? -2.0 : std::cos(r.outer)) {}
 };
 
@@ -276,10 +296,10 @@ struct RingView {
     RingBounds rb;
     double cosInner, cosOuter;
     const double *X, *Y, *Z, *A;
-    bool cull;
+    bool cull, ancestorInner;
     explicit RingView(const Ring& r)
         : lv(*r.level), rb(r), cosInner(rb.cosInner), cosOuter(rb.cosOuter), X(lv.x.data()), Y(lv.y.data()),
-          Z(lv.z.data()), A(r.ancestor), cull(lv.cells.size() > 1) {}
+          Z(lv.z.data()), A(r.ancestor), cull(lv.cells.size() > 1), ancestorInner(r.ancestorInner) {}
 };
 
 // The cells of the ring's level that meet the ring around any direction
@@ -298,7 +318,7 @@ void eachRingTexel(const Ring& r, const dvec3& m, Fn&& fn, const std::vector<int
     const RingBounds& rb = view.rb;
     const double cosInner = view.cosInner, cosOuter = view.cosOuter;
     const double *X = view.X, *Y = view.Y, *Z = view.Z, *A = view.A;
-    const bool cull = view.cull;
+    const bool cull = view.cull, ancestorInner = view.ancestorInner;
     auto visit = [&](const Level::Cell& cell) {
         if (cull && rb.cull.outside(cell, m)) return;
         const bool sep = !lv.nx.empty();
@@ -306,8 +326,9 @@ void eachRingTexel(const Ring& r, const dvec3& m, Fn&& fn, const std::vector<int
         for (std::size_t t = cell.begin; t < cell.end; ++t) {
             const double c = m.x * X[t] + m.y * Y[t] + m.z * Z[t];
             const double cm = sep ? m.x * lv.nx[t] + m.y * lv.ny[t] + m.z * lv.nz[t] : c;
-            const bool in = A ? (cm < cosInner && m.x * A[t] + m.y * A[st + t] + m.z * A[2 * st + t] >= cosOuter)
-                              : (cm >= cosOuter && cm < cosInner);
+            const double ca = A ? m.x * A[t] + m.y * A[st + t] + m.z * A[2 * st + t] : cm;
+            const double ci = ancestorInner ? ca : cm, co = ancestorInner ? cm : ca;
+            const bool in = ci < cosInner && co >= cosOuter;
             if (in) fn(t, c);
         }
     };
@@ -352,13 +373,13 @@ constexpr std::size_t kMaxSpans = 64;
 // spent more on filling and draining the pipeline than on the blocks).
 // Level arrays are padded with kPad zeros so the last block of a span
 // reads in bounds, its lanes past `end` masked off. AX: the ancestors
-// (Ring) or null. The form is chosen once per call: each has its own
+// (Ring) or null; ancestorInner: they test the inner bound (Ring). The form is chosen once per call: each has its own
 // instance of the loop (cellSumsOf in filter_quadrature.cpp).
 __attribute__((target_clones("avx2", "default"))) void cellSumsSelect(
     const SelectWeight& W, const double* X, const double* Y, const double* Z, const double* NX, const double* NY,
     const double* NZ, const double* SR, const double* R, const double* G, const double* B, const double* AX,
-    const double* AY, const double* AZ, const Span* spans, std::size_t spanCount, double mx, double my, double mz,
-    double cosInner, double cosOuter, double* acc);
+    const double* AY, const double* AZ, bool ancestorInner, const Span* spans, std::size_t spanCount, double mx,
+    double my, double mz, double cosInner, double cosOuter, double* acc);
 
 // The hot loop: the sums of one ring around m, acc[0..3] += sum over its
 // texels of W Omega (R, G, B, 1) with W given by `w`: the (sub-)cells the

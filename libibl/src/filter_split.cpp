@@ -9,7 +9,7 @@ double seconds(std::chrono::steady_clock::time_point t0) {
 }
 
 std::vector<Ring> fastRingsAt(LevelCache& cache, double firstTexel, double firstOuter, double support,
-                              bool openEnd, Entries entries) {
+                              bool openEnd, Entries entries, double horizonTexel) {
     std::vector<Ring> rings;
     double inner = 0.0, outer = std::min(support, firstOuter);
     rings.push_back({cache.pick(firstTexel, entries), 0.0, outer});
@@ -21,6 +21,19 @@ std::vector<Ring> fastRingsAt(LevelCache& cache, double firstTexel, double first
         else rings.push_back({lv, inner, outer});
     }
     for (std::size_t k = 0; k + 1 < rings.size(); ++k) cache.linkAncestor(rings[k], rings[k + 1].level);
+    // the horizon band: the last ring's texels with nodes within one of its
+    // texels (rho) of the horizon, as their descendants on a finer level
+    const Level* coarse = rings.back().level;
+    const double rho = cache.texelRadOf(std::size_t(cache.indexOf(coarse)));
+    if (openEnd && horizonTexel > 0 && rho > horizonTexel && support - rho > rings.back().inner) {
+        const Level* fine = cache.pick(horizonTexel, entries);
+        if (cache.indexOf(fine) < cache.indexOf(coarse)) {
+            rings.back().outer = support - rho;
+            Ring band{fine, support - rho, support};
+            cache.linkInnerAncestor(band, coarse);
+            rings.push_back(band);
+        }
+    }
     if (openEnd) {
         // weight nodes lie within their texel of the membership node
         rings.back().testOuter = false;
@@ -33,9 +46,14 @@ bool vanishesBeyond(const FilterOptions& o, double support) {
     return filterKernelRow(o.kernel).weight != KernelWeight::exponential && support >= 0.5 * kPiD - 1e-12;
 }
 
+double horizonBandTexel(const FilterOptions& o, double support) {
+    if (filterKernelRow(o.kernel).weight != KernelWeight::power || !vanishesBeyond(o, support)) return 0.0;
+    return 2.0 * std::pow(kHorizonWeight, 1.0 / (1.0 + o.exponent));
+}
+
 std::vector<Ring> fastRings(LevelCache& cache, double width, double support, const FilterOptions& o) {
     return fastRingsAt(cache, o.levelFraction * width, kFirstRingWidths * width, support, vanishesBeyond(o, support),
-                       Entries::lights);
+                       Entries::lights, horizonBandTexel(o, support));
 }
 
 namespace {
