@@ -58,6 +58,7 @@ struct LevelCache {
     std::vector<Level> levels;
     std::vector<Level> lit;   // the same with light entries, built on first use
     std::vector<Level> dark;  // with light entries of value 0 (Entries::darkLights)
+    std::vector<Level> band;  // with light entries, kBandTexelsPerCell (bandCells)
     std::vector<std::vector<dvec3>> centroids;  // per level >= 1 (index k - 1), built on first use
     std::vector<std::vector<dvec3>> nodeCache;  // per level, built on first use
     LevelCache(const Image& s, Layout f, const ExecOptions& e)
@@ -67,21 +68,28 @@ struct LevelCache {
         levels.resize(texelRad.size());
         lit.resize(texelRad.size());
         dark.resize(texelRad.size());
+        band.resize(texelRad.size());
         centroids.resize(texelRad.size() > 0 ? texelRad.size() - 1 : 0);
     }
     // the coarsest level whose texels are at most `texel` (level 0 if none),
     // its texels as they are (plain), with light entries (lights; LightSplit,
     // level 0 is its own), or with light entries of value 0 (darkLights:
-    // every level, level 0's lights zeroed; buildLevel)
-    const Level* pick(double texel, Entries entries = Entries::plain) {
+    // every level, level 0's lights zeroed; buildLevel); bandCells: with
+    // light entries on smaller cells (kBandTexelsPerCell, the horizon band)
+    const Level* pick(double texel, Entries entries = Entries::plain, bool bandCells = false) {
         std::size_t k = 0;
         while (k + 1 < texelRad.size() && texelRadOf(k + 1) <= texel) ++k;
+        if (bandCells) entries = Entries::lights;  // the band set holds light entries only
         if (entries == Entries::lights && k == 0) entries = Entries::plain;
-        std::vector<Level>& set = entries == Entries::plain ? levels : entries == Entries::lights ? lit : dark;
+        std::vector<Level>& set = bandCells                     ? band
+                                  : entries == Entries::plain  ? levels
+                                  : entries == Entries::lights ? lit
+                                                               : dark;
         if (set[k].size() == 0) {
             const LightSplit lights = entries == Entries::plain ? LightSplit{} : lightsAt(int(k));
             set[k] = buildLevel(pyr.level(static_cast<int>(k)), from, true, *exec,
-                                k > 0 ? &centroidsOf(int(k)) : nullptr, &lights, entries == Entries::darkLights);
+                                k > 0 ? &centroidsOf(int(k)) : nullptr, &lights, entries == Entries::darkLights,
+                                bandCells ? kBandTexelsPerCell : kTexelsPerCell);
             set[k].pyramidLevel = static_cast<int>(k);
         }
         return &set[k];
@@ -131,7 +139,7 @@ struct LevelCache {
     int indexOf(const Level* lv) const { return lv->pyramidLevel; }
     // the cache's own (mutable) copy of a level it handed out
     Level& own(const Level* lv) {
-        for (std::vector<Level>* set : {&levels, &lit, &dark})
+        for (std::vector<Level>* set : {&levels, &lit, &dark, &band})
             if (lv >= set->data() && lv < set->data() + set->size()) return (*set)[std::size_t(lv - set->data())];
         return levels.front();  // not reached: every ring level comes from pick
     }
@@ -167,10 +175,21 @@ struct LevelCache {
     }
     // Links the horizon band r to the coarser level of the ring before it
     // (Ring::ancestorInner).
+    // innerMargin: the largest angle between a texel's membership node and
+    // its ancestor's (cells bound the former, the ring tests the latter).
     void linkInnerAncestor(Ring& r, const Level* before) {
-        r.ancestor = ancestorNodes(r.level, indexOf(before));
+        const double* a = ancestorNodes(r.level, indexOf(before));
+        const Level& lv = *r.level;
+        const std::size_t st = lv.stride();
+        const bool sep = !lv.nx.empty();
+        double minCos = 1.0;
+        for (std::size_t t = 0; t < lv.size(); ++t) {
+            const dvec3 w = sep ? dvec3(lv.nx[t], lv.ny[t], lv.nz[t]) : dvec3(lv.x[t], lv.y[t], lv.z[t]);
+            minCos = std::min(minCos, glm::dot(w, dvec3(a[t], a[st + t], a[2 * st + t])));
+        }
+        r.ancestor = a;
         r.ancestorInner = true;
-        r.innerMargin = 2.0 * texelRadOf(std::size_t(indexOf(before))) + 1e-9;
+        r.innerMargin = std::acos(std::clamp(minCos, -1.0, 1.0)) + 1e-9;
     }
     // The node of each texel's ancestor at pyramid level kn (x, y, z arrays
     // of the level's stride), built on first use.

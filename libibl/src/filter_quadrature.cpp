@@ -52,12 +52,13 @@ struct Entry {
 
 // The entries (in rows, merged in row order) sorted into a Level's cells.
 Level sortedLevel(std::vector<std::vector<Entry>>& rows, bool cells, int width, bool separateNodes,
-                  const ExecOptions& quiet);
+                  const ExecOptions& quiet, double texelsPerCell = kTexelsPerCell);
 
 }  // namespace
 
 Level buildLevel(const Image& img, Layout layout, bool cells, const ExecOptions& exec,
-                 const std::vector<dvec3>* centroids, const LightSplit* lights, bool darkLights) {
+                 const std::vector<dvec3>* centroids, const LightSplit* lights, bool darkLights,
+                 double texelsPerCell) {
     LayoutMap map(layout, img.width, img.height);
     ExecOptions quiet = exec;
     quiet.progress = nullptr;
@@ -119,7 +120,7 @@ Level buildLevel(const Image& img, Layout layout, bool cells, const ExecOptions&
             ts.push_back(rest);
         }
     });
-    return sortedLevel(rows, cells, img.width, split, quiet);
+    return sortedLevel(rows, cells, img.width, split, quiet, texelsPerCell);
 }
 
 Level buildLightLevel(const std::vector<LightTexel>& lights, const std::vector<int>& index, int width,
@@ -137,12 +138,12 @@ Level buildLightLevel(const std::vector<LightTexel>& lights, const std::vector<i
 namespace {
 
 Level sortedLevel(std::vector<std::vector<Entry>>& rows, bool cells, int width, bool split,
-                  const ExecOptions& quiet) {
+                  const ExecOptions& quiet, double texelsPerCell) {
     using T = Entry;
     std::size_t total = 0;
     for (const std::vector<T>& r : rows) total += r.size();
-    // ~kTexelsPerCell texels a cell, at most 32 x 32 cells a face
-    const int grid = cells ? std::clamp(static_cast<int>(std::sqrt(total / (6.0 * kTexelsPerCell))), 1, 32) : 0;
+    // ~texelsPerCell texels a cell, at most 32 x 32 cells a face
+    const int grid = cells ? std::clamp(static_cast<int>(std::sqrt(total / (6.0 * texelsPerCell))), 1, 32) : 0;
     // Sort key: the texel's cell, then its sub-cell in the cell. Sub-cell
     // (face, row, column) on the grid 2G, its cell (face, row / 2, column / 2)
     // on G; 4 cell + (row & 1) 2 + (column & 1) orders the sub-cells of a

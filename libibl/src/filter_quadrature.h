@@ -127,6 +127,9 @@ void latlongColumns(int W, std::vector<double>& sinLon, std::vector<double>& cos
 double maxTexelRad(const Image& img, Layout layout);
 
 constexpr double kTexelsPerCell = 128.0;
+// The horizon band's level (fastRingsAt): a ring ~ 2 coarse texels wide
+// visits every (sub-)cell it meets, so its cells are 4x smaller.
+constexpr double kBandTexelsPerCell = 32.0;
 
 // Directions, solid angles and values of every valid texel of img, sorted by
 // cell; cells = false puts every texel in one cell (the reference).
@@ -151,9 +154,10 @@ struct LightSplit {
 // kept, so a quadrature's denominator is unchanged): the split's coarse
 // parts, whose lights are summed at each output texel instead (filterSplit).
 // On level 0 (centroids null) a light's split is the texel itself.
+// texelsPerCell: the cells' mean size (cells = true).
 Level buildLevel(const Image& img, Layout layout, bool cells, const ExecOptions& exec,
                  const std::vector<dvec3>* centroids = nullptr, const LightSplit* lights = nullptr,
-                 bool darkLights = false);
+                 bool darkLights = false, double texelsPerCell = kTexelsPerCell);
 
 // The light texels alone as a level, one cell (they are few, and a lobe's
 // support holds most of them: culling cost more than it saved); index[q]

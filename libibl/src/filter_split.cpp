@@ -26,7 +26,7 @@ std::vector<Ring> fastRingsAt(LevelCache& cache, double firstTexel, double first
     const Level* coarse = rings.back().level;
     const double rho = cache.texelRadOf(std::size_t(cache.indexOf(coarse)));
     if (openEnd && horizonTexel > 0 && rho > horizonTexel && support - rho > rings.back().inner) {
-        const Level* fine = cache.pick(horizonTexel, entries);
+        const Level* fine = cache.pick(horizonTexel, entries, true);
         if (cache.indexOf(fine) < cache.indexOf(coarse)) {
             rings.back().outer = support - rho;
             Ring band{fine, support - rho, support};

@@ -212,11 +212,13 @@ std::string mipChainKernelList();
 // half width at half maximum of D in the reflected direction, ~1.29 alpha),
 // irradiance 1, chrome as gauss.
 double filterKernelWidthRad(const FilterOptions& opt);
-// The smallest Phong exponent the fast method is accurate for (the --report
-// errors below it: docs/filtering.md): a lobe that wide is near a
-// hemisphere step, which the support cone and rings resolve poorly.
-// The CLI refuses a smaller --exponent with the fast method (a mip chain's
-// own phong levels are not checked: docs/ known gaps).
+// The smallest Phong exponent the CLI's fast method takes for a single map.
+// Below it a lobe is steep at the horizon (max(0, c)^e, infinite slope at
+// c = 0 for e < 1), which the rings resolve with the hemisphere as the
+// support and a band of finer texels along the horizon (filter_quadrature.h
+// supportCos, filter_fast.h horizonBandTexel), measured on the probes at a
+// mip chain's last level, e = 0.60 (p = 1), which the chain passes on
+// (docs/filtering.md).
 inline constexpr double kPhongFastMinExponent = 1.0;
 // "e=64", "k=100", "p=0.3", "" (irradiance) or "k=8 threshold=8" (chrome;
 // with a gradient also "sky=r,g,b ground=r,g,b width=15"): the kernel's
