@@ -52,12 +52,13 @@ struct Entry {
 
 // The entries (in rows, merged in row order) sorted into a Level's cells.
 Level sortedLevel(std::vector<std::vector<Entry>>& rows, bool cells, int width, bool separateNodes,
-                  const ExecOptions& quiet);
+                  const ExecOptions& quiet, double texelsPerCell = kTexelsPerCell);
 
 }  // namespace
 
 Level buildLevel(const Image& img, Layout layout, bool cells, const ExecOptions& exec,
-                 const std::vector<dvec3>* centroids, const LightSplit* lights, bool darkLights) {
+                 const std::vector<dvec3>* centroids, const LightSplit* lights, bool darkLights,
+                 double texelsPerCell) {
     LayoutMap map(layout, img.width, img.height);
     ExecOptions quiet = exec;
     quiet.progress = nullptr;
@@ -119,7 +120,7 @@ Level buildLevel(const Image& img, Layout layout, bool cells, const ExecOptions&
             ts.push_back(rest);
         }
     });
-    return sortedLevel(rows, cells, img.width, split, quiet);
+    return sortedLevel(rows, cells, img.width, split, quiet, texelsPerCell);
 }
 
 Level buildLightLevel(const std::vector<LightTexel>& lights, const std::vector<int>& index, int width,
@@ -137,12 +138,12 @@ Level buildLightLevel(const std::vector<LightTexel>& lights, const std::vector<i
 namespace {
 
 Level sortedLevel(std::vector<std::vector<Entry>>& rows, bool cells, int width, bool split,
-                  const ExecOptions& quiet) {
+                  const ExecOptions& quiet, double texelsPerCell) {
     using T = Entry;
     std::size_t total = 0;
     for (const std::vector<T>& r : rows) total += r.size();
-    // ~kTexelsPerCell texels a cell, at most 32 x 32 cells a face
-    const int grid = cells ? std::clamp(static_cast<int>(std::sqrt(total / (6.0 * kTexelsPerCell))), 1, 32) : 0;
+    // ~texelsPerCell texels a cell, at most 32 x 32 cells a face
+    const int grid = cells ? std::clamp(static_cast<int>(std::sqrt(total / (6.0 * texelsPerCell))), 1, 32) : 0;
     // Sort key: the texel's cell, then its sub-cell in the cell. Sub-cell
     // (face, row, column) on the grid 2G, its cell (face, row / 2, column / 2)
     // on G; 4 cell + (row & 1) 2 + (column & 1) orders the sub-cells of a
@@ -273,13 +274,16 @@ double supportCos(const FilterOptions& o) {
         double mid = 0.5 * (lo + hi);
         (k.whole(mid) >= target ? hi : lo) = mid;
     }
+    // a power weight's cutoff this close to the horizon: the hemisphere
+    // (kPowerHemisphereCos)
+    if (form == KernelWeight::power && lo < kPowerHemisphereCos) return 0.0;
     return lo;
 }
 
 void ringCells(const Ring& r, const dvec3& m, double spreadRad, std::vector<int>& out) {
     out.clear();
     const Level& lv = *r.level;
-    const Annulus wide(std::max(0.0, r.inner - spreadRad), r.outer + spreadRad + r.ancestorMargin);
+    const Annulus wide(std::max(0.0, r.inner - r.innerMargin - spreadRad), r.outer + spreadRad + r.ancestorMargin);
     for (std::size_t k = 0; k < lv.cells.size(); ++k)
         if (lv.cells.size() == 1 ||
             !wide.outside(lv.cells[k], m))
@@ -307,8 +311,8 @@ template <KernelWeight F>
 __attribute__((always_inline)) inline void cellSumsOf(
     const SelectWeight& W, const double* X, const double* Y, const double* Z, const double* NX, const double* NY,
     const double* NZ, const double* SR, const double* R, const double* G, const double* B, const double* AX,
-    const double* AY, const double* AZ, const Span* spans, std::size_t spanCount, double mx, double my, double mz,
-    double cosInner, double cosOuter, double* acc) {
+    const double* AY, const double* AZ, bool ancestorInner, const Span* spans, std::size_t spanCount, double mx,
+    double my, double mz, double cosInner, double cosOuter, double* acc) {
     const v4d vmx = splat(mx), vmy = splat(my), vmz = splat(mz), ci = splat(cosInner), co = splat(cosOuter);
     const v4d zero = splat(0.0), one = splat(1.0), k4 = splat(W.k4), h = splat(W.h), inC = splat(W.inC);
     const v4d inW = splat(W.inW), inS = splat(W.inS), outC = splat(W.outC), outW = splat(W.outW);
@@ -327,7 +331,7 @@ __attribute__((always_inline)) inline void cellSumsOf(
             v4l in = lane < v4l{e, e, e, e};
             if (AX) {
                 const v4d ca = vmx * load4(AX + t) + vmy * load4(AY + t) + vmz * load4(AZ + t);
-                in &= (cm < ci) & (ca >= co);
+                in &= ancestorInner ? (ca < ci) & (cm >= co) : (cm < ci) & (ca >= co);
             } else {
                 in &= (cm >= co) & (cm < ci);
             }
@@ -360,19 +364,20 @@ __attribute__((always_inline)) inline void cellSumsOf(
 __attribute__((target_clones("avx2", "default"))) void cellSumsSelect(
     const SelectWeight& W, const double* X, const double* Y, const double* Z, const double* NX, const double* NY,
     const double* NZ, const double* SR, const double* R, const double* G, const double* B, const double* AX,
-    const double* AY, const double* AZ, const Span* spans, std::size_t spanCount, double mx, double my, double mz,
-    double cosInner, double cosOuter, double* acc) {
+    const double* AY, const double* AZ, bool ancestorInner, const Span* spans, std::size_t spanCount, double mx,
+    double my, double mz, double cosInner, double cosOuter, double* acc) {
     switch (W.form) {
         case KernelWeight::power:
-            return cellSumsOf<KernelWeight::power>(W, X, Y, Z, NX, NY, NZ, SR, R, G, B, AX, AY, AZ, spans, spanCount,
-                                                   mx, my, mz, cosInner, cosOuter, acc);
+            return cellSumsOf<KernelWeight::power>(W, X, Y, Z, NX, NY, NZ, SR, R, G, B, AX, AY, AZ, ancestorInner,
+                                                   spans, spanCount, mx, my, mz, cosInner, cosOuter, acc);
         case KernelWeight::exponential:
-            return cellSumsOf<KernelWeight::exponential>(W, X, Y, Z, NX, NY, NZ, SR, R, G, B, AX, AY, AZ, spans,
-                                                         spanCount, mx, my, mz, cosInner, cosOuter, acc);
+            return cellSumsOf<KernelWeight::exponential>(W, X, Y, Z, NX, NY, NZ, SR, R, G, B, AX, AY, AZ,
+                                                         ancestorInner, spans, spanCount, mx, my, mz, cosInner,
+                                                         cosOuter, acc);
         case KernelWeight::ggx:
         case KernelWeight::cosine:
-            return cellSumsOf<KernelWeight::ggx>(W, X, Y, Z, NX, NY, NZ, SR, R, G, B, AX, AY, AZ, spans, spanCount, mx,
-                                                 my, mz, cosInner, cosOuter, acc);
+            return cellSumsOf<KernelWeight::ggx>(W, X, Y, Z, NX, NY, NZ, SR, R, G, B, AX, AY, AZ, ancestorInner, spans,
+                                                 spanCount, mx, my, mz, cosInner, cosOuter, acc);
     }
 }
 
@@ -394,8 +399,8 @@ void ringSums(const Ring& r, const dvec3& m, const SelectWeight& w, const std::v
     auto flush = [&] {
         if (spanCount == 0) return;
         cellSumsSelect(w, X, Y, Z, NX, NY, NZ, lv.sr.data(), lv.r.data(), lv.g.data(), lv.b.data(), A,
-                       A ? A + st : nullptr, A ? A + 2 * st : nullptr, spans, spanCount, m.x, m.y, m.z, cosInner,
-                       cosOuter, acc);
+                       A ? A + st : nullptr, A ? A + 2 * st : nullptr, r.ancestorInner, spans, spanCount, m.x, m.y,
+                       m.z, cosInner, cosOuter, acc);
         spanCount = 0;
     };
     auto visitRange = [&](const Level::Cell& cell) {
