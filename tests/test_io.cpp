@@ -23,6 +23,8 @@
 #include <limits>
 #include <random>
 #include <set>
+#include <cstring>
+#include <tuple>
 
 #include <OpenImageIO/imageio.h>
 
@@ -773,4 +775,32 @@ TEST_F(Io, StaleTemporariesOfDeadWritersAreRemoved) {
     want.insert("out.exr");
     EXPECT_EQ(listing(), want);
     for (const std::string& n : kept) fs::remove(path(n));  // the fixture refuses leftover temporaries
+}
+
+// Float EXR: ZIP where it pays (a smooth image shrinks), none where it does
+// not (noisy mantissas); the pixels read back bit for bit either way, and
+// the file size follows the choice (exr_codec.cpp kZipWorthIt).
+TEST_F(Io, FloatExrIsZipOnlyWhereItPays) {
+    Image smoothImage(256, 128, 3);
+    for (int j = 0; j < smoothImage.height; ++j)
+        for (int i = 0; i < smoothImage.width; ++i)
+            for (int c = 0; c < 3; ++c) smoothImage.at(i, j)[c] = float(j / 8) * 0.25f + float(c);  // bands of 8 rows
+    const Image noisy = randomImage(256, 128, 3, 0.0f, 1.0f, 11);
+    const Image& smooth = smoothImage;
+    const std::uintmax_t raw = std::uintmax_t(256) * 128 * 3 * sizeof(float);
+    for (const auto& [name, img, want] : {std::tuple{"smooth.exr", &smooth, "zip"}, std::tuple{"noisy.exr", &noisy, "none"}}) {
+        auto w = writeImage(path(name), *img);
+        ASSERT_TRUE(w) << w.error().message;
+        auto in = OIIO::ImageInput::open(path(name));
+        ASSERT_TRUE(in);
+        EXPECT_EQ(in->spec().get_string_attribute("compression"), want) << name;
+        in.reset();
+        const std::uintmax_t size = fs::file_size(path(name));
+        if (std::string(want) == "zip") EXPECT_LT(size, raw / 2) << name;
+        else EXPECT_GT(size, raw) << name;
+        auto r = readImage(path(name));
+        ASSERT_TRUE(r) << r.error().message;
+        ASSERT_EQ(r->image.pixels.size(), img->pixels.size());
+        EXPECT_EQ(std::memcmp(r->image.pixels.data(), img->pixels.data(), img->pixels.size() * sizeof(float)), 0) << name;
+    }
 }

@@ -348,14 +348,25 @@ constexpr const char* kChannelNames[4] = {"R", "G", "B", "A"};
 // smallest file. Float: ZIP, the OpenEXR default every reader handles, and
 // its worst case (noisy mantissas, which no lossless coder shrinks much)
 // is 1.5x faster than PIZ's.
+//
+// Float ZIP only when it pays: filtered and converted probes have noisy
+// mantissas, and ZIP then spends 3-4x the time of writing the bytes to save
+// ~2% (the forest GGX chain, 6.35 MB: 0.13-0.17 s for 6.22 MB against 0.04 s
+// uncompressed). So a band of kTrialRows rows from the middle of the largest
+// part is compressed in memory first; the file is ZIP when that band shrinks
+// to at most kZipWorthIt of its size, else uncompressed. The choice depends
+// only on the pixels (any thread count gives the same file).
 constexpr Imf::Compression kFloatCompression = Imf::ZIP_COMPRESSION;
 constexpr Imf::Compression kHalfCompression = Imf::PIZ_COMPRESSION;
+constexpr int kTrialRows = 32;  // two ZIP blocks of 16 rows
+constexpr double kZipWorthIt = 0.9;
 
-Imf::Header makeHeader(const EncodePart& p, bool half, bool multiPart) {
+Imf::Header makeHeader(const EncodePart& p, bool half, bool multiPart,
+                       Imf::Compression floatCompression = kFloatCompression) {
     const int fw = p.fullWidth > 0 ? p.fullWidth : p.view.width, fh = p.fullHeight > 0 ? p.fullHeight : p.view.height;
     Imf::Header h(fw, fh);
     h.dataWindow() = Imath::Box2i(Imath::V2i(0, 0), Imath::V2i(p.view.width - 1, p.view.height - 1));
-    h.compression() = half ? kHalfCompression : kFloatCompression;
+    h.compression() = half ? kHalfCompression : floatCompression;
     for (int c = 0; c < p.fileChannels; ++c) h.channels().insert(kChannelNames[c], Imf::Channel(half ? Imf::HALF : Imf::FLOAT));
     for (const auto& [key, value] : p.attributes) {
         if (h.find(key) != h.end()) continue;  // a standard attribute of the header: the writer's
@@ -405,6 +416,46 @@ void writeRows(Out& out, const EncodePart& p, bool half, WriteStats& stats) {
     writeRowChunks(out, p, half, rows, stats, [&](int, int n) { out.writePixels(n); });
 }
 
+// Counts the bytes an in-memory trial would write.
+class CountingOStream final : public Imf::OStream {
+public:
+    CountingOStream() : Imf::OStream("trial") {}
+    void write(const char[], int n) override {
+        pos_ += static_cast<std::uint64_t>(n);
+        end_ = std::max(end_, pos_);
+    }
+    uint64_t tellp() override { return pos_; }
+    void seekp(uint64_t pos) override { pos_ = pos; }
+    std::uint64_t size() const { return end_; }
+
+private:
+    std::uint64_t pos_ = 0, end_ = 0;
+};
+
+// The float compression of a file of `parts` (see kZipWorthIt).
+Imf::Compression floatCompressionFor(const std::vector<EncodePart>& parts) {
+    const EncodePart* big = &parts.front();
+    for (const EncodePart& p : parts)
+        if (p.view.valueCount() > big->view.valueCount()) big = &p;
+    EncodePart band;
+    band.view = big->view;
+    band.fileChannels = big->fileChannels;
+    const int rows = std::min(kTrialRows, band.view.height);
+    band.view.pixels = big->view.row((big->view.height - rows) / 2);
+    band.view.height = rows;
+    auto bytes = [&](Imf::Compression c) {
+        CountingOStream os;
+        WriteStats ignored;
+        {
+            Imf::OutputFile out(os, makeHeader(band, false, false, c), 0);
+            writeRows(out, band, false, ignored);
+        }
+        return os.size();
+    };
+    const double none = double(bytes(Imf::NO_COMPRESSION)), zip = double(bytes(kFloatCompression));
+    return zip <= kZipWorthIt * none ? kFloatCompression : Imf::NO_COMPRESSION;
+}
+
 Status writeFailure(const CheckedFd& fd, const char* what) {
     return makeError(std::string("cannot write (") + (fd.failure() ? std::strerror(fd.failure()) : what) + ")");
 }
@@ -415,12 +466,13 @@ Status writeExr(CheckedFd& fd, const std::vector<EncodePart>& parts, bool half, 
     ScopedExrThreads pool(threads);
     try {
         FdOStream os(fd);
+        const Imf::Compression fc = half ? kFloatCompression : floatCompressionFor(parts);
         if (parts.size() == 1) {
-            Imf::OutputFile out(os, makeHeader(parts.front(), half, false), Imf::globalThreadCount());
+            Imf::OutputFile out(os, makeHeader(parts.front(), half, false, fc), Imf::globalThreadCount());
             writeRows(out, parts.front(), half, stats);
         } else {
             std::vector<Imf::Header> headers;
-            for (const EncodePart& p : parts) headers.push_back(makeHeader(p, half, true));
+            for (const EncodePart& p : parts) headers.push_back(makeHeader(p, half, true, fc));
             Imf::MultiPartOutputFile out(os, headers.data(), static_cast<int>(headers.size()), false,
                                          Imf::globalThreadCount());
             for (std::size_t k = 0; k < parts.size(); ++k) {
@@ -440,7 +492,7 @@ Status writeExrTiled(CheckedFd& fd, const std::vector<EncodePart>& levels, bool 
     ScopedExrThreads pool(threads);
     try {
         FdOStream os(fd);
-        Imf::Header h = makeHeader(levels.front(), half, false);
+        Imf::Header h = makeHeader(levels.front(), half, false, half ? kFloatCompression : floatCompressionFor(levels));
         h.setTileDescription(Imf::TileDescription(kExrTileSize, kExrTileSize, Imf::MIPMAP_LEVELS, Imf::ROUND_DOWN));
         Imf::TiledOutputFile out(os, h, Imf::globalThreadCount());
         if (out.numLevels() != static_cast<int>(levels.size()))
