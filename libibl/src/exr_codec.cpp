@@ -432,8 +432,10 @@ private:
     std::uint64_t pos_ = 0, end_ = 0;
 };
 
-// The float compression of a file of `parts` (see kZipWorthIt).
-Imf::Compression floatCompressionFor(const std::vector<EncodePart>& parts) {
+// The float compression of a file of `parts` (see kZipWorthIt); half files
+// take kHalfCompression in makeHeader, so no trial.
+Imf::Compression floatCompressionFor(const std::vector<EncodePart>& parts, bool half) {
+    if (half) return kFloatCompression;
     const EncodePart* big = &parts.front();
     for (const EncodePart& p : parts)
         if (p.view.valueCount() > big->view.valueCount()) big = &p;
@@ -466,7 +468,7 @@ Status writeExr(CheckedFd& fd, const std::vector<EncodePart>& parts, bool half, 
     ScopedExrThreads pool(threads);
     try {
         FdOStream os(fd);
-        const Imf::Compression fc = half ? kFloatCompression : floatCompressionFor(parts);
+        const Imf::Compression fc = floatCompressionFor(parts, half);
         if (parts.size() == 1) {
             Imf::OutputFile out(os, makeHeader(parts.front(), half, false, fc), Imf::globalThreadCount());
             writeRows(out, parts.front(), half, stats);
@@ -492,7 +494,7 @@ Status writeExrTiled(CheckedFd& fd, const std::vector<EncodePart>& levels, bool 
     ScopedExrThreads pool(threads);
     try {
         FdOStream os(fd);
-        Imf::Header h = makeHeader(levels.front(), half, false, half ? kFloatCompression : floatCompressionFor(levels));
+        Imf::Header h = makeHeader(levels.front(), half, false, floatCompressionFor(levels, half));
         h.setTileDescription(Imf::TileDescription(kExrTileSize, kExrTileSize, Imf::MIPMAP_LEVELS, Imf::ROUND_DOWN));
         Imf::TiledOutputFile out(os, h, Imf::globalThreadCount());
         if (out.numLevels() != static_cast<int>(levels.size()))
