@@ -302,6 +302,49 @@ TEST(Convert, StrongDownsampleOfNestedLatlongIsTheBlockMean) {
     }
 }
 
+// A latlong downsampled by a ratio that does not nest (256 x 128 -> 30 x 15):
+// still the exact area average of the piecewise-constant source. Oracle:
+// the common refinement of both grids (LCM 3840 x 1920 cells), each cell
+// inside one source and one output texel, weighted by its exact solid angle
+// (cos a - cos b times its azimuth length): the integral is a finite sum.
+TEST(Convert, StrongDownsampleOfLatlongIsExactForAnySize) {
+    const int SW = 256, SH = 128, W = 30, H = 15, CW = 3840, CH = 1920;
+    Image src(SW, SH, 3);
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    for (float& v : src.pixels) v = u(rng);
+    for (int k = 0; k < 8; ++k) src.at(int(u(rng) * SW), int(u(rng) * SH))[0] = 2e4f;
+    for (int threads : {1, 0}) {
+        ConvertOptions opt;
+        opt.exec.threads = threads;
+        auto out = convert(src, Layout::latlong, Layout::latlong, W, opt);
+        ASSERT_TRUE(out.ok()) << out.error().message;
+        ASSERT_EQ(out->height, H);
+        std::vector<double> sum(std::size_t(W) * H * 3, 0.0), wsum(std::size_t(W) * H, 0.0);
+        for (int b = 0; b < CH; ++b) {
+            const double cellSr = std::cos(kPi * b / CH) - std::cos(kPi * (b + 1) / CH);  // per unit azimuth
+            const int j = b / (CH / SH), J = b / (CH / H);
+            for (int a = 0; a < CW; ++a) {
+                const int i = a / (CW / SW), I = a / (CW / W);
+                const std::size_t t = std::size_t(J) * W + I;
+                for (int c = 0; c < 3; ++c) sum[t * 3 + c] += cellSr * src.at(i, j)[c];
+                wsum[t] += cellSr;
+            }
+        }
+        double worst = 0;
+        for (int J = 0; J < H; ++J)
+            for (int I = 0; I < W; ++I)
+                for (int c = 0; c < 3; ++c) {
+                    const std::size_t t = std::size_t(J) * W + I;
+                    const double want = sum[t * 3 + c] / wsum[t];
+                    worst = std::max(worst, std::fabs(out->at(I, J)[c] - want) / want);
+                }
+        std::printf("  latlong %d -> %d (threads %d): worst relative error against the exact average %.2e\n", SW, W,
+                    threads, worst);
+        EXPECT_LT(worst, 1e-6);
+    }
+}
+
 // The splatting path's sums are cut into bands fixed by the sizes: the same
 // bits for any thread count.
 TEST(Convert, StrongDownsampleIsTheSameForAnyThreadCount) {

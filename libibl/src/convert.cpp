@@ -629,6 +629,14 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
         return double(im.pixelCount());
     };
     double linearRatio = std::sqrt(dataTexels(from, src) / dataTexels(to, dst));
+    // Latlong to latlong, unrotated, downsampled strongly: exact and separable
+    // (convert_splat.h boxLatlong).
+    if (from == Layout::latlong && to == Layout::latlong && opt.worldFromFile == dmat3(1.0) &&
+        linearRatio >= splatMinRatio(to) && dst.width <= src.width && dst.height <= src.height) {
+        boxLatlong(src, dst, opt.exec);
+        if (opt.exec.progress) opt.exec.progress(1.0);
+        return okStatus();
+    }
     // Strong downsampling: splatted from the pyramid level of texels 1/16 to
     // 1/32 of the output's (convert_splat.h); the texels the splat flags are
     // gathered below.
@@ -651,7 +659,7 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
             for (int j = 0; j < dst.height; ++j)
                 for (int i = 0; i < dst.width; ++i) {
                     float* out = dst.at(i, j);
-                    const double sr = dm.texelSolidAngle(i, j);
+                    const double sr = sums.solidAngles[std::size_t(j) * dst.width + i];
                     const double* q = sums.at(i, j);
                     if (!(sr > 0.0)) {
                         for (int c = 0; c < dst.channels; ++c) out[c] = 0.0f;

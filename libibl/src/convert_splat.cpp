@@ -14,6 +14,7 @@
 #include <tbb/task_arena.h>
 
 #include "maps.h"
+#include "parallel.h"
 
 namespace ibl::detail {
 namespace {
@@ -25,14 +26,25 @@ namespace {
 struct Neighbours {
     Layout to;
     int W, H, face;  // face: cube face edge, 0 for other layouts
+    // cube layouts: per column (row), bit 0 when it is the first of its face
+    // cell, bit 1 when the last (a step across is a step off the face)
+    std::vector<unsigned char> colEdge, rowEdge;
+    Neighbours(Layout l, int w, int h, int f) : to(l), W(w), H(h), face(f) {
+        if (face <= 0) return;
+        colEdge.resize(W), rowEdge.resize(H);
+        for (int i = 0; i < W; ++i) colEdge[i] = (i % face == 0 ? 1 : 0) | ((i + 1) % face == 0 ? 2 : 0);
+        for (int j = 0; j < H; ++j) rowEdge[j] = (j % face == 0 ? 1 : 0) | ((j + 1) % face == 0 ? 2 : 0);
+    }
     long long index(int i, int j, int di, int dj) const {
         int ni = i + di, nj = j + dj;
         if (to == Layout::latlong) {
             if (nj < 0 || nj >= H) return -1;  // across a pole: kept
             if (ni < 0) ni += W;
             if (ni >= W) ni -= W;
-        } else if (face > 0) {
-            if (ni < 0 || nj < 0 || ni >= W || nj >= H || ni / face != i / face || nj / face != j / face) return -1;
+        } else if (face > 0) {  // |di|, |dj| <= 1
+            if ((di < 0 && (colEdge[i] & 1)) || (di > 0 && (colEdge[i] & 2)) || (dj < 0 && (rowEdge[j] & 1)) ||
+                (dj > 0 && (rowEdge[j] & 2)))
+                return -1;
         } else {
             if (ni < 0 || nj < 0 || ni >= W || nj >= H) return -1;
             if (to == Layout::paraboloid && (ni >= H) != (i >= H)) return -1;  // the two hemispheres
@@ -57,6 +69,407 @@ bool splitFootprint(double x, double h, double& left, double& mid, double& right
     return true;
 }
 
+// The source intervals one output interval overlaps along an axis: the
+// first source index, and the overlap weights of that index and the next.
+struct Overlaps {
+    std::vector<int> first, begin;  // per output index; begin: into w (size n + 1)
+    std::vector<double> w;
+};
+
+// Output interval k of n over source intervals of m (m >= n), both of [0, 1],
+// weighted by measure(lo, hi) of the overlap (in source units).
+template <class Measure>
+Overlaps overlaps(int n, int m, Measure measure) {
+    Overlaps o;
+    o.first.resize(n);
+    o.begin.resize(n + 1);
+    const double scale = double(m) / n;
+    for (int k = 0; k < n; ++k) {
+        const double lo = k * scale, hi = (k + 1) * scale;  // exact for nested sizes
+        const int i0 = std::clamp(static_cast<int>(std::floor(lo)), 0, m - 1);
+        const int i1 = std::clamp(static_cast<int>(std::ceil(hi)), i0 + 1, m);
+        o.first[k] = i0;
+        o.begin[k] = static_cast<int>(o.w.size());
+        for (int i = i0; i < i1; ++i) {
+            const double a = std::max(lo, double(i)), b = std::min(hi, double(i + 1));
+            o.w.push_back(b > a ? measure(a, b) : 0.0);
+        }
+    }
+    o.begin[n] = static_cast<int>(o.w.size());
+    return o;
+}
+
+}  // namespace
+
+void boxLatlong(const Image& src, Image& dst, const ExecOptions& exec) {
+    const int SW = src.width, SH = src.height, W = dst.width, H = dst.height;
+    const int sc = src.channels, dc = dst.channels;
+    // azimuth: overlap lengths; colatitude: cos a - cos b, theta = pi y / SH
+    const Overlaps cols = overlaps(W, SW, [](double a, double b) { return b - a; });
+    const Overlaps rows = overlaps(H, SH, [SH](double a, double b) {
+        return 2.0 * std::sin(kPi * 0.5 * (a + b) / SH) * std::sin(kPi * 0.5 * (b - a) / SH);
+    });
+    parallelRows(H, double(SW) * SH / H, exec, [&](int J0, int J1) {
+        std::vector<double> acc(std::size_t(SW) * 3);
+        for (int J = J0; J < J1; ++J) {
+            std::fill(acc.begin(), acc.end(), 0.0);
+            double rowWeight = 0.0;
+            for (int k = rows.begin[J]; k < rows.begin[J + 1]; ++k) {
+                const double wv = rows.w[k];
+                if (wv == 0.0) continue;
+                rowWeight += wv;
+                const float* p = src.row(rows.first[J] + (k - rows.begin[J]));
+                double* a = acc.data();
+                for (int i = 0; i < SW; ++i, p += sc, a += 3) {
+                    a[0] += wv * p[0];
+                    a[1] += wv * p[1];
+                    a[2] += wv * p[2];
+                }
+            }
+            float* out = dst.row(J);
+            for (int I = 0; I < W; ++I, out += dc) {
+                double r = 0, g = 0, b = 0, weight = 0;
+                const double* a = acc.data() + std::size_t(cols.first[I]) * 3;
+                for (int k = cols.begin[I]; k < cols.begin[I + 1]; ++k, a += 3) {
+                    const double wu = cols.w[k];
+                    r += wu * a[0];
+                    g += wu * a[1];
+                    b += wu * a[2];
+                    weight += wu;
+                }
+                const double inv = 1.0 / (weight * rowWeight);
+                out[0] = static_cast<float>(r * inv);
+                out[1] = static_cast<float>(g * inv);
+                out[2] = static_cast<float>(b * inv);
+                if (dc == 4) out[3] = 1.0f;
+            }
+        }
+    });
+}
+
+// Output texel solid angles: a cube layout's faces share one face's table
+// (LayoutMap::texelSolidAngle depends on the texel's place in its face only);
+// other layouts texel by texel.
+std::vector<double> outputSolidAngles(Layout to, int W, int H) {
+    const LayoutMap dm(to, W, H);
+    std::vector<double> sr(std::size_t(W) * H);
+    if (isCubeLayout(to)) {
+        const int N = cubeFaceSize(to, W, H);
+        std::vector<double> face(std::size_t(N) * N);
+        for (int j = 0; j < N; ++j)
+            for (int i = 0; i < N; ++i) {
+                const double a0 = 2.0 * i / N - 1, a1 = 2.0 * (i + 1) / N - 1;
+                const double b0 = 2.0 * j / N - 1, b1 = 2.0 * (j + 1) / N - 1;
+                face[std::size_t(j) * N + i] = faceRectSolidAngle(a0, b0, a1, b1);
+            }
+        const CubeGrid& g = cubeGrid(to);
+        for (int j = 0; j < H; ++j)
+            for (int i = 0; i < W; ++i) {
+                const bool data = std::any_of(g.cells.begin(), g.cells.end(),
+                                              [&](const CubeCell& c) { return c.col == i / N && c.row == j / N; });
+                sr[std::size_t(j) * W + i] = data ? face[std::size_t(j % N) * N + i % N] : 0.0;
+            }
+        return sr;
+    }
+    for (int j = 0; j < H; ++j)
+        for (int i = 0; i < W; ++i) sr[std::size_t(j) * W + i] = dm.texelSolidAngle(i, j);
+    return sr;
+}
+
+namespace {
+
+// A direction's position in output texels (the layout's toUv times the
+// size), inlined per output family: the splat's inner loop calls it for
+// every source texel.
+struct CubePixel {
+    struct Cell {
+        double col, row;
+        bool rotated;
+    } cells[6];
+    double N;  // face size in texels
+    explicit CubePixel(Layout to, int width, int height) : N(cubeFaceSize(to, width, height)) {
+        const CubeGrid& g = cubeGrid(to);
+        for (int f = 0; f < 6; ++f) cells[f] = {double(g.cells[f].col), double(g.cells[f].row), g.cells[f].rotated180};
+    }
+    void operator()(const dvec3& w, double& x, double& y) const {
+        double a, b;
+        const int f = dirToFace(w, a, b);
+        double s = 0.5 * (a + 1), t = 0.5 * (b + 1);
+        if (cells[f].rotated) {
+            s = 1 - s;
+            t = 1 - t;
+        }
+        x = (cells[f].col + s) * N;
+        y = (cells[f].row + t) * N;
+    }
+};
+struct LatlongPixel {
+    double W, H;
+    void operator()(const dvec3& w, double& x, double& y) const {
+        // the polynomial atan2 (maps.h, 2e-8 rad: 1e-5 of a 4096 texel)
+        x = (0.5 - fastAtan2(w.x, w.z) / kTwoPi) * W;
+        y = (0.5 - fastAtan2(w.y, std::sqrt(w.x * w.x + w.z * w.z)) / kPi) * H;
+    }
+};
+struct OctaPixel {
+    double W, H;
+    void operator()(const dvec3& w, double& x, double& y) const {
+        const dvec2 uv = dirToOcta(w);
+        x = uv.x * W;
+        y = uv.y * H;
+    }
+};
+struct MapPixel {
+    const LayoutMap* dm;
+    double W, H;
+    void operator()(const dvec3& w, double& x, double& y) const {
+        const dvec2 uv = dm->toUv(w);
+        x = uv.x * W;
+        y = uv.y * H;
+    }
+};
+
+// What the splat's inner loop needs of one source texel: its position in
+// output texels (x, y), its solid angle sr and angular size len = sqrt(sr),
+// and for latlong outputs sin(theta) of its direction. A source mapper
+// gives them row by row: row(j) once per row, then texel(row, i, ...),
+// false for a texel without data.
+struct SourceTexel {
+    double x = 0, y = 0, sr = 0, len = 0, sinTheta = 0;
+};
+
+// A latlong source: directions separably (a row's height and radius, a
+// column's horizontal unit vector), mapped through toPixel.
+template <class ToPixel>
+struct LatlongSource {
+    const std::vector<double>&rowY, &rowR, &rowSr, &colX, &colZ;
+    const dmat3& worldFromFile;
+    bool rotate, latlongDst;
+    ToPixel toPixel;
+    struct Row {
+        double y, r, sr, len;
+    };
+    Row row(int j) const { return {rowY[j], rowR[j], rowSr[j], std::sqrt(rowSr[j])}; }
+    bool texel(const Row& r, int i, SourceTexel& s) const {
+        dvec3 w(r.r * colX[i], r.y, r.r * colZ[i]);
+        if (rotate) w = worldFromFile * w;
+        toPixel(w, s.x, s.y);
+        s.sr = r.sr;
+        s.len = r.len;
+        if (latlongDst) s.sinTheta = std::sqrt(std::max(0.0, 1.0 - w.y * w.y));
+        return true;
+    }
+};
+
+// A latlong source into a cube layout, unrotated: the face plane
+// coordinates without a division per texel. With w = (r cx, y, r cz) (row
+// radius r and height y, column unit vector (cx, cz)), a side face (+-X
+// where |cx| >= |cz|, else +-Z; the face when r max(|cx|, |cz|) >= |y|)
+// has a = +-cz / |cx| (or -+cx / |cz|), a column's constant, and
+// b = -(y / r) / max(|cx|, |cz|); the +-Y faces have a = (r / |y|) cx and
+// b = -+(r / |y|) cz (maps.h kFaceBasis; dirToFace up to rounding, and ties
+// on an edge, where both faces give the same point).
+struct LatlongToCube {
+    const std::vector<double>&rowY, &rowR, &rowSr;
+    struct Column {
+        double a, inv, m, cx, cz;
+        int face;
+    };
+    std::vector<Column> cols;
+    CubePixel cube;
+    LatlongToCube(const std::vector<double>& y, const std::vector<double>& r, const std::vector<double>& sr,
+                  const std::vector<double>& colX, const std::vector<double>& colZ, const CubePixel& c)
+        : rowY(y), rowR(r), rowSr(sr), cube(c) {
+        cols.resize(colX.size());
+        for (std::size_t i = 0; i < colX.size(); ++i) {
+            const double cx = colX[i], cz = colZ[i], ax = std::fabs(cx), az = std::fabs(cz);
+            Column& k = cols[i];
+            k.cx = cx, k.cz = cz;
+            if (ax >= az) {
+                k.face = cx >= 0 ? 0 : 1;
+                k.m = ax;
+                k.a = (cx >= 0 ? cz : -cz) / ax;
+            } else {
+                k.face = cz >= 0 ? 4 : 5;
+                k.m = az;
+                k.a = (cz >= 0 ? -cx : cx) / az;
+            }
+            k.inv = 1.0 / k.m;
+        }
+    }
+    struct Row {
+        double y, ay, r, sr, len, qb, kY;
+        int faceY;
+        double signY;
+    };
+    Row row(int j) const {
+        const double y = rowY[j], r = rowR[j];
+        return {y, std::fabs(y), r, rowSr[j], std::sqrt(rowSr[j]), -y / r, y != 0.0 ? r / std::fabs(y) : 0.0,
+                y >= 0 ? 2 : 3, y >= 0 ? -1.0 : 1.0};
+    }
+    bool texel(const Row& r, int i, SourceTexel& s) const {
+        const Column& k = cols[i];
+        int f;
+        double a, b;
+        if (r.r * k.m >= r.ay) {
+            f = k.face;
+            a = k.a;
+            b = r.qb * k.inv;
+        } else {
+            f = r.faceY;
+            a = r.kY * k.cx;
+            b = r.signY * r.kY * k.cz;
+        }
+        a = std::clamp(a, -1.0, 1.0);
+        b = std::clamp(b, -1.0, 1.0);
+        double u = 0.5 * (a + 1), v = 0.5 * (b + 1);
+        const CubePixel::Cell& c = cube.cells[f];
+        if (c.rotated) {
+            u = 1 - u;
+            v = 1 - v;
+        }
+        s.x = (c.col + u) * cube.N;
+        s.y = (c.row + v) * cube.N;
+        s.sr = r.sr;
+        s.len = r.len;
+        return true;
+    }
+};
+
+// Any other source: through its LayoutMap.
+template <class ToPixel>
+struct MapSource {
+    const LayoutMap& sm;
+    const dmat3& worldFromFile;
+    bool rotate, latlongDst;
+    ToPixel toPixel;
+    struct Row {
+        int j;
+    };
+    Row row(int j) const { return {j}; }
+    bool texel(const Row& r, int i, SourceTexel& s) const {
+        dvec3 w;
+        s.sr = sm.texelSolidAngle(i, r.j);
+        if (!(s.sr > 0.0) || !sm.texelDirection(i, r.j, w)) return false;
+        if (rotate) w = worldFromFile * w;
+        toPixel(w, s.x, s.y);
+        s.len = std::sqrt(s.sr);
+        if (latlongDst) s.sinTheta = std::sqrt(std::max(0.0, 1.0 - w.y * w.y));
+        return true;
+    }
+};
+
+// Everything one band's loop reads besides the source mapper.
+struct SplatContext {
+    const Image& level;
+    Layout to;
+    int W, H;
+    const Neighbours& nb;
+    const std::vector<double>& halfInvLen;  // 1 / (2 sqrt(Omega_T)), 0 where empty
+    double outLenV, outLenUPerSin;
+    const HotMask* sun;  // null: no sun flags
+    const std::vector<int>&rowBlock, &colBlock;
+};
+
+// Splats source rows [j0, j1) into sums (SplatSums layout).
+template <class Source>
+void splatRows(const SplatContext& ctx, const Source& src, int j0, int j1, std::vector<double>& sums) {
+    constexpr int S = SplatSums::kStride;
+    const int W = ctx.W, H = ctx.H, SW = ctx.level.width, channels = ctx.level.channels;
+    const bool latlongDst = ctx.to == Layout::latlong;
+    double* const q0 = sums.data();
+    const double* const halfInv = ctx.halfInvLen.data();
+    const unsigned char* const sunHot = ctx.sun ? ctx.sun->hot.data() : nullptr;
+    const int* const colB = ctx.colBlock.data();
+    // Footprints inside one texel are summed here while consecutive texels
+    // land in the same output texel (a run), then added at once.
+    std::size_t runT = 0;
+    double run[4] = {0, 0, 0, 0};
+    bool inRun = false;
+    auto flush = [&] {
+        if (!inRun) return;
+        double* q = q0 + runT * S;
+        for (int c = 0; c < 4; ++c) q[c] += run[c];
+        run[0] = run[1] = run[2] = run[3] = 0.0;
+        inRun = false;
+    };
+    for (int j = j0; j < j1; ++j) {
+        const float* row = ctx.level.row(j);
+        const typename Source::Row r = src.row(j);
+        const unsigned char* sunRow = sunHot ? sunHot + ctx.rowBlock[j] : nullptr;
+        for (int i = 0; i < SW; ++i) {
+            SourceTexel s;
+            if (!src.texel(r, i, s)) continue;
+            const double x = s.x, y = s.y, sr = s.sr;
+            const int ti = std::clamp(static_cast<int>(x), 0, W - 1), tj = std::clamp(static_cast<int>(y), 0, H - 1);
+            const std::size_t t = std::size_t(tj) * W + ti;
+            if (!(halfInv[t] > 0.0)) continue;  // landed on an empty texel (rounding at a disc's rim)
+            // Footprint half-widths in output texels.
+            double hx, hy;
+            if (latlongDst) {
+                hx = 0.5 * s.len / std::max(ctx.outLenUPerSin * s.sinTheta, 1e-300);
+                hy = 0.5 * s.len / ctx.outLenV;
+            } else {
+                hx = hy = s.len * halfInv[t];
+            }
+            const float* p = row + std::size_t(i) * channels;
+            const bool sunHit = sunRow && sunRow[colB[i]];
+            const double cx = std::floor(x), cy = std::floor(y);
+            if (!sunHit && hx <= 0.5 && hy <= 0.5 && x - hx >= cx && x + hx <= cx + 1 && y - hy >= cy &&
+                y + hy <= cy + 1) {
+                // inside the texel (most footprints)
+                if (!inRun || t != runT) {
+                    flush();
+                    runT = t;
+                    inRun = true;
+                }
+                run[0] += sr * p[0];
+                run[1] += sr * p[1];
+                run[2] += sr * p[2];
+                run[3] += sr;
+                continue;
+            }
+            flush();
+            if (sunHit) q0[t * S + 4] += 1.0;
+            if (hx > 0.5 || hy > 0.5) {
+                double* q = q0 + t * S;  // too wide: kept here, and the texel flagged
+                for (int c = 0; c < 3; ++c) q[c] += sr * p[c];
+                q[3] += sr;
+                q[4] += 1.0;
+                continue;
+            }
+            // A footprint no wider than the texel straddles at most one edge
+            // per axis: parts (0, 0), (sx, 0), (0, sy), (sx, sy), each with the
+            // product of its fractions along x and y (splitFootprint).
+            double fx[3], fy[3];
+            splitFootprint(x, hx, fx[0], fx[1], fx[2]);
+            splitFootprint(y, hy, fy[0], fy[1], fy[2]);
+            const int sx = fx[0] > 0.0 ? -1 : (fx[2] > 0.0 ? 1 : 0), sy = fy[0] > 0.0 ? -1 : (fy[2] > 0.0 ? 1 : 0);
+            auto add = [&](int di, int dj) {
+                const double f = fx[di + 1] * fy[dj + 1];
+                long long n = (di == 0 && dj == 0) ? static_cast<long long>(t) : ctx.nb.index(ti, tj, di, dj);
+                if (n < 0 || !(halfInv[std::size_t(n)] > 0.0)) {
+                    // past a cube face's edge or a pole: kept here, and the
+                    // texel flagged unless the part is a rounding sliver (its
+                    // neighbour there misses the part, and is flagged by its
+                    // own footprints)
+                    n = static_cast<long long>(t);
+                    if (f > kSliver) q0[t * S + 4] += 1.0;
+                }
+                const double wgt = sr * f;
+                double* q = q0 + std::size_t(n) * S;
+                for (int c = 0; c < 3; ++c) q[c] += wgt * p[c];
+                q[3] += wgt;
+            };
+            add(0, 0);
+            if (sx) add(sx, 0);
+            if (sy) add(0, sy);
+            if (sx && sy) add(sx, sy);
+        }
+    }
+    flush();
+}
+
 }  // namespace
 
 SplatSums splatTexels(const Image& level, Layout from, Layout to, int W, int H, const dmat3& worldFromFile,
@@ -68,21 +481,23 @@ SplatSums splatTexels(const Image& level, Layout from, Layout to, int W, int H, 
     const std::size_t texels = std::size_t(W) * H;
     const LayoutMap sm(from, level.width, level.height), dm(to, W, H);
     const bool rotate = worldFromFile != dmat3(1.0);
-    const bool latlongPair = from == Layout::latlong && to == Layout::latlong && !rotate;
-    const Neighbours nb{to, W, H, isCubeLayout(to) ? cubeFaceSize(to, W, H) : 0};
-    const bool sunFlags = sun && sun->any && from == Layout::latlong && !latlongPair;
+    const Neighbours nb(to, W, H, isCubeLayout(to) ? cubeFaceSize(to, W, H) : 0);
+    const bool sunFlags = sun && sun->any && from == Layout::latlong;
 
-    // Output texels: solid angle (isotropic extent), and for latlong the
-    // extent along v (pi / H) and the azimuthal one per radian of sin(theta).
-    std::vector<double> outSr(texels);
-    for (int j = 0; j < H; ++j)
-        for (int i = 0; i < W; ++i) outSr[std::size_t(j) * W + i] = dm.texelSolidAngle(i, j);
-    const double outLenV = kPi / H, outLenUPerSin = kTwoPi / W;
+    // Output texels: solid angle, and the footprint's half-width per unit of
+    // a source texel's angular size, 1 / (2 sqrt(Omega_T)) (isotropic
+    // extent; 0 for empty texels). Latlong outputs: the extent along v
+    // (pi / H) and the azimuthal one per radian of sin(theta).
+    out.solidAngles = outputSolidAngles(to, W, H);
+    std::vector<double> halfInvLen(texels);
+    for (std::size_t t = 0; t < texels; ++t)
+        halfInvLen[t] = out.solidAngles[t] > 0.0 ? 0.5 / std::sqrt(out.solidAngles[t]) : 0.0;
 
-    // Source texel directions: latlong separably (a row's height and radius,
-    // a column's horizontal unit vector), other layouts through LayoutMap.
+    // Latlong sources: a row's height, radius and solid angle, a column's
+    // horizontal unit vector, and the sun mask's block of each.
     const int SW = level.width, SH = level.height;
     std::vector<double> rowY, rowR, rowSr, colX, colZ;
+    std::vector<int> rowBlock, colBlock;
     if (from == Layout::latlong) {
         rowY.resize(SH), rowR.resize(SH), rowSr.resize(SH), colX.resize(SW), colZ.resize(SW);
         for (int j = 0; j < SH; ++j) {
@@ -99,7 +514,16 @@ SplatSums splatTexels(const Image& level, Layout from, Layout to, int W, int H, 
             colX[i] = w.x / r;
             colZ[i] = w.z / r;
         }
+        if (sunFlags) {
+            const int B = HotMask::kHotBlock;
+            rowBlock.resize(SH), colBlock.resize(SW);
+            for (int j = 0; j < SH; ++j)
+                rowBlock[j] = std::clamp(floorToInt((j + 0.5) * levelScale) / B, 0, sun->bh - 1) * sun->bw;
+            for (int i = 0; i < SW; ++i) colBlock[i] = std::clamp(floorToInt((i + 0.5) * levelScale) / B, 0, sun->bw - 1);
+        }
     }
+    const SplatContext ctx{level, to, W, H, nb, halfInvLen, kPi / H, kTwoPi / W, sunFlags ? sun : nullptr,
+                           rowBlock, colBlock};
 
     // Bands: a fixed count from the sizes (at most 4, and at most 128 MB of
     // accumulators), each summed in row order.
@@ -112,83 +536,30 @@ SplatSums splatTexels(const Image& level, Layout from, Layout to, int W, int H, 
         sums.assign(texels * S, 0.0);
         const int j0 = static_cast<int>(static_cast<long long>(SH) * b / bands);
         const int j1 = static_cast<int>(static_cast<long long>(SH) * (b + 1) / bands);
-        for (int j = j0; j < j1; ++j) {
-            const float* row = level.row(j);
-            for (int i = 0; i < SW; ++i) {
-                dvec3 w;
-                double sr;
-                if (from == Layout::latlong) {
-                    w = dvec3(rowR[j] * colX[i], rowY[j], rowR[j] * colZ[i]);
-                    sr = rowSr[j];
-                } else {
-                    sr = sm.texelSolidAngle(i, j);
-                    if (!(sr > 0.0) || !sm.texelDirection(i, j, w)) continue;
-                }
-                if (rotate) w = worldFromFile * w;
-                // latlong outputs: the texel's own grid position (nested
-                // latlongs) or the polynomial atan2 (maps.h, 2e-8 rad: 1e-5
-                // of a 4096 texel); others through the layout's inverse map
-                dvec2 uv;
-                if (latlongPair)
-                    uv = dvec2((i + 0.5) / SW, (j + 0.5) / SH);
-                else if (to == Layout::latlong)
-                    uv = dvec2(0.5 - fastAtan2(w.x, w.z) / kTwoPi,
-                               0.5 - fastAtan2(w.y, std::sqrt(w.x * w.x + w.z * w.z)) / kPi);
-                else
-                    uv = dm.toUv(w);
-                const double x = uv.x * W, y = uv.y * H;
-                const int ti = std::clamp(static_cast<int>(x), 0, W - 1), tj = std::clamp(static_cast<int>(y), 0, H - 1);
-                const std::size_t t = std::size_t(tj) * W + ti;
-                if (!(outSr[t] > 0.0)) continue;  // landed on an empty texel (rounding at a disc's rim)
-                // Footprint half-widths in output texels.
-                double hx, hy;
-                if (latlongPair) {  // same latitude: the sines of both extents cancel
-                    hx = 0.5 * double(W) / SW;
-                    hy = 0.5 * double(H) / SH;
-                } else if (to == Layout::latlong) {
-                    const double len = std::sqrt(sr);
-                    const double sinTheta = std::sqrt(std::max(0.0, 1.0 - w.y * w.y));
-                    hx = 0.5 * len / std::max(outLenUPerSin * sinTheta, 1e-300);
-                    hy = 0.5 * len / outLenV;
-                } else {
-                    hx = hy = 0.5 * std::sqrt(sr / outSr[t]);
-                }
-                const float* p = row + std::size_t(i) * level.channels;
-                if (sunFlags && sun->at((i + 0.5) * levelScale, (j + 0.5) * levelScale)) sums[t * S + 4] += 1.0;
-                double fx[3], fy[3];
-                if (!splitFootprint(x, hx, fx[0], fx[1], fx[2]) || !splitFootprint(y, hy, fy[0], fy[1], fy[2])) {
-                    double* q = sums.data() + t * S;  // too wide: kept here, and the texel flagged
-                    for (int c = 0; c < 3; ++c) q[c] += sr * p[c];
-                    q[3] += sr;
-                    q[4] += 1.0;
-                    continue;
-                }
-                if (fx[1] == 1.0 && fy[1] == 1.0) {  // inside the texel (most footprints)
-                    double* q = sums.data() + t * S;
-                    for (int c = 0; c < 3; ++c) q[c] += sr * p[c];
-                    q[3] += sr;
-                    continue;
-                }
-                for (int dj = -1; dj <= 1; ++dj) {
-                    if (fy[dj + 1] <= 0.0) continue;
-                    for (int di = -1; di <= 1; ++di) {
-                        if (fx[di + 1] <= 0.0) continue;
-                        long long n = (di == 0 && dj == 0) ? static_cast<long long>(t) : nb.index(ti, tj, di, dj);
-                        const double wgt = sr * fx[di + 1] * fy[dj + 1];
-                        if (n < 0 || !(outSr[std::size_t(n)] > 0.0)) {
-                            // past a cube face's edge or a pole: kept here, and
-                            // the texel flagged unless the part is a rounding
-                            // sliver (its neighbour there misses the part, and
-                            // is flagged by its own footprints)
-                            n = static_cast<long long>(t);
-                            if (fx[di + 1] * fy[dj + 1] > kSliver) sums[t * S + 4] += 1.0;
-                        }
-                        double* q = sums.data() + std::size_t(n) * S;
-                        for (int c = 0; c < 3; ++c) q[c] += wgt * p[c];
-                        q[3] += wgt;
-                    }
-                }
-            }
+        const bool latlongDst = to == Layout::latlong;
+        auto withPixel = [&](auto&& body) {
+            if (isCubeLayout(to))
+                body(CubePixel(to, W, H));
+            else if (latlongDst)
+                body(LatlongPixel{double(W), double(H)});
+            else if (to == Layout::octahedral)
+                body(OctaPixel{double(W), double(H)});
+            else
+                body(MapPixel{&dm, double(W), double(H)});
+        };
+        if (from == Layout::latlong && isCubeLayout(to) && !rotate) {
+            splatRows(ctx, LatlongToCube(rowY, rowR, rowSr, colX, colZ, CubePixel(to, W, H)), j0, j1, sums);
+        } else if (from == Layout::latlong) {
+            withPixel([&](const auto& px) {
+                using P = std::decay_t<decltype(px)>;
+                splatRows(ctx, LatlongSource<P>{rowY, rowR, rowSr, colX, colZ, worldFromFile, rotate, latlongDst, px},
+                          j0, j1, sums);
+            });
+        } else {
+            withPixel([&](const auto& px) {
+                using P = std::decay_t<decltype(px)>;
+                splatRows(ctx, MapSource<P>{sm, worldFromFile, rotate, latlongDst, px}, j0, j1, sums);
+            });
         }
     };
     std::atomic<int> done{0};

@@ -16,10 +16,8 @@
 // the isotropic sqrt(Omega_T)), cut by T's edges into the fractions that
 // fall into T and into its neighbours. The sum is normalised by the same
 // weights (sum_s w_s), so a constant stays exact and energy is kept to the
-// footprint approximation. Latlong to latlong (no rotation) uses the source
-// texel's own anisotropic extents, aligned with the output's: nested grids
-// (a power of two apart) put every footprint in one texel, and the result
-// is the exact area average.
+// footprint approximation. Latlong to latlong (no rotation) does not splat:
+// it is exact and separable (boxLatlong below).
 // The error is that of the box footprint at T's boundary: second order in
 // r_s / l (a source texel straddling an edge is split by the distance of its
 // centre to the edge), so the source is read at the pyramid level whose
@@ -54,6 +52,7 @@ struct SplatSums {
     // Per output texel: sum of w L (r, g, b), sum of w (sr), and the count of
     // footprints too wide for the estimate (> 0: the texel must be gathered).
     std::vector<double> sums;
+    std::vector<double> solidAngles;  // per output texel (outputSolidAngles)
     static constexpr int kStride = 5;
     const double* at(int i, int j) const { return sums.data() + (std::size_t(j) * width + i) * kStride; }
 };
@@ -84,6 +83,24 @@ inline bool splatPairSupported(Layout from, Layout to) {
     const bool dst = to == Layout::latlong || to == Layout::octahedral || isCubeLayout(to);
     return src && dst;
 }
+
+// Every output texel's solid angle (LayoutMap::texelSolidAngle, 0 where
+// empty), a cube layout's faces from one face's table.
+std::vector<double> outputSolidAngles(Layout to, int W, int H);
+
+// Latlong to latlong, unrotated, downsampling (W <= SW, H <= SH): the exact
+// area average of the piecewise-constant source over every output texel.
+// A latlong texel is a product of an azimuth interval and a band of
+// colatitude, so the overlap of a source texel s with an output texel T is
+//     |s n T| = |u_s n u_T| * (cos a - cos b),  [a, b] = theta_s n theta_T,
+// and L_T = sum_s L_s |s n T| / sum_s |s n T| runs separably: each output
+// row sums its source rows weighted by their band overlaps (cos a - cos b
+// as 2 sin((a+b)/2) sin((b-a)/2), without cancellation), then each output
+// texel sums its source columns weighted by their azimuth overlaps. One
+// read of the source; every texel exact (nested grids: the same average as
+// the pyramid's). Accumulated in double; rows in parallel, each output texel
+// summed in a fixed order (the same bits for any thread count).
+void boxLatlong(const Image& src, Image& dst, const ExecOptions& exec);
 
 // Splats every texel with data of `level` (a source of layout `from`, or one
 // of its pyramid levels) into a W x H grid of layout `to`. worldFromFile
