@@ -649,8 +649,12 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
         // Pyramid levels only as deep as some output texel needs (none for
         // upsampling or mild downsampling: no extra memory then).
         Pyramid pyr = buildPyramid(src, from, std::max(estimateMaxLevel(s0, job, to), splatLevel), opt.exec);
+        BlockStats stats;  // of a latlong source, for its hot and sun masks
         if (splat) {
-            if (from == Layout::latlong) sunMask = buildHotMask(src, kSunMaskRatio, true, opt.exec);
+            if (from == Layout::latlong) {
+                stats = blockStats(src, opt.exec);
+                sunMask = buildHotMask(stats, kSunMaskRatio, true);
+            }
             const int level = std::min(splatLevel, pyr.levels() - 1);
             const SplatSums sums = splatTexels(pyr.level(level), from, to, dst.width, dst.height, opt.worldFromFile,
                                                &sunMask, 1 << level, opt.exec);
@@ -673,8 +677,9 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
         }
         if (splat && std::find(gather.begin(), gather.end(), std::uint8_t(1)) == gather.end()) return;
         if (from == Layout::latlong) {
-            hotMask = buildHotMask(src, kHotMaskRatio, true, opt.exec);
-            if (!splat) sunMask = buildHotMask(src, kSunMaskRatio, true, opt.exec);
+            if (!splat) stats = blockStats(src, opt.exec);  // the splat read them
+            hotMask = buildHotMask(stats, kHotMaskRatio, true);
+            if (!splat) sunMask = buildHotMask(stats, kSunMaskRatio, true);
         }
         std::vector<S> levels;
         for (int k = 0; k < pyr.levels(); ++k) levels.emplace_back(pyr.level(k), from);

@@ -393,6 +393,8 @@ void splatRows(const SplatContext& ctx, const Source& src, int j0, int j1, std::
         run[0] = run[1] = run[2] = run[3] = 0.0;
         inRun = false;
     };
+    std::size_t lastT = ~std::size_t(0);
+    double lastHalfInv = 0.0;
     for (int j = j0; j < j1; ++j) {
         const float* row = ctx.level.row(j);
         const typename Source::Row r = src.row(j);
@@ -403,14 +405,18 @@ void splatRows(const SplatContext& ctx, const Source& src, int j0, int j1, std::
             const double x = s.x, y = s.y, sr = s.sr;
             const int ti = std::clamp(static_cast<int>(x), 0, W - 1), tj = std::clamp(static_cast<int>(y), 0, H - 1);
             const std::size_t t = std::size_t(tj) * W + ti;
-            if (!(halfInv[t] > 0.0)) continue;  // landed on an empty texel (rounding at a disc's rim)
+            if (t != lastT) {  // consecutive texels mostly land in the same output texel: one load per run
+                lastT = t;
+                lastHalfInv = halfInv[t];
+            }
+            if (!(lastHalfInv > 0.0)) continue;  // landed on an empty texel (rounding at a disc's rim)
             // Footprint half-widths in output texels.
             double hx, hy;
             if (latlongDst) {
                 hx = 0.5 * s.len / std::max(ctx.outLenUPerSin * s.sinTheta, 1e-300);
                 hy = 0.5 * s.len / ctx.outLenV;
             } else {
-                hx = hy = s.len * halfInv[t];
+                hx = hy = s.len * lastHalfInv;
             }
             const float* p = row + std::size_t(i) * channels;
             const bool sunHit = sunRow && sunRow[colB[i]];

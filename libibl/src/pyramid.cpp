@@ -47,16 +47,19 @@ Image halve(const Image& src, Layout l, const ExecOptions& exec) {
 
 }  // namespace
 
-HotMask buildHotMask(const Image& src, double hotRatio, bool latlong, const ExecOptions& exec) {
-    HotMask m;
+BlockStats blockStats(const Image& src, const ExecOptions& exec) {
+    BlockStats st;
     const int B = HotMask::kHotBlock;
-    m.bw = (src.width + B - 1) / B;
-    m.bh = (src.height + B - 1) / B;
-    std::vector<double> blockMax(std::size_t(m.bw) * m.bh, 0.0), blockMean(blockMax.size(), 0.0);
+    st.width = src.width, st.height = src.height;
+    st.bw = (src.width + B - 1) / B;
+    st.bh = (src.height + B - 1) / B;
+    st.max.assign(std::size_t(st.bw) * st.bh, 0.0);
+    st.mean.assign(st.max.size(), 0.0);
+    std::vector<double>&blockMax = st.max, &blockMean = st.mean;
     ExecOptions quiet = exec;
     quiet.progress = nullptr;
-    parallelEachRow(m.bh, quiet, [&](int bj) {
-        for (int bi = 0; bi < m.bw; ++bi) {
+    parallelEachRow(st.bh, quiet, [&](int bj) {
+        for (int bi = 0; bi < st.bw; ++bi) {
             double sum = 0, mx = 0;
             int n = 0;
             for (int j = bj * B; j < std::min(src.height, (bj + 1) * B); ++j)
@@ -68,10 +71,19 @@ HotMask buildHotMask(const Image& src, double hotRatio, bool latlong, const Exec
                     mx = std::max(mx, l);
                     ++n;
                 }
-            blockMax[std::size_t(bj) * m.bw + bi] = mx;
-            blockMean[std::size_t(bj) * m.bw + bi] = n > 0 ? sum / n : 0.0;
+            blockMax[std::size_t(bj) * st.bw + bi] = mx;
+            blockMean[std::size_t(bj) * st.bw + bi] = n > 0 ? sum / n : 0.0;
         }
     });
+    return st;
+}
+
+HotMask buildHotMask(const BlockStats& st, double hotRatio, bool latlong) {
+    HotMask m;
+    const int B = HotMask::kHotBlock;
+    m.bw = st.bw;
+    m.bh = st.bh;
+    const std::vector<double>&blockMax = st.max, &blockMean = st.mean;
     // A block is hot when its peak exceeds hotRatio times the mean of the
     // blocks around it within about one block of solid-angle-equivalent
     // width: on a latlong, blocks near the poles are wedges, so the window
@@ -80,7 +92,7 @@ HotMask buildHotMask(const Image& src, double hotRatio, bool latlong, const Exec
     for (int bj = 0; bj < m.bh; ++bj) {
         int k = 0;
         if (latlong) {
-            double beta = kPi * (0.5 - (bj + 0.5) * B / double(src.height));
+            double beta = kPi * (0.5 - (bj + 0.5) * B / double(st.height));
             k = std::min(m.bw / 2, static_cast<int>(std::ceil(0.5 / std::max(std::cos(beta), 1e-3))) - 1);
             k = std::max(k, 0);
         }
@@ -103,6 +115,10 @@ HotMask buildHotMask(const Image& src, double hotRatio, bool latlong, const Exec
                 }
         }
     return m;
+}
+
+HotMask buildHotMask(const Image& src, double hotRatio, bool latlong, const ExecOptions& exec) {
+    return buildHotMask(blockStats(src, exec), hotRatio, latlong);
 }
 
 Pyramid buildPyramid(const Image& src, Layout layout, int maxLevel, const ExecOptions& exec) {

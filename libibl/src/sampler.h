@@ -382,6 +382,15 @@ struct HotMask {
     }
 };
 HotMask buildHotMask(const Image& src, double hotRatio, bool latlong, const ExecOptions& exec);
+// The same in two steps: the per-block luminance peaks and means (one read
+// of the source), then the mask at a ratio (blocks only), so masks at
+// several ratios read the source once.
+struct BlockStats {
+    int width = 0, height = 0, bw = 0, bh = 0;
+    std::vector<double> max, mean;
+};
+BlockStats blockStats(const Image& src, const ExecOptions& exec);
+HotMask buildHotMask(const BlockStats& stats, double hotRatio, bool latlong);
 
 // A source mip pyramid: level k + 1 is the exact solid-angle-weighted box
 // average of 2 x 2 texels of level k, in the same layout (the texels of
