@@ -435,21 +435,23 @@ void splatRows(const SplatContext& ctx, const Source& src, int j0, int j1, std::
             const float* p = row + std::size_t(i) * channels;
             const bool sunHit = sunRow && sunRow[colB[i]];
             const double cx = std::floor(x), cy = std::floor(y);
-            if (!sunHit && hx <= 0.5 && hy <= 0.5 && x - hx >= cx && x + hx <= cx + 1 && y - hy >= cy &&
-                y + hy <= cy + 1) {
-                // inside the texel (most footprints)
+            // the part of a footprint in its own texel joins the run
+            auto addToRun = [&](double w) {
                 if (!inRun || t != runT) {
                     flush();
                     runT = t;
                     inRun = true;
                 }
-                run[0] += sr * p[0];
-                run[1] += sr * p[1];
-                run[2] += sr * p[2];
-                run[3] += sr;
+                run[0] += w * p[0];
+                run[1] += w * p[1];
+                run[2] += w * p[2];
+                run[3] += w;
+            };
+            if (!sunHit && hx <= 0.5 && hy <= 0.5 && x - hx >= cx && x + hx <= cx + 1 && y - hy >= cy &&
+                y + hy <= cy + 1) {
+                addToRun(sr);  // inside the texel (most footprints)
                 continue;
             }
-            flush();
             if (sunHit) q0[t * S + 4] += 1.0;
             if (hx > 0.5 || hy > 0.5) {
                 double* q = q0 + t * S;  // too wide: kept here, and the texel flagged
@@ -467,7 +469,7 @@ void splatRows(const SplatContext& ctx, const Source& src, int j0, int j1, std::
             const int sx = fx[0] > 0.0 ? -1 : (fx[2] > 0.0 ? 1 : 0), sy = fy[0] > 0.0 ? -1 : (fy[2] > 0.0 ? 1 : 0);
             auto add = [&](int di, int dj) {
                 const double f = fx[di + 1] * fy[dj + 1];
-                long long n = (di == 0 && dj == 0) ? static_cast<long long>(t) : ctx.nb.index(ti, tj, di, dj);
+                long long n = ctx.nb.index(ti, tj, di, dj);
                 if (n < 0 || !(halfInv[std::size_t(n)] > 0.0)) {
                     // past a cube face's edge or a pole: kept here, and the
                     // texel flagged unless the part is a rounding sliver (its
@@ -481,7 +483,7 @@ void splatRows(const SplatContext& ctx, const Source& src, int j0, int j1, std::
                 for (int c = 0; c < 3; ++c) q[c] += wgt * p[c];
                 q[3] += wgt;
             };
-            add(0, 0);
+            addToRun(sr * fx[1] * fy[1]);
             if (sx) add(sx, 0);
             if (sy) add(0, sy);
             if (sx && sy) add(sx, sy);
@@ -545,10 +547,11 @@ SplatSums splatTexels(const Image& level, Layout from, Layout to, int W, int H, 
     const SplatContext ctx{level, to, W, H, nb, halfInvLen, kPi / H, kTwoPi / W, sunFlags ? sun : nullptr,
                            rowBlock, colBlock};
 
-    // Bands: a fixed count from the sizes (at most 4, and at most 128 MB of
-    // accumulators), each summed in row order.
+    // Bands: a fixed count from the sizes (at most 4, and at most 32 MB of
+    // accumulators: each is fresh memory the kernel zeroes, 8 ms per 60 MB),
+    // each summed in row order.
     const double bandBytes = double(texels) * S * sizeof(double);
-    const int bands = std::clamp(static_cast<int>(std::min(4.0, (128.0 * (1 << 20)) / bandBytes)), 1, std::max(1, SH));
+    const int bands = std::clamp(static_cast<int>(std::min(4.0, (32.0 * (1 << 20)) / bandBytes)), 1, std::max(1, SH));
     std::vector<std::vector<double>> acc(bands);
 
     auto splatBand = [&](int b) {
