@@ -335,6 +335,10 @@ __attribute__((always_inline)) inline void cellSumsOf(
             } else {
                 in &= (cm >= co) & (cm < ci);
             }
+            // a block with no texel in the ring adds nothing: skip its
+            // exp and log (the ring's cells hold texels beyond it)
+            if constexpr (F == KernelWeight::power || F == KernelWeight::exponential)
+                if (!anyLane(in)) continue;
             v4d g;
             if constexpr (F == KernelWeight::ggx || F == KernelWeight::cosine) {
                 const v4d dd = (one + c) * h + one;

@@ -267,6 +267,12 @@ struct Ring {
     double innerMargin = 0.0;
 };
 
+// Whether any lane of a mask (a four-lane comparison) is set.
+template <class M>
+__attribute__((always_inline)) inline bool anyLane(M m) {
+    return (m[0] | m[1] | m[2] | m[3]) != 0;
+}
+
 // Whether cell may hold texel centres at an angle in (inner, outer] from m:
 // with d = angle(m, centre), rho = cell radius, not when d > outer + rho
 // (cell beyond the ring) or d <= inner - rho (inside it).
