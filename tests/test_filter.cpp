@@ -7,8 +7,10 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <random>
 
+#include "filter_quadrature.h"
 #include "ibl/convert.h"
 #include "ibl/filter.h"
 #include "ibl/io.h"
@@ -460,6 +462,96 @@ TEST(SimdMath, ExpLogMatchStd) {
     EXPECT_EQ(lo[0], 0.0);
     EXPECT_NEAR(lo[1], std::log(0.5), 4e-16);
     EXPECT_NEAR(lo[3], std::log(10.0), 4e-16 * std::log(10.0));
+}
+
+// The horizon band's texel average of max(0, c)^e for c linear on the
+// square (filter_quadrature.h horizonTexelAverage) against an adaptive
+// 2-D quadrature that knows nothing of its antiderivatives: a square whose
+// c (its extremes are at the corners) stays farther from the horizon c = 0
+// than c's spread over the square takes 4 x 4 Gauss-Legendre points (the
+// integrand is analytic well around it), the others are halved down to
+// depth 12, where a square the horizon crosses takes its centre. Those
+// ~2^12 squares of area 4^-12 each err by ~ (2^-12)^e of the scale s^e
+// (s = |c0| + |A| + |B|): 2^(-12 (1 + e)) ~ 2e-6 at e = 0.5; measured
+// 3.5e-7 on a horizon along a grid line (1.8e-4 at depth 6, 7.7e-6 at 9),
+// hence the tolerance 2e-6 s^e. Cases: e = 0.5, 0.6, 1; the horizon
+// crossing the square at several offsets and angles, a square wholly above
+// or below, and A or B near 0 (either side of the 1-D form's switch at
+// 1e-4 s, and 0); the four-lane instance (v4d) against the scalar one on
+// the same cases, lanes of mixed forms.
+double bruteSquareAverage(double c0, double A, double B, double e) {
+    std::vector<double> gx, gw;
+    test::gaussLegendre(4, gx, gw);
+    auto f = [&](double x, double y) {
+        const double c = c0 + A * x + B * y;
+        return c > 0 ? std::pow(c, e) : 0.0;
+    };
+    // integral over [x0, x0 + d] x [y0, y0 + d]
+    std::function<double(double, double, double, int)> square = [&](double x0, double y0, double d, int depth) {
+        const double cMid = c0 + A * (x0 + 0.5 * d) + B * (y0 + 0.5 * d);
+        const double half = 0.5 * d * (std::fabs(A) + std::fabs(B));
+        if (cMid + half <= 0) return 0.0;
+        if (cMid - 2 * half > 0 || depth == 12) {
+            if (cMid - half <= 0) return d * d * f(x0 + 0.5 * d, y0 + 0.5 * d);
+            double sum = 0;
+            for (std::size_t i = 0; i < gx.size(); ++i)
+                for (std::size_t j = 0; j < gx.size(); ++j)
+                    sum += gw[i] * gw[j] * f(x0 + 0.5 * d * (gx[i] + 1), y0 + 0.5 * d * (gx[j] + 1));
+            return 0.25 * d * d * sum;
+        }
+        const double h = 0.5 * d;
+        return square(x0, y0, h, depth + 1) + square(x0 + h, y0, h, depth + 1) + square(x0, y0 + h, h, depth + 1) +
+               square(x0 + h, y0 + h, h, depth + 1);
+    };
+    return square(-1, -1, 2, 0) / 4.0;
+}
+
+TEST(FilterQuadHorizon, TexelAverageMatchesBruteForce) {
+    struct Case {
+        double c0, A, B, e;
+    };
+    std::vector<Case> cases;
+    const double g = 0.05;  // |(A, B)|: a texel of ~0.1 rad with the lobe's axis ~90 degrees away
+    for (double e : {0.5, 0.6, 1.0}) {
+        for (double angle : {0.0, 0.3, kPi / 4, 1.2, 0.5 * kPi})
+            for (double c0 : {-0.09, -0.05, -0.02, 0.0, 0.013, 0.05, 0.08, 0.3})
+                cases.push_back({c0, g * std::cos(angle), g * std::sin(angle), e});
+        // B near 0 either side of the switch (1e-4 s), B = 0, both 0
+        for (double rel : {3e-4, 1.2e-4, 0.8e-4, 1e-7, 0.0})
+            for (double c0 : {-0.03, 0.0, 0.02})
+                cases.push_back({c0, -g, rel * (std::fabs(c0) + g), e});
+        for (double c0 : {0.1, -0.1, 0.0}) cases.push_back({c0, 0.0, 0.0, e}), cases.push_back({c0, 2e-6, -1e-6, e});
+    }
+    double worst = 0;
+    for (const Case& k : cases) {
+        const double closed = fq::horizonTexelAverage(k.c0, k.A, k.B, k.e);
+        const double brute = bruteSquareAverage(k.c0, k.A, k.B, k.e);
+        const double scale = std::pow(std::fabs(k.c0) + std::fabs(k.A) + std::fabs(k.B), k.e);
+        if (scale > 0) worst = std::max(worst, std::fabs(closed - brute) / scale);
+        EXPECT_NEAR(closed, brute, 2e-6 * scale) << "c0 " << k.c0 << " A " << k.A << " B " << k.B << " e " << k.e;
+        EXPECT_GE(closed, 0.0);
+    }
+    std::printf("worst |closed - brute| / s^e: %.2e over %zu cases\n", worst, cases.size());
+    // the four-lane instance, cases in groups of four (mixed forms per
+    // block): vexp / vlog differ from std::exp / std::log by ~5e-16, which
+    // the second difference amplifies by s^2 / (hi lo) (the 1-D form by
+    // s / hi), relative to s^e
+    for (std::size_t q = 0; q + 4 <= cases.size(); q += 4) {
+        detail::v4d c0, A, B;
+        for (int l = 0; l < 4; ++l) c0[l] = cases[q + l].c0, A[l] = cases[q + l].A, B[l] = cases[q + l].B;
+        if (cases[q].e != cases[q + 3].e) continue;
+        const detail::v4d v = fq::horizonTexelAverage(c0, A, B, cases[q].e);
+        for (int l = 0; l < 4; ++l) {
+            const double s = fq::horizonTexelAverage(c0[l], A[l], B[l], cases[q].e);
+            const double hi = std::max(std::fabs(A[l]), std::fabs(B[l])), lo = std::min(std::fabs(A[l]), std::fabs(B[l]));
+            const double sum = std::fabs(c0[l]) + hi + lo;
+            const double gain = sum > 0 ? std::max(sum * sum / std::max(hi * lo, 1e-8 * sum * sum), 1.0) : 1.0;
+            EXPECT_NEAR(v[l], s, 4e-15 * gain * std::pow(sum, cases[q].e)) << "case " << q + l;
+        }
+    }
+    // relative to a reference c: (c / cRef)^e, as Kernel::whole
+    EXPECT_NEAR(fq::horizonTexelAverage(0.01, 0.03, 0.02, 0.6, std::log(0.5)),
+                fq::horizonTexelAverage(0.01, 0.03, 0.02, 0.6) / std::pow(0.5, 0.6), 1e-15);
 }
 
 TEST(FilterErrors, BadParameters) {

@@ -74,8 +74,8 @@ struct LevelCache {
     // the coarsest level whose texels are at most `texel` (level 0 if none),
     // its texels as they are (plain), with light entries (lights; LightSplit,
     // level 0 is its own), or with light entries of value 0 (darkLights:
-    // every level, level 0's lights zeroed; buildLevel); bandCells: with
-    // light entries on smaller cells (kBandTexelsPerCell, the horizon band)
+    // every level, level 0's lights zeroed; buildLevel); bandCells: the
+    // same entries on smaller cells (kBandTexelsPerCell, the horizon band)
     const Level* pick(double texel, Entries entries = Entries::plain, bool bandCells = false) {
         std::size_t k = 0;
         while (k + 1 < texelRad.size() && texelRadOf(k + 1) <= texel) ++k;
@@ -173,23 +173,80 @@ struct LevelCache {
         // a descendant's node and its ancestor's lie within the ancestor texel
         r.ancestorMargin = 2.0 * texelRadOf(std::size_t(indexOf(next))) + 1e-9;
     }
-    // Links the horizon band r to the coarser level of the ring before it
-    // (Ring::ancestorInner).
-    // innerMargin: the largest angle between a texel's membership node and
-    // its ancestor's (cells bound the former, the ring tests the latter).
-    void linkInnerAncestor(Ring& r, const Level* before) {
-        const double* a = ancestorNodes(r.level, indexOf(before));
-        const Level& lv = *r.level;
+    // The half-edge vectors of every texel of a level (Level::halfEdges,
+    // the horizon band's texel averages), built on first use. The texel's
+    // radiance is taken as uniform over a box about its weight node (the
+    // luminance centroid, LevelCache) with the same luminance-weighted second
+    // moments along the texel's axes: along the unit axis a of a half-edge
+    // (p(right) - p(left)) / 2 or (p(top) - p(bottom)) / 2, from the unit
+    // directions at the midpoints of the texel's edges (pulled 1e-6 of a
+    // texel inside, so a face edge belongs to the texel's face), the box's
+    // half-edge is a sqrt(3 M) with M = sum max(Y, 0) Omega ((w - node).a)^2
+    // / sum max(Y, 0) Omega over its level-0 texels w (a uniform box of
+    // half-edge r has M = r^2 / 3). So a uniform texel keeps its own extent,
+    // a point-like source in it shrinks the box to the midpoint at the
+    // source (exact), and a texel lit on one half (sky over ground, the
+    // horizon along its middle) gets that half exactly (centred on the
+    // texel: half its sum). The rest of a texel with light entries takes
+    // the moments of its level-0 texels that are not lights; light entries
+    // (a level-0 texel of their own: the midpoint at their node is exact to
+    // ~ (h0 / 2)^(1+e)) and texels without luminance keep 0 and the
+    // texel's half-edges.
+    const double* halfEdgesOf(const Level* level) {
+        Level& lv = own(level);
+        if (!lv.halfEdges.empty()) return lv.halfEdges.data();
+        const int k = indexOf(level), B = 1 << k;
+        const Image& img = pyr.level(k);
+        const Image& base = *src;
+        LayoutMap map(from, img.width, img.height), map0(from, base.width, base.height);
         const std::size_t st = lv.stride();
-        const bool sep = !lv.nx.empty();
-        double minCos = 1.0;
-        for (std::size_t t = 0; t < lv.size(); ++t) {
-            const dvec3 w = sep ? dvec3(lv.nx[t], lv.ny[t], lv.nz[t]) : dvec3(lv.x[t], lv.y[t], lv.z[t]);
-            minCos = std::min(minCos, glm::dot(w, dvec3(a[t], a[st + t], a[2 * st + t])));
+        lv.halfEdges.assign(6 * st, 0.0);
+        std::vector<unsigned char> isLight0;
+        if (!lv.light.empty()) {
+            if (!lightsFound) findLights();
+            isLight0.assign(std::size_t(base.width) * base.height, 0);
+            for (int q : lightAt) isLight0[std::size_t(q)] = 1;
         }
-        r.ancestor = a;
-        r.ancestorInner = true;
-        r.innerMargin = std::acos(std::clamp(minCos, -1.0, 1.0)) + 1e-9;
+        auto dirAt = [&](double i, double j) {
+            dvec3 w(0.0);
+            if (!map.toDirection(i / img.width, j / img.height, w) || !(glm::length(w) > 0)) return dvec3(0.0);
+            return glm::normalize(w);
+        };
+        constexpr double kIn = 1e-6;
+        ExecOptions quiet = *exec;
+        quiet.progress = nullptr;
+        // per entry, in rows of the level's stride (each entry writes its own)
+        const int perRow = 64, rows = static_cast<int>((lv.size() + perRow - 1) / perRow);
+        detail::parallelEachRow(rows, quiet, [&](int row) {
+          for (std::size_t t = std::size_t(row) * perRow; t < std::min(lv.size(), std::size_t(row + 1) * perRow); ++t) {
+            if (!lv.light.empty() && lv.light[t]) continue;
+            const int i = lv.index[t] % lv.width, j = lv.index[t] / lv.width;
+            const dvec3 l = dirAt(i + kIn, j + 0.5), r = dirAt(i + 1 - kIn, j + 0.5);
+            const dvec3 b = dirAt(i + 0.5, j + kIn), tp = dirAt(i + 0.5, j + 1 - kIn);
+            if (glm::length(l) == 0 || glm::length(r) == 0 || glm::length(b) == 0 || glm::length(tp) == 0) continue;
+            dvec3 u = 0.5 / (1 - 2 * kIn) * (r - l), v = 0.5 / (1 - 2 * kIn) * (tp - b);
+            if (k > 0 && glm::length(u) > 0 && glm::length(v) > 0) {
+                const dvec3 node(lv.x[t], lv.y[t], lv.z[t]), au = glm::normalize(u), av = glm::normalize(v);
+                double sum = 0, muu = 0, mvv = 0;
+                for (int jj = j * B; jj < (j + 1) * B; ++jj)
+                    for (int ii = i * B; ii < (i + 1) * B; ++ii) {
+                        if (!isLight0.empty() && isLight0[std::size_t(jj) * base.width + ii]) continue;
+                        const double y = detail::luminance(base.at(ii, jj));
+                        if (!(std::isfinite(y) && y > 0)) continue;
+                        const double sr = map0.texelSolidAngle(ii, jj);
+                        dvec3 w;
+                        if (!(sr > 0) || !map0.texelDirection(ii, jj, w)) continue;
+                        const dvec3 d = glm::normalize(w) - node;
+                        const double du = glm::dot(d, au), dv = glm::dot(d, av);
+                        sum += y * sr, muu += y * sr * du * du, mvv += y * sr * dv * dv;
+                    }
+                if (sum > 0) u = std::sqrt(3.0 * muu / sum) * au, v = std::sqrt(3.0 * mvv / sum) * av;
+            }
+            for (int c = 0; c < 3; ++c) lv.halfEdges[std::size_t(c) * st + t] = u[c];
+            for (int c = 0; c < 3; ++c) lv.halfEdges[std::size_t(3 + c) * st + t] = v[c];
+          }
+        });
+        return lv.halfEdges.data();
     }
     // The node of each texel's ancestor at pyramid level kn (x, y, z arrays
     // of the level's stride), built on first use.
@@ -354,8 +411,8 @@ struct LevelCache {
 // entries: the levels' entries (LevelCache::pick). horizonTexel > 0 (an open
 // end at the hemisphere, horizonBandTexel): when the last ring's texels are
 // larger, its texels whose node lies within one of its texels of the
-// horizon are replaced by their descendants on the level of horizonTexel,
-// a last ring of its own (Ring::ancestorInner).
+// horizon or beyond are a last ring of their own on the same level, each
+// weighted by its texel average (Ring::halfEdges, horizonTexelAverage).
 std::vector<Ring> fastRingsAt(LevelCache& cache, double firstTexel, double firstOuter, double support,
                               bool openEnd = false, Entries entries = Entries::plain, double horizonTexel = 0.0);
 
@@ -364,9 +421,11 @@ std::vector<Ring> fastRingsAt(LevelCache& cache, double firstTexel, double first
 // horizon misplaces the weight there: the texel's mean weight is
 // ~ (h/2)^e / (2 (1 + e)) of the peak where its centre has 0, and the
 // ~ 2 pi / h texels along the horizon hold ~ (h/2)^(1 + e) of the lobe's
-// integral 2 pi / (1 + e) (steep at small e: infinite slope at c = 0). The
-// band's texels keep it under kHorizonWeight: h = 2 kHorizonWeight^(1 / (1
-// + e)); 0 (no band) for other kernels and supports.
+// integral 2 pi / (1 + e) (steep at small e: infinite slope at c = 0).
+// Texels up to h = 2 kHorizonWeight^(1 / (1 + e)) keep it under
+// kHorizonWeight; a last ring of larger texels gets the band, whose texel
+// averages (horizonTexelAverage) are exact for a linear c and a uniform
+// texel. 0 (no band) for other kernels and supports.
 constexpr double kHorizonWeight = 3e-3;
 double horizonBandTexel(const FilterOptions& o, double support);
 

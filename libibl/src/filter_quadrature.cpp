@@ -40,7 +40,7 @@ double maxTexelRad(const Image& img, Layout layout) {
 namespace {
 
 // One quadrature entry of a level before sorting: w its membership node, wn
-// its weight node, key its (sub-)cell.
+// its weight node, key its (sub-)cell, light whether it is a light entry.
 struct Entry {
     int key;
     dvec3 w;
@@ -48,6 +48,7 @@ struct Entry {
     float p[3];
     int index;
     dvec3 wn;
+    bool light = false;
 };
 
 // The entries (in rows, merged in row order) sorted into a Level's cells.
@@ -105,8 +106,8 @@ Level buildLevel(const Image& img, Layout layout, bool cells, const ExecOptions&
             const dvec3 texelMoment = centroids ? (*centroids)[std::size_t(index)] : dvec3(0.0);
             dvec3 moment = glm::length(texelMoment) > 0 ? texelMoment : dvec3(0.0);
             for (const LightTexel& l : *mine) {
-                if (darkLights) ts.push_back({0, w, l.sr, {0, 0, 0}, index, l.w});
-                else ts.push_back({0, w, l.sr, {l.rgb[0], l.rgb[1], l.rgb[2]}, index, l.w});
+                if (darkLights) ts.push_back({0, w, l.sr, {0, 0, 0}, index, l.w, true});
+                else ts.push_back({0, w, l.sr, {l.rgb[0], l.rgb[1], l.rgb[2]}, index, l.w, true});
                 for (int c = 0; c < 3; ++c) e[c] -= double(l.rgb[c]) * l.sr;
                 restSr -= l.sr;
                 moment -= (std::max(0.0, detail::luminance(l.rgb)) * l.sr) * l.w;
@@ -152,8 +153,10 @@ Level sortedLevel(std::vector<std::vector<Entry>>& rows, bool cells, int width, 
     Level lv;
     lv.count = total;
     for (auto* v : {&lv.x, &lv.y, &lv.z, &lv.sr, &lv.r, &lv.g, &lv.b}) v->assign(lv.stride(), 0.0);
-    if (split)
+    if (split) {
         for (auto* v : {&lv.nx, &lv.ny, &lv.nz}) v->assign(lv.stride(), 0.0);
+        lv.light.assign(total, 0);
+    }
     lv.index.resize(total);
     lv.width = width;
     std::vector<int> keys(total, 0);  // in sorted order
@@ -179,7 +182,7 @@ Level sortedLevel(std::vector<std::vector<Entry>>& rows, bool cells, int width, 
             const std::size_t q = grid > 0 ? start[std::size_t(t.key)]++ : next++;
             keys[q] = t.key;
             lv.x[q] = t.wn.x, lv.y[q] = t.wn.y, lv.z[q] = t.wn.z, lv.sr[q] = t.sr;
-            if (split) lv.nx[q] = t.w.x, lv.ny[q] = t.w.y, lv.nz[q] = t.w.z;
+            if (split) lv.nx[q] = t.w.x, lv.ny[q] = t.w.y, lv.nz[q] = t.w.z, lv.light[q] = t.light;
             lv.index[q] = t.index;
             lv.r[q] = t.p[0], lv.g[q] = t.p[1], lv.b[q] = t.p[2];
         }
@@ -283,7 +286,7 @@ double supportCos(const FilterOptions& o) {
 void ringCells(const Ring& r, const dvec3& m, double spreadRad, std::vector<int>& out) {
     out.clear();
     const Level& lv = *r.level;
-    const Annulus wide(std::max(0.0, r.inner - r.innerMargin - spreadRad), r.outer + spreadRad + r.ancestorMargin);
+    const Annulus wide(std::max(0.0, r.inner - spreadRad), r.outer + spreadRad + r.ancestorMargin);
     for (std::size_t k = 0; k < lv.cells.size(); ++k)
         if (lv.cells.size() == 1 ||
             !wide.outside(lv.cells[k], m))
@@ -306,13 +309,15 @@ __attribute__((always_inline)) inline v4d load4(const double* p) {
     return v;
 }
 
-// The loop of cellSumsSelect for one weight form F (SelectWeight).
-template <KernelWeight F>
+// The loop of cellSumsSelect for one weight form F (SelectWeight); Band:
+// power weights as texel averages over the half-edges HE (Ring::halfEdges,
+// horizonTexelAverage).
+template <KernelWeight F, bool Band = false>
 __attribute__((always_inline)) inline void cellSumsOf(
     const SelectWeight& W, const double* X, const double* Y, const double* Z, const double* NX, const double* NY,
     const double* NZ, const double* SR, const double* R, const double* G, const double* B, const double* AX,
-    const double* AY, const double* AZ, bool ancestorInner, const Span* spans, std::size_t spanCount, double mx,
-    double my, double mz, double cosInner, double cosOuter, double* acc) {
+    const double* AY, const double* AZ, const double* HE, std::size_t heStride, const Span* spans,
+    std::size_t spanCount, double mx, double my, double mz, double cosInner, double cosOuter, double* acc) {
     const v4d vmx = splat(mx), vmy = splat(my), vmz = splat(mz), ci = splat(cosInner), co = splat(cosOuter);
     const v4d zero = splat(0.0), one = splat(1.0), k4 = splat(W.k4), h = splat(W.h), inC = splat(W.inC);
     const v4d inW = splat(W.inW), inS = splat(W.inS), outC = splat(W.outC), outW = splat(W.outW);
@@ -331,7 +336,7 @@ __attribute__((always_inline)) inline void cellSumsOf(
             v4l in = lane < v4l{e, e, e, e};
             if (AX) {
                 const v4d ca = vmx * load4(AX + t) + vmy * load4(AY + t) + vmz * load4(AZ + t);
-                in &= ancestorInner ? (ca < ci) & (cm >= co) : (cm < ci) & (ca >= co);
+                in &= (cm < ci) & (ca >= co);
             } else {
                 in &= (cm >= co) & (cm < ci);
             }
@@ -345,6 +350,15 @@ __attribute__((always_inline)) inline void cellSumsOf(
                 g = k4 * (c > zero ? c : zero) / (dd * dd);
             } else if constexpr (F == KernelWeight::exponential) {
                 g = vexp(gk * (c - cRef));
+            } else if constexpr (Band) {
+                const double *U = HE + t, *V = HE + 3 * heStride + t;
+                const v4d a = vmx * load4(U) + vmy * load4(U + heStride) + vmz * load4(U + 2 * heStride);
+                const v4d b = vmx * load4(V) + vmy * load4(V + heStride) + vmz * load4(V + 2 * heStride);
+                // a block whose texels all lie below the horizon (or outside
+                // the ring) weighs 0: the band visits the lower hemisphere
+                // of its cells too (no outer test)
+                if (!anyLane(in & (c + (a < zero ? -a : a) + (b < zero ? -b : b) > zero))) continue;
+                g = horizonTexelAverage(c, a, b, W.e, W.logRef);
             } else {
                 const v4l pos = c > tiny;
                 g = vexp(pe * (vlog(pos ? c : one) - logRef));
@@ -368,19 +382,23 @@ __attribute__((always_inline)) inline void cellSumsOf(
 __attribute__((target_clones("avx2", "default"))) void cellSumsSelect(
     const SelectWeight& W, const double* X, const double* Y, const double* Z, const double* NX, const double* NY,
     const double* NZ, const double* SR, const double* R, const double* G, const double* B, const double* AX,
-    const double* AY, const double* AZ, bool ancestorInner, const Span* spans, std::size_t spanCount, double mx,
-    double my, double mz, double cosInner, double cosOuter, double* acc) {
+    const double* AY, const double* AZ, const double* HE, std::size_t heStride, const Span* spans,
+    std::size_t spanCount, double mx, double my, double mz, double cosInner, double cosOuter, double* acc) {
     switch (W.form) {
         case KernelWeight::power:
-            return cellSumsOf<KernelWeight::power>(W, X, Y, Z, NX, NY, NZ, SR, R, G, B, AX, AY, AZ, ancestorInner,
+            if (HE)
+                return cellSumsOf<KernelWeight::power, true>(W, X, Y, Z, NX, NY, NZ, SR, R, G, B, AX, AY, AZ, HE,
+                                                             heStride, spans, spanCount, mx, my, mz, cosInner,
+                                                             cosOuter, acc);
+            return cellSumsOf<KernelWeight::power>(W, X, Y, Z, NX, NY, NZ, SR, R, G, B, AX, AY, AZ, HE, heStride,
                                                    spans, spanCount, mx, my, mz, cosInner, cosOuter, acc);
         case KernelWeight::exponential:
-            return cellSumsOf<KernelWeight::exponential>(W, X, Y, Z, NX, NY, NZ, SR, R, G, B, AX, AY, AZ,
-                                                         ancestorInner, spans, spanCount, mx, my, mz, cosInner,
-                                                         cosOuter, acc);
+            return cellSumsOf<KernelWeight::exponential>(W, X, Y, Z, NX, NY, NZ, SR, R, G, B, AX, AY, AZ, HE,
+                                                         heStride, spans, spanCount, mx, my, mz, cosInner, cosOuter,
+                                                         acc);
         case KernelWeight::ggx:
         case KernelWeight::cosine:
-            return cellSumsOf<KernelWeight::ggx>(W, X, Y, Z, NX, NY, NZ, SR, R, G, B, AX, AY, AZ, ancestorInner, spans,
+            return cellSumsOf<KernelWeight::ggx>(W, X, Y, Z, NX, NY, NZ, SR, R, G, B, AX, AY, AZ, HE, heStride, spans,
                                                  spanCount, mx, my, mz, cosInner, cosOuter, acc);
     }
 }
@@ -403,7 +421,7 @@ void ringSums(const Ring& r, const dvec3& m, const SelectWeight& w, const std::v
     auto flush = [&] {
         if (spanCount == 0) return;
         cellSumsSelect(w, X, Y, Z, NX, NY, NZ, lv.sr.data(), lv.r.data(), lv.g.data(), lv.b.data(), A,
-                       A ? A + st : nullptr, A ? A + 2 * st : nullptr, r.ancestorInner, spans, spanCount, m.x, m.y,
+                       A ? A + st : nullptr, A ? A + 2 * st : nullptr, r.halfEdges, st, spans, spanCount, m.x, m.y,
                        m.z, cosInner, cosOuter, acc);
         spanCount = 0;
     };

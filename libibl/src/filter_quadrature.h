@@ -116,6 +116,13 @@ struct Level {
     // ancestor there (see Ring), as x[count + kPad], y[...], z[...]; built
     // by LevelCache.
     std::map<int, std::vector<double>> ancestors;
+    // per texel on levels with light entries: 1 for a light entry (a level-0
+    // texel of its own), 0 for the rest of its coarse texel; empty elsewhere
+    std::vector<unsigned char> light;
+    // the texels' half-edge vectors for the horizon band's texel averages
+    // (Ring::halfEdges): ux[count + kPad], uy, uz, vx, vy, vz; built by
+    // LevelCache
+    std::vector<double> halfEdges;
     std::size_t stride() const { return count + kPad; }
     std::size_t size() const { return count; }
     int pyramidLevel = 0;
@@ -130,8 +137,8 @@ void latlongColumns(int W, std::vector<double>& sinLon, std::vector<double>& cos
 double maxTexelRad(const Image& img, Layout layout);
 
 constexpr double kTexelsPerCell = 128.0;
-// The horizon band's level (fastRingsAt): a ring ~ 2 coarse texels wide
-// visits every (sub-)cell it meets, so its cells are 4x smaller.
+// The horizon band's copy of its level (fastRingsAt): a ring ~ 3 of its
+// texels wide visits every (sub-)cell it meets, so its cells are 4x smaller.
 constexpr double kBandTexelsPerCell = 32.0;
 
 // Directions, solid angles and values of every valid texel of img, sorted by
@@ -257,20 +264,68 @@ struct Ring {
     // coarse texel whose membership node lies just beyond still counts its
     // light entries inside (cells are still culled, ancestorMargin wider)
     bool testOuter = true;
-    // A ring on a finer level than the ring before it (the horizon band,
-    // fastRingsAt): `ancestor` holds each texel's ancestor at that ring's
-    // level and tests the inner bound instead (the very test that ring's
-    // texels pass as their outer one), the texel's own node the outer;
-    // innerMargin widens the cell culling inwards as ancestorMargin does
-    // outwards.
-    bool ancestorInner = false;
-    double innerMargin = 0.0;
+    // The horizon band of a power weight (fastRingsAt): the level's
+    // half-edge vectors (Level::halfEdges), each texel weighted by the
+    // average of max(0, c)^e over it (horizonTexelAverage) instead of its
+    // value at the node. Null elsewhere.
+    const double* halfEdges = nullptr;
 };
 
-// Whether any lane of a mask (a four-lane comparison) is set.
+// The texel average of f(c) = max(0, c)^e (relative to exp(e logRef), as
+// Kernel::whole) when c is linear over the texel: c = c0 + A x + B y, x, y
+// uniform on [-1, 1]^2, with c0 = m.p at the texel's node p and A = m.u,
+// B = m.v for its half-edge vectors u, v. f has an infinite slope at the
+// horizon c = 0 (e < 1), where the midpoint rule f(c0) over a texel of
+// size h misplaces ~ (h/2)^(1+e) of the lobe along it. With
+// F(c) = max(0, c)^(e+1) / (e+1) and G(c) = max(0, c)^(e+2) / ((e+1)(e+2)),
+// F' = f and G'' = f, so integrating over x then y,
+//   int_{-1}^{1} int_{-1}^{1} f(c0 + A x + B y) dx dy
+//     = [G(c0+A+B) - G(c0+A-B) - G(c0-A+B) + G(c0-A-B)] / (A B),
+// and the average is a quarter of that; for B -> 0 it tends to the 1-D
+// form [F(c0+A) - F(c0-A)] / (2A), for A, B -> 0 to f(c0). f is even in A
+// and in B over the square, so with hi = max(|A|, |B|), lo = min and
+// s = |c0| + hi + lo: the second difference cancels to a relative
+// eps s^2 / (hi lo) (eps ~ 5e-16 with vexp / vlog), so it is taken while
+// lo > 1e-4 s (<= 1e-8); under that the 1-D form (it errs by ~ (lo / s)^2
+// where f is smooth on the texel, <= ~ (lo / hi)^(1+e) ~ 4e-7 where the
+// horizon crosses it), and under hi <= 1e-4 s the midpoint (c0 then
+// dominates: ~ (hi / s)^2). T is double or v4d (four lanes; the 1-D and
+// midpoint forms are computed only when a lane needs them).
+inline double lanePowerRel(double c, double q, double e, double logRef) {
+    return c > 1e-300 ? std::exp(q * std::log(c) - e * logRef) : 0.0;
+}
+__attribute__((always_inline)) inline detail::v4d lanePowerRel(detail::v4d c, double q, double e, double logRef) {
+    const detail::v4d one = detail::v4d{} + 1.0, zero = detail::v4d{};
+    const detail::v4l pos = c > zero + 1e-300;
+    const detail::v4d p = detail::vexp(q * detail::vlog(pos ? c : one) - e * logRef);
+    return pos ? p : zero;
+}
+inline bool anyLane(bool m) { return m; }
 template <class M>
 __attribute__((always_inline)) inline bool anyLane(M m) {
     return (m[0] | m[1] | m[2] | m[3]) != 0;
+}
+template <class T>
+__attribute__((always_inline)) inline T horizonTexelAverage(T c0, T A, T B, double e, double logRef = 0.0) {
+    const T zero = T{};
+    const T a = A < zero ? -A : A, b = B < zero ? -B : B;
+    const T hi = a > b ? a : b, lo = a > b ? b : a;
+    const T s = (c0 < zero ? -c0 : c0) + hi + lo;
+    constexpr double kRel = 1e-4;
+    const auto twoD = lo > kRel * s, oneD = hi > kRel * s, other = lo <= kRel * s;
+    // 2-D: the second difference of G (lanes that take another form
+    // divide by a small or zero lo here; the select drops them)
+    const double g = 1.0 / ((e + 1.0) * (e + 2.0));
+    const T d2 = (lanePowerRel(c0 + hi + lo, e + 2.0, e, logRef) - lanePowerRel(c0 + hi - lo, e + 2.0, e, logRef)) -
+                 (lanePowerRel(c0 - hi + lo, e + 2.0, e, logRef) - lanePowerRel(c0 - hi - lo, e + 2.0, e, logRef));
+    T avg = d2 * g / (4.0 * (twoD ? hi * lo : zero + 1.0));
+    if (anyLane(other)) {
+        const T d1 = lanePowerRel(c0 + hi, e + 1.0, e, logRef) - lanePowerRel(c0 - hi, e + 1.0, e, logRef);
+        const T avg1 = d1 / ((e + 1.0) * 2.0 * (oneD ? hi : zero + 1.0));
+        const T mid = lanePowerRel(c0, e, e, logRef);
+        avg = twoD ? avg : oneD ? avg1 : mid;
+    }
+    return avg;
 }
 
 // Whether cell may hold texel centres at an angle in (inner, outer] from m:
@@ -290,14 +345,14 @@ struct Annulus {
         return inner > cell.radius && cd >= cosInner * cell.cosRadius + sinInner * cell.sinRadius;
     }
 };
-// A ring's culling annulus (its outer bound widened by ancestorMargin, its
-// inner narrowed by innerMargin) and its per-texel bounds: cosInner 2 for
-// the first ring, cosOuter -2 when the ring tests no outer bound.
+// A ring's culling annulus (its outer bound widened by ancestorMargin) and
+// its per-texel bounds: cosInner 2 for the first ring, cosOuter -2 when the
+// ring tests no outer bound.
 struct RingBounds {
     Annulus cull;
     double cosInner, cosOuter;
     explicit RingBounds(const Ring& r)
-        : cull(std::max(0.0, r.inner - r.innerMargin), r.outer + r.ancestorMargin),
+        : cull(r.inner, r.outer + r.ancestorMargin),
           cosInner(r.inner > 0 ? std::cos(r.inner) : 2.0),
           cosOuter(r.outer >= kPiD || !r.testOuter ? -2.0 : std::cos(r.outer)) {}
 };
@@ -309,10 +364,10 @@ struct RingView {
     RingBounds rb;
     double cosInner, cosOuter;
     const double *X, *Y, *Z, *A;
-    bool cull, ancestorInner;
+    bool cull;
     explicit RingView(const Ring& r)
         : lv(*r.level), rb(r), cosInner(rb.cosInner), cosOuter(rb.cosOuter), X(lv.x.data()), Y(lv.y.data()),
-          Z(lv.z.data()), A(r.ancestor), cull(lv.cells.size() > 1), ancestorInner(r.ancestorInner) {}
+          Z(lv.z.data()), A(r.ancestor), cull(lv.cells.size() > 1) {}
 };
 
 // The cells of the ring's level that meet the ring around any direction
@@ -331,7 +386,7 @@ void eachRingTexel(const Ring& r, const dvec3& m, Fn&& fn, const std::vector<int
     const RingBounds& rb = view.rb;
     const double cosInner = view.cosInner, cosOuter = view.cosOuter;
     const double *X = view.X, *Y = view.Y, *Z = view.Z, *A = view.A;
-    const bool cull = view.cull, ancestorInner = view.ancestorInner;
+    const bool cull = view.cull;
     auto visit = [&](const Level::Cell& cell) {
         if (cull && rb.cull.outside(cell, m)) return;
         const bool sep = !lv.nx.empty();
@@ -340,8 +395,7 @@ void eachRingTexel(const Ring& r, const dvec3& m, Fn&& fn, const std::vector<int
             const double c = m.x * X[t] + m.y * Y[t] + m.z * Z[t];
             const double cm = sep ? m.x * lv.nx[t] + m.y * lv.ny[t] + m.z * lv.nz[t] : c;
             const double ca = A ? m.x * A[t] + m.y * A[st + t] + m.z * A[2 * st + t] : cm;
-            const double ci = ancestorInner ? ca : cm, co = ancestorInner ? cm : ca;
-            const bool in = ci < cosInner && co >= cosOuter;
+            const bool in = cm < cosInner && ca >= cosOuter;
             if (in) fn(t, c);
         }
     };
@@ -386,13 +440,15 @@ constexpr std::size_t kMaxSpans = 64;
 // spent more on filling and draining the pipeline than on the blocks).
 // Level arrays are padded with kPad zeros so the last block of a span
 // reads in bounds, its lanes past `end` masked off. AX: the ancestors
-// (Ring) or null; ancestorInner: they test the inner bound (Ring). The form is chosen once per call: each has its own
-// instance of the loop (cellSumsOf in filter_quadrature.cpp).
+// (Ring) or null. HE: the horizon band's half-edge vectors (Ring::halfEdges,
+// ux at HE, uy at HE + heStride, ...; power weights only) or null. The form
+// is chosen once per call: each has its own instance of the loop (cellSumsOf
+// in filter_quadrature.cpp).
 __attribute__((target_clones("avx2", "default"))) void cellSumsSelect(
     const SelectWeight& W, const double* X, const double* Y, const double* Z, const double* NX, const double* NY,
     const double* NZ, const double* SR, const double* R, const double* G, const double* B, const double* AX,
-    const double* AY, const double* AZ, bool ancestorInner, const Span* spans, std::size_t spanCount, double mx,
-    double my, double mz, double cosInner, double cosOuter, double* acc);
+    const double* AY, const double* AZ, const double* HE, std::size_t heStride, const Span* spans,
+    std::size_t spanCount, double mx, double my, double mz, double cosInner, double cosOuter, double* acc);
 
 // The hot loop: the sums of one ring around m, acc[0..3] += sum over its
 // texels of W Omega (R, G, B, 1) with W given by `w`: the (sub-)cells the

@@ -215,10 +215,10 @@ double filterKernelWidthRad(const FilterOptions& opt);
 // The smallest Phong exponent the CLI's fast method takes for a single map.
 // Below it a lobe is steep at the horizon (max(0, c)^e, infinite slope at
 // c = 0 for e < 1), which the rings resolve with the hemisphere as the
-// support and a band of finer texels along the horizon (filter_quadrature.h
-// supportCos, filter_fast.h horizonBandTexel), measured on the probes at a
-// mip chain's last level, e = 0.60 (p = 1), which the chain passes on
-// (docs/filtering.md).
+// support and a band of texel averages along the horizon (filter_quadrature.h
+// supportCos and horizonTexelAverage, filter_fast.h horizonBandTexel),
+// measured on the probes at a mip chain's last level, e = 0.60 (p = 1),
+// which the chain passes on (docs/filtering.md).
 inline constexpr double kPhongFastMinExponent = 1.0;
 // "e=64", "k=100", "p=0.3", "" (irradiance) or "k=8 threshold=8" (chrome;
 // with a gradient also "sky=r,g,b ground=r,g,b width=15"): the kernel's
