@@ -282,8 +282,8 @@ struct Ring {
 //   int_{-1}^{1} int_{-1}^{1} f(c0 + A x + B y) dx dy
 //     = [G(c0+A+B) - G(c0+A-B) - G(c0-A+B) + G(c0-A-B)] / (A B),
 // and the average is a quarter of that; for B -> 0 it tends to the 1-D
-// form [F(c0+A) - F(c0-A)] / (2A), for A, B -> 0 to f(c0). f is even in A
-// and in B over the square, so with hi = max(|A|, |B|), lo = min and
+// form [F(c0+A) - F(c0-A)] / (2A), for A, B -> 0 to f(c0). It is even in A
+// and in B (the square is symmetric), so with hi = max(|A|, |B|), lo = min and
 // s = |c0| + hi + lo: the second difference cancels to a relative
 // eps s^2 / (hi lo) (eps ~ 5e-16 with vexp / vlog), so it is taken while
 // lo > 1e-4 s (<= 1e-8); under that the 1-D form (it errs by ~ (lo / s)^2

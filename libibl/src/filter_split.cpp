@@ -23,8 +23,9 @@ std::vector<Ring> fastRingsAt(LevelCache& cache, double firstTexel, double first
     for (std::size_t k = 0; k + 1 < rings.size(); ++k) cache.linkAncestor(rings[k], rings[k + 1].level);
     // the horizon band: the last ring's texels with nodes within one of its
     // texels (rho) of the horizon or beyond, a ring of its own on the same
-    // level (the last ring's outer test and the band's inner one are made
-    // at the same nodes: an exact partition) weighted by texel averages
+    // level (a copy on cells of kBandTexelsPerCell, the same entries and
+    // nodes: the last ring's outer test and the band's inner one are made
+    // at the same nodes, an exact partition) weighted by texel averages
     const Level* coarse = rings.back().level;
     const double rho = cache.texelRadOf(std::size_t(cache.indexOf(coarse)));
     if (openEnd && horizonTexel > 0 && rho > horizonTexel && support - rho > rings.back().inner) {
