@@ -213,24 +213,11 @@ struct LatlongPixel {
 };
 struct OctaPixel {
     double W, H;
-    // maps.h dirToOcta with the polynomial atan (fastAtan2, 2e-8 rad: 1e-5
-    // of a texel of a 512 octahedral)
+    // the polynomial atan (2e-8 rad: 1e-5 of a texel of a 512 octahedral)
     void operator()(const dvec3& w, double& x, double& y) const {
-        const double px = w.x, py = -w.z, pz = w.y;
-        const double ax = std::fabs(px), ay = std::fabs(py), az = std::fabs(pz);
-        const double r = safeSqrt(1.0 - az);
-        double phi = fastAtan2(std::min(ax, ay), std::max(ax, ay)) * (2.0 / kPi);
-        if (ax < ay) phi = 1.0 - phi;
-        double v = phi * r, u = r - v;
-        if (pz < 0) {
-            std::swap(u, v);
-            u = 1.0 - u;
-            v = 1.0 - v;
-        }
-        u = std::copysign(u, px);
-        v = std::copysign(v, py);
-        x = 0.5 * (u + 1.0) * W;
-        y = 0.5 * (v + 1.0) * H;
+        const dvec2 uv = dirToOcta(w, FastAtanRatio{});
+        x = uv.x * W;
+        y = uv.y * H;
     }
 };
 struct MapPixel {

@@ -211,14 +211,23 @@ inline dvec3 octaToDir(double a, double b) {
     dvec3 p(cp * k, sp * k, z);
     return normalizeSafe(dvec3(p.x, p.z, -p.y));
 }
-inline dvec2 dirToOcta(const dvec3& w) {
+// atanRatio(lo, hi) = atan(lo / hi) for 0 <= lo <= hi (0 when hi = 0):
+// std::atan by default, fastAtan2 (2e-8 rad) where speed matters (the
+// splat's inner loop, convert_splat.cpp).
+struct StdAtanRatio {
+    double operator()(double lo, double hi) const { return hi == 0 ? 0.0 : std::atan(lo / hi); }
+};
+struct FastAtanRatio {
+    double operator()(double lo, double hi) const { return fastAtan2(lo, hi); }
+};
+template <class AtanRatio = StdAtanRatio>
+inline dvec2 dirToOcta(const dvec3& w, AtanRatio atanRatio = {}) {
     // back to pbrt's frame: p = (w.x, -w.z, w.y)
     double px = w.x, py = -w.z, pz = w.y;
     double x = std::fabs(px), y = std::fabs(py), z = std::fabs(pz);
     double r = safeSqrt(1.0 - z);
     double amax = std::max(x, y), amin = std::min(x, y);
-    double q = amax == 0 ? 0.0 : amin / amax;
-    double phi = std::atan(q) * (2.0 / kPi);
+    double phi = atanRatio(amin, amax) * (2.0 / kPi);
     if (x < y) phi = 1.0 - phi;
     double v = phi * r;
     double u = r - v;

@@ -117,10 +117,6 @@ HotMask buildHotMask(const BlockStats& st, double hotRatio, bool latlong) {
     return m;
 }
 
-HotMask buildHotMask(const Image& src, double hotRatio, bool latlong, const ExecOptions& exec) {
-    return buildHotMask(blockStats(src, exec), hotRatio, latlong);
-}
-
 Pyramid buildPyramid(const Image& src, Layout layout, int maxLevel, const ExecOptions& exec) {
     Pyramid p{layout, &src, {}};
     ExecOptions quiet = exec;

@@ -381,9 +381,8 @@ struct HotMask {
         return hot[std::size_t(bj) * bw + bi] != 0;
     }
 };
-HotMask buildHotMask(const Image& src, double hotRatio, bool latlong, const ExecOptions& exec);
-// The same in two steps: the per-block luminance peaks and means (one read
-// of the source), then the mask at a ratio (blocks only), so masks at
+// The hot mask in two steps: the per-block luminance peaks and means (one
+// read of the source), then the mask at a ratio (blocks only), so masks at
 // several ratios read the source once.
 struct BlockStats {
     int width = 0, height = 0, bw = 0, bh = 0;
