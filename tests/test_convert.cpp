@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <functional>
 #include <random>
 
 #include "ibl/convert.h"
@@ -63,6 +64,27 @@ bool crossesRim(const LayoutMap& m, int i, int j) {
             return true;
     }
     return false;
+}
+
+// A W x W/2 latlong checker of cell x cell texels, 0 and 1.
+Image checker(int W, int cell) {
+    Image src(W, W / 2, 3);
+    for (int j = 0; j < src.height; ++j)
+        for (int i = 0; i < W; ++i) {
+            float v = ((i / cell + j / cell) % 2) ? 1.0f : 0.0f;
+            float* p = src.at(i, j);
+            p[0] = p[1] = p[2] = v;
+        }
+    return src;
+}
+
+// The latlong's texel value in direction w (its piecewise-constant function).
+std::function<double(const dvec3&)> nearestTexel(const Image& src) {
+    return [&src, sm = LayoutMap(Layout::latlong, src.width, src.height)](const dvec3& w) {
+        dvec2 uv = sm.toUv(w);
+        int i = std::min(src.width - 1, int(uv.x * src.width)), j = std::min(src.height - 1, int(uv.y * src.height));
+        return double(src.at(i, j)[0]);
+    };
 }
 
 }  // namespace
@@ -131,20 +153,8 @@ TEST(Convert, EnergyKeptWithRealSizeSun) {
 // within 1% of the contrast of its true average, computed independently by
 // a dense nearest-texel integration of the source over the output texel.
 TEST(Convert, CheckerDoesNotAlias) {
-    const int W = 4096, H = W / 2, cell = 16;
-    Image src(W, H, 3);
-    for (int j = 0; j < H; ++j)
-        for (int i = 0; i < W; ++i) {
-            float v = ((i / cell + j / cell) % 2) ? 1.0f : 0.0f;
-            float* p = src.at(i, j);
-            p[0] = p[1] = p[2] = v;
-        }
-    LayoutMap sm(Layout::latlong, W, H);
-    auto lookup = [&](const dvec3& w) {
-        dvec2 uv = sm.toUv(w);
-        int i = std::min(W - 1, int(uv.x * W)), j = std::min(H - 1, int(uv.y * H));
-        return double(src.at(i, j)[0]);
-    };
+    const Image src = checker(4096, 16);
+    const std::function<double(const dvec3&)> lookup = nearestTexel(src);
     for (long long n : {16LL, 32LL}) {
         auto out = convert(src, Layout::latlong, Layout::vstrip, n);
         ASSERT_TRUE(out.ok());
@@ -158,6 +168,33 @@ TEST(Convert, CheckerDoesNotAlias) {
             }
         std::printf("  checker -> %lld cube: worst texel error %.4f of the contrast\n", n, worst);
         EXPECT_LT(worst, 0.01) << "cube " << n;
+    }
+}
+
+// The same checker splatted into an octahedral map and a paraboloid pair
+// (strong downsamples: their texels mostly splatted, the rim's and the
+// seams' gathered), against the same dense integration: every texel within
+// 1% of the contrast, rim texels included. (Sphere and angular maps miss it
+// near their rims, where texels are gathered: docs/performance.md, conversion.)
+TEST(Convert, CheckerDoesNotAliasIntoOctahedralAndParaboloid) {
+    const Image src = checker(4096, 16);
+    const std::function<double(const dvec3&)> lookup = nearestTexel(src);
+    for (auto [to, n] : {std::pair{Layout::octahedral, 32LL}, {Layout::paraboloid, 64LL}}) {
+        auto out = convert(src, Layout::latlong, to, n);
+        ASSERT_TRUE(out.ok());
+        LayoutMap m(to, out->width, out->height);
+        double worst = 0, worstRim = 0;
+        for (int j = 0; j < out->height; ++j)
+            for (int i = 0; i < out->width; ++i) {
+                if (m.texelSolidAngle(i, j) == 0) continue;
+                const double e = std::fabs(out->at(i, j)[0] - texelAverage(m, i, j, 192, lookup));
+                double& w = crossesRim(m, i, j) ? worstRim : worst;
+                w = std::max(w, e);
+            }
+        std::printf("  checker -> %s %lld: worst texel error %.4f of the contrast (rim texels %.4f)\n", layoutName(to), n,
+                    worst, worstRim);
+        EXPECT_LT(worst, 0.01) << layoutName(to);
+        EXPECT_LT(worstRim, 0.01) << layoutName(to);
     }
 }
 

@@ -641,8 +641,21 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
     // 1/32 of the output's (convert_splat.h); the texels the splat flags are
     // gathered below.
     const bool splat = linearRatio >= splatMinRatio(to) && splatPairSupported(from, to);
+    // The level follows the output's texel size over the source's; a disc
+    // layout's texels shrink towards its rim (an angular map's outer ring by
+    // ~20x in solid angle), so there its smallest texel off the rim sets it.
+    double levelRatio = linearRatio;
+    if (splat && isDiscLayout(to)) {
+        const LayoutMap dm0(to, dst.width, dst.height);
+        const int D = dst.height;
+        double smallest = std::numeric_limits<double>::infinity();
+        for (int i = 0; i < D / 2; ++i)  // along a radius (the density depends on r only)
+            if (!straddlesRim(to, D, i, D / 2)) smallest = std::min(smallest, dm0.texelSolidAngle(i, D / 2));
+        if (std::isfinite(smallest))
+            levelRatio = std::sqrt(smallest * double(src.pixelCount()) / (4.0 * kPi));
+    }
     const int splatLevel =
-        splat ? std::max(0, static_cast<int>(std::floor(std::log2(linearRatio / kSplatLevelRatio)))) : 0;
+        splat ? std::max(0, static_cast<int>(std::floor(std::log2(levelRatio / kSplatLevelRatio)))) : 0;
     std::vector<std::uint8_t> gather;
     withSampler(src, from, [&](const auto& s0) {
         using S = std::decay_t<decltype(s0)>;

@@ -9,6 +9,8 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <limits>
+#include <optional>
 
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -35,6 +37,20 @@ struct Neighbours {
         for (int i = 0; i < W; ++i) colEdge[i] = (i % face == 0 ? 1 : 0) | ((i + 1) % face == 0 ? 2 : 0);
         for (int j = 0; j < H; ++j) rowEdge[j] = (j % face == 0 ? 1 : 0) | ((j + 1) % face == 0 ? 2 : 0);
     }
+    // Any step (di, dj): within the same cube face cell, latlong's wrap in
+    // u, inside the image (and the same paraboloid disc) otherwise.
+    long long far(int i, int j, int di, int dj) const {
+        int ni = i + di, nj = j + dj;
+        if (nj < 0 || nj >= H) return -1;
+        if (to == Layout::latlong) {
+            ni = ((ni % W) + W) % W;
+        } else {
+            if (ni < 0 || ni >= W) return -1;
+            if (face > 0 && (ni / face != i / face || nj / face != j / face)) return -1;
+            if (to == Layout::paraboloid && (ni >= H) != (i >= H)) return -1;
+        }
+        return static_cast<long long>(nj) * W + ni;
+    }
     long long index(int i, int j, int di, int dj) const {
         int ni = i + di, nj = j + dj;
         if (to == Layout::latlong) {
@@ -53,21 +69,14 @@ struct Neighbours {
     }
 };
 
-// Splits a footprint [x - h, x + h] of texel column c = floor(x) into the
-// parts left of c, in c, right of c (fractions summing to 1); false when it
-// is wider than the texel (h > 1/2).
 // A footprint's part past an edge below this fraction is a rounding sliver
 // (nested grids put a footprint's edges on the texel's, up to rounding).
 constexpr double kSliver = 1e-9;
-
-bool splitFootprint(double x, double h, double& left, double& mid, double& right) {
-    if (h > 0.5) return false;
-    const double c = std::floor(x);
-    left = std::max(0.0, c - (x - h)) / (2 * h);
-    right = std::max(0.0, (x + h) - (c + 1)) / (2 * h);
-    mid = 1.0 - left - right;
-    return true;
-}
+// A footprint up to this many texels from its centre per axis is shared
+// among the texels it reaches (sphere and angular maps near their rim,
+// latlong outputs near their poles); wider ones are gathered.
+constexpr double kWideSplit = 2.0;
+constexpr int kWideSplitSpan = 3;  // texels a footprint of half-width kWideSplit reaches on each side, at most
 
 // The source intervals one output interval overlaps along an axis: the
 // first source index, and the overlap weights of that index and the next.
@@ -230,13 +239,46 @@ struct MapPixel {
     }
 };
 
+// The texel of a cube layout on the far side of a face edge: the point
+// (di, dj) texels from the centre of texel (i, j), on the plane of i, j's
+// face extended past its edge (a or b beyond +-1), seen from the centre of
+// the cube, lands on the adjoining face (its texel in the image).
+struct CubeAcross {
+    const CubeGrid* grid = nullptr;
+    int N = 0;
+    signed char face[6][6];  // face in grid cell [row][col], -1 for none
+    CubePixel px;
+    CubeAcross(Layout to, int W, int H) : grid(&cubeGrid(to)), N(cubeFaceSize(to, W, H)), px(to, W, H) {
+        for (auto& r : face)
+            for (signed char& f : r) f = -1;
+        for (int f = 0; f < 6; ++f) face[grid->cells[f].row][grid->cells[f].col] = static_cast<signed char>(f);
+    }
+    long long operator()(int i, int j, int di, int dj) const {
+        const int col = i / N, row = j / N;
+        const int f = face[row][col];
+        if (f < 0) return -1;
+        double s = (i - col * N + 0.5 + di) / N, t = (j - row * N + 0.5 + dj) / N;
+        if (grid->cells[f].rotated180) {
+            s = 1 - s;
+            t = 1 - t;
+        }
+        const FaceBasis& fb = kFaceBasis[f];
+        const dvec3 w = fb.axis + (2 * s - 1) * fb.right + (2 * t - 1) * fb.down;
+        double x, y;
+        px(w, x, y);
+        const long long W = static_cast<long long>(std::llround(px.N)) * grid->cols;
+        const int ni = std::clamp(static_cast<int>(x), 0, static_cast<int>(W) - 1);
+        const int nj = std::clamp(static_cast<int>(y), 0, static_cast<int>(px.N) * grid->rows - 1);
+        return static_cast<long long>(nj) * W + ni;
+    }
+};
+
 // What the splat's inner loop needs of one source texel: its position in
-// output texels (x, y), its solid angle sr and angular size len = sqrt(sr),
-// and for latlong outputs sin(theta) of its direction. A source mapper
+// output texels (x, y) and its solid angle sr. A source mapper
 // gives them row by row: row(j) once per row, then texel(row, i, ...),
 // false for a texel without data.
 struct SourceTexel {
-    double x = 0, y = 0, sr = 0, len = 0, sinTheta = 0;
+    double x = 0, y = 0, sr = 0;
 };
 
 // A latlong source: directions separably (a row's height and radius, a
@@ -245,19 +287,18 @@ template <class ToPixel>
 struct LatlongSource {
     const std::vector<double>&rowY, &rowR, &rowSr, &colX, &colZ;
     const dmat3& worldFromFile;
-    bool rotate, latlongDst;
+    bool rotate;
     ToPixel toPixel;
+    static constexpr bool kWrapsU = true;
     struct Row {
-        double y, r, sr, len;
+        double y, r, sr;
     };
-    Row row(int j) const { return {rowY[j], rowR[j], rowSr[j], std::sqrt(rowSr[j])}; }
+    Row row(int j) const { return {rowY[j], rowR[j], rowSr[j]}; }
     bool texel(const Row& r, int i, SourceTexel& s) const {
         dvec3 w(r.r * colX[i], r.y, r.r * colZ[i]);
         if (rotate) w = worldFromFile * w;
         toPixel(w, s.x, s.y);
         s.sr = r.sr;
-        s.len = r.len;
-        if (latlongDst) s.sinTheta = std::sqrt(std::max(0.0, 1.0 - w.y * w.y));
         return true;
     }
 };
@@ -272,6 +313,7 @@ struct LatlongSource {
 // on an edge, where both faces give the same point).
 struct LatlongToCube {
     const std::vector<double>&rowY, &rowR, &rowSr;
+    static constexpr bool kWrapsU = true;
     struct Column {
         double a, inv, m, cx, cz;
         int face;
@@ -299,13 +341,13 @@ struct LatlongToCube {
         }
     }
     struct Row {
-        double y, ay, r, sr, len, qb, kY;
+        double y, ay, r, sr, qb, kY;
         int faceY;
         double signY;
     };
     Row row(int j) const {
         const double y = rowY[j], r = rowR[j];
-        return {y, std::fabs(y), r, rowSr[j], std::sqrt(rowSr[j]), -y / r, y != 0.0 ? r / std::fabs(y) : 0.0,
+        return {y, std::fabs(y), r, rowSr[j], -y / r, y != 0.0 ? r / std::fabs(y) : 0.0,
                 y >= 0 ? 2 : 3, y >= 0 ? -1.0 : 1.0};
     }
     bool texel(const Row& r, int i, SourceTexel& s) const {
@@ -332,7 +374,6 @@ struct LatlongToCube {
         s.x = (c.col + u) * cube.N;
         s.y = (c.row + v) * cube.N;
         s.sr = r.sr;
-        s.len = r.len;
         return true;
     }
 };
@@ -342,8 +383,9 @@ template <class ToPixel>
 struct MapSource {
     const LayoutMap& sm;
     const dmat3& worldFromFile;
-    bool rotate, latlongDst;
+    bool rotate;
     ToPixel toPixel;
+    static constexpr bool kWrapsU = false;
     struct Row {
         int j;
     };
@@ -354,8 +396,6 @@ struct MapSource {
         if (!(s.sr > 0.0) || !sm.texelDirection(i, r.j, w)) return false;
         if (rotate) w = worldFromFile * w;
         toPixel(w, s.x, s.y);
-        s.len = std::sqrt(s.sr);
-        if (latlongDst) s.sinTheta = std::sqrt(std::max(0.0, 1.0 - w.y * w.y));
         return true;
     }
 };
@@ -363,25 +403,99 @@ struct MapSource {
 // Everything one band's loop reads besides the source mapper.
 struct SplatContext {
     const Image& level;
-    Layout to;
     int W, H;
     const Neighbours& nb;
-    const std::vector<double>& halfInvLen;  // 1 / (2 sqrt(Omega_T)), 0 where empty
-    double outLenV, outLenUPerSin;
+    const std::vector<double>& solidAngles;  // per output texel, 0 where empty
     const HotMask* sun;  // null: no sun flags
     const std::vector<int>&rowBlock, &colBlock;
+    const CubeAcross* across;  // cube layouts: the texel past a face edge
+    bool wrapsX;               // latlong outputs: x wraps around
 };
 
+// P(X < t) for X = U1 + U2, U1 uniform on [-a, a], U2 on [-b, b]: the
+// share of a parallelogram footprint below a line at offset t from its
+// centre, along an axis where its two half-edges project to a and b (a
+// trapezoid density, flat over |t| < |a - b|, with quadratic tails).
+inline double trapezoidCdf(double t, double a, double b) {
+    const double A = std::max(a, b), B = std::min(a, b);
+    if (t <= -(A + B)) return 0.0;
+    if (t >= A + B) return 1.0;  // (also A = B = 0)
+    if (t <= B - A) {
+        const double u = A + B + t;
+        return u * u / (8.0 * A * B);
+    }
+    if (t >= A - B) {
+        const double u = A + B - t;
+        return 1.0 - u * u / (8.0 * A * B);
+    }
+    return 0.5 + t / (2.0 * A);
+}
+
+// A texel's step to its neighbours along a row (or a column), in output
+// texels: the central difference of the neighbours' positions where both
+// steps are short (inside one output region), else the shorter one (the
+// other crosses a seam of the output: a cube face's edge, a latlong's
+// wrap, an octahedral fold). prev / next: null or NaN x where there is no
+// neighbour. False when there is none.
+inline bool stepTo(const double* prev, const double* at, const double* next, double& ex, double& ey) {
+    const bool hp = prev && !std::isnan(prev[0]), hn = next && !std::isnan(next[0]);
+    if (!hp && !hn) return false;
+    const double mx = hp ? at[0] - prev[0] : 0.0, my = hp ? at[1] - prev[1] : 0.0;
+    const double px = hn ? next[0] - at[0] : 0.0, py = hn ? next[1] - at[1] : 0.0;
+    const double lm = hp ? std::max(std::fabs(mx), std::fabs(my)) : HUGE_VAL;
+    const double lp = hn ? std::max(std::fabs(px), std::fabs(py)) : HUGE_VAL;
+    if (lm < 1.0 && lp < 1.0) {
+        ex = 0.5 * (mx + px);
+        ey = 0.5 * (my + py);
+    } else if (lm <= lp) {
+        ex = mx, ey = my;
+    } else {
+        ex = px, ey = py;
+    }
+    return true;
+}
+
 // Splats source rows [j0, j1) into sums (SplatSums layout).
+// A source texel's footprint in the output image is the parallelogram
+// spanned by its steps to the next column and the next row (stepTo), E1 and
+// E2, around the image position of its centre: a piecewise-constant source
+// texel covers that parallelogram to first order in its size (its edges are
+// the images of its own edges, straight to second order). An output
+// texel's edge at offset t along x takes the share trapezoidCdf(t,
+// |E1.x| / 2, |E2.x| / 2) of it; a footprint reaching past a corner takes
+// the product of its shares along x and y there.
 template <class Source>
 void splatRows(const SplatContext& ctx, const Source& src, int j0, int j1, std::vector<double>& sums) {
     constexpr int S = SplatSums::kStride;
-    const int W = ctx.W, H = ctx.H, SW = ctx.level.width, channels = ctx.level.channels;
-    const bool latlongDst = ctx.to == Layout::latlong;
+    const int W = ctx.W, H = ctx.H, SW = ctx.level.width, SH = ctx.level.height, channels = ctx.level.channels;
     double* const q0 = sums.data();
-    const double* const halfInv = ctx.halfInvLen.data();
+    const double* const outSr = ctx.solidAngles.data();
     const unsigned char* const sunHot = ctx.sun ? ctx.sun->hot.data() : nullptr;
     const int* const colB = ctx.colBlock.data();
+    // Positions (x, y) of rows j - 1, j, j + 1 (a ring of three slots; NaN x
+    // where a texel holds no data or the row is outside the image) and the
+    // texels' solid angles.
+    std::vector<double> pos(std::size_t(6) * SW), srs(std::size_t(3) * SW);
+    auto slot = [](int jj) { return ((jj % 3) + 3) % 3; };
+    auto fill = [&](int jj) {
+        double* p = pos.data() + std::size_t(2) * SW * slot(jj);
+        double* a = srs.data() + std::size_t(SW) * slot(jj);
+        if (jj < 0 || jj >= SH) {
+            for (int i = 0; i < SW; ++i) p[2 * i] = std::numeric_limits<double>::quiet_NaN();
+            return;
+        }
+        const typename Source::Row r = src.row(jj);
+        for (int i = 0; i < SW; ++i) {
+            SourceTexel st;
+            if (src.texel(r, i, st)) {
+                p[2 * i] = st.x;
+                p[2 * i + 1] = st.y;
+                a[i] = st.sr;
+            } else {
+                p[2 * i] = std::numeric_limits<double>::quiet_NaN();
+            }
+        }
+    };
     // Footprints inside one texel are summed here while consecutive texels
     // land in the same output texel (a run), then added at once.
     std::size_t runT = 0;
@@ -395,30 +509,41 @@ void splatRows(const SplatContext& ctx, const Source& src, int j0, int j1, std::
         inRun = false;
     };
     std::size_t lastT = ~std::size_t(0);
-    double lastHalfInv = 0.0;
+    bool lastHasData = false;
+    fill(j0 - 1);
+    fill(j0);
     for (int j = j0; j < j1; ++j) {
+        fill(j + 1);
         const float* row = ctx.level.row(j);
-        const typename Source::Row r = src.row(j);
+        const double* pc = pos.data() + std::size_t(2) * SW * slot(j);
+        const double* pp = pos.data() + std::size_t(2) * SW * slot(j - 1);
+        const double* pn = pos.data() + std::size_t(2) * SW * slot(j + 1);
+        const double* sc = srs.data() + std::size_t(SW) * slot(j);
         const unsigned char* sunRow = sunHot ? sunHot + ctx.rowBlock[j] : nullptr;
         for (int i = 0; i < SW; ++i) {
-            SourceTexel s;
-            if (!src.texel(r, i, s)) continue;
-            const double x = s.x, y = s.y, sr = s.sr;
+            const double x = pc[2 * i], y = pc[2 * i + 1];
+            if (std::isnan(x)) continue;
+            const double sr = sc[i];
             const int ti = std::clamp(static_cast<int>(x), 0, W - 1), tj = std::clamp(static_cast<int>(y), 0, H - 1);
             const std::size_t t = std::size_t(tj) * W + ti;
             if (t != lastT) {  // consecutive texels mostly land in the same output texel: one load per run
                 lastT = t;
-                lastHalfInv = halfInv[t];
+                lastHasData = outSr[t] > 0.0;
             }
-            if (!(lastHalfInv > 0.0)) continue;  // landed on an empty texel (rounding at a disc's rim)
-            // Footprint half-widths in output texels.
-            double hx, hy;
-            if (latlongDst) {
-                hx = 0.5 * s.len / std::max(ctx.outLenUPerSin * s.sinTheta, 1e-300);
-                hy = 0.5 * s.len / ctx.outLenV;
-            } else {
-                hx = hy = s.len * lastHalfInv;
+            if (!lastHasData) continue;  // landed on an empty texel (rounding at a disc's rim)
+            // the steps to the neighbouring column and row
+            int il = i - 1, ir = i + 1;
+            if constexpr (Source::kWrapsU) {
+                if (il < 0) il += SW;
+                if (ir >= SW) ir -= SW;
             }
+            double e1x = 0, e1y = 0, e2x = 0, e2y = 0;
+            const bool s1 = stepTo(il >= 0 ? pc + 2 * il : nullptr, pc + 2 * i, ir < SW ? pc + 2 * ir : nullptr, e1x, e1y);
+            const bool s2 = stepTo(pp + 2 * i, pc + 2 * i, pn + 2 * i, e2x, e2y);
+            // Footprint half-extents in output texels, per axis: |E1| / 2 and |E2| / 2 projected.
+            const double ax = 0.5 * std::fabs(e1x), bx = 0.5 * std::fabs(e2x);
+            const double ay = 0.5 * std::fabs(e1y), by = 0.5 * std::fabs(e2y);
+            const double hx = (s1 && s2) ? ax + bx : HUGE_VAL, hy = (s1 && s2) ? ay + by : HUGE_VAL;
             const float* p = row + std::size_t(i) * channels;
             const bool sunHit = sunRow && sunRow[colB[i]];
             const double cx = std::floor(x), cy = std::floor(y);
@@ -441,29 +566,80 @@ void splatRows(const SplatContext& ctx, const Source& src, int j0, int j1, std::
             }
             if (sunHit) q0[t * S + 4] += 1.0;
             if (hx > 0.5 || hy > 0.5) {
-                double* q = q0 + t * S;  // too wide: kept here, and the texel flagged
+                // Wider than a texel: shared among the texels it reaches (up
+                // to kWideSplit per side) by the same shares per axis; past
+                // that, or across an edge, kept here and flagged with the
+                // texels it reaches.
+                const int x0 = floorToInt(x - hx), x1 = floorToInt(x + hx), y0 = floorToInt(y - hy), y1 = floorToInt(y + hy);
+                bool split = hx <= kWideSplit && hy <= kWideSplit;
+                double wx[2 * kWideSplitSpan + 1], wy[2 * kWideSplitSpan + 1];
+                if (split) {
+                    for (int c = x0; c <= x1; ++c)
+                        wx[c - x0] = trapezoidCdf(c + 1 - x, ax, bx) - trapezoidCdf(c - x, ax, bx);
+                    for (int r = y0; r <= y1; ++r)
+                        wy[r - y0] = trapezoidCdf(r + 1 - y, ay, by) - trapezoidCdf(r - y, ay, by);
+                    for (int r = y0; r <= y1 && split; ++r)
+                        for (int c = x0; c <= x1 && split; ++c)
+                            if (wx[c - x0] * wy[r - y0] > kSliver) {
+                                const long long n = ctx.nb.far(ti, tj, c - ti, r - tj);
+                                split = n >= 0 && outSr[std::size_t(n)] > 0.0;
+                            }
+                }
+                if (split) {
+                    for (int r = y0; r <= y1; ++r)
+                        for (int c = x0; c <= x1; ++c) {
+                            const double f = wx[c - x0] * wy[r - y0];
+                            if (!(f > 0.0)) continue;
+                            double* q = q0 + std::size_t(ctx.nb.far(ti, tj, c - ti, r - tj)) * S;
+                            for (int k = 0; k < 3; ++k) q[k] += sr * f * p[k];
+                            q[3] += sr * f;
+                        }
+                    continue;
+                }
+                double* q = q0 + t * S;
                 for (int c = 0; c < 3; ++c) q[c] += sr * p[c];
                 q[3] += sr;
                 q[4] += 1.0;
+                const int rx = static_cast<int>(std::min(4.0, std::ceil(hx))), ry = static_cast<int>(std::min(4.0, std::ceil(hy)));
+                for (int dj = -ry; dj <= ry; ++dj) {
+                    const int nj = tj + dj;
+                    if (nj < 0 || nj >= H) continue;
+                    for (int di = -rx; di <= rx; ++di) {
+                        int ni = ti + di;
+                        if (ctx.wrapsX) ni = (ni + W) % W;
+                        if (ni < 0 || ni >= W) continue;
+                        q0[(std::size_t(nj) * W + ni) * S + 4] += 1.0;
+                    }
+                }
                 continue;
             }
-            // A footprint no wider than the texel straddles at most one edge
+            // A footprint no wider than the texel reaches past at most one edge
             // per axis: parts (0, 0), (sx, 0), (0, sy), (sx, sy), each with the
-            // product of its fractions along x and y (splitFootprint).
+            // product of its shares along x and y.
             double fx[3], fy[3];
-            splitFootprint(x, hx, fx[0], fx[1], fx[2]);
-            splitFootprint(y, hy, fy[0], fy[1], fy[2]);
+            fx[0] = trapezoidCdf(cx - x, ax, bx);
+            fx[2] = 1.0 - trapezoidCdf(cx + 1 - x, ax, bx);
+            fx[1] = 1.0 - fx[0] - fx[2];
+            fy[0] = trapezoidCdf(cy - y, ay, by);
+            fy[2] = 1.0 - trapezoidCdf(cy + 1 - y, ay, by);
+            fy[1] = 1.0 - fy[0] - fy[2];
             const int sx = fx[0] > 0.0 ? -1 : (fx[2] > 0.0 ? 1 : 0), sy = fy[0] > 0.0 ? -1 : (fy[2] > 0.0 ? 1 : 0);
             auto add = [&](int di, int dj) {
                 const double f = fx[di + 1] * fy[dj + 1];
                 long long n = ctx.nb.index(ti, tj, di, dj);
-                if (n < 0 || !(halfInv[std::size_t(n)] > 0.0)) {
+                if (n < 0 || !(outSr[std::size_t(n)] > 0.0)) {
                     // past a cube face's edge or a pole: kept here, and the
-                    // texel flagged unless the part is a rounding sliver (its
-                    // neighbour there misses the part, and is flagged by its
-                    // own footprints)
+                    // texel flagged unless the part is a rounding sliver
                     n = static_cast<long long>(t);
-                    if (f > kSliver) q0[t * S + 4] += 1.0;
+                    if (f > kSliver) {
+                        q0[t * S + 4] += 1.0;
+                        // and the texel the part falls in, across the face
+                        // edge (its own footprints may all stay inside it)
+                        if (ctx.across) {
+                            const long long m = (*ctx.across)(ti, tj, di, dj);
+                            if (m >= 0) q0[std::size_t(m) * S + 4] += 1.0;
+                        }
+                    }
                 }
                 const double wgt = sr * f;
                 double* q = q0 + std::size_t(n) * S;
@@ -493,14 +669,7 @@ SplatSums splatTexels(const Image& level, Layout from, Layout to, int W, int H, 
     const Neighbours nb(to, W, H, isCubeLayout(to) ? cubeFaceSize(to, W, H) : 0);
     const bool sunFlags = sun && sun->any && from == Layout::latlong;
 
-    // Output texels: solid angle, and the footprint's half-width per unit of
-    // a source texel's angular size, 1 / (2 sqrt(Omega_T)) (isotropic
-    // extent; 0 for empty texels). Latlong outputs: the extent along v
-    // (pi / H) and the azimuthal one per radian of sin(theta).
     out.solidAngles = outputSolidAngles(to, W, H);
-    std::vector<double> halfInvLen(texels);
-    for (std::size_t t = 0; t < texels; ++t)
-        halfInvLen[t] = out.solidAngles[t] > 0.0 ? 0.5 / std::sqrt(out.solidAngles[t]) : 0.0;
 
     // Latlong sources: a row's height, radius and solid angle, a column's
     // horizontal unit vector, and the sun mask's block of each.
@@ -531,8 +700,10 @@ SplatSums splatTexels(const Image& level, Layout from, Layout to, int W, int H, 
             for (int i = 0; i < SW; ++i) colBlock[i] = std::clamp(floorToInt((i + 0.5) * levelScale) / B, 0, sun->bw - 1);
         }
     }
-    const SplatContext ctx{level, to, W, H, nb, halfInvLen, kPi / H, kTwoPi / W, sunFlags ? sun : nullptr,
-                           rowBlock, colBlock};
+    std::optional<CubeAcross> across;
+    if (isCubeLayout(to)) across.emplace(to, W, H);
+    const SplatContext ctx{level,    W, H, nb, out.solidAngles, sunFlags ? sun : nullptr, rowBlock, colBlock,
+                           across ? &*across : nullptr, to == Layout::latlong};
 
     // Bands: a fixed count from the sizes (at most 4, and at most 32 MB of
     // accumulators: each is fresh memory the kernel zeroes, 8 ms per 60 MB),
@@ -562,13 +733,13 @@ SplatSums splatTexels(const Image& level, Layout from, Layout to, int W, int H, 
         } else if (from == Layout::latlong) {
             withPixel([&](const auto& px) {
                 using P = std::decay_t<decltype(px)>;
-                splatRows(ctx, LatlongSource<P>{rowY, rowR, rowSr, colX, colZ, worldFromFile, rotate, latlongDst, px},
+                splatRows(ctx, LatlongSource<P>{rowY, rowR, rowSr, colX, colZ, worldFromFile, rotate, px},
                           j0, j1, sums);
             });
         } else {
             withPixel([&](const auto& px) {
                 using P = std::decay_t<decltype(px)>;
-                splatRows(ctx, MapSource<P>{sm, worldFromFile, rotate, latlongDst, px}, j0, j1, sums);
+                splatRows(ctx, MapSource<P>{sm, worldFromFile, rotate, px}, j0, j1, sums);
             });
         }
     };

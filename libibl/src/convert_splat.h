@@ -8,33 +8,45 @@
 //     L_T = integral_T L dOmega / Omega_T.
 // With the source piecewise constant over its texels s (value L_s, solid
 // angle Omega_s), integral_T L dOmega = sum_s L_s |s n T|. The overlap
-// |s n T| is taken separably in T's image coordinates: s's footprint there
-// is a box of half-widths (hx, hy) around the image position of its centre
-// (hx = r_s / (2 l_x), r_s = sqrt(Omega_s) the source texel's angular size,
-// l_x the output texel's angular extent along x; latlong outputs use their
-// exact anisotropic extents 2 pi sin(theta) / W and pi / H, other layouts
-// the isotropic sqrt(Omega_T)), cut by T's edges into the fractions that
-// fall into T and into its neighbours. The sum is normalised by the same
-// weights (sum_s w_s), so a constant stays exact and energy is kept to the
-// footprint approximation. Latlong to latlong (no rotation) does not splat:
-// it is exact and separable (boxLatlong below).
-// The error is that of the box footprint at T's boundary: second order in
-// r_s / l (a source texel straddling an edge is split by the distance of its
-// centre to the edge), so the source is read at the pyramid level whose
-// texels are 1/16 to 1/32 of the output texel (pyramid levels are exact
-// nested solid-angle means). A sun keeps its energy whatever its size: it
-// is never split among taps.
+// |s n T| is Omega_s times the share of s's footprint in T's image
+// coordinates that falls in T. The footprint is the parallelogram spanned
+// by the steps E1, E2 from s's image position to those of its neighbours
+// in the next column and the next row (central differences, or the shorter
+// side where one crosses a seam of the output): the image of s's own edges,
+// straight to second order, whatever the output's anisotropy or shear (a
+// latlong's rows, an octahedral fold, a sphere map's radial squeeze). An
+// edge of T at offset t along x takes the share trapezoidCdf(t, |E1.x| / 2,
+// |E2.x| / 2) (the parallelogram's projection on x is a trapezoid), and the
+// same along y; a footprint past a corner takes the product of its two
+// shares there. A footprint up to 2 texels from its centre per axis is
+// shared among the texels it reaches the same way. The sum is normalised by
+// the same weights (sum_s w_s), so a constant stays exact and energy is
+// kept. Latlong to latlong (no rotation) does not splat: it is exact and
+// separable (boxLatlong below).
+// Against the dense integral of a 4096 x 2048 checker of 16-texel cells
+// (the source's own piecewise-constant function), splatted texels are within
+// 1.7% of the contrast at a quarter of the source's resolution (vstrip 256,
+// rms 0.21%; the isotropic box this replaces: 4.5%, rms 0.57%) and 0.53% at
+// an eighth. Below 16x the source is read at level 0; beyond, at the
+// pyramid level whose texels are 1/16 to 1/32 of the output texel (pyramid
+// levels are exact nested solid-angle means, so the error there is that of
+// the level's texels straddling T's edges). A disc layout's level follows
+// its smallest texel off the rim (an angular map's outer ring is ~20x
+// smaller in solid angle than its centre). A sun keeps its energy whatever
+// its size: it is never split among taps.
 //
 // What it cannot do is flagged for the caller's gather path: an output
-// texel a footprint wider than half the texel lands in (hx or hy > 1/2, the
-// downsampling is not strong there), one whose weights sum to less than 3/4
-// of its solid angle (rim slivers of disc layouts, seams), one a footprint
-// straddles out of across a cube face's edge or a latlong's pole (the part
-// past the edge would be misplaced: -0.46% of a sun's energy at a cube edge
-// at ratio 4.6), one a sun block's footprint lands in (a sun filling about
-// one output texel moves its energy by the footprint model's error, -0.18%
-// at ratio 4.6: gathered, the gather refines hot texels), and by the caller
-// every rim texel of a disc layout.
+// texel a footprint wider than 2 texels lands in (and the texels that
+// footprint reaches: they miss its share), one whose weights sum to less
+// than 3/4 of its solid angle (rim slivers of disc layouts, seams), one a
+// footprint straddles out of across a cube face's edge or a latlong's pole
+// (the part past the edge would be misplaced: -0.46% of a sun's energy at a
+// cube edge at ratio 4.6), with the texel across the face's edge the part
+// falls in (its own footprints may all stay inside it: a checker's edge
+// along the face's edge lost 12% of the contrast there), one a sun block's
+// footprint lands in (a sun filling about one output texel moves its energy
+// by the footprint model's error, -0.18% at ratio 4.6: gathered, the gather
+// refines hot texels), and by the caller every rim texel of a disc layout.
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -60,11 +72,9 @@ struct SplatSums {
 // The output grid's linear resolution over the source's at which splatting
 // is used: the output has at most 1 / ratio of the source's texels per axis.
 // Below 16 the source is splatted at level 0 with fewer than 16 texels per
-// output texel, and the footprint model's boundary error grows as 1 / ratio.
-// Cube and latlong outputs (texels near-isotropic, or latlong's modelled
-// anisotropy) keep a sun's energy within 0.02% from 4 (a 4096 latlong to a
-// 256^2 cube or a 1024 latlong); the octahedral's sheared texels move it by
-// 0.11% at 5.7 (to a 512 octahedral) and within 0.08% from 8
+// output texel. Cube, latlong and disc outputs keep a sun's energy within
+// 0.02% from 4 (a 4096 latlong to a 256^2 cube, a 1024 latlong, a 512
+// sphere, angular or paraboloid map); the octahedral from 8
 // (Convert.EnergyKeptWithRealSizeSun).
 inline constexpr double kSplatMinRatio = 4.0;
 inline constexpr double kSplatMinRatioOctahedral = 8.0;
@@ -73,15 +83,13 @@ inline double splatMinRatio(Layout to) { return to == Layout::octahedral ? kSpla
 // 1 / kSplatLevelRatio of the output texel (linear). At 16 a checker of
 // one-texel cells at that level stays within 1% of its contrast (4: 7%).
 inline constexpr double kSplatLevelRatio = 16.0;
-// Layouts whose texels the footprint model describes: a source of near-
-// isotropic texels (latlong, cube layouts) into an output whose texels are
-// near-isotropic or latlong (its anisotropy is modelled). Disc layouts
-// (sphere, angular, paraboloid) stretch their texels without bound towards
-// the rim, and octahedral sources fold: gathered instead.
+// Sources whose texels the footprint model describes: latlong and cube
+// layouts (near-isotropic texels, straight edges). Octahedral and disc
+// sources fold or stretch their texels: gathered instead. Every output
+// layout is served (the footprint follows the output's own metric).
 inline bool splatPairSupported(Layout from, Layout to) {
-    const bool src = from == Layout::latlong || isCubeLayout(from);
-    const bool dst = to == Layout::latlong || to == Layout::octahedral || isCubeLayout(to);
-    return src && dst;
+    (void)to;
+    return from == Layout::latlong || isCubeLayout(from);
 }
 
 // Every output texel's solid angle (LayoutMap::texelSolidAngle, 0 where
