@@ -2,6 +2,8 @@
 // (see filter_quadrature.h).
 #include "filter_quadrature.h"
 
+#include <type_traits>
+
 #include "parallel.h"
 
 namespace ibl::fq {
@@ -309,6 +311,80 @@ __attribute__((always_inline)) inline v4d load4(const double* p) {
     return v;
 }
 
+// The lanes of a block at texel t whose texels lie in the ring (Ring):
+// c the weight nodes' cosines, `valid` the lanes before the span's end.
+__attribute__((always_inline)) inline v4l inRing(v4d c, const double* NX, const double* NY, const double* NZ,
+                                                 const double* AX, const double* AY, const double* AZ, std::size_t t,
+                                                 v4d vmx, v4d vmy, v4d vmz, v4d ci, v4d co, v4l valid) {
+    const v4d cm = NX ? vmx * load4(NX + t) + vmy * load4(NY + t) + vmz * load4(NZ + t) : c;
+    if (AX) {
+        const v4d ca = vmx * load4(AX + t) + vmy * load4(AY + t) + vmz * load4(AZ + t);
+        return valid & (cm < ci) & (ca >= co);
+    }
+    return valid & (cm >= co) & (cm < ci);
+}
+
+// The horizon band's texel averages (horizonTexelAverage) summed by their
+// corner powers. A texel's average is a signed sum of powers of c at its
+// corners, [G(c0+hi+lo) - G(c0+hi-lo) - G(c0-hi+lo) + G(c0-hi-lo)] / (4 hi lo)
+// (or the 1-D form's two, or the midpoint's one), so its share W Omega L of
+// the sums is the same signed sum with each power's coefficient times
+// Omega L: every corner is a term of its own, (x, q, coefficient, L), with
+// P(x) = exp(q log x - e logRef) (lanePowerRel). A corner at or below the
+// horizon has P = 0 and is not stored: a texel straddling the horizon keeps
+// one to three of its four, a texel wholly below none. The terms are
+// gathered into a buffer and their powers taken four at a time when it
+// fills and at the end of the call, full blocks of one exp and one log each
+// instead of four powers a texel in blocks of texels (which is what lets
+// the corners beyond the horizon drop out). The sums are those of
+// horizonTexelAverage up to rounding: the same corner powers and forms,
+// added term by term instead of per texel.
+struct BandCorners {
+    static constexpr int kTerms = 256;
+    double e, logRef, g;
+    int n = 0;
+    alignas(32) double x[kTerms], q[kTerms], w[kTerms], r[kTerms], gr[kTerms], bl[kTerms];
+    BandCorners(double e_, double logRef_) : e(e_), logRef(logRef_), g(1.0 / ((e_ + 1.0) * (e_ + 2.0))) {}
+    __attribute__((always_inline)) void term(double xc, double qc, double wc, double rc, double gc, double bc) {
+        if (!(xc > 1e-300)) return;  // lanePowerRel's 0
+        x[n] = xc, q[n] = qc, w[n] = wc, r[n] = rc, gr[n] = gc, bl[n] = bc;
+        ++n;
+    }
+    // the live lanes of a block: c0 = c, |A| = aa, |B| = ab, solid angle sr
+    __attribute__((always_inline)) void add(v4l live, v4d c, v4d aa, v4d ab, v4d sr, const double* R,
+                                            const double* G, const double* B) {
+        for (int l = 0; l < 4; ++l) {
+            if (!live[l]) continue;
+            const double c0 = c[l], hi = std::max(aa[l], ab[l]), lo = std::min(aa[l], ab[l]);
+            const double s = std::fabs(c0) + hi + lo;
+            if (lo > kHorizonFormRel * s) {  // horizonTexelAverage's forms
+                const double k = sr[l] * g / (4.0 * (hi * lo));
+                term(c0 + hi + lo, e + 2.0, k, R[l], G[l], B[l]);
+                term(c0 + hi - lo, e + 2.0, -k, R[l], G[l], B[l]);
+                term(c0 - hi + lo, e + 2.0, -k, R[l], G[l], B[l]);
+                term(c0 - hi - lo, e + 2.0, k, R[l], G[l], B[l]);
+            } else if (hi > kHorizonFormRel * s) {
+                const double k = sr[l] / ((e + 1.0) * 2.0 * hi);
+                term(c0 + hi, e + 1.0, k, R[l], G[l], B[l]);
+                term(c0 - hi, e + 1.0, -k, R[l], G[l], B[l]);
+            } else {
+                term(c0, e, sr[l], R[l], G[l], B[l]);
+            }
+        }
+    }
+    // the stored terms' powers, four at a time, into the sums
+    __attribute__((always_inline)) void drain(v4d& s0, v4d& s1, v4d& s2, v4d& sd) {
+        for (; n % 4 != 0; ++n) x[n] = 1.0, q[n] = 0.0, w[n] = 0.0, r[n] = gr[n] = bl[n] = 0.0;
+        for (int k = 0; k < n; k += 4) {
+            const v4d p = vexp(load4(q + k) * vlog(load4(x + k)) - e * logRef) * load4(w + k);
+            s0 += p * load4(r + k), s1 += p * load4(gr + k), s2 += p * load4(bl + k), sd += p;
+        }
+        n = 0;
+    }
+    // room for a block's 16 terms
+    __attribute__((always_inline)) bool full() const { return n > kTerms - 16; }
+};
+
 // The loop of cellSumsSelect for one weight form F (SelectWeight); Band:
 // power weights as texel averages over the half-edges HE (Ring::halfEdges,
 // horizonTexelAverage).
@@ -325,6 +401,12 @@ __attribute__((always_inline)) inline void cellSumsOf(
     const v4d gk = splat(W.k), cRef = splat(W.cRef), pe = splat(W.e), logRef = splat(W.logRef);
     const v4d tiny = splat(1e-300);
     v4d s0 = zero, s1 = zero, s2 = zero, sd = zero;
+    // the band's texel averages as their corner powers (BandCorners); the
+    // band holds whole weights only (fastRingsAt), so W = G there
+    struct NoCorners {
+        NoCorners(double, double) {}
+    };
+    std::conditional_t<Band, BandCorners, NoCorners> corners(W.e, W.logRef);
     for (std::size_t k = 0; k < spanCount; ++k) {
         const std::size_t begin = spans[k].begin, end = spans[k].end;
         const long long e = static_cast<long long>(end);
@@ -332,14 +414,7 @@ __attribute__((always_inline)) inline void cellSumsOf(
             const long long l = static_cast<long long>(t);
             const v4l lane = v4l{l, l + 1, l + 2, l + 3};
             const v4d c = vmx * load4(X + t) + vmy * load4(Y + t) + vmz * load4(Z + t);
-            const v4d cm = NX ? vmx * load4(NX + t) + vmy * load4(NY + t) + vmz * load4(NZ + t) : c;
-            v4l in = lane < v4l{e, e, e, e};
-            if (AX) {
-                const v4d ca = vmx * load4(AX + t) + vmy * load4(AY + t) + vmz * load4(AZ + t);
-                in &= (cm < ci) & (ca >= co);
-            } else {
-                in &= (cm >= co) & (cm < ci);
-            }
+            const v4l in = inRing(c, NX, NY, NZ, AX, AY, AZ, t, vmx, vmy, vmz, ci, co, lane < v4l{e, e, e, e});
             // a block with no texel in the ring adds nothing: skip its
             // exp and log (the ring's cells hold texels beyond it)
             if constexpr (F == KernelWeight::power || F == KernelWeight::exponential)
@@ -354,11 +429,15 @@ __attribute__((always_inline)) inline void cellSumsOf(
                 const double *U = HE + t, *V = HE + 3 * heStride + t;
                 const v4d a = vmx * load4(U) + vmy * load4(U + heStride) + vmz * load4(U + 2 * heStride);
                 const v4d b = vmx * load4(V) + vmy * load4(V + heStride) + vmz * load4(V + 2 * heStride);
-                // a block whose texels all lie below the horizon (or outside
-                // the ring) weighs 0: the band visits the lower hemisphere
-                // of its cells too (no outer test)
-                if (!anyLane(in & (c + (a < zero ? -a : a) + (b < zero ? -b : b) > zero))) continue;
-                g = horizonTexelAverage(c, a, b, W.e, W.logRef);
+                // a texel wholly below the horizon (or outside the ring)
+                // weighs 0: the band visits the lower hemisphere of its
+                // cells too (no outer test)
+                const v4d aa = a < zero ? -a : a, ab = b < zero ? -b : b;
+                const v4l live = in & (c + aa + ab > zero);
+                if (!anyLane(live)) continue;
+                corners.add(live, c, aa, ab, load4(SR + t), R + t, G + t, B + t);
+                if (corners.full()) corners.drain(s0, s1, s2, sd);
+                continue;
             } else {
                 const v4l pos = c > tiny;
                 g = vexp(pe * (vlog(pos ? c : one) - logRef));
@@ -371,6 +450,7 @@ __attribute__((always_inline)) inline void cellSumsOf(
             s0 += w * load4(R + t), s1 += w * load4(G + t), s2 += w * load4(B + t), sd += w;
         }
     }
+    if constexpr (Band) corners.drain(s0, s1, s2, sd);
     acc[0] += (s0[0] + s0[1]) + (s0[2] + s0[3]);
     acc[1] += (s1[0] + s1[1]) + (s1[2] + s1[3]);
     acc[2] += (s2[0] + s2[1]) + (s2[2] + s2[3]);
@@ -403,34 +483,27 @@ __attribute__((target_clones("avx2", "default"))) void cellSumsSelect(
     }
 }
 
-void ringSums(const Ring& r, const dvec3& m, const SelectWeight& w, const std::vector<int>* cells, double* acc) {
+namespace {
+
+// The texel ranges of the (sub-)cells of ring r around m (cells: its
+// candidate cells, or null for all), contiguous ones merged, passed to
+// flush(spans, count, view) in batches of at most kMaxSpans.
+template <class Flush>
+void eachRingSpans(const Ring& r, const dvec3& m, const std::vector<int>* cells, Flush&& flush) {
     const RingView view(r);
     // Named references, not a structured binding: clang before 16 cannot
     // capture a structured binding in a lambda (the fuzz build uses clang).
     const Level& lv = view.lv;
     const RingBounds& rb = view.rb;
-    const double cosInner = view.cosInner, cosOuter = view.cosOuter;
-    const double *X = view.X, *Y = view.Y, *Z = view.Z, *A = view.A;
     const bool cull = view.cull;
-    const std::size_t st = lv.stride();
-    const double* NX = lv.nx.empty() ? nullptr : lv.nx.data();
-    const double* NY = lv.ny.empty() ? nullptr : lv.ny.data();
-    const double* NZ = lv.nz.empty() ? nullptr : lv.nz.data();
     Span spans[kMaxSpans];
     std::size_t spanCount = 0;
-    auto flush = [&] {
-        if (spanCount == 0) return;
-        cellSumsSelect(w, X, Y, Z, NX, NY, NZ, lv.sr.data(), lv.r.data(), lv.g.data(), lv.b.data(), A,
-                       A ? A + st : nullptr, A ? A + 2 * st : nullptr, r.halfEdges, st, spans, spanCount, m.x, m.y,
-                       m.z, cosInner, cosOuter, acc);
-        spanCount = 0;
-    };
     auto visitRange = [&](const Level::Cell& cell) {
         if (spanCount > 0 && spans[spanCount - 1].end == cell.begin) {
             spans[spanCount - 1].end = cell.end;
             return;
         }
-        if (spanCount == kMaxSpans) flush();
+        if (spanCount == kMaxSpans) flush(spans, spanCount, view), spanCount = 0;
         spans[spanCount++] = {cell.begin, cell.end};
     };
     auto outside = [&](const Level::Cell& cell) { return rb.cull.outside(cell, m); };
@@ -444,7 +517,55 @@ void ringSums(const Ring& r, const dvec3& m, const SelectWeight& w, const std::v
         for (int k : *cells) visit(lv.cells[k]);
     else
         for (const Level::Cell& cell : lv.cells) visit(cell);
-    flush();
+    if (spanCount > 0) flush(spans, spanCount, view);
+}
+
+// A level's membership-node arrays (nx, ny, nz), null when they are the weight nodes'.
+const double* orNull(const std::vector<double>& v) { return v.empty() ? nullptr : v.data(); }
+
+}  // namespace
+
+void ringSums(const Ring& r, const dvec3& m, const SelectWeight& w, const std::vector<int>* cells, double* acc) {
+    eachRingSpans(r, m, cells, [&](const Span* spans, std::size_t spanCount, const RingView& view) {
+        const Level& lv = view.lv;
+        const std::size_t st = lv.stride();
+        const double* A = view.A;
+        cellSumsSelect(w, view.X, view.Y, view.Z, orNull(lv.nx), orNull(lv.ny), orNull(lv.nz), lv.sr.data(),
+                       lv.r.data(), lv.g.data(), lv.b.data(), A, A ? A + st : nullptr, A ? A + 2 * st : nullptr,
+                       r.halfEdges, st, spans, spanCount, m.x, m.y, m.z, view.cosInner, view.cosOuter, acc);
+    });
+}
+
+__attribute__((target_clones("avx2", "default"))) double cellMaxCos(
+    const double* X, const double* Y, const double* Z, const double* NX, const double* NY, const double* NZ,
+    const double* AX, const double* AY, const double* AZ, const Span* spans, std::size_t spanCount, double mx,
+    double my, double mz, double cosInner, double cosOuter, double best) {
+    const v4d vmx = splat(mx), vmy = splat(my), vmz = splat(mz), ci = splat(cosInner), co = splat(cosOuter);
+    v4d top = splat(best);
+    for (std::size_t k = 0; k < spanCount; ++k) {
+        const long long e = static_cast<long long>(spans[k].end);
+        for (std::size_t t = spans[k].begin; t < spans[k].end; t += 4) {
+            const long long l = static_cast<long long>(t);
+            const v4d c = vmx * load4(X + t) + vmy * load4(Y + t) + vmz * load4(Z + t);
+            const v4l in = inRing(c, NX, NY, NZ, AX, AY, AZ, t, vmx, vmy, vmz, ci, co,
+                                  v4l{l, l + 1, l + 2, l + 3} < v4l{e, e, e, e});
+            top = in & (c > top) ? c : top;
+        }
+    }
+    return std::max(std::max(top[0], top[1]), std::max(top[2], top[3]));
+}
+
+double ringMaxCos(const Ring& r, const dvec3& m) {
+    double best = -2.0;
+    eachRingSpans(r, m, nullptr, [&](const Span* spans, std::size_t spanCount, const RingView& view) {
+        const Level& lv = view.lv;
+        const std::size_t st = lv.stride();
+        const double* A = view.A;
+        best = cellMaxCos(view.X, view.Y, view.Z, orNull(lv.nx), orNull(lv.ny), orNull(lv.nz), A,
+                          A ? A + st : nullptr, A ? A + 2 * st : nullptr, spans, spanCount, m.x, m.y, m.z,
+                          view.cosInner, view.cosOuter, best);
+    });
+    return best;
 }
 
 double quadratureSumsSelect(std::span<const Ring> rings, const dvec3& m, const SelectWeight& w, double* num,
@@ -483,9 +604,7 @@ double quadratureSums(std::span<const Ring> rings, const dvec3& m, const Kernel&
 
 void quadrature(const std::vector<Ring>& rings, const dvec3& m, Kernel kern, double* out) {
     if (kern.needsRef()) {
-        double best = -2.0;
-        eachRingTexel(rings.front(), m, [&](std::size_t, double c) { best = std::max(best, c); });
-        kern.setRef(best);
+        kern.setRef(ringMaxCos(rings.front(), m));
     }
     double num[3];
     const double den = quadratureSums(rings, m, kern, num);

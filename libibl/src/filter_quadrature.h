@@ -289,8 +289,13 @@ struct Ring {
 // lo > 1e-4 s (<= 1e-8); under that the 1-D form (it errs by ~ (lo / s)^2
 // where f is smooth on the texel, <= ~ (lo / hi)^(1+e) ~ 4e-7 where the
 // horizon crosses it), and under hi <= 1e-4 s the midpoint (c0 then
-// dominates: ~ (hi / s)^2). T is double or v4d (four lanes; the 1-D and
-// midpoint forms are computed only when a lane needs them).
+// dominates: ~ (hi / s)^2; kHorizonFormRel). T is double or v4d (four
+// lanes; the 1-D and midpoint forms are computed only when a lane needs
+// them). The band's loop sums the same forms corner by corner
+// (filter_quadrature.cpp BandCorners: each corner power is a term of the
+// sums of its own, and corners at or beyond the horizon, whose power is 0,
+// are dropped before any exp or log is taken).
+constexpr double kHorizonFormRel = 1e-4;
 inline double lanePowerRel(double c, double q, double e, double logRef) {
     return c > 1e-300 ? std::exp(q * std::log(c) - e * logRef) : 0.0;
 }
@@ -311,8 +316,7 @@ __attribute__((always_inline)) inline T horizonTexelAverage(T c0, T A, T B, doub
     const T a = A < zero ? -A : A, b = B < zero ? -B : B;
     const T hi = a > b ? a : b, lo = a > b ? b : a;
     const T s = (c0 < zero ? -c0 : c0) + hi + lo;
-    constexpr double kRel = 1e-4;
-    const auto twoD = lo > kRel * s, oneD = hi > kRel * s, other = lo <= kRel * s;
+    const auto twoD = lo > kHorizonFormRel * s, oneD = hi > kHorizonFormRel * s, other = lo <= kHorizonFormRel * s;
     // 2-D: the second difference of G (lanes that take another form
     // divide by a small or zero lo here; the select drops them)
     const double g = 1.0 / ((e + 1.0) * (e + 2.0));
@@ -358,7 +362,7 @@ struct RingBounds {
 };
 
 // A ring's level, bounds and node arrays as the per-texel loops read them
-// (eachRingTexel, ringSums): cull = the level has more than one cell.
+// (ringSums, ringMaxCos): cull = the level has more than one cell.
 struct RingView {
     const Level& lv;
     RingBounds rb;
@@ -374,36 +378,6 @@ struct RingView {
 // within `spreadRad` of m (the ring widened by spreadRad): a candidate list
 // shared by a run of neighbouring output texels.
 void ringCells(const Ring& r, const dvec3& m, double spreadRad, std::vector<int>& out);
-
-// Calls fn(t, c) for every texel t of the ring around m, c = m.w_t; only
-// the cells in `cells` when given (ringCells of a nearby direction).
-template <class Fn>
-void eachRingTexel(const Ring& r, const dvec3& m, Fn&& fn, const std::vector<int>* cells = nullptr) {
-    const RingView view(r);
-    // Named references, not a structured binding: clang before 16 cannot
-    // capture a structured binding in a lambda (the fuzz build uses clang).
-    const Level& lv = view.lv;
-    const RingBounds& rb = view.rb;
-    const double cosInner = view.cosInner, cosOuter = view.cosOuter;
-    const double *X = view.X, *Y = view.Y, *Z = view.Z, *A = view.A;
-    const bool cull = view.cull;
-    auto visit = [&](const Level::Cell& cell) {
-        if (cull && rb.cull.outside(cell, m)) return;
-        const bool sep = !lv.nx.empty();
-        const std::size_t st = lv.stride();
-        for (std::size_t t = cell.begin; t < cell.end; ++t) {
-            const double c = m.x * X[t] + m.y * Y[t] + m.z * Z[t];
-            const double cm = sep ? m.x * lv.nx[t] + m.y * lv.ny[t] + m.z * lv.nz[t] : c;
-            const double ca = A ? m.x * A[t] + m.y * A[st + t] + m.z * A[2 * st + t] : cm;
-            const bool in = cm < cosInner && ca >= cosOuter;
-            if (in) fn(t, c);
-        }
-    };
-    if (cells)
-        for (int k : *cells) visit(lv.cells[k]);
-    else
-        for (const Level::Cell& cell : lv.cells) visit(cell);
-}
 
 // One output direction: sum over the rings of L W sr / sum W sr
 // (irradiance times pi). phong and gauss weights are taken relative to the
@@ -456,6 +430,16 @@ __attribute__((target_clones("avx2", "default"))) void cellSumsSelect(
 // cellSumsSelect. cells: the ring's candidate cells (ringCells of a nearby
 // direction), or null for all.
 void ringSums(const Ring& r, const dvec3& m, const SelectWeight& w, const std::vector<int>* cells, double* acc);
+
+// The largest c = m.w over the texels of ring r around m (-2 for none):
+// the reference of phong and gauss weights (Kernel::setRef, quadrature).
+// Its spans as ringSums's, four texels at a time by cellMaxCos (an AVX2
+// and a baseline clone); best: the largest so far.
+__attribute__((target_clones("avx2", "default"))) double cellMaxCos(
+    const double* X, const double* Y, const double* Z, const double* NX, const double* NY, const double* NZ,
+    const double* AX, const double* AY, const double* AZ, const Span* spans, std::size_t spanCount, double mx,
+    double my, double mz, double cosInner, double cosOuter, double best);
+double ringMaxCos(const Ring& r, const dvec3& m);
 
 // The sums over all rings: num[0..2] = sum L W Omega, returns sum W Omega.
 // cells: per ring, its candidate cells (cells[k] for rings[k]), or null.
