@@ -3,6 +3,7 @@
 // inputs.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -552,6 +553,56 @@ TEST(FilterQuadHorizon, TexelAverageMatchesBruteForce) {
     // relative to a reference c: (c / cRef)^e, as Kernel::whole
     EXPECT_NEAR(fq::horizonTexelAverage(0.01, 0.03, 0.02, 0.6, std::log(0.5)),
                 fq::horizonTexelAverage(0.01, 0.03, 0.02, 0.6) / std::pow(0.5, 0.6), 1e-15);
+}
+
+// The band's loop (ringSums with half-edges: BandCorners, each corner
+// power a term of the sums of its own, those beyond the horizon dropped)
+// against the per-texel texel averages times Omega L on the same cases:
+// m = +z and nodes, half-edges along z, so c0, A and B are the cases';
+// copied 4 times (~700 texels: the corner buffer fills and drains several
+// times inside the call) with values and solid angles that vary per texel.
+// Tolerance: each texel's average to the four-lane one's bound above,
+// summed.
+TEST(FilterQuadHorizon, BandSumsMatchTexelAverages) {
+    std::vector<std::array<double, 3>> cases;  // c0, A, B
+    const double g = 0.05;
+    for (double angle : {0.0, 0.3, kPi / 4, 1.2, 0.5 * kPi})
+        for (double c0 : {-0.09, -0.05, -0.02, 0.0, 0.013, 0.05, 0.08, 0.3})
+            cases.push_back({c0, g * std::cos(angle), g * std::sin(angle)});
+    for (double rel : {3e-4, 1.2e-4, 0.8e-4, 1e-7, 0.0})
+        for (double c0 : {-0.03, 0.0, 0.02}) cases.push_back({c0, -g, rel * (std::fabs(c0) + g)});
+    for (double c0 : {0.1, -0.1, 0.0}) cases.push_back({c0, 0.0, 0.0}), cases.push_back({c0, 2e-6, -1e-6});
+    const std::size_t n = 4 * cases.size() + 3, st = n + fq::kPad;
+    fq::Level lv;  // one cell, so the ring visits every texel
+    lv.count = n;
+    for (auto* v : {&lv.x, &lv.y, &lv.z, &lv.sr, &lv.r, &lv.g, &lv.b}) v->assign(st, 0.0);
+    lv.cells.push_back({0, n, dvec3(0, 0, 1), kPi});
+    std::vector<double>&Z = lv.z, &SR = lv.sr, &R = lv.r, &G = lv.g, &B = lv.b;
+    std::vector<double> HE(6 * st, 0.0);
+    fq::Ring band{&lv, 0.0, kPi};
+    band.testOuter = false, band.halfEdges = HE.data();
+    for (double e : {0.5, 0.6, 1.0}) {
+        const double logRef = std::log(0.9);
+        double want[4] = {0, 0, 0, 0}, bound = 0;
+        for (std::size_t t = 0; t < n; ++t) {
+            const auto& k = cases[t % cases.size()];
+            Z[t] = k[0], HE[2 * st + t] = k[1], HE[5 * st + t] = k[2];
+            SR[t] = 1e-3 * (1.0 + 0.37 * double(t % 7)), R[t] = 0.5 + 0.1 * double(t % 5);
+            G[t] = 2.0 - 0.2 * double(t % 3), B[t] = 1.0 + 0.05 * double(t % 11);
+            const double avg = fq::horizonTexelAverage(k[0], k[1], k[2], e, logRef) * SR[t];
+            want[0] += avg * R[t], want[1] += avg * G[t], want[2] += avg * B[t], want[3] += avg;
+            const double hi = std::max(std::fabs(k[1]), std::fabs(k[2])), lo = std::min(std::fabs(k[1]), std::fabs(k[2]));
+            const double sum = std::fabs(k[0]) + hi + lo;
+            const double gain = sum > 0 ? std::max(sum * sum / std::max(hi * lo, 1e-8 * sum * sum), 1.0) : 1.0;
+            bound += 4e-15 * gain * std::pow(sum, e) / std::pow(0.9, e) * SR[t] * 2.0;
+        }
+        fq::SelectWeight w;
+        w.form = KernelWeight::power, w.e = e, w.logRef = logRef;
+        double acc[4] = {0, 0, 0, 0};
+        fq::ringSums(band, dvec3(0, 0, 1), w, nullptr, acc);
+        ASSERT_GT(want[3], 0.0);
+        for (int c = 0; c < 4; ++c) EXPECT_NEAR(acc[c], want[c], bound) << "e " << e << " channel " << c;
+    }
 }
 
 TEST(FilterErrors, BadParameters) {
