@@ -5,7 +5,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -179,26 +178,6 @@ TEST(SHProject, SkipsNonFiniteTexelsAndValidates) {
     EXPECT_FALSE(shProject(img, Layout::latlong, kShMaxOrder + 1).ok());
     EXPECT_FALSE(shProject(img, Layout::vstrip, 2).ok());  // 64 x 32 is not a vstrip
     EXPECT_FALSE(shProject(Image(), Layout::latlong, 2).ok());
-}
-
-// Order 2 of a 1024 x 512 latlong: best of 20 runs, printed (the benchmark
-// of record lives in bench/); asserted only against a loose 50 ms so that a
-// busy machine does not fail the suite.
-TEST(SHProject, TimingOrder2Latlong1024) {
-    SynthParams p = synthDefaults(SynthKind::sunsky);
-    Image img = synthAt(SynthKind::sunsky, p, Layout::latlong, 0, 1024);
-    for (int threads : {1, 0}) {
-        double best = 1e30;
-        for (int r = 0; r < 20; ++r) {
-            auto t0 = std::chrono::steady_clock::now();
-            ShProjection s = project(img, Layout::latlong, 2, ExecOptions{threads, {}});
-            double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-            best = std::min(best, ms);
-            ASSERT_TRUE(std::isfinite(s.coefficients[0][0]));
-        }
-        std::printf("  shProject order 2, 1024x512 latlong, threads=%d: best %.2f ms\n", threads, best);
-        EXPECT_LT(best, 50.0);
-    }
 }
 
 // ---------------------------------------------------------------- irradiance
