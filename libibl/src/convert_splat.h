@@ -26,7 +26,7 @@
 // Against the dense integral of a 4096 x 2048 checker of 16-texel cells
 // (the source's own piecewise-constant function), splatted texels are within
 // 1.7% of the contrast at a quarter of the source's resolution (vstrip 256,
-// rms 0.21%; the isotropic box this replaces: 4.5%, rms 0.57%) and 0.53% at
+// rms 0.21%; an isotropic box of the texel's solid angle: 4.6%, rms 0.54%) and 0.53% at
 // an eighth. Below 16x the source is read at level 0; beyond, at the
 // pyramid level whose texels are 1/16 to 1/32 of the output texel (pyramid
 // levels are exact nested solid-angle means, so the error there is that of
@@ -72,13 +72,11 @@ struct SplatSums {
 // The output grid's linear resolution over the source's at which splatting
 // is used: the output has at most 1 / ratio of the source's texels per axis.
 // Below 16 the source is splatted at level 0 with fewer than 16 texels per
-// output texel. Cube, latlong and disc outputs keep a sun's energy within
-// 0.02% from 4 (a 4096 latlong to a 256^2 cube, a 1024 latlong, a 512
-// sphere, angular or paraboloid map); the octahedral from 8
-// (Convert.EnergyKeptWithRealSizeSun).
+// output texel. Every output keeps a sun's energy within 0.04% from 4 (a
+// 4096 latlong to a 256^2 cube, a 1024 latlong, a 512 sphere, angular,
+// paraboloid or octahedral map: Convert.EnergyKeptWithRealSizeSun).
 inline constexpr double kSplatMinRatio = 4.0;
-inline constexpr double kSplatMinRatioOctahedral = 8.0;
-inline double splatMinRatio(Layout to) { return to == Layout::octahedral ? kSplatMinRatioOctahedral : kSplatMinRatio; }
+inline double splatMinRatio(Layout) { return kSplatMinRatio; }
 // Source pyramid level: the deepest whose texels stay at most
 // 1 / kSplatLevelRatio of the output texel (linear). At 16 a checker of
 // one-texel cells at that level stays within 1% of its contrast (4: 7%).
