@@ -652,7 +652,7 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
         for (int i = 0; i < D / 2; ++i)  // along a radius (the density depends on r only)
             if (!straddlesRim(to, D, i, D / 2)) smallest = std::min(smallest, dm0.texelSolidAngle(i, D / 2));
         if (std::isfinite(smallest))
-            levelRatio = std::sqrt(smallest * double(src.pixelCount()) / (4.0 * kPi));
+            levelRatio = std::sqrt(smallest * dataTexels(from, src) / (4.0 * kPi));
     }
     const int splatLevel =
         splat ? std::max(0, static_cast<int>(std::floor(std::log2(levelRatio / kSplatLevelRatio)))) : 0;

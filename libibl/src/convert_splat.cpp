@@ -72,11 +72,14 @@ struct Neighbours {
 // A footprint's part past an edge below this fraction is a rounding sliver
 // (nested grids put a footprint's edges on the texel's, up to rounding).
 constexpr double kSliver = 1e-9;
+// The largest double below 1: a face coordinate of 1 (on the face's far
+// edge) kept inside the face's last texel.
+constexpr double kBelowOne = 1.0 - 0x1p-53;
 // A footprint up to this many texels from its centre per axis is shared
 // among the texels it reaches (sphere and angular maps near their rim,
 // latlong outputs near their poles); wider ones are gathered.
 constexpr double kWideSplit = 2.0;
-constexpr int kWideSplitSpan = 3;  // texels a footprint of half-width kWideSplit reaches on each side, at most
+constexpr int kWideSplitSpan = 2;  // texels a footprint of half-width kWideSplit reaches on each side, at most
 
 // The source intervals one output interval overlaps along an axis: the
 // first source index, and the overlap weights of that index and the next.
@@ -203,7 +206,8 @@ struct CubePixel {
     void operator()(const dvec3& w, double& x, double& y) const {
         double a, b;
         const int f = dirToFace(w, a, b);
-        double s = 0.5 * (a + 1), t = 0.5 * (b + 1);
+        // a direction on the face's far edge stays in the face's last texel
+        double s = std::min(0.5 * (a + 1), kBelowOne), t = std::min(0.5 * (b + 1), kBelowOne);
         if (cells[f].rotated) {
             s = 1 - s;
             t = 1 - t;
@@ -365,7 +369,7 @@ struct LatlongToCube {
         }
         a = std::clamp(a, -1.0, 1.0);
         b = std::clamp(b, -1.0, 1.0);
-        double u = 0.5 * (a + 1), v = 0.5 * (b + 1);
+        double u = std::min(0.5 * (a + 1), kBelowOne), v = std::min(0.5 * (b + 1), kBelowOne);
         const CubePixel::Cell& c = cube.cells[f];
         if (c.rotated) {
             u = 1 - u;
@@ -590,7 +594,11 @@ void splatRows(const SplatContext& ctx, const Source& src, int j0, int j1, std::
                         for (int c = x0; c <= x1; ++c) {
                             const double f = wx[c - x0] * wy[r - y0];
                             if (!(f > 0.0)) continue;
-                            double* q = q0 + std::size_t(ctx.nb.far(ti, tj, c - ti, r - tj)) * S;
+                            // a rounding sliver past an edge (under kSliver, not
+                            // checked above) stays in its own texel
+                            long long n = ctx.nb.far(ti, tj, c - ti, r - tj);
+                            if (n < 0 || !(outSr[std::size_t(n)] > 0.0)) n = static_cast<long long>(t);
+                            double* q = q0 + std::size_t(n) * S;
                             for (int k = 0; k < 3; ++k) q[k] += sr * f * p[k];
                             q[3] += sr * f;
                         }
@@ -600,17 +608,16 @@ void splatRows(const SplatContext& ctx, const Source& src, int j0, int j1, std::
                 for (int c = 0; c < 3; ++c) q[c] += sr * p[c];
                 q[3] += sr;
                 q[4] += 1.0;
-                const int rx = static_cast<int>(std::min(4.0, std::ceil(hx))), ry = static_cast<int>(std::min(4.0, std::ceil(hy)));
-                for (int dj = -ry; dj <= ry; ++dj) {
-                    const int nj = tj + dj;
-                    if (nj < 0 || nj >= H) continue;
+                // the texels it reaches (image neighbours; across a cube
+                // face's edge, the texel the step lands in)
+                const int rx = static_cast<int>(std::min(double(W), std::ceil(hx)));
+                const int ry = static_cast<int>(std::min(double(H), std::ceil(hy)));
+                for (int dj = -ry; dj <= ry; ++dj)
                     for (int di = -rx; di <= rx; ++di) {
-                        int ni = ti + di;
-                        if (ctx.wrapsX) ni = (ni + W) % W;
-                        if (ni < 0 || ni >= W) continue;
-                        q0[(std::size_t(nj) * W + ni) * S + 4] += 1.0;
+                        long long n = ctx.nb.far(ti, tj, di, dj);
+                        if (n < 0 && ctx.across) n = (*ctx.across)(ti, tj, di, dj);
+                        if (n >= 0) q0[std::size_t(n) * S + 4] += 1.0;
                     }
-                }
                 continue;
             }
             // A footprint no wider than the texel reaches past at most one edge
