@@ -80,6 +80,11 @@ constexpr double kBelowOne = 1.0 - 0x1p-53;
 // latlong outputs near their poles); wider ones are gathered.
 constexpr double kWideSplit = 2.0;
 constexpr int kWideSplitSpan = 2;  // texels a footprint of half-width kWideSplit reaches on each side, at most
+// A footprint wider than that flags the texels within this many of its own
+// (it shares among them unmodelled): farther ones, where such a footprint
+// is a long arc (a sphere map's rim direction, a latlong output's pole),
+// would each miss under 1/16 of one source texel.
+constexpr double kFlagReach = 16.0;
 
 // The source intervals one output interval overlaps along an axis: the
 // first source index, and the overlap weights of that index and the next.
@@ -610,8 +615,8 @@ void splatRows(const SplatContext& ctx, const Source& src, int j0, int j1, std::
                 q[4] += 1.0;
                 // the texels it reaches (image neighbours; across a cube
                 // face's edge, the texel the step lands in)
-                const int rx = static_cast<int>(std::min(double(W), std::ceil(hx)));
-                const int ry = static_cast<int>(std::min(double(H), std::ceil(hy)));
+                const int rx = static_cast<int>(std::min({double(W), kFlagReach, std::ceil(hx)}));
+                const int ry = static_cast<int>(std::min({double(H), kFlagReach, std::ceil(hy)}));
                 for (int dj = -ry; dj <= ry; ++dj)
                     for (int di = -rx; di <= rx; ++di) {
                         long long n = ctx.nb.far(ti, tj, di, dj);

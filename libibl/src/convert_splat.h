@@ -37,7 +37,7 @@
 //
 // What it cannot do is flagged for the caller's gather path: an output
 // texel a footprint wider than 2 texels lands in (and the texels that
-// footprint reaches: they miss its share), one whose weights sum to less
+// footprint reaches, up to 16 away: they miss its share), one whose weights sum to less
 // than 3/4 of its solid angle (rim slivers of disc layouts, seams), one a
 // footprint straddles out of across a cube face's edge or a latlong's pole
 // (the part past the edge would be misplaced: -0.46% of a sun's energy at a
