@@ -385,10 +385,24 @@ struct BandCorners {
     __attribute__((always_inline)) bool full() const { return n > kTerms - 16; }
 };
 
-// The loop of cellSumsSelect for one weight form F (SelectWeight); Band:
-// power weights as texel averages over the half-edges HE (Ring::halfEdges,
-// horizonTexelAverage).
-template <KernelWeight F, bool Band = false>
+// SelectWeight's (a, b, d) of the split's parts (splitKernel), each with a
+// loop of its own that skips the terms with a zero coefficient: a G + b Ti +
+// d To with the zero products dropped and the unit ones taken as they are,
+// the same doubles bit for bit (x + 0 = x, 1 x = x, x + (-1) y = x - y).
+enum class WeightParts { general, whole, core, band, tail };
+
+WeightParts weightParts(const SelectWeight& W) {
+    if (W.b == 0 && W.d == 0 && W.a == 1) return WeightParts::whole;
+    if (W.a == 1 && W.b == -1 && W.d == 0) return WeightParts::core;
+    if (W.a == 0 && W.b == 1 && W.d == -1) return WeightParts::band;
+    if (W.a == 0 && W.b == 1 && W.d == 0) return WeightParts::tail;
+    return WeightParts::general;
+}
+
+// The loop of cellSumsSelect for one weight form F (SelectWeight) and part
+// P; Band: power weights as texel averages over the half-edges HE
+// (Ring::halfEdges, horizonTexelAverage).
+template <KernelWeight F, bool Band = false, WeightParts P = WeightParts::general>
 __attribute__((always_inline)) inline void cellSumsOf(
     const SelectWeight& W, const double* X, const double* Y, const double* Z, const double* NX, const double* NY,
     const double* NZ, const double* SR, const double* R, const double* G, const double* B, const double* AX,
@@ -443,9 +457,14 @@ __attribute__((always_inline)) inline void cellSumsOf(
                 g = vexp(pe * (vlog(pos ? c : one) - logRef));
                 g = pos ? g : zero;
             }
-            const v4d ti = c <= inC ? g : inW + inS * (c - inC);
-            const v4d to = c <= outC ? g : outW + outS * (c - outC);
-            v4d w = wa * g + wb * ti + wd * to;
+            auto taperIn = [&] { return c <= inC ? g : inW + inS * (c - inC); };
+            auto taperOut = [&] { return c <= outC ? g : outW + outS * (c - outC); };
+            v4d w;
+            if constexpr (P == WeightParts::whole) w = g;
+            else if constexpr (P == WeightParts::core) w = g - taperIn();
+            else if constexpr (P == WeightParts::band) w = taperIn() - taperOut();
+            else if constexpr (P == WeightParts::tail) w = taperIn();
+            else w = wa * g + wb * taperIn() + wd * taperOut();
             w = in ? w * load4(SR + t) : zero;
             s0 += w * load4(R + t), s1 += w * load4(G + t), s2 += w * load4(B + t), sd += w;
         }
@@ -477,9 +496,20 @@ __attribute__((target_clones("avx2", "default"))) void cellSumsSelect(
                                                          heStride, spans, spanCount, mx, my, mz, cosInner, cosOuter,
                                                          acc);
         case KernelWeight::ggx:
-        case KernelWeight::cosine:
-            return cellSumsOf<KernelWeight::ggx>(W, X, Y, Z, NX, NY, NZ, SR, R, G, B, AX, AY, AZ, HE, heStride, spans,
-                                                 spanCount, mx, my, mz, cosInner, cosOuter, acc);
+        case KernelWeight::cosine: {
+            // the split's parts of the ggx path, one loop each
+            auto run = [&]<WeightParts P>() {
+                cellSumsOf<KernelWeight::ggx, false, P>(W, X, Y, Z, NX, NY, NZ, SR, R, G, B, AX, AY, AZ, HE, heStride,
+                                                        spans, spanCount, mx, my, mz, cosInner, cosOuter, acc);
+            };
+            switch (weightParts(W)) {
+                case WeightParts::general: return run.template operator()<WeightParts::general>();
+                case WeightParts::whole: return run.template operator()<WeightParts::whole>();
+                case WeightParts::core: return run.template operator()<WeightParts::core>();
+                case WeightParts::band: return run.template operator()<WeightParts::band>();
+                case WeightParts::tail: return run.template operator()<WeightParts::tail>();
+            }
+        }
     }
 }
 

@@ -417,7 +417,8 @@ constexpr std::size_t kMaxSpans = 64;
 // (Ring) or null. HE: the horizon band's half-edge vectors (Ring::halfEdges,
 // ux at HE, uy at HE + heStride, ...; power weights only) or null. The form
 // is chosen once per call: each has its own instance of the loop (cellSumsOf
-// in filter_quadrature.cpp).
+// in filter_quadrature.cpp), and ggx / cosine one for each split part's
+// (a, b, d) (WeightParts), the same sums bit for bit.
 __attribute__((target_clones("avx2", "default"))) void cellSumsSelect(
     const SelectWeight& W, const double* X, const double* Y, const double* Z, const double* NX, const double* NY,
     const double* NZ, const double* SR, const double* R, const double* G, const double* B, const double* AX,
