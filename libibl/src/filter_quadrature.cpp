@@ -497,8 +497,10 @@ __attribute__((target_clones("avx2", "default"))) void cellSumsSelect(
                                                          acc);
         case KernelWeight::ggx:
         case KernelWeight::cosine: {
-            // the split's parts of the ggx path, one loop each
-            auto run = [&]<WeightParts P>() {
+            // the split's parts of the ggx path, one loop each (inlined:
+            // an outlined lambda is compiled for the baseline target, not
+            // for this clone's)
+            auto run = [&]<WeightParts P>() __attribute__((always_inline)) {
                 cellSumsOf<KernelWeight::ggx, false, P>(W, X, Y, Z, NX, NY, NZ, SR, R, G, B, AX, AY, AZ, HE, heStride,
                                                         spans, spanCount, mx, my, mz, cosInner, cosOuter, acc);
             };
