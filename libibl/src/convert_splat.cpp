@@ -464,6 +464,48 @@ inline bool stepTo(const double* prev, const double* at, const double* next, dou
     return true;
 }
 
+// The share of the parallelogram with centre (px, py) and edges E1, E2 that
+// lies in the box [x0, x1] x [y0, y1] (bounds may be infinite): the
+// parallelogram clipped by the box's four lines (Sutherland-Hodgman, at most
+// 8 vertices), its area by the shoelace formula, over |E1 x E2|.
+inline double clippedShare(double px, double py, double e1x, double e1y, double e2x, double e2y, double x0,
+                           double y0, double x1, double y1) {
+    const double full = std::fabs(e1x * e2y - e1y * e2x);
+    if (!(full > 0.0)) return 0.0;
+    double vx[8], vy[8], wx[8], wy[8];
+    const double hx1 = 0.5 * e1x, hy1 = 0.5 * e1y, hx2 = 0.5 * e2x, hy2 = 0.5 * e2y;
+    vx[0] = px - hx1 - hx2, vy[0] = py - hy1 - hy2;
+    vx[1] = px + hx1 - hx2, vy[1] = py + hy1 - hy2;
+    vx[2] = px + hx1 + hx2, vy[2] = py + hy1 + hy2;
+    vx[3] = px - hx1 + hx2, vy[3] = py - hy1 + hy2;
+    int n = 4;
+    // keeps the side of the line (coordinate `axis` = bound) where sign * (c - bound) >= 0
+    auto clip = [&](int axis, double bound, double sign) {
+        int m = 0;
+        for (int k = 0; k < n; ++k) {
+            const int l = k + 1 < n ? k + 1 : 0;
+            const double a = sign * ((axis ? vy[k] : vx[k]) - bound), b = sign * ((axis ? vy[l] : vx[l]) - bound);
+            if (a >= 0.0) wx[m] = vx[k], wy[m] = vy[k], ++m;
+            if ((a >= 0.0) != (b >= 0.0)) {
+                const double t = a / (a - b);
+                wx[m] = vx[k] + t * (vx[l] - vx[k]), wy[m] = vy[k] + t * (vy[l] - vy[k]), ++m;
+            }
+        }
+        n = m;
+        for (int k = 0; k < n; ++k) vx[k] = wx[k], vy[k] = wy[k];
+    };
+    if (std::isfinite(x0)) clip(0, x0, 1.0);
+    if (std::isfinite(x1)) clip(0, x1, -1.0);
+    if (std::isfinite(y0)) clip(1, y0, 1.0);
+    if (std::isfinite(y1)) clip(1, y1, -1.0);
+    double area = 0.0;
+    for (int k = 0; k < n; ++k) {
+        const int l = k + 1 < n ? k + 1 : 0;
+        area += vx[k] * vy[l] - vx[l] * vy[k];
+    }
+    return std::min(1.0, std::fabs(0.5 * area) / full);
+}
+
 // Splats source rows [j0, j1) into sums (SplatSums layout).
 // A source texel's footprint in the output image is the parallelogram
 // spanned by its steps to the next column and the next row (stepTo), E1 and
@@ -471,8 +513,8 @@ inline bool stepTo(const double* prev, const double* at, const double* next, dou
 // texel covers that parallelogram to first order in its size (its edges are
 // the images of its own edges, straight to second order). An output
 // texel's edge at offset t along x takes the share trapezoidCdf(t,
-// |E1.x| / 2, |E2.x| / 2) of it; a footprint reaching past a corner takes
-// the product of its shares along x and y there.
+// |E1.x| / 2, |E2.x| / 2) of it; past a corner, the part is the
+// parallelogram clipped by that quadrant (clippedShare).
 template <class Source>
 void splatRows(const SplatContext& ctx, const Source& src, int j0, int j1, std::vector<double>& sums) {
     constexpr int S = SplatSums::kStride;
@@ -597,7 +639,8 @@ void splatRows(const SplatContext& ctx, const Source& src, int j0, int j1, std::
                 if (split) {
                     for (int r = y0; r <= y1; ++r)
                         for (int c = x0; c <= x1; ++c) {
-                            const double f = wx[c - x0] * wy[r - y0];
+                            if (!(wx[c - x0] * wy[r - y0] > 0.0)) continue;  // the parallelogram misses the cell's row or column
+                            const double f = clippedShare(x, y, e1x, e1y, e2x, e2y, c, r, c + 1, r + 1);
                             if (!(f > 0.0)) continue;
                             // a rounding sliver past an edge (under kSliver, not
                             // checked above) stays in its own texel
@@ -626,8 +669,7 @@ void splatRows(const SplatContext& ctx, const Source& src, int j0, int j1, std::
                 continue;
             }
             // A footprint no wider than the texel reaches past at most one edge
-            // per axis: parts (0, 0), (sx, 0), (0, sy), (sx, sy), each with the
-            // product of its shares along x and y.
+            // per axis: parts (0, 0), (sx, 0), (0, sy), (sx, sy).
             double fx[3], fy[3];
             fx[0] = trapezoidCdf(cx - x, ax, bx);
             fx[2] = 1.0 - trapezoidCdf(cx + 1 - x, ax, bx);
@@ -636,8 +678,17 @@ void splatRows(const SplatContext& ctx, const Source& src, int j0, int j1, std::
             fy[2] = 1.0 - trapezoidCdf(cy + 1 - y, ay, by);
             fy[1] = 1.0 - fy[0] - fy[2];
             const int sx = fx[0] > 0.0 ? -1 : (fx[2] > 0.0 ? 1 : 0), sy = fy[0] > 0.0 ? -1 : (fy[2] > 0.0 ? 1 : 0);
-            auto add = [&](int di, int dj) {
-                const double f = fx[di + 1] * fy[dj + 1];
+            // The shares past one edge are exact (trapezoidCdf); past a
+            // corner the part is the parallelogram clipped by that quadrant,
+            // and the parts beside it are the edge shares less it.
+            const double fxs = sx ? fx[sx + 1] : 0.0, fys = sy ? fy[sy + 1] : 0.0;
+            double corner = 0.0;
+            if (sx && sy) {
+                const double inf = HUGE_VAL;
+                corner = std::min({fxs, fys, clippedShare(x, y, e1x, e1y, e2x, e2y, sx < 0 ? -inf : cx + 1, sy < 0 ? -inf : cy + 1,
+                                                          sx < 0 ? cx : inf, sy < 0 ? cy : inf)});
+            }
+            auto add = [&](int di, int dj, double f) {
                 long long n = ctx.nb.index(ti, tj, di, dj);
                 if (n < 0 || !(outSr[std::size_t(n)] > 0.0)) {
                     // past a cube face's edge or a pole: kept here, and the
@@ -658,10 +709,10 @@ void splatRows(const SplatContext& ctx, const Source& src, int j0, int j1, std::
                 for (int c = 0; c < 3; ++c) q[c] += wgt * p[c];
                 q[3] += wgt;
             };
-            addToRun(sr * fx[1] * fy[1]);
-            if (sx) add(sx, 0);
-            if (sy) add(0, sy);
-            if (sx && sy) add(sx, sy);
+            addToRun(sr * std::max(0.0, 1.0 - fxs - fys + corner));
+            if (sx) add(sx, 0, fxs - corner);
+            if (sy) add(0, sy, fys - corner);
+            if (sx && sy) add(sx, sy, corner);
         }
     }
     flush();
