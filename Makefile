@@ -49,7 +49,7 @@ test-asan: setup
 
 # The two 4096x2048 accuracy sweeps run in the Release pass only: under the
 # sanitizers they take minutes and add no code paths the other tests miss.
-ASAN_SKIP = Convert.EnergyKeptWithRealSizeSun:Convert.CheckerDoesNotAlias:Convert.CheckerDoesNotAliasIntoOctahedralAndParaboloid
+ASAN_SKIP = Convert.EnergyKeptWithRealSizeSun:Convert.CheckerDoesNotAlias:Convert.CheckerDoesNotAliasIntoOctahedralAndParaboloid:Convert.CheckerDoesNotAliasAtAQuarter
 
 bench: build
 	@bash scripts/setup.sh bench

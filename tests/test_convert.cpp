@@ -171,6 +171,33 @@ TEST(Convert, CheckerDoesNotAlias) {
     }
 }
 
+// The checker at a quarter of its resolution (a 256 cube, 4.6 source texels
+// per output texel, splatted from level 0), where a footprint's shape
+// decides each texel at a cell edge: every texel off the faces' edge rows
+// and columns (those are gathered: docs/performance.md) within 1% of the
+// contrast of the dense integral, on a staggered fifth of the texels. (An
+// isotropic box footprint was 4.6% off here, the product of the two edge
+// shares at a corner 1.7%.)
+TEST(Convert, CheckerDoesNotAliasAtAQuarter) {
+    const Image src = checker(4096, 16);
+    const std::function<double(const dvec3&)> lookup = nearestTexel(src);
+    const int N = 256;
+    auto out = convert(src, Layout::latlong, Layout::vstrip, N);
+    ASSERT_TRUE(out.ok());
+    LayoutMap m(Layout::vstrip, out->width, out->height);
+    double worst = 0;
+    int count = 0;
+    for (int j = 0; j < out->height; j += 5)
+        for (int i = (j / 5) % 5; i < out->width; i += 5) {
+            const int li = i % N, lj = j % N;
+            if (li == 0 || lj == 0 || li == N - 1 || lj == N - 1) continue;
+            worst = std::max(worst, std::fabs(out->at(i, j)[0] - texelAverage(m, i, j, 96, lookup)));
+            ++count;
+        }
+    std::printf("  checker -> 256 cube: worst of %d texels off the face edges %.4f of the contrast\n", count, worst);
+    EXPECT_LT(worst, 0.01);
+}
+
 // The same checker splatted into an octahedral map and a paraboloid pair
 // (strong downsamples: their texels mostly splatted, the rim's and the
 // seams' gathered), against the same dense integration: every texel within

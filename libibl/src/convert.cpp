@@ -271,15 +271,12 @@ struct CubeCentres {
     const CubeGrid* grid;
     int N;
     double invN;
-    signed char face[6][6];  // face in grid cell [row][col], -1 for none
-    CubeCentres(Layout to, int W, int H) : grid(&cubeGrid(to)), N(cubeFaceSize(to, W, H)), invN(1.0 / N) {
-        for (auto& r : face)
-            for (signed char& f : r) f = -1;
-        for (int f = 0; f < 6; ++f) face[grid->cells[f].row][grid->cells[f].col] = static_cast<signed char>(f);
-    }
+    const CubeCellFaces* faceOf;  // face in grid cell [row][col]
+    CubeCentres(Layout to, int W, int H)
+        : grid(&cubeGrid(to)), N(cubeFaceSize(to, W, H)), invN(1.0 / N), faceOf(&cubeCellFaces(*grid)) {}
     bool at(int i, int j, dvec3& w, double& lenU, double& lenV) const {
         const int col = i / N, row = j / N;
-        const int f = face[row][col];
+        const int f = faceOf->face[row][col];
         if (f < 0) return false;
         int li = i - col * N, lj = j - row * N;
         if (grid->cells[f].rotated180) {
@@ -301,7 +298,7 @@ struct CubeCentres {
     template <class Fn>
     void subSamples(int i, int j, int nu, int nv, Fn&& fn) const {
         const int col = i / N, row = j / N;
-        const int f = face[row][col];
+        const int f = faceOf->face[row][col];
         if (f < 0) return;
         const bool flip = grid->cells[f].rotated180;
         const int li = i - col * N, lj = j - row * N;
@@ -632,7 +629,7 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
     // Latlong to latlong, unrotated, downsampled strongly: exact and separable
     // (convert_splat.h boxLatlong).
     if (from == Layout::latlong && to == Layout::latlong && opt.worldFromFile == dmat3(1.0) &&
-        linearRatio >= splatMinRatio(to) && dst.width <= src.width && dst.height <= src.height) {
+        linearRatio >= kSplatMinRatio && dst.width <= src.width && dst.height <= src.height) {
         boxLatlong(src, dst, opt.exec);
         if (opt.exec.progress) opt.exec.progress(1.0);
         return okStatus();
@@ -640,7 +637,7 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
     // Strong downsampling: splatted from the pyramid level of texels 1/16 to
     // 1/32 of the output's (convert_splat.h); the texels the splat flags are
     // gathered below.
-    const bool splat = linearRatio >= splatMinRatio(to) && splatPairSupported(from, to);
+    const bool splat = linearRatio >= kSplatMinRatio && splatSourceSupported(from);
     // The level follows the output's texel size over the source's; a disc
     // layout's texels shrink towards its rim (an angular map's outer ring by
     // ~20x in solid angle), so there its smallest texel off the rim sets it.

@@ -179,11 +179,10 @@ std::vector<double> outputSolidAngles(Layout to, int W, int H) {
                 const double b0 = 2.0 * j / N - 1, b1 = 2.0 * (j + 1) / N - 1;
                 face[std::size_t(j) * N + i] = faceRectSolidAngle(a0, b0, a1, b1);
             }
-        const CubeGrid& g = cubeGrid(to);
+        const CubeCellFaces& faceOf = cubeCellFaces(cubeGrid(to));
         for (int j = 0; j < H; ++j)
             for (int i = 0; i < W; ++i) {
-                const bool data = std::any_of(g.cells.begin(), g.cells.end(),
-                                              [&](const CubeCell& c) { return c.col == i / N && c.row == j / N; });
+                const bool data = faceOf.face[j / N][i / N] >= 0;
                 sr[std::size_t(j) * W + i] = data ? face[std::size_t(j % N) * N + i % N] : 0.0;
             }
         return sr;
@@ -255,16 +254,13 @@ struct MapPixel {
 struct CubeAcross {
     const CubeGrid* grid = nullptr;
     int N = 0;
-    signed char face[6][6];  // face in grid cell [row][col], -1 for none
+    const CubeCellFaces* faceOf;  // face in grid cell [row][col]
     CubePixel px;
-    CubeAcross(Layout to, int W, int H) : grid(&cubeGrid(to)), N(cubeFaceSize(to, W, H)), px(to, W, H) {
-        for (auto& r : face)
-            for (signed char& f : r) f = -1;
-        for (int f = 0; f < 6; ++f) face[grid->cells[f].row][grid->cells[f].col] = static_cast<signed char>(f);
-    }
+    CubeAcross(Layout to, int W, int H)
+        : grid(&cubeGrid(to)), N(cubeFaceSize(to, W, H)), faceOf(&cubeCellFaces(*grid)), px(to, W, H) {}
     long long operator()(int i, int j, int di, int dj) const {
         const int col = i / N, row = j / N;
-        const int f = face[row][col];
+        const int f = faceOf->face[row][col];
         if (f < 0) return -1;
         double s = (i - col * N + 0.5 + di) / N, t = (j - row * N + 0.5 + dj) / N;
         if (grid->cells[f].rotated180) {
@@ -623,18 +619,21 @@ void splatRows(const SplatContext& ctx, const Source& src, int j0, int j1, std::
                 // texels it reaches.
                 const int x0 = floorToInt(x - hx), x1 = floorToInt(x + hx), y0 = floorToInt(y - hy), y1 = floorToInt(y + hy);
                 bool split = hx <= kWideSplit && hy <= kWideSplit;
-                double wx[2 * kWideSplitSpan + 1], wy[2 * kWideSplitSpan + 1];
+                constexpr int kSpan = 2 * kWideSplitSpan + 1;
+                double wx[kSpan], wy[kSpan];
+                long long cell[kSpan][kSpan];  // the texel of each cell, or t for a rounding sliver past an edge
                 if (split) {
                     for (int c = x0; c <= x1; ++c)
                         wx[c - x0] = trapezoidCdf(c + 1 - x, ax, bx) - trapezoidCdf(c - x, ax, bx);
                     for (int r = y0; r <= y1; ++r)
                         wy[r - y0] = trapezoidCdf(r + 1 - y, ay, by) - trapezoidCdf(r - y, ay, by);
                     for (int r = y0; r <= y1 && split; ++r)
-                        for (int c = x0; c <= x1 && split; ++c)
-                            if (wx[c - x0] * wy[r - y0] > kSliver) {
-                                const long long n = ctx.nb.far(ti, tj, c - ti, r - tj);
-                                split = n >= 0 && outSr[std::size_t(n)] > 0.0;
-                            }
+                        for (int c = x0; c <= x1 && split; ++c) {
+                            long long n = ctx.nb.far(ti, tj, c - ti, r - tj);
+                            const bool valid = n >= 0 && outSr[std::size_t(n)] > 0.0;
+                            split = valid || !(wx[c - x0] * wy[r - y0] > kSliver);
+                            cell[r - y0][c - x0] = valid ? n : static_cast<long long>(t);
+                        }
                 }
                 if (split) {
                     for (int r = y0; r <= y1; ++r)
@@ -642,11 +641,7 @@ void splatRows(const SplatContext& ctx, const Source& src, int j0, int j1, std::
                             if (!(wx[c - x0] * wy[r - y0] > 0.0)) continue;  // the parallelogram misses the cell's row or column
                             const double f = clippedShare(x, y, e1x, e1y, e2x, e2y, c, r, c + 1, r + 1);
                             if (!(f > 0.0)) continue;
-                            // a rounding sliver past an edge (under kSliver, not
-                            // checked above) stays in its own texel
-                            long long n = ctx.nb.far(ti, tj, c - ti, r - tj);
-                            if (n < 0 || !(outSr[std::size_t(n)] > 0.0)) n = static_cast<long long>(t);
-                            double* q = q0 + std::size_t(n) * S;
+                            double* q = q0 + std::size_t(cell[r - y0][c - x0]) * S;
                             for (int k = 0; k < 3; ++k) q[k] += sr * f * p[k];
                             q[3] += sr * f;
                         }

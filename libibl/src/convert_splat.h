@@ -77,7 +77,6 @@ struct SplatSums {
 // 4096 latlong to a 256^2 cube, a 1024 latlong, a 512 sphere, angular,
 // paraboloid or octahedral map: Convert.EnergyKeptWithRealSizeSun).
 inline constexpr double kSplatMinRatio = 4.0;
-inline double splatMinRatio(Layout) { return kSplatMinRatio; }
 // Source pyramid level: the deepest whose texels stay at most
 // 1 / kSplatLevelRatio of the output texel (linear). At 16 a checker of
 // one-texel cells at that level stays within 1% of its contrast (4: 7%).
@@ -86,10 +85,7 @@ inline constexpr double kSplatLevelRatio = 16.0;
 // layouts (near-isotropic texels, straight edges). Octahedral and disc
 // sources fold or stretch their texels: gathered instead. Every output
 // layout is served (the footprint follows the output's own metric).
-inline bool splatPairSupported(Layout from, Layout to) {
-    (void)to;
-    return from == Layout::latlong || isCubeLayout(from);
-}
+inline bool splatSourceSupported(Layout from) { return from == Layout::latlong || isCubeLayout(from); }
 
 // Every output texel's solid angle (LayoutMap::texelSolidAngle, 0 where
 // empty), a cube layout's faces from one face's table.

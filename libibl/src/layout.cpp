@@ -49,21 +49,15 @@ constexpr bool aspectsMatchGrids() {
 }
 static_assert(aspectsMatchGrids(), "kLayouts: a cube layout's aspect is its grid, other layouts are 1:1 or 2:1");
 
-// Face shown in grid cell (col, row), or -1 (a table built once per grid).
-struct CellTable {
-    int face[6][6];
-    explicit CellTable(const CubeGrid& g) {
-        for (auto& r : face)
-            for (int& f : r) f = -1;
-        for (int f = 0; f < 6; ++f) face[g.cells[f].row][g.cells[f].col] = f;
-    }
-};
-int cellFace(const CubeGrid& g, int col, int row) {
-    static const CellTable tv(kVstrip), th(kHstrip), thc(kHcross), tvc(kVcross);
-    const CellTable& t = &g == &kHstrip ? th : &g == &kHcross ? thc : &g == &kVcross ? tvc : tv;
-    return t.face[row][col];
-}
+int cellFace(const CubeGrid& g, int col, int row) { return detail::cubeCellFaces(g).face[row][col]; }
 }  // namespace
+
+namespace detail {
+const CubeCellFaces& cubeCellFaces(const CubeGrid& g) {
+    static const CubeCellFaces tv(kVstrip), th(kHstrip), thc(kHcross), tvc(kVcross);
+    return &g == &kHstrip ? th : &g == &kHcross ? thc : &g == &kVcross ? tvc : tv;
+}
+}  // namespace detail
 
 const char* layoutName(Layout layout) { return layoutInfo(layout).name; }
 std::optional<Layout> parseLayout(std::string_view name) { return parseEnum(kLayoutNames, name); }

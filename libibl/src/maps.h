@@ -58,6 +58,18 @@ inline double fastAtan2(double y, double x) {
 }
 
 // ---- cube face table (OpenEXR orientation) --------------------------------
+// The face shown in each cell of a cube layout's grid, [row][col], -1 for
+// none (a table built once per grid).
+struct CubeCellFaces {
+    int face[6][6];
+    explicit CubeCellFaces(const CubeGrid& g) {
+        for (auto& r : face)
+            for (int& f : r) f = -1;
+        for (int f = 0; f < 6; ++f) face[g.cells[f].row][g.cells[f].col] = f;
+    }
+};
+const CubeCellFaces& cubeCellFaces(const CubeGrid& g);
+
 struct FaceBasis {
     dvec3 axis, right, down;
 };
