@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "ibl/convert.h"
+#include "convert_area.h"
 #include "convert_exact.h"
 #include "convert_splat.h"
 #include "ibl/memory.h"
@@ -634,10 +635,13 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
         if (opt.exec.progress) opt.exec.progress(1.0);
         return okStatus();
     }
-    // Strong downsampling: splatted from the pyramid level of texels 1/16 to
-    // 1/32 of the output's (convert_splat.h); the texels the splat flags are
-    // gathered below.
-    const bool splat = linearRatio >= kSplatMinRatio && splatSourceSupported(from);
+    // Downsampling into a cube layout: the exact area average of the source
+    // texels (convert_area.h), from the pyramid level of texels 1/16 to 1/32
+    // of the output's when the ratio is 16 or more.
+    const bool area = linearRatio >= kAreaMinRatio && areaAverageSupported(from, src.width, src.height, to);
+    // Strong downsampling into other layouts: splatted from that pyramid
+    // level (convert_splat.h); the texels the splat flags are gathered below.
+    const bool splat = !area && linearRatio >= kSplatMinRatio && splatSourceSupported(from);
     // The level follows the output's texel size over the source's; a disc
     // layout's texels shrink towards its rim (an angular map's outer ring by
     // ~20x in solid angle), so there its smallest texel off the rim sets it.
@@ -652,7 +656,7 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
             levelRatio = std::sqrt(smallest * dataTexels(from, src) / (4.0 * kPi));
     }
     const int splatLevel =
-        splat ? std::max(0, static_cast<int>(std::floor(std::log2(levelRatio / kSplatLevelRatio)))) : 0;
+        (splat || area) ? std::max(0, static_cast<int>(std::floor(std::log2(levelRatio / kSplatLevelRatio)))) : 0;
     std::vector<std::uint8_t> gather;
     withSampler(src, from, [&](const auto& s0) {
         using S = std::decay_t<decltype(s0)>;
@@ -660,7 +664,10 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
         // upsampling or mild downsampling: no extra memory then).
         Pyramid pyr = buildPyramid(src, from, std::max(estimateMaxLevel(s0, job, to), splatLevel), opt.exec);
         BlockStats stats;  // of a latlong source, for its hot and sun masks
-        if (splat) {
+        if (area) {
+            const int level = std::min(splatLevel, pyr.levels() - 1);
+            areaAverageToCube(pyr.level(level), from, dst, to, opt.worldFromFile, opt.exec, gather);
+        } else if (splat) {
             if (from == Layout::latlong) {
                 stats = blockStats(src, opt.exec);
                 sunMask = buildHotMask(stats, kSunMaskRatio, true);
@@ -685,7 +692,8 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
                     }
                 }
         }
-        if (splat && std::find(gather.begin(), gather.end(), std::uint8_t(1)) == gather.end()) return;
+        const bool splatted = splat || area;
+        if (splatted && std::find(gather.begin(), gather.end(), std::uint8_t(1)) == gather.end()) return;
         if (from == Layout::latlong) {
             if (!splat) stats = blockStats(src, opt.exec);  // the splat read them
             hotMask = buildHotMask(stats, kHotMaskRatio, true);
@@ -695,15 +703,15 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
         for (int k = 0; k < pyr.levels(); ++k) levels.emplace_back(pyr.level(k), from);
         double cost = std::min(double(kLevelRatio * kLevelRatio * 4), linearRatio * linearRatio * 4) + 1;
         ExecOptions gatherExec = opt.exec;
-        if (splat) gatherExec.progress = nullptr;  // the splat reported (the flagged texels are few)
-        const std::vector<std::uint8_t>* only = splat ? &gather : nullptr;
+        if (splatted) gatherExec.progress = nullptr;  // the splat reported (the flagged texels are few)
+        const std::vector<std::uint8_t>* only = splatted ? &gather : nullptr;
         // texel centres: cube layouts straight from the face table, others through LayoutMap
         if (isCubeLayout(to))
             convertTiles(levels, job, CubeCentres(to, dst.width, dst.height), to, cost, gatherExec, dst, only);
         else
             convertTiles(levels, job, MapCentres{&dm, to}, to, cost, gatherExec, dst, only);
     });
-    if (splat && opt.exec.progress) opt.exec.progress(1.0);
+    if ((splat || area) && opt.exec.progress) opt.exec.progress(1.0);
     return okStatus();
 }
 

@@ -1,0 +1,72 @@
+// The exact area average into cube layouts (convert.cpp): every source
+// texel's region is clipped against the output's faces and texels, so an
+// output texel T gets
+//     L_T = sum_s L_s |s n T| / sum_s |s n T|
+// with the overlaps |s n T| measured, not sampled, at any ratio of the two
+// resolutions from 1 up (CONVENTIONS: a converted texel is the average of L,
+// the source's piecewise-constant texels, over T's solid angle).
+//
+// Geometry. A cube face's gnomonic plane (a, b) = (d.right, d.down) / d.axis
+// maps great circles to straight lines. A cube texel (source or output) is
+// bounded by great circles, so in any face's plane it is a convex polygon
+// whose vertices are the projections of its corners: exact. A latlong texel
+// is bounded by two meridians (great circles: exact) and two parallels
+// (small circles); each parallel edge is the polyline through
+// kLatlongEdgePoints + 1 points on it (the great-circle chord between two
+// points at colatitude theta, d phi apart, bows d theta ~ sin(theta)
+// cos(theta) d phi^2 / 8 towards the pole: with 4 pieces an area of ~1.5e-5
+// of a texel's moves between two texels of neighbouring rows of a 512-row
+// source, against 2.6e-4 for the straight chord). The shared corners and
+// edge points make neighbouring texels' polygons tile the sphere: no gap,
+// no overlap, whatever the faces' and the texels' edges do.
+//
+// Measure. |s n T| is the integral of the gnomonic density
+// rho = (1 + a^2 + b^2)^(-3/2) over the part P of s's polygon inside T
+// (the same constant per face for every face), by the centroid rule
+// |P| rho(centroid(P)): exact for rho linear over P, off by O(h^2 rho'')
+// (1e-5 relative at 256^2 faces). Normalising by the same weights makes a
+// constant exact and keeps energy.
+//
+// A texel whose vertices all lie on face F (the largest component of each
+// vertex is F's axis) lies inside F (a face is convex on the sphere);
+// another texel is clipped against every face whose axis has a positive
+// dot product with all its vertices (its polygon is valid in that plane).
+//
+// Work. Each output face is one task with its own accumulators (N^2 x 4
+// doubles), summing the source texels that reach it in source order: the
+// same bits for any thread count, and memory of one face per thread.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "ibl/exec.h"
+#include "ibl/image.h"
+#include "ibl/layout.h"
+#include "ibl/orient.h"
+
+namespace ibl::detail {
+
+// The output grid's linear resolution over the source's from which the
+// area average is used (below it, texels smaller than the source's are
+// bilinear: CONVENTIONS' upsampling).
+inline constexpr double kAreaMinRatio = 1.0;
+
+// Points per parallel edge of a latlong texel beyond its two corners,
+// below a linear ratio of kLatlongEdgeRatio (above it, the straight chord).
+inline constexpr int kLatlongEdgePoints = 3;
+inline constexpr double kLatlongEdgeRatio = 2.0;
+
+// Sources the exact area average takes (latlong and cube layouts, texels
+// narrower than 1/16 rad so every texel lies in one hemisphere of each face
+// it meets) into cube layouts.
+bool areaAverageSupported(Layout from, int srcWidth, int srcHeight, Layout to);
+
+// dst (a cube layout `to`) = the exact area average of src (layout `from`,
+// any of its pyramid levels) rotated by worldFromFile. Texels no source
+// texel reached (none, barring rounding) are set in `unfilled` (resized to
+// dst's texel count) for the caller's gather; empty texels of crosses are
+// zero.
+void areaAverageToCube(const Image& src, Layout from, Image& dst, Layout to, const dmat3& worldFromFile,
+                       const ExecOptions& exec, std::vector<std::uint8_t>& unfilled);
+
+}  // namespace ibl::detail
