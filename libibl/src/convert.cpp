@@ -627,10 +627,10 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
         return double(im.pixelCount());
     };
     double linearRatio = std::sqrt(dataTexels(from, src) / dataTexels(to, dst));
-    // Latlong to latlong, unrotated, downsampled strongly: exact and separable
+    // Latlong to latlong, unrotated, downsampled: exact and separable
     // (convert_splat.h boxLatlong).
     if (from == Layout::latlong && to == Layout::latlong && opt.worldFromFile == dmat3(1.0) &&
-        linearRatio >= kSplatMinRatio && dst.width <= src.width && dst.height <= src.height) {
+        dst.width <= src.width && dst.height <= src.height) {
         boxLatlong(src, dst, opt.exec);
         if (opt.exec.progress) opt.exec.progress(1.0);
         return okStatus();

@@ -6,6 +6,9 @@
 #include <cmath>
 #include <cstring>
 
+#include <memory>
+
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -68,24 +71,24 @@ inline void clipBoth(const Poly& in, Poly& lo, Poly& hi, int axis, double bound)
     hi.n = nh;
 }
 
-// Area (absolute) and centroid of a polygon (shoelace); 0 when degenerate.
-inline double areaCentroid(const Poly& p, double& cx, double& cy) {
+// A polygon's area and first moments about (ox, oy), signed by its
+// orientation (shoelace; relative to the point: no cancellation).
+struct Moments {
+    double a = 0, mx = 0, my = 0;
+    Moments operator-(const Moments& o) const { return {a - o.a, mx - o.mx, my - o.my}; }
+    Moments operator+(const Moments& o) const { return {a + o.a, mx + o.mx, my + o.my}; }
+};
+inline Moments moments(const Poly& p, double ox, double oy) {
     double a2 = 0, sx = 0, sy = 0;
-    const double ox = p.n ? p.x[0] : 0.0, oy = p.n ? p.y[0] : 0.0;  // relative to a vertex (no cancellation)
-    for (int k = 1; k + 1 < p.n; ++k) {
-        const double x1 = p.x[k] - ox, y1 = p.y[k] - oy, x2 = p.x[k + 1] - ox, y2 = p.y[k + 1] - oy;
+    for (int k = 0; k < p.n; ++k) {
+        const int l = k + 1 < p.n ? k + 1 : 0;
+        const double x1 = p.x[k] - ox, y1 = p.y[k] - oy, x2 = p.x[l] - ox, y2 = p.y[l] - oy;
         const double cr = x1 * y2 - x2 * y1;
         a2 += cr;
         sx += cr * (x1 + x2);
         sy += cr * (y1 + y2);
     }
-    if (a2 == 0.0) {
-        cx = ox, cy = oy;
-        return 0.0;
-    }
-    cx = ox + sx / (3.0 * a2);
-    cy = oy + sy / (3.0 * a2);
-    return 0.5 * std::fabs(a2);
+    return {0.5 * a2, sx / 6.0, sy / 6.0};
 }
 
 // A face's axis, right and down vectors as signed components (kFaceBasis
@@ -283,16 +286,27 @@ struct FaceSums {
         o[2] += wgt * L[2];
         o[3] += wgt;
     }
-    // |P| rho(centroid), in steradians
-    double measure(const Poly& q) const {
-        double cx, cy;
-        const double area = areaCentroid(q, cx, cy);
-        if (!(area > 0.0)) return 0.0;
-        const double a = cx * invHalf - 1.0, b = cy * invHalf - 1.0, g = 1.0 + a * a + b * b;
-        return unit * area / (g * std::sqrt(g));
+    // The current texel's density, linear about a point o near it (the
+    // vertices' mean): rho(c) ~= rho0 (1 + g . (c - o)), so a part's measure
+    // integral_P rho = rho0 (|P| + g . M_P), M_P its first moment about o:
+    // additive over parts like the area (rho's second-order term is 1e-5 of
+    // a part's measure at 256^2 faces). sign: the polygon's orientation.
+    double ox = 0, oy = 0, rho0 = 0, gx = 0, gy = 0, sign = 1;
+    Moments begin(const Poly& q) {
+        double sx = 0, sy = 0;
+        for (int k = 0; k < q.n; ++k) sx += q.x[k], sy += q.y[k];
+        ox = sx / q.n, oy = sy / q.n;
+        const double a = ox * invHalf - 1.0, b = oy * invHalf - 1.0, g = 1.0 + a * a + b * b;
+        rho0 = unit / (g * std::sqrt(g));
+        gx = -3.0 * a * invHalf / g;
+        gy = -3.0 * b * invHalf / g;
+        Moments m = moments(q, ox, oy);
+        sign = m.a < 0 ? -1.0 : 1.0;
+        return m;
     }
+    double weight(const Moments& m) const { return sign * rho0 * (m.a + gx * m.mx + gy * m.my); }
     void part(const Poly& q, int i, int j, const float* L, bool keep) {
-        const double wgt = measure(q);
+        const double wgt = weight(moments(q, ox, oy));
         if (!(wgt > 0.0)) return;
         const std::size_t cell = std::size_t(j) * N + i;
         if (keep && parts < kMaxParts) {
@@ -301,6 +315,50 @@ struct FaceSums {
         } else {
             add(cell, wgt, L);
         }
+    }
+    // The polygon (after begin) cut among the texels of columns [i0, i1]
+    // and rows [j0, j1]. sr > 0: the texel lies on this face, its parts
+    // scaled to its solid angle sr; else the parts' own measures. Up to
+    // 2 x 2 texels by inclusion-exclusion of the parts left of the column
+    // line (Lm), above the row line (Tm) and both (Qm); larger spans by
+    // split. `poly` is used as scratch.
+    void cut(Poly& poly, const Moments& whole, int i0, int i1, int j0, int j1, const float* L, double sr) {
+        const double total = weight(whole);
+        const double scale = sr > 0.0 ? (total > 0.0 ? sr / total : 0.0) : 1.0;
+        auto put = [&](int i, int j, const Moments& m) {
+            const double wgt = weight(m) * scale;
+            if (wgt > 0.0) add(std::size_t(j) * N + i, wgt, L);
+        };
+        if (i1 == i0 && j1 == j0) {
+            if (total > 0.0) add(std::size_t(j0) * N + i0, total * scale, L);
+            return;
+        }
+        if (i1 - i0 <= 1 && j1 - j0 <= 1) {
+            const double X = i0 + 1, Y = j0 + 1;
+            if (j1 == j0) {
+                clipLine(poly, colBuf, 0, X, -1.0);
+                const Moments l = moments(colBuf, ox, oy);
+                put(i0, j0, l);
+                put(i1, j0, whole - l);
+            } else if (i1 == i0) {
+                clipLine(poly, colBuf, 1, Y, -1.0);
+                const Moments t = moments(colBuf, ox, oy);
+                put(i0, j0, t);
+                put(i0, j1, whole - t);
+            } else {
+                clipLine(poly, colBuf, 0, X, -1.0);
+                clipLine(colBuf, cellBuf, 1, Y, -1.0);
+                clipLine(poly, bufA, 1, Y, -1.0);
+                const Moments l = moments(colBuf, ox, oy), q = moments(cellBuf, ox, oy), t = moments(bufA, ox, oy);
+                put(i0, j0, q);
+                put(i1, j0, t - q);
+                put(i0, j1, l - q);
+                put(i1, j1, whole - l - t + q);
+            }
+            return;
+        }
+        split(poly, i0, i1, j0, j1, L, sr > 0.0);
+        if (sr > 0.0) flushParts(sr, L);
     }
     // The polygon (within the face) cut into the texels of columns
     // [i0, i1] and rows [j0, j1] it spans: column strips, then each strip's
@@ -347,123 +405,116 @@ struct FaceSums {
     }
 };
 
+// The per-texel work into one face's sums (both drivers below).
+template <class Src>
+struct TexelWork {
+    const Src& s;
+    const dmat3& M;
+    bool rotate;
+    int N;
+    dvec3 v[kMaxSrcVerts];
+    int nv = 0;
+    Poly poly, tmp;
+    // a direction's position on F's plane (in F's texels); d.axis > 0
+    void project(const FaceAxes& fa, const dvec3& d, double& x, double& y) const {
+        const double inv = 1.0 / (d[fa.ai] * fa.as), half = 0.5 * N;
+        x = (d[fa.ri] * fa.rs * inv + 1.0) * half;
+        y = (d[fa.di] * fa.ds * inv + 1.0) * half;
+    }
+    // the texel's polygon, rotated, into v / nv
+    void vertices(int p, int x, int y) {
+        nv = s.vertices(p, x, y, v);
+        if (rotate)
+            for (int k = 0; k < nv; ++k) v[k] = M * v[k];
+    }
+    // A texel whose corners all lie on F (projected: cx, cy): inside one
+    // output texel, all of it; inside F, its polygon cut among the texels
+    // and the parts scaled to its solid angle; near F's edge (its parallels
+    // may bow past it), F's part.
+    void onFace(FaceSums& sums, const FaceAxes& fa, int p, int x, int y, const double* cx, const double* cy,
+                const float* L) {
+        const double x0 = std::min(std::min(cx[0], cx[1]), std::min(cx[2], cx[3]));
+        const double x1 = std::max(std::max(cx[0], cx[1]), std::max(cx[2], cx[3]));
+        const double y0 = std::min(std::min(cy[0], cy[1]), std::min(cy[2], cy[3]));
+        const double y1 = std::max(std::max(cy[0], cy[1]), std::max(cy[2], cy[3]));
+        // the parallel edges bow out of the corners' box by far less than this margin
+        const double m = 0.01 * std::max(x1 - x0, y1 - y0);
+        const double fx0 = std::floor(x0 - m), fy0 = std::floor(y0 - m);
+        if (!(fx0 >= 0.0 && fy0 >= 0.0 && x1 + m < double(N) && y1 + m < double(N))) {
+            vertices(p, x, y);
+            partOnFace(sums, fa, L);
+            return;
+        }
+        const int i0 = static_cast<int>(fx0), j0 = static_cast<int>(fy0);
+        const int i1 = static_cast<int>(std::floor(x1 + m)), j1 = static_cast<int>(std::floor(y1 + m));
+        if (i0 == i1 && j0 == j1) {
+            sums.add(std::size_t(j0) * N + i0, s.solidAngle(p, x, y), L);
+            return;
+        }
+        vertices(p, x, y);
+        poly.n = nv;
+        for (int k = 0; k < nv; ++k) project(fa, v[k], poly.x[k], poly.y[k]);
+        const Moments whole = sums.begin(poly);
+        sums.cut(poly, whole, i0, std::min(i1, N - 1), j0, std::min(j1, N - 1), L, s.solidAngle(p, x, y));
+    }
+    // F's part of the texel whose vertices are in v (clipped by F's square,
+    // measured by its own density): nothing unless every vertex is in
+    // front of F (a texel under 1/16 rad reaching past F's hemisphere
+    // cannot meet F).
+    void partOnFace(FaceSums& sums, const FaceAxes& fa, const float* L) {
+        for (int k = 0; k < nv; ++k)
+            if (!(v[k][fa.ai] * fa.as > 0.0)) return;
+        poly.n = nv;
+        for (int k = 0; k < nv; ++k) project(fa, v[k], poly.x[k], poly.y[k]);
+        clipLine(poly, tmp, 0, 0.0, 1.0);
+        clipLine(tmp, poly, 0, double(N), -1.0);
+        clipLine(poly, tmp, 1, 0.0, 1.0);
+        clipLine(tmp, poly, 1, double(N), -1.0);
+        if (poly.n < 3) return;
+        double x0 = poly.x[0], x1 = x0, y0 = poly.y[0], y1 = y0;
+        for (int k = 1; k < poly.n; ++k) {
+            x0 = std::min(x0, poly.x[k]), x1 = std::max(x1, poly.x[k]);
+            y0 = std::min(y0, poly.y[k]), y1 = std::max(y1, poly.y[k]);
+        }
+        const Moments whole = sums.begin(poly);
+        sums.cut(poly, whole, std::clamp(static_cast<int>(std::floor(x0)), 0, N - 1),
+                 std::clamp(static_cast<int>(std::floor(x1)), 0, N - 1),
+                 std::clamp(static_cast<int>(std::floor(y0)), 0, N - 1),
+                 std::clamp(static_cast<int>(std::floor(y1)), 0, N - 1), L, -1.0);
+    }
+};
+
+// Runs body(k) for k in [0, n) on exec's threads.
+template <class Body>
+void forEach(int n, const ExecOptions& exec, Body&& body) {
+    auto run = [&] { tbb::parallel_for(0, n, [&](int k) { body(k); }); };
+    if (exec.threads == 1 || n == 1) {
+        for (int k = 0; k < n; ++k) body(k);
+    } else if (exec.threads > 1) {
+        tbb::task_arena arena(exec.threads);
+        arena.execute(run);
+    } else {
+        run();
+    }
+}
+
 template <class Src>
 void averageInto(const Src& s, Layout to, Image& dst, const dmat3& M, const ExecOptions& exec,
                  std::vector<std::uint8_t>& unfilled) {
     const int N = cubeFaceSize(to, dst.width, dst.height);
     const bool rotate = M != dmat3(1.0);
-    std::vector<std::vector<std::uint8_t>> masks(s.patches());
-    for (int p = 0; p < s.patches(); ++p) masks[p] = faceMasks(s, p, M, rotate, exec);
     const CubeGrid& grid = cubeGrid(to);
     unfilled.assign(dst.pixelCount(), 0);
-
-    auto face = [&](int F) {
-        const FaceAxes fa = faceAxes(F);
-        const std::uint8_t bit = static_cast<std::uint8_t>(1u << F);
-        FaceSums sums(N);
-        dvec3 v[kMaxSrcVerts];
-        Poly poly, tmp;
-        // a direction's position on F's plane (in F's texels); d.axis > 0
-        auto project = [&](const dvec3& d, double& x, double& y) {
-            const double inv = 1.0 / (d[fa.ai] * fa.as);
-            x = (d[fa.ri] * fa.rs * inv + 1.0) * sums.half;
-            y = (d[fa.di] * fa.ds * inv + 1.0) * sums.half;
-        };
-        // corners of the texel: 0 (x, y), 1 (x + 1, y), 2 (x + 1, y + 1), 3 (x, y + 1)
-        double cx[4] = {}, cy[4] = {};
-        int cf[4] = {-1, -1, -1, -1};
-        auto cornerAt = [&](int p, int x, int y, int k) {
-            dvec3 d = s.corner(p, x, y);
-            if (rotate) d = M * d;
-            cf[k] = faceOf(d);
-            if (cf[k] == F) project(d, cx[k], cy[k]);
-        };
-        for (int p = 0; p < s.patches(); ++p) {
-            const int w = s.width(p), h = s.height(p);
-            const std::uint8_t* mask = masks[p].data();
-            for (int y = 0; y < h; ++y) {
-                int prev = -2;  // the last texel whose corners are at hand
-                for (int x = 0; x < w; ++x) {
-                    if (!(mask[std::size_t(y) * w + x] & bit)) continue;
-                    
-                    if (x == prev + 1) {  // its right corners are this texel's left ones
-                        cx[0] = cx[1], cy[0] = cy[1], cf[0] = cf[1];
-                        cx[3] = cx[2], cy[3] = cy[2], cf[3] = cf[2];
-                    } else {
-                        cornerAt(p, x, y, 0);
-                        cornerAt(p, x, y + 1, 3);
-                    }
-                    cornerAt(p, x + 1, y, 1);
-                    cornerAt(p, x + 1, y + 1, 2);
-                    prev = x;
-                    const float* L = s.value(p, x, y);
-                    
-                    const bool onF = cf[0] == F && cf[1] == F && cf[2] == F && cf[3] == F;
-                    if (!onF && cf[0] == cf[1] && cf[1] == cf[2] && cf[2] == cf[3]) continue;  // wholly on another face
-                    if (onF) {
-                        const double x0 = std::min(std::min(cx[0], cx[1]), std::min(cx[2], cx[3]));
-                        const double x1 = std::max(std::max(cx[0], cx[1]), std::max(cx[2], cx[3]));
-                        const double y0 = std::min(std::min(cy[0], cy[1]), std::min(cy[2], cy[3]));
-                        const double y1 = std::max(std::max(cy[0], cy[1]), std::max(cy[2], cy[3]));
-                        // the parallel edges bow out of the corners' box by
-                        // far less than this margin
-                        const double m = 0.01 * std::max(x1 - x0, y1 - y0);
-                        const double fx0 = std::floor(x0 - m), fy0 = std::floor(y0 - m);
-                        if (fx0 >= 0.0 && fy0 >= 0.0 && x1 + m < double(N) && y1 + m < double(N)) {
-                            const int i0 = static_cast<int>(fx0), j0 = static_cast<int>(fy0);
-                            const int i1 = static_cast<int>(std::floor(x1 + m)), j1 = static_cast<int>(std::floor(y1 + m));
-                            if (i0 == i1 && j0 == j1) {  // inside one output texel: all of it
-                                sums.add(std::size_t(j0) * N + i0, s.solidAngle(p, x, y), L);
-                                continue;
-                            }
-                            // inside F: its polygon cut among the texels, the parts
-                            // scaled to its solid angle
-                            const int nv = s.vertices(p, x, y, v);
-                            poly.n = nv;
-                            for (int k = 0; k < nv; ++k) {
-                                if (rotate) v[k] = M * v[k];
-                                project(v[k], poly.x[k], poly.y[k]);
-                            }
-                            sums.split(poly, std::max(i0, 0), std::min(i1, N - 1), std::max(j0, 0), std::min(j1, N - 1),
-                                       L, true);
-                            sums.flushParts(s.solidAngle(p, x, y), L);
-                            continue;
-                        }
-                    }
-                    // on several faces (or at F's edge): F's part of it
-                    const int nv = s.vertices(p, x, y, v);
-                    bool front = true;
-                    for (int k = 0; k < nv; ++k) {
-                        if (rotate) v[k] = M * v[k];
-                        front = front && v[k][fa.ai] * fa.as > 0.0;
-                    }
-                    if (!front) continue;  // reaches past F's hemisphere: it cannot meet F (texels < 1/16 rad)
-                    poly.n = nv;
-                    for (int k = 0; k < nv; ++k) project(v[k], poly.x[k], poly.y[k]);
-                    clipLine(poly, tmp, 0, 0.0, 1.0);
-                    clipLine(tmp, poly, 0, double(N), -1.0);
-                    clipLine(poly, tmp, 1, 0.0, 1.0);
-                    clipLine(tmp, poly, 1, double(N), -1.0);
-                    if (poly.n < 3) continue;
-                    double x0 = poly.x[0], x1 = x0, y0 = poly.y[0], y1 = y0;
-                    for (int k = 1; k < poly.n; ++k) {
-                        x0 = std::min(x0, poly.x[k]), x1 = std::max(x1, poly.x[k]);
-                        y0 = std::min(y0, poly.y[k]), y1 = std::max(y1, poly.y[k]);
-                    }
-                    sums.split(poly, std::clamp(static_cast<int>(std::floor(x0)), 0, N - 1),
-                               std::clamp(static_cast<int>(std::floor(x1)), 0, N - 1),
-                               std::clamp(static_cast<int>(std::floor(y0)), 0, N - 1),
-                               std::clamp(static_cast<int>(std::floor(y1)), 0, N - 1), L, false);
-                }
-            }
-        }
-        // into the image (the cell's rotation)
+    FaceAxes axes[6];
+    for (int f = 0; f < 6; ++f) axes[f] = faceAxes(f);
+    // face F's sums into the image (the cell's rotation)
+    auto write = [&](int F, const std::vector<double>& acc) {
         const CubeCell& c = grid.cells[F];
         for (int lj = 0; lj < N; ++lj)
             for (int li = 0; li < N; ++li) {
                 const int i = c.col * N + (c.rotated180 ? N - 1 - li : li);
                 const int j = c.row * N + (c.rotated180 ? N - 1 - lj : lj);
-                const double* a = sums.acc.data() + (std::size_t(lj) * N + li) * 4;
+                const double* a = acc.data() + (std::size_t(lj) * N + li) * 4;
                 float* out = dst.at(i, j);
                 if (!(a[3] > 0.0)) {
                     unfilled[std::size_t(j) * dst.width + i] = 1;
@@ -476,20 +527,69 @@ void averageInto(const Src& s, Layout to, Image& dst, const dmat3& M, const Exec
     };
     // empty cells of crosses
     const CubeCellFaces& cells = cubeCellFaces(grid);
-    for (int j = 0; j < dst.height; ++j)
-        for (int i = 0; i < dst.width; ++i)
-            if (cells.face[j / N][i / N] < 0) std::memset(dst.at(i, j), 0, sizeof(float) * dst.channels);
+    for (int row = 0; row < grid.rows; ++row)
+        for (int col = 0; col < grid.cols; ++col)
+            if (cells.face[row][col] < 0)
+                for (int j = row * N; j < (row + 1) * N; ++j)
+                    std::memset(dst.at(col * N, j), 0, sizeof(float) * dst.channels * N);
+
+    // A task per face: the texels its mask marks, in source order.
+    std::vector<std::vector<std::uint8_t>> masks(s.patches());
+    for (int p = 0; p < s.patches(); ++p) masks[p] = faceMasks(s, p, M, rotate, exec);
+    tbb::enumerable_thread_specific<std::unique_ptr<FaceSums>> perWorker;
+    auto face = [&](int F) {
+        const FaceAxes& fa = axes[F];
+        const std::uint8_t bit = static_cast<std::uint8_t>(1u << F);
+        // one face's accumulators per worker, reused (fresh pages cost a
+        // fault each: 8192 per 1024^2 face)
+        std::unique_ptr<FaceSums>& mine = perWorker.local();
+        if (mine) std::fill(mine->acc.begin(), mine->acc.end(), 0.0);
+        else mine = std::make_unique<FaceSums>(N);
+        FaceSums& sums = *mine;
+        TexelWork<Src> tw{s, M, rotate, N, {}, 0, {}, {}};
+        // corners of the texel: 0 (x, y), 1 (x + 1, y), 2 (x + 1, y + 1), 3 (x, y + 1)
+        double cx[4] = {}, cy[4] = {};
+        int cf[4] = {-1, -1, -1, -1};
+        auto cornerAt = [&](int p, int x, int y, int k) {
+            dvec3 d = s.corner(p, x, y);
+            if (rotate) d = M * d;
+            cf[k] = faceOf(d);
+            if (cf[k] == F) tw.project(fa, d, cx[k], cy[k]);
+        };
+        for (int p = 0; p < s.patches(); ++p) {
+            const int w = s.width(p), h = s.height(p);
+            const std::uint8_t* mask = masks[p].data();
+            for (int y = 0; y < h; ++y) {
+                int prev = -2;  // the last texel whose corners are at hand
+                for (int x = 0; x < w; ++x) {
+                    if (!(mask[std::size_t(y) * w + x] & bit)) continue;
+                    if (x == prev + 1) {  // its right corners are this texel's left ones
+                        cx[0] = cx[1], cy[0] = cy[1], cf[0] = cf[1];
+                        cx[3] = cx[2], cy[3] = cy[2], cf[3] = cf[2];
+                    } else {
+                        cornerAt(p, x, y, 0);
+                        cornerAt(p, x, y + 1, 3);
+                    }
+                    cornerAt(p, x + 1, y, 1);
+                    cornerAt(p, x + 1, y + 1, 2);
+                    prev = x;
+                    const bool onF = cf[0] == F && cf[1] == F && cf[2] == F && cf[3] == F;
+                    if (!onF && cf[0] == cf[1] && cf[1] == cf[2] && cf[2] == cf[3]) continue;  // wholly on another face
+                    const float* L = s.value(p, x, y);
+                    if (onF) {
+                        tw.onFace(sums, fa, p, x, y, cx, cy, L);
+                    } else {
+                        tw.vertices(p, x, y);
+                        tw.partOnFace(sums, fa, L);
+                    }
+                }
+            }
+        }
+        write(F, sums.acc);
+    };
     // the polar faces hold most of a latlong's texels: first
     static constexpr int kOrder[6] = {2, 3, 0, 1, 4, 5};
-    auto run = [&] { tbb::parallel_for(0, 6, [&](int k) { face(kOrder[k]); }); };
-    if (exec.threads == 1) {
-        for (int k = 0; k < 6; ++k) face(kOrder[k]);
-    } else if (exec.threads > 1) {
-        tbb::task_arena arena(exec.threads);
-        arena.execute(run);
-    } else {
-        run();
-    }
+    forEach(6, exec, [&](int k) { face(kOrder[k]); });
 }
 
 }  // namespace

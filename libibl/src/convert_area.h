@@ -22,19 +22,27 @@
 //
 // Measure. |s n T| is the integral of the gnomonic density
 // rho = (1 + a^2 + b^2)^(-3/2) over the part P of s's polygon inside T
-// (the same constant per face for every face), by the centroid rule
-// |P| rho(centroid(P)): exact for rho linear over P, off by O(h^2 rho'')
-// (1e-5 relative at 256^2 faces). Normalising by the same weights makes a
-// constant exact and keeps energy.
+// (the same constant per face for every face), with rho linear about a
+// point o of s: rho0 (|P| + g . M_P), M_P the part's first moment about o,
+// so the measures of a texel's parts are additive like their areas (2 x 2
+// parts from three clips by inclusion-exclusion) and off by rho's
+// second-order term (1e-5 of a part at 256^2 faces). A texel inside one
+// output texel adds its exact solid angle; one inside a face has its parts
+// scaled to it (energy kept per texel). Normalising by the same weights
+// makes a constant exact.
 //
-// A texel whose vertices all lie on face F (the largest component of each
-// vertex is F's axis) lies inside F (a face is convex on the sphere);
-// another texel is clipped against every face whose axis has a positive
-// dot product with all its vertices (its polygon is valid in that plane).
+// A texel whose corners all lie on face F (the largest component of each
+// is F's axis) and whose box stays inside F's square by a margin lies
+// inside F (a face is convex on the sphere; the margin covers the
+// parallels' bow); another texel is clipped by F's square in the plane of
+// every face F whose axis has a positive dot product with all its vertices
+// (its polygon is valid there).
 //
 // Work. Each output face is one task with its own accumulators (N^2 x 4
-// doubles), summing the source texels that reach it in source order: the
-// same bits for any thread count, and memory of one face per thread.
+// doubles, one set per worker, reused), summing the source texels that
+// reach it (a per-face mask of the source from its corners' faces) in
+// source order: the same bits for any thread count, and memory of one face
+// per thread.
 #pragma once
 #include <cstdint>
 #include <vector>

@@ -27,15 +27,24 @@
 //     one-texel sun's energy.
 //   * Strong downsampling reads a source pyramid level (exact solid-angle
 //     2 x 2 averages) whose texels are ~1/16 of the output texel.
-//   * From 8x per axis (a latlong or cube source into a latlong, cube or
-//     octahedral output) the texels are splatted instead of gathered: each
-//     texel of that pyramid level adds its radiance times its solid angle to
-//     the output texels its footprint (a box of its angular size) overlaps,
-//     the sum normalised by the same weights. One pass over the level, and
-//     for nested grids (latlong to latlong a power of two smaller) the exact
-//     block mean. Texels the splat cannot estimate (a footprint wider than
-//     half the texel, rim slivers, low coverage) are gathered as above.
-//     Details and error: libibl/src/convert_splat.h.
+//   * Into a cube layout from a latlong or cube source, whenever the output
+//     has at most as many texels per axis as the source (any rotation):
+//     the exact area average of the source's piecewise-constant texels.
+//     Each source texel's polygon (cube texels and latlong meridians are
+//     great circles, straight in a face's gnomonic plane; a latlong's
+//     parallels through 3 points per edge below a ratio of 2) is clipped by
+//     the faces and cut among the output texels, each part measured by the
+//     face's density; from 16x per axis it reads the pyramid level of
+//     texels 1/16 to 1/32 of the output's. Details and error:
+//     libibl/src/convert_area.h.
+//   * From 4x per axis into the other layouts (a latlong or cube source)
+//     the texels are splatted instead of gathered: each texel of the
+//     pyramid level adds its radiance times its solid angle to the output
+//     texels its parallelogram footprint overlaps, the sum normalised by
+//     the same weights. Texels the splat cannot estimate (rim slivers, low
+//     coverage, footprints across a seam) are gathered as above. Details
+//     and error: libibl/src/convert_splat.h. Latlong to latlong unrotated,
+//     downsampled, is the exact separable box (boxLatlong).
 //   * Before any of this: when every output texel centre lands on a source
 //     texel centre (congruent grids; identity, latlong yaws by multiples of
 //     360 / W and mirrors, cube face permutations, quarter turns and
@@ -55,13 +64,16 @@ struct ConvertOptions {
     dmat3 worldFromFile{1.0};  // see orient.h; applied to the source
     double oversample = 2.0;   // sub-samples per source texel, per axis
     int maxSubsamples = 256;   // cap per axis per output texel
-    // Up to singleTap source texels wide (in (0, 1]), an output texel takes
-    // one bilinear tap (over a sun block only up to half a texel, see above) (its tent spans two source texels: no aliasing, and
-    // taps at most a texel apart keep the energy); up to smoothSingleTap
-    // (>= singleTap) over smooth source too (see above). The defaults, 1
-    // and 2, trade a few percent of texel-scale detail for speed (near 1:1
-    // a tap differs from the area average by up to 9% rms on a detailed
-    // probe); prefiltering's zero-width limit uses 0.5 and 0.5 (and
+    // The gather's sampling (outputs the exact area average does not serve:
+    // upsampling, and mild downsampling into sphere, angular, paraboloid,
+    // octahedral and latlong layouts). Up to singleTap source texels wide
+    // (in (0, 1]), an output texel takes one bilinear tap (over a sun block
+    // only up to half a texel, see above) (its tent spans two source texels:
+    // no aliasing, and taps at most a texel apart keep the energy); up to
+    // smoothSingleTap (>= singleTap) over smooth source too (see above). The
+    // defaults, 1 and 2, trade a few percent of texel-scale detail for speed
+    // (near 1:1 a tap differs from the area average by up to 9% rms on a
+    // detailed probe); prefiltering's zero-width limit uses 0.5 and 0.5 (and
     // oversample 4): every texel wider than half a source texel averaged.
     double singleTap = 1.0;
     double smoothSingleTap = 2.0;
