@@ -208,6 +208,20 @@ struct CubePatch {
     }
 };
 
+// Runs body(k) for k in [0, n) on exec's threads.
+template <class Body>
+void forEach(int n, const ExecOptions& exec, Body&& body) {
+    auto run = [&] { tbb::parallel_for(0, n, [&](int k) { body(k); }); };
+    if (exec.threads == 1 || n == 1) {
+        for (int k = 0; k < n; ++k) body(k);
+    } else if (exec.threads > 1) {
+        tbb::task_arena arena(exec.threads);
+        arena.execute(run);
+    } else {
+        run();
+    }
+}
+
 // Per patch texel: the faces it may reach (bit f), from its own and its
 // neighbours' corners (a texel reaching face F has a vertex in F or shares
 // an edge with one that has; the labels of its 3 x 3 neighbourhood cover
@@ -218,17 +232,7 @@ std::vector<std::uint8_t> faceMasks(const Src& s, int p, const dmat3& M, bool ro
     const int w = s.width(p), h = s.height(p);
     const int cw = s.wraps() ? w : w + 1;  // corner columns
     std::vector<std::uint8_t> corner(std::size_t(cw) * (h + 1)), own(std::size_t(w) * h), mask(std::size_t(w) * h);
-    auto rows = [&](int n, auto&& body) {
-        auto run = [&] { tbb::parallel_for(0, n, [&](int y) { body(y); }); };
-        if (exec.threads == 1) {
-            for (int y = 0; y < n; ++y) body(y);
-        } else if (exec.threads > 1) {
-            tbb::task_arena arena(exec.threads);
-            arena.execute(run);
-        } else {
-            run();
-        }
-    };
+    auto rows = [&](int n, auto&& body) { forEach(n, exec, body); };
     rows(h + 1, [&](int y) {
         for (int x = 0; x < cw; ++x) {
             dvec3 d = s.corner(p, x, y);
@@ -405,7 +409,7 @@ struct FaceSums {
     }
 };
 
-// The per-texel work into one face's sums (both drivers below).
+// The per-texel work into one face's sums.
 template <class Src>
 struct TexelWork {
     const Src& s;
@@ -483,20 +487,6 @@ struct TexelWork {
                  std::clamp(static_cast<int>(std::floor(y1)), 0, N - 1), L, -1.0);
     }
 };
-
-// Runs body(k) for k in [0, n) on exec's threads.
-template <class Body>
-void forEach(int n, const ExecOptions& exec, Body&& body) {
-    auto run = [&] { tbb::parallel_for(0, n, [&](int k) { body(k); }); };
-    if (exec.threads == 1 || n == 1) {
-        for (int k = 0; k < n; ++k) body(k);
-    } else if (exec.threads > 1) {
-        tbb::task_arena arena(exec.threads);
-        arena.execute(run);
-    } else {
-        run();
-    }
-}
 
 template <class Src>
 void averageInto(const Src& s, Layout to, Image& dst, const dmat3& M, const ExecOptions& exec,
