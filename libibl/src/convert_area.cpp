@@ -71,15 +71,21 @@ inline void clipBoth(const Poly& in, Poly& lo, Poly& hi, int axis, double bound)
     hi.n = nh;
 }
 
-// A polygon's area and first moments about (ox, oy), signed by its
-// orientation (shoelace; relative to the point: no cancellation).
+// A polygon's area and first and second moments about (ox, oy), signed by
+// its orientation (shoelace and its moment forms, relative to the point:
+// no cancellation): a = integral 1, mx = integral x, ixx = integral x^2,
+// ixy = integral x y over the polygon (x, y relative to the point).
 struct Moments {
-    double a = 0, mx = 0, my = 0;
-    Moments operator-(const Moments& o) const { return {a - o.a, mx - o.mx, my - o.my}; }
-    Moments operator+(const Moments& o) const { return {a + o.a, mx + o.mx, my + o.my}; }
+    double a = 0, mx = 0, my = 0, ixx = 0, ixy = 0, iyy = 0;
+    Moments operator-(const Moments& o) const {
+        return {a - o.a, mx - o.mx, my - o.my, ixx - o.ixx, ixy - o.ixy, iyy - o.iyy};
+    }
+    Moments operator+(const Moments& o) const {
+        return {a + o.a, mx + o.mx, my + o.my, ixx + o.ixx, ixy + o.ixy, iyy + o.iyy};
+    }
 };
 inline Moments moments(const Poly& p, double ox, double oy) {
-    double a2 = 0, sx = 0, sy = 0;
+    double a2 = 0, sx = 0, sy = 0, sxx = 0, sxy = 0, syy = 0;
     for (int k = 0; k < p.n; ++k) {
         const int l = k + 1 < p.n ? k + 1 : 0;
         const double x1 = p.x[k] - ox, y1 = p.y[k] - oy, x2 = p.x[l] - ox, y2 = p.y[l] - oy;
@@ -87,8 +93,11 @@ inline Moments moments(const Poly& p, double ox, double oy) {
         a2 += cr;
         sx += cr * (x1 + x2);
         sy += cr * (y1 + y2);
+        sxx += cr * (x1 * x1 + x1 * x2 + x2 * x2);
+        syy += cr * (y1 * y1 + y1 * y2 + y2 * y2);
+        sxy += cr * (x1 * y2 + 2.0 * (x1 * y1 + x2 * y2) + x2 * y1);
     }
-    return {0.5 * a2, sx / 6.0, sy / 6.0};
+    return {0.5 * a2, sx / 6.0, sy / 6.0, sxx / 12.0, sxy / 24.0, syy / 12.0};
 }
 
 // A face's axis, right and down vectors as signed components (kFaceBasis
@@ -290,25 +299,36 @@ struct FaceSums {
         o[2] += wgt * L[2];
         o[3] += wgt;
     }
-    // The current texel's density, linear about a point o near it (the
-    // vertices' mean): rho(c) ~= rho0 (1 + g . (c - o)), so a part's measure
-    // integral_P rho = rho0 (|P| + g . M_P), M_P its first moment about o:
-    // additive over parts like the area (rho's second-order term is 1e-5 of
-    // a part's measure at 256^2 faces). sign: the polygon's orientation.
-    double ox = 0, oy = 0, rho0 = 0, gx = 0, gy = 0, sign = 1;
+    // The current texel's density, quadratic about a point o near it (the
+    // vertices' mean): rho(c) ~= rho0 (1 + g . d + d^T H d / 2), d = c - o,
+    // so a part's measure integral_P rho = rho0 (|P| + g . M_P + (H : I_P) / 2)
+    // from its first and second moments about o: additive over parts like
+    // the area. The model's error is rho's third-order term, ~1e-6 of a
+    // part at 128^2 faces (the linear model's second-order term was 1e-4
+    // there, at face corners).
+    double ox = 0, oy = 0, rho0 = 0, gx = 0, gy = 0, hxx = 0, hxy = 0, hyy = 0, sign = 1;
     Moments begin(const Poly& q) {
         double sx = 0, sy = 0;
         for (int k = 0; k < q.n; ++k) sx += q.x[k], sy += q.y[k];
         ox = sx / q.n, oy = sy / q.n;
-        const double a = ox * invHalf - 1.0, b = oy * invHalf - 1.0, g = 1.0 + a * a + b * b;
+        // rho = g^(-3/2), g = 1 + a^2 + b^2, a = x s - 1: rho_a / rho = -3a / g,
+        // rho_aa / rho = (15 a^2 - 3 g) / g^2, rho_ab / rho = 15 a b / g^2
+        const double s = invHalf, a = ox * s - 1.0, b = oy * s - 1.0, g = 1.0 + a * a + b * b;
         rho0 = unit / (g * std::sqrt(g));
-        gx = -3.0 * a * invHalf / g;
-        gy = -3.0 * b * invHalf / g;
+        gx = -3.0 * a * s / g;
+        gy = -3.0 * b * s / g;
+        const double s2 = s * s / (g * g);
+        hxx = (15.0 * a * a - 3.0 * g) * s2;
+        hyy = (15.0 * b * b - 3.0 * g) * s2;
+        hxy = 15.0 * a * b * s2;
         Moments m = moments(q, ox, oy);
         sign = m.a < 0 ? -1.0 : 1.0;
         return m;
     }
-    double weight(const Moments& m) const { return sign * rho0 * (m.a + gx * m.mx + gy * m.my); }
+    double weight(const Moments& m) const {
+        return sign * rho0 *
+               (m.a + gx * m.mx + gy * m.my + 0.5 * (hxx * m.ixx + 2.0 * hxy * m.ixy + hyy * m.iyy));
+    }
     void part(const Poly& q, int i, int j, const float* L, bool keep) {
         const double wgt = weight(moments(q, ox, oy));
         if (!(wgt > 0.0)) return;
@@ -596,7 +616,7 @@ void areaAverageToCube(const Image& src, Layout from, Image& dst, Layout to, con
     assert(areaAverageSupported(from, src.width, src.height, to));
     if (from == Layout::latlong) {
         // The parallels' bow matters where a source texel is not small
-        // against the output's: from a ratio of 2 up, chords.
+        // against the output's: from kLatlongEdgeRatio up, chords.
         const double N = cubeFaceSize(to, dst.width, dst.height);
         const double ratio = std::sqrt(double(src.width) * src.height / (6.0 * N * N));
         const int edge = ratio < kLatlongEdgeRatio ? kLatlongEdgePoints : 0;

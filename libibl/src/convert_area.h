@@ -11,12 +11,14 @@
 // bounded by great circles, so in any face's plane it is a convex polygon
 // whose vertices are the projections of its corners: exact. A latlong texel
 // is bounded by two meridians (great circles: exact) and two parallels
-// (small circles); each parallel edge is the polyline through
-// kLatlongEdgePoints + 1 points on it (the great-circle chord between two
-// points at colatitude theta, d phi apart, bows d theta ~ sin(theta)
-// cos(theta) d phi^2 / 8 towards the pole: with 4 pieces an area of ~1.5e-5
-// of a texel's moves between two texels of neighbouring rows of a 512-row
-// source, against 2.6e-4 for the straight chord). The shared corners and
+// (small circles); below a ratio of kLatlongEdgeRatio each parallel edge
+// is the polyline through kLatlongEdgePoints + 2 points on it (the
+// great-circle chord between two points at colatitude theta, d phi apart,
+// bows d theta ~ sin(theta) cos(theta) d phi^2 / 8 towards the pole, and
+// the area between piece and arc moves to the neighbouring row: a 512 x 256
+// random probe to a 128^2 cube is within 5.8e-5 of the exact average with 4
+// pieces, 9.7e-4 with the chord; tests/test_convert_area.cpp), above it the
+// chord (under 1/4 of the output texel). The shared corners and
 // edge points make neighbouring texels' polygons tile the sphere: no gap,
 // no overlap, whatever the faces' and the texels' edges do.
 //
@@ -62,7 +64,7 @@ inline constexpr double kAreaMinRatio = 1.0;
 // Points per parallel edge of a latlong texel beyond its two corners,
 // below a linear ratio of kLatlongEdgeRatio (above it, the straight chord).
 inline constexpr int kLatlongEdgePoints = 3;
-inline constexpr double kLatlongEdgeRatio = 2.0;
+inline constexpr double kLatlongEdgeRatio = 4.0;
 
 // Sources the exact area average takes (latlong and cube layouts, texels
 // narrower than 1/16 rad so every texel lies in one hemisphere of each face

@@ -32,7 +32,7 @@
 //     the exact area average of the source's piecewise-constant texels.
 //     Each source texel's polygon (cube texels and latlong meridians are
 //     great circles, straight in a face's gnomonic plane; a latlong's
-//     parallels through 3 points per edge below a ratio of 2) is clipped by
+//     parallels through 3 points per edge below a ratio of 4) is clipped by
 //     the faces and cut among the output texels, each part measured by the
 //     face's density; from 16x per axis it reads the pyramid level of
 //     texels 1/16 to 1/32 of the output's. Details and error:

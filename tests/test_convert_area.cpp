@@ -1,0 +1,131 @@
+// The exact area average into cube layouts (convert_area.h) against the
+// closed-form box reference of area_reference.h (spherical polygon areas,
+// written independently of convert*.cpp), near 1:1 where every output texel
+// straddles source texel edges, at a quarter, rotated, from a cube source,
+// with hot texels; and its invariants (energy, thread count).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include "area_reference.h"
+#include "ibl/convert.h"
+#include "ibl/layout.h"
+#include "ibl/orient.h"
+#include "test_util.h"
+
+namespace ibl {
+namespace {
+
+// Random texel values in [0, 1) (fixed seed); `hot` texels of 1e4 among them.
+Image randomProbe(Layout l, int w, int h, unsigned seed, int hot) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    Image img(w, h, hasEmptyTexels(l) ? 4 : 3);
+    for (std::size_t k = 0; k < img.pixelCount(); ++k) {
+        float* p = img.pixels.data() + k * img.channels;
+        for (int c = 0; c < 3; ++c) p[c] = u(rng);
+        if (img.channels == 4) p[3] = 1.0f;
+    }
+    std::uniform_int_distribution<int> x(0, w - 1), y(0, h - 1);
+    for (int k = 0; k < hot; ++k) {
+        float* p = img.at(x(rng), y(rng));
+        p[0] = p[1] = p[2] = 1e4f;
+    }
+    return img;
+}
+
+dmat3 tilted() { return rotationYawPitchRollDeg(23.0, 31.0, -17.0); }
+
+// The largest |out - reference| over every texel and channel.
+double againstReference(const Image& src, Layout from, Layout to, long long n, const dmat3& m) {
+    ConvertOptions opt;
+    opt.worldFromFile = m;
+    auto out = convert(src, from, to, n, opt);
+    EXPECT_TRUE(out.ok());
+    if (!out.ok()) return HUGE_VAL;
+    double worst = 0;
+    for (int j = 0; j < out->height; ++j)
+        for (int i = 0; i < out->width; ++i) {
+            double ref[3];
+            EXPECT_TRUE(detail::exactBoxTexelAverage(src, from, to, out->width, out->height, m, i, j, ref));
+            for (int c = 0; c < 3; ++c) worst = std::max(worst, std::fabs(out->at(i, j)[c] - ref[c]));
+        }
+    return worst;
+}
+
+// The bounds, for texel values in [0, 1). A latlong texel's parallels are
+// polylines through 3 points each below a ratio of 4: the bow left between
+// a piece and the arc moves ~1e-4 of a 256-row source texel's area to its
+// neighbour's row (measured near 1:1 rotated: 5.8e-5; with one point
+// 2.3e-4, with the straight chord 9.7e-4; the chord at a ratio of 2.3:
+// 1.7e-4, at 6.5: 6.6e-5). The density's quadratic model: ~1e-6 (the
+// linear one: 1.5e-4 at 80^2). Float output: 6e-8.
+TEST(ConvertArea, IsTheExactAreaAverageNearOneToOne) {
+    const Image src = randomProbe(Layout::latlong, 512, 256, 7, 0);
+    for (bool rotated : {false, true}) {
+        const double w = againstReference(src, Layout::latlong, Layout::vstrip, 128, rotated ? tilted() : dmat3(1.0));
+        std::printf("  latlong 512 -> vstrip 128%s: max error %.2e\n", rotated ? " rotated" : "", w);
+        EXPECT_LT(w, 2e-4);
+    }
+}
+
+// A quarter of the source's resolution (straight chords) and a cube
+// source rotated into a cross (great-circle edges: exact polygons).
+TEST(ConvertArea, IsTheExactAreaAverageAtAQuarterAndFromACube) {
+    {
+        const Image src = randomProbe(Layout::latlong, 1024, 512, 11, 0);
+        const double w = againstReference(src, Layout::latlong, Layout::hcross, 64, tilted());
+        std::printf("  latlong 1024 -> hcross 64 rotated: max error %.2e\n", w);
+        EXPECT_LT(w, 2e-4);
+    }
+    {
+        const int N = 96;
+        const Image src = randomProbe(Layout::vstrip, N, 6 * N, 13, 0);
+        const double w = againstReference(src, Layout::vstrip, Layout::hcross, 80, tilted());
+        std::printf("  vstrip 96 -> hcross 80 rotated: max error %.2e\n", w);
+        EXPECT_LT(w, 2e-5);  // only the density's model and float rounding
+    }
+}
+
+// Energy: sum L_T Omega_T = sum L_s Omega_s (each source texel's parts
+// carry its solid angle; the output texels' accumulated weights equal
+// their solid angles up to the density's model).
+TEST(ConvertArea, KeepsEnergy) {
+    const Image src = randomProbe(Layout::latlong, 1024, 512, 17, 200);
+    auto energy = [](const Image& img, Layout l) {
+        const LayoutMap m(l, img.width, img.height);
+        double e = 0;
+        for (int j = 0; j < img.height; ++j)
+            for (int i = 0; i < img.width; ++i) e += m.texelSolidAngle(i, j) * img.at(i, j)[0];
+        return e;
+    };
+    const double e0 = energy(src, Layout::latlong);
+    for (long long n : {256LL, 128LL, 48LL})
+        for (bool rotated : {false, true}) {
+            ConvertOptions opt;
+            if (rotated) opt.worldFromFile = tilted();
+            auto out = convert(src, Layout::latlong, Layout::vstrip, n, opt);
+            ASSERT_TRUE(out.ok());
+            const double rel = energy(*out, Layout::vstrip) / e0 - 1;
+            std::printf("  vstrip %lld%s: energy %+.2e\n", n, rotated ? " rotated" : "", rel);
+            EXPECT_LT(std::fabs(rel), 1e-6);
+        }
+}
+
+TEST(ConvertArea, SameBitsForAnyThreadCount) {
+    const Image src = randomProbe(Layout::latlong, 512, 256, 19, 10);
+    for (Layout to : {Layout::vstrip, Layout::hcross}) {
+        ConvertOptions one, two;
+        one.exec.threads = 1;
+        two.exec.threads = 2;
+        one.worldFromFile = two.worldFromFile = tilted();
+        auto a = convert(src, Layout::latlong, to, 100, one), b = convert(src, Layout::latlong, to, 100, two);
+        ASSERT_TRUE(a.ok() && b.ok());
+        EXPECT_TRUE(a->pixels == b->pixels) << layoutName(to);
+    }
+}
+
+}  // namespace
+}  // namespace ibl
