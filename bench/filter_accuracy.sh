@@ -8,8 +8,8 @@
 #   bash bench/filter_accuracy.sh build/tools/ibl [scratch-dir] [size]
 # size: output cube face (default 64). A lobe narrower than an output texel
 # is converted (path "convert": the texel's area average by definition),
-# and the report then measures it against the reference at the texel centre,
-# which is not the quantity it stands for; ggx 0.05 filters from face ~460.
+# and the report then measures it against the exact area average of the
+# source texels; ggx 0.05 filters from face ~460.
 # The levels of a mip chain at face sizes 16-256: bench/filter_chain_accuracy.sh.
 set -euo pipefail
 ibl=${1:-build/tools/ibl}

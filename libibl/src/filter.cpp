@@ -16,6 +16,7 @@
 #include "ibl/convert.h"
 #include "ibl/memory.h"
 #include "ibl/stats.h"
+#include "area_reference.h"
 #include "maps.h"
 #include "parallel.h"
 #include "sampler.h"
@@ -60,10 +61,9 @@ Status validate(const Image& src, Layout from, const FilterOptions& o) {
 // The zero-width limit (a kernel narrower than the output texel, p > 0):
 // the area average of every texel wider than half a source texel, on a
 // grid of 4 sub-samples per source texel, no single-tap shortcut
-// (ConvertOptions). From a 1024 x 512 probe, ggx 0.05 at 256^2 is then
-// 0.25% rms from the area average (forest; studio 0.19%) in 0.3 s, at
-// 128^2 0.18% / 0.11%; with convert's defaults 8.9% and 2-5% (24% max):
-// near 1:1 a single bilinear tap is not the texel's average.
+// (ConvertOptions). It averages the bilinear reconstruction, which near
+// 1:1 is not the average of the source texels the report measures against
+// (figures: docs/filtering.md, "What a texel holds").
 ConvertOptions zeroWidthConvertOptions(const ExecOptions& exec) {
     ConvertOptions co;
     co.exec = exec;
@@ -103,7 +103,8 @@ double meanTexelRad(const LayoutMap& map) {
 }
 
 // The average of f (f(w, rgb): 3 values at unit direction w) over output
-// texel (i, j): sub x sub midpoints weighted by the layout's Jacobian.
+// texel (i, j): sub x sub midpoints weighted by the layout's Jacobian;
+// sub-samples where f is not finite are left out.
 template <class Fn>
 void texelAverage(const LayoutMap& out, int i, int j, int sub, Fn&& f, double* rgb) {
     double num[3] = {0, 0, 0}, den = 0;
@@ -116,6 +117,7 @@ void texelAverage(const LayoutMap& out, int i, int j, int sub, Fn&& f, double* r
             if (!(jw > 0)) continue;
             double value[3];
             f(glm::normalize(w), value);
+            if (!(std::isfinite(value[0]) && std::isfinite(value[1]) && std::isfinite(value[2]))) continue;
             for (int c = 0; c < 3; ++c) num[c] += jw * value[c];
             den += jw;
         }
@@ -354,27 +356,54 @@ void measure(const Image& img, Layout to, int directions, const ExecOptions& exe
     rep.referenceSeconds = seconds(t1);
 }
 
-// The sub-sample grid (per axis) of the area-average reference: at most
-// half a mean source texel apart, at least 16 and at most 128 (a 16^2 cube
-// texel from a 1024 x 512 latlong spans ~24 source texels: a fixed 16 x 16
-// grid aliased the reference). Computed once per map (meanTexelRad scans
-// layouts with empty texels).
+// The sub-sample grid (per axis) of the midpoint area-average reference:
+// at most half a mean source texel apart, at least 16 and at most 128 (a
+// 16^2 cube texel from a 1024 x 512 latlong spans ~24 source texels: a
+// fixed 16 x 16 grid aliased the reference). Computed once per map
+// (meanTexelRad scans layouts with empty texels).
 int areaAverageGrid(const Image& src, Layout from, const LayoutMap& out) {
     const double ratio = meanTexelRad(out) / meanTexelRad(LayoutMap(from, src.width, src.height));
     return std::clamp(static_cast<int>(std::ceil(2.0 * ratio)), 16, 128);
 }
 
-// The area average of the bilinear source over output texel (i, j): a
-// grid x grid midpoint rule weighted by the output layout's Jacobian.
-void bilinearTexelAverage(const Image& src, Layout from, const LayoutMap& out, int i, int j, int grid, double* rgb) {
+// The area average of the piecewise-constant source (each source texel
+// constant over its own solid angle, CONVENTIONS.md's box filter) over
+// output texel (i, j) by a grid x grid midpoint rule: each sub-sample takes
+// the source texel that holds its direction, weighted by the output
+// layout's Jacobian. For the layout pairs area_reference.h does not do
+// exactly; a source texel edge along a grid row puts up to half a row of
+// the texel on the wrong side.
+void nearestTexelAverage(const Image& src, const LayoutMap& in, const LayoutMap& out, int i, int j, int grid,
+                         double* rgb) {
     texelAverage(
         out, i, j, grid,
         [&](const dvec3& w, double* v) {
-            float L[3];
-            sampleBilinear(src, from, w, L);
-            for (int c = 0; c < 3; ++c) v[c] = L[c];
+            const dvec2 uv = in.toUv(w);
+            const int x = std::clamp(static_cast<int>(std::floor(uv.x * in.width())), 0, in.width() - 1);
+            const int y = std::clamp(static_cast<int>(std::floor(uv.y * in.height())), 0, in.height() - 1);
+            const float* p = src.at(x, y);
+            for (int c = 0; c < 3; ++c) v[c] = p[c];
         },
         rgb);
+}
+
+// Measures a conversion img (layout `to`, from src of layout `from`, no
+// rotation) against its definition, the area average of the
+// piecewise-constant source: exact where area_reference.h supports the
+// pair (cube outputs from latlong or cube sources), else the midpoint
+// rule above. rep.reference says which.
+void measureConversion(const Image& src, Layout from, const Image& img, Layout to, int directions,
+                       const ExecOptions& exec, FilterReport& rep) {
+    const LayoutMap inMap(from, src.width, src.height), outMap(to, img.width, img.height);
+    const int grid = areaAverageGrid(src, from, outMap);
+    const bool exact = detail::exactBoxSupported(from, to);
+    rep.reference = exact ? std::string("exact area average of the source texels")
+                          : "area average, " + std::to_string(grid) + "x" + std::to_string(grid) + " midpoint grid";
+    measure(img, to, directions, exec, rep, [&](int i, int j, const dvec3&, double* ref) {
+        if (exact && detail::exactBoxTexelAverage(src, from, to, img.width, img.height, dmat3(1.0), i, j, ref))
+            return;
+        nearestTexelAverage(src, inMap, outMap, i, j, grid, ref);
+    });
 }
 
 }  // namespace
@@ -679,11 +708,7 @@ Result<FilterResult> measuredImpl(const Image& src, Layout from, Layout to, long
     const LayoutMap outMap(to, r.image.width, r.image.height);
     if (plan.path == "convert") {
         // the kernel is narrower than an output texel: its zero-width limit
-        rep.reference = "area average (zero-width limit)";
-        const int grid = areaAverageGrid(src, from, outMap);
-        measure(r.image, to, directions, opt.exec, rep, [&](int i, int j, const dvec3&, double* ref) {
-            bilinearTexelAverage(src, from, outMap, i, j, grid, ref);
-        });
+        measureConversion(src, from, r.image, to, directions, opt.exec, rep);
         r.report = rep;
         return r;
     }
@@ -788,12 +813,7 @@ Result<std::vector<FilterResult>> filterMipChainMeasured(const Image& src, Layou
                 Plan plan;
                 plan.path = "convert";
                 FilterReport rep = startReport(opt, plan, seconds(t0));
-                rep.reference = "area average";
-                const LayoutMap outMap(to, r.image.width, r.image.height);
-                const int grid = areaAverageGrid(src, from, outMap);
-                measure(r.image, to, directions, opt.exec, rep, [&](int i, int j, const dvec3&, double* ref) {
-                    bilinearTexelAverage(src, from, outMap, i, j, grid, ref);
-                });
+                measureConversion(src, from, r.image, to, directions, opt.exec, rep);
                 r.report = rep;
             }
             if (r.report) r.report->parameter = "none (conversion)";

@@ -253,9 +253,13 @@ struct FilterReport {
     int rings = 1;             // fast quadrature: rings of growing texel size (filter_quadrature.h)
     // What the result was measured against: "quadrature at texel centres"
     // (kernel >= 2 output texels wide), "texel average of the quadrature,
-    // SxS" (narrower: S x S sub-texels of spacing <= width / 2), "area
-    // average (zero-width limit)" (path convert: a 16 x 16 to 128 x 128 average of the
-    // bilinear source) or "area average" (mip level 0).
+    // SxS" (narrower: S x S sub-texels of spacing <= width / 2), and for a
+    // conversion (path convert, mip level 0) the area average of the
+    // piecewise-constant source (each source texel constant over its solid
+    // angle): "exact area average of the source texels" (cube outputs from
+    // latlong or cube sources: the overlaps in closed form) or "area
+    // average, NxN midpoint grid" (other layouts: N = 16 to 128 sub-samples
+    // per axis, each taking the source texel that holds its direction).
     std::string reference;
     // Mip chains only (mipLevel >= 0): the level, its perceptual roughness
     // and the kernel parameter it gave (filterParameterText, "" at level 0).
