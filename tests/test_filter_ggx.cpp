@@ -48,14 +48,12 @@ TEST(FilterGgxFast, WithinOnePercentOfReference) {
     // output) and 2 x 2 texel averages; p = 0.3: bands on coarse grids;
     // p = 1: the rings (the lobe is too wide to split); p = 0.05 on a 32^2
     // cube from the same 128 x 64 probe (~1:1): narrower than a texel, the
-    // conversion, against the exact area average of the source texels: the
-    // conversion reconstructs the source bilinearly, which near 1:1 is not
-    // the piecewise-constant average (13.2% rms here; 15% is the bound until
-    // the conversion averages the source texels themselves).
+    // conversion, against the exact area average of the source texels, its
+    // definition (a bilinear reconstruction was 13.2% rms here).
     const Case cases[] = {{0.05, 128, 460, "split", 1e-2},
                           {0.3, 256, 128, "split", 1e-2},
                           {1.0, 256, 32, "quadrature", 1e-2},
-                          {0.05, 128, 32, "convert", 0.15}};
+                          {0.05, 128, 32, "convert", 1e-3}};
     for (const Case& c : cases) {
         Image src = forestAt(c.sourceWidth);
         if (IsSkipped()) return;

@@ -156,12 +156,11 @@ TEST(FilterMips, ReportPerLevel) {
         EXPECT_NE(rep.toJson().find("\"mip_level\": " + std::to_string(l)), std::string::npos);
     }
     EXPECT_EQ((*r)[0].report->path, "convert");
-    // the conversion against the exact area average of the source texels:
-    // 108% rms, the bilinear reconstruction spreading the sun (one 64 x 32
-    // texel, 8^2 faces) into the dark texels beside it; 1.5 is the bound
-    // until the conversion averages the source texels themselves
+    // the conversion against the exact area average of the source texels
+    // (a bilinear reconstruction, spreading the sun of one 64 x 32 texel
+    // into the dark texels beside it on 8^2 faces, was 108% rms)
     EXPECT_EQ((*r)[0].report->reference, "exact area average of the source texels");
-    EXPECT_LT((*r)[0].report->rmsRelError, 1.5);
+    EXPECT_LT((*r)[0].report->rmsRelError, 1e-3);
 }
 
 TEST(FilterMips, Errors) {

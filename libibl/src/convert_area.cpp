@@ -483,7 +483,7 @@ struct TexelWork {
     }
     // F's part of the texel whose vertices are in v (clipped by F's square,
     // measured by its own density): nothing unless every vertex is in
-    // front of F (a texel under 1/16 rad reaching past F's hemisphere
+    // front of F (a texel under 30 degrees reaching past F's hemisphere
     // cannot meet F).
     void partOnFace(FaceSums& sums, const FaceAxes& fa, const float* L) {
         for (int k = 0; k < nv; ++k)
@@ -606,8 +606,8 @@ void averageInto(const Src& s, Layout to, Image& dst, const dmat3& M, const Exec
 
 bool areaAverageSupported(Layout from, int srcWidth, int srcHeight, Layout to) {
     if (!isCubeLayout(to)) return false;
-    if (from == Layout::latlong) return srcWidth >= 128 && srcHeight >= 64;
-    if (isCubeLayout(from)) return cubeFaceSize(from, srcWidth, srcHeight) >= 32;
+    if (from == Layout::latlong) return srcWidth >= 16 && srcHeight >= 8;
+    if (isCubeLayout(from)) return cubeFaceSize(from, srcWidth, srcHeight) >= 4;
     return false;
 }
 

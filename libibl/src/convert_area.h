@@ -66,9 +66,10 @@ inline constexpr double kAreaMinRatio = 1.0;
 inline constexpr int kLatlongEdgePoints = 3;
 inline constexpr double kLatlongEdgeRatio = 4.0;
 
-// Sources the exact area average takes (latlong and cube layouts, texels
-// narrower than 1/16 rad so every texel lies in one hemisphere of each face
-// it meets) into cube layouts.
+// Sources the exact area average takes into cube layouts: latlong (from
+// 16 x 8) and cube layouts (from 4^2 faces), texels under 30 degrees: a
+// texel meeting a face (within 55 degrees of its axis) then lies in front
+// of it, where its polygon projects.
 bool areaAverageSupported(Layout from, int srcWidth, int srcHeight, Layout to);
 
 // dst (a cube layout `to`) = the exact area average of src (layout `from`,
