@@ -21,6 +21,7 @@ namespace {
 using detail::exactBoxTexelAreas;
 using detail::exactBoxTexelAverage;
 using detail::makeAreaVisitor;
+using test::randomTexels;
 
 // Sum of the visited areas of output texel (i, j) (and how many texels).
 double overlapSum(Layout from, int sw, int sh, Layout to, int w, int h, const dmat3& m, int i, int j,
@@ -35,19 +36,6 @@ double overlapSum(Layout from, int sw, int sh, Layout to, int w, int h, const dm
     EXPECT_TRUE(exactBoxTexelAreas(from, sw, sh, to, w, h, m, i, j, makeAreaVisitor(add)));
     if (visited) *visited = n;
     return sum;
-}
-
-// Uniform random texel values in [0, 1) (fixed seed), alpha 1.
-Image randomImage(Layout l, int w, int h, unsigned seed) {
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<float> u(0.0f, 1.0f);
-    Image img(w, h, hasEmptyTexels(l) ? 4 : 3);
-    for (std::size_t k = 0; k < img.pixelCount(); ++k) {
-        float* p = img.pixels.data() + k * img.channels;
-        for (int c = 0; c < 3; ++c) p[c] = u(rng);
-        if (img.channels == 4) p[3] = 1.0f;
-    }
-    return img;
 }
 
 struct Texel {
@@ -212,7 +200,7 @@ TEST(AreaReference, MatchesADenseNearestTexelAverage) {
         {"cube 37, +X corner, tilted", Layout::vstrip, 37, 6 * 37, N, 0, 0, &kTilted},
     };
     for (const Case& c : cases) {
-        const Image src = randomImage(c.from, c.sw, c.sh, 7);
+        const Image src = randomTexels(c.from, c.sw, c.sh, 7);
         double exact[3];
         ASSERT_TRUE(exactBoxTexelAverage(src, c.from, Layout::vstrip, N, 6 * N, *c.m, c.i, c.j, exact));
         const LayoutMap out(Layout::vstrip, N, 6 * N), in(c.from, c.sw, c.sh);
@@ -411,7 +399,7 @@ TEST(AreaReference, ConstantIsExact) {
 // tests the frame change.
 TEST(AreaReference, RotationsThatPermuteTexels) {
     const int W = 256, H = 128, N = 16;
-    const Image src = randomImage(Layout::latlong, W, H, 3);
+    const Image src = randomTexels(Layout::latlong, W, H, 3);
     Image shifted(W, H, 3), mirrored(W, H, 3);
     for (int y = 0; y < H; ++y)
         for (int x = 0; x < W; ++x) {
@@ -435,7 +423,7 @@ TEST(AreaReference, RotationsThatPermuteTexels) {
 }
 
 TEST(AreaReference, UnsupportedReturnsFalse) {
-    const Image src = randomImage(Layout::latlong, 64, 32, 1);
+    const Image src = randomTexels(Layout::latlong, 64, 32, 1);
     double rgb[3] = {7, 7, 7};
     EXPECT_FALSE(exactBoxTexelAverage(src, Layout::latlong, Layout::latlong, 64, 32, kIdentity, 0, 0, rgb));
     EXPECT_FALSE(exactBoxTexelAverage(src, Layout::octahedral, Layout::vstrip, 8, 48, kIdentity, 0, 0, rgb));

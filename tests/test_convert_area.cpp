@@ -7,7 +7,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <random>
 
 #include "area_reference.h"
 #include "ibl/convert.h"
@@ -18,23 +17,7 @@
 namespace ibl {
 namespace {
 
-// Random texel values in [0, 1) (fixed seed); `hot` texels of 1e4 among them.
-Image randomProbe(Layout l, int w, int h, unsigned seed, int hot) {
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<float> u(0.0f, 1.0f);
-    Image img(w, h, hasEmptyTexels(l) ? 4 : 3);
-    for (std::size_t k = 0; k < img.pixelCount(); ++k) {
-        float* p = img.pixels.data() + k * img.channels;
-        for (int c = 0; c < 3; ++c) p[c] = u(rng);
-        if (img.channels == 4) p[3] = 1.0f;
-    }
-    std::uniform_int_distribution<int> x(0, w - 1), y(0, h - 1);
-    for (int k = 0; k < hot; ++k) {
-        float* p = img.at(x(rng), y(rng));
-        p[0] = p[1] = p[2] = 1e4f;
-    }
-    return img;
-}
+using test::randomTexels;
 
 dmat3 tilted() { return rotationYawPitchRollDeg(23.0, 31.0, -17.0); }
 
@@ -63,7 +46,7 @@ double againstReference(const Image& src, Layout from, Layout to, long long n, c
 // 1.7e-4, at 6.5: 6.6e-5). The density's quadratic model: ~1e-6 (the
 // linear one: 1.5e-4 at 80^2). Float output: 6e-8.
 TEST(ConvertArea, IsTheExactAreaAverageNearOneToOne) {
-    const Image src = randomProbe(Layout::latlong, 512, 256, 7, 0);
+    const Image src = randomTexels(Layout::latlong, 512, 256, 7, 0);
     for (bool rotated : {false, true}) {
         const double w = againstReference(src, Layout::latlong, Layout::vstrip, 128, rotated ? tilted() : dmat3(1.0));
         std::printf("  latlong 512 -> vstrip 128%s: max error %.2e\n", rotated ? " rotated" : "", w);
@@ -75,14 +58,14 @@ TEST(ConvertArea, IsTheExactAreaAverageNearOneToOne) {
 // source rotated into a cross (great-circle edges: exact polygons).
 TEST(ConvertArea, IsTheExactAreaAverageAtAQuarterAndFromACube) {
     {
-        const Image src = randomProbe(Layout::latlong, 1024, 512, 11, 0);
+        const Image src = randomTexels(Layout::latlong, 1024, 512, 11, 0);
         const double w = againstReference(src, Layout::latlong, Layout::hcross, 64, tilted());
         std::printf("  latlong 1024 -> hcross 64 rotated: max error %.2e\n", w);
         EXPECT_LT(w, 2e-4);
     }
     {
         const int N = 96;
-        const Image src = randomProbe(Layout::vstrip, N, 6 * N, 13, 0);
+        const Image src = randomTexels(Layout::vstrip, N, 6 * N, 13, 0);
         const double w = againstReference(src, Layout::vstrip, Layout::hcross, 80, tilted());
         std::printf("  vstrip 96 -> hcross 80 rotated: max error %.2e\n", w);
         EXPECT_LT(w, 2e-5);  // only the density's model and float rounding
@@ -93,7 +76,7 @@ TEST(ConvertArea, IsTheExactAreaAverageAtAQuarterAndFromACube) {
 // carry its solid angle; the output texels' accumulated weights equal
 // their solid angles up to the density's model).
 TEST(ConvertArea, KeepsEnergy) {
-    const Image src = randomProbe(Layout::latlong, 1024, 512, 17, 200);
+    const Image src = randomTexels(Layout::latlong, 1024, 512, 17, 200);
     auto energy = [](const Image& img, Layout l) {
         const LayoutMap m(l, img.width, img.height);
         double e = 0;
@@ -115,7 +98,7 @@ TEST(ConvertArea, KeepsEnergy) {
 }
 
 TEST(ConvertArea, SameBitsForAnyThreadCount) {
-    const Image src = randomProbe(Layout::latlong, 512, 256, 19, 10);
+    const Image src = randomTexels(Layout::latlong, 512, 256, 19, 10);
     for (Layout to : {Layout::vstrip, Layout::hcross}) {
         ConvertOptions one, two;
         one.exec.threads = 1;

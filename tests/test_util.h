@@ -12,6 +12,7 @@
 #include <fstream>
 #include <functional>
 #include <numbers>
+#include <random>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -258,6 +259,25 @@ inline void expectFit(const char* name, const ChiSquare& c, double minP) {
     std::printf("[ chi2     ] %-34s p = %.4f  (stat %.1f, dof %d)\n", name, c.p, c.stat, c.dof);
     EXPECT_EQ(c.forbidden, 0.0) << name << ": samples where the density is 0";
     EXPECT_GT(c.p, minP) << name << ": stat " << c.stat << " dof " << c.dof << ";" << c.worst;
+}
+
+// Random texel values in [0, 1) (fixed seed; alpha 1 for layouts with empty
+// texels), and `hot` texels of 1e4 among them.
+inline Image randomTexels(Layout l, int w, int h, unsigned seed, int hot = 0) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    Image img(w, h, hasEmptyTexels(l) ? 4 : 3);
+    for (std::size_t k = 0; k < img.pixelCount(); ++k) {
+        float* p = img.pixels.data() + k * img.channels;
+        for (int c = 0; c < 3; ++c) p[c] = u(rng);
+        if (img.channels == 4) p[3] = 1.0f;
+    }
+    std::uniform_int_distribution<int> x(0, w - 1), y(0, h - 1);
+    for (int k = 0; k < hot; ++k) {
+        float* p = img.at(x(rng), y(rng));
+        p[0] = p[1] = p[2] = 1e4f;
+    }
+    return img;
 }
 
 }  // namespace ibl::test
