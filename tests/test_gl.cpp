@@ -37,13 +37,12 @@ gl::Context& context() { return glContext(); }
 
 // A smooth, coloured probe with a distinct value in every direction:
 // L(w) = a + b.w per channel (CONVENTIONS "Linear" probe), latlong.
-Image linearProbe(int width) {
-    return pointSampled(Layout::latlong, width, width / 2, [](const dvec3& w, double* v) {
-        v[0] = 1.0 + 0.6 * w.x + 0.2 * w.y;
-        v[1] = 1.0 + 0.5 * w.y - 0.3 * w.z;
-        v[2] = 1.0 + 0.7 * w.z + 0.1 * w.x;
-    });
+void linearRadiance(const dvec3& w, double* v) {
+    v[0] = 1.0 + 0.6 * w.x + 0.2 * w.y;
+    v[1] = 1.0 + 0.5 * w.y - 0.3 * w.z;
+    v[2] = 1.0 + 0.7 * w.z + 0.1 * w.x;
 }
+Image linearProbe(int width) { return pointSampled(Layout::latlong, width, width / 2, linearRadiance); }
 
 // The linear probe plus band-2 content (xy, yz, 3z^2 - 1, xz, x^2 - y^2):
 // every coefficient of the SH shader form is exercised.
@@ -62,6 +61,7 @@ Image constantProbe(double c) {
 struct SceneCase {
     scene::Scene scene;
     Image probe;
+    Layout probeLayout = Layout::latlong;
     dmat3 worldFromFile{1.0};
     bool aovs = true;
 };
@@ -100,8 +100,8 @@ struct Rendered {
 Rendered render(const SceneCase& s) {
     Rendered out;
     const scene::ProductPlan plan =
-        scene::planProducts(s.scene, {Layout::latlong, s.probe.width, s.probe.height}, false);
-    auto prods = scene::computeProducts(plan, s.probe, Layout::latlong, s.worldFromFile, s.scene.camera, {});
+        scene::planProducts(s.scene, {s.probeLayout, s.probe.width, s.probe.height}, false);
+    auto prods = scene::computeProducts(plan, s.probe, s.probeLayout, s.worldFromFile, s.scene.camera, {});
     if (!prods) {
         ADD_FAILURE() << prods.error().message;
         return out;
@@ -841,11 +841,14 @@ TEST(GlRender, NoSeamsAcrossCubeFaces) {
     Material m;
     m.name = "chrome";
     m.type = MaterialType::mirror;
-    // A 64 x 32 probe gives 16^2 faces: a texel (~0.12 rad) spans ~4 pixels'
+    // A 16^2 vstrip of the linear probe sampled at texel centres (used as it
+    // is: an exact copy, so its texels are the linear function's, with no
+    // resampling of their own): a texel (~0.12 rad) spans ~4 pixels'
     // reflections, so a lookup that clamps at face edges (not seamless) jumps
     // by half a texel's step there (checked: without seamless filtering this
     // test fails).
-    SceneCase s = sphereScene(m, linearProbe(64), 128);
+    SceneCase s = sphereScene(m, pointSampled(Layout::vstrip, 16, 96, linearRadiance), 128);
+    s.probeLayout = Layout::vstrip;
     const Rendered r = render(s);
     ASSERT_FALSE(r.frame.color.empty());
     ASSERT_EQ(r.products.items.at(0).levels.at(0).width, 16);
