@@ -2,6 +2,7 @@
 #include "convert_area.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cassert>
 #include <cmath>
 #include <cstring>
@@ -599,7 +600,11 @@ void averageInto(const Src& s, Layout to, Image& dst, const dmat3& M, const Exec
     };
     // the polar faces hold most of a latlong's texels: first
     static constexpr int kOrder[6] = {2, 3, 0, 1, 4, 5};
-    forEach(6, exec, [&](int k) { face(kOrder[k]); });
+    std::atomic<int> done{0};
+    forEach(6, exec, [&](int k) {
+        face(kOrder[k]);
+        if (exec.progress) exec.progress((done.fetch_add(1) + 1) / 6.0);
+    });
 }
 
 }  // namespace
