@@ -21,6 +21,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <random>
 #include <set>
 #include <cstring>
@@ -704,6 +705,27 @@ TEST_F(Io, EmptyNamesAndBadPatternsAreRefused) {
     EXPECT_FALSE(checkOutputPattern("a_%s%%.exr", true, false));
 }
 
+// A file size limit of `bytes` (RLIMIT_FSIZE, SIGXFSZ ignored) while in
+// scope: writes past it fail with EFBIG, like a full disk.
+struct FileSizeLimit {
+    explicit FileSizeLimit(rlim_t bytes) {
+        if (::getrlimit(RLIMIT_FSIZE, &saved) != 0) return;
+        oldHandler = std::signal(SIGXFSZ, SIG_IGN);
+        rlimit limited = saved;
+        limited.rlim_cur = bytes;
+        set = ::setrlimit(RLIMIT_FSIZE, &limited) == 0;
+    }
+    ~FileSizeLimit() {
+        if (set) ::setrlimit(RLIMIT_FSIZE, &saved);
+        if (oldHandler != SIG_ERR) std::signal(SIGXFSZ, oldHandler);
+    }
+    FileSizeLimit(const FileSizeLimit&) = delete;
+    FileSizeLimit& operator=(const FileSizeLimit&) = delete;
+    rlimit saved{};
+    void (*oldHandler)(int) = SIG_ERR;
+    bool set = false;
+};
+
 // A file size limit (RLIMIT_FSIZE, SIGXFSZ ignored) fails writes with
 // EFBIG like a full disk: every format's write fails, names the file, keeps
 // the old file and leaves no temporary. (OpenImageIO's PNG writer ignored
@@ -724,33 +746,57 @@ TEST_F(Io, WriteErrorsFailAndKeepTheOldFile) {
     std::vector<std::string> before;
     for (const auto& f : kFiles) before.push_back(readBytes(path(f.name)));
 
-    rlimit saved{};
-    ASSERT_EQ(::getrlimit(RLIMIT_FSIZE, &saved), 0);
-    auto oldHandler = std::signal(SIGXFSZ, SIG_IGN);
-    rlimit limited = saved;
-    limited.rlim_cur = 64 * 1024;  // the noise image is >= 256 KB in every format
-    ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &limited), 0);
     std::vector<std::string> errors;
-    for (const auto& f : kFiles) {
-        WriteOptions o;
-        o.format = f.format;
-        auto w = writeImage(path(f.name), big, o);
-        errors.push_back(w ? std::string("(written)") : w.error().message);
+    std::optional<Result<WriteReport>> m;
+    {
+        FileSizeLimit limit(64 * 1024);  // the noise image is >= 256 KB in every format
+        ASSERT_TRUE(limit.set);
+        for (const auto& f : kFiles) {
+            WriteOptions o;
+            o.format = f.format;
+            auto w = writeImage(path(f.name), big, o);
+            errors.push_back(w ? std::string("(written)") : w.error().message);
+        }
+        m = writeProbeMips(path("chain.exr"), {big, noiseImage(256, 128)}, Layout::latlong);
     }
-    auto m = writeProbeMips(path("chain.exr"), {big, noiseImage(256, 128)}, Layout::latlong);
-    ::setrlimit(RLIMIT_FSIZE, &saved);
-    std::signal(SIGXFSZ, oldHandler);
 
     for (std::size_t k = 0; k < std::size(kFiles); ++k) {
         EXPECT_EQ(errors[k], path(kFiles[k].name) + ": cannot write (File too large)");
         EXPECT_EQ(readBytes(path(kFiles[k].name)), before[k]) << kFiles[k].name;
     }
     // A multi-part EXR is written by OpenEXR itself (OpenImageIO 2.4): its message.
-    ASSERT_FALSE(m);
-    EXPECT_EQ(m.error().message.rfind(path("chain.exr") + ": ", 0), 0u) << m.error().message;
-    EXPECT_NE(m.error().message.find("File too large"), std::string::npos) << m.error().message;
-    EXPECT_EQ(m.error().message.find(".tmp."), std::string::npos) << m.error().message;
+    ASSERT_FALSE(*m);
+    EXPECT_EQ(m->error().message.rfind(path("chain.exr") + ": ", 0), 0u) << m->error().message;
+    EXPECT_NE(m->error().message.find("File too large"), std::string::npos) << m->error().message;
+    EXPECT_EQ(m->error().message.find(".tmp."), std::string::npos) << m->error().message;
     EXPECT_EQ(listing(), (std::set<std::string>{"old.png", "old.exr", "old_half.exr", "old.hdr"}));
+}
+
+// The EXR writer gathers OpenEXR's small writes in a buffer of 1 MB
+// (exr_codec.cpp, FdOStream): a file smaller than that reaches the disk
+// only when the writer ends, and a failure there is still an error.
+TEST_F(Io, ExrWriteFailingInItsLastBufferFails) {
+    const Image small(8, 4, 3, 0.5f);
+    const Image mid = noiseImage(256, 128);  // 393 KB of floats: above the limit, below the buffer
+    ASSERT_TRUE(writeImage(path("old.exr"), small));
+    ASSERT_TRUE(writeProbeMips(path("chain.exr"), {small, Image(4, 2, 3, 0.5f)}, Layout::latlong));
+    const std::string before = readBytes(path("old.exr")), chainBefore = readBytes(path("chain.exr"));
+
+    std::optional<Result<WriteReport>> w, m;
+    {
+        FileSizeLimit limit(64 * 1024);
+        ASSERT_TRUE(limit.set);
+        w = writeImage(path("old.exr"), mid);
+        m = writeProbeMips(path("chain.exr"), {mid, noiseImage(128, 64)}, Layout::latlong);
+    }
+
+    ASSERT_FALSE(*w);
+    EXPECT_EQ(w->error().message, path("old.exr") + ": cannot write (File too large)");
+    ASSERT_FALSE(*m);
+    EXPECT_NE(m->error().message.find("File too large"), std::string::npos) << m->error().message;
+    EXPECT_EQ(readBytes(path("old.exr")), before);
+    EXPECT_EQ(readBytes(path("chain.exr")), chainBefore);
+    EXPECT_EQ(listing(), (std::set<std::string>{"old.exr", "chain.exr"}));
 }
 
 TEST_F(Io, StaleTemporariesOfDeadWritersAreRemoved) {
