@@ -4,8 +4,10 @@
 // level, the multi-part EXR and the %d files as read back by OpenImageIO.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <mutex>
 #include <string>
 
 #include <OpenImageIO/imageio.h>
@@ -137,6 +139,36 @@ TEST(FilterMips, EnergyKeptEveryLevel) {
             EXPECT_NEAR(mean / srcMean, 1.0, 5e-3) << filterKernelName(k) << " " << mipMappingName(m) << " level " << l;
         }
     }
+}
+
+// Level 0 runs beside the levels after it (filter.cpp): the chain is the
+// same bit for bit serially (threads = 1) and on every core, and the chain's
+// progress is one fraction in [0, 1] that ends at 1. A sunsky at 128 x 64
+// into a 32^2 cube chain of 4 levels, large enough for parallel loops.
+TEST(FilterMips, ChainDoesNotDependOnTheSchedule) {
+    Image src = synthesize(SynthKind::sunsky, synthDefaults(SynthKind::sunsky), Layout::latlong, 128).value();
+    FilterOptions serial = kernelOf(FilterKernel::ggx);
+    serial.exec.threads = 1;
+    const std::vector<Image> one = mustChain(src, Layout::latlong, Layout::vstrip, 32, 4, MipMapping::linear, serial);
+    ASSERT_EQ(one.size(), 4u);
+    FilterOptions all = kernelOf(FilterKernel::ggx);
+    std::mutex m;
+    std::vector<double> fractions;
+    all.exec.progress = [&](double f) {
+        std::lock_guard<std::mutex> lock(m);
+        fractions.push_back(f);
+    };
+    for (int run = 0; run < 3; ++run) {
+        const std::vector<Image> many = mustChain(src, Layout::latlong, Layout::vstrip, 32, 4, MipMapping::linear, all);
+        ASSERT_EQ(many.size(), one.size());
+        for (std::size_t l = 0; l < one.size(); ++l) EXPECT_EQ(many[l].pixels, one[l].pixels) << "run " << run << " level " << l;
+    }
+    ASSERT_FALSE(fractions.empty());
+    for (double f : fractions) {
+        EXPECT_GE(f, 0.0);
+        EXPECT_LE(f, 1.0 + 1e-12);
+    }
+    EXPECT_NEAR(*std::max_element(fractions.begin(), fractions.end()), 1.0, 1e-12);
 }
 
 // Per-level report: one per level, level 0 the conversion, mip fields set.

@@ -4,14 +4,18 @@
 #include "ibl/filter.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <map>
+#include <optional>
 #include <random>
 #include <span>
 #include <vector>
+
+#include <tbb/task_group.h>
 
 #include "ibl/convert.h"
 #include "ibl/memory.h"
@@ -759,31 +763,46 @@ Result<std::vector<FilterResult>> filterMipChainMeasured(const Image& src, Layou
     if (levels < 1 || levels > most)
         return makeError("filter: " + std::to_string(levels) + " mip levels for " + layoutName(to) + " size " +
                          std::to_string(n) + " (expected 1 to " + std::to_string(most) + ")");
-    std::vector<FilterResult> chain;
     // the largest level with the pyramid, checked before the shared pyramid
     // is built (the levels then count it as cached)
     if (Status s = checkFilterMemory(src, layoutImageSize(to, n).value(), to, false); !s) return s.error();
-    // one source pyramid (and its quadrature levels) for every level
-    std::optional<LevelCache> cache;
-    if (opt.method == FilterMethod::fast && levels > 1) cache.emplace(src, from, opt.exec);
-    for (int k = 0; k < levels; ++k) {
+    // Progress: each level's fraction, weighted by its texels (level k has
+    // 4^-k of level 0's), as one fraction of the chain.
+    std::vector<std::atomic<double>> done(static_cast<std::size_t>(levels));
+    double totalWeight = 0;
+    for (int k = 0; k < levels; ++k) totalWeight += std::ldexp(1.0, -2 * k);
+    auto levelExec = [&](int k) {
+        ExecOptions e = opt.exec;
+        if (!opt.exec.progress) return e;
+        e.progress = [&, k](double f) {
+            done[static_cast<std::size_t>(k)].store(f, std::memory_order_relaxed);
+            double sum = 0;
+            for (int j = 0; j < levels; ++j) sum += std::ldexp(done[static_cast<std::size_t>(j)].load(std::memory_order_relaxed), -2 * j);
+            opt.exec.progress(sum / totalWeight);
+        };
+        return e;
+    };
+    std::optional<LevelCache> cache;  // one source pyramid (and its quadrature levels) for levels >= 1
+    auto level = [&](int k) -> Result<FilterResult> {
         const double p = mipRoughness(k, levels, mapping);
         const long long nk = n >> k;
+        FilterOptions o = p > 0 ? mipLevelOptions(opt, p) : opt;
+        o.exec = levelExec(k);
+        FilterResult r;
         if (p > 0) {
-            const FilterOptions o = mipLevelOptions(opt, p);
-            auto r = measuredImpl(src, from, to, nk, o, report, directions, cache ? &*cache : nullptr);
-            if (!r) return r.error();
-            chain.push_back(std::move(r).value());
-            if (chain.back().report) chain.back().report->parameter = filterParameterText(o);
+            auto m = measuredImpl(src, from, to, nk, o, report, directions, cache ? &*cache : nullptr);
+            if (!m) return m.error();
+            r = std::move(m).value();
+            if (r.report) r.report->parameter = filterParameterText(o);
         } else {
             // p = 0: the zero-width limit, plain conversion
             const auto t0 = std::chrono::steady_clock::now();
             // p = 0: what `ibl convert` gives (its default sampling)
             ConvertOptions co;
-            co.exec = opt.exec;
+            co.exec = o.exec;
             auto img = convert(src, from, to, nk, co);
             if (!img) return img.error();
-            FilterResult r{std::move(img).value(), std::nullopt};
+            r.image = std::move(img).value();
             if (report) {
                 Plan plan;
                 plan.path = "convert";
@@ -791,18 +810,47 @@ Result<std::vector<FilterResult>> filterMipChainMeasured(const Image& src, Layou
                 rep.reference = "area average";
                 const LayoutMap outMap(to, r.image.width, r.image.height);
                 const int grid = areaAverageGrid(src, from, outMap);
-                measure(r.image, to, directions, opt.exec, rep, [&](int i, int j, const dvec3&, double* ref) {
+                measure(r.image, to, directions, o.exec, rep, [&](int i, int j, const dvec3&, double* ref) {
                     bilinearTexelAverage(src, from, outMap, i, j, grid, ref);
                 });
                 r.report = rep;
             }
             if (r.report) r.report->parameter = "none (conversion)";
-            chain.push_back(std::move(r));
         }
-        if (chain.back().report) {
-            chain.back().report->mipLevel = k;
-            chain.back().report->roughness = p;
+        if (r.report) {
+            r.report->mipLevel = k;
+            r.report->roughness = p;
         }
+        return r;
+    };
+    // Level 0 (p = 0, a conversion) reads only the source; the levels after
+    // it share the cache. So level 0 runs as a task beside the cache's build
+    // and levels 1.. in turn: the serial parts of either (the pyramid, a
+    // level's set-up, a loop's last rows) leave a core to the other. Each
+    // level computes what it computes alone (no state is shared), so the
+    // chain does not depend on the schedule; threads == 1 runs in order.
+    std::vector<std::optional<Result<FilterResult>>> results(static_cast<std::size_t>(levels));
+    auto rest = [&] {
+        if (opt.method == FilterMethod::fast && levels > 1) cache.emplace(src, from, opt.exec);
+        for (int k = 1; k < levels; ++k) {
+            results[static_cast<std::size_t>(k)] = level(k);
+            if (!*results[static_cast<std::size_t>(k)]) break;
+        }
+    };
+    if (opt.exec.threads == 1 || levels == 1) {
+        results[0] = level(0);
+        if (*results[0]) rest();
+    } else {
+        tbb::task_group group;
+        group.run([&] { results[0] = level(0); });
+        rest();
+        group.wait();
+    }
+    std::vector<FilterResult> chain;
+    for (auto& r : results) {
+        if (!r) break;  // after a failed level
+        if (!*r) return r->error();
+        chain.push_back(std::move(*r).value());
     }
     return chain;
 }

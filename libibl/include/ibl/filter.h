@@ -329,6 +329,9 @@ FilterOptions mipLevelOptions(const FilterOptions& opt, double roughness);
 Result<Image> chromeLights(const Image& src, Layout from, double threshold, double* energyFraction = nullptr);
 
 // The chain, levels from 0 (largest). n = 0: defaultSizeParameter.
+// opt.exec: level 0 is computed beside the other levels (threads == 1: in
+// order), the same texels either way; progress is one fraction for the
+// chain (each level weighted by its texel count).
 Result<std::vector<Image>> filterMipChain(const Image& src, Layout from, Layout to, long long n, int levels,
                                           MipMapping mapping, const FilterOptions& opt);
 // ... and with report = true one FilterReport per level (mipLevel set):
