@@ -30,6 +30,7 @@
 #include <OpenImageIO/imageio.h>
 
 #include "color.h"
+#include "ibl/convert.h"
 #include "ibl/io.h"
 #include "test_scratch.h"
 
@@ -848,5 +849,21 @@ TEST_F(Io, FloatExrIsZipOnlyWhereItPays) {
         ASSERT_TRUE(r) << r.error().message;
         ASSERT_EQ(r->image.pixels.size(), img->pixels.size());
         EXPECT_EQ(std::memcmp(r->image.pixels.data(), img->pixels.data(), img->pixels.size() * sizeof(float)), 0) << name;
+        // an uncompressed file is written by the calling thread (exr_codec.cpp
+        // writeThreads), a compressed one by OpenEXR's workers: the same bytes
+        // as a serial write (threads = 1), as a multi-part chain and tiled
+        WriteOptions serial;
+        serial.threads = 1;
+        ASSERT_TRUE(writeImage(path(std::string("serial_") + name), *img, serial));
+        EXPECT_EQ(readBytes(path(name)), readBytes(path(std::string("serial_") + name))) << name;
+        const Image second = convert(*img, Layout::latlong, Layout::latlong, 128).value();
+        WriteOptions tiled, tiledSerial = serial;
+        tiled.exrTiled = tiledSerial.exrTiled = true;
+        for (const auto& [kind, all, one] : {std::tuple{"chain_", WriteOptions{}, serial}, std::tuple{"tiled_", tiled, tiledSerial}}) {
+            const std::string a = path(kind + std::string(name)), b = path(kind + std::string("serial_") + name);
+            ASSERT_TRUE(writeProbeMips(a, {*img, second}, Layout::latlong, all)) << kind << name;
+            ASSERT_TRUE(writeProbeMips(b, {*img, second}, Layout::latlong, one)) << kind << name;
+            EXPECT_EQ(readBytes(a), readBytes(b)) << kind << name;
+        }
     }
 }

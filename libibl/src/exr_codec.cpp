@@ -494,19 +494,34 @@ Status writeFailure(const CheckedFd& fd, const char* what) {
     return makeError(std::string("cannot write (") + (fd.failure() ? std::strerror(fd.failure()) : what) + ")");
 }
 
+// The compression of a file (floatCompressionFor; half: kHalfCompression),
+// chosen in the calling thread (the trial is one block at a time).
+Imf::Compression compressionFor(const std::vector<EncodePart>& parts, bool half) {
+    ScopedExrThreads serial(1);
+    return half ? kHalfCompression : floatCompressionFor(parts, false);
+}
+
+// The threads of a write of compression c. OpenEXR hands every block to its
+// pool's workers, a semaphore round trip each; an uncompressed block is one
+// scanline (or tile) and only copied, so an uncompressed file is written by
+// the calling thread: the forest GGX chain (6.35 MB, 2,976 blocks) in 13-15
+// ms wall and 7 ms of CPU instead of 27-30 ms and 21-29 ms. The bytes are
+// the same either way.
+int writeThreads(Imf::Compression c, int threads) { return c == Imf::NO_COMPRESSION ? 1 : threads; }
+
 }  // namespace
 
 Status writeExr(CheckedFd& fd, const std::vector<EncodePart>& parts, bool half, int threads, WriteStats& stats) {
-    ScopedExrThreads pool(threads);
     try {
+        const Imf::Compression c = compressionFor(parts, half);
+        ScopedExrThreads pool(writeThreads(c, threads));
         FdOStream os(fd);
-        const Imf::Compression fc = floatCompressionFor(parts, half);
         if (parts.size() == 1) {
-            Imf::OutputFile out(os, makeHeader(parts.front(), half, false, fc), Imf::globalThreadCount());
+            Imf::OutputFile out(os, makeHeader(parts.front(), half, false, c), Imf::globalThreadCount());
             writeRows(out, parts.front(), half, stats);
         } else {
             std::vector<Imf::Header> headers;
-            for (const EncodePart& p : parts) headers.push_back(makeHeader(p, half, true, fc));
+            for (const EncodePart& p : parts) headers.push_back(makeHeader(p, half, true, c));
             Imf::MultiPartOutputFile out(os, headers.data(), static_cast<int>(headers.size()), false,
                                          Imf::globalThreadCount());
             for (std::size_t k = 0; k < parts.size(); ++k) {
@@ -523,10 +538,11 @@ Status writeExr(CheckedFd& fd, const std::vector<EncodePart>& parts, bool half, 
 }
 
 Status writeExrTiled(CheckedFd& fd, const std::vector<EncodePart>& levels, bool half, int threads, WriteStats& stats) {
-    ScopedExrThreads pool(threads);
     try {
+        const Imf::Compression c = compressionFor(levels, half);
+        ScopedExrThreads pool(writeThreads(c, threads));
         FdOStream os(fd);
-        Imf::Header h = makeHeader(levels.front(), half, false, floatCompressionFor(levels, half));
+        Imf::Header h = makeHeader(levels.front(), half, false, c);
         h.setTileDescription(Imf::TileDescription(kExrTileSize, kExrTileSize, Imf::MIPMAP_LEVELS, Imf::ROUND_DOWN));
         Imf::TiledOutputFile out(os, h, Imf::globalThreadCount());
         if (out.numLevels() != static_cast<int>(levels.size()))
