@@ -25,6 +25,7 @@
 #include <cstring>
 #include <mutex>
 #include <thread>
+#include <vector>
 
 #include <Iex.h>
 #include <Imath/half.h>
@@ -285,20 +286,51 @@ Result<Decoded> readExr(const std::string& path, const ReadOptions& opt, const C
 namespace {
 
 // OpenEXR's output stream on the temporary file: positioned, checked writes.
-// A failed write throws (OpenEXR stops); the failure also stays in `fd`
-// for the writes OpenEXR makes from destructors, where it swallows errors.
+// OpenEXR writes in pieces of 1 to a few thousand bytes (an uncompressed
+// scanline chunk is its y, its size and one row), so contiguous bytes are
+// gathered in a buffer and written with one pwrite when it is full, at a
+// write elsewhere in the file (a seekp) and when the stream ends (the
+// forest GGX chain, 6.35 MB: ~20,600 system calls -> ~10). A failed write
+// throws (OpenEXR stops); the failure also stays in `fd` for the bytes
+// OpenEXR writes from destructors, where it swallows errors, and for the
+// last buffer, written by this stream's destructor (so an FdOStream must
+// outlive the OpenEXR file objects on it, and `fd` is checked after it).
 class FdOStream final : public Imf::OStream {
 public:
-    explicit FdOStream(CheckedFd& fd) : Imf::OStream("temporary file"), fd_(fd) {}
+    explicit FdOStream(CheckedFd& fd) : Imf::OStream("temporary file"), fd_(fd) { buffer_.reserve(kBufferBytes); }
+    ~FdOStream() override { writeBuffer(); }
+    FdOStream(const FdOStream&) = delete;
+    FdOStream& operator=(const FdOStream&) = delete;
     void write(const char c[], int n) override {
-        if (!fd_.pwrite(c, static_cast<std::size_t>(n), pos_)) throw Iex::IoExc(std::strerror(fd_.failure()));
+        const auto size = static_cast<std::size_t>(n);
+        if (pos_ != bufferStart_ + buffer_.size() || buffer_.size() + size > kBufferBytes) flush();
+        if (buffer_.empty()) bufferStart_ = pos_;
+        if (size >= kBufferBytes) {
+            if (!fd_.pwrite(c, size, pos_)) fail();
+        } else {
+            buffer_.insert(buffer_.end(), c, c + size);
+        }
         pos_ += static_cast<std::uint64_t>(n);
     }
     uint64_t tellp() override { return pos_; }
     void seekp(uint64_t pos) override { pos_ = pos; }
 
 private:
+    static constexpr std::size_t kBufferBytes = std::size_t(1) << 20;
+    // The buffer to the file; false when the write failed (errno in fd_).
+    bool writeBuffer() noexcept {
+        const bool ok = buffer_.empty() || fd_.pwrite(buffer_.data(), buffer_.size(), bufferStart_);
+        buffer_.clear();
+        return ok;
+    }
+    void flush() {
+        if (!writeBuffer()) fail();
+    }
+    [[noreturn]] void fail() { throw Iex::IoExc(std::strerror(fd_.failure())); }
+
     CheckedFd& fd_;
+    std::vector<char> buffer_;       // bytes [bufferStart_, bufferStart_ + size) of the file
+    std::uint64_t bufferStart_ = 0;
     std::uint64_t pos_ = 0;
 };
 
@@ -462,19 +494,34 @@ Status writeFailure(const CheckedFd& fd, const char* what) {
     return makeError(std::string("cannot write (") + (fd.failure() ? std::strerror(fd.failure()) : what) + ")");
 }
 
+// The compression of a file (floatCompressionFor; half: kHalfCompression),
+// chosen in the calling thread (the trial is one block at a time).
+Imf::Compression compressionFor(const std::vector<EncodePart>& parts, bool half) {
+    ScopedExrThreads serial(1);
+    return half ? kHalfCompression : floatCompressionFor(parts, false);
+}
+
+// The threads of a write of compression c. OpenEXR hands every block to its
+// pool's workers, a semaphore round trip each; an uncompressed block is one
+// scanline (or tile) and only copied, so an uncompressed file is written by
+// the calling thread: the forest GGX chain (6.35 MB, 2,976 blocks) in 13-15
+// ms wall and 7 ms of CPU instead of 27-30 ms and 21-29 ms. The bytes are
+// the same either way.
+int writeThreads(Imf::Compression c, int threads) { return c == Imf::NO_COMPRESSION ? 1 : threads; }
+
 }  // namespace
 
 Status writeExr(CheckedFd& fd, const std::vector<EncodePart>& parts, bool half, int threads, WriteStats& stats) {
-    ScopedExrThreads pool(threads);
     try {
+        const Imf::Compression c = compressionFor(parts, half);
+        ScopedExrThreads pool(writeThreads(c, threads));
         FdOStream os(fd);
-        const Imf::Compression fc = floatCompressionFor(parts, half);
         if (parts.size() == 1) {
-            Imf::OutputFile out(os, makeHeader(parts.front(), half, false, fc), Imf::globalThreadCount());
+            Imf::OutputFile out(os, makeHeader(parts.front(), half, false, c), Imf::globalThreadCount());
             writeRows(out, parts.front(), half, stats);
         } else {
             std::vector<Imf::Header> headers;
-            for (const EncodePart& p : parts) headers.push_back(makeHeader(p, half, true, fc));
+            for (const EncodePart& p : parts) headers.push_back(makeHeader(p, half, true, c));
             Imf::MultiPartOutputFile out(os, headers.data(), static_cast<int>(headers.size()), false,
                                          Imf::globalThreadCount());
             for (std::size_t k = 0; k < parts.size(); ++k) {
@@ -491,10 +538,11 @@ Status writeExr(CheckedFd& fd, const std::vector<EncodePart>& parts, bool half, 
 }
 
 Status writeExrTiled(CheckedFd& fd, const std::vector<EncodePart>& levels, bool half, int threads, WriteStats& stats) {
-    ScopedExrThreads pool(threads);
     try {
+        const Imf::Compression c = compressionFor(levels, half);
+        ScopedExrThreads pool(writeThreads(c, threads));
         FdOStream os(fd);
-        Imf::Header h = makeHeader(levels.front(), half, false, floatCompressionFor(levels, half));
+        Imf::Header h = makeHeader(levels.front(), half, false, c);
         h.setTileDescription(Imf::TileDescription(kExrTileSize, kExrTileSize, Imf::MIPMAP_LEVELS, Imf::ROUND_DOWN));
         Imf::TiledOutputFile out(os, h, Imf::globalThreadCount());
         if (out.numLevels() != static_cast<int>(levels.size()))
