@@ -345,13 +345,16 @@ fs::path folderOf(const fs::path& p) { return p.parent_path().empty() ? fs::path
 
 // A fixed table (no allocation in the handler): state 0 free, 1 being
 // filled, 2 holds a path the handler may unlink. std::atomic<int> is
-// lock-free, so reading it in a handler is async-signal-safe.
+// lock-free, so reading it in a handler is async-signal-safe. Constant-
+// initialised (zero, in .bss): no start-up code touches its 1 MB (with a
+// path left uninitialised, GCC zeroed each state at start-up, one page
+// fault a slot: 256 of every command's ~800).
 struct TempSlot {
     std::atomic<int> state{0};
-    char path[PATH_MAX];
+    char path[PATH_MAX] = {};
 };
 constexpr int kTempSlots = 256;
-TempSlot gTempSlots[kTempSlots];
+constinit TempSlot gTempSlots[kTempSlots];
 
 // The slot holding `path`, or -1 when the table is full or the name too long
 // (the file is then left to the stale-temporary cleanup of a later run).
