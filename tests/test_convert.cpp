@@ -172,12 +172,10 @@ TEST(Convert, CheckerDoesNotAlias) {
 }
 
 // The checker at a quarter of its resolution (a 256 cube, 4.6 source texels
-// per output texel, splatted from level 0), where a footprint's shape
-// decides each texel at a cell edge: every texel off the faces' edge rows
-// and columns (those are gathered: docs/performance.md) within 1% of the
-// contrast of the dense integral, on a staggered fifth of the texels. (An
-// isotropic box footprint was 4.6% off here, the product of the two edge
-// shares at a corner 1.7%.)
+// per output texel: the exact area average, convert_area.h), where each
+// texel at a cell edge or a face edge takes its exact share: every texel
+// of a staggered fifth within 1% of the contrast of the dense integral
+// (96 x 96 midpoint samples: the oracle's own resolution is ~0.5%).
 TEST(Convert, CheckerDoesNotAliasAtAQuarter) {
     const Image src = checker(4096, 16);
     const std::function<double(const dvec3&)> lookup = nearestTexel(src);
@@ -189,12 +187,10 @@ TEST(Convert, CheckerDoesNotAliasAtAQuarter) {
     int count = 0;
     for (int j = 0; j < out->height; j += 5)
         for (int i = (j / 5) % 5; i < out->width; i += 5) {
-            const int li = i % N, lj = j % N;
-            if (li == 0 || lj == 0 || li == N - 1 || lj == N - 1) continue;
             worst = std::max(worst, std::fabs(out->at(i, j)[0] - texelAverage(m, i, j, 96, lookup)));
             ++count;
         }
-    std::printf("  checker -> 256 cube: worst of %d texels off the face edges %.4f of the contrast\n", count, worst);
+    std::printf("  checker -> 256 cube: worst of %d texels %.4f of the contrast\n", count, worst);
     EXPECT_LT(worst, 0.01);
 }
 
