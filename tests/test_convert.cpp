@@ -128,7 +128,7 @@ TEST(Convert, EnergyKeptWithRealSizeSun) {
         long long n;
     } targets[] = {{Layout::vstrip, 32}, {Layout::vstrip, 128}, {Layout::latlong, 256}, {Layout::sphere, 512},
                    {Layout::angular, 512}, {Layout::octahedral, 512}, {Layout::paraboloid, 512}, {Layout::hcross, 64},
-                   // a quarter of the source's resolution (splatted from level 0)
+                   // a quarter of the source's resolution (cube: the exact area average; latlong: the separable box)
                    {Layout::vstrip, 256}, {Layout::latlong, 1024},
                    // mild downsampling (1 to 2 source texels per output texel) and the default size
                    {Layout::vstrip, 1024}, {Layout::vstrip, 700}, {Layout::latlong, 2900}};

@@ -24,11 +24,12 @@
 //
 // Measure. |s n T| is the integral of the gnomonic density
 // rho = (1 + a^2 + b^2)^(-3/2) over the part P of s's polygon inside T
-// (the same constant per face for every face), with rho linear about a
-// point o of s: rho0 (|P| + g . M_P), M_P the part's first moment about o,
-// so the measures of a texel's parts are additive like their areas (2 x 2
-// parts from three clips by inclusion-exclusion) and off by rho's
-// second-order term (1e-5 of a part at 256^2 faces). A texel inside one
+// (the same constant per face for every face), with rho quadratic about
+// a point o of s: rho0 (|P| + g . M_P + (H : I_P) / 2), M_P and I_P the
+// part's first and second moments about o, so the measures of a texel's
+// parts are additive like their areas (2 x 2 parts from three clips by
+// inclusion-exclusion) and off by rho's third-order term (2.2e-6 of a
+// value from a rotated 96^2 cube into 80^2 faces). A texel inside one
 // output texel adds its exact solid angle; one inside a face has its parts
 // scaled to it (energy kept per texel). Normalising by the same weights
 // makes a constant exact.

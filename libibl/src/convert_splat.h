@@ -4,6 +4,13 @@
 // grid of sub-samples (whose count grows with the output texel's area in
 // source texels).
 //
+// Which outputs: latlong (rotated), octahedral, sphere, angular and
+// paraboloid layouts. Cube outputs take the exact area average
+// (convert_area.h) from every source it supports; they reach the splat only
+// from latlong sources under 16 x 8 (a 1-texel cube from a 14 x 7 latlong).
+// The cube figures below (a 4096 x 2048 checker to vstrip 256) measure the
+// footprint model itself.
+//
 // The estimate. An output texel T averages L over its solid angle:
 //     L_T = integral_T L dOmega / Omega_T.
 // With the source piecewise constant over its texels s (value L_s, solid

@@ -283,7 +283,9 @@ Result<Image> filterProbe(const Image& src, Layout from, Layout to, long long n,
 // ... and with report = true also measures the result against the reference
 // quadrature at the report's texels (FilterReport::sampling): its texel
 // average as above (FilterReport::reference says which), and for path
-// convert the 16 x 16 to 128 x 128 area average of the bilinear source.
+// convert the area average of the source texels (exact for cube outputs from
+// latlong or cube sources, area_reference.h; else a 16 x 16 to 128 x 128
+// midpoint grid of the nearest source texel).
 Result<FilterResult> filterProbeMeasured(const Image& src, Layout from, Layout to, long long n,
                                          const FilterOptions& opt, bool report, int directions = 32);
 
@@ -304,10 +306,10 @@ Result<FilterResult> filterProbeMeasured(const Image& src, Layout from, Layout t
 //             perceptualRoughnessToMipmapLevel (UnityImageBasedLighting.cginc:
 //             mip = p (1.7 - 0.7 p) UNITY_SPECCUBE_LOD_STEPS, 6 steps: 7
 //             levels), so t = p (1.7 - 0.7 p).
-// Level 0 has p = 0 and is plain conversion with convert.h's default
-// sampling (what `ibl convert` writes), with either method; its --report
-// measures against the area average (16 x 16 here; near 1:1 the single
-// bilinear tap of a texel is not its area average: docs/filtering.md).
+// Level 0 has p = 0 and is plain conversion with convert.h's defaults
+// (what `ibl convert` writes: into a cube layout the exact area average of
+// the source texels), with either method; its --report measures against
+// the area average of the source texels as above (docs/filtering.md).
 // The kernel parameter of level k > 0 (mipLevelOptions):
 //   ggx    roughness p_k;
 //   phong  exponent e = 1 / w^2 and gauss sharpness k = 1 / w^2, with w =
