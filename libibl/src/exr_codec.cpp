@@ -384,7 +384,8 @@ constexpr const char* kChannelNames[4] = {"R", "G", "B", "A"};
 // Float ZIP only when it pays: filtered and converted probes have noisy
 // mantissas, and ZIP then spends 3-4x the time of writing the bytes to save
 // ~2% (the forest GGX chain, 6.35 MB: 0.13-0.17 s for 6.22 MB against 0.04 s
-// uncompressed). So a band of kTrialRows rows from the middle of the largest
+// uncompressed, 0.013 s since uncompressed writes are buffered and serial:
+// FdOStream, writeThreads). So a band of kTrialRows rows from the middle of the largest
 // part is compressed in memory first; the file is ZIP when that band shrinks
 // to at most kZipWorthIt of its size, else uncompressed. The choice depends
 // only on the pixels (any thread count gives the same file).
