@@ -662,7 +662,10 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
         using S = std::decay_t<decltype(s0)>;
         // Pyramid levels only as deep as some output texel needs (none for
         // upsampling or mild downsampling: no extra memory then).
-        Pyramid pyr = buildPyramid(src, from, std::max(estimateMaxLevel(s0, job, to), splatLevel), opt.exec);
+        // (the area average needs its own level only: the texels it leaves
+        // to the gather, if any, take the deepest level built)
+        Pyramid pyr = buildPyramid(src, from, area ? splatLevel : std::max(estimateMaxLevel(s0, job, to), splatLevel),
+                                   opt.exec);
         BlockStats stats;  // of a latlong source, for its hot and sun masks
         if (area) {
             const int level = std::min(splatLevel, pyr.levels() - 1);

@@ -189,12 +189,7 @@ struct CubePatch {
     const CubeGrid* grid;
     std::vector<double> sr;  // N x N: a face texel's solid angle (every face the same)
     CubePatch(const Image& src, Layout from)
-        : N(cubeFaceSize(from, src.width, src.height)), img(&src), grid(&cubeGrid(from)), sr(std::size_t(N) * N) {
-        for (int y = 0; y < N; ++y)
-            for (int x = 0; x < N; ++x)
-                sr[std::size_t(y) * N + x] =
-                    faceRectSolidAngle(2.0 * x / N - 1, 2.0 * y / N - 1, 2.0 * (x + 1) / N - 1, 2.0 * (y + 1) / N - 1);
-    }
+        : N(cubeFaceSize(from, src.width, src.height)), img(&src), grid(&cubeGrid(from)), sr(faceTexelSolidAngles(N)) {}
     int patches() const { return 6; }
     int width(int) const { return N; }
     int height(int) const { return N; }

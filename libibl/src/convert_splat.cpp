@@ -172,13 +172,7 @@ std::vector<double> outputSolidAngles(Layout to, int W, int H) {
     std::vector<double> sr(std::size_t(W) * H);
     if (isCubeLayout(to)) {
         const int N = cubeFaceSize(to, W, H);
-        std::vector<double> face(std::size_t(N) * N);
-        for (int j = 0; j < N; ++j)
-            for (int i = 0; i < N; ++i) {
-                const double a0 = 2.0 * i / N - 1, a1 = 2.0 * (i + 1) / N - 1;
-                const double b0 = 2.0 * j / N - 1, b1 = 2.0 * (j + 1) / N - 1;
-                face[std::size_t(j) * N + i] = faceRectSolidAngle(a0, b0, a1, b1);
-            }
+        const std::vector<double> face = faceTexelSolidAngles(N);
         const CubeCellFaces& faceOf = cubeCellFaces(cubeGrid(to));
         for (int j = 0; j < H; ++j)
             for (int i = 0; i < W; ++i) {

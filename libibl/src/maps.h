@@ -4,6 +4,7 @@
 #pragma once
 #include <algorithm>
 #include <cmath>
+#include <vector>
 #include <numbers>
 
 #include "ibl/layout.h"
@@ -121,6 +122,17 @@ inline double faceAreaElement(double x, double y) { return std::atan2(x * y, std
 inline double faceRectSolidAngle(double x0, double y0, double x1, double y1) {
     return faceAreaElement(x0, y0) - faceAreaElement(x0, y1) - faceAreaElement(x1, y0) +
            faceAreaElement(x1, y1);
+}
+
+// Solid angles of one cube face's N x N texels, row-major in the face's own
+// texel coordinates (every face the same).
+inline std::vector<double> faceTexelSolidAngles(int N) {
+    std::vector<double> sr(std::size_t(N) * N);
+    for (int j = 0; j < N; ++j)
+        for (int i = 0; i < N; ++i)
+            sr[std::size_t(j) * N + i] =
+                faceRectSolidAngle(2.0 * i / N - 1, 2.0 * j / N - 1, 2.0 * (i + 1) / N - 1, 2.0 * (j + 1) / N - 1);
+    return sr;
 }
 
 // ---- latlong ---------------------------------------------------------------
