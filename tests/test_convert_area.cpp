@@ -9,6 +9,7 @@
 #include <cmath>
 
 #include "area_reference.h"
+#include "convert_area.h"
 #include "ibl/convert.h"
 #include "ibl/layout.h"
 #include "ibl/orient.h"
@@ -99,14 +100,62 @@ TEST(ConvertArea, KeepsEnergy) {
 
 TEST(ConvertArea, SameBitsForAnyThreadCount) {
     const Image src = randomTexels(Layout::latlong, 512, 256, 19, 10);
-    for (Layout to : {Layout::vstrip, Layout::hcross}) {
-        ConvertOptions one, two;
-        one.exec.threads = 1;
-        two.exec.threads = 2;
-        one.worldFromFile = two.worldFromFile = tilted();
-        auto a = convert(src, Layout::latlong, to, 100, one), b = convert(src, Layout::latlong, to, 100, two);
-        ASSERT_TRUE(a.ok() && b.ok());
-        EXPECT_TRUE(a->pixels == b->pixels) << layoutName(to);
+    for (Layout to : {Layout::vstrip, Layout::hcross})
+        for (bool rotated : {false, true}) {  // the direct path and the symmetric one
+            ConvertOptions one, two;
+            one.exec.threads = 1;
+            two.exec.threads = 2;
+            if (rotated) one.worldFromFile = two.worldFromFile = tilted();
+            auto a = convert(src, Layout::latlong, to, 100, one), b = convert(src, Layout::latlong, to, 100, two);
+            ASSERT_TRUE(a.ok() && b.ok());
+            EXPECT_TRUE(a->pixels == b->pixels) << layoutName(to) << (rotated ? " rotated" : "");
+        }
+}
+
+// The symmetric path (an unrotated latlong: one sixteenth's weights,
+// mapped) is the direct one, every face's own texel loop: the same weights
+// up to the rounding of mirrored coordinates (~1e-15) and float output
+// (6e-8 of values in [0, 1)), so within 2 float steps off the faces' edges.
+// Within 2 texels of an edge the direct loop's choices are not mirror
+// images (a corner exactly on an edge goes to the lower face index; the
+// part measured from another point of the density), so there the two
+// differ by the quadratic density model's error, 1e-6 of a part at most
+// (convert_area.h). Odd faces put texels on every mirror line (their own
+// images) and one on the pole. A column map one texel off, a mirrored face
+// texel or a texel left unwritten is off by O(0.1) (each tried).
+TEST(ConvertArea, SymmetricPathIsTheDirectOne) {
+    const Image src = randomTexels(Layout::latlong, 512, 256, 23, 0);
+    struct Case {
+        Layout to;
+        int N;
+    };
+    for (const Case& c : {Case{Layout::vstrip, 128}, Case{Layout::hcross, 37}, Case{Layout::vcross, 101},
+                          Case{Layout::vstrip, 27}, Case{Layout::hstrip, 8}}) {
+        const auto size = layoutImageSize(c.to, c.N);
+        ASSERT_TRUE(size.ok());
+        Image a(size->width, size->height, 4), b(size->width, size->height, 4);
+        std::vector<std::uint8_t> ua, ub;
+        ExecOptions exec;
+        detail::areaAverageToCube(src, Layout::latlong, a, c.to, dmat3(1.0), exec, ua, true);
+        detail::areaAverageToCube(src, Layout::latlong, b, c.to, dmat3(1.0), exec, ub, false);
+        double worst = 0, inner = 0;  // inner: off the edges (strips: a face per N x N block)
+        const bool strip = c.to == Layout::vstrip || c.to == Layout::hstrip;
+        for (int j = 0; j < a.height; ++j)
+            for (int i = 0; i < a.width; ++i) {
+                const int li = i % c.N, lj = j % c.N;
+                const bool edge = std::min(std::min(li, lj), std::min(c.N - 1 - li, c.N - 1 - lj)) < 2;
+                for (int k = 0; k < 4; ++k) {
+                    const double d = std::fabs(a.at(i, j)[k] - b.at(i, j)[k]);
+                    worst = std::max(worst, d);
+                    if (strip && !edge) inner = std::max(inner, d);
+                }
+            }
+        std::printf("  latlong 512 -> %s %d: symmetric against direct %.2e (off the edges %.2e)\n", layoutName(c.to),
+                    c.N, worst, inner);
+        EXPECT_LT(worst, 2e-6);
+        EXPECT_LE(inner, 1.2e-7);
+        EXPECT_EQ(std::count(ua.begin(), ua.end(), 1), 0);
+        EXPECT_EQ(ua, ub);
     }
 }
 

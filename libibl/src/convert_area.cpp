@@ -287,8 +287,35 @@ struct FaceSums {
     int parts = 0;
     std::size_t cellOf[kMaxParts];
     double weightOf[kMaxParts];
-    explicit FaceSums(int n) : N(n), half(0.5 * n), invHalf(2.0 / n), unit(4.0 / (double(n) * n)), acc(std::size_t(n) * n * 4, 0.0) {}
+    // accumulators: N x N x 4 when summing, none when recording
+    FaceSums(int n, bool summing)
+        : N(n), half(0.5 * n), invHalf(2.0 / n), unit(4.0 / (double(n) * n)),
+          acc(summing ? std::size_t(n) * n * 4 : 0, 0.0) {}
+    // Recording (the symmetric path): the parts landing in the cells `keep`
+    // marks go to `rec` as (source texel, cell, weight) instead of the sums.
+    // A run of n texels of one row with one weight each (the texels wholly
+    // inside one output texel weigh their row's solid angle) makes one record.
+    struct Record {
+        std::int32_t x, y, n, id;  // the source texels (x .. x + n - 1, y), the cell's id
+        double w;
+    };
+    std::vector<Record>* rec = nullptr;
+    const std::int32_t* idOf = nullptr;  // per cell: its id, or -1 (not recorded)
+    std::int32_t curX = 0, curY = 0;     // the texel being cut
     void add(std::size_t cell, double wgt, const float* L) {
+        if (rec) {
+            const std::int32_t id = idOf[cell];
+            if (id < 0) return;
+            if (!rec->empty()) {
+                Record& last = rec->back();
+                if (last.id == id && last.y == curY && last.x + last.n == curX && last.w == wgt && last.n < 0xffff) {
+                    ++last.n;
+                    return;
+                }
+            }
+            rec->push_back({curX, curY, 1, id, wgt});
+            return;
+        }
         double* o = acc.data() + cell * 4;
         o[0] += wgt * L[0];
         o[1] += wgt * L[1];
@@ -504,6 +531,62 @@ struct TexelWork {
     }
 };
 
+// One output face's pass over source texels in source order: texel(p, x, y)
+// cuts texel (x, y) of patch p into the face's sums (row() before each row:
+// consecutive texels of a row share their corners).
+template <class Src>
+struct FaceScan {
+    TexelWork<Src> tw;  // the source, its rotation and the texel's polygon
+    int F;
+    FaceAxes fa;
+    FaceSums& sums;
+    // corners of the texel: 0 (x, y), 1 (x + 1, y), 2 (x + 1, y + 1), 3 (x, y + 1)
+    double cx[4] = {}, cy[4] = {};
+    int cf[4] = {-1, -1, -1, -1};
+    int prev = -2;  // the last texel whose corners are at hand
+    FaceScan(const Src& src, const dmat3& m, bool rot, int face, const FaceAxes& axes, FaceSums& su)
+        : tw{src, m, rot, su.N, {}, 0, {}, {}}, F(face), fa(axes), sums(su) {}
+    void cornerAt(int p, int x, int y, int k) {
+        dvec3 d = tw.s.corner(p, x, y);
+        if (tw.rotate) d = tw.M * d;
+        cf[k] = faceOf(d);
+        if (cf[k] == F) tw.project(fa, d, cx[k], cy[k]);
+    }
+    void row() { prev = -2; }
+    void texel(int p, int x, int y) {
+        if (x == prev + 1) {  // its right corners are this texel's left ones
+            cx[0] = cx[1], cy[0] = cy[1], cf[0] = cf[1];
+            cx[3] = cx[2], cy[3] = cy[2], cf[3] = cf[2];
+        } else {
+            cornerAt(p, x, y, 0);
+            cornerAt(p, x, y + 1, 3);
+        }
+        cornerAt(p, x + 1, y, 1);
+        cornerAt(p, x + 1, y + 1, 2);
+        prev = x;
+        const bool onF = cf[0] == F && cf[1] == F && cf[2] == F && cf[3] == F;
+        if (!onF && cf[0] == cf[1] && cf[1] == cf[2] && cf[2] == cf[3]) return;  // wholly on another face
+        const float* L = tw.s.value(p, x, y);
+        sums.curX = x, sums.curY = y;
+        if (onF) {
+            tw.onFace(sums, fa, p, x, y, cx, cy, L);
+        } else {
+            tw.vertices(p, x, y);
+            tw.partOnFace(sums, fa, L);
+        }
+    }
+};
+
+// The empty cells of a cross (face size N): zero.
+void zeroEmptyCells(Image& dst, const CubeGrid& grid, int N) {
+    const CubeCellFaces& cells = cubeCellFaces(grid);
+    for (int row = 0; row < grid.rows; ++row)
+        for (int col = 0; col < grid.cols; ++col)
+            if (cells.face[row][col] < 0)
+                for (int j = row * N; j < (row + 1) * N; ++j)
+                    std::memset(dst.at(col * N, j), 0, sizeof(float) * dst.channels * N);
+}
+
 template <class Src>
 void averageInto(const Src& s, Layout to, Image& dst, const dmat3& M, const ExecOptions& exec,
                  std::vector<std::uint8_t>& unfilled) {
@@ -531,13 +614,7 @@ void averageInto(const Src& s, Layout to, Image& dst, const dmat3& M, const Exec
                 if (dst.channels == 4) out[3] = 1.0f;
             }
     };
-    // empty cells of crosses
-    const CubeCellFaces& cells = cubeCellFaces(grid);
-    for (int row = 0; row < grid.rows; ++row)
-        for (int col = 0; col < grid.cols; ++col)
-            if (cells.face[row][col] < 0)
-                for (int j = row * N; j < (row + 1) * N; ++j)
-                    std::memset(dst.at(col * N, j), 0, sizeof(float) * dst.channels * N);
+    zeroEmptyCells(dst, grid, N);
 
     // A task per face: the texels its mask marks, in source order.
     std::vector<std::vector<std::uint8_t>> masks(s.patches());
@@ -550,45 +627,16 @@ void averageInto(const Src& s, Layout to, Image& dst, const dmat3& M, const Exec
         // fault each: 8192 per 1024^2 face)
         std::unique_ptr<FaceSums>& mine = perWorker.local();
         if (mine) std::fill(mine->acc.begin(), mine->acc.end(), 0.0);
-        else mine = std::make_unique<FaceSums>(N);
+        else mine = std::make_unique<FaceSums>(N, true);
         FaceSums& sums = *mine;
-        TexelWork<Src> tw{s, M, rotate, N, {}, 0, {}, {}};
-        // corners of the texel: 0 (x, y), 1 (x + 1, y), 2 (x + 1, y + 1), 3 (x, y + 1)
-        double cx[4] = {}, cy[4] = {};
-        int cf[4] = {-1, -1, -1, -1};
-        auto cornerAt = [&](int p, int x, int y, int k) {
-            dvec3 d = s.corner(p, x, y);
-            if (rotate) d = M * d;
-            cf[k] = faceOf(d);
-            if (cf[k] == F) tw.project(fa, d, cx[k], cy[k]);
-        };
+        FaceScan<Src> scan(s, M, rotate, F, fa, sums);
         for (int p = 0; p < s.patches(); ++p) {
             const int w = s.width(p), h = s.height(p);
             const std::uint8_t* mask = masks[p].data();
             for (int y = 0; y < h; ++y) {
-                int prev = -2;  // the last texel whose corners are at hand
-                for (int x = 0; x < w; ++x) {
-                    if (!(mask[std::size_t(y) * w + x] & bit)) continue;
-                    if (x == prev + 1) {  // its right corners are this texel's left ones
-                        cx[0] = cx[1], cy[0] = cy[1], cf[0] = cf[1];
-                        cx[3] = cx[2], cy[3] = cy[2], cf[3] = cf[2];
-                    } else {
-                        cornerAt(p, x, y, 0);
-                        cornerAt(p, x, y + 1, 3);
-                    }
-                    cornerAt(p, x + 1, y, 1);
-                    cornerAt(p, x + 1, y + 1, 2);
-                    prev = x;
-                    const bool onF = cf[0] == F && cf[1] == F && cf[2] == F && cf[3] == F;
-                    if (!onF && cf[0] == cf[1] && cf[1] == cf[2] && cf[2] == cf[3]) continue;  // wholly on another face
-                    const float* L = s.value(p, x, y);
-                    if (onF) {
-                        tw.onFace(sums, fa, p, x, y, cx, cy, L);
-                    } else {
-                        tw.vertices(p, x, y);
-                        tw.partOnFace(sums, fa, L);
-                    }
-                }
+                scan.row();
+                for (int x = 0; x < w; ++x)
+                    if (mask[std::size_t(y) * w + x] & bit) scan.texel(p, x, y);
             }
         }
         write(F, sums.acc);
@@ -602,6 +650,271 @@ void averageInto(const Src& s, Layout to, Image& dst, const dmat3& M, const Exec
     });
 }
 
+// The unrotated latlong source's symmetries (convert_area.h): the 16 signed
+// permutations that keep the y axis (the quarter turns about it, the
+// mirrors through it, and y -> -y) map the latlong grid onto itself when
+// W % 4 == 0 (u -> u + 1/4, u -> 1/2 - u, u -> 1 - u, v -> 1 - v) and the
+// cube grid onto itself always, and an overlap |s n T| is a measure of two
+// regions: |g s n g T| = |s n T|. So the weights of the output texels in
+// one fundamental domain (azimuth from 45 to 90 degrees, y >= 0: a quarter
+// of face +X's and an eighth of face +Y's texels) give every texel's.
+struct LatlongSymmetry {
+    std::vector<int> col, row;  // the source texel (x, y) goes to (col[x], row[y])
+    int face[6];                // cube face F goes to face[F] ...
+    bool swap[6], flipI[6], flipJ[6];  // ... texel (i, j) to (i, j) or (j, i), each N - 1 - c if flipped
+    void image(int F, int i, int j, int N, int& F2, int& i2, int& j2) const {
+        F2 = face[F];
+        int a = swap[F] ? j : i, b = swap[F] ? i : j;
+        i2 = flipI[F] ? N - 1 - a : a;
+        j2 = flipJ[F] ? N - 1 - b : b;
+    }
+};
+
+// The 16 symmetries of a W x H latlong, or none when W % 4 != 0.
+std::vector<LatlongSymmetry> latlongSymmetries(int W, int H) {
+    std::vector<LatlongSymmetry> out;
+    if (W % 4 != 0) return out;
+    // (x, z) -> P (x, z): the dihedral group of the square; y -> sy y
+    static constexpr int kP[8][4] = {{1, 0, 0, 1},  {0, 1, -1, 0}, {-1, 0, 0, -1}, {0, -1, 1, 0},
+                                     {-1, 0, 0, 1}, {1, 0, 0, -1}, {0, 1, 1, 0},   {0, -1, -1, 0}};
+    auto apply = [](const int* P, int sy, const dvec3& d) {
+        return dvec3(P[0] * d.x + P[1] * d.z, sy * d.y, P[2] * d.x + P[3] * d.z);
+    };
+    auto axisIndex = [](const dvec3& v) { return v.x != 0 ? 0 : v.y != 0 ? 1 : 2; };
+    for (int sy = 1; sy >= -1; sy -= 2)
+        for (const auto& P : kP) {
+            LatlongSymmetry g;
+            // a column centre's azimuth lambda = 2 pi (0.5 - u) goes to that of
+            // another column centre (W % 4 == 0): read it back from the image
+            g.col.resize(W), g.row.resize(H);
+            for (int x = 0; x < W; ++x) {
+                const double lam = 2.0 * kPi * (0.5 - (x + 0.5) / W);
+                const dvec3 d = apply(P, sy, dvec3(std::sin(lam), 0.0, std::cos(lam)));
+                double u = 0.5 - std::atan2(d.x, d.z) / (2.0 * kPi);
+                u -= std::floor(u);
+                const double c = u * W - 0.5;
+                const int xi = static_cast<int>(std::lround(c));
+                if (!(std::fabs(c - xi) < 1e-6)) return {};
+                g.col[x] = (xi % W + W) % W;
+            }
+            for (int y = 0; y < H; ++y) g.row[y] = sy > 0 ? y : H - 1 - y;
+            for (int F = 0; F < 6; ++F) {
+                const FaceBasis& fb = kFaceBasis[F];
+                const dvec3 ax = apply(P, sy, fb.axis), r = apply(P, sy, fb.right), dn = apply(P, sy, fb.down);
+                int F2 = 0;
+                while (kFaceBasis[F2].axis != ax) ++F2;
+                const FaceBasis& fb2 = kFaceBasis[F2];
+                g.face[F] = F2;
+                // right goes to +-right' (no swap) or +-down' (swap)
+                g.swap[F] = axisIndex(r) != axisIndex(fb2.right);
+                const dvec3& toRight = g.swap[F] ? dn : r;  // what becomes the new right
+                const dvec3& toDown = g.swap[F] ? r : dn;
+                g.flipI[F] = dot(toRight, fb2.right) < 0;
+                g.flipJ[F] = dot(toDown, fb2.down) < 0;
+            }
+            out.push_back(std::move(g));
+        }
+    return out;
+}
+
+// dst (a cube layout, face size N) = the exact area average of an unrotated
+// W x H latlong by its symmetries: the fundamental domain's weights from
+// the texel loop (records in source order per cell), then every output
+// texel as its representative's weighted sum over the mapped source texels.
+// false (nothing written) when the latlong has no such symmetries.
+bool averageBySymmetry(const LatlongPatch& s, Layout to, Image& dst, const ExecOptions& exec,
+                       std::vector<std::uint8_t>& unfilled) {
+    const int W = s.w, H = s.h;
+    if (W > 65535) return false;  // a run packs its column and length in 16 bits each
+    const std::vector<LatlongSymmetry> G = latlongSymmetries(W, H);
+    if (G.size() != 16) return false;
+    const int N = cubeFaceSize(to, dst.width, dst.height);
+    const std::size_t NN = std::size_t(N) * N;
+
+    // The representatives: texels of faces +X (0) and +Y (2) whose centre
+    // lies in the closed domain (exact integer forms of the azimuth and
+    // y >= 0), the lowest (face, index) of each orbit's members in it.
+    auto inDomain = [N](int F, int i, int j) {
+        if (F == 0) return 2 * i + 1 >= N && 2 * j + 1 <= N;
+        if (F == 2) return 2 * j + 1 <= N && i + j + 1 >= N;
+        return false;
+    };
+    auto key = [&](int F, int i, int j) { return (F == 0 ? 0 : NN) + std::size_t(j) * N + i; };
+    struct Rep {
+        std::int32_t F, i, j;
+        std::uint32_t first;  // the symmetries whose image no earlier one gave (bit g)
+    };
+    // per face row (rows of +X, then of +Y): its representatives, in order
+    std::vector<std::vector<Rep>> rowReps(2 * std::size_t(N));
+    forEach(2 * N, exec, [&](int t) {
+        const int F = t < N ? 0 : 2, j = t % N;
+        std::vector<Rep>& out = rowReps[t];
+        for (int i = 0; i < N; ++i) {
+            if (!inDomain(F, i, j)) continue;
+            // Off the domain's boundary lines (the centre column and row of
+            // +X, the centre column and diagonal of +Y) every symmetry but
+            // the identity moves a texel, and off the domain.
+            const bool boundary = 2 * i + 1 == N || 2 * j + 1 == N || (F == 2 && i + j + 1 == N);
+            std::uint32_t first = 0xffff;
+            if (boundary) {
+                const std::size_t mine = key(F, i, j);
+                std::size_t images[16];
+                bool rep = true;
+                first = 0;
+                for (int g = 0; g < 16 && rep; ++g) {
+                    int F2, i2, j2;
+                    G[g].image(F, i, j, N, F2, i2, j2);
+                    images[g] = std::size_t(F2) * NN + std::size_t(j2) * N + i2;
+                    if (inDomain(F2, i2, j2) && key(F2, i2, j2) < mine) rep = false;
+                    bool seen = false;
+                    for (int h = 0; h < g; ++h) seen |= images[h] == images[g];
+                    if (!seen) first |= 1u << g;
+                }
+                if (!rep) continue;
+            }
+            out.push_back({F, i, j, first});
+        }
+    });
+    std::vector<Rep> reps;
+    std::vector<std::int32_t> repOf[2];  // per cell of faces 0 and 2: its representative's index, or -1
+    for (auto& r : repOf) r.assign(NN, -1);
+    for (const auto& row : rowReps)
+        for (const Rep& r : row) {
+            repOf[r.F == 0 ? 0 : 1][std::size_t(r.j) * N + r.i] = static_cast<std::int32_t>(reps.size());
+            reps.push_back(r);
+        }
+    std::vector<std::vector<Rep>>().swap(rowReps);
+    const int n = static_cast<int>(reps.size());
+
+    // The source texels that may reach a representative: a texel of row y
+    // meeting texel T has a point p within D = 2 / N (over T's angular
+    // radius) of T's centre c, whose azimuth is in [pi/4, pi/2]; with
+    // r = min sin(colatitude) over the row, |c_xz| >= r - D, and two
+    // vectors of lengths >= r - D at distance <= D differ in azimuth by at
+    // most asin(D / (r - D)). Rows from the pole to D below the equator;
+    // +X's representatives lie at colatitudes from 45 degrees, +Y's up to
+    // acos(1 / sqrt 3) (its corners), each within D.
+    const double D = 2.0 / N;
+    const int yEnd = std::min(H, static_cast<int>(std::floor((0.5 + D / kPi) * H)) + 2);
+    const int yBegin0 = std::max(0, static_cast<int>(std::floor((0.25 - D / kPi) * H)) - 2);
+    const int yEnd2 = std::min(yEnd, static_cast<int>(std::floor((std::acos(1.0 / std::sqrt(3.0)) + D) / kPi * H)) + 2);
+    std::vector<int> colBegin(yEnd), colEnd(yEnd);
+    for (int y = 0; y < yEnd; ++y) {
+        const double r = std::min(std::sin(kPi * y / H), std::sin(kPi * (y + 1) / H)) - D;
+        colBegin[y] = 0, colEnd[y] = W;
+        if (r <= 2.0 * D) continue;
+        const double dl = std::asin(D / r) + 1e-9;
+        if (dl > kPi / 8) continue;
+        // u = 0.5 - lambda / (2 pi) over [pi/4 - dl, pi/2 + dl], a column either side
+        const int x0 = static_cast<int>(std::floor((0.25 - dl / (2.0 * kPi)) * W)) - 1;
+        const int x1 = static_cast<int>(std::floor((0.375 + dl / (2.0 * kPi)) * W)) + 2;
+        colBegin[y] = std::max(0, x0), colEnd[y] = std::min(W, x1);
+    }
+    // Records per (face, band of rows), in source order within each.
+    using Record = FaceSums::Record;
+    constexpr int kBand = 16;
+    const int bands = (yEnd + kBand - 1) / kBand;
+    std::vector<std::vector<Record>> recs(2 * std::size_t(bands));
+    const dmat3 I(1.0);
+    forEach(2 * bands, exec, [&](int t) {
+        const int k = t / bands, band = t % bands, F = k == 0 ? 0 : 2;
+        const int y0 = std::max(band * kBand, k == 0 ? yBegin0 : 0);
+        const int y1 = std::min(std::min(yEnd, (band + 1) * kBand), k == 0 ? yEnd : yEnd2);
+        FaceSums sums(N, false);
+        std::vector<Record>& out = recs[t];
+        // at most ~4 parts per texel near 1:1 (pages are touched as used)
+        std::size_t texels = 0;
+        for (int y = y0; y < y1; ++y) texels += colEnd[y] - colBegin[y];
+        out.reserve(4 * texels + 64);
+        sums.rec = &out;
+        sums.idOf = repOf[k].data();
+        FaceScan<LatlongPatch> scan(s, I, false, F, faceAxes(F), sums);
+        for (int y = y0; y < y1; ++y) {
+            scan.row();
+            for (int x = colBegin[y]; x < colEnd[y]; ++x) scan.texel(0, x, y);
+        }
+    });
+
+    // Grouped by representative (a counting sort: each keeps source order),
+    // the representatives split among the workers (each reads every record).
+    struct Weight {
+        std::uint32_t xn;  // column | run length << 16
+        std::int32_t y;
+        double w;
+    };
+    const int parts = exec.threads > 0 ? exec.threads : tbb::this_task_arena::max_concurrency();
+    std::vector<std::size_t> start(std::size_t(n) + 1, 0);
+    forEach(parts, exec, [&](int k) {
+        const std::int32_t r0 = std::int32_t(std::int64_t(n) * k / parts), r1 = std::int32_t(std::int64_t(n) * (k + 1) / parts);
+        for (const auto& band : recs)
+            for (const Record& r : band)
+                if (r.id >= r0 && r.id < r1) ++start[std::size_t(r.id) + 1];
+    });
+    for (int k = 0; k < n; ++k) start[k + 1] += start[k];
+    std::unique_ptr<Weight[]> weights(new Weight[start.back()]);  // every entry written below
+    forEach(parts, exec, [&](int k) {
+        const std::int32_t r0 = std::int32_t(std::int64_t(n) * k / parts), r1 = std::int32_t(std::int64_t(n) * (k + 1) / parts);
+        std::vector<std::size_t> fill(start.begin() + r0, start.begin() + r1);
+        for (const auto& band : recs)
+            for (const Record& r : band)
+                if (r.id >= r0 && r.id < r1)
+                    weights[fill[r.id - r0]++] = {std::uint32_t(r.x) | std::uint32_t(r.n) << 16, r.y, r.w};
+    });
+    std::vector<std::vector<Record>>().swap(recs);
+
+    // Every output texel: its representative's weights over the mapped
+    // texels; a chunk of representatives at a time, symmetry by symmetry
+    // (the chunk's weights stay in cache).
+    const CubeGrid& grid = cubeGrid(to);
+    unfilled.assign(dst.pixelCount(), 0);
+    zeroEmptyCells(dst, grid, N);
+    const Image& img = *s.img;
+    const int chans = img.channels;
+    std::atomic<int> done{0};
+    constexpr int kChunk = 64;
+    const int chunks = (n + kChunk - 1) / kChunk;
+    forEach(chunks, exec, [&](int c) {
+        const int r0 = c * kChunk, r1 = std::min(n, (c + 1) * kChunk);
+        for (int g = 0; g < 16; ++g) {
+            const LatlongSymmetry& sym = G[g];
+            const int* col = sym.col.data();
+            const int* rowm = sym.row.data();
+            for (int r = r0; r < r1; ++r) {
+                const Rep& rp = reps[r];
+                if (!(rp.first >> g & 1)) continue;
+                double a0 = 0, a1 = 0, a2 = 0, aw = 0;
+                for (const Weight *q = weights.get() + start[r], *qe = weights.get() + start[r + 1]; q != qe; ++q) {
+                    const float* line = img.pixels.data() + std::size_t(rowm[q->y]) * W * chans;
+                    const int x = q->xn & 0xffff, len = q->xn >> 16;
+                    const float* L = line + std::size_t(col[x]) * chans;
+                    double s0 = L[0], s1 = L[1], s2 = L[2];
+                    for (int k = 1; k < len; ++k) {
+                        L = line + std::size_t(col[x + k]) * chans;
+                        s0 += L[0], s1 += L[1], s2 += L[2];
+                    }
+                    a0 += q->w * s0, a1 += q->w * s1, a2 += q->w * s2, aw += q->w * len;
+                }
+                int F2, li, lj;
+                sym.image(rp.F, rp.i, rp.j, N, F2, li, lj);
+                const CubeCell& cc = grid.cells[F2];
+                const int i = cc.col * N + (cc.rotated180 ? N - 1 - li : li);
+                const int j = cc.row * N + (cc.rotated180 ? N - 1 - lj : lj);
+                float* o = dst.at(i, j);
+                if (!(aw > 0.0)) {
+                    unfilled[std::size_t(j) * dst.width + i] = 1;
+                    continue;
+                }
+                const double inv = 1.0 / aw;
+                o[0] = static_cast<float>(a0 * inv), o[1] = static_cast<float>(a1 * inv),
+                o[2] = static_cast<float>(a2 * inv);
+                if (dst.channels == 4) o[3] = 1.0f;
+            }
+        }
+        if (exec.progress) exec.progress((done.fetch_add(1) + 1) / double(chunks));
+    });
+    return true;
+}
+
 }  // namespace
 
 bool areaAverageSupported(Layout from, int srcWidth, int srcHeight, Layout to) {
@@ -612,7 +925,7 @@ bool areaAverageSupported(Layout from, int srcWidth, int srcHeight, Layout to) {
 }
 
 void areaAverageToCube(const Image& src, Layout from, Image& dst, Layout to, const dmat3& worldFromFile,
-                       const ExecOptions& exec, std::vector<std::uint8_t>& unfilled) {
+                       const ExecOptions& exec, std::vector<std::uint8_t>& unfilled, bool bySymmetry) {
     assert(areaAverageSupported(from, src.width, src.height, to));
     if (from == Layout::latlong) {
         // The parallels' bow matters where a source texel is not small
@@ -620,7 +933,9 @@ void areaAverageToCube(const Image& src, Layout from, Image& dst, Layout to, con
         const double N = cubeFaceSize(to, dst.width, dst.height);
         const double ratio = std::sqrt(double(src.width) * src.height / (6.0 * N * N));
         const int edge = ratio < kLatlongEdgeRatio ? kLatlongEdgePoints : 0;
-        averageInto(LatlongPatch(src, edge), to, dst, worldFromFile, exec, unfilled);
+        const LatlongPatch patch(src, edge);
+        if (bySymmetry && worldFromFile == dmat3(1.0) && averageBySymmetry(patch, to, dst, exec, unfilled)) return;
+        averageInto(patch, to, dst, worldFromFile, exec, unfilled);
     }
     else averageInto(CubePatch(src, from), to, dst, worldFromFile, exec, unfilled);
 }

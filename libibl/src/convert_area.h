@@ -41,6 +41,18 @@
 // every face F whose axis has a positive dot product with all its vertices
 // (its polygon is valid there).
 //
+// Symmetry. The 16 signed permutations that keep the y axis (quarter
+// turns about it, mirrors through it, y -> -y) map a W x H latlong's grid
+// onto itself when W % 4 == 0 and a cube's always, and an overlap is a
+// measure: |g s n g T| = |s n T|. So for an unrotated latlong the texel
+// loop runs over the source texels that reach one fundamental domain
+// (azimuth 45-90 degrees, y >= 0: a quarter of face +X, an eighth of +Y),
+// recording each part as (source texel, output texel, weight), runs of a
+// row with one weight as one record; every output texel T = g T0 is then
+// T0's weights over the texels g s, summed in T0's source order. The
+// texels of the domain's mirror lines are their own images under some g;
+// each output texel is written once.
+//
 // Work. Each output face is one task with its own accumulators (N^2 x 4
 // doubles, one set per worker, reused), summing the source texels that
 // reach it (a per-face mask of the source from its corners' faces) in
@@ -78,7 +90,10 @@ bool areaAverageSupported(Layout from, int srcWidth, int srcHeight, Layout to);
 // texel reached (none, barring rounding) are set in `unfilled` (resized to
 // dst's texel count) for the caller's gather; empty texels of crosses are
 // zero.
+// bySymmetry: an unrotated latlong source (W % 4 == 0) takes the
+// weights of one sixteenth of the texels, mapped by the symmetries (false:
+// every output face's own texel loop, for the tests).
 void areaAverageToCube(const Image& src, Layout from, Image& dst, Layout to, const dmat3& worldFromFile,
-                       const ExecOptions& exec, std::vector<std::uint8_t>& unfilled);
+                       const ExecOptions& exec, std::vector<std::uint8_t>& unfilled, bool bySymmetry = true);
 
 }  // namespace ibl::detail
