@@ -10,10 +10,11 @@
 #include <memory>
 
 #include <tbb/enumerable_thread_specific.h>
-#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include "huge_pages.h"
 #include "maps.h"
+#include "parallel.h"
 
 namespace ibl::detail {
 namespace {
@@ -119,14 +120,6 @@ FaceAxes faceAxes(int f) {
     return fa;
 }
 
-// The face of a direction (its largest component; dirToFace's ties).
-inline int faceOf(const dvec3& w) {
-    const double ax = std::fabs(w.x), ay = std::fabs(w.y), az = std::fabs(w.z);
-    if (ax >= ay && ax >= az) return w.x >= 0 ? 0 : 1;
-    if (ay >= az) return w.y >= 0 ? 2 : 3;
-    return w.z >= 0 ? 4 : 5;
-}
-
 constexpr int kMaxSrcVerts = 2 * (kLatlongEdgePoints + 2);
 
 // A latlong source: one patch wrapping in x. Directions from separable
@@ -213,18 +206,13 @@ struct CubePatch {
     }
 };
 
-// Runs body(k) for k in [0, n) on exec's threads.
+// Runs body(k) for k in [0, n) on exec's threads (parallel.h), without
+// its progress (each pass reports its own).
 template <class Body>
 void forEach(int n, const ExecOptions& exec, Body&& body) {
-    auto run = [&] { tbb::parallel_for(0, n, [&](int k) { body(k); }); };
-    if (exec.threads == 1 || n == 1) {
-        for (int k = 0; k < n; ++k) body(k);
-    } else if (exec.threads > 1) {
-        tbb::task_arena arena(exec.threads);
-        arena.execute(run);
-    } else {
-        run();
-    }
+    ExecOptions quiet;
+    quiet.threads = exec.threads;
+    parallelEachRow(n, quiet, body);
 }
 
 // Per patch texel: the faces it may reach (bit f), from its own and its
@@ -242,7 +230,7 @@ std::vector<std::uint8_t> faceMasks(const Src& s, int p, const dmat3& M, bool ro
         for (int x = 0; x < cw; ++x) {
             dvec3 d = s.corner(p, x, y);
             if (rotate) d = M * d;
-            corner[std::size_t(y) * cw + x] = static_cast<std::uint8_t>(1u << faceOf(d));
+            corner[std::size_t(y) * cw + x] = static_cast<std::uint8_t>(1u << dirFace(d));
         }
     });
     // own: the texel's four corners; then the OR over its 3 x 3 neighbourhood
@@ -549,7 +537,7 @@ struct FaceScan {
     void cornerAt(int p, int x, int y, int k) {
         dvec3 d = tw.s.corner(p, x, y);
         if (tw.rotate) d = tw.M * d;
-        cf[k] = faceOf(d);
+        cf[k] = dirFace(d);
         if (cf[k] == F) tw.project(fa, d, cx[k], cy[k]);
     }
     void row() { prev = -2; }
@@ -685,17 +673,25 @@ std::vector<LatlongSymmetry> latlongSymmetries(int W, int H) {
         for (const auto& P : kP) {
             LatlongSymmetry g;
             // a column centre's azimuth lambda = 2 pi (0.5 - u) goes to that of
-            // another column centre (W % 4 == 0): read it back from the image
+            // another column centre (W % 4 == 0), x -> x0 +- x (mod W): read
+            // back from the image of two columns, checked on three more
             g.col.resize(W), g.row.resize(H);
-            for (int x = 0; x < W; ++x) {
+            auto image = [&](int x, int& to) {
                 const double lam = 2.0 * kPi * (0.5 - (x + 0.5) / W);
                 const dvec3 d = apply(P, sy, dvec3(std::sin(lam), 0.0, std::cos(lam)));
                 double u = 0.5 - std::atan2(d.x, d.z) / (2.0 * kPi);
                 u -= std::floor(u);
                 const double c = u * W - 0.5;
-                const int xi = static_cast<int>(std::lround(c));
-                if (!(std::fabs(c - xi) < 1e-6)) return {};
-                g.col[x] = (xi % W + W) % W;
+                to = (static_cast<int>(std::lround(c)) % W + W) % W;
+                return std::fabs(c - std::lround(c)) < 1e-6;
+            };
+            int x0, x1;
+            if (!image(0, x0) || !image(1, x1)) return {};
+            const int step = (x1 - x0 + W) % W == 1 ? 1 : -1;
+            for (int x = 0; x < W; ++x) g.col[x] = ((x0 + step * x) % W + W) % W;
+            for (int x : {W / 4 + 3, W / 2 + 1, W - 1}) {
+                int to;
+                if (!image(x % W, to) || to != g.col[x % W]) return {};
             }
             for (int y = 0; y < H; ++y) g.row[y] = sy > 0 ? y : H - 1 - y;
             for (int F = 0; F < 6; ++F) {
@@ -775,26 +771,41 @@ bool averageBySymmetry(const LatlongPatch& s, Layout to, Image& dst, const ExecO
             out.push_back({F, i, j, first});
         }
     });
-    std::vector<Rep> reps;
+    // Numbered by the source row of their centre (a stable counting sort):
+    // a band of source rows then reaches a narrow range of them, so the
+    // records' sort and the sums below stay in cache.
+    auto sourceRow = [&](const Rep& r) {
+        const double a = (2.0 * r.i + 1) / N - 1.0, b = (2.0 * r.j + 1) / N - 1.0;
+        const double y = (r.F == 0 ? -b : 1.0) / std::sqrt(1.0 + a * a + b * b);
+        return std::clamp(static_cast<int>(std::acos(std::clamp(y, -1.0, 1.0)) / kPi * H), 0, H - 1);
+    };
+    std::vector<int> perRow(std::size_t(H) + 1, 0);
+    for (const auto& row : rowReps)
+        for (const Rep& r : row) ++perRow[sourceRow(r) + 1];
+    for (int y = 0; y < H; ++y) perRow[y + 1] += perRow[y];
+    std::vector<Rep> reps(perRow[H]);
     std::vector<std::int32_t> repOf[2];  // per cell of faces 0 and 2: its representative's index, or -1
     for (auto& r : repOf) r.assign(NN, -1);
     for (const auto& row : rowReps)
         for (const Rep& r : row) {
-            repOf[r.F == 0 ? 0 : 1][std::size_t(r.j) * N + r.i] = static_cast<std::int32_t>(reps.size());
-            reps.push_back(r);
+            const int k = perRow[sourceRow(r)]++;
+            repOf[r.F == 0 ? 0 : 1][std::size_t(r.j) * N + r.i] = k;
+            reps[k] = r;
         }
     std::vector<std::vector<Rep>>().swap(rowReps);
     const int n = static_cast<int>(reps.size());
 
     // The source texels that may reach a representative: a texel of row y
-    // meeting texel T has a point p within D = 2 / N (over T's angular
-    // radius) of T's centre c, whose azimuth is in [pi/4, pi/2]; with
-    // r = min sin(colatitude) over the row, |c_xz| >= r - D, and two
-    // vectors of lengths >= r - D at distance <= D differ in azimuth by at
-    // most asin(D / (r - D)). Rows from the pole to D below the equator;
-    // +X's representatives lie at colatitudes from 45 degrees, +Y's up to
-    // acos(1 / sqrt 3) (its corners), each within D.
-    const double D = 2.0 / N;
+    // meeting texel T has a point p within a chord D of T's centre c, whose
+    // azimuth is in [pi/4, pi/2] (D = 1.5 / N: T's plane square has a
+    // half-diagonal of sqrt 2 / N, and the radial projection onto the
+    // sphere shortens distances); with r = min sin(colatitude) over the
+    // row, |c_xz| >= r - D, and two vectors of lengths >= r - D > D at a
+    // distance <= D differ in azimuth by at most asin(D / (r - D)). Rows
+    // from the pole to D below the equator; +X's representatives lie at
+    // colatitudes from 45 degrees, +Y's up to acos(1 / sqrt 3) (its
+    // corners), each within D.
+    const double D = 1.5 / N;
     const int yEnd = std::min(H, static_cast<int>(std::floor((0.5 + D / kPi) * H)) + 2);
     const int yBegin0 = std::max(0, static_cast<int>(std::floor((0.25 - D / kPi) * H)) - 2);
     const int yEnd2 = std::min(yEnd, static_cast<int>(std::floor((std::acos(1.0 / std::sqrt(3.0)) + D) / kPi * H)) + 2);
@@ -802,9 +813,8 @@ bool averageBySymmetry(const LatlongPatch& s, Layout to, Image& dst, const ExecO
     for (int y = 0; y < yEnd; ++y) {
         const double r = std::min(std::sin(kPi * y / H), std::sin(kPi * (y + 1) / H)) - D;
         colBegin[y] = 0, colEnd[y] = W;
-        if (r <= 2.0 * D) continue;
+        if (!(r > 1.4143 * D)) continue;  // the whole row; below, dl < pi / 4: no wrap
         const double dl = std::asin(D / r) + 1e-9;
-        if (dl > kPi / 8) continue;
         // u = 0.5 - lambda / (2 pi) over [pi/4 - dl, pi/2 + dl], a column either side
         const int x0 = static_cast<int>(std::floor((0.25 - dl / (2.0 * kPi)) * W)) - 1;
         const int x1 = static_cast<int>(std::floor((0.375 + dl / (2.0 * kPi)) * W)) + 2;
@@ -822,10 +832,13 @@ bool averageBySymmetry(const LatlongPatch& s, Layout to, Image& dst, const ExecO
         const int y1 = std::min(std::min(yEnd, (band + 1) * kBand), k == 0 ? yEnd : yEnd2);
         FaceSums sums(N, false);
         std::vector<Record>& out = recs[t];
-        // at most ~4 parts per texel near 1:1 (pages are touched as used)
+        // ~5 parts per texel near 1:1 at most (where the face's corner
+        // texels are smaller than the source's: up to 3 x 3); pages are
+        // touched as used
         std::size_t texels = 0;
         for (int y = y0; y < y1; ++y) texels += colEnd[y] - colBegin[y];
-        out.reserve(4 * texels + 64);
+        out.reserve(8 * texels + 64);
+        adviseHugePages(out.data(), out.capacity() * sizeof(Record));
         sums.rec = &out;
         sums.idOf = repOf[k].data();
         FaceScan<LatlongPatch> scan(s, I, false, F, faceAxes(F), sums);
@@ -852,6 +865,7 @@ bool averageBySymmetry(const LatlongPatch& s, Layout to, Image& dst, const ExecO
     });
     for (int k = 0; k < n; ++k) start[k + 1] += start[k];
     std::unique_ptr<Weight[]> weights(new Weight[start.back()]);  // every entry written below
+    adviseHugePages(weights.get(), start.back() * sizeof(Weight));
     forEach(parts, exec, [&](int k) {
         const std::int32_t r0 = std::int32_t(std::int64_t(n) * k / parts), r1 = std::int32_t(std::int64_t(n) * (k + 1) / parts);
         std::vector<std::size_t> fill(start.begin() + r0, start.begin() + r1);
@@ -886,11 +900,21 @@ bool averageBySymmetry(const LatlongPatch& s, Layout to, Image& dst, const ExecO
                 for (const Weight *q = weights.get() + start[r], *qe = weights.get() + start[r + 1]; q != qe; ++q) {
                     const float* line = img.pixels.data() + std::size_t(rowm[q->y]) * W * chans;
                     const int x = q->xn & 0xffff, len = q->xn >> 16;
-                    const float* L = line + std::size_t(col[x]) * chans;
+                    const int c0 = col[x];
+                    const float* L = line + std::size_t(c0) * chans;
                     double s0 = L[0], s1 = L[1], s2 = L[2];
-                    for (int k = 1; k < len; ++k) {
-                        L = line + std::size_t(col[x + k]) * chans;
-                        s0 += L[0], s1 += L[1], s2 += L[2];
+                    if (len > 1) {
+                        const int c1 = col[x + len - 1];
+                        if (std::abs(c1 - c0) == len - 1) {  // one span of the row, either way
+                            const float* p = line + std::size_t(std::min(c0, c1)) * chans;
+                            s0 = s1 = s2 = 0;
+                            for (int k = 0; k < len; ++k, p += chans) s0 += p[0], s1 += p[1], s2 += p[2];
+                        } else {  // across the seam
+                            for (int k = 1; k < len; ++k) {
+                                L = line + std::size_t(col[x + k]) * chans;
+                                s0 += L[0], s1 += L[1], s2 += L[2];
+                            }
+                        }
                     }
                     a0 += q->w * s0, a1 += q->w * s1, a2 += q->w * s2, aw += q->w * len;
                 }

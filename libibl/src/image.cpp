@@ -1,6 +1,8 @@
 // Image allocation (image.h).
 #include "ibl/image.h"
 
+#include "huge_pages.h"
+
 #include <sys/mman.h>
 
 #include <algorithm>
@@ -8,16 +10,20 @@
 
 namespace ibl {
 
+void detail::adviseHugePages(const void* p, std::size_t bytes) {
+    constexpr std::uintptr_t kHuge = std::uintptr_t(2) << 20;
+    const auto begin = (reinterpret_cast<std::uintptr_t>(p) + kHuge - 1) & ~(kHuge - 1);
+    const auto end = (reinterpret_cast<std::uintptr_t>(p) + bytes) & ~(kHuge - 1);
+    if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);  // a hint only
+}
+
 namespace {
 // Reserves w x h x c floats as a fresh mapping with the huge-page hint.
 void reserveHuge(PixelBuffer& pixels, std::size_t n) {
     pixels.clear();
     pixels.shrink_to_fit();
     pixels.reserve(n);  // large: a fresh, untouched mmap
-    constexpr std::uintptr_t kHuge = std::uintptr_t(2) << 20;
-    const auto begin = (reinterpret_cast<std::uintptr_t>(pixels.data()) + kHuge - 1) & ~(kHuge - 1);
-    const auto end = reinterpret_cast<std::uintptr_t>(pixels.data() + n) & ~(kHuge - 1);
-    if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);  // a hint only
+    detail::adviseHugePages(pixels.data(), n * sizeof(float));
 }
 }  // namespace
 

@@ -88,22 +88,19 @@ inline dvec3 faceToDir(int f, double a, double b) {
     return normalizeSafe(fb.axis + a * fb.right + b * fb.down);
 }
 
-// Face and face-plane (a, b) of a direction. Ties go to the lower face index
-// in x, y, z order; either face gives the same point.
+// The face of a direction: its largest component's axis and sign. Ties go
+// to the lower face index in x, y, z order; either face gives the same point.
+inline int dirFace(const dvec3& w) {
+    const double ax = std::fabs(w.x), ay = std::fabs(w.y), az = std::fabs(w.z);
+    if (ax >= ay && ax >= az) return w.x >= 0 ? 0 : 1;
+    if (ay >= az) return w.y >= 0 ? 2 : 3;
+    return w.z >= 0 ? 4 : 5;
+}
+
+// Face and face-plane (a, b) of a direction (dirFace's face).
 inline int dirToFace(const dvec3& w, double& a, double& b) {
-    double ax = std::fabs(w.x), ay = std::fabs(w.y), az = std::fabs(w.z);
-    int f;
-    double m;
-    if (ax >= ay && ax >= az) {
-        f = w.x >= 0 ? 0 : 1;
-        m = ax;
-    } else if (ay >= az) {
-        f = w.y >= 0 ? 2 : 3;
-        m = ay;
-    } else {
-        f = w.z >= 0 ? 4 : 5;
-        m = az;
-    }
+    const int f = dirFace(w);
+    const double m = std::fabs(w[f / 2]);
     const FaceBasis& fb = kFaceBasis[f];
     double inv = m > 0 ? 1.0 / m : 0.0;
     a = std::clamp((w.x * fb.right.x + w.y * fb.right.y + w.z * fb.right.z) * inv, -1.0, 1.0);
