@@ -40,29 +40,32 @@ double againstReference(const Image& src, Layout from, Layout to, long long n, c
 }
 
 // The bounds, for texel values in [0, 1). A latlong texel's parallels are
-// polylines through 3 points each below a ratio of 4: the bow left between
-// a piece and the arc moves ~1e-4 of a 256-row source texel's area to its
-// neighbour's row (measured near 1:1 rotated: 5.8e-5; with one point
-// 2.3e-4, with the straight chord 9.7e-4; the chord at a ratio of 2.3:
-// 1.7e-4, at 6.5: 6.6e-5). The density's quadratic model: ~1e-6 (the
-// linear one: 1.5e-4 at 80^2). Float output: 6e-8.
+// chords plus their lenses (convert_area.h); a lens (~7e-4 of a 256-row
+// source texel's area at most) goes whole to one side of an output texel's
+// edge that runs along its chord within its thickness: 1.1e-5 measured
+// near 1:1 rotated, bound 5e-5 (the polyline through 3 points per parallel
+// it replaced: 7.4e-5, bare chords 9.7e-4: both fail). The density's
+// quadratic model: ~1e-6 (the linear one: 1.5e-4 at 80^2). Float output:
+// 6e-8.
 TEST(ConvertArea, IsTheExactAreaAverageNearOneToOne) {
     const Image src = randomTexels(Layout::latlong, 512, 256, 7, 0);
     for (bool rotated : {false, true}) {
         const double w = againstReference(src, Layout::latlong, Layout::vstrip, 128, rotated ? tilted() : dmat3(1.0));
         std::printf("  latlong 512 -> vstrip 128%s: max error %.2e\n", rotated ? " rotated" : "", w);
-        EXPECT_LT(w, 2e-4);
+        EXPECT_LT(w, 5e-5);
     }
 }
 
-// A quarter of the source's resolution (straight chords) and a cube
-// source rotated into a cross (great-circle edges: exact polygons).
+// A quarter of the source's resolution (the lenses ~1e-4 of a source
+// texel's area: 3.1e-7 measured, bound 5e-6 for the density's model; bare
+// chords: 6.6e-5, fail) and a cube source rotated into a cross
+// (great-circle edges: exact polygons).
 TEST(ConvertArea, IsTheExactAreaAverageAtAQuarterAndFromACube) {
     {
         const Image src = randomTexels(Layout::latlong, 1024, 512, 11, 0);
         const double w = againstReference(src, Layout::latlong, Layout::hcross, 64, tilted());
         std::printf("  latlong 1024 -> hcross 64 rotated: max error %.2e\n", w);
-        EXPECT_LT(w, 2e-4);
+        EXPECT_LT(w, 5e-6);
     }
     {
         const int N = 96;

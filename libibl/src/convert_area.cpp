@@ -20,9 +20,8 @@ namespace ibl::detail {
 namespace {
 
 // A polygon in a face's texel coordinates (x, y in [0, N] on the face).
-// Sources give at most 2 (kLatlongEdgePoints + 2) vertices; each clip by a
-// line adds at most one per crossing pair.
-constexpr int kMaxVerts = 40;
+// Sources give 4 vertices; each clip by a line adds at most one.
+constexpr int kMaxVerts = 24;
 struct Poly {
     int n = 0;
     double x[kMaxVerts], y[kMaxVerts];
@@ -120,17 +119,18 @@ FaceAxes faceAxes(int f) {
     return fa;
 }
 
-constexpr int kMaxSrcVerts = 2 * (kLatlongEdgePoints + 2);
+constexpr int kMaxSrcVerts = 4;
 
 // A latlong source: one patch wrapping in x. Directions from separable
 // tables: w = (r cx, y, r cz) with (y, r) per row of corners and (cx, cz)
-// per column of corners and of edge points.
+// per column of corners and of the parallels' midpoints.
 struct LatlongPatch {
-    int w, h, edge;  // edge: points per parallel edge beyond the corners
+    static constexpr bool kLens = true;  // its parallels are arcs: lens terms (FaceSums)
+    int w, h;
     std::vector<double> rowY, rowR, rowSr;  // h + 1 corner rows; rowSr: h texel rows
-    std::vector<double> colX, colZ;         // w * (edge + 1): corner x, then its edge points
+    std::vector<double> colX, colZ;         // 2 w: column x's corner, then its midpoint
     const Image* img;
-    LatlongPatch(const Image& src, int edgePoints) : w(src.width), h(src.height), edge(edgePoints), img(&src) {
+    explicit LatlongPatch(const Image& src) : w(src.width), h(src.height), img(&src) {
         const LayoutMap sm(Layout::latlong, w, h);
         rowY.resize(h + 1), rowR.resize(h + 1), rowSr.resize(h);
         for (int y = 0; y <= h; ++y) {
@@ -141,34 +141,34 @@ struct LatlongPatch {
             rowR[y] = (y == 0 || y == h) ? 0.0 : std::sqrt(std::max(0.0, 1.0 - yy * yy));
             if (y < h) rowSr[y] = sm.texelSolidAngle(0, y);
         }
-        colX.resize(std::size_t(w) * (edge + 1)), colZ.resize(colX.size());
+        colX.resize(std::size_t(w) * 2), colZ.resize(colX.size());
         for (int x = 0; x < w; ++x)
-            for (int k = 0; k <= edge; ++k) {
+            for (int k = 0; k <= 1; ++k) {
                 dvec3 d;
-                sm.toDirection((x + double(k) / (edge + 1)) / w, 0.5, d);
+                sm.toDirection((x + 0.5 * k) / w, 0.5, d);
                 const double r = std::sqrt(d.x * d.x + d.z * d.z);
-                colX[std::size_t(x) * (edge + 1) + k] = d.x / r;
-                colZ[std::size_t(x) * (edge + 1) + k] = d.z / r;
+                colX[std::size_t(x) * 2 + k] = d.x / r;
+                colZ[std::size_t(x) * 2 + k] = d.z / r;
             }
     }
     int patches() const { return 1; }
     int width(int) const { return w; }
     int height(int) const { return h; }
     bool wraps() const { return true; }
-    dvec3 corner(int, int x, int y) const {
-        const std::size_t c = std::size_t(x == w ? 0 : x) * (edge + 1);
-        return {rowR[y] * colX[c], rowY[y], rowR[y] * colZ[c]};
-    }
-    // vertices of texel (x, y) in order around it: the top edge left to
-    // right, the bottom edge right to left
+    dvec3 at(int y, std::size_t c) const { return {rowR[y] * colX[c], rowY[y], rowR[y] * colZ[c]}; }
+    dvec3 corner(int, int x, int y) const { return at(y, std::size_t(x == w ? 0 : x) * 2); }
+    // the corners of texel (x, y) in order around it: the top edge left to
+    // right, the bottom edge right to left (its parallels as chords)
     int vertices(int, int x, int y, dvec3* v) const {
-        int n = 0;
-        const std::size_t c0 = std::size_t(x) * (edge + 1), c1 = std::size_t(x + 1 == w ? 0 : x + 1) * (edge + 1);
-        for (int k = 0; k <= edge; ++k) v[n++] = {rowR[y] * colX[c0 + k], rowY[y], rowR[y] * colZ[c0 + k]};
-        v[n++] = {rowR[y] * colX[c1], rowY[y], rowR[y] * colZ[c1]};
-        v[n++] = {rowR[y + 1] * colX[c1], rowY[y + 1], rowR[y + 1] * colZ[c1]};
-        for (int k = edge; k >= 0; --k) v[n++] = {rowR[y + 1] * colX[c0 + k], rowY[y + 1], rowR[y + 1] * colZ[c0 + k]};
-        return n;
+        const std::size_t c0 = std::size_t(x) * 2, c1 = std::size_t(x + 1 == w ? 0 : x + 1) * 2;
+        v[0] = at(y, c0), v[1] = at(y, c1), v[2] = at(y + 1, c1), v[3] = at(y + 1, c0);
+        return 4;
+    }
+    // the midpoints of its parallels (top, bottom): the arcs' points
+    // between the chords' ends v[0] -> v[1] and v[2] -> v[3]
+    void midpoints(int, int x, int y, dvec3& top, dvec3& bottom) const {
+        const std::size_t c = std::size_t(x) * 2 + 1;
+        top = at(y, c), bottom = at(y + 1, c);
     }
     double solidAngle(int, int, int y) const { return rowSr[y]; }
     const float* value(int, int x, int y) const { return img->at(x, y); }
@@ -177,6 +177,7 @@ struct LatlongPatch {
 // A cube source: one patch per face, in the face's own texel coordinates
 // (the cell's rotation applied when reading the value).
 struct CubePatch {
+    static constexpr bool kLens = false;  // great-circle edges: its polygons are exact
     int N;
     const Image* img;
     const CubeGrid* grid;
@@ -198,6 +199,7 @@ struct CubePatch {
         v[3] = corner(f, x, y + 1);
         return 4;
     }
+    void midpoints(int, int, int, dvec3&, dvec3&) const {}
     double solidAngle(int, int x, int y) const { return sr[std::size_t(y) * N + x]; }
     const float* value(int f, int x, int y) const {
         const CubeCell& c = grid->cells[f];
@@ -340,6 +342,56 @@ struct FaceSums {
         return sign * rho0 *
                (m.a + gx * m.mx + gy * m.my + 0.5 * (hxx * m.ixx + 2.0 * hxy * m.ixy + hyy * m.iyy));
     }
+    // Lens terms (a latlong source): a parallel edge of the polygon is the
+    // chord P0 -> P1 of an arc through M (the arc's midpoint). The region
+    // between them is, to O(d phi^4), a parabolic segment of signed area
+    // (2/3) cross(M - P0, P1 - P0) against the polygon's orientation (4/3 of
+    // the triangle P0 M P1: Archimedes), spread along the chord as
+    // 6 t (1 - t) dt; its share between the chord's crossings with the
+    // texel lines goes to the cell there, measured by the density at the
+    // share's midpoint. The lens is ~1e-4 of a texel thick (the bow
+    // sin(theta) cos(theta) d phi^2 / 8 over d theta), so which side of a
+    // line it lies on does not matter.
+    static constexpr int kMaxCross = 16;
+    int lenses = 0;
+    double lp0x[2], lp0y[2], lp1x[2], lp1y[2], lmx[2], lmy[2];
+    double densityWeight(double area, double cx, double cy) const {
+        const double x = cx - ox, y = cy - oy;
+        return sign * rho0 * area * (1.0 + gx * x + gy * y + 0.5 * (hxx * x * x + 2.0 * hxy * x * y + hyy * y * y));
+    }
+    // put(i, j, w) for each share, its cell clamped to [i0, i1] x [j0, j1];
+    // shares past the face's square are left to the face they lie on
+    template <class Put>
+    void lensParts(int i0, int i1, int j0, int j1, Put&& put) const {
+        for (int e = 0; e < lenses; ++e) {
+            const double x0 = lp0x[e], y0 = lp0y[e], dx = lp1x[e] - x0, dy = lp1y[e] - y0;
+            const double area = (2.0 / 3.0) * ((lmx[e] - x0) * dy - (lmy[e] - y0) * dx);
+            if (area == 0.0) continue;
+            double t[kMaxCross];
+            int nt = 0;
+            t[nt++] = 0.0;
+            auto crossings = [&](double a, double d) {  // a + t d on an integer line, 0 < t < 1
+                if (d == 0.0) return;
+                const double hi = std::max(a, a + d);
+                for (double X = std::floor(std::min(a, a + d)) + 1.0; X < hi && nt < kMaxCross - 1; X += 1.0)
+                    t[nt++] = (X - a) / d;
+            };
+            crossings(x0, dx);
+            crossings(y0, dy);
+            std::sort(t + 1, t + nt);
+            t[nt++] = 1.0;
+            for (int k = 0; k + 1 < nt; ++k) {
+                const double ta = t[k], tb = t[k + 1];
+                if (!(tb > ta)) continue;
+                const double share = tb * tb * (3.0 - 2.0 * tb) - ta * ta * (3.0 - 2.0 * ta);
+                const double tm = 0.5 * (ta + tb), cx = x0 + tm * dx, cy = y0 + tm * dy;
+                if (!(cx >= 0.0 && cy >= 0.0 && cx <= double(N) && cy <= double(N))) continue;
+                const int i = std::clamp(static_cast<int>(std::floor(cx)), i0, i1);
+                const int j = std::clamp(static_cast<int>(std::floor(cy)), j0, j1);
+                put(i, j, densityWeight(area * share, cx, cy));
+            }
+        }
+    }
     void part(const Poly& q, int i, int j, const float* L, bool keep) {
         const double wgt = weight(moments(q, ox, oy));
         if (!(wgt > 0.0)) return;
@@ -352,48 +404,60 @@ struct FaceSums {
         }
     }
     // The polygon (after begin) cut among the texels of columns [i0, i1]
-    // and rows [j0, j1]. sr > 0: the texel lies on this face, its parts
-    // scaled to its solid angle sr; else the parts' own measures. Up to
-    // 2 x 2 texels by inclusion-exclusion of the parts left of the column
-    // line (Lm), above the row line (Tm) and both (Qm); larger spans by
-    // split. `poly` is used as scratch.
+    // and rows [j0, j1], with its lenses. sr > 0: the texel lies on this
+    // face, its parts scaled to its solid angle sr; else the parts' own
+    // measures. Up to 2 x 2 texels by inclusion-exclusion of the parts left
+    // of the column line (Lm), above the row line (Tm) and both (Qm);
+    // larger spans by split. `poly` is used as scratch.
     void cut(Poly& poly, const Moments& whole, int i0, int i1, int j0, int j1, const float* L, double sr) {
-        const double total = weight(whole);
-        const double scale = sr > 0.0 ? (total > 0.0 ? sr / total : 0.0) : 1.0;
-        auto put = [&](int i, int j, const Moments& m) {
-            const double wgt = weight(m) * scale;
-            if (wgt > 0.0) add(std::size_t(j) * N + i, wgt, L);
-        };
-        if (i1 == i0 && j1 == j0) {
-            if (total > 0.0) add(std::size_t(j0) * N + i0, total * scale, L);
-            return;
-        }
         if (i1 - i0 <= 1 && j1 - j0 <= 1) {
+            double w4[4] = {0.0, 0.0, 0.0, 0.0};  // (i0, j0), (i1, j0), (i0, j1), (i1, j1)
             const double X = i0 + 1, Y = j0 + 1;
-            if (j1 == j0) {
+            if (i1 == i0 && j1 == j0) {
+                w4[0] = weight(whole);
+            } else if (j1 == j0) {
                 clipLine(poly, colBuf, 0, X, -1.0);
                 const Moments l = moments(colBuf, ox, oy);
-                put(i0, j0, l);
-                put(i1, j0, whole - l);
+                w4[0] = weight(l), w4[1] = weight(whole - l);
             } else if (i1 == i0) {
                 clipLine(poly, colBuf, 1, Y, -1.0);
                 const Moments t = moments(colBuf, ox, oy);
-                put(i0, j0, t);
-                put(i0, j1, whole - t);
+                w4[0] = weight(t), w4[2] = weight(whole - t);
             } else {
                 clipLine(poly, colBuf, 0, X, -1.0);
                 clipLine(colBuf, cellBuf, 1, Y, -1.0);
                 clipLine(poly, bufA, 1, Y, -1.0);
                 const Moments l = moments(colBuf, ox, oy), q = moments(cellBuf, ox, oy), t = moments(bufA, ox, oy);
-                put(i0, j0, q);
-                put(i1, j0, t - q);
-                put(i0, j1, l - q);
-                put(i1, j1, whole - l - t + q);
+                w4[0] = weight(q), w4[1] = weight(t - q), w4[2] = weight(l - q), w4[3] = weight(whole - l - t + q);
+            }
+            lensParts(i0, i1, j0, j1, [&](int i, int j, double w) { w4[(i - i0) + 2 * (j - j0)] += w; });
+            const double total = w4[0] + w4[1] + w4[2] + w4[3];
+            const double scale = sr > 0.0 ? (total > 0.0 ? sr / total : 0.0) : 1.0;
+            for (int k = 0; k < 4; ++k) {
+                const double wgt = w4[k] * scale;
+                if (wgt > 0.0) add(std::size_t(k < 2 ? j0 : j1) * N + (k & 1 ? i1 : i0), wgt, L);
             }
             return;
         }
-        split(poly, i0, i1, j0, j1, L, sr > 0.0);
-        if (sr > 0.0) flushParts(sr, L);
+        const bool keep = sr > 0.0;
+        split(poly, i0, i1, j0, j1, L, keep);
+        lensParts(i0, i1, j0, j1, [&](int i, int j, double w) {
+            const std::size_t cell = std::size_t(j) * N + i;
+            if (keep) {  // into the cell's held part (one record a cell)
+                for (int k = 0; k < parts; ++k)
+                    if (cellOf[k] == cell) {
+                        weightOf[k] += w;
+                        return;
+                    }
+                if (parts < kMaxParts) {
+                    cellOf[parts] = cell;
+                    weightOf[parts++] = w;
+                    return;
+                }
+            }
+            add(cell, w, L);
+        });
+        if (keep) flushParts(sr, L);
     }
     // The polygon (within the face) cut into the texels of columns
     // [i0, i1] and rows [j0, j1] it spans: column strips, then each strip's
@@ -462,6 +526,26 @@ struct TexelWork {
         if (rotate)
             for (int k = 0; k < nv; ++k) v[k] = M * v[k];
     }
+    // The polygon projected on F into poly, and its lenses (a latlong's
+    // parallels: the chords poly 0 -> 1 and 2 -> 3) into sums.
+    void projectPolygon(FaceSums& sums, const FaceAxes& fa, int p, int x, int y) {
+        poly.n = nv;
+        for (int k = 0; k < nv; ++k) project(fa, v[k], poly.x[k], poly.y[k]);
+        sums.lenses = 0;
+        if constexpr (Src::kLens) {
+            dvec3 m[2];
+            s.midpoints(p, x, y, m[0], m[1]);
+            for (int e = 0; e < 2; ++e) {
+                if (rotate) m[e] = M * m[e];
+                if (!(m[e][fa.ai] * fa.as > 0.0)) continue;
+                const int k0 = 2 * e, k1 = 2 * e + 1;
+                sums.lp0x[sums.lenses] = poly.x[k0], sums.lp0y[sums.lenses] = poly.y[k0];
+                sums.lp1x[sums.lenses] = poly.x[k1], sums.lp1y[sums.lenses] = poly.y[k1];
+                project(fa, m[e], sums.lmx[sums.lenses], sums.lmy[sums.lenses]);
+                ++sums.lenses;
+            }
+        }
+    }
     // A texel whose corners all lie on F (projected: cx, cy): inside one
     // output texel, all of it; inside F, its polygon cut among the texels
     // and the parts scaled to its solid angle; near F's edge (its parallels
@@ -477,7 +561,7 @@ struct TexelWork {
         const double fx0 = std::floor(x0 - m), fy0 = std::floor(y0 - m);
         if (!(fx0 >= 0.0 && fy0 >= 0.0 && x1 + m < double(N) && y1 + m < double(N))) {
             vertices(p, x, y);
-            partOnFace(sums, fa, L);
+            partOnFace(sums, fa, p, x, y, L);
             return;
         }
         const int i0 = static_cast<int>(fx0), j0 = static_cast<int>(fy0);
@@ -487,8 +571,7 @@ struct TexelWork {
             return;
         }
         vertices(p, x, y);
-        poly.n = nv;
-        for (int k = 0; k < nv; ++k) project(fa, v[k], poly.x[k], poly.y[k]);
+        projectPolygon(sums, fa, p, x, y);
         const Moments whole = sums.begin(poly);
         sums.cut(poly, whole, i0, std::min(i1, N - 1), j0, std::min(j1, N - 1), L, s.solidAngle(p, x, y));
     }
@@ -496,11 +579,10 @@ struct TexelWork {
     // measured by its own density): nothing unless every vertex is in
     // front of F (a texel under 30 degrees reaching past F's hemisphere
     // cannot meet F).
-    void partOnFace(FaceSums& sums, const FaceAxes& fa, const float* L) {
+    void partOnFace(FaceSums& sums, const FaceAxes& fa, int p, int x, int y, const float* L) {
         for (int k = 0; k < nv; ++k)
             if (!(v[k][fa.ai] * fa.as > 0.0)) return;
-        poly.n = nv;
-        for (int k = 0; k < nv; ++k) project(fa, v[k], poly.x[k], poly.y[k]);
+        projectPolygon(sums, fa, p, x, y);
         clipLine(poly, tmp, 0, 0.0, 1.0);
         clipLine(tmp, poly, 0, double(N), -1.0);
         clipLine(poly, tmp, 1, 0.0, 1.0);
@@ -560,7 +642,7 @@ struct FaceScan {
             tw.onFace(sums, fa, p, x, y, cx, cy, L);
         } else {
             tw.vertices(p, x, y);
-            tw.partOnFace(sums, fa, L);
+            tw.partOnFace(sums, fa, p, x, y, L);
         }
     }
 };
@@ -952,12 +1034,7 @@ void areaAverageToCube(const Image& src, Layout from, Image& dst, Layout to, con
                        const ExecOptions& exec, std::vector<std::uint8_t>& unfilled, bool bySymmetry) {
     assert(areaAverageSupported(from, src.width, src.height, to));
     if (from == Layout::latlong) {
-        // The parallels' bow matters where a source texel is not small
-        // against the output's: from kLatlongEdgeRatio up, chords.
-        const double N = cubeFaceSize(to, dst.width, dst.height);
-        const double ratio = std::sqrt(double(src.width) * src.height / (6.0 * N * N));
-        const int edge = ratio < kLatlongEdgeRatio ? kLatlongEdgePoints : 0;
-        const LatlongPatch patch(src, edge);
+        const LatlongPatch patch(src);
         if (bySymmetry && worldFromFile == dmat3(1.0) && averageBySymmetry(patch, to, dst, exec, unfilled)) return;
         averageInto(patch, to, dst, worldFromFile, exec, unfilled);
     }

@@ -11,16 +11,21 @@
 // bounded by great circles, so in any face's plane it is a convex polygon
 // whose vertices are the projections of its corners: exact. A latlong texel
 // is bounded by two meridians (great circles: exact) and two parallels
-// (small circles); below a ratio of kLatlongEdgeRatio each parallel edge
-// is the polyline through kLatlongEdgePoints + 2 points on it (the
-// great-circle chord between two points at colatitude theta, d phi apart,
-// bows d theta ~ sin(theta) cos(theta) d phi^2 / 8 towards the pole, and
-// the area between piece and arc moves to the neighbouring row: a 512 x 256
-// random probe to a 128^2 cube is within 5.8e-5 of the exact average with 4
-// pieces, 9.7e-4 with the chord; tests/test_convert_area.cpp), above it the
-// chord (under 1/4 of the output texel). The shared corners and
-// edge points make neighbouring texels' polygons tile the sphere: no gap,
-// no overlap, whatever the faces' and the texels' edges do.
+// (small circles): its polygon takes the parallels' great-circle chords,
+// and each chord's lens, the region between chord and arc, is added as a
+// signed term: between two points at colatitude theta, d phi apart, the
+// chord bows d theta ~ sin(theta) cos(theta) d phi^2 / 8 towards the pole;
+// projected, the arc is a parabola through its midpoint M to O(d phi^4),
+// so the lens has 4/3 of the area of the triangle P0 M P1 (Archimedes),
+// spread along the chord as 6 t (1 - t) dt and shared among the texels the
+// chord crosses (each share at the density of its midpoint). Left: where
+// an output texel's edge runs along a chord within the lens's thickness
+// (~1e-3 of a source texel at 4096 x 2048, d phi / 8), the lens goes whole
+// to one side (a 512 x 256 random probe to a 128^2 cube: within 1.1e-5 of
+// the exact average; 9.7e-4 with bare chords; tests/test_convert_area.cpp).
+// The shared corners make neighbouring texels' polygons tile the sphere,
+// and a lens is added to one row and taken from the other: no gap, no
+// overlap, whatever the faces' and the texels' edges do.
 //
 // Measure. |s n T| is the integral of the gnomonic density
 // rho = (1 + a^2 + b^2)^(-3/2) over the part P of s's polygon inside T
@@ -74,10 +79,6 @@ namespace ibl::detail {
 // bilinear: CONVENTIONS' upsampling).
 inline constexpr double kAreaMinRatio = 1.0;
 
-// Points per parallel edge of a latlong texel beyond its two corners,
-// below a linear ratio of kLatlongEdgeRatio (above it, the straight chord).
-inline constexpr int kLatlongEdgePoints = 3;
-inline constexpr double kLatlongEdgeRatio = 4.0;
 
 // Sources the exact area average takes into cube layouts: latlong (from
 // 16 x 8) and cube layouts (from 4^2 faces), texels under 30 degrees: a
