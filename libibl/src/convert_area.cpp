@@ -285,25 +285,30 @@ struct FaceSums {
     // marks go to `rec` as (source texel, cell, weight) instead of the sums.
     // A run of n texels of one row with one weight each (the texels wholly
     // inside one output texel weigh their row's solid angle) makes one record.
+    // The row is the caller's: records from rowFirst on are of the row being
+    // scanned (FaceScan::row).
     struct Record {
-        std::int32_t x, y, n, id;  // the source texels (x .. x + n - 1, y), the cell's id
+        std::int32_t id;  // the cell's
+        std::uint32_t xn;  // the texels x .. x + n - 1 of the row: x | n << 16
         double w;
     };
     std::vector<Record>* rec = nullptr;
     const std::int32_t* idOf = nullptr;  // per cell: its id, or -1 (not recorded)
-    std::int32_t curX = 0, curY = 0;     // the texel being cut
+    std::size_t rowFirst = 0;
+    std::int32_t curX = 0;  // the texel being cut
     void add(std::size_t cell, double wgt, const float* L) {
         if (rec) {
             const std::int32_t id = idOf[cell];
             if (id < 0) return;
-            if (!rec->empty()) {
+            if (rec->size() > rowFirst) {
                 Record& last = rec->back();
-                if (last.id == id && last.y == curY && last.x + last.n == curX && last.w == wgt && last.n < 0xffff) {
-                    ++last.n;
+                const std::uint32_t x = last.xn & 0xffff, n = last.xn >> 16;
+                if (last.id == id && x + n == std::uint32_t(curX) && last.w == wgt && n < 0xffff) {
+                    last.xn += 1u << 16;
                     return;
                 }
             }
-            rec->push_back({curX, curY, 1, id, wgt});
+            rec->push_back({id, std::uint32_t(curX) | 1u << 16, wgt});
             return;
         }
         double* o = acc.data() + cell * 4;
@@ -622,7 +627,10 @@ struct FaceScan {
         cf[k] = dirFace(d);
         if (cf[k] == F) tw.project(fa, d, cx[k], cy[k]);
     }
-    void row() { prev = -2; }
+    void row() {
+        prev = -2;
+        if (sums.rec) sums.rowFirst = sums.rec->size();
+    }
     void texel(int p, int x, int y) {
         if (x == prev + 1) {  // its right corners are this texel's left ones
             cx[0] = cx[1], cy[0] = cy[1], cf[0] = cf[1];
@@ -637,7 +645,7 @@ struct FaceScan {
         const bool onF = cf[0] == F && cf[1] == F && cf[2] == F && cf[3] == F;
         if (!onF && cf[0] == cf[1] && cf[1] == cf[2] && cf[2] == cf[3]) return;  // wholly on another face
         const float* L = tw.s.value(p, x, y);
-        sums.curX = x, sums.curY = y;
+        sums.curX = x;
         if (onF) {
             tw.onFace(sums, fa, p, x, y, cx, cy, L);
         } else {
@@ -907,6 +915,11 @@ bool averageBySymmetry(const LatlongPatch& s, Layout to, Image& dst, const ExecO
     constexpr int kBand = 16;
     const int bands = (yEnd + kBand - 1) / kBand;
     std::vector<std::vector<Record>> recs(2 * std::size_t(bands));
+    struct BandRows {
+        int y0 = 0;
+        std::vector<std::size_t> end;  // per row from y0: its records end there
+    };
+    std::vector<BandRows> rowsOf(recs.size());
     const dmat3 I(1.0);
     forEach(2 * bands, exec, [&](int t) {
         const int k = t / bands, band = t % bands, F = k == 0 ? 0 : 2;
@@ -924,9 +937,11 @@ bool averageBySymmetry(const LatlongPatch& s, Layout to, Image& dst, const ExecO
         sums.rec = &out;
         sums.idOf = repOf[k].data();
         FaceScan<LatlongPatch> scan(s, I, false, F, faceAxes(F), sums);
+        rowsOf[t].y0 = y0;
         for (int y = y0; y < y1; ++y) {
             scan.row();
             for (int x = colBegin[y]; x < colEnd[y]; ++x) scan.texel(0, x, y);
+            rowsOf[t].end.push_back(out.size());
         }
     });
 
@@ -951,10 +966,16 @@ bool averageBySymmetry(const LatlongPatch& s, Layout to, Image& dst, const ExecO
     forEach(parts, exec, [&](int k) {
         const std::int32_t r0 = std::int32_t(std::int64_t(n) * k / parts), r1 = std::int32_t(std::int64_t(n) * (k + 1) / parts);
         std::vector<std::size_t> fill(start.begin() + r0, start.begin() + r1);
-        for (const auto& band : recs)
-            for (const Record& r : band)
-                if (r.id >= r0 && r.id < r1)
-                    weights[fill[r.id - r0]++] = {std::uint32_t(r.x) | std::uint32_t(r.n) << 16, r.y, r.w};
+        for (std::size_t t = 0; t < recs.size(); ++t) {
+            std::size_t b = 0;
+            for (std::size_t row = 0; row < rowsOf[t].end.size(); ++row) {
+                const std::int32_t y = rowsOf[t].y0 + static_cast<std::int32_t>(row);
+                for (const std::size_t e = rowsOf[t].end[row]; b < e; ++b) {
+                    const Record& r = recs[t][b];
+                    if (r.id >= r0 && r.id < r1) weights[fill[r.id - r0]++] = {r.xn, y, r.w};
+                }
+            }
+        }
     });
     std::vector<std::vector<Record>>().swap(recs);
 
