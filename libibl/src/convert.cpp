@@ -639,9 +639,11 @@ Status convertInto(const Image& src, Layout from, Image& dst, Layout to, const C
     // texels (convert_area.h), from the pyramid level of texels 1/16 to 1/32
     // of the output's when the ratio is 16 or more.
     const bool area = linearRatio >= kAreaMinRatio && areaAverageSupported(from, src.width, src.height, to);
-    // Strong downsampling into other layouts: splatted from that pyramid
+    // Strong downsampling into the other layouts: splatted from that pyramid
     // level (convert_splat.h); the texels the splat flags are gathered below.
-    const bool splat = !area && linearRatio >= kSplatMinRatio && splatSourceSupported(from);
+    // (A cube output the area average does not serve, from a latlong under
+    // 16 x 8, is gathered.)
+    const bool splat = !area && linearRatio >= kSplatMinRatio && splatSupported(from, to);
     // The level follows the output's texel size over the source's; a disc
     // layout's texels shrink towards its rim (an angular map's outer ring by
     // ~20x in solid angle), so there its smallest texel off the rim sets it.

@@ -8,9 +8,9 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cassert>
 #include <cmath>
 #include <limits>
-#include <optional>
 
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -22,47 +22,19 @@ namespace ibl::detail {
 namespace {
 
 // The image neighbour (i + di, j + dj) of texel (i, j) when a footprint
-// straddling their shared edge continues there (same cube face, latlong's
-// wrap in u, inside the image for the other layouts); -1 otherwise (the
-// part past the edge stays with (i, j)).
+// straddling their shared edge continues there (latlong's wrap in u, inside
+// the image and the same paraboloid disc for the other layouts); -1
+// otherwise (the part past the edge stays with (i, j)).
 struct Neighbours {
     Layout to;
-    int W, H, face;  // face: cube face edge, 0 for other layouts
-    // cube layouts: per column (row), bit 0 when it is the first of its face
-    // cell, bit 1 when the last (a step across is a step off the face)
-    std::vector<unsigned char> colEdge, rowEdge;
-    Neighbours(Layout l, int w, int h, int f) : to(l), W(w), H(h), face(f) {
-        if (face <= 0) return;
-        colEdge.resize(W), rowEdge.resize(H);
-        for (int i = 0; i < W; ++i) colEdge[i] = (i % face == 0 ? 1 : 0) | ((i + 1) % face == 0 ? 2 : 0);
-        for (int j = 0; j < H; ++j) rowEdge[j] = (j % face == 0 ? 1 : 0) | ((j + 1) % face == 0 ? 2 : 0);
-    }
-    // Any step (di, dj): within the same cube face cell, latlong's wrap in
-    // u, inside the image (and the same paraboloid disc) otherwise.
-    long long far(int i, int j, int di, int dj) const {
-        int ni = i + di, nj = j + dj;
-        if (nj < 0 || nj >= H) return -1;
-        if (to == Layout::latlong) {
-            ni = ((ni % W) + W) % W;
-        } else {
-            if (ni < 0 || ni >= W) return -1;
-            if (face > 0 && (ni / face != i / face || nj / face != j / face)) return -1;
-            if (to == Layout::paraboloid && (ni >= H) != (i >= H)) return -1;
-        }
-        return static_cast<long long>(nj) * W + ni;
-    }
+    int W, H;
     long long index(int i, int j, int di, int dj) const {
         int ni = i + di, nj = j + dj;
+        if (nj < 0 || nj >= H) return -1;  // latlong: across a pole, kept
         if (to == Layout::latlong) {
-            if (nj < 0 || nj >= H) return -1;  // across a pole: kept
-            if (ni < 0) ni += W;
-            if (ni >= W) ni -= W;
-        } else if (face > 0) {  // |di|, |dj| <= 1
-            if ((di < 0 && (colEdge[i] & 1)) || (di > 0 && (colEdge[i] & 2)) || (dj < 0 && (rowEdge[j] & 1)) ||
-                (dj > 0 && (rowEdge[j] & 2)))
-                return -1;
+            if (ni < 0 || ni >= W) ni = ((ni % W) + W) % W;
         } else {
-            if (ni < 0 || nj < 0 || ni >= W || nj >= H) return -1;
+            if (ni < 0 || ni >= W) return -1;
             if (to == Layout::paraboloid && (ni >= H) != (i >= H)) return -1;  // the two hemispheres
         }
         return static_cast<long long>(nj) * W + ni;
@@ -72,9 +44,6 @@ struct Neighbours {
 // A footprint's part past an edge below this fraction is a rounding sliver
 // (nested grids put a footprint's edges on the texel's, up to rounding).
 constexpr double kSliver = 1e-9;
-// The largest double below 1: a face coordinate of 1 (on the face's far
-// edge) kept inside the face's last texel.
-constexpr double kBelowOne = 1.0 - 0x1p-53;
 // A footprint up to this many texels from its centre per axis is shared
 // among the texels it reaches (sphere and angular maps near their rim,
 // latlong outputs near their poles); wider ones are gathered.
@@ -164,23 +133,9 @@ void boxLatlong(const Image& src, Image& dst, const ExecOptions& exec) {
     });
 }
 
-// Output texel solid angles: a cube layout's faces share one face's table
-// (LayoutMap::texelSolidAngle depends on the texel's place in its face only);
-// other layouts texel by texel.
 std::vector<double> outputSolidAngles(Layout to, int W, int H) {
     const LayoutMap dm(to, W, H);
     std::vector<double> sr(std::size_t(W) * H);
-    if (isCubeLayout(to)) {
-        const int N = cubeFaceSize(to, W, H);
-        const std::vector<double> face = faceTexelSolidAngles(N);
-        const CubeCellFaces& faceOf = cubeCellFaces(cubeGrid(to));
-        for (int j = 0; j < H; ++j)
-            for (int i = 0; i < W; ++i) {
-                const bool data = faceOf.face[j / N][i / N] >= 0;
-                sr[std::size_t(j) * W + i] = data ? face[std::size_t(j % N) * N + i % N] : 0.0;
-            }
-        return sr;
-    }
     for (int j = 0; j < H; ++j)
         for (int i = 0; i < W; ++i) sr[std::size_t(j) * W + i] = dm.texelSolidAngle(i, j);
     return sr;
@@ -191,29 +146,6 @@ namespace {
 // A direction's position in output texels (the layout's toUv times the
 // size), inlined per output family: the splat's inner loop calls it for
 // every source texel.
-struct CubePixel {
-    struct Cell {
-        double col, row;
-        bool rotated;
-    } cells[6];
-    double N;  // face size in texels
-    explicit CubePixel(Layout to, int width, int height) : N(cubeFaceSize(to, width, height)) {
-        const CubeGrid& g = cubeGrid(to);
-        for (int f = 0; f < 6; ++f) cells[f] = {double(g.cells[f].col), double(g.cells[f].row), g.cells[f].rotated180};
-    }
-    void operator()(const dvec3& w, double& x, double& y) const {
-        double a, b;
-        const int f = dirToFace(w, a, b);
-        // a direction on the face's far edge stays in the face's last texel
-        double s = std::min(0.5 * (a + 1), kBelowOne), t = std::min(0.5 * (b + 1), kBelowOne);
-        if (cells[f].rotated) {
-            s = 1 - s;
-            t = 1 - t;
-        }
-        x = (cells[f].col + s) * N;
-        y = (cells[f].row + t) * N;
-    }
-};
 struct LatlongPixel {
     double W, H;
     void operator()(const dvec3& w, double& x, double& y) const {
@@ -238,37 +170,6 @@ struct MapPixel {
         const dvec2 uv = dm->toUv(w);
         x = uv.x * W;
         y = uv.y * H;
-    }
-};
-
-// The texel of a cube layout on the far side of a face edge: the point
-// (di, dj) texels from the centre of texel (i, j), on the plane of i, j's
-// face extended past its edge (a or b beyond +-1), seen from the centre of
-// the cube, lands on the adjoining face (its texel in the image).
-struct CubeAcross {
-    const CubeGrid* grid = nullptr;
-    int N = 0;
-    const CubeCellFaces* faceOf;  // face in grid cell [row][col]
-    CubePixel px;
-    CubeAcross(Layout to, int W, int H)
-        : grid(&cubeGrid(to)), N(cubeFaceSize(to, W, H)), faceOf(&cubeCellFaces(*grid)), px(to, W, H) {}
-    long long operator()(int i, int j, int di, int dj) const {
-        const int col = i / N, row = j / N;
-        const int f = faceOf->face[row][col];
-        if (f < 0) return -1;
-        double s = (i - col * N + 0.5 + di) / N, t = (j - row * N + 0.5 + dj) / N;
-        if (grid->cells[f].rotated180) {
-            s = 1 - s;
-            t = 1 - t;
-        }
-        const FaceBasis& fb = kFaceBasis[f];
-        const dvec3 w = fb.axis + (2 * s - 1) * fb.right + (2 * t - 1) * fb.down;
-        double x, y;
-        px(w, x, y);
-        const long long W = static_cast<long long>(std::llround(px.N)) * grid->cols;
-        const int ni = std::clamp(static_cast<int>(x), 0, static_cast<int>(W) - 1);
-        const int nj = std::clamp(static_cast<int>(y), 0, static_cast<int>(px.N) * grid->rows - 1);
-        return static_cast<long long>(nj) * W + ni;
     }
 };
 
@@ -297,81 +198,6 @@ struct LatlongSource {
         dvec3 w(r.r * colX[i], r.y, r.r * colZ[i]);
         if (rotate) w = worldFromFile * w;
         toPixel(w, s.x, s.y);
-        s.sr = r.sr;
-        return true;
-    }
-};
-
-// A latlong source into a cube layout, unrotated: the face plane
-// coordinates without a division per texel. With w = (r cx, y, r cz) (row
-// radius r and height y, column unit vector (cx, cz)), a side face (+-X
-// where |cx| >= |cz|, else +-Z; the face when r max(|cx|, |cz|) >= |y|)
-// has a = +-cz / |cx| (or -+cx / |cz|), a column's constant, and
-// b = -(y / r) / max(|cx|, |cz|); the +-Y faces have a = (r / |y|) cx and
-// b = -+(r / |y|) cz (maps.h kFaceBasis; dirToFace up to rounding, and ties
-// on an edge, where both faces give the same point).
-struct LatlongToCube {
-    const std::vector<double>&rowY, &rowR, &rowSr;
-    static constexpr bool kWrapsU = true;
-    struct Column {
-        double a, inv, m, cx, cz;
-        int face;
-    };
-    std::vector<Column> cols;
-    CubePixel cube;
-    LatlongToCube(const std::vector<double>& y, const std::vector<double>& r, const std::vector<double>& sr,
-                  const std::vector<double>& colX, const std::vector<double>& colZ, const CubePixel& c)
-        : rowY(y), rowR(r), rowSr(sr), cube(c) {
-        cols.resize(colX.size());
-        for (std::size_t i = 0; i < colX.size(); ++i) {
-            const double cx = colX[i], cz = colZ[i], ax = std::fabs(cx), az = std::fabs(cz);
-            Column& k = cols[i];
-            k.cx = cx, k.cz = cz;
-            if (ax >= az) {
-                k.face = cx >= 0 ? 0 : 1;
-                k.m = ax;
-                k.a = (cx >= 0 ? cz : -cz) / ax;
-            } else {
-                k.face = cz >= 0 ? 4 : 5;
-                k.m = az;
-                k.a = (cz >= 0 ? -cx : cx) / az;
-            }
-            k.inv = 1.0 / k.m;
-        }
-    }
-    struct Row {
-        double y, ay, r, sr, qb, kY;
-        int faceY;
-        double signY;
-    };
-    Row row(int j) const {
-        const double y = rowY[j], r = rowR[j];
-        return {y, std::fabs(y), r, rowSr[j], -y / r, y != 0.0 ? r / std::fabs(y) : 0.0,
-                y >= 0 ? 2 : 3, y >= 0 ? -1.0 : 1.0};
-    }
-    bool texel(const Row& r, int i, SourceTexel& s) const {
-        const Column& k = cols[i];
-        int f;
-        double a, b;
-        if (r.r * k.m >= r.ay) {
-            f = k.face;
-            a = k.a;
-            b = r.qb * k.inv;
-        } else {
-            f = r.faceY;
-            a = r.kY * k.cx;
-            b = r.signY * r.kY * k.cz;
-        }
-        a = std::clamp(a, -1.0, 1.0);
-        b = std::clamp(b, -1.0, 1.0);
-        double u = std::min(0.5 * (a + 1), kBelowOne), v = std::min(0.5 * (b + 1), kBelowOne);
-        const CubePixel::Cell& c = cube.cells[f];
-        if (c.rotated) {
-            u = 1 - u;
-            v = 1 - v;
-        }
-        s.x = (c.col + u) * cube.N;
-        s.y = (c.row + v) * cube.N;
         s.sr = r.sr;
         return true;
     }
@@ -407,8 +233,6 @@ struct SplatContext {
     const std::vector<double>& solidAngles;  // per output texel, 0 where empty
     const HotMask* sun;  // null: no sun flags
     const std::vector<int>&rowBlock, &colBlock;
-    const CubeAcross* across;  // cube layouts: the texel past a face edge
-    bool wrapsX;               // latlong outputs: x wraps around
 };
 
 // P(X < t) for X = U1 + U2, U1 uniform on [-a, a], U2 on [-b, b]: the
@@ -433,9 +257,9 @@ inline double trapezoidCdf(double t, double a, double b) {
 // A texel's step to its neighbours along a row (or a column), in output
 // texels: the central difference of the neighbours' positions where both
 // steps are short (inside one output region), else the shorter one (the
-// other crosses a seam of the output: a cube face's edge, a latlong's
-// wrap, an octahedral fold). prev / next: null or NaN x where there is no
-// neighbour. False when there is none.
+// other crosses a seam of the output: a latlong's wrap, an octahedral
+// fold, the line between a paraboloid's two discs). prev / next: null or
+// NaN x where there is no neighbour. False when there is none.
 inline bool stepTo(const double* prev, const double* at, const double* next, double& ex, double& ey) {
     const bool hp = prev && !std::isnan(prev[0]), hn = next && !std::isnan(next[0]);
     if (!hp && !hn) return false;
@@ -623,7 +447,7 @@ void splatRows(const SplatContext& ctx, const Source& src, int j0, int j1, std::
                         wy[r - y0] = trapezoidCdf(r + 1 - y, ay, by) - trapezoidCdf(r - y, ay, by);
                     for (int r = y0; r <= y1 && split; ++r)
                         for (int c = x0; c <= x1 && split; ++c) {
-                            long long n = ctx.nb.far(ti, tj, c - ti, r - tj);
+                            long long n = ctx.nb.index(ti, tj, c - ti, r - tj);
                             const bool valid = n >= 0 && outSr[std::size_t(n)] > 0.0;
                             split = valid || !(wx[c - x0] * wy[r - y0] > kSliver);
                             cell[r - y0][c - x0] = valid ? n : static_cast<long long>(t);
@@ -645,14 +469,12 @@ void splatRows(const SplatContext& ctx, const Source& src, int j0, int j1, std::
                 for (int c = 0; c < 3; ++c) q[c] += sr * p[c];
                 q[3] += sr;
                 q[4] += 1.0;
-                // the texels it reaches (image neighbours; across a cube
-                // face's edge, the texel the step lands in)
+                // the texels it reaches (image neighbours)
                 const int rx = static_cast<int>(std::min({double(W), kFlagReach, std::ceil(hx)}));
                 const int ry = static_cast<int>(std::min({double(H), kFlagReach, std::ceil(hy)}));
                 for (int dj = -ry; dj <= ry; ++dj)
                     for (int di = -rx; di <= rx; ++di) {
-                        long long n = ctx.nb.far(ti, tj, di, dj);
-                        if (n < 0 && ctx.across) n = (*ctx.across)(ti, tj, di, dj);
+                        const long long n = ctx.nb.index(ti, tj, di, dj);
                         if (n >= 0) q0[std::size_t(n) * S + 4] += 1.0;
                     }
                 continue;
@@ -680,18 +502,11 @@ void splatRows(const SplatContext& ctx, const Source& src, int j0, int j1, std::
             auto add = [&](int di, int dj, double f) {
                 long long n = ctx.nb.index(ti, tj, di, dj);
                 if (n < 0 || !(outSr[std::size_t(n)] > 0.0)) {
-                    // past a cube face's edge or a pole: kept here, and the
-                    // texel flagged unless the part is a rounding sliver
+                    // past a pole, the image's edge, the other paraboloid
+                    // disc or onto an empty texel: kept here, and the texel
+                    // flagged unless the part is a rounding sliver
                     n = static_cast<long long>(t);
-                    if (f > kSliver) {
-                        q0[t * S + 4] += 1.0;
-                        // and the texel the part falls in, across the face
-                        // edge (its own footprints may all stay inside it)
-                        if (ctx.across) {
-                            const long long m = (*ctx.across)(ti, tj, di, dj);
-                            if (m >= 0) q0[std::size_t(m) * S + 4] += 1.0;
-                        }
-                    }
+                    if (f > kSliver) q0[t * S + 4] += 1.0;
                 }
                 const double wgt = sr * f;
                 double* q = q0 + std::size_t(n) * S;
@@ -718,7 +533,8 @@ SplatSums splatTexels(const Image& level, Layout from, Layout to, int W, int H, 
     const std::size_t texels = std::size_t(W) * H;
     const LayoutMap sm(from, level.width, level.height), dm(to, W, H);
     const bool rotate = worldFromFile != dmat3(1.0);
-    const Neighbours nb(to, W, H, isCubeLayout(to) ? cubeFaceSize(to, W, H) : 0);
+    assert(!isCubeLayout(to));
+    const Neighbours nb{to, W, H};
     const bool sunFlags = sun && sun->any && from == Layout::latlong;
 
     out.solidAngles = outputSolidAngles(to, W, H);
@@ -752,10 +568,7 @@ SplatSums splatTexels(const Image& level, Layout from, Layout to, int W, int H, 
             for (int i = 0; i < SW; ++i) colBlock[i] = std::clamp(floorToInt((i + 0.5) * levelScale) / B, 0, sun->bw - 1);
         }
     }
-    std::optional<CubeAcross> across;
-    if (isCubeLayout(to)) across.emplace(to, W, H);
-    const SplatContext ctx{level,    W, H, nb, out.solidAngles, sunFlags ? sun : nullptr, rowBlock, colBlock,
-                           across ? &*across : nullptr, to == Layout::latlong};
+    const SplatContext ctx{level, W, H, nb, out.solidAngles, sunFlags ? sun : nullptr, rowBlock, colBlock};
 
     // Bands: a fixed count from the sizes (at most 4, and at most 32 MB of
     // accumulators: each is fresh memory the kernel zeroes, 8 ms per 60 MB),
@@ -769,20 +582,15 @@ SplatSums splatTexels(const Image& level, Layout from, Layout to, int W, int H, 
         sums.assign(texels * S, 0.0);
         const int j0 = static_cast<int>(static_cast<long long>(SH) * b / bands);
         const int j1 = static_cast<int>(static_cast<long long>(SH) * (b + 1) / bands);
-        const bool latlongDst = to == Layout::latlong;
         auto withPixel = [&](auto&& body) {
-            if (isCubeLayout(to))
-                body(CubePixel(to, W, H));
-            else if (latlongDst)
+            if (to == Layout::latlong)
                 body(LatlongPixel{double(W), double(H)});
             else if (to == Layout::octahedral)
                 body(OctaPixel{double(W), double(H)});
             else
                 body(MapPixel{&dm, double(W), double(H)});
         };
-        if (from == Layout::latlong && isCubeLayout(to) && !rotate) {
-            splatRows(ctx, LatlongToCube(rowY, rowR, rowSr, colX, colZ, CubePixel(to, W, H)), j0, j1, sums);
-        } else if (from == Layout::latlong) {
+        if (from == Layout::latlong) {
             withPixel([&](const auto& px) {
                 using P = std::decay_t<decltype(px)>;
                 splatRows(ctx, LatlongSource<P>{rowY, rowR, rowSr, colX, colZ, worldFromFile, rotate, px},

@@ -6,10 +6,8 @@
 //
 // Which outputs: latlong (rotated), octahedral, sphere, angular and
 // paraboloid layouts. Cube outputs take the exact area average
-// (convert_area.h) from every source it supports; they reach the splat only
-// from latlong sources under 16 x 8 (a 1-texel cube from a 14 x 7 latlong).
-// The cube figures below (a 4096 x 2048 checker to vstrip 256) measure the
-// footprint model itself.
+// (convert_area.h), or the gather where it does not serve (latlong sources
+// under 16 x 8).
 //
 // The estimate. An output texel T averages L over its solid angle:
 //     L_T = integral_T L dOmega / Omega_T.
@@ -32,29 +30,28 @@
 // kept. Latlong to latlong (no rotation) does not splat: it is exact and
 // separable (boxLatlong below).
 // Against the dense integral of a 4096 x 2048 checker of 16-texel cells
-// (the source's own piecewise-constant function), splatted texels are within
-// 0.53% of the contrast at a quarter of the source's resolution (vstrip 256,
-// rms 0.12%; with the product of the two shares at a corner: 1.7%, rms
-// 0.21%; an isotropic box of the texel's solid angle: 4.6%, rms 0.54%). Below 16x the source is read at level 0; beyond, at the
-// pyramid level whose texels are 1/16 to 1/32 of the output texel (pyramid
-// levels are exact nested solid-angle means, so the error there is that of
-// the level's texels straddling T's edges). A disc layout's level follows
-// its smallest texel off the rim (an angular map's outer ring is ~20x
-// smaller in solid angle than its centre). A sun keeps its energy whatever
-// its size: it is never split among taps.
+// (the source's own piecewise-constant function), an octahedral 512 (5.7x)
+// is within 3.6% of the contrast (rms 0.21%), 256 (11x) 1.6% (rms 0.18%);
+// an octahedral 32 and a paraboloid 64 within 1%, rim texels included
+// (docs/performance.md, conversion). Below 16x the source is read at level
+// 0; beyond, at the pyramid level whose texels are 1/16 to 1/32 of the
+// output texel (pyramid levels are exact nested solid-angle means, so the
+// error there is that of the level's texels straddling T's edges). A disc
+// layout's level follows its smallest texel off the rim (an angular map's
+// outer ring is ~20x smaller in solid angle than its centre). A sun keeps
+// its energy whatever its size: it is never split among taps.
 //
 // What it cannot do is flagged for the caller's gather path: an output
 // texel a footprint wider than 2 texels lands in (and the texels that
-// footprint reaches, up to 16 away: they miss its share), one whose weights sum to less
-// than 3/4 of its solid angle (rim slivers of disc layouts, seams), one a
-// footprint straddles out of across a cube face's edge or a latlong's pole
-// (the part past the edge would be misplaced: -0.46% of a sun's energy at a
-// cube edge at ratio 4.6), with the texel across the face's edge the part
-// falls in (its own footprints may all stay inside it: a checker's edge
-// along the face's edge lost 12% of the contrast there), one a sun block's
-// footprint lands in (a sun filling about one output texel moves its energy
-// by the footprint model's error, -0.18% at ratio 4.6: gathered, the gather
-// refines hot texels), and by the caller every rim texel of a disc layout.
+// footprint reaches, up to 16 away: they miss its share), one whose
+// weights sum to less than 3/4 of its solid angle (rim slivers of disc
+// layouts, seams), one a footprint straddles out of across a latlong's
+// pole, the image's edge, the line between a paraboloid's two discs or a
+// disc's rim (the part past it would be misplaced: it is kept in the
+// texel), one a sun block's footprint lands in (a sun filling about one
+// output texel would move its energy by the footprint model's error:
+// gathered, the gather refines hot texels), and by the caller every rim
+// texel of a disc layout.
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -80,9 +77,9 @@ struct SplatSums {
 // The output grid's linear resolution over the source's at which splatting
 // is used: the output has at most 1 / ratio of the source's texels per axis.
 // Below 16 the source is splatted at level 0 with fewer than 16 texels per
-// output texel. Every output keeps a sun's energy within 0.01% from 4 (a
-// 4096 latlong to a 256^2 cube, a 1024 latlong, a 512 sphere, angular,
-// paraboloid or octahedral map: Convert.EnergyKeptWithRealSizeSun).
+// output texel. Every splatted output keeps a sun's energy within 0.01% from
+// 4 (a 4096 latlong to a 512 sphere, angular, paraboloid or octahedral map:
+// Convert.EnergyKeptWithRealSizeSun).
 inline constexpr double kSplatMinRatio = 4.0;
 // Source pyramid level: the deepest whose texels stay at most
 // 1 / kSplatLevelRatio of the output texel (linear). At 16 a checker of
@@ -91,11 +88,14 @@ inline constexpr double kSplatLevelRatio = 16.0;
 // Sources whose texels the footprint model describes: latlong and cube
 // layouts (near-isotropic texels, straight edges). Octahedral and disc
 // sources fold or stretch their texels: gathered instead. Every output
-// layout is served (the footprint follows the output's own metric).
-inline bool splatSourceSupported(Layout from) { return from == Layout::latlong || isCubeLayout(from); }
+// layout but the cube layouts is served (the footprint follows the output's
+// own metric); those take the area average (convert_area.h) or the gather.
+inline bool splatSupported(Layout from, Layout to) {
+    return (from == Layout::latlong || isCubeLayout(from)) && !isCubeLayout(to);
+}
 
 // Every output texel's solid angle (LayoutMap::texelSolidAngle, 0 where
-// empty), a cube layout's faces from one face's table.
+// empty).
 std::vector<double> outputSolidAngles(Layout to, int W, int H);
 
 // Latlong to latlong, unrotated, downsampling (W <= SW, H <= SH): the exact
@@ -113,8 +113,9 @@ std::vector<double> outputSolidAngles(Layout to, int W, int H);
 void boxLatlong(const Image& src, Image& dst, const ExecOptions& exec);
 
 // Splats every texel with data of `level` (a source of layout `from`, or one
-// of its pyramid levels) into a W x H grid of layout `to`. worldFromFile
-// takes the source's directions to the output's.
+// of its pyramid levels) into a W x H grid of layout `to`
+// (splatSupported(from, to)). worldFromFile takes the source's directions
+// to the output's.
 // sun (a latlong source's sun-block mask at level 0, or null): output
 // texels a footprint from a sun block lands in are flagged, unless the pair
 // is latlong to latlong unrotated (nested grids: exact). levelScale: the

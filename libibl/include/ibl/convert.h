@@ -27,9 +27,10 @@
 //     one-texel sun's energy.
 //   * Strong downsampling reads a source pyramid level (exact solid-angle
 //     2 x 2 averages) whose texels are ~1/16 of the output texel.
-//   * Into a cube layout from a latlong or cube source, whenever the output
-//     has at most as many texels per axis as the source (any rotation):
-//     the exact area average of the source's piecewise-constant texels.
+//   * Into a cube layout from a latlong (from 16 x 8) or cube source (from
+//     4^2 faces), whenever the output has at most as many texels per axis
+//     as the source (any rotation): the exact area average of the source's
+//     piecewise-constant texels (smaller sources: the gather above).
 //     Each source texel's polygon (cube texels and latlong meridians are
 //     great circles, straight in a face's gnomonic plane; a latlong's
 //     parallels through 3 points per edge below a ratio of 4) is clipped by
