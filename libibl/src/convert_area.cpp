@@ -397,6 +397,39 @@ struct FaceSums {
             }
         }
     }
+    // lensParts for spans of up to 2 x 2 texels, into w4 as in cut: the
+    // chord crosses at most the column line X = i0 + 1, the row line
+    // Y = j0 + 1 and the face's edges (a texel across them: partOnFace)
+    void lensParts2x2(int i0, int i1, int j0, int j1, double* w4) const {
+        const double X = i0 + 1, Y = j0 + 1, n = N;
+        for (int e = 0; e < lenses; ++e) {
+            const double x0 = lp0x[e], y0 = lp0y[e], dx = lp1x[e] - x0, dy = lp1y[e] - y0;
+            const double area = (2.0 / 3.0) * ((lmx[e] - x0) * dy - (lmy[e] - y0) * dx);
+            if (area == 0.0) continue;
+            double t[8];
+            int nt = 1;
+            t[0] = 0.0;
+            auto cross = [&](double a, double d, double line) {  // a + t d = line, 0 < t < 1
+                if ((a - line) * (a + d - line) < 0.0) {
+                    double v = (line - a) / d;
+                    int k = nt++;
+                    for (; t[k - 1] > v; --k) t[k] = t[k - 1];  // insertion: t stays sorted
+                    t[k] = v;
+                }
+            };
+            if (i1 > i0) cross(x0, dx, X);
+            if (j1 > j0) cross(y0, dy, Y);
+            cross(x0, dx, 0.0), cross(x0, dx, n), cross(y0, dy, 0.0), cross(y0, dy, n);
+            t[nt++] = 1.0;
+            for (int k = 0; k + 1 < nt; ++k) {
+                const double ta = t[k], tb = t[k + 1];
+                const double share = tb * tb * (3.0 - 2.0 * tb) - ta * ta * (3.0 - 2.0 * ta);
+                const double tm = 0.5 * (ta + tb), cx = x0 + tm * dx, cy = y0 + tm * dy;
+                if (!(cx >= 0.0 && cy >= 0.0 && cx <= double(N) && cy <= double(N))) continue;
+                w4[(cx >= X && i1 > i0 ? 1 : 0) + (cy >= Y && j1 > j0 ? 2 : 0)] += densityWeight(area * share, cx, cy);
+            }
+        }
+    }
     void part(const Poly& q, int i, int j, const float* L, bool keep) {
         const double wgt = weight(moments(q, ox, oy));
         if (!(wgt > 0.0)) return;
@@ -435,7 +468,7 @@ struct FaceSums {
                 const Moments l = moments(colBuf, ox, oy), q = moments(cellBuf, ox, oy), t = moments(bufA, ox, oy);
                 w4[0] = weight(q), w4[1] = weight(t - q), w4[2] = weight(l - q), w4[3] = weight(whole - l - t + q);
             }
-            lensParts(i0, i1, j0, j1, [&](int i, int j, double w) { w4[(i - i0) + 2 * (j - j0)] += w; });
+            lensParts2x2(i0, i1, j0, j1, w4);
             const double total = w4[0] + w4[1] + w4[2] + w4[3];
             const double scale = sr > 0.0 ? (total > 0.0 ? sr / total : 0.0) : 1.0;
             for (int k = 0; k < 4; ++k) {
@@ -829,6 +862,12 @@ bool averageBySymmetry(const LatlongPatch& s, Layout to, Image& dst, const ExecO
     struct Rep {
         std::int32_t F, i, j;
         std::uint32_t first;  // the symmetries whose image no earlier one gave (bit g)
+        std::int32_t row;     // the source row of its centre
+    };
+    auto sourceRow = [&](int F, int i, int j) {
+        const double a = (2.0 * i + 1) / N - 1.0, b = (2.0 * j + 1) / N - 1.0;
+        const double y = (F == 0 ? -b : 1.0) / std::sqrt(1.0 + a * a + b * b);
+        return std::clamp(static_cast<int>(std::acos(std::clamp(y, -1.0, 1.0)) / kPi * H), 0, H - 1);
     };
     // per face row (rows of +X, then of +Y): its representatives, in order
     std::vector<std::vector<Rep>> rowReps(2 * std::size_t(N));
@@ -858,27 +897,22 @@ bool averageBySymmetry(const LatlongPatch& s, Layout to, Image& dst, const ExecO
                 }
                 if (!rep) continue;
             }
-            out.push_back({F, i, j, first});
+            out.push_back({F, i, j, first, sourceRow(F, i, j)});
         }
     });
     // Numbered by the source row of their centre (a stable counting sort):
     // a band of source rows then reaches a narrow range of them, so the
     // records' sort and the sums below stay in cache.
-    auto sourceRow = [&](const Rep& r) {
-        const double a = (2.0 * r.i + 1) / N - 1.0, b = (2.0 * r.j + 1) / N - 1.0;
-        const double y = (r.F == 0 ? -b : 1.0) / std::sqrt(1.0 + a * a + b * b);
-        return std::clamp(static_cast<int>(std::acos(std::clamp(y, -1.0, 1.0)) / kPi * H), 0, H - 1);
-    };
     std::vector<int> perRow(std::size_t(H) + 1, 0);
     for (const auto& row : rowReps)
-        for (const Rep& r : row) ++perRow[sourceRow(r) + 1];
+        for (const Rep& r : row) ++perRow[r.row + 1];
     for (int y = 0; y < H; ++y) perRow[y + 1] += perRow[y];
     std::vector<Rep> reps(perRow[H]);
     std::vector<std::int32_t> repOf[2];  // per cell of faces 0 and 2: its representative's index, or -1
     for (auto& r : repOf) r.assign(NN, -1);
     for (const auto& row : rowReps)
         for (const Rep& r : row) {
-            const int k = perRow[sourceRow(r)]++;
+            const int k = perRow[r.row]++;
             repOf[r.F == 0 ? 0 : 1][std::size_t(r.j) * N + r.i] = k;
             reps[k] = r;
         }
@@ -983,13 +1017,15 @@ bool averageBySymmetry(const LatlongPatch& s, Layout to, Image& dst, const ExecO
     // texels; a chunk of representatives at a time, symmetry by symmetry
     // (the chunk's weights stay in cache).
     const CubeGrid& grid = cubeGrid(to);
-    unfilled.assign(dst.pixelCount(), 0);
+    unfilled.clear();
+    std::vector<std::vector<std::size_t>> missed;  // per chunk: texels no weight reached (none, barring rounding)
     zeroEmptyCells(dst, grid, N);
     const Image& img = *s.img;
     const int chans = img.channels;
     std::atomic<int> done{0};
     constexpr int kChunk = 64;
     const int chunks = (n + kChunk - 1) / kChunk;
+    missed.resize(chunks);
     forEach(chunks, exec, [&](int c) {
         const int r0 = c * kChunk, r1 = std::min(n, (c + 1) * kChunk);
         for (int g = 0; g < 16; ++g) {
@@ -1028,7 +1064,7 @@ bool averageBySymmetry(const LatlongPatch& s, Layout to, Image& dst, const ExecO
                 const int j = cc.row * N + (cc.rotated180 ? N - 1 - lj : lj);
                 float* o = dst.at(i, j);
                 if (!(aw > 0.0)) {
-                    unfilled[std::size_t(j) * dst.width + i] = 1;
+                    missed[c].push_back(std::size_t(j) * dst.width + i);
                     continue;
                 }
                 const double inv = 1.0 / aw;
@@ -1039,6 +1075,11 @@ bool averageBySymmetry(const LatlongPatch& s, Layout to, Image& dst, const ExecO
         }
         if (exec.progress) exec.progress((done.fetch_add(1) + 1) / double(chunks));
     });
+    for (const auto& m : missed)
+        for (std::size_t k : m) {
+            if (unfilled.empty()) unfilled.assign(dst.pixelCount(), 0);
+            unfilled[k] = 1;
+        }
     return true;
 }
 

@@ -88,9 +88,9 @@ bool areaAverageSupported(Layout from, int srcWidth, int srcHeight, Layout to);
 
 // dst (a cube layout `to`) = the exact area average of src (layout `from`,
 // any of its pyramid levels) rotated by worldFromFile. Texels no source
-// texel reached (none, barring rounding) are set in `unfilled` (resized to
-// dst's texel count) for the caller's gather; empty texels of crosses are
-// zero.
+// texel reached (none, barring rounding) are set in `unfilled` (dst's
+// texel count, or empty when there are none) for the caller's gather;
+// empty texels of crosses are zero.
 // bySymmetry: an unrotated latlong source (W % 4 == 0) takes the
 // weights of one sixteenth of the texels, mapped by the symmetries (false:
 // every output face's own texel loop, for the tests).
