@@ -281,7 +281,7 @@ struct FaceSums {
     FaceSums(int n, bool summing)
         : N(n), half(0.5 * n), invHalf(2.0 / n), unit(4.0 / (double(n) * n)),
           acc(summing ? std::size_t(n) * n * 4 : 0, 0.0) {}
-    // Recording (the symmetric path): the parts landing in the cells `keep`
+    // Recording (the symmetric path): the parts landing in the cells `idOf`
     // marks go to `rec` as (source texel, cell, weight) instead of the sums.
     // A run of n texels of one row with one weight each (the texels wholly
     // inside one output texel weigh their row's solid angle) makes one record.
@@ -378,12 +378,15 @@ struct FaceSums {
             auto crossings = [&](double a, double d) {  // a + t d on an integer line, 0 < t < 1
                 if (d == 0.0) return;
                 const double hi = std::max(a, a + d);
-                for (double X = std::floor(std::min(a, a + d)) + 1.0; X < hi && nt < kMaxCross - 1; X += 1.0)
-                    t[nt++] = (X - a) / d;
+                for (double X = std::floor(std::min(a, a + d)) + 1.0; X < hi && nt < kMaxCross - 1; X += 1.0) {
+                    const double v = (X - a) / d;
+                    int k = nt++;
+                    for (; t[k - 1] > v; --k) t[k] = t[k - 1];  // insertion: t stays sorted
+                    t[k] = v;
+                }
             };
             crossings(x0, dx);
             crossings(y0, dy);
-            std::sort(t + 1, t + nt);
             t[nt++] = 1.0;
             for (int k = 0; k + 1 < nt; ++k) {
                 const double ta = t[k], tb = t[k + 1];
@@ -469,7 +472,9 @@ struct FaceSums {
                 w4[0] = weight(q), w4[1] = weight(t - q), w4[2] = weight(l - q), w4[3] = weight(whole - l - t + q);
             }
             lensParts2x2(i0, i1, j0, j1, w4);
-            const double total = w4[0] + w4[1] + w4[2] + w4[3];
+            // a lens share larger than its cell's sliver (a texel line between
+            // chord and arc) leaves the cell nothing: the kept parts carry sr
+            const double total = std::max(w4[0], 0.0) + std::max(w4[1], 0.0) + std::max(w4[2], 0.0) + std::max(w4[3], 0.0);
             const double scale = sr > 0.0 ? (total > 0.0 ? sr / total : 0.0) : 1.0;
             for (int k = 0; k < 4; ++k) {
                 const double wgt = w4[k] * scale;
@@ -771,6 +776,7 @@ void averageInto(const Src& s, Layout to, Image& dst, const dmat3& M, const Exec
 // of face +X's and an eighth of face +Y's texels) give every texel's.
 struct LatlongSymmetry {
     std::vector<int> col, row;  // the source texel (x, y) goes to (col[x], row[y])
+    int step = 1;               // col[x + 1] = col[x] + step (mod W)
     int face[6];                // cube face F goes to face[F] ...
     bool swap[6], flipI[6], flipJ[6];  // ... texel (i, j) to (i, j) or (j, i), each N - 1 - c if flipped
     void image(int F, int i, int j, int N, int& F2, int& i2, int& j2) const {
@@ -811,6 +817,7 @@ std::vector<LatlongSymmetry> latlongSymmetries(int W, int H) {
             int x0, x1;
             if (!image(0, x0) || !image(1, x1)) return {};
             const int step = (x1 - x0 + W) % W == 1 ? 1 : -1;
+            g.step = step;
             for (int x = 0; x < W; ++x) g.col[x] = ((x0 + step * x) % W + W) % W;
             for (int x : {W / 4 + 3, W / 2 + 1, W - 1}) {
                 int to;
@@ -928,7 +935,9 @@ bool averageBySymmetry(const LatlongPatch& s, Layout to, Image& dst, const ExecO
     // distance <= D differ in azimuth by at most asin(D / (r - D)). Rows
     // from the pole to D below the equator; +X's representatives lie at
     // colatitudes from 45 degrees, +Y's up to acos(1 / sqrt 3) (its
-    // corners), each within D.
+    // corners), each within D. (A texel's chord polygon dips towards the
+    // pole by the bow, sin cos d phi^2 / 8: far less than the column
+    // either side kept below.)
     const double D = 1.5 / N;
     const int yEnd = std::min(H, static_cast<int>(std::floor((0.5 + D / kPi) * H)) + 2);
     const int yBegin0 = std::max(0, static_cast<int>(std::floor((0.25 - D / kPi) * H)) - 2);
@@ -979,35 +988,50 @@ bool averageBySymmetry(const LatlongPatch& s, Layout to, Image& dst, const ExecO
         }
     });
 
-    // Grouped by representative (a counting sort: each keeps source order),
-    // the representatives split among the workers (each reads every record).
+    // Grouped by representative (a counting sort: each keeps source order).
+    // Representatives are numbered by source row, so a band's records reach
+    // a narrow range of them: each band counts its own (in parallel), the
+    // offsets follow band by band, and each band fills its own slots.
     struct Weight {
         std::uint32_t xn;  // column | run length << 16
         std::int32_t y;
         double w;
     };
-    const int parts = exec.threads > 0 ? exec.threads : tbb::this_task_arena::max_concurrency();
-    std::vector<std::size_t> start(std::size_t(n) + 1, 0);
-    forEach(parts, exec, [&](int k) {
-        const std::int32_t r0 = std::int32_t(std::int64_t(n) * k / parts), r1 = std::int32_t(std::int64_t(n) * (k + 1) / parts);
-        for (const auto& band : recs)
-            for (const Record& r : band)
-                if (r.id >= r0 && r.id < r1) ++start[std::size_t(r.id) + 1];
+    struct BandIds {
+        std::int32_t lo = 0;               // the band's lowest id
+        std::vector<std::size_t> at;       // per id from lo: its count, then its first slot
+    };
+    std::vector<BandIds> ids(recs.size());
+    forEach(static_cast<int>(recs.size()), exec, [&](int t) {
+        if (recs[t].empty()) return;
+        std::int32_t lo = recs[t][0].id, hi = lo;
+        for (const Record& r : recs[t]) lo = std::min(lo, r.id), hi = std::max(hi, r.id);
+        ids[t].lo = lo;
+        ids[t].at.assign(std::size_t(hi - lo) + 1, 0);
+        for (const Record& r : recs[t]) ++ids[t].at[std::size_t(r.id - lo)];
     });
+    std::vector<std::size_t> start(std::size_t(n) + 1, 0);
+    for (const BandIds& b : ids)
+        for (std::size_t k = 0; k < b.at.size(); ++k) start[b.lo + k + 1] += b.at[k];
     for (int k = 0; k < n; ++k) start[k + 1] += start[k];
+    {
+        std::vector<std::size_t> next(start.begin(), start.end() - 1);
+        for (BandIds& b : ids)  // in band order: each id's records in source order
+            for (std::size_t k = 0; k < b.at.size(); ++k) {
+                const std::size_t c = b.at[k];
+                b.at[k] = next[b.lo + k];
+                next[b.lo + k] += c;
+            }
+    }
     std::unique_ptr<Weight[]> weights(new Weight[start.back()]);  // every entry written below
     adviseHugePages(weights.get(), start.back() * sizeof(Weight));
-    forEach(parts, exec, [&](int k) {
-        const std::int32_t r0 = std::int32_t(std::int64_t(n) * k / parts), r1 = std::int32_t(std::int64_t(n) * (k + 1) / parts);
-        std::vector<std::size_t> fill(start.begin() + r0, start.begin() + r1);
-        for (std::size_t t = 0; t < recs.size(); ++t) {
-            std::size_t b = 0;
-            for (std::size_t row = 0; row < rowsOf[t].end.size(); ++row) {
-                const std::int32_t y = rowsOf[t].y0 + static_cast<std::int32_t>(row);
-                for (const std::size_t e = rowsOf[t].end[row]; b < e; ++b) {
-                    const Record& r = recs[t][b];
-                    if (r.id >= r0 && r.id < r1) weights[fill[r.id - r0]++] = {r.xn, y, r.w};
-                }
+    forEach(static_cast<int>(recs.size()), exec, [&](int t) {
+        std::size_t b = 0;
+        for (std::size_t row = 0; row < rowsOf[t].end.size(); ++row) {
+            const std::int32_t y = rowsOf[t].y0 + static_cast<std::int32_t>(row);
+            for (const std::size_t e = rowsOf[t].end[row]; b < e; ++b) {
+                const Record& r = recs[t][b];
+                weights[ids[t].at[std::size_t(r.id - ids[t].lo)]++] = {r.xn, y, r.w};
             }
         }
     });
@@ -1044,7 +1068,7 @@ bool averageBySymmetry(const LatlongPatch& s, Layout to, Image& dst, const ExecO
                     double s0 = L[0], s1 = L[1], s2 = L[2];
                     if (len > 1) {
                         const int c1 = col[x + len - 1];
-                        if (std::abs(c1 - c0) == len - 1) {  // one span of the row, either way
+                        if (c1 - c0 == sym.step * (len - 1)) {  // one span of the row, either way
                             const float* p = line + std::size_t(std::min(c0, c1)) * chans;
                             s0 = s1 = s2 = 0;
                             for (int k = 0; k < len; ++k, p += chans) s0 += p[0], s1 += p[1], s2 += p[2];

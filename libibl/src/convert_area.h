@@ -20,7 +20,7 @@
 // spread along the chord as 6 t (1 - t) dt and shared among the texels the
 // chord crosses (each share at the density of its midpoint). Left: where
 // an output texel's edge runs along a chord within the lens's thickness
-// (~1e-3 of a source texel at 4096 x 2048, d phi / 8), the lens goes whole
+// (sin cos d phi / 8 of a source texel's height, under 1e-4 at 4096 x 2048), the lens goes whole
 // to one side (a 512 x 256 random probe to a 128^2 cube: within 1.1e-5 of
 // the exact average; 9.7e-4 with bare chords; tests/test_convert_area.cpp).
 // The shared corners make neighbouring texels' polygons tile the sphere,
