@@ -364,8 +364,11 @@ struct FaceSums {
         const double x = cx - ox, y = cy - oy;
         return sign * rho0 * area * (1.0 + gx * x + gy * y + 0.5 * (hxx * x * x + 2.0 * hxy * x * y + hyy * y * y));
     }
-    // put(i, j, w) for each share, its cell clamped to [i0, i1] x [j0, j1];
-    // shares past the face's square are left to the face they lie on
+    // put(i, j, w) for each share: the chord cut at its crossings with the
+    // texel lines inside [i0, i1] x [j0, j1] and with the face's edges (a
+    // texel across them: partOnFace), each share's cell the one of its
+    // midpoint; shares past the face's square are left to the face they
+    // lie on
     template <class Put>
     void lensParts(int i0, int i1, int j0, int j1, Put&& put) const {
         for (int e = 0; e < lenses; ++e) {
@@ -373,63 +376,28 @@ struct FaceSums {
             const double area = (2.0 / 3.0) * ((lmx[e] - x0) * dy - (lmy[e] - y0) * dx);
             if (area == 0.0) continue;
             double t[kMaxCross];
-            int nt = 0;
-            t[nt++] = 0.0;
-            auto crossings = [&](double a, double d) {  // a + t d on an integer line, 0 < t < 1
-                if (d == 0.0) return;
-                const double hi = std::max(a, a + d);
-                for (double X = std::floor(std::min(a, a + d)) + 1.0; X < hi && nt < kMaxCross - 1; X += 1.0) {
-                    const double v = (X - a) / d;
+            int nt = 1;
+            t[0] = 0.0;
+            auto cross = [&](double a, double d, double line) {  // a + t d = line, 0 < t < 1
+                if ((a - line) * (a + d - line) < 0.0 && nt < kMaxCross - 1) {
+                    const double v = (line - a) / d;
                     int k = nt++;
                     for (; t[k - 1] > v; --k) t[k] = t[k - 1];  // insertion: t stays sorted
                     t[k] = v;
                 }
             };
-            crossings(x0, dx);
-            crossings(y0, dy);
+            for (int i = i0 + 1; i <= i1; ++i) cross(x0, dx, i);
+            for (int j = j0 + 1; j <= j1; ++j) cross(y0, dy, j);
+            cross(x0, dx, 0.0), cross(x0, dx, N), cross(y0, dy, 0.0), cross(y0, dy, N);
             t[nt++] = 1.0;
             for (int k = 0; k + 1 < nt; ++k) {
                 const double ta = t[k], tb = t[k + 1];
-                if (!(tb > ta)) continue;
                 const double share = tb * tb * (3.0 - 2.0 * tb) - ta * ta * (3.0 - 2.0 * ta);
                 const double tm = 0.5 * (ta + tb), cx = x0 + tm * dx, cy = y0 + tm * dy;
                 if (!(cx >= 0.0 && cy >= 0.0 && cx <= double(N) && cy <= double(N))) continue;
                 const int i = std::clamp(static_cast<int>(std::floor(cx)), i0, i1);
                 const int j = std::clamp(static_cast<int>(std::floor(cy)), j0, j1);
                 put(i, j, densityWeight(area * share, cx, cy));
-            }
-        }
-    }
-    // lensParts for spans of up to 2 x 2 texels, into w4 as in cut: the
-    // chord crosses at most the column line X = i0 + 1, the row line
-    // Y = j0 + 1 and the face's edges (a texel across them: partOnFace)
-    void lensParts2x2(int i0, int i1, int j0, int j1, double* w4) const {
-        const double X = i0 + 1, Y = j0 + 1, n = N;
-        for (int e = 0; e < lenses; ++e) {
-            const double x0 = lp0x[e], y0 = lp0y[e], dx = lp1x[e] - x0, dy = lp1y[e] - y0;
-            const double area = (2.0 / 3.0) * ((lmx[e] - x0) * dy - (lmy[e] - y0) * dx);
-            if (area == 0.0) continue;
-            double t[8];
-            int nt = 1;
-            t[0] = 0.0;
-            auto cross = [&](double a, double d, double line) {  // a + t d = line, 0 < t < 1
-                if ((a - line) * (a + d - line) < 0.0) {
-                    double v = (line - a) / d;
-                    int k = nt++;
-                    for (; t[k - 1] > v; --k) t[k] = t[k - 1];  // insertion: t stays sorted
-                    t[k] = v;
-                }
-            };
-            if (i1 > i0) cross(x0, dx, X);
-            if (j1 > j0) cross(y0, dy, Y);
-            cross(x0, dx, 0.0), cross(x0, dx, n), cross(y0, dy, 0.0), cross(y0, dy, n);
-            t[nt++] = 1.0;
-            for (int k = 0; k + 1 < nt; ++k) {
-                const double ta = t[k], tb = t[k + 1];
-                const double share = tb * tb * (3.0 - 2.0 * tb) - ta * ta * (3.0 - 2.0 * ta);
-                const double tm = 0.5 * (ta + tb), cx = x0 + tm * dx, cy = y0 + tm * dy;
-                if (!(cx >= 0.0 && cy >= 0.0 && cx <= double(N) && cy <= double(N))) continue;
-                w4[(cx >= X && i1 > i0 ? 1 : 0) + (cy >= Y && j1 > j0 ? 2 : 0)] += densityWeight(area * share, cx, cy);
             }
         }
     }
@@ -471,7 +439,7 @@ struct FaceSums {
                 const Moments l = moments(colBuf, ox, oy), q = moments(cellBuf, ox, oy), t = moments(bufA, ox, oy);
                 w4[0] = weight(q), w4[1] = weight(t - q), w4[2] = weight(l - q), w4[3] = weight(whole - l - t + q);
             }
-            lensParts2x2(i0, i1, j0, j1, w4);
+            lensParts(i0, i1, j0, j1, [&](int i, int j, double w) { w4[(i - i0) + 2 * (j - j0)] += w; });
             // a lens share larger than its cell's sliver (a texel line between
             // chord and arc) leaves the cell nothing: the kept parts carry sr
             const double total = std::max(w4[0], 0.0) + std::max(w4[1], 0.0) + std::max(w4[2], 0.0) + std::max(w4[3], 0.0);
